@@ -1,0 +1,1 @@
+"""The physics core (numpy/scipy/numba only; imports neither rclpy nor pymavlink)."""

@@ -1,0 +1,107 @@
+"""Hull aerodynamic coefficient curves CX(alpha), CZ(alpha), CM(alpha) (model_spec.md §6.3).
+
+The curves are data: the default is the spec's calibrated analytic shapes sampled on a grid, and a user may
+replace them by a table of their own (alpha in degrees, any spacing).  Either way the kernel sees one form:
+a cubic spline resampled on a uniform grid over alpha in [-90, 90] deg, so that one evaluation costs an
+index computation and a cubic, and the curves are smooth (the linear analysis differentiates them).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+ALPHA_MIN_RAD = -math.pi / 2
+ALPHA_MAX_RAD = math.pi / 2
+GRID_POINTS = 361  # 0.5 deg spacing; spline error on the analytic curves is below 1e-9
+
+CURVES = ("cx", "cz", "cm")
+
+
+@dataclass(frozen=True)
+class CoefficientTable:
+    """Steady coefficients on an alpha grid (deg).  CX, CZ refer to S_ref = Vol^(2/3), CM to Vol."""
+
+    alpha_deg: tuple
+    cx: tuple
+    cz: tuple
+    cm: tuple
+
+    def __post_init__(self):
+        n = len(self.alpha_deg)
+        for name in CURVES:
+            if len(getattr(self, name)) != n:
+                raise ValueError(f"aero_table.{name} has {len(getattr(self, name))} values, alpha_deg has {n}")
+        if n < 4:
+            raise ValueError(f"aero_table needs at least 4 points, got {n}")
+        alpha = np.asarray(self.alpha_deg, dtype=float)
+        if not np.all(np.isfinite(alpha)) or np.any(np.diff(alpha) <= 0):
+            raise ValueError("aero_table.alpha_deg must be finite and strictly increasing")
+        if alpha[0] > -90.0 + 1e-9 or alpha[-1] < 90.0 - 1e-9:
+            raise ValueError("aero_table.alpha_deg must cover [-90, 90] deg")
+        for name in CURVES:
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise ValueError(f"aero_table.{name} holds a non-finite value")
+
+    @classmethod
+    def from_mapping(cls, mapping):
+        unknown = set(mapping) - {"alpha_deg", *CURVES}
+        if unknown:
+            raise ValueError(f"aero_table: unknown key(s) {sorted(unknown)}; expected alpha_deg, cx, cz, cm")
+        missing = {"alpha_deg", *CURVES} - set(mapping)
+        if missing:
+            raise ValueError(f"aero_table: missing key(s) {sorted(missing)}")
+        return cls(**{k: tuple(float(v) for v in mapping[k]) for k in ("alpha_deg", *CURVES)})
+
+
+def analytic_table(cd0, cn_alpha, cdc, cm_alpha_viscous, points=GRID_POINTS):
+    """The spec's calibrated shapes (§6.3), sampled on a uniform grid."""
+    alpha = np.linspace(ALPHA_MIN_RAD, ALPHA_MAX_RAD, points)
+    s, c = np.sin(alpha), np.cos(alpha)
+    cx = -cd0 * c * c                                   # CX = -CD0 cos^2 a
+    cz = -cn_alpha * s * c - cdc * s * np.abs(s)        # CZ = -CNa sin a cos a - CDc sin a |sin a|
+    cm = cm_alpha_viscous * s * c                       # CM = CMa,v sin a cos a (viscous part only)
+    return CoefficientTable(tuple(np.degrees(alpha)), tuple(cx), tuple(cz), tuple(cm))
+
+
+def add_munk_moment(table: CoefficientTable, munk_slope: float) -> CoefficientTable:
+    """A copy of ``table`` with the Munk moment (k3 - k1) sin 2a folded into CM (Convention 2, §7.3)."""
+    a = np.radians(np.asarray(table.alpha_deg))
+    cm = np.asarray(table.cm) + munk_slope * np.sin(2.0 * a)
+    return CoefficientTable(table.alpha_deg, table.cx, table.cz, tuple(cm))
+
+
+def spline_coefficients(table: CoefficientTable, points=GRID_POINTS):
+    """Uniform-grid cubic-spline coefficients for the kernel: array (3, points-1, 4).
+
+    Row [k, i] holds (c0, c1, c2, c3) of curve k on interval i, in powers of (alpha - alpha_i) in rad.
+    """
+    from scipy.interpolate import CubicSpline
+
+    src_alpha = np.radians(np.asarray(table.alpha_deg))
+    grid = np.linspace(ALPHA_MIN_RAD, ALPHA_MAX_RAD, points)
+    out = np.empty((len(CURVES), points - 1, 4))
+    for k, name in enumerate(CURVES):
+        values = np.asarray(getattr(table, name))
+        if len(src_alpha) == points and np.allclose(src_alpha, grid, atol=1e-12, rtol=0.0):
+            resampled = values
+        else:
+            resampled = CubicSpline(src_alpha, values)(grid)
+        spline = CubicSpline(grid, resampled)
+        # scipy stores c[m, i] for (x - x_i)^(3 - m)
+        out[k, :, 0] = spline.c[3]
+        out[k, :, 1] = spline.c[2]
+        out[k, :, 2] = spline.c[1]
+        out[k, :, 3] = spline.c[0]
+    return out
+
+
+def evaluate(coefficients, alpha_rad):
+    """CX, CZ, CM at alpha (rad), from the kernel's spline coefficients (for plots and tests; numpy)."""
+    alpha = np.clip(np.asarray(alpha_rad, dtype=float), ALPHA_MIN_RAD, ALPHA_MAX_RAD)
+    n = coefficients.shape[1]
+    h = (ALPHA_MAX_RAD - ALPHA_MIN_RAD) / n
+    i = np.clip(((alpha - ALPHA_MIN_RAD) / h).astype(int), 0, n - 1)
+    d = alpha - (ALPHA_MIN_RAD + i * h)
+    c = coefficients[:, i, :]
+    return c[..., 0] + d * (c[..., 1] + d * (c[..., 2] + d * c[..., 3]))

@@ -1,0 +1,163 @@
+"""The model as a Python object: one parameter set, packed once, over the compiled kernel.
+
+>>> m = Model()                       # demo_15m
+>>> xd = m.derivative(zero_state())   # rest is an equilibrium (spec §15 C12)
+"""
+
+import math
+
+import numpy as np
+
+from . import kernel
+from .errors import FAULTS, NonFiniteInputError, NonFiniteStateError
+from .params import AerostatParams
+from .state import (AUX_NAMES, AUX_SIZE, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_NAMES, STATE_SIZE,
+                    THETA, U, V, W, WRENCH_NAMES, WRENCH_SIZE, Z_D)
+
+
+def pack(params: AerostatParams) -> np.ndarray:
+    """The kernel's parameter vector (layout in kernel.py)."""
+    d = params.derived
+    prm = np.zeros(kernel.P_SIZE)
+    prm[kernel.P_MB] = d.main_body_mass_kg
+    prm[kernel.P_ML] = params.nacelle_mass_kg
+    prm[kernel.P_IXX], prm[kernel.P_IYY], prm[kernel.P_IZZ] = d.inertia_kgm2
+    prm[kernel.P_M11] = d.m11_kg
+    prm[kernel.P_M33] = d.m33_kg
+    prm[kernel.P_M44] = d.m44_kgm2
+    prm[kernel.P_RHO] = d.density_kgpm3
+    prm[kernel.P_VOL] = d.volume_m3
+    prm[kernel.P_SREF] = d.s_ref_m2
+    prm[kernel.P_G] = params.gravity_mps2
+    prm[kernel.P_RSZ] = d.suspension_point_m[2]
+    prm[kernel.P_L] = params.sling_length_m
+    prm[kernel.P_SL] = d.nacelle_area_m2
+    prm[kernel.P_CDL] = params.nacelle_drag_coefficient
+    prm[kernel.P_KW0] = params.k_omega0_nms_per_rad
+    prm[kernel.P_KWV] = params.k_omegav_nms2_per_radm
+    prm[kernel.P_KW2] = d.k_omega2_nms2_per_rad2
+    prm[kernel.P_KR0] = params.k_r0_nms_per_rad
+    prm[kernel.P_MUNK] = 1.0 if params.munk_moment_in_added_mass else 0.0
+    prm[kernel.P_WIND_N], prm[kernel.P_WIND_E], prm[kernel.P_WIND_D] = params.wind_ned_mps
+    prm[kernel.P_MIN_T] = params.min_tension_n
+    prm[kernel.P_MIN_LZ] = params.min_sling_lz_ratio
+    return prm
+
+
+def as_wrench(tau) -> np.ndarray:
+    """A 6-element body wrench [X, Y, Z, L, M, N] (FRD) from None (zero) or any 6-sequence."""
+    if tau is None:
+        return np.zeros(WRENCH_SIZE)
+    w = np.asarray(tau, dtype=float).reshape(-1)
+    if w.shape != (WRENCH_SIZE,):
+        raise ValueError(f"a body wrench has {WRENCH_SIZE} elements {WRENCH_NAMES}, got {w.size}")
+    return w
+
+
+def as_state(x) -> np.ndarray:
+    s = np.asarray(x, dtype=float).reshape(-1)
+    if s.shape != (STATE_SIZE,):
+        raise ValueError(f"a state has {STATE_SIZE} elements, got {s.size}")
+    return s
+
+
+class Model:
+    """The double-body aerostat model for one parameter set."""
+
+    def __init__(self, params: AerostatParams = None):
+        self.params = params if params is not None else AerostatParams()
+        self.packed = pack(self.params)
+        self.spline = self.params.derived.spline
+        self._xd = np.empty(STATE_SIZE)
+        self._aux = np.empty(AUX_SIZE)
+        self._work = np.empty((5, STATE_SIZE))
+
+    # --- evaluation -----------------------------------------------------------------------------------
+    def derivative(self, x, tau=None, t: float = 0.0) -> np.ndarray:
+        """x_dot; raises a ModelFault subclass on a fault."""
+        x, tau = as_state(x), as_wrench(tau)
+        xd = np.empty(STATE_SIZE)
+        st = kernel.evaluate(x, tau, self.packed, self.spline, xd, self._aux)
+        if st != kernel.OK:
+            self.raise_fault(st, t, x, tau, self._aux)
+        return xd
+
+    def outputs(self, x, tau=None, t: float = 0.0) -> dict:
+        """Named auxiliary outputs (tension, lz, incidence, airspeed, aero and sling wrenches)."""
+        x, tau = as_state(x), as_wrench(tau)
+        aux = np.empty(AUX_SIZE)
+        st = kernel.evaluate(x, tau, self.packed, self.spline, self._xd, aux)
+        if st != kernel.OK:
+            self.raise_fault(st, t, x, tau, aux)
+        return dict(zip(AUX_NAMES, aux.tolist()))
+
+    def step(self, x, tau, dt: float, t: float = 0.0) -> np.ndarray:
+        """One RK4 step (tau held); returns the new state, or raises and leaves nothing changed."""
+        x, tau = as_state(x), as_wrench(tau)
+        out = np.empty(STATE_SIZE)
+        st = kernel.rk4_step(x, tau, self.packed, self.spline, dt, out, self._aux, self._work)
+        if st != kernel.OK:
+            self.raise_fault(st, t, x, tau, self._aux)
+        return out
+
+    def step_in_place(self, x: np.ndarray, tau: np.ndarray, dt: float, n_steps: int = 1, t: float = 0.0) -> int:
+        """Advance ``x`` (float64, 16) in place by n_steps; on a fault, raises with x at the last good step."""
+        st, done = kernel.rk4_steps(x, tau, self.packed, self.spline, dt, n_steps, self._aux)
+        if st != kernel.OK:
+            self.raise_fault(st, t + done * dt, x, tau, self._aux)
+        return done
+
+    # --- faults ---------------------------------------------------------------------------------------
+    def raise_fault(self, status, t, x, tau, aux):
+        cls = FAULTS[status]
+        if cls is NonFiniteInputError:
+            bad = [n for n, v in zip(WRENCH_NAMES, tau) if not math.isfinite(v)]
+            cause = f"body wrench element(s) {', '.join(bad)} not finite"
+        elif cls is NonFiniteStateError:
+            bad = [n for n, v in zip(STATE_NAMES, x) if not math.isfinite(v)]
+            cause = (f"state element(s) {', '.join(bad)} not finite" if bad
+                     else "the integration step produced a non-finite state (it diverged)")
+        elif status == kernel.FAULT_SLACK_CABLE:
+            cause = (f"sling tension {aux[0]:.4g} N <= min_tension_n = {self.params.min_tension_n} N "
+                     "(slack cable)")
+        else:
+            l = self.params.sling_length_m
+            cause = (f"sling near horizontal in the body frame: lz = {aux[1]:.4g} m <= "
+                     f"{self.params.min_sling_lz_ratio} * l = {self.params.min_sling_lz_ratio * l:.4g} m "
+                     f"(lx = {x[LX]:.4g} m, ly = {x[LY]:.4g} m)")
+        raise cls(t, cause)
+
+    # --- invariants -----------------------------------------------------------------------------------
+    def energy(self, x) -> float:
+        """Total mechanical energy of spec §13 (conserved when every dissipation and input is off), J."""
+        x = as_state(x)
+        p, d = self.params, self.params.derived
+        m_b, m_l = d.main_body_mass_kg, p.nacelle_mass_kg
+        ixx, iyy, izz = d.inertia_kgm2
+        vel = x[[U, V, W]]
+        om = x[[P, Q, R]]
+        lx, ly, lxd, lyd = x[LX], x[LY], x[LX_DOT], x[LY_DOT]
+        lz = math.sqrt(p.sling_length_m ** 2 - lx * lx - ly * ly)
+        lzd = -(lx * lxd + ly * lyd) / lz
+        r_l = np.array([lx, ly, d.suspension_point_m[2] + lz])
+        v_l = vel + np.cross(om, r_l) + np.array([lxd, lyd, lzd])
+        rot = rotation_body_to_earth(x[PHI], x[THETA], x[PSI])
+        z_l = x[Z_D] + (rot @ r_l)[2]
+        kinetic = (0.5 * m_b * vel @ vel + 0.5 * (ixx * om[0] ** 2 + iyy * om[1] ** 2 + izz * om[2] ** 2)
+                   + 0.5 * (d.m11_kg * (vel[0] ** 2 + vel[1] ** 2) + d.m33_kg * vel[2] ** 2)
+                   + 0.5 * d.m44_kgm2 * (om[0] ** 2 + om[1] ** 2) + 0.5 * m_l * v_l @ v_l)
+        g = p.gravity_mps2
+        potential = -(m_b - d.density_kgpm3 * d.volume_m3) * g * x[Z_D] - m_l * g * z_l
+        return kinetic + potential
+
+
+def rotation_body_to_earth(phi, theta, psi) -> np.ndarray:
+    """R = Rz(psi) Ry(theta) Rx(phi), FRD body to NED earth (spec §4)."""
+    cph, sph, cth, sth, cps, sps = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                                    math.cos(psi), math.sin(psi))
+    return np.array([
+        [cps * cth, cps * sth * sph - sps * cph, cps * sth * cph + sps * sph],
+        [sps * cth, sps * sth * sph + cps * cph, sps * sth * cph - cps * sph],
+        [-sth, cth * sph, cth * cph],
+    ])
+

@@ -1,0 +1,76 @@
+"""Thruster geometry (model_spec.md §9): four tilting thrusters on the hull's equator.
+
+Thruster i sits at r_i = rT e_ri (azimuth 0, 90, 180, 270 deg for i = 1..4: front, right, rear, left) and
+turns about its outward radial axis e_ri; delta_i = 0 points the thrust along -z_B (up).
+"""
+
+import numpy as np
+
+THRUSTER_COUNT = 4
+AZIMUTHS_RAD = np.radians([0.0, 90.0, 180.0, 270.0])
+
+
+def _unit_vectors():
+    c, s = np.round(np.cos(AZIMUTHS_RAD), 15), np.round(np.sin(AZIMUTHS_RAD), 15)
+    e_r = np.stack([c, s, np.zeros(4)], axis=1)      # outward radial
+    e_t = np.stack([-s, c, np.zeros(4)], axis=1)     # tangential
+    return e_r, e_t
+
+
+E_RADIAL, E_TANGENTIAL = _unit_vectors()
+E_Z = np.array([0.0, 0.0, 1.0])
+
+
+def thrust_matrix(tilt_rad, arm_m):
+    """h(delta), 6x4: tau_T = h(delta) f (spec §9.1, paper Eqs. (14)-(15))."""
+    delta = np.asarray(tilt_rad, dtype=float)
+    if delta.shape != (THRUSTER_COUNT,):
+        raise ValueError(f"tilt_rad must have {THRUSTER_COUNT} elements, got shape {delta.shape}")
+    h = np.empty((6, THRUSTER_COUNT))
+    for i in range(THRUSTER_COUNT):
+        d = -np.cos(delta[i]) * E_Z + np.sin(delta[i]) * E_TANGENTIAL[i]    # unit thrust direction
+        h[:3, i] = d
+        h[3:, i] = np.cross(arm_m * E_RADIAL[i], d)                          # r_i x d_i
+    return h
+
+
+def wrench_from_thrusters(thrust_n, tilt_rad, arm_m):
+    """Body wrench [X, Y, Z, L, M, N] (FRD, N and N m) of thrusts f_i at tilts delta_i."""
+    f = np.asarray(thrust_n, dtype=float)
+    if f.shape != (THRUSTER_COUNT,):
+        raise ValueError(f"thrust_n must have {THRUSTER_COUNT} elements, got shape {f.shape}")
+    return thrust_matrix(tilt_rad, arm_m) @ f
+
+
+def extended_thrust_matrix(arm_m):
+    """The constant 6x8 B of the extended-thrust formulation (spec §9.2): tau_T = B u_e,
+    u_e = [f1z, f1t, f2z, f2t, f3z, f3t, f4z, f4t], f_iz = f_i cos delta_i (along -z), f_it = f_i sin delta_i."""
+    b = np.empty((6, 2 * THRUSTER_COUNT))
+    for i in range(THRUSTER_COUNT):
+        r = arm_m * E_RADIAL[i]
+        b[:3, 2 * i] = -E_Z
+        b[3:, 2 * i] = np.cross(r, -E_Z)
+        b[:3, 2 * i + 1] = E_TANGENTIAL[i]
+        b[3:, 2 * i + 1] = np.cross(r, E_TANGENTIAL[i])
+    return b
+
+
+def split_components(thrust_n, tilt_rad):
+    """u_e from (f_i, delta_i): interleaved [f_iz, f_it]."""
+    f = np.asarray(thrust_n, dtype=float)
+    delta = np.asarray(tilt_rad, dtype=float)
+    u = np.empty(2 * THRUSTER_COUNT)
+    u[0::2] = f * np.cos(delta)
+    u[1::2] = f * np.sin(delta)
+    return u
+
+
+def join_components(u_e, previous_tilt_rad=None, zero_thrust_n=1e-9):
+    """(f_i, delta_i) from u_e; where f_i is near zero the previous tilt is kept (spec §9.2)."""
+    u = np.asarray(u_e, dtype=float)
+    fz, ft = u[0::2], u[1::2]
+    f = np.hypot(fz, ft)
+    delta = np.arctan2(ft, fz)
+    if previous_tilt_rad is not None:
+        delta = np.where(f <= zero_thrust_n, np.asarray(previous_tilt_rad, dtype=float), delta)
+    return f, delta

@@ -1,0 +1,30 @@
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = "aerostat_ros"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        (os.path.join("share", package_name, "config"), glob("config/*.yaml")),
+        (os.path.join("share", package_name, "msg_schemas"), glob("msg_schemas/*.yaml")),
+    ],
+    package_data={package_name: ["../msg_schemas/*.yaml"]},
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="aerostat_ros developers",
+    maintainer_email="aerostat-ros@example.org",
+    description="ROS 2 simulator of a saucer-shaped stratospheric aerostat with an under-slung nacelle",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "aerostat_baseline = aerostat_ros.cli.baseline:main",
+        ],
+    },
+)
