@@ -130,6 +130,8 @@ def simulate(model: Union[Model, AerostatParams, None] = None, x0=None, inputs: 
     if stride < 1 or abs(stride * dt - (output_dt or dt)) > 1e-9 * stride * dt:
         raise ValueError(f"output_dt = {output_dt} must be a positive multiple of dt = {dt}")
     n_steps -= n_steps % stride
+    if not np.all(np.isfinite(x0)):
+        model.raise_fault(kernel.FAULT_NONFINITE_STATE, 0.0, x0, np.zeros(WRENCH_SIZE), None)
     inputs = _as_schedule(inputs)
     t_steps = np.arange(n_steps) * dt
     if isinstance(inputs, InputSchedule):

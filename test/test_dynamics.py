@@ -1,0 +1,142 @@
+"""The coupled ODE (spec §10-§11, §13): equilibrium, energy, symmetry, loud failures, RK4 vs adaptive."""
+
+import numpy as np
+import pytest
+
+from aerostat_ros.model import kernel
+from aerostat_ros.model.dynamics import Model
+from aerostat_ros.model.errors import (ModelFault, NonFiniteInputError, NonFiniteStateError, SlackCableError,
+                                       SlingHorizontalError)
+from aerostat_ros.model.integrate import InputSchedule, simulate
+from aerostat_ros.model.params import AerostatParams
+from aerostat_ros.model.state import LATERAL_STATES, STATE_NAMES, make_state, zero_state
+
+CONSERVATIVE = AerostatParams(
+    drag_coefficient_cd0=0.0, normal_force_slope_per_rad=0.0, crossflow_drag_coefficient=0.0,
+    viscous_moment_slope_per_rad=0.0, nacelle_drag_coefficient=0.0, k_omega0_nms_per_rad=0.0,
+    k_omegav_nms2_per_radm=0.0, k_omega2_nms2_per_rad2=0.0, k_r0_nms_per_rad=0.0,
+)
+
+
+def test_rest_is_an_equilibrium_and_stays_for_1000_s():
+    m = Model()
+    assert np.all(m.derivative(zero_state()) == 0.0)
+    res = simulate(m, zero_state(), None, duration_s=1000.0, dt=0.01, output_dt=1.0)
+    assert np.max(np.abs(res.states)) < 1e-12
+    assert res["tension"] == pytest.approx(150.0 * 9.80665, rel=1e-9)   # the sling carries the nacelle
+
+
+def random_state(seed):
+    rng = np.random.default_rng(seed)
+    x = zero_state()
+    x[3:6] = rng.uniform(-0.3, 0.3, 3)          # attitude
+    x[6:9] = rng.uniform(-1.5, 1.5, 3)          # velocity
+    x[9:12] = rng.uniform(-0.1, 0.1, 3)         # rates
+    x[12:14] = rng.uniform(-0.3, 0.3, 2)        # sling offset (l = 1 m)
+    x[14:16] = rng.uniform(-0.3, 0.3, 2)
+    return x
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_energy_is_conserved_without_dissipation(seed):
+    """All dissipation and inputs off: E of spec §13 holds to 1e-7 over 100 s from a random 3-D state.
+
+    The drift is measured relative to the initial kinetic energy (the potential's zero is arbitrary)."""
+    m = Model(CONSERVATIVE)
+    x0 = random_state(seed)
+    res = simulate(m, x0, None, duration_s=100.0, dt=0.01, output_dt=0.5, method="adaptive",
+                   rtol=1e-12, atol=1e-12)
+    e = np.array([m.energy(x) for x in res.states])
+    kinetic0 = e[0] - Model(CONSERVATIVE).energy(np.r_[x0[:6], np.zeros(6), x0[12:14], 0, 0])
+    assert kinetic0 > 100.0
+    assert np.max(np.abs(e - e[0])) / kinetic0 < 1e-7
+    # and the motion is really 3-D and large
+    assert np.ptp(res["phi"]) > 0.05 and np.ptp(res["ly"]) > 0.1 and np.ptp(res["psi"]) > 0.01
+
+
+def test_energy_drift_of_rk4_falls_with_the_step():
+    m = Model(CONSERVATIVE)
+    x0 = random_state(3)
+    drift = []
+    for dt in (0.02, 0.01):
+        res = simulate(m, x0, None, duration_s=50.0, dt=dt, output_dt=0.5)
+        e = np.array([m.energy(x) for x in res.states])
+        drift.append(np.max(np.abs(e - e[0])))
+    assert drift[1] < drift[0] / 8          # fourth order or better on the invariant
+
+
+def test_longitudinal_input_keeps_lateral_states_exactly_zero():
+    res = simulate(Model(), make_state(u=3.0, w=0.2, q=0.01, lx=0.1), InputSchedule.step(5.0, [80, 0, 10, 0, 20, 0]),
+                   duration_s=200.0, dt=0.01)
+    for i in LATERAL_STATES:
+        assert np.all(res.states[:, i] == 0.0), STATE_NAMES[i]
+    assert np.ptp(res["w"]) > 1e-3 and np.ptp(res["lx"]) > 1e-3
+
+
+def test_rk4_agrees_with_the_adaptive_reference():
+    m = Model()
+    kw = dict(duration_s=60.0, dt=0.01)
+    rk = simulate(m, None, [50, 0, 0, 0, 0, 0], **kw)
+    ref = simulate(m, None, [50, 0, 0, 0, 0, 0], method="adaptive", **kw)
+    for name in ("u", "w", "q", "lx", "theta"):
+        err = np.max(np.abs(rk[name] - ref[name])) / np.max(np.abs(ref[name]))
+        assert err < 5e-6, name
+
+
+def test_nan_input_raises_and_names_time_and_cause():
+    sched = InputSchedule.step(2.0, [np.nan, 0, 0, 0, 0, 0])
+    with pytest.raises(NonFiniteInputError) as err:
+        simulate(Model(), None, sched, duration_s=5.0, dt=0.01)
+    assert err.value.time_s == pytest.approx(2.0)
+    assert "X" in err.value.cause and "t = 2" in str(err.value)
+
+
+def test_nan_state_raises():
+    with pytest.raises(NonFiniteStateError) as err:
+        Model().step(make_state(w=np.nan), None, 0.01)
+    assert "w" in err.value.cause
+    with pytest.raises(NonFiniteStateError):
+        simulate(Model(), make_state(q=np.inf), None, duration_s=1.0, method="adaptive")
+
+
+def test_slack_cable_raises():
+    # a hard downward push accelerates the hull down faster than the nacelle falls: the sling goes slack
+    with pytest.raises(SlackCableError) as err:
+        simulate(Model(), None, InputSchedule.step(1.0, [0, 0, 30000.0, 0, 0, 0]), duration_s=5.0, dt=0.01)
+    assert err.value.time_s >= 1.0 and "tension" in err.value.cause
+
+
+def test_sling_near_horizontal_raises():
+    with pytest.raises(SlingHorizontalError) as err:
+        simulate(Model(), make_state(lx=0.9995), None, duration_s=1.0)
+    assert err.value.time_s == 0.0 and "lz" in err.value.cause
+
+
+def test_a_fault_leaves_the_state_untouched():
+    m = Model()
+    x = make_state(u=1.0)
+    before = x.copy()
+    with pytest.raises(ModelFault):
+        m.step_in_place(x, np.array([np.nan, 0, 0, 0, 0, 0]), 0.01, 10)
+    assert np.array_equal(x, before)
+
+
+def test_batch_stepping_matches_single_trajectories():
+    m = Model()
+    n = 8
+    states = np.zeros((n, 16))
+    states[:, 6] = np.linspace(0.0, 3.0, n)
+    taus = np.zeros((n, 6))
+    taus[:, 0] = np.linspace(0.0, 100.0, n)
+    prms = np.tile(m.packed, (n, 1))
+    prms[-1, kernel.P_ML] = -1.0            # an impossible scenario faults alone
+    status = np.zeros(n, dtype=np.int64)
+    done = np.zeros(n, dtype=np.int64)
+    kernel.rk4_batch(states, taus, prms, m.spline, 0.01, 500, status, done)
+    for j in range(n - 1):
+        x = np.zeros(16)
+        x[6] = states[j, 6] * 0 + np.linspace(0.0, 3.0, n)[j]
+        m.step_in_place(x, taus[j].copy(), 0.01, 500)
+        assert np.array_equal(x, states[j])
+        assert status[j] == kernel.OK and done[j] == 500
+    assert status[-1] != kernel.OK
