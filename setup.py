@@ -15,7 +15,6 @@ setup(
         (os.path.join("share", package_name, "config"), glob("config/*.yaml")),
         (os.path.join("share", package_name, "msg_schemas"), glob("msg_schemas/*.yaml")),
     ],
-    package_data={package_name: ["../msg_schemas/*.yaml"]},
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="aerostat_ros developers",
@@ -25,6 +24,7 @@ setup(
     entry_points={
         "console_scripts": [
             "aerostat_baseline = aerostat_ros.cli.baseline:main",
+            "aerostat_sim = aerostat_ros.nodes.sim_node:main",
         ],
     },
 )

@@ -59,3 +59,10 @@ def test_wrong_sizes_are_rejected():
         thrust_matrix([0.0, 0.0, 0.0], ARM)
     with pytest.raises(ValueError):
         wrench_from_thrusters([1.0, 2.0], [0, 0, 0, 0], ARM)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.floats(0.0, 200.0), min_size=4, max_size=4),
+       st.lists(st.floats(-np.pi, np.pi), min_size=4, max_size=4))
+def test_fast_wrench_equals_h_delta_f(f, delta):
+    assert np.allclose(wrench_from_thrusters(f, delta, ARM), thrust_matrix(delta, ARM) @ np.array(f), atol=1e-9)

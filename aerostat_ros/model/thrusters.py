@@ -35,11 +35,22 @@ def thrust_matrix(tilt_rad, arm_m):
 
 
 def wrench_from_thrusters(thrust_n, tilt_rad, arm_m):
-    """Body wrench [X, Y, Z, L, M, N] (FRD, N and N m) of thrusts f_i at tilts delta_i."""
+    """Body wrench [X, Y, Z, L, M, N] (FRD, N and N m) of thrusts f_i at tilts delta_i: h(delta) f, written
+    out column by column (spec §9.1 table) because the sim calls it every physics step."""
     f = np.asarray(thrust_n, dtype=float)
-    if f.shape != (THRUSTER_COUNT,):
-        raise ValueError(f"thrust_n must have {THRUSTER_COUNT} elements, got shape {f.shape}")
-    return thrust_matrix(tilt_rad, arm_m) @ f
+    delta = np.asarray(tilt_rad, dtype=float)
+    if f.shape != (THRUSTER_COUNT,) or delta.shape != (THRUSTER_COUNT,):
+        raise ValueError(f"thrust_n and tilt_rad must have {THRUSTER_COUNT} elements, got {f.shape}, {delta.shape}")
+    fc = f * np.cos(delta)
+    fs = f * np.sin(delta)
+    return np.array([
+        fs[3] - fs[1],                        # X: side thrusters T2, T4 tilted
+        fs[0] - fs[2],                        # Y: front and rear T1, T3 tilted
+        -(fc[0] + fc[1] + fc[2] + fc[3]),     # Z: all four, up when delta = 0
+        arm_m * (fc[3] - fc[1]),              # L: T4 - T2 vertical
+        arm_m * (fc[0] - fc[2]),              # M: T1 - T3 vertical
+        arm_m * (fs[0] + fs[1] + fs[2] + fs[3]),   # N: tangential components
+    ])
 
 
 def extended_thrust_matrix(arm_m):

@@ -1,0 +1,116 @@
+"""The topic contract: reads msg_schemas/*.yaml (names, types, frames, units, ranges, QoS) for the nodes.
+
+Nothing in the nodes hard-codes a topic name, a message type or a command limit: they come from here.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import sys
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import yaml
+
+PACKAGE = "aerostat_ros"
+
+
+def schema_dir() -> Path:
+    """msg_schemas/ beside the package (source or editable install), else the installed share/ copy."""
+    here = Path(__file__).resolve().parent.parent / "msg_schemas"
+    if here.is_dir():
+        return here
+    candidates = [Path(sys.prefix) / "share" / PACKAGE / "msg_schemas"]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.insert(0, Path(get_package_share_directory(PACKAGE)) / "msg_schemas")
+    except Exception:  # noqa: BLE001 - no ament index: fall back to the prefix
+        pass
+    for c in candidates:
+        if c.is_dir():
+            return c
+    raise FileNotFoundError(f"msg_schemas not found (looked in {here} and {candidates})")
+
+
+@dataclass(frozen=True)
+class Topic:
+    key: str
+    name: str
+    type: str
+    direction: str
+    frame: str | None = None
+    child_frame: str | None = None
+    rate: object = None
+    when: str | None = None
+    qos: dict = field(default_factory=dict)
+    joints: tuple = ()
+    fields: dict = field(default_factory=dict)
+
+    @property
+    def msg_class(self):
+        return message_class(self.type)
+
+    def field_range(self, field_name: str, params=None):
+        """(low, high) of a field; a bound written 'param:NAME' is read from ``params``."""
+        low, high = self.fields[field_name]["range"]
+        return _bound(low, params), _bound(high, params)
+
+
+@dataclass(frozen=True)
+class Service:
+    key: str
+    name: str
+    type: str
+    meaning: str = ""
+
+    @property
+    def srv_class(self):
+        return message_class(self.type)
+
+
+@dataclass(frozen=True)
+class Contract:
+    node: str
+    frames: dict
+    topics: dict
+    services: dict
+
+    def topic(self, key: str) -> Topic:
+        return self.topics[key]
+
+    def service(self, key: str) -> Service:
+        return self.services[key]
+
+
+def _bound(value, params):
+    if isinstance(value, str) and value.startswith("param:"):
+        if params is None:
+            raise ValueError(f"range bound {value!r} needs the model parameters")
+        return float(getattr(params, value.split(":", 1)[1]))
+    return float(value) if value is not None else math.inf
+
+
+def message_class(type_name: str):
+    """The Python class of a ROS interface type 'pkg/msg/Name' or 'pkg/srv/Name'."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+@lru_cache(maxsize=None)
+def load(node: str) -> Contract:
+    """The contract of one node, from msg_schemas/<node>.yaml."""
+    data = yaml.safe_load((schema_dir() / f"{node}.yaml").read_text())
+    topics = {k: Topic(key=k, name=v["name"], type=v["type"], direction=v["direction"], frame=v.get("frame"),
+                       child_frame=v.get("child_frame"), rate=v.get("rate"), when=v.get("when"),
+                       qos=v.get("qos", {}), joints=tuple(v.get("joints", ())), fields=v.get("fields", {}))
+              for k, v in data.get("topics", {}).items()}
+    services = {k: Service(key=k, name=v["name"], type=v["type"], meaning=v.get("meaning", ""))
+                for k, v in data.get("services", {}).items()}
+    return Contract(node=data["node"], frames=data.get("frames", {}), topics=topics, services=services)
+
+
+def all_contracts():
+    return [load(p.stem) for p in sorted(schema_dir().glob("*.yaml"))]

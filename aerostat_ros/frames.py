@@ -1,0 +1,120 @@
+"""Frame conversions, in one place: the model's NED/FRD (as in the paper and MAVLink) and ROS's ENU/FLU.
+
+* earth: NED (x north, y east, z down)  <->  ENU (x east, y north, z up):   p_enu = (p_e, p_n, -p_d)
+* body:  FRD (x forward, y right, z down) <-> FLU (x forward, y left, z up): v_flu = (v_x, -v_y, -v_z)
+* attitude: q_enu<-flu = q_ENU<-NED * q_ned<-frd * q_FRD<-FLU (the mavros convention);
+  yaw_enu = pi/2 - psi_ned.
+
+Quaternions are (w, x, y, z) tuples/arrays here, Hamilton convention, rotating vectors from the child frame
+to the parent frame.
+"""
+
+import math
+
+import numpy as np
+
+_S = math.sqrt(0.5)
+Q_ENU_FROM_NED = np.array([0.0, _S, _S, 0.0])     # (w, x, y, z)
+Q_FRD_FROM_FLU = np.array([0.0, 1.0, 0.0, 0.0])
+
+
+def ned_to_enu(v):
+    v = np.asarray(v, dtype=float)
+    return np.array([v[1], v[0], -v[2]])
+
+
+enu_to_ned = ned_to_enu  # the map is its own inverse
+
+
+def frd_to_flu(v):
+    v = np.asarray(v, dtype=float)
+    return np.array([v[0], -v[1], -v[2]])
+
+
+flu_to_frd = frd_to_flu
+
+
+def quat_multiply(a, b):
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.array([
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    ])
+
+
+def quat_conjugate(q):
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def quat_from_euler_zyx(roll, pitch, yaw):
+    """q for R = Rz(yaw) Ry(pitch) Rx(roll) (child -> parent)."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return np.array([
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    ])
+
+
+def euler_zyx_from_quat(q):
+    """(roll, pitch, yaw) of a unit quaternion, the inverse of quat_from_euler_zyx."""
+    w, x, y, z = q
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def quat_to_matrix(q):
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def q_enu_flu_from_ned_frd(q_ned_frd):
+    q = quat_multiply(quat_multiply(Q_ENU_FROM_NED, q_ned_frd), Q_FRD_FROM_FLU)
+    return q if q[0] >= 0 else -q
+
+
+def q_ned_frd_from_enu_flu(q_enu_flu):
+    q = quat_multiply(quat_multiply(quat_conjugate(Q_ENU_FROM_NED), q_enu_flu), quat_conjugate(Q_FRD_FROM_FLU))
+    return q if q[0] >= 0 else -q
+
+
+def attitude_enu_flu(phi, theta, psi):
+    """ROS orientation (base_link FLU -> odom ENU) from the model's Euler angles (FRD -> NED)."""
+    return q_enu_flu_from_ned_frd(quat_from_euler_zyx(phi, theta, psi))
+
+
+def wrench_frd_to_flu(wrench):
+    """[X, Y, Z, L, M, N] FRD -> (force FLU, torque FLU)."""
+    w = np.asarray(wrench, dtype=float)
+    return frd_to_flu(w[:3]), frd_to_flu(w[3:6])
+
+
+def wrench_flu_to_frd(force_flu, torque_flu):
+    return np.concatenate([flu_to_frd(force_flu), flu_to_frd(torque_flu)])
+
+
+def nacelle_swing_angles(lx, ly, lx_dot, ly_dot, sling_length_m):
+    """Swing angles (g1, g2) and rates of spec §10.5: l = l (sin g1 cos g2, -sin g2, cos g1 cos g2) in FRD.
+
+    g1 > 0: nacelle forward of the suspension point; g2 > 0: nacelle to the left (FRD -y)."""
+    l = sling_length_m
+    lz = math.sqrt(max(l * l - lx * lx - ly * ly, 0.0))
+    lz_dot = -(lx * lx_dot + ly * ly_dot) / lz if lz > 0 else 0.0
+    g1 = math.atan2(lx, lz)
+    g2 = math.asin(max(-1.0, min(1.0, -ly / l)))
+    rho2 = lx * lx + lz * lz
+    g1_dot = (lx_dot * lz - lx * lz_dot) / rho2 if rho2 > 0 else 0.0
+    g2_dot = -ly_dot / (l * math.cos(g2)) if math.cos(g2) > 0 else 0.0
+    return (g1, g2), (g1_dot, g2_dot)

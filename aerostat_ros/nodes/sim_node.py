@@ -1,0 +1,395 @@
+"""aerostat_sim: the real-time ROS 2 node over the simulation engine.
+
+A thin adapter: names, types, frames and QoS come from msg_schemas/aerostat_sim.yaml; the physics, the
+actuators, the watchdog and the command checks live in aerostat_ros.sim.engine; frame conversions in
+aerostat_ros.frames.  Time: the engine integrates on its own fixed step; a wall-clock timer paces it at
+real_time_factor (0 = as fast as it can); in lock-step mode only the step service advances it.  Every
+message is stamped with sim time.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from aerostat_ros import contract, frames
+from aerostat_ros.model.errors import ModelFault
+from aerostat_ros.model.params import ParameterError, load_params, preset
+from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
+                                      LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY)
+from aerostat_ros.sim.engine import CommandRejected, SimEngine
+
+COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
+MAX_BURST_S = 0.1     # the most wall time one tick spends catching up before it counts an overrun
+
+
+def qos_of(topic: contract.Topic) -> QoSProfile:
+    q = topic.qos
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=int(q.get("depth", 10)),
+        reliability=(ReliabilityPolicy.BEST_EFFORT if q.get("reliability") == "best_effort"
+                     else ReliabilityPolicy.RELIABLE))
+
+
+def stamp_of(t_s: float) -> TimeMsg:
+    sec = int(math.floor(t_s))
+    return TimeMsg(sec=sec, nanosec=int(round((t_s - sec) * 1e9)) % 1_000_000_000)
+
+
+def _descriptor(description, kind, low=None, high=None, read_only=False, step=0.0):
+    d = ParameterDescriptor(description=description, type=kind, read_only=read_only)
+    if kind == ParameterType.PARAMETER_DOUBLE and low is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high), step=step)]
+    if kind == ParameterType.PARAMETER_INTEGER and low is not None:
+        d.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+    return d
+
+
+D, I, B, S = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_BOOL,
+              ParameterType.PARAMETER_STRING)
+
+# name: (default, type, description, low, high, read_only)
+PARAMETERS = {
+    "physics_rate_hz": (200.0, D, "RK4 step rate, Hz (sim time)", 10.0, 5000.0, True),
+    "publish_rate_hz": (50.0, D, "output publishing rate, Hz (sim time)", 0.1, 1000.0, False),
+    "real_time_factor": (1.0, D, "sim seconds per wall second; 0 = as fast as possible", 0.0, 10000.0, False),
+    "lockstep": (False, B, "advance only on the step service", None, None, False),
+    "lockstep_steps": (1, I, "physics steps per step-service call", 1, 1_000_000, False),
+    "command_timeout_s": (0.5, D, "sim seconds without a command before thrust goes to zero", 0.01, 3600.0, False),
+    "publish_clock": (True, B, "publish /clock with sim time", None, None, True),
+    "start_armed": (True, B, "armed at start and after reset", None, None, True),
+    "model_preset": ("demo_15m", S, "model parameter preset (demo_15m, stratospheric)", None, None, True),
+    "model_params_file": ("", S, "model parameter YAML (overrides model_preset when set)", None, None, True),
+}
+
+
+class AerostatSimNode(Node):
+    def __init__(self, **kwargs):
+        self.contract = contract.load("aerostat_sim")
+        super().__init__(self.contract.node, **kwargs)
+        for name, (default, kind, desc, low, high, ro) in PARAMETERS.items():
+            self.declare_parameter(name, default, _descriptor(desc, kind, low, high, ro))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        params_file = p["model_params_file"]
+        model_params = load_params(params_file) if params_file else preset(p["model_preset"])
+        self.params = model_params
+        self.engine = SimEngine(model_params, p["physics_rate_hz"], p["command_timeout_s"],
+                                start_armed=p["start_armed"])
+        self.publish_rate_hz = p["publish_rate_hz"]
+        self.real_time_factor = p["real_time_factor"]
+        self.lockstep = p["lockstep"]
+        self.lockstep_steps = p["lockstep_steps"]
+        self.publish_clock = p["publish_clock"]
+
+        t = self.contract.topics
+        self.frame_world = self.contract.frames["world"]
+        self.frame_body = self.contract.frames["body"]
+        self.pubs = {key: self.create_publisher(topic.msg_class, topic.name, qos_of(topic))
+                     for key, topic in t.items()
+                     if topic.direction == "publish" and (key != "clock" or self.publish_clock)}
+        cmd = t["thruster_command"]
+        self.create_subscription(cmd.msg_class, cmd.name, self._on_command, qos_of(cmd))
+        s = self.contract.services
+        self.create_service(s["reset"].srv_class, s["reset"].name, self._on_reset)
+        self.create_service(s["pause"].srv_class, s["pause"].name, self._on_pause)
+        self.create_service(s["arm"].srv_class, s["arm"].name, self._on_arm)
+        self.create_service(s["step"].srv_class, s["step"].name, self._on_step)
+        self._make_messages()
+
+        self._anchor()
+        self.overruns = 0
+        self._rate_window = (time.monotonic(), 0)
+        self.achieved_rate_hz = 0.0
+        self._last_warn = {}
+        self._reported_fault = None
+        self.timer = self.create_timer(self._tick_period(), self._on_tick)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self._publish_outputs()
+        self.get_logger().info(
+            f"aerostat_sim: {1.0 / self.engine.dt:g} Hz physics, {self.publish_rate_hz:g} Hz publishing, "
+            f"real_time_factor {self.real_time_factor:g}{', lock-step' if self.lockstep else ''}")
+
+    # --- parameters ---------------------------------------------------------------------------------------
+    def _on_set_parameters(self, changes):
+        for prm in changes:
+            if prm.name == "publish_rate_hz" and prm.value > 1.0 / self.engine.dt:
+                return SetParametersResult(successful=False,
+                                           reason=f"publish_rate_hz must not exceed physics_rate_hz "
+                                                  f"({1.0 / self.engine.dt:g})")
+        for prm in changes:
+            if prm.name == "publish_rate_hz":
+                self.publish_rate_hz = prm.value
+            elif prm.name == "real_time_factor":
+                self.real_time_factor = prm.value
+                self._anchor()
+                self._reset_timer()
+            elif prm.name == "lockstep":
+                self.lockstep = prm.value
+                self._anchor()
+            elif prm.name == "lockstep_steps":
+                self.lockstep_steps = prm.value
+            elif prm.name == "command_timeout_s":
+                self.engine.command_timeout_s = prm.value
+        return SetParametersResult(successful=True)
+
+    # --- time ---------------------------------------------------------------------------------------------
+    def _tick_period(self):
+        return 0.002 if self.real_time_factor == 0 else min(self.engine.dt / self.real_time_factor, 0.02)
+
+    def _reset_timer(self):
+        if hasattr(self, "timer"):
+            self.timer.cancel()
+            self.destroy_timer(self.timer)
+        self.timer = self.create_timer(self._tick_period(), self._on_tick)
+
+    def _anchor(self):
+        self._wall_ref = time.monotonic()
+        self._steps_ref = self.engine.steps
+
+    def _on_tick(self):
+        if self.lockstep or self.engine.paused or self.engine.fault is not None:
+            self._anchor()
+            self._check_fault()
+            return
+        start = time.monotonic()
+        if self.real_time_factor == 0:
+            budget_end = start + 0.01
+            while time.monotonic() < budget_end and self._advance(self._steps_per_publish()):
+                pass
+        else:
+            due = self._steps_ref + int((start - self._wall_ref) * self.real_time_factor / self.engine.dt)
+            todo = due - self.engine.steps
+            while todo > 0 and self.engine.fault is None:
+                if time.monotonic() - start > MAX_BURST_S:
+                    self.overruns += 1
+                    self._anchor()        # give up catching up: sim time slips behind wall time
+                    break
+                done = self._advance(todo)
+                if not done:
+                    break
+                todo -= done
+        self._check_fault()
+
+    def _steps_per_publish(self):
+        return max(1, int(round(1.0 / (self.publish_rate_hz * self.engine.dt))))
+
+    def _advance(self, n):
+        """Step up to n, never past the next publishing instant, and publish when it is reached."""
+        per = self._steps_per_publish()
+        done = self.engine.step(min(n, per - self.engine.steps % per))
+        self._count_rate(done)
+        if done and self.engine.steps % per == 0:
+            self._publish_outputs()
+        return done
+
+    def _count_rate(self, done):
+        t0, n0 = self._rate_window
+        n0 += done
+        now = time.monotonic()
+        if now - t0 >= 1.0:
+            self.achieved_rate_hz = n0 / (now - t0)
+            t0, n0 = now, 0
+        self._rate_window = (t0, n0)
+
+    def _check_fault(self):
+        fault = self.engine.fault
+        if fault is not None and fault is not self._reported_fault:
+            self._reported_fault = fault
+            self.get_logger().error(f"model fault, holding the last good state until reset: {fault}")
+            self._publish_diagnostics()
+
+    # --- commands and services ----------------------------------------------------------------------------
+    def _warn_throttled(self, key, text, period_s=1.0):
+        now = time.monotonic()
+        if now - self._last_warn.get(key, -math.inf) >= period_s:
+            self._last_warn[key] = now
+            self.get_logger().warning(text)
+
+    def _on_command(self, msg):
+        try:
+            self.engine.command(msg.name, msg.position, msg.effort)
+        except CommandRejected as exc:
+            self._warn_throttled("command", f"thruster command rejected ({self.engine.counters.commands_rejected}"
+                                            f" so far), keeping the last good one: {exc}")
+        except Exception as exc:  # noqa: BLE001 - the node never dies from input it receives
+            self._warn_throttled("command", f"thruster command could not be read: {exc!r}")
+
+    def _on_reset(self, request, response):
+        self.engine.reset()
+        self._reported_fault = None
+        self._anchor()
+        self._publish_outputs()
+        response.success, response.message = True, "reset to the initial state"
+        self.get_logger().info("reset to the initial state")
+        return response
+
+    def _on_pause(self, request, response):
+        self.engine.paused = bool(request.data)
+        self._anchor()
+        response.success = True
+        response.message = "paused" if self.engine.paused else "running"
+        return response
+
+    def _on_arm(self, request, response):
+        self.engine.armed = bool(request.data)
+        response.success = True
+        response.message = "armed" if self.engine.armed else "disarmed: thrust held at zero"
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_step(self, request, response):
+        if not self.lockstep:
+            response.success, response.message = False, "not in lock-step mode (set parameter lockstep:=true)"
+            return response
+        if self.engine.fault is not None:
+            response.success, response.message = False, f"model fault, reset first: {self.engine.fault}"
+            return response
+        done = self.engine.step(self.lockstep_steps)
+        self._publish_outputs()
+        self._check_fault()
+        ok = done == self.lockstep_steps
+        response.success = ok
+        response.message = (f"stepped {done} to t = {self.engine.t_s:.6f} s" if ok
+                            else f"stepped {done} of {self.lockstep_steps}: "
+                                 f"{'paused' if self.engine.paused else self.engine.fault}")
+        return response
+
+    # --- outputs ------------------------------------------------------------------------------------------
+    def _make_messages(self):
+        t = self.contract.topics
+        self.m_odom = t["odom"].msg_class()
+        self.m_odom.header.frame_id = t["odom"].frame
+        self.m_odom.child_frame_id = t["odom"].child_frame
+        cov = np.zeros(36)
+        cov[::7] = COVARIANCE
+        self.m_odom.pose.covariance = cov.tolist()
+        self.m_odom.twist.covariance = cov.tolist()
+        self.m_offset = t["nacelle_offset"].msg_class()
+        self.m_offset.header.frame_id = t["nacelle_offset"].frame
+        self.m_swing = t["nacelle_joint_states"].msg_class()
+        self.m_swing.header.frame_id = t["nacelle_joint_states"].frame
+        self.m_swing.name = list(t["nacelle_joint_states"].joints)
+        self.m_wrench = {k: t[k].msg_class() for k in ("thrust_wrench", "aero_wrench", "sling_wrench")}
+        for k, m in self.m_wrench.items():
+            m.header.frame_id = t[k].frame
+        self.m_thrusters = t["thruster_state"].msg_class()
+        self.m_thrusters.name = list(t["thruster_state"].joints)
+        if "clock" in self.pubs:
+            self.m_clock = t["clock"].msg_class()
+
+    def _publish_outputs(self):
+        e = self.engine
+        x = e.x
+        aux = e.outputs()
+        stamp = stamp_of(e.t_s)
+
+        o = self.m_odom
+        o.header.stamp = stamp
+        pos = frames.ned_to_enu(x[POSITION])
+        o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = pos.tolist()
+        q = frames.attitude_enu_flu(x[PHI], x[THETA], x[PSI])
+        ori = o.pose.pose.orientation
+        ori.w, ori.x, ori.y, ori.z = q.tolist()
+        lin = frames.frd_to_flu(x[VELOCITY])
+        ang = frames.frd_to_flu(x[RATES])
+        o.twist.twist.linear.x, o.twist.twist.linear.y, o.twist.twist.linear.z = lin.tolist()
+        o.twist.twist.angular.x, o.twist.twist.angular.y, o.twist.twist.angular.z = ang.tolist()
+        self.pubs["odom"].publish(o)
+
+        lz = aux[1]
+        off = frames.frd_to_flu([x[LX], x[LY], e.params.derived.suspension_point_m[2] + lz])
+        self.m_offset.header.stamp = stamp
+        self.m_offset.vector.x, self.m_offset.vector.y, self.m_offset.vector.z = off.tolist()
+        self.pubs["nacelle_offset"].publish(self.m_offset)
+
+        angles, rates = frames.nacelle_swing_angles(x[LX], x[LY], x[LX_DOT], x[LY_DOT], e.params.sling_length_m)
+        self.m_swing.header.stamp = stamp
+        self.m_swing.position = list(angles)
+        self.m_swing.velocity = list(rates)
+        self.pubs["nacelle_joint_states"].publish(self.m_swing)
+
+        for key, wrench in (("thrust_wrench", e.wrench),
+                            ("aero_wrench", np.r_[aux[AUX_AERO_FORCE], aux[AUX_AERO_MOMENT]]),
+                            ("sling_wrench", np.r_[aux[AUX_SLING_FORCE], aux[AUX_SLING_MOMENT]])):
+            m = self.m_wrench[key]
+            m.header.stamp = stamp
+            force, torque = frames.wrench_frd_to_flu(wrench)
+            m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = force.tolist()
+            m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z = torque.tolist()
+            self.pubs[key].publish(m)
+
+        th = self.m_thrusters
+        th.header.stamp = stamp
+        th.position = e.actuators.tilt_rad.tolist()
+        th.velocity = e.actuators.tilt_rate_radps.tolist()
+        th.effort = e.actuators.thrust_n.tolist()
+        self.pubs["thruster_state"].publish(th)
+
+        if "clock" in self.pubs:
+            self.m_clock.clock = stamp
+            self.pubs["clock"].publish(self.m_clock)
+
+    def _publish_diagnostics(self):
+        e = self.engine
+        msg = self.contract.topic("diagnostics").msg_class()
+        msg.header.stamp = stamp_of(e.t_s)
+        st = DiagnosticStatus(name="aerostat_sim", hardware_id="aerostat_sim")
+        stale = e.command_stale
+        if e.fault is not None:
+            st.level, st.message = DiagnosticStatus.ERROR, f"model fault: {e.fault}"
+        elif stale:
+            st.level, st.message = DiagnosticStatus.WARN, "thruster command stale: thrust zero, tilt held"
+        else:
+            st.level, st.message = DiagnosticStatus.OK, "running"
+        values = {
+            "sim_time_s": f"{e.t_s:.6f}",
+            "physics_rate_hz": f"{self.achieved_rate_hz:.1f}",
+            "physics_rate_setting_hz": f"{1.0 / e.dt:g}",
+            "step_overruns": str(self.overruns),
+            "command_stale": str(stale).lower(),
+            "commands_accepted": str(e.counters.commands_accepted),
+            "commands_rejected": str(e.counters.commands_rejected),
+            "tension_n": f"{e.aux[0]:.3f}",
+            "tension_margin_n": f"{e.tension_margin_n:.3f}",
+            "armed": str(e.armed).lower(),
+            "paused": str(e.paused).lower(),
+            "fault": str(e.fault) if e.fault is not None else "",
+            "faults": str(e.counters.faults),
+        }
+        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg.status = [st]
+        self.pubs["diagnostics"].publish(msg)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = AerostatSimNode()
+    except (ParameterError, OSError, ModelFault) as exc:
+        print(f"aerostat_sim: cannot start: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

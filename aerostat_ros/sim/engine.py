@@ -1,0 +1,146 @@
+"""The simulation engine behind the aerostat_sim node, without ROS: model, actuators, command validation,
+watchdog, arm/pause/reset and fault handling.  The node only converts messages and keeps time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from aerostat_ros import contract
+from aerostat_ros.model.actuators import ThrusterActuators
+from aerostat_ros.model.dynamics import Model
+from aerostat_ros.model.errors import ModelFault
+from aerostat_ros.model.params import AerostatParams
+from aerostat_ros.model.state import AUX_SIZE, zero_state
+from aerostat_ros.model.thrusters import THRUSTER_COUNT
+
+
+class CommandRejected(ValueError):
+    """A thruster command that breaks the contract; the message names the fault."""
+
+
+@dataclass
+class Counters:
+    steps: int = 0
+    commands_accepted: int = 0
+    commands_rejected: int = 0
+    faults: int = 0
+
+
+class SimEngine:
+    """Fixed-step RK4 of the aerostat with its thruster actuators."""
+
+    def __init__(self, params: AerostatParams, physics_rate_hz: float = 200.0, command_timeout_s: float = 0.5,
+                 initial_state=None, start_armed: bool = True):
+        self.params = params
+        self.model = Model(params)
+        self.dt = 1.0 / physics_rate_hz
+        self.command_timeout_s = command_timeout_s
+        self.initial_state = zero_state() if initial_state is None else np.asarray(initial_state, float).copy()
+        self.start_armed = start_armed
+        topic = contract.load("aerostat_sim").topic("thruster_command")
+        self.joint_names = topic.joints
+        self.tilt_range = topic.field_range("position", params)
+        self.thrust_range = topic.field_range("effort", params)
+        self.actuators = ThrusterActuators(params)
+        self.counters = Counters()
+        self.reset()
+
+    # --- lifecycle ---------------------------------------------------------------------------------------
+    def reset(self):
+        self.x = self.initial_state.copy()
+        self.t_s = 0.0
+        self.steps = 0
+        self.actuators.reset()
+        self.thrust_cmd_n = np.zeros(THRUSTER_COUNT)
+        self.tilt_cmd_rad = np.zeros(THRUSTER_COUNT)
+        self.last_command_t_s = -math.inf
+        self.armed = self.start_armed
+        self.paused = False
+        self.fault: ModelFault | None = None
+        self.wrench = np.zeros(6)
+        self.aux = np.zeros(AUX_SIZE)
+        self._refresh_outputs()
+
+    # --- commands ----------------------------------------------------------------------------------------
+    def validate_command(self, names, position, effort):
+        """(thrust_n, tilt_rad) in thruster order from JointState fields, or CommandRejected naming the fault."""
+        names = list(names)
+        if sorted(names) != sorted(self.joint_names) or len(set(names)) != len(names):
+            raise CommandRejected(f"joint names must be {list(self.joint_names)} (any order), got {names}")
+        if len(position) != THRUSTER_COUNT or len(effort) != THRUSTER_COUNT:
+            raise CommandRejected(f"position and effort need {THRUSTER_COUNT} values, got "
+                                  f"{len(position)} and {len(effort)}")
+        order = [names.index(n) for n in self.joint_names]
+        tilt = np.asarray(position, dtype=float)[order]
+        thrust = np.asarray(effort, dtype=float)[order]
+        for label, values in (("position (tilt)", tilt), ("effort (thrust)", thrust)):
+            bad = [self.joint_names[i] for i in range(THRUSTER_COUNT) if not math.isfinite(values[i])]
+            if bad:
+                raise CommandRejected(f"non-finite {label} for {', '.join(bad)}")
+        for label, values, (low, high), unit in (("tilt", tilt, self.tilt_range, "rad"),
+                                                 ("thrust", thrust, self.thrust_range, "N")):
+            bad = [f"{self.joint_names[i]}={values[i]:g}" for i in range(THRUSTER_COUNT)
+                   if not (low <= values[i] <= high)]
+            if bad:
+                raise CommandRejected(f"{label} out of range [{low:g}, {high:g}] {unit}: {', '.join(bad)}")
+        return thrust, tilt
+
+    def command(self, names, position, effort):
+        """Validate and take a thruster command; on rejection the last good command stays."""
+        try:
+            thrust, tilt = self.validate_command(names, position, effort)
+        except CommandRejected:
+            self.counters.commands_rejected += 1
+            raise
+        self.thrust_cmd_n, self.tilt_cmd_rad = thrust, tilt
+        self.last_command_t_s = self.t_s
+        self.counters.commands_accepted += 1
+
+    @property
+    def command_stale(self) -> bool:
+        return self.t_s - self.last_command_t_s > self.command_timeout_s
+
+    # --- stepping ----------------------------------------------------------------------------------------
+    def step(self, n: int = 1) -> int:
+        """Advance up to n physics steps (none while paused or faulted); returns the steps done."""
+        done = 0
+        while done < n and not self.paused and self.fault is None:
+            stale = self.command_stale
+            thrust = self.thrust_cmd_n if (self.armed and not stale) else np.zeros(THRUSTER_COUNT)
+            self.actuators.step(thrust, self.tilt_cmd_rad, self.dt)      # stale: thrust to zero, tilt held
+            self.wrench = self.actuators.wrench()
+            try:
+                self.model.step_in_place(self.x, self.wrench, self.dt, 1, self.t_s)
+            except ModelFault as fault:           # x is still the last good state
+                self.fault = fault
+                self.counters.faults += 1
+                break
+            self.steps += 1
+            self.t_s = self.steps * self.dt
+            done += 1
+        self.counters.steps += done
+        return done
+
+    def _refresh_outputs(self):
+        try:
+            out = self.model.outputs(self.x, self.wrench, self.t_s)
+            self.aux = np.array(list(out.values()))
+        except ModelFault as fault:
+            if self.fault is None:
+                self.fault = fault
+                self.counters.faults += 1
+
+    def outputs(self) -> np.ndarray:
+        """Auxiliary outputs (state.AUX_*) at the current state."""
+        self._refresh_outputs()
+        return self.aux
+
+    @property
+    def tension_margin_n(self) -> float:
+        return float(self.aux[0] - self.params.min_tension_n)
+
+

@@ -1,0 +1,129 @@
+# The topic contract of the aerostat_sim node: every topic and service it offers, as data.
+# Code takes names, types, frames and limits from here (aerostat_ros/contract.py); tests check the live
+# graph against it; README's interface table is generated from it.
+# Frames: ROS side ENU (odom) / FLU (base_link), REP-103/105.  Units SI.
+node: aerostat_sim
+frames:
+  world: odom            # ENU, identity to map for this ground-truth sim
+  body: base_link        # FLU, origin at the hull centre (centre of buoyancy = main-body CG)
+
+topics:
+  odom:
+    name: /aerostat/odom
+    type: nav_msgs/msg/Odometry
+    direction: publish
+    frame: odom
+    child_frame: base_link
+    rate: publish_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      pose.pose.position: {unit: m, meaning: hull centre in odom (ENU)}
+      pose.pose.orientation: {unit: quaternion, meaning: base_link (FLU) to odom (ENU)}
+      twist.twist.linear: {unit: m/s, meaning: hull velocity in base_link (FLU)}
+      twist.twist.angular: {unit: rad/s, meaning: hull angular rate in base_link (FLU)}
+      pose.covariance: {unit: "m^2, rad^2", meaning: small non-zero diagonal (ground truth)}
+  nacelle_offset:
+    name: /aerostat/nacelle/offset
+    type: geometry_msgs/msg/Vector3Stamped
+    direction: publish
+    frame: base_link
+    rate: publish_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      vector: {unit: m, meaning: nacelle centre relative to the hull centre, in base_link (FLU)}
+  nacelle_joint_states:
+    name: /aerostat/nacelle/joint_states
+    type: sensor_msgs/msg/JointState
+    direction: publish
+    frame: base_link
+    rate: publish_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    joints: [nacelle_swing_pitch, nacelle_swing_roll]
+    fields:
+      position: {unit: rad, meaning: "swing angles g1, g2 of spec §10.5: l = l (sin g1 cos g2, -sin g2, cos g1 cos g2) in FRD; g1 > 0 nacelle forward, g2 > 0 nacelle to the left"}
+      velocity: {unit: rad/s, meaning: their rates}
+  thrust_wrench:
+    name: /aerostat/wrench/thrust
+    type: geometry_msgs/msg/WrenchStamped
+    direction: publish
+    frame: base_link
+    rate: publish_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      wrench.force: {unit: N, meaning: thrust force applied by the four thrusters, FLU}
+      wrench.torque: {unit: N m, meaning: its moment about the hull centre, FLU}
+  aero_wrench:
+    name: /aerostat/wrench/aero
+    type: geometry_msgs/msg/WrenchStamped
+    direction: publish
+    frame: base_link
+    rate: publish_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      wrench.force: {unit: N, meaning: hull aerodynamic force, FLU}
+      wrench.torque: {unit: N m, meaning: steady aerodynamic moment plus rotational damping about the hull centre, FLU (the Munk moment is in the added-mass terms)}
+  sling_wrench:
+    name: /aerostat/wrench/sling
+    type: geometry_msgs/msg/WrenchStamped
+    direction: publish
+    frame: base_link
+    rate: publish_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      wrench.force: {unit: N, meaning: "the sling's pull on the hull, FLU; the cable tension is its magnitude"}
+      wrench.torque: {unit: N m, meaning: its moment about the hull centre, FLU}
+  thruster_state:
+    name: /aerostat/thrusters/state
+    type: sensor_msgs/msg/JointState
+    direction: publish
+    rate: publish_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    joints: [thruster_1, thruster_2, thruster_3, thruster_4]
+    fields:
+      position: {unit: rad, meaning: "actual tilt delta_i (0 = thrust up, right-handed about the thruster's outward radial axis; T1 front, T2 right, T3 rear, T4 left)"}
+      velocity: {unit: rad/s, meaning: actual tilt rate}
+      effort: {unit: N, meaning: actual thrust f_i}
+  thruster_command:
+    name: /aerostat/thrusters/command
+    type: sensor_msgs/msg/JointState
+    direction: subscribe
+    qos: {reliability: reliable, depth: 10}
+    joints: [thruster_1, thruster_2, thruster_3, thruster_4]
+    fields:
+      position: {unit: rad, meaning: commanded tilt delta_i, range: [-3.141592653589793, 3.141592653589793]}
+      effort: {unit: N, meaning: commanded thrust f_i, range: [0.0, param:thrust_max_n]}
+  diagnostics:
+    name: /diagnostics
+    type: diagnostic_msgs/msg/DiagnosticArray
+    direction: publish
+    rate: 1.0
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      status: {meaning: "one status 'aerostat_sim': physics_rate_hz, step_overruns, command_stale, tension_margin_n, fault"}
+  clock:
+    name: /clock
+    type: rosgraph_msgs/msg/Clock
+    direction: publish
+    when: publish_clock
+    rate: publish_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      clock: {unit: s, meaning: simulation time}
+
+services:
+  reset:
+    name: /aerostat/sim/reset
+    type: std_srvs/srv/Trigger
+    meaning: back to the initial state; clears a model fault
+  pause:
+    name: /aerostat/sim/pause
+    type: std_srvs/srv/SetBool
+    meaning: "true pauses time, false resumes"
+  arm:
+    name: /aerostat/sim/arm
+    type: std_srvs/srv/SetBool
+    meaning: "true arms; disarmed means zero thrust"
+  step:
+    name: /aerostat/sim/step
+    type: std_srvs/srv/Trigger
+    meaning: in lock-step mode, advances lockstep_steps physics steps and publishes

@@ -1,0 +1,87 @@
+"""Helpers for tests across processes: start a node by PID, listen to topics, call services."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.node import Node
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class NodeProcess:
+    """A node started as its own process; stopped by its PID (SIGINT, then SIGKILL)."""
+
+    def __init__(self, module, ros_args=(), log_path=None):
+        self.log_path = log_path
+        self.log = open(log_path, "w") if log_path else subprocess.DEVNULL
+        cmd = [sys.executable, "-m", module, "--ros-args", *ros_args]
+        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=dict(os.environ))
+
+    def output(self):
+        return Path(self.log_path).read_text() if self.log_path else ""
+
+    def alive(self):
+        return self.proc.poll() is None
+
+    def stop(self):
+        if self.proc.poll() is None:
+            os.kill(self.proc.pid, signal.SIGINT)
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                os.kill(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(timeout=5)
+        if self.log_path:
+            self.log.close()
+
+
+class Probe:
+    """An rclpy node in the test process that records messages and calls services."""
+
+    def __init__(self, name="test_probe"):
+        self.node = Node(name)
+        self.messages = {}
+
+    def listen(self, msg_type, topic, qos=10):
+        self.messages[topic] = []
+        self.node.create_subscription(
+            msg_type, topic, lambda m, t=topic: self.messages[t].append((time.monotonic(), m)), qos)
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(self.node, timeout_sec=0.01)
+
+    def wait_for(self, predicate, timeout=10.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            rclpy.spin_once(self.node, timeout_sec=0.01)
+        return predicate()
+
+    def last(self, topic):
+        return self.messages[topic][-1][1] if self.messages.get(topic) else None
+
+    def call(self, srv_type, name, request, timeout=10.0):
+        client = self.node.create_client(srv_type, name)
+        try:
+            if not client.wait_for_service(timeout_sec=timeout):
+                raise TimeoutError(f"service {name} not available")
+            future = client.call_async(request)
+            end = time.monotonic() + timeout
+            while not future.done() and time.monotonic() < end:
+                rclpy.spin_once(self.node, timeout_sec=0.01)
+            if not future.done():
+                raise TimeoutError(f"service {name} did not answer")
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def destroy(self):
+        self.node.destroy_node()

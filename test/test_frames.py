@@ -1,0 +1,61 @@
+"""Frame conversions (NED/FRD <-> ENU/FLU), both ways, against rotation matrices."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aerostat_ros import frames
+from aerostat_ros.model.dynamics import rotation_body_to_earth
+
+angles = st.floats(-1.4, 1.4)
+
+
+@settings(max_examples=100, deadline=None)
+@given(angles, angles, st.floats(-math.pi, math.pi))
+def test_quaternion_matches_the_model_rotation_and_round_trips(phi, theta, psi):
+    q = frames.quat_from_euler_zyx(phi, theta, psi)
+    assert np.allclose(frames.quat_to_matrix(q), rotation_body_to_earth(phi, theta, psi), atol=1e-12)
+    assert np.allclose(frames.euler_zyx_from_quat(q), (phi, theta, psi), atol=1e-9)
+    q_ros = frames.attitude_enu_flu(phi, theta, psi)
+    # a body vector seen in ENU two ways: rotate in NED then convert, or convert then rotate in ENU
+    v_frd = np.array([0.3, -1.2, 2.0])
+    via_ned = frames.ned_to_enu(rotation_body_to_earth(phi, theta, psi) @ v_frd)
+    via_enu = frames.quat_to_matrix(q_ros) @ frames.frd_to_flu(v_frd)
+    assert np.allclose(via_ned, via_enu, atol=1e-12)
+    back = frames.q_ned_frd_from_enu_flu(q_ros)
+    assert np.allclose(back, q if q[0] >= 0 else -q, atol=1e-12)
+
+
+def test_known_headings():
+    # facing north in NED (psi = 0) is yaw pi/2 in ENU; facing east (psi = pi/2) is yaw 0
+    for psi, yaw_enu in ((0.0, math.pi / 2), (math.pi / 2, 0.0)):
+        roll, pitch, yaw = frames.euler_zyx_from_quat(frames.attitude_enu_flu(0.0, 0.0, psi))
+        assert (roll, pitch) == pytest.approx((0.0, 0.0), abs=1e-12)
+        assert yaw == pytest.approx(yaw_enu, abs=1e-12)
+    # nose up in FRD (theta > 0) stays nose up in FLU: ROS pitch is -theta about the FLU y (left) axis
+    _, pitch, _ = frames.euler_zyx_from_quat(frames.attitude_enu_flu(0.0, 0.2, 0.0))
+    assert pitch == pytest.approx(-0.2, abs=1e-12)
+
+
+def test_vector_maps_are_involutions():
+    v = np.array([1.0, 2.0, 3.0])
+    assert np.allclose(frames.ned_to_enu(v), [2, 1, -3])
+    assert np.allclose(frames.enu_to_ned(frames.ned_to_enu(v)), v)
+    assert np.allclose(frames.frd_to_flu(v), [1, -2, -3])
+    f, t = frames.wrench_frd_to_flu([1, 2, 3, 4, 5, 6])
+    assert np.allclose(frames.wrench_flu_to_frd(f, t), [1, 2, 3, 4, 5, 6])
+
+
+def test_swing_angles_rebuild_the_sling_vector():
+    l = 2.0
+    lx, ly, lxd, lyd = 0.3, -0.4, 0.05, 0.02
+    (g1, g2), (g1d, g2d) = frames.nacelle_swing_angles(lx, ly, lxd, lyd, l)
+    rebuilt = l * np.array([math.sin(g1) * math.cos(g2), -math.sin(g2), math.cos(g1) * math.cos(g2)])
+    assert np.allclose(rebuilt[:2], [lx, ly], atol=1e-12)
+    h = 1e-6
+    (a1, a2), _ = frames.nacelle_swing_angles(lx + h * lxd, ly + h * lyd, lxd, lyd, l)
+    assert (a1 - g1) / h == pytest.approx(g1d, rel=1e-4)
+    assert (a2 - g2) / h == pytest.approx(g2d, rel=1e-4)

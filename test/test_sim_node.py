@@ -1,0 +1,268 @@
+"""aerostat_sim across processes on loopback: rates, lock-step exactness, commands, watchdog, services,
+/clock, faults, and the live graph against the contract in msg_schemas/."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+
+from aerostat_ros import contract, frames
+from aerostat_ros.model.actuators import ThrusterActuators
+from aerostat_ros.model.dynamics import Model
+from aerostat_ros.model.params import preset
+from aerostat_ros.model.state import zero_state
+from ros_helpers import NodeProcess, Probe
+
+C = contract.load("aerostat_sim")
+T = {k: t.name for k, t in C.topics.items()}
+S = {k: s.name for k, s in C.services.items()}
+JOINTS = list(C.topic("thruster_command").joints)
+FORWARD_25N = dict(position=[0.0, -math.pi / 2, 0.0, math.pi / 2], effort=[0.0, 25.0, 0.0, 25.0])
+
+
+@pytest.fixture(scope="module", autouse=True)
+def ros():
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def probe():
+    p = Probe()
+    p.listen(Odometry, T["odom"])
+    p.listen(JointState, T["thruster_state"])
+    p.listen(DiagnosticArray, T["diagnostics"])
+    p.listen(Clock, T["clock"])
+    p.cmd_pub = p.node.create_publisher(JointState, T["thruster_command"], 10)
+    yield p
+    p.destroy()
+
+
+@pytest.fixture
+def start_sim(tmp_path):
+    procs = []
+
+    def start(**params):
+        args = []
+        for k, v in params.items():
+            args += ["-p", f"{k}:={str(v).lower() if isinstance(v, bool) else v}"]
+        proc = NodeProcess("aerostat_ros.nodes.sim_node", args, tmp_path / f"sim{len(procs)}.log")
+        procs.append(proc)
+        return proc
+
+    yield start
+    for p in procs:
+        p.stop()
+        assert p.proc.returncode is not None
+
+
+def command(probe, names=JOINTS, position=None, effort=None):
+    msg = JointState(name=list(names), position=list(position), effort=list(effort))
+    probe.cmd_pub.publish(msg)
+
+
+def diag(probe):
+    msg = probe.last(T["diagnostics"])
+    if msg is None:
+        return {}
+    return {kv.key: kv.value for kv in msg.status[0].values}
+
+
+def wait_diag(probe, key, predicate, timeout=10.0):
+    assert probe.wait_for(lambda: key in diag(probe) and predicate(diag(probe)[key]), timeout), diag(probe)
+
+
+def step(probe, times=1):
+    for _ in range(times):
+        res = probe.call(Trigger, S["step"], Trigger.Request())
+        assert res.success, res.message
+    return res
+
+
+def odom_state(msg):
+    """(position NED, velocity FRD) from an Odometry message."""
+    p = msg.pose.pose.position
+    v = msg.twist.twist.linear
+    return frames.enu_to_ned([p.x, p.y, p.z]), frames.flu_to_frd([v.x, v.y, v.z])
+
+
+def sim_time(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def test_odometry_arrives_at_the_configured_rate_with_ros_conventions(probe, start_sim):
+    start_sim(publish_rate_hz=50.0)
+    assert probe.wait_for(lambda: len(probe.messages[T["odom"]]) > 5, 20)
+    probe.spin_for(1.0)                       # past the initial burst of the reliable history
+    n0, t0 = len(probe.messages[T["odom"]]), time.monotonic()
+    probe.spin_for(4.0)
+    rate = (len(probe.messages[T["odom"]]) - n0) / (time.monotonic() - t0)
+    assert rate == pytest.approx(50.0, rel=0.2)
+    msg = probe.last(T["odom"])
+    assert (msg.header.frame_id, msg.child_frame_id) == ("odom", "base_link")
+    cov = np.array(msg.pose.covariance).reshape(6, 6)
+    assert np.all(np.diag(cov) > 0) and np.all(cov[~np.eye(6, dtype=bool)] == 0)
+    # at rest, level, facing north: ENU yaw pi/2
+    q = msg.pose.pose.orientation
+    assert frames.euler_zyx_from_quat([q.w, q.x, q.y, q.z])[2] == pytest.approx(math.pi / 2, abs=1e-9)
+
+
+def test_lockstep_matches_the_library_and_thrust_moves_the_hull(probe, start_sim):
+    n = 300
+    start_sim(lockstep=True, lockstep_steps=n, command_timeout_s=1000.0)
+    assert probe.wait_for(lambda: probe.last(T["diagnostics"]) is not None, 20)
+    command(probe, **FORWARD_25N)
+    wait_diag(probe, "commands_accepted", lambda v: int(v) >= 1)
+    step(probe)
+    assert probe.wait_for(lambda: probe.last(T["odom"]) is not None
+                          and sim_time(probe.last(T["odom"])) == pytest.approx(n / 200.0), 10)
+    pos, vel = odom_state(probe.last(T["odom"]))
+
+    params = preset("demo_15m")
+    model, act, x = Model(params), ThrusterActuators(params), zero_state()
+    for _ in range(n):
+        act.step(np.array(FORWARD_25N["effort"]), np.array(FORWARD_25N["position"]), 1 / 200.0)
+        x = model.step(x, act.wrench(), 1 / 200.0)
+    assert np.max(np.abs(pos - x[0:3])) < 1e-9 and np.max(np.abs(vel - x[6:9])) < 1e-9
+    assert vel[0] > 0.01          # the forward thrust moved the hull forward
+
+
+def test_watchdog_zeroes_thrust_and_holds_tilt(probe, start_sim):
+    start_sim(lockstep=True, lockstep_steps=20, command_timeout_s=0.5)
+    assert probe.wait_for(lambda: probe.last(T["diagnostics"]) is not None, 20)
+    command(probe, **FORWARD_25N)
+    wait_diag(probe, "commands_accepted", lambda v: int(v) >= 1)
+    step(probe, 5)                                      # 0.5 s: fresh
+    fresh = probe.last(T["thruster_state"]) if probe.wait_for(
+        lambda: sim_time_state(probe) == pytest.approx(0.5), 5) else None
+    assert fresh.effort[1] > 20.0
+    step(probe, 15)                                     # 2.0 s: stale since 0.5 s
+    assert probe.wait_for(lambda: sim_time_state(probe) == pytest.approx(2.0), 5)
+    stale = probe.last(T["thruster_state"])
+    assert max(stale.effort) < 25.0 * math.exp(-1.4 / 0.2) * 1.5
+    assert stale.position[1] < fresh.position[1] - 0.5      # tilt kept moving to the held command
+    wait_diag(probe, "command_stale", lambda v: v == "true")
+
+
+def sim_time_state(probe):
+    m = probe.last(T["thruster_state"])
+    return sim_time(m) if m else -1.0
+
+
+def test_bad_commands_are_rejected_and_the_state_is_intact(probe, start_sim):
+    sim = start_sim(lockstep=True, lockstep_steps=10, command_timeout_s=1000.0)
+    assert probe.wait_for(lambda: probe.last(T["diagnostics"]) is not None, 20)
+    command(probe, **FORWARD_25N)
+    wait_diag(probe, "commands_accepted", lambda v: int(v) == 1)
+    bad = [
+        dict(names=["t1", "t2", "t3", "t4"], **FORWARD_25N),                             # wrong names
+        dict(position=[0.0, 0.0, 0.0], effort=[1.0, 1.0, 1.0]),                          # wrong sizes
+        dict(position=[0.0, float("nan"), 0.0, 0.0], effort=[1.0] * 4),                  # non-finite
+        dict(position=[0.0] * 4, effort=[1.0, 1.0, 1e6, 1.0]),                           # thrust out of range
+        dict(position=[0.0, 4.0, 0.0, 0.0], effort=[1.0] * 4),                           # tilt out of range
+        dict(position=[0.0] * 4, effort=[-1.0, 0.0, 0.0, 0.0]),                          # negative thrust
+    ]
+    for b in bad:
+        command(probe, **b)
+    wait_diag(probe, "commands_rejected", lambda v: int(v) == len(bad))
+    step(probe, 10)                                   # 0.5 s under the last good command
+    assert probe.wait_for(lambda: sim_time_state(probe) == pytest.approx(0.5), 5)
+    state = probe.last(T["thruster_state"])
+    assert state.effort[1] == pytest.approx(25.0 * (1 - math.exp(-0.5 / 0.2)), rel=1e-6)
+    assert state.effort[0] == 0.0 and state.position[1] == pytest.approx(-0.5, abs=1e-9)
+    assert sim.alive()
+    assert "thruster command rejected" in sim.output()
+
+
+def test_services_reset_pause_arm_and_clock(probe, start_sim):
+    start_sim(real_time_factor=2.0, command_timeout_s=1000.0)
+    assert probe.wait_for(lambda: probe.last(T["clock"]) is not None, 20)
+    # /clock advances with sim time at the real-time factor
+    c0, w0 = probe.last(T["clock"]), time.monotonic()
+    probe.spin_for(2.0)
+    c1, w1 = probe.last(T["clock"]), time.monotonic()
+    rate = (c1.clock.sec + c1.clock.nanosec * 1e-9 - c0.clock.sec - c0.clock.nanosec * 1e-9) / (w1 - w0)
+    assert rate == pytest.approx(2.0, rel=0.25)
+    assert sim_time(probe.last(T["odom"])) == pytest.approx(c1.clock.sec + c1.clock.nanosec * 1e-9, abs=0.2)
+
+    # disarmed: commands give no thrust
+    assert probe.call(SetBool, S["arm"], SetBool.Request(data=False)).success
+    command(probe, **FORWARD_25N)
+    probe.spin_for(1.0)
+    assert max(probe.last(T["thruster_state"]).effort) == 0.0
+    assert probe.call(SetBool, S["arm"], SetBool.Request(data=True)).success
+    command(probe, **FORWARD_25N)
+    assert probe.wait_for(lambda: probe.last(T["thruster_state"]).effort[1] > 10.0, 5)
+
+    # pause: time stops; resume: it goes on
+    assert probe.call(SetBool, S["pause"], SetBool.Request(data=True)).success
+    probe.spin_for(0.3)
+    t_paused = sim_time(probe.last(T["odom"]))
+    probe.spin_for(1.0)
+    assert sim_time(probe.last(T["odom"])) == t_paused
+    assert probe.call(SetBool, S["pause"], SetBool.Request(data=False)).success
+    assert probe.wait_for(lambda: sim_time(probe.last(T["odom"])) > t_paused + 0.5, 5)
+
+    # step is refused outside lock-step; reset goes back to the initial state
+    assert not probe.call(Trigger, S["step"], Trigger.Request()).success
+    _, vel = odom_state(probe.last(T["odom"]))
+    assert vel[0] > 0.0
+    assert probe.call(Trigger, S["reset"], Trigger.Request()).success
+    assert probe.wait_for(lambda: sim_time(probe.last(T["odom"])) < 0.3, 5)
+    _, vel = odom_state(probe.last(T["odom"]))
+    assert abs(vel[0]) < 1e-3
+
+
+def test_model_fault_is_reported_and_reset_recovers(probe, start_sim, tmp_path):
+    strong = tmp_path / "strong.yaml"
+    strong.write_text("preset: demo_15m\nthrust_max_n: 100000.0\ntilt_rate_limit_radps: 1000.0\n"
+                      "thrust_time_constant_s: 0.0\n")
+    sim = start_sim(lockstep=True, lockstep_steps=50, command_timeout_s=1000.0, model_params_file=str(strong))
+    assert probe.wait_for(lambda: probe.last(T["diagnostics"]) is not None, 20)
+    # all four thrusters pushing down with 100 kN each: the hull outruns gravity, the sling goes slack
+    command(probe, position=[math.pi] * 4, effort=[100000.0] * 4)
+    wait_diag(probe, "commands_accepted", lambda v: int(v) >= 1)
+    res = probe.call(Trigger, S["step"], Trigger.Request())
+    assert not res.success and "SlackCable" in res.message
+    wait_diag(probe, "fault", lambda v: "SlackCable" in v)
+    assert not probe.call(Trigger, S["step"], Trigger.Request()).success     # holds, keeps serving
+    assert probe.call(Trigger, S["reset"], Trigger.Request()).success
+    wait_diag(probe, "fault", lambda v: v == "")
+    command(probe, position=[0.0] * 4, effort=[0.0] * 4)
+    wait_diag(probe, "commands_accepted", lambda v: int(v) >= 2)
+    assert probe.call(Trigger, S["step"], Trigger.Request()).success
+    assert sim.alive() and "model fault" in sim.output()
+
+
+def test_live_graph_matches_the_contract(probe, start_sim):
+    start_sim()
+    node = probe.node
+
+    def graph():
+        if "aerostat_sim" not in node.get_node_names():
+            return {}, {}, {}
+        topics = dict(node.get_publisher_names_and_types_by_node("aerostat_sim", "/"))
+        subs = dict(node.get_subscriber_names_and_types_by_node("aerostat_sim", "/"))
+        srvs = dict(node.get_service_names_and_types_by_node("aerostat_sim", "/"))
+        return topics, subs, srvs
+
+    assert probe.wait_for(lambda: T["odom"] in graph()[0] and S["step"] in graph()[2], 20)
+    pubs, subs, srvs = graph()
+    for key, topic in C.topics.items():
+        live = pubs if topic.direction == "publish" else subs
+        assert live.get(topic.name) == [topic.type], key
+    for key, srv in C.services.items():
+        assert srvs.get(srv.name) == [srv.type], key
+    standard = {"/rosout", "/parameter_events"}
+    assert set(pubs) - standard <= {t.name for t in C.topics.values()}
+    assert set(subs) - standard <= {t.name for t in C.topics.values()}
+    own = {s for s in srvs if not s.startswith("/aerostat_sim/")}       # parameter services are standard
+    assert own == {s.name for s in C.services.values()}
