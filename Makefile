@@ -21,6 +21,7 @@ $(STAMP): requirements.txt requirements-dev.txt setup.py setup.cfg package.xml
 
 run: $(STAMP)
 	$(BIN)/aerostat_baseline
+	$(BIN)/aerostat-bringup
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q test

@@ -13,6 +13,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         (os.path.join("share", package_name, "config"), glob("config/*.yaml")),
+        (os.path.join("share", package_name, "launch"), glob("launch/*.launch.py")),
         (os.path.join("share", package_name, "msg_schemas"), glob("msg_schemas/*.yaml")),
     ],
     install_requires=["setuptools"],
@@ -25,6 +26,7 @@ setup(
         "console_scripts": [
             "aerostat_baseline = aerostat_ros.cli.baseline:main",
             "aerostat_sim = aerostat_ros.nodes.sim_node:main",
+            "aerostat-bringup = aerostat_ros.nodes.bringup:main",
         ],
     },
 )

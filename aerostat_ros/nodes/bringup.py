@@ -1,0 +1,95 @@
+"""aerostat-bringup: start the whole stack as separate processes, each with its parameter file; prefix and
+forward their logs; stop them all, by PID, on Ctrl-C or as soon as one dies.
+
+ROS installs can use launch/aerostat.launch.py instead (launch_ros is not on PyPI)."""
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+# (name, module, parameter file under config/)
+STACK = [
+    ("aerostat_sim", "aerostat_ros.nodes.sim_node", "aerostat_sim.yaml"),
+]
+
+
+def config_dir() -> Path:
+    here = Path(__file__).resolve().parents[2] / "config"
+    if here.is_dir():
+        return here
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        return Path(get_package_share_directory("aerostat_ros")) / "config"
+    except Exception:  # noqa: BLE001
+        return Path(sys.prefix) / "share" / "aerostat_ros" / "config"
+
+
+def _forward(name, stream, lock):
+    for line in iter(stream.readline, ""):
+        with lock:
+            sys.stdout.write(f"[{name}] {line}")
+            sys.stdout.flush()
+    stream.close()
+
+
+def stop_all(procs, timeout_s=5.0):
+    for _, p in procs:
+        if p.poll() is None:
+            os.kill(p.pid, signal.SIGINT)
+    end = time.monotonic() + timeout_s
+    for _, p in procs:
+        try:
+            p.wait(timeout=max(0.1, end - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            os.kill(p.pid, signal.SIGKILL)
+            p.wait()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="aerostat-bringup", description=__doc__)
+    ap.add_argument("--duration", type=float, default=0.0, help="stop after this many seconds (0: run until Ctrl-C)")
+    ap.add_argument("--config-dir", type=Path, default=None, help="folder of the parameter files")
+    args = ap.parse_args(argv)
+    cfg = args.config_dir or config_dir()
+    lock = threading.Lock()
+    procs = []
+    stopping = threading.Event()
+
+    def on_signal(signum, frame):
+        stopping.set()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    for name, module, params in STACK:
+        cmd = [sys.executable, "-u", "-m", module, "--ros-args", "--params-file", str(cfg / params)]
+        p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                             start_new_session=True)
+        procs.append((name, p))
+        threading.Thread(target=_forward, args=(name, p.stdout, lock), daemon=True).start()
+        print(f"[bringup] started {name} (pid {p.pid})", flush=True)
+    start = time.monotonic()
+    code = 0
+    while not stopping.is_set():
+        dead = [(n, p) for n, p in procs if p.poll() is not None]
+        if dead:
+            for n, p in dead:
+                print(f"[bringup] {n} (pid {p.pid}) exited with {p.returncode}; stopping the stack", flush=True)
+            code = 1
+            break
+        if args.duration and time.monotonic() - start >= args.duration:
+            break
+        time.sleep(0.1)
+    stop_all(procs)
+    for n, p in procs:
+        print(f"[bringup] {n} (pid {p.pid}) stopped ({p.returncode})", flush=True)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

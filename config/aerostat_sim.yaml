@@ -1,0 +1,13 @@
+# ROS parameters of the aerostat_sim node (floats written as floats).
+aerostat_sim:
+  ros__parameters:
+    physics_rate_hz: 200.0
+    publish_rate_hz: 50.0
+    real_time_factor: 1.0
+    lockstep: false
+    lockstep_steps: 1
+    command_timeout_s: 0.5
+    publish_clock: true
+    start_armed: true
+    model_preset: demo_15m
+    model_params_file: ""
