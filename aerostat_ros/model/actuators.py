@@ -39,6 +39,11 @@ class ThrusterActuators:
         self.tilt_rad = self.tilt_rad + move
         self.tilt_rate_radps = move / dt
 
+    def settled(self, thrust_cmd_n, tilt_cmd_rad) -> bool:
+        """True when a step would change nothing: actual values equal the (clipped) commands exactly."""
+        return (np.array_equal(self.thrust_n, np.clip(thrust_cmd_n, 0.0, self.thrust_max_n))
+                and np.array_equal(self.tilt_rad, tilt_cmd_rad))
+
     def wrench(self) -> np.ndarray:
         """Body wrench (FRD) of the actual thrusts at the actual tilts."""
         return wrench_from_thrusters(self.thrust_n, self.tilt_rad, self.arm_m)

@@ -111,17 +111,30 @@ class SimEngine:
         while done < n and not self.paused and self.fault is None:
             stale = self.command_stale
             thrust = self.thrust_cmd_n if (self.armed and not stale) else np.zeros(THRUSTER_COUNT)
-            self.actuators.step(thrust, self.tilt_cmd_rad, self.dt)      # stale: thrust to zero, tilt held
-            self.wrench = self.actuators.wrench()
+            chunk = 1
+            if self.actuators.settled(thrust, self.tilt_cmd_rad):
+                # nothing changes but the state until the watchdog fires: step the chunk in the kernel at once
+                self.actuators.tilt_rate_radps[:] = 0.0
+                chunk = n - done
+                if not stale:
+                    to_stale = math.floor((self.last_command_t_s + self.command_timeout_s - self.t_s) / self.dt)
+                    chunk = max(1, min(chunk, to_stale))
+            else:
+                self.actuators.step(thrust, self.tilt_cmd_rad, self.dt)      # stale: thrust to zero, tilt held
+                self.wrench = self.actuators.wrench()
             try:
-                self.model.step_in_place(self.x, self.wrench, self.dt, 1, self.t_s)
-            except ModelFault as fault:           # x is still the last good state
+                steps = self.model.step_in_place(self.x, self.wrench, self.dt, chunk, self.t_s)
+            except ModelFault as fault:           # x is the last good state, `good` steps into the chunk
+                good = int(round((fault.time_s - self.t_s) / self.dt))
+                self.steps += good
+                self.t_s = self.steps * self.dt
+                done += good
                 self.fault = fault
                 self.counters.faults += 1
                 break
-            self.steps += 1
+            self.steps += steps
             self.t_s = self.steps * self.dt
-            done += 1
+            done += steps
         self.counters.steps += done
         return done
 

@@ -1,0 +1,49 @@
+"""The ROS-free simulation engine: its chunked fast path is exact, the watchdog fires on time, faults hold."""
+
+import math
+
+import numpy as np
+import pytest
+
+from aerostat_ros.model.actuators import ThrusterActuators
+from aerostat_ros.model.dynamics import Model
+from aerostat_ros.model.params import preset
+from aerostat_ros.model.state import make_state
+from aerostat_ros.sim.engine import CommandRejected, SimEngine
+
+NAMES = ["thruster_1", "thruster_2", "thruster_3", "thruster_4"]
+
+
+def test_engine_equals_step_by_step_library_through_a_watchdog_expiry():
+    params = preset("demo_15m")
+    eng = SimEngine(params, 200.0, command_timeout_s=0.5, initial_state=make_state(u=1.0))
+    eng.command(NAMES, [0.0, -1.0, 0.0, 1.0], [0.0, 30.0, 0.0, 30.0])
+    eng.step(400)                      # 2 s: the command goes stale at 0.5 s
+    model, act, x = Model(params), ThrusterActuators(params), make_state(u=1.0)
+    for k in range(400):
+        stale = k * 0.005 - 0.0 > 0.5
+        act.step(np.zeros(4) if stale else np.array([0.0, 30.0, 0.0, 30.0]), np.array([0.0, -1.0, 0.0, 1.0]),
+                 0.005)
+        x = model.step(x, act.wrench(), 0.005)
+    assert np.array_equal(eng.x, x)
+    assert eng.command_stale and eng.t_s == pytest.approx(2.0)
+
+
+def test_rejected_command_keeps_the_last_good_one():
+    eng = SimEngine(preset("demo_15m"))
+    eng.command(NAMES, [0.1] * 4, [1.0] * 4)
+    with pytest.raises(CommandRejected, match="thruster_3"):
+        eng.command(NAMES, [0.1] * 4, [1.0, 1.0, math.inf, 1.0])
+    assert np.all(eng.thrust_cmd_n == 1.0) and eng.counters.commands_rejected == 1
+
+
+def test_fault_holds_the_last_good_state_and_reset_clears_it():
+    eng = SimEngine(preset("demo_15m").replace(thrust_max_n=1e5, tilt_rate_limit_radps=1e3,
+                                               thrust_time_constant_s=0.0), command_timeout_s=100.0)
+    eng.command(NAMES, [math.pi] * 4, [1e5] * 4)
+    done = eng.step(100)
+    assert eng.fault is not None and done < 100 and np.all(np.isfinite(eng.x))
+    assert eng.t_s == pytest.approx(done * eng.dt)
+    assert eng.step(10) == 0
+    eng.reset()
+    assert eng.fault is None and eng.t_s == 0.0 and np.all(eng.x == 0.0)
