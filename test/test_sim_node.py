@@ -266,3 +266,26 @@ def test_live_graph_matches_the_contract(probe, start_sim):
     assert set(subs) - standard <= {t.name for t in C.topics.values()}
     own = {s for s in srvs if not s.startswith("/aerostat_sim/")}       # parameter services are standard
     assert own == {s.name for s in C.services.values()}
+
+
+def test_parameter_sets_are_checked(probe, start_sim):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    start_sim()
+
+    def set_param(name, value):
+        v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+        req = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
+        return probe.call(SetParameters, "/aerostat_sim/set_parameters", req).results[0]
+
+    bad_range = set_param("real_time_factor", -1.0)
+    assert not bad_range.successful and bad_range.reason
+    too_fast = set_param("publish_rate_hz", 900.0)                 # above the 200 Hz physics rate
+    assert not too_fast.successful and "physics_rate_hz" in too_fast.reason
+    read_only = set_param("physics_rate_hz", 500.0)
+    assert not read_only.successful
+    assert set_param("publish_rate_hz", 10.0).successful
+    probe.messages[T["odom"]].clear()
+    probe.spin_for(2.0)
+    assert len(probe.messages[T["odom"]]) == pytest.approx(20, abs=6)

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dynamics import Model, as_wrench
-from .state import LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_SIZE, THETA, U, V, W, X_N, Y_E, Z_D
+from .state import IGNORABLE_STATES, LX, LX_DOT, LY, LY_DOT, P, PHI, Q, R, STATE_SIZE, THETA, U, V, W, Z_D
 
-REDUCED_STATES = tuple(i for i in range(STATE_SIZE) if i not in (X_N, Y_E, Z_D, PSI))
+REDUCED_STATES = tuple(i for i in range(STATE_SIZE) if i not in IGNORABLE_STATES)
 
 
 @dataclass(frozen=True)

@@ -47,9 +47,8 @@ STATE_UNITS = (
     "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "m", "m", "m/s", "m/s",
 )
 
-# States on which the dynamics do not depend (position and heading: flat earth, constant density,
-# constant wind is handled through V_w^B = R^T V_w^E, which does depend on psi, so psi is ignorable
-# only without wind).  Linear analysis drops them.
+# States on which the windless dynamics do not depend (position and heading: flat earth, constant
+# density; with wind, V_w^B = R^T V_w^E depends on psi).  Linear analysis drops them.
 IGNORABLE_STATES = (X_N, Y_E, Z_D, PSI)
 
 # Longitudinal and lateral groups (used to name modes and to check the symmetry of the model).
