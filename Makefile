@@ -29,6 +29,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_model.py
 	$(BIN)/python benchmarks/bench_sim_node.py
+	$(BIN)/python benchmarks/bench_allocation.py
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info

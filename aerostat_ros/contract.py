@@ -103,10 +103,16 @@ def message_class(type_name: str):
 def load(node: str) -> Contract:
     """The contract of one node, from msg_schemas/<node>.yaml."""
     data = yaml.safe_load((schema_dir() / f"{node}.yaml").read_text())
-    topics = {k: Topic(key=k, name=v["name"], type=v["type"], direction=v["direction"], frame=v.get("frame"),
-                       child_frame=v.get("child_frame"), rate=v.get("rate"), when=v.get("when"),
-                       qos=v.get("qos", {}), joints=tuple(v.get("joints", ())), fields=v.get("fields", {}))
-              for k, v in data.get("topics", {}).items()}
+    topics = {}
+    for k, v in data.get("topics", {}).items():
+        if "ref" in v:        # the same topic as in another node's contract, seen from this node
+            other, key = v["ref"].split("/")
+            base = load(other).topic(key)
+            v = {**{f: getattr(base, f) for f in ("name", "type", "frame", "child_frame", "rate", "when", "qos",
+                                                   "joints", "fields")}, **{f: x for f, x in v.items() if f != "ref"}}
+        topics[k] = Topic(key=k, name=v["name"], type=v["type"], direction=v["direction"], frame=v.get("frame"),
+                          child_frame=v.get("child_frame"), rate=v.get("rate"), when=v.get("when"),
+                          qos=v.get("qos", {}), joints=tuple(v.get("joints", ())), fields=v.get("fields", {}))
     services = {k: Service(key=k, name=v["name"], type=v["type"], meaning=v.get("meaning", ""))
                 for k, v in data.get("services", {}).items()}
     return Contract(node=data["node"], frames=data.get("frames", {}), topics=topics, services=services)

@@ -7,7 +7,7 @@ from launch import LaunchDescription
 from launch_ros.actions import Node
 
 # the executables, each with its parameter file in share/aerostat_ros/config
-NODES = [("aerostat_sim", "aerostat_sim.yaml")]
+NODES = [("aerostat_sim", "aerostat_sim.yaml"), ("aerostat_allocator", "aerostat_allocator.yaml")]
 
 
 def generate_launch_description():

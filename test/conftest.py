@@ -10,3 +10,31 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(100, 200)))
 os.environ.setdefault("ROS_LOG_DIR", str(ROOT / "log" / "ros"))
 os.environ.setdefault("ROS_PYTHON_CHECK_FIELDS", "1")
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def start_node(tmp_path):
+    """start_node(module, **ros_params) -> NodeProcess, logging to tmp_path; every one is stopped by PID after."""
+    from ros_helpers import NodeProcess
+
+    procs = []
+
+    def start(module, **params):
+        args = []
+        for k, v in params.items():
+            if isinstance(v, bool):
+                v = str(v).lower()
+            elif isinstance(v, (list, tuple)):
+                v = "[" + ",".join(str(x).lower() if isinstance(x, bool) else str(x) for x in v) + "]"
+            args += ["-p", f"{k}:={v}"]
+        proc = NodeProcess(module, args, tmp_path / f"{module.rsplit('.', 1)[-1]}{len(procs)}.log")
+        procs.append(proc)
+        return proc
+
+    yield start
+    for p in procs:
+        p.stop()
+        assert p.proc.returncode is not None

@@ -18,7 +18,7 @@ from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
 from aerostat_ros.model.state import zero_state
-from ros_helpers import NodeProcess, Probe
+from ros_helpers import Probe
 
 C = contract.load("aerostat_sim")
 T = {k: t.name for k, t in C.topics.items()}
@@ -47,21 +47,8 @@ def probe():
 
 
 @pytest.fixture
-def start_sim(tmp_path):
-    procs = []
-
-    def start(**params):
-        args = []
-        for k, v in params.items():
-            args += ["-p", f"{k}:={str(v).lower() if isinstance(v, bool) else v}"]
-        proc = NodeProcess("aerostat_ros.nodes.sim_node", args, tmp_path / f"sim{len(procs)}.log")
-        procs.append(proc)
-        return proc
-
-    yield start
-    for p in procs:
-        p.stop()
-        assert p.proc.returncode is not None
+def start_sim(start_node):
+    return lambda **params: start_node("aerostat_ros.nodes.sim_node", **params)
 
 
 def command(probe, names=JOINTS, position=None, effort=None):

@@ -15,6 +15,7 @@ from pathlib import Path
 # (name, module, parameter file under config/)
 STACK = [
     ("aerostat_sim", "aerostat_ros.nodes.sim_node", "aerostat_sim.yaml"),
+    ("aerostat_allocator", "aerostat_ros.nodes.allocator_node", "aerostat_allocator.yaml"),
 ]
 
 

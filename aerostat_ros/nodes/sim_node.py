@@ -15,17 +15,16 @@ import time
 
 import numpy as np
 import rclpy
-from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from aerostat_ros import contract, frames
 from aerostat_ros.model.errors import ModelFault
-from aerostat_ros.model.params import ParameterError, load_params, preset
+from aerostat_ros.model.params import ParameterError
+from aerostat_ros.nodes.common import (MODEL_PARAMETERS, B, D, I, ThrottledLog, declare_parameters,
+                                       model_params_of, qos_of, stamp_of)
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
                                       LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY)
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
@@ -33,31 +32,6 @@ from aerostat_ros.sim.engine import CommandRejected, SimEngine
 COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
 MAX_BURST_S = 0.1     # the most wall time one tick spends catching up before it counts an overrun
 
-
-def qos_of(topic: contract.Topic) -> QoSProfile:
-    q = topic.qos
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=int(q.get("depth", 10)),
-        reliability=(ReliabilityPolicy.BEST_EFFORT if q.get("reliability") == "best_effort"
-                     else ReliabilityPolicy.RELIABLE))
-
-
-def stamp_of(t_s: float) -> TimeMsg:
-    sec = int(math.floor(t_s))
-    return TimeMsg(sec=sec, nanosec=int(round((t_s - sec) * 1e9)) % 1_000_000_000)
-
-
-def _descriptor(description, kind, low=None, high=None, read_only=False, step=0.0):
-    d = ParameterDescriptor(description=description, type=kind, read_only=read_only)
-    if kind == ParameterType.PARAMETER_DOUBLE and low is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high), step=step)]
-    if kind == ParameterType.PARAMETER_INTEGER and low is not None:
-        d.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
-    return d
-
-
-D, I, B, S = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_BOOL,
-              ParameterType.PARAMETER_STRING)
 
 # name: (default, type, description, low, high, read_only)
 PARAMETERS = {
@@ -69,8 +43,7 @@ PARAMETERS = {
     "command_timeout_s": (0.5, D, "sim seconds without a command before thrust goes to zero", 0.01, 3600.0, False),
     "publish_clock": (True, B, "publish /clock with sim time", None, None, True),
     "start_armed": (True, B, "armed at start and after reset", None, None, True),
-    "model_preset": ("demo_15m", S, "model parameter preset (demo_15m, stratospheric)", None, None, True),
-    "model_params_file": ("", S, "model parameter YAML (overrides model_preset when set)", None, None, True),
+    **MODEL_PARAMETERS,
 }
 
 
@@ -78,12 +51,9 @@ class AerostatSimNode(Node):
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_sim")
         super().__init__(self.contract.node, **kwargs)
-        for name, (default, kind, desc, low, high, ro) in PARAMETERS.items():
-            self.declare_parameter(name, default, _descriptor(desc, kind, low, high, ro))
+        p = declare_parameters(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
-        params_file = p["model_params_file"]
-        model_params = load_params(params_file) if params_file else preset(p["model_preset"])
+        model_params = model_params_of(p)
         self.params = model_params
         self.engine = SimEngine(model_params, p["physics_rate_hz"], p["command_timeout_s"],
                                 start_armed=p["start_armed"])
@@ -112,7 +82,7 @@ class AerostatSimNode(Node):
         self.overruns = 0
         self._rate_window = (time.monotonic(), 0)
         self.achieved_rate_hz = 0.0
-        self._last_warn = {}
+        self.throttled = ThrottledLog(self.get_logger())
         self._reported_fault = None
         self.timer = self.create_timer(self._tick_period(), self._on_tick)
         self.create_timer(1.0, self._publish_diagnostics)
@@ -211,20 +181,14 @@ class AerostatSimNode(Node):
             self._publish_diagnostics()
 
     # --- commands and services ----------------------------------------------------------------------------
-    def _warn_throttled(self, key, text, period_s=1.0):
-        now = time.monotonic()
-        if now - self._last_warn.get(key, -math.inf) >= period_s:
-            self._last_warn[key] = now
-            self.get_logger().warning(text)
-
     def _on_command(self, msg):
         try:
             self.engine.command(msg.name, msg.position, msg.effort)
         except CommandRejected as exc:
-            self._warn_throttled("command", f"thruster command rejected ({self.engine.counters.commands_rejected}"
+            self.throttled.warning("command", f"thruster command rejected ({self.engine.counters.commands_rejected}"
                                             f" so far), keeping the last good one: {exc}")
         except Exception as exc:  # noqa: BLE001 - the node never dies from input it receives
-            self._warn_throttled("command", f"thruster command could not be read: {exc!r}")
+            self.throttled.warning("command", f"thruster command could not be read: {exc!r}")
 
     def _on_reset(self, request, response):
         self.engine.reset()

@@ -1,0 +1,229 @@
+"""aerostat_allocator: wrench requests (base_link, FLU) to the four thruster commands, through the allocation
+library (aerostat_ros.model.allocation), with the geometry and limits of the model parameter set the sim uses.
+
+One command is published per accepted request, stamped like it, and with it the wrench the commanded thrusts
+produce.  The tilt-rate limit spans the time between successive requests (their stamps, or this node's clock
+when they carry none), so a controller running at the physics rate gets the per-step limit.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from aerostat_ros import contract, frames
+from aerostat_ros.model.allocation import ConstrainedAllocator, PseudoInverseAllocator
+from aerostat_ros.model.params import ParameterError
+from aerostat_ros.model.thrusters import THRUSTER_COUNT
+from aerostat_ros.nodes.common import (BOOL_ARRAY, MODEL_PARAMETERS, B, D, S, ThrottledLog, declare_parameters,
+                                       model_params_of, qos_of, seconds_of)
+
+MODES = ("constrained", "pseudo_inverse")
+
+# name: (default, type, description, low, high, read_only)
+PARAMETERS = {
+    "mode": ("constrained", S, "constrained (limits, failures, rate limit) or pseudo_inverse (spec §9.2, no "
+                               "limits)", None, None, True),
+    "force_weight": (1.0, D, "weight of the residual force, 1/N^2", 1e-9, 1e9, False),
+    "moment_weight": (0.0, D, "weight of the residual moment, 1/(N m)^2; 0 = 1/arm^2", 0.0, 1e9, False),
+    "thruster_failed": ([False] * THRUSTER_COUNT, BOOL_ARRAY, "per thruster T1..T4: true = out, held at zero",
+                        None, None, False),
+    "use_tilt_rate_limit": (True, B, "limit each tilt change to tilt_rate_limit_radps times the time between "
+                                     "requests", None, None, False),
+    "max_rate_limit_interval_s": (1.0, D, "a longer gap between requests lifts the rate limit for the next one",
+                                  0.001, 3600.0, False),
+    **MODEL_PARAMETERS,
+}
+
+
+class AllocatorNode(Node):
+    def __init__(self, **kwargs):
+        self.contract = contract.load("aerostat_allocator")
+        super().__init__(self.contract.node, **kwargs)
+        p = declare_parameters(self, PARAMETERS)
+        if p["mode"] not in MODES:
+            raise ParameterError("mode", f"must be one of {MODES}, got {p['mode']!r}")
+        self.model_params = model_params_of(p)
+        self.mode = p["mode"]
+        self.use_rate_limit = p["use_tilt_rate_limit"]
+        self.max_interval_s = p["max_rate_limit_interval_s"]
+        self.allocator = self._make_allocator(p["force_weight"], p["moment_weight"])
+        self._set_failed(p["thruster_failed"])
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        t = self.contract.topics
+        self.frame_body = self.contract.frames["body"]
+        self.joints = list(t["thruster_command"].joints)
+        self.pub_command = self.create_publisher(t["thruster_command"].msg_class, t["thruster_command"].name,
+                                                 qos_of(t["thruster_command"]))
+        self.pub_achieved = self.create_publisher(t["achieved"].msg_class, t["achieved"].name, qos_of(t["achieved"]))
+        self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
+                                              qos_of(t["diagnostics"]))
+        req = t["wrench_request"]
+        self.create_subscription(req.msg_class, req.name, self._on_request, qos_of(req))
+        self.m_command = t["thruster_command"].msg_class()
+        self.m_command.name = self.joints
+        self.m_achieved = t["achieved"].msg_class()
+        self.m_achieved.header.frame_id = self.frame_body
+
+        self.throttled = ThrottledLog(self.get_logger())
+        self.accepted = 0
+        self.rejected = 0
+        self.saturated_requests = 0
+        self.last = None
+        self._last_request_s = None
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.get_logger().info(
+            f"aerostat_allocator: {self.mode}, arm {self.model_params.derived.thruster_arm_m:g} m, "
+            f"f_max {self.model_params.thrust_max_n:g} N, tilt rate limit "
+            f"{self.model_params.tilt_rate_limit_radps:g} rad/s{'' if self.use_rate_limit else ' (off)'}")
+
+    # --- parameters ---------------------------------------------------------------------------------------
+    def _make_allocator(self, force_weight, moment_weight):
+        if self.mode == "pseudo_inverse":
+            return PseudoInverseAllocator(self.model_params)
+        return ConstrainedAllocator(self.model_params, force_weight=force_weight,
+                                    moment_weight=moment_weight if moment_weight > 0 else None)
+
+    def _set_failed(self, flags):
+        flags = list(flags)
+        if len(flags) != THRUSTER_COUNT:
+            raise ParameterError("thruster_failed", f"needs {THRUSTER_COUNT} booleans, got {len(flags)}")
+        if any(flags) and self.mode != "constrained":
+            raise ParameterError("thruster_failed", "thruster failures need mode 'constrained'")
+        if self.mode == "constrained":
+            for i, out in enumerate(flags):
+                self.allocator.set_failed(i, out)
+        self.failed = [bool(f) for f in flags]
+
+    def _on_set_parameters(self, changes):
+        values = {prm.name: prm.value for prm in changes}
+        try:
+            if "thruster_failed" in values:
+                self._set_failed(values["thruster_failed"])
+                self.get_logger().warning(f"failed thrusters now: {self._failed_names() or 'none'}")
+            if "force_weight" in values or "moment_weight" in values:
+                fw = values.get("force_weight", self.get_parameter("force_weight").value)
+                mw = values.get("moment_weight", self.get_parameter("moment_weight").value)
+                tilt = self.allocator.tilt_rad
+                self.allocator = self._make_allocator(fw, mw)
+                self.allocator.tilt_rad = tilt
+                self._set_failed(self.failed)
+        except (ParameterError, ValueError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        if "use_tilt_rate_limit" in values:
+            self.use_rate_limit = values["use_tilt_rate_limit"]
+        if "max_rate_limit_interval_s" in values:
+            self.max_interval_s = values["max_rate_limit_interval_s"]
+        return SetParametersResult(successful=True)
+
+    def _failed_names(self):
+        return ", ".join(j for j, out in zip(self.joints, self.failed) if out)
+
+    # --- requests -----------------------------------------------------------------------------------------
+    def _reject(self, text):
+        self.rejected += 1
+        self.throttled.warning("request", f"wrench request rejected ({self.rejected} so far): {text}")
+
+    def _on_request(self, msg):
+        if msg.header.frame_id != self.frame_body:
+            self._reject(f"frame_id must be '{self.frame_body}' (FLU), got '{msg.header.frame_id}'")
+            return
+        f, m = msg.wrench.force, msg.wrench.torque
+        flu = np.array([f.x, f.y, f.z, m.x, m.y, m.z], dtype=float)
+        if not np.all(np.isfinite(flu)):
+            self._reject(f"non-finite values {flu.tolist()}")
+            return
+        stamp_s = seconds_of(msg.header.stamp)
+        now_s = stamp_s if stamp_s > 0 else self.get_clock().now().nanoseconds * 1e-9
+        dt_s = None
+        if self.use_rate_limit and self._last_request_s is not None:
+            gap = now_s - self._last_request_s
+            dt_s = gap if 0 <= gap <= self.max_interval_s else None
+        tau_frd = frames.wrench_flu_to_frd(flu[:3], flu[3:])
+        try:
+            a = (self.allocator.allocate(tau_frd, dt_s) if self.mode == "constrained"
+                 else self.allocator.allocate(tau_frd))
+        except ValueError as exc:
+            self._reject(str(exc))
+            return
+        self._last_request_s = now_s
+        self.accepted += 1
+        self.last = a
+        if not a.feasible:
+            self.saturated_requests += 1
+
+        c = self.m_command
+        c.header.stamp = msg.header.stamp if stamp_s > 0 else self.get_clock().now().to_msg()
+        c.position = a.tilt_rad.tolist()
+        c.effort = a.thrust_n.tolist()
+        self.pub_command.publish(c)
+        w = self.m_achieved
+        w.header.stamp = c.header.stamp
+        force, torque = frames.wrench_frd_to_flu(a.achieved)
+        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = force.tolist()
+        w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = torque.tolist()
+        self.pub_achieved.publish(w)
+
+    # --- diagnostics --------------------------------------------------------------------------------------
+    def _publish_diagnostics(self):
+        msg = self.pub_diag.msg_type()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        st = DiagnosticStatus(name="aerostat_allocator", hardware_id="aerostat_allocator")
+        a = self.last
+        residual = np.zeros(6) if a is None else a.residual
+        if a is not None and not a.feasible:
+            st.level, st.message = DiagnosticStatus.WARN, "request beyond the thrusters' reach: closest wrench sent"
+        elif any(self.failed):
+            st.level, st.message = DiagnosticStatus.WARN, f"running without {self._failed_names()}"
+        else:
+            st.level, st.message = DiagnosticStatus.OK, "no request yet" if a is None else "request met"
+
+        def names(flags):
+            return ",".join(j for j, x in zip(self.joints, flags) if x)
+
+        values = {
+            "mode": self.mode,
+            "requests_accepted": str(self.accepted),
+            "requests_rejected": str(self.rejected),
+            "requests_saturated": str(self.saturated_requests),
+            "feasible": "" if a is None else str(a.feasible).lower(),
+            "residual_force_n": f"{math.hypot(*residual[:3]):.6g}",
+            "residual_moment_nm": f"{math.hypot(*residual[3:]):.6g}",
+            "thrust_saturated": "" if a is None else names(a.thrust_saturated),
+            "tilt_rate_limited": "" if a is None else names(a.tilt_rate_limited),
+            "failed_thrusters": names(self.failed),
+            "iterations": "0" if a is None else str(a.iterations),
+        }
+        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg.status = [st]
+        self.pub_diag.publish(msg)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = AllocatorNode()
+    except (ParameterError, OSError) as exc:
+        print(f"aerostat_allocator: cannot start: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

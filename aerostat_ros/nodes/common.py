@@ -1,0 +1,82 @@
+"""What the nodes share: QoS from the contract, sim-time stamps, typed parameter declarations, model parameters
+from the same preset or file the sim uses, throttled warnings."""
+
+from __future__ import annotations
+
+import math
+import time
+
+from builtin_interfaces.msg import Time as TimeMsg
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from aerostat_ros import contract
+from aerostat_ros.model.params import AerostatParams, load_params, preset
+
+D, I, B, S = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_BOOL,
+              ParameterType.PARAMETER_STRING)
+BOOL_ARRAY = ParameterType.PARAMETER_BOOL_ARRAY
+
+# the model parameter source: every node that needs the model declares these, so all use one parameter set
+MODEL_PARAMETERS = {
+    "model_preset": ("demo_15m", S, "model parameter preset (demo_15m, stratospheric)", None, None, True),
+    "model_params_file": ("", S, "model parameter YAML (overrides model_preset when set)", None, None, True),
+}
+
+
+def qos_of(topic: contract.Topic) -> QoSProfile:
+    q = topic.qos
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=int(q.get("depth", 10)),
+        reliability=(ReliabilityPolicy.BEST_EFFORT if q.get("reliability") == "best_effort"
+                     else ReliabilityPolicy.RELIABLE))
+
+
+def stamp_of(t_s: float) -> TimeMsg:
+    sec = int(math.floor(t_s))
+    return TimeMsg(sec=sec, nanosec=int(round((t_s - sec) * 1e9)) % 1_000_000_000)
+
+
+def seconds_of(stamp: TimeMsg) -> float:
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def descriptor(description, kind, low=None, high=None, read_only=False, step=0.0):
+    d = ParameterDescriptor(description=description, type=kind, read_only=read_only)
+    if kind == ParameterType.PARAMETER_DOUBLE and low is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high), step=step)]
+    if kind == ParameterType.PARAMETER_INTEGER and low is not None:
+        d.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+    return d
+
+
+def declare_parameters(node, table: dict) -> dict:
+    """Declare {name: (default, type, description, low, high, read_only)}; return their values."""
+    for name, (default, kind, desc, low, high, ro) in table.items():
+        node.declare_parameter(name, default, descriptor(desc, kind, low, high, ro))
+    return {name: node.get_parameter(name).value for name in table}
+
+
+def model_params_of(values: dict) -> AerostatParams:
+    """The model parameter set named by the model_preset / model_params_file parameters."""
+    path = values["model_params_file"]
+    return load_params(path) if path else preset(values["model_preset"])
+
+
+class ThrottledLog:
+    """At most one warning per key and period; the count of suppressed ones goes into the next."""
+
+    def __init__(self, logger, period_s: float = 1.0):
+        self.logger = logger
+        self.period_s = period_s
+        self._last = {}
+        self._suppressed = {}
+
+    def warning(self, key: str, text: str):
+        now = time.monotonic()
+        if now - self._last.get(key, -math.inf) >= self.period_s:
+            n = self._suppressed.pop(key, 0)
+            self._last[key] = now
+            self.logger.warning(text + (f" ({n} more like it suppressed)" if n else ""))
+        else:
+            self._suppressed[key] = self._suppressed.get(key, 0) + 1

@@ -1,0 +1,165 @@
+"""aerostat_allocator across processes: requests to commands like the library, rejections, saturation and
+failures in /diagnostics, and end to end with the sim: the hull accelerates as the model predicts for the
+allocated wrench."""
+
+import math
+
+import numpy as np
+import pytest
+import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from aerostat_ros import contract, frames
+from aerostat_ros.model.allocation import ConstrainedAllocator
+from aerostat_ros.model.dynamics import Model
+from aerostat_ros.model.params import load_params, preset
+from aerostat_ros.model.state import RATES, VELOCITY, zero_state
+from aerostat_ros.model.thrusters import thrust_matrix
+from ros_helpers import Probe
+
+A = contract.load("aerostat_allocator")
+SIM = contract.load("aerostat_sim")
+T = {k: t.name for k, t in A.topics.items()}
+ALLOCATOR = "aerostat_ros.nodes.allocator_node"
+REQUEST_FLU = ([20.0, -10.0, 15.0], [5.0, -8.0, 30.0])
+
+
+@pytest.fixture(scope="module", autouse=True)
+def ros():
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def probe():
+    p = Probe()
+    p.listen(JointState, T["thruster_command"])
+    p.listen(WrenchStamped, T["achieved"])
+    p.listen(DiagnosticArray, T["diagnostics"])
+    p.listen(Odometry, SIM.topic("odom").name)
+    p.listen(WrenchStamped, SIM.topic("thrust_wrench").name)
+    p.request_pub = p.node.create_publisher(WrenchStamped, T["wrench_request"], 10)
+    yield p
+    p.destroy()
+
+
+def request(probe, force, torque, frame="base_link"):
+    msg = WrenchStamped()
+    msg.header.frame_id = frame
+    msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = map(float, force)
+    msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z = map(float, torque)
+    probe.request_pub.publish(msg)
+
+
+def allocator_diag(probe):
+    for _, msg in reversed(probe.messages[T["diagnostics"]]):
+        for st in msg.status:
+            if st.name == "aerostat_allocator":
+                return st.level, {kv.key: kv.value for kv in st.values}
+    return None, {}
+
+
+def wait_connected(probe, timeout=20.0):
+    assert probe.wait_for(lambda: probe.request_pub.get_subscription_count() > 0
+                          and allocator_diag(probe)[0] is not None, timeout)
+
+
+def wrench_of(msg):
+    f, m = msg.wrench.force, msg.wrench.torque
+    return frames.wrench_flu_to_frd([f.x, f.y, f.z], [m.x, m.y, m.z])
+
+
+def test_a_request_becomes_the_library_allocation(probe, start_node):
+    start_node(ALLOCATOR)
+    wait_connected(probe)
+    request(probe, *REQUEST_FLU)
+    assert probe.wait_for(lambda: probe.last(T["achieved"]) is not None, 10)
+    cmd = probe.last(T["thruster_command"])
+    assert list(cmd.name) == list(A.topic("thruster_command").joints)
+    expected = ConstrainedAllocator(preset("demo_15m")).allocate(frames.wrench_flu_to_frd(*REQUEST_FLU))
+    assert np.allclose(cmd.effort, expected.thrust_n, atol=1e-12)
+    assert np.allclose(cmd.position, expected.tilt_rad, atol=1e-12)
+    tau = frames.wrench_flu_to_frd(*REQUEST_FLU)
+    assert np.allclose(wrench_of(probe.last(T["achieved"])), tau, atol=1e-9)
+    assert np.allclose(thrust_matrix(np.array(cmd.position), 7.5) @ np.array(cmd.effort), tau, atol=1e-9)
+
+
+def test_bad_requests_are_rejected_logged_and_the_node_keeps_going(probe, start_node):
+    node = start_node(ALLOCATOR)
+    wait_connected(probe)
+    request(probe, [1.0, 0, 0], [0, 0, 0], frame="odom")
+    request(probe, [1.0, 0, 0], [0, 0, 0], frame="")
+    request(probe, [math.nan, 0, 0], [0, 0, 0])
+    request(probe, [0, 0, 0], [0, math.inf, 0])
+    assert probe.wait_for(lambda: allocator_diag(probe)[1].get("requests_rejected") == "4", 10), allocator_diag(probe)
+    assert probe.last(T["thruster_command"]) is None          # nothing was sent for them
+    request(probe, *REQUEST_FLU)
+    assert probe.wait_for(lambda: probe.last(T["thruster_command"]) is not None, 10)
+    assert node.alive()
+    log = node.output()
+    assert "frame_id must be 'base_link'" in log and "rejected" in log
+
+
+def test_saturation_and_failures_show_in_diagnostics(probe, start_node):
+    start_node(ALLOCATOR, thruster_failed=[False, True, False, False])
+    wait_connected(probe)
+    request(probe, [0.0, 0.0, 500.0], [0.0, 0.0, 0.0])      # 500 N up: three thrusters lift 300 N
+    assert probe.wait_for(lambda: probe.last(T["achieved"]) is not None, 10)
+    cmd = probe.last(T["thruster_command"])
+    assert cmd.effort[1] == 0.0
+    achieved = probe.last(T["achieved"]).wrench.force.z
+    assert achieved == pytest.approx(300.0, abs=1e-6)
+    assert probe.wait_for(lambda: allocator_diag(probe)[1].get("feasible") == "false", 5)
+    level, values = allocator_diag(probe)
+    assert level == DiagnosticStatus.WARN
+    assert float(values["residual_force_n"]) == pytest.approx(200.0, abs=1e-6)
+    assert values["failed_thrusters"] == "thruster_2"
+    assert set(values["thrust_saturated"].split(",")) == {"thruster_1", "thruster_3", "thruster_4"}
+
+
+def test_end_to_end_the_hull_accelerates_as_the_model_predicts(probe, start_node, tmp_path):
+    """Request -> allocator -> sim, in lock-step with immediate actuators: the hull's acceleration over the first
+    steps equals the model's derivative for the wrench the allocator says it achieved."""
+    params_file = tmp_path / "fast_actuators.yaml"
+    params_file.write_text(yaml.safe_dump({"preset": "demo_15m", "thrust_time_constant_s": 0.0,
+                                           "tilt_rate_limit_radps": 1000.0}))
+    start_node("aerostat_ros.nodes.sim_node", lockstep=True, lockstep_steps=1, command_timeout_s=1000.0,
+               model_params_file=str(params_file))
+    start_node(ALLOCATOR, model_params_file=str(params_file))
+    wait_connected(probe)
+    assert probe.wait_for(lambda: probe.last(SIM.topic("odom").name) is not None, 20)
+    request(probe, *REQUEST_FLU)
+    assert probe.wait_for(lambda: probe.last(T["achieved"]) is not None, 10)
+    achieved = wrench_of(probe.last(T["achieved"]))
+    # the sim must hold the command before it steps: wait until the sim's command counter says so
+    sim_diag = lambda: next((kv.value for _, m in reversed(probe.messages[T["diagnostics"]])  # noqa: E731
+                             for st in m.status if st.name == "aerostat_sim"
+                             for kv in st.values if kv.key == "commands_accepted"), "0")
+    assert probe.wait_for(lambda: int(sim_diag()) >= 1, 10)
+
+    dt = 1.0 / 200.0
+    odom = SIM.topic("odom").name
+    for k in range(2):
+        n = len(probe.messages[odom])
+        res = probe.call(Trigger, SIM.service("step").name, Trigger.Request())
+        assert res.success, res.message
+        assert probe.wait_for(lambda: len(probe.messages[odom]) > n, 10)
+    msg = probe.last(odom)
+    assert msg.header.stamp.nanosec == pytest.approx(2 * dt * 1e9, abs=1)
+    v = frames.flu_to_frd([msg.twist.twist.linear.x, msg.twist.twist.linear.y, msg.twist.twist.linear.z])
+    w = frames.flu_to_frd([msg.twist.twist.angular.x, msg.twist.twist.angular.y, msg.twist.twist.angular.z])
+    measured = np.concatenate([v, w]) / (2 * dt)
+
+    # the sim applied exactly the allocated wrench
+    assert probe.wait_for(lambda: probe.last(SIM.topic("thrust_wrench").name) is not None, 5)
+    assert np.allclose(wrench_of(probe.last(SIM.topic("thrust_wrench").name)), achieved, atol=1e-9)
+    xdot = Model(load_params(params_file)).derivative(zero_state(), achieved)
+    predicted = np.concatenate([xdot[VELOCITY], xdot[RATES]])
+    assert np.linalg.norm(predicted) > 1e-3
+    assert np.allclose(measured, predicted, rtol=0.02, atol=0.02 * np.abs(predicted).max())
