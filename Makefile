@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_LOG_DIR ?= $(CURDIR)/log/ros
 
-.PHONY: venv run test bench clean
+.PHONY: venv run test bench figures clean
 
 venv: $(STAMP)
 
@@ -30,6 +30,14 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_model.py
 	$(BIN)/python benchmarks/bench_sim_node.py
 	$(BIN)/python benchmarks/bench_allocation.py
+	$(BIN)/python benchmarks/bench_study.py
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info
+
+# The paper's figures, regenerated into docs/figures (README "Reproducing the paper" shows them).
+FIGURES := docs/figures
+figures: $(STAMP)
+	for c in zero-input zero-state coupling sling mass; do $(BIN)/aerostat-study responses --case $$c --out $(FIGURES) --no-progress || exit 1; done
+	$(BIN)/aerostat-study envelope --points 50 --out $(FIGURES) --no-progress
+	$(BIN)/aerostat-study modes --out $(FIGURES) --no-progress

@@ -25,6 +25,7 @@ setup(
     entry_points={
         "console_scripts": [
             "aerostat_baseline = aerostat_ros.cli.baseline:main",
+            "aerostat-study = aerostat_ros.cli.study:main",
             "aerostat_sim = aerostat_ros.nodes.sim_node:main",
             "aerostat_allocator = aerostat_ros.nodes.allocator_node:main",
             "aerostat-bringup = aerostat_ros.nodes.bringup:main",

@@ -1,0 +1,189 @@
+"""aerostat-study: reproduce the paper's responses, its stability envelope (Fig. 26) and the mode tables, for the
+demo aerostat or any parameter set, as CSV and PNG files.
+
+  aerostat-study responses --case zero-state            Figs. 10-13 (C3, C4)
+  aerostat-study envelope --points 50                   Fig. 26 (C10)
+  aerostat-study modes --slings 1 2 5 10                periods and damping against l and mL (C6, C7, C11)
+
+Sweeps run in parallel on a concurrent.futures process pool (--executor, --workers) with a progress bar."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+from aerostat_ros.model.errors import ModelFault
+from aerostat_ros.model.params import ParameterError, load_params, preset
+from aerostat_ros.studies import checks, envelope, modes, responses
+from aerostat_ros.studies.parallel import EXECUTORS, make_executor
+
+PROG = "aerostat-study"
+
+
+class UsageError(Exception):
+    pass
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse that reports a bad argument in one line (and exits 2)."""
+
+    def error(self, message):
+        raise UsageError(message)
+
+
+def positive_floats(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
+def non_negative(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
+def parser():
+    common = Parser(add_help=False)
+    src = common.add_mutually_exclusive_group()
+    src.add_argument("--preset", default="demo_15m", help="model parameter preset (demo_15m, stratospheric)")
+    src.add_argument("--params", type=Path, help="model parameter YAML (see config/demo_15m.yaml)")
+    common.add_argument("--out", type=Path, default=Path("study"), help="output folder (default ./study)")
+    common.add_argument("--executor", choices=EXECUTORS, default="process",
+                        help="where tasks run: process pool (default), thread pool, or serial")
+    common.add_argument("--workers", type=int, default=None, help="pool size (default: the CPU count)")
+    common.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    ap = Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=Parser)
+
+    r = sub.add_parser("responses", parents=[common], help="time responses of one of the paper's set-ups")
+    r.add_argument("--case", required=True, choices=responses.CASES)
+    r.add_argument("--thrusts", type=non_negative, nargs="+", help="forward thrust steps X_T, N")
+    r.add_argument("--u0", type=non_negative, nargs="+", help="initial forward speeds (zero-input), m/s")
+    r.add_argument("--v0", type=non_negative, help="initial side speed (coupling), m/s")
+    r.add_argument("--slings", type=positive_floats, nargs="+", help="sling lengths (sling case), m")
+    r.add_argument("--masses", type=positive_floats, nargs="+", help="nacelle masses (mass case), kg")
+    r.add_argument("--duration", type=positive_floats, help="simulated time, s (default: the paper's)")
+
+    e = sub.add_parser("envelope", parents=[common], help="the stability envelope against the mass ratio")
+    e.add_argument("--ratio-min", type=positive_floats, default=0.05, help="smallest mL/mB (default 0.05)")
+    e.add_argument("--ratio-max", type=positive_floats, default=2.5, help="largest mL/mB (default 2.5)")
+    e.add_argument("--points", type=int, default=50, help="number of mass ratios (default 50)")
+    e.add_argument("--tol", type=positive_floats, default=0.05, help="bisection tolerance, N (default 0.05)")
+    e.add_argument("--max-thrust", type=positive_floats, default=10_000.0,
+                   help="top of the thrust bracket, N (default 10000)")
+    e.add_argument("--margin", type=positive_floats, default=0.15,
+                   help="time-domain checks at (1 -/+ margin) x the threshold (default 0.15)")
+    e.add_argument("--no-confirm", action="store_true", help="skip the time-domain confirmation runs")
+
+    m = sub.add_parser("modes", parents=[common], help="mode periods and damping against l and mL")
+    m.add_argument("--slings", type=positive_floats, nargs="+", default=[1.0, 2.0, 5.0, 10.0, 20.0])
+    m.add_argument("--masses", type=positive_floats, nargs="+", default=[75.0, 150.0, 300.0, 600.0])
+    m.add_argument("--thrust", type=non_negative, default=50.0, help="trim thrust, N (0 = hover; default 50)")
+    return ap
+
+
+def load_model_params(args):
+    return load_params(args.params) if args.params else preset(args.preset)
+
+
+def cmd_responses(args, params, executor):
+    case = responses.make_case(args.case, u0=args.u0, thrusts=args.thrusts, v0=args.v0, slings=args.slings,
+                               masses=args.masses, duration_s=args.duration)
+    results = responses.run_case(params, case, executor, progress=not args.no_progress)
+    for run, data in results:
+        if "fault" in data:
+            print(f"{run.group}, {run.label}: stopped by a model fault, left out: {data['fault']}", file=sys.stderr)
+    stem = args.case.replace("-", "_")
+    from aerostat_ros.studies import output
+
+    csv_path = output.write_csv(args.out / f"{stem}.csv", *responses.rows(case, results))
+    png = output.response_figure(args.out / f"{stem}.png", case, results)
+    print(f"{case.title}: {len(case.runs)} runs of {case.duration_s:g} s -> {csv_path}, {png}")
+    for c in checks.evaluate(args.case, params, results):
+        print(f"  {c.id} {'pass' if c.passed else 'FAIL'}: {c.detail}")
+
+
+def cmd_envelope(args, params, executor):
+    if args.ratio_min > args.ratio_max:
+        raise ValueError(f"--ratio-min {args.ratio_min:g} is above --ratio-max {args.ratio_max:g}")
+    ratios = envelope.mass_ratios(args.ratio_min, args.ratio_max, args.points)
+    points = envelope.envelope(params, ratios, high_n=args.max_thrust, tol_n=args.tol, margin=args.margin,
+                               confirm=not args.no_confirm, executor=executor, progress=not args.no_progress)
+    from aerostat_ros.studies import output
+
+    rows = [[f"{p.mass_ratio:.6g}", f"{p.nacelle_mass_kg:.6g}", f"{p.max_thrust_n:.6g}", f"{p.max_speed_mps:.6g}"]
+            for p in points]
+    csv_path = output.write_csv(args.out / "envelope.csv", envelope.CSV_COLUMNS, rows)
+    conf_cols = ["mass_ratio", "below_thrust_n", "below_max_real_per_s", "below_decays", "above_thrust_n",
+                 "above_max_real_per_s", "above_grows", "bounded"]
+    conf = [[f"{p.mass_ratio:.6g}", f"{p.below_thrust_n:.6g}", f"{p.below_max_real:.6g}", p.below_decays,
+             f"{p.above_thrust_n:.6g}", f"{p.above_max_real:.6g}", p.above_grows, p.bounded] for p in points]
+    output.write_csv(args.out / "envelope_confirmation.csv", conf_cols, conf)
+    png = output.envelope_figure(args.out / "envelope.png", points)
+    print(f"stability envelope, {len(points)} mass ratios {ratios[0]:g} .. {ratios[-1]:g} -> {csv_path}, {png}")
+    shown = sorted(set(range(0, len(points), max(1, len(points) // 10))) | {len(points) - 1})
+    for p in (points[i] for i in shown):
+        print(f"  mL/mB {p.mass_ratio:6.3f}  mL {p.nacelle_mass_kg:7.1f} kg  X_T,max {p.max_thrust_n:8.2f} N"
+              f"{'' if p.bounded else ' (still stable: lower bound)'}  u {p.max_speed_mps:6.3f} m/s")
+    if not args.no_confirm:
+        bad = [p.mass_ratio for p in points if p.bounded and not p.confirmed]
+        print(f"  time-domain confirmation: {len(points) - len(bad)} of {len(points)} points"
+              + (f"; not confirmed at mL/mB = {', '.join(f'{r:g}' for r in bad)}" if bad else ""))
+    thrusts = [p.max_thrust_n for p in points]
+    monotonic = all(b > a for a, b in zip(thrusts, thrusts[1:]))
+    speeds = [p.max_speed_mps for p in points]
+    print(f"  C10 {'pass' if monotonic and all(b > a for a, b in zip(speeds, speeds[1:])) else 'FAIL'}: "
+          f"X_T,max and its speed increase monotonically with mL/mB")
+
+
+def cmd_modes(args, params, executor):
+    rows = modes.mode_table(params, args.slings, args.masses, args.thrust, executor, progress=not args.no_progress)
+    from aerostat_ros.studies import output
+
+    csv_path = output.write_csv(args.out / "modes.csv", modes.CSV_COLUMNS,
+                                [[r.sweep, f"{r.value:g}", f"{r.thrust_n:g}", r.mode, r.plane, f"{r.period_s:.6g}",
+                                  f"{r.damping_ratio:.6g}", f"{r.real_per_s:.6g}", f"{r.imag_radps:.6g}"]
+                                 for r in rows])
+    png = output.modes_figure(args.out / "modes.png", rows)
+    where = f"trim at X_T = {args.thrust:g} N" if args.thrust > 0 else "hover"
+    print(f"modes at {where} -> {csv_path}, {png}\n")
+    print(modes.format_table(rows))
+
+
+COMMANDS = {"responses": cmd_responses, "envelope": cmd_envelope, "modes": cmd_modes}
+
+
+def main(argv=None):
+    try:
+        args = parser().parse_args(argv)
+        if args.workers is not None and args.workers < 1:
+            raise UsageError(f"--workers must be >= 1, got {args.workers}")
+        params = load_model_params(args)
+        start = time.perf_counter()
+        with make_executor(args.executor, args.workers) as executor:
+            COMMANDS[args.command](args, params, executor)
+        print(f"({args.command}: {time.perf_counter() - start:.1f} s wall, executor {args.executor})")
+    except UsageError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except (ParameterError, ValueError, OSError, ModelFault) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,105 @@
+"""CSV and PNG output of the studies (matplotlib, headless)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+DPI = 100
+PANEL_IN = (6.0, 2.4)           # one panel, inches (600 x 240 px)
+UNITS = {"u": "u (m/s)", "w": "w (m/s)", "q": "q (rad/s)", "lx": "lx (m)", "v": "v (m/s)", "p": "p (rad/s)",
+         "r": "r (rad/s)", "ly": "ly (m)"}
+
+
+def write_csv(path: Path, header, rows):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+    return path
+
+
+def response_layout(case):
+    """(rows, columns) of panels: channels down (two columns of them for the coupling case), groups across."""
+    groups = list(dict.fromkeys(r.group for r in case.runs))
+    if len(case.channels) > 4:
+        return len(case.channels) // 2, 2 * len(groups)
+    return len(case.channels), len(groups)
+
+
+def response_figure(path: Path, case, results, title_suffix=""):
+    rows, cols = response_layout(case)
+    groups = list(dict.fromkeys(r.group for r in case.runs))
+    fig, axes = plt.subplots(rows, cols, figsize=(PANEL_IN[0] * cols, PANEL_IN[1] * rows), dpi=DPI,
+                             squeeze=False, sharex=True)
+    per_group = len(case.channels) // (cols // len(groups))
+    for gi, group in enumerate(groups):
+        for ci, name in enumerate(case.channels):
+            ax = axes[ci % per_group, gi * (cols // len(groups)) + ci // per_group]
+            for run, data in results:
+                if run.group != group or "fault" in data:
+                    continue
+                ax.plot(data["t"], data[name], lw=1.0, label=run.label)
+            ax.set_ylabel(UNITS.get(name, name))
+            ax.grid(alpha=0.3)
+            if ci % per_group == 0:
+                ax.set_title(group)
+                ax.legend(fontsize=7, loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
+    fig.suptitle(case.title + title_suffix)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def envelope_figure(path: Path, points, title_suffix=""):
+    fig, axes = plt.subplots(2, 1, figsize=(PANEL_IN[0], 2 * PANEL_IN[1] + 0.8), dpi=DPI, sharex=True)
+    r = [p.mass_ratio for p in points]
+    axes[0].plot(r, [p.max_thrust_n for p in points], "-", color="C0", label="largest stable X_T")
+    below = [(p.mass_ratio, p.below_thrust_n) for p in points if p.below_decays]
+    above = [(p.mass_ratio, p.above_thrust_n) for p in points if p.above_grows]
+    if below:
+        axes[0].plot(*zip(*below), "o", ms=3, color="C2", label="time domain: decays")
+    if above:
+        axes[0].plot(*zip(*above), "x", ms=4, color="C3", label="time domain: grows")
+    axes[0].set_ylabel("X_T,max (N)")
+    axes[0].legend(fontsize=7)
+    axes[1].plot(r, [p.max_speed_mps for p in points], "-", color="C1")
+    axes[1].set_ylabel("u at X_T,max (m/s)")
+    axes[1].set_xlabel("mass ratio mL / mB")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle("Open-loop stability envelope (Fig. 26)" + title_suffix)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def modes_figure(path: Path, rows, title_suffix=""):
+    fig, axes = plt.subplots(1, 2, figsize=(2 * PANEL_IN[0], 2 * PANEL_IN[1]), dpi=DPI, squeeze=False)
+    for ax, (sweep, label) in zip(axes[0], (("sling_length_m", "sling length l (m)"),
+                                            ("nacelle_mass_kg", "nacelle mass mL (kg)"))):
+        sub = [r for r in rows if r.sweep == sweep and r.plane == "longitudinal" and math.isfinite(r.period_s)]
+        for name in sorted({r.mode for r in sub}):
+            pts = sorted((r.value, r.period_s) for r in sub if r.mode == name)
+            ax.plot(*zip(*pts), "o-", ms=3, label=name)
+        ax.set_xlabel(label)
+        ax.set_ylabel("period (s)")
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.suptitle("Longitudinal modes at trim" + title_suffix)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path

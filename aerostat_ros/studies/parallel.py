@@ -1,0 +1,60 @@
+"""Running a study's independent tasks on any concurrent.futures executor, with a progress bar."""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor, as_completed
+from contextlib import contextmanager
+
+EXECUTORS = ("process", "thread", "serial")
+
+
+class SerialExecutor(Executor):
+    """Runs each task in the calling process when it is submitted (the baseline the parallel ones beat)."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        from concurrent.futures import Future
+
+        f = Future()
+        try:
+            f.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller through the future
+            f.set_exception(exc)
+        return f
+
+
+@contextmanager
+def make_executor(kind: str = "process", workers: int | None = None):
+    """An executor by name; the process pool is the default (the model is CPU-bound numba code)."""
+    if kind not in EXECUTORS:
+        raise ValueError(f"executor must be one of {EXECUTORS}, got {kind!r}")
+    if kind == "serial":
+        yield SerialExecutor()
+        return
+    workers = workers or os.cpu_count() or 1
+    pool = ProcessPoolExecutor(workers) if kind == "process" else ThreadPoolExecutor(workers)
+    try:
+        yield pool
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def run_all(executor: Executor, fn, items, progress: bool = False, label: str = ""):
+    """[fn(item) for item in items], computed on the executor, in the order of items."""
+    items = list(items)
+    futures = {executor.submit(fn, item): i for i, item in enumerate(items)}
+    results = [None] * len(items)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(items), desc=label, unit="task", leave=False)
+    try:
+        for fut in as_completed(futures):
+            results[futures[fut]] = fut.result()
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return results
