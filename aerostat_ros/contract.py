@@ -100,9 +100,15 @@ def message_class(type_name: str):
 
 
 @lru_cache(maxsize=None)
+def raw(node: str) -> dict:
+    """msg_schemas/<node>.yaml as plain data (for sections beyond topics and services)."""
+    return yaml.safe_load((schema_dir() / f"{node}.yaml").read_text())
+
+
+@lru_cache(maxsize=None)
 def load(node: str) -> Contract:
     """The contract of one node, from msg_schemas/<node>.yaml."""
-    data = yaml.safe_load((schema_dir() / f"{node}.yaml").read_text())
+    data = raw(node)
     topics = {}
     for k, v in data.get("topics", {}).items():
         if "ref" in v:        # the same topic as in another node's contract, seen from this node

@@ -118,3 +118,24 @@ def nacelle_swing_angles(lx, ly, lx_dot, ly_dot, sling_length_m):
     g1_dot = (lx_dot * lz - lx * lz_dot) / rho2 if rho2 > 0 else 0.0
     g2_dot = -ly_dot / (l * math.cos(g2)) if math.cos(g2) > 0 else 0.0
     return (g1, g2), (g1_dot, g2_dot)
+
+
+def ned_to_geodetic(ned_m, home_lat_deg, home_lon_deg, home_alt_m):
+    """(lat deg, lon deg, alt m) of a point given in the local NED frame whose origin is the home position
+    (WGS-84, through pymap3d)."""
+    import pymap3d
+
+    n, e, d = (float(c) for c in ned_m)
+    lat, lon, alt = pymap3d.ned2geodetic(n, e, d, home_lat_deg, home_lon_deg, home_alt_m)
+    return float(lat), float(lon), float(alt)
+
+
+def odometry_to_ned(position_enu, orientation_wxyz_enu_flu, linear_flu, angular_flu):
+    """From ROS odometry (ENU pose, FLU twist) to the MAVLink/paper frames: (position NED, q NED<-FRD (w, x, y,
+    z), velocity NED, body velocity FRD, body rates FRD)."""
+    pos_ned = enu_to_ned(position_enu)
+    q_ned_frd = q_ned_frd_from_enu_flu(np.asarray(orientation_wxyz_enu_flu, dtype=float))
+    vel_frd = flu_to_frd(linear_flu)
+    rates_frd = flu_to_frd(angular_flu)
+    vel_ned = quat_to_matrix(q_ned_frd) @ vel_frd
+    return pos_ned, q_ned_frd, vel_ned, vel_frd, rates_frd

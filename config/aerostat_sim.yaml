@@ -8,6 +8,6 @@ aerostat_sim:
     lockstep_steps: 1
     command_timeout_s: 0.5
     publish_clock: true
-    start_armed: true
+    start_armed: false             # the full stack: arm from the ground station or /aerostat/sim/arm
     model_preset: demo_15m
     model_params_file: ""

@@ -7,7 +7,8 @@ from launch import LaunchDescription
 from launch_ros.actions import Node
 
 # the executables, each with its parameter file in share/aerostat_ros/config
-NODES = [("aerostat_sim", "aerostat_sim.yaml"), ("aerostat_allocator", "aerostat_allocator.yaml")]
+NODES = [("aerostat_sim", "aerostat_sim.yaml"), ("aerostat_allocator", "aerostat_allocator.yaml"),
+         ("aerostat_mavlink_bridge", "aerostat_mavlink_bridge.yaml")]
 
 
 def generate_launch_description():

@@ -28,7 +28,8 @@ def start_node(tmp_path):
             if isinstance(v, bool):
                 v = str(v).lower()
             elif isinstance(v, (list, tuple)):
-                v = "[" + ",".join(str(x).lower() if isinstance(x, bool) else str(x) for x in v) + "]"
+                v = "[" + ",".join(str(x).lower() if isinstance(x, bool) else f"'{x}'" if isinstance(x, str)
+                                   else str(x) for x in v) + "]"
             args += ["-p", f"{k}:={v}"]
         proc = NodeProcess(module, args, tmp_path / f"{module.rsplit('.', 1)[-1]}{len(procs)}.log")
         procs.append(proc)

@@ -16,6 +16,7 @@ from pathlib import Path
 STACK = [
     ("aerostat_sim", "aerostat_ros.nodes.sim_node", "aerostat_sim.yaml"),
     ("aerostat_allocator", "aerostat_ros.nodes.allocator_node", "aerostat_allocator.yaml"),
+    ("aerostat_mavlink_bridge", "aerostat_ros.nodes.mavlink_bridge_node", "aerostat_mavlink_bridge.yaml"),
 ]
 
 

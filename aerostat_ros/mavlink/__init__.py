@@ -1,0 +1,12 @@
+"""MAVLink side of the project (pymavlink; no ROS): the vehicle protocol and its UDP links.
+
+pymavlink picks MAVLink 1 or 2 when it is first imported, from MAVLINK20; this package sets it first, so
+import pymavlink through here (``from aerostat_ros.mavlink import mavlink2``)."""
+
+import os
+
+os.environ["MAVLINK20"] = "1"
+
+from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
+
+__all__ = ["mavlink2"]

@@ -1,0 +1,156 @@
+"""UDP links to ground stations: each configured endpoint is one socket with its own MAVLink parser and
+sequence; what comes in on a link is answered on that link, to the peer it came from.
+
+Endpoints are written like pymavlink's and MAVProxy's:
+  udpout:HOST:PORT   send to HOST:PORT (a ground station listening there) from a socket bound to bind_address
+  udpin:HOST:PORT    listen on HOST:PORT; send to every peer heard there in the last PEER_TIMEOUT_S
+"""
+
+from __future__ import annotations
+
+import hashlib
+import socket
+import time
+from dataclasses import dataclass, field
+
+from . import mavlink2
+
+PEER_TIMEOUT_S = 10.0
+MAX_DATAGRAM = 65535
+
+
+class EndpointError(ValueError):
+    pass
+
+
+def parse_endpoint(text: str):
+    """('udpout' | 'udpin', host, port) from 'udpout:127.0.0.1:14550'."""
+    parts = text.strip().split(":")
+    if len(parts) != 3 or parts[0] not in ("udpout", "udpin"):
+        raise EndpointError(f"endpoint {text!r}: expected udpout:HOST:PORT or udpin:HOST:PORT")
+    try:
+        port = int(parts[2])
+    except ValueError:
+        raise EndpointError(f"endpoint {text!r}: port {parts[2]!r} is not a number") from None
+    if not 0 < port < 65536:
+        raise EndpointError(f"endpoint {text!r}: port out of range")
+    return parts[0], parts[1], port
+
+
+def load_signing_key(path: str) -> bytes:
+    """The 32-byte MAVLink 2 signing key from a file: 64 hex digits, or else a passphrase whose SHA-256 is the
+    key (as MAVProxy's `signing setup PASSPHRASE` and ArduPilot make it)."""
+    text = open(path, "rb").read().strip()
+    try:
+        key = bytes.fromhex(text.decode("ascii"))
+        if len(key) == 32:
+            return key
+    except (UnicodeDecodeError, ValueError):
+        pass
+    if not text:
+        raise ValueError(f"signing key file {path} is empty")
+    return hashlib.sha256(text).digest()
+
+
+@dataclass
+class Link:
+    name: str
+    kind: str
+    sock: socket.socket
+    mav: object
+    targets: list = field(default_factory=list)       # fixed destinations (udpout)
+    peers: dict = field(default_factory=dict)         # address -> last heard (monotonic)
+
+    def destinations(self, now):
+        live = [a for a, t in self.peers.items() if now - t < PEER_TIMEOUT_S]
+        return list(dict.fromkeys(self.targets + live))
+
+
+class Links:
+    """The set of UDP links of one vehicle (system id, component 1)."""
+
+    def __init__(self, endpoints, system_id: int, component_id: int = 1, bind_address: str = "127.0.0.1",
+                 signing_key: bytes | None = None, allow_unsigned=None):
+        self.links = []
+        self.sent = 0
+        self.send_errors = 0
+        for i, text in enumerate(endpoints):
+            kind, host, port = parse_endpoint(text)
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            sock.setblocking(False)
+            if kind == "udpin":
+                sock.bind((host, port))
+                targets = []
+            else:
+                sock.bind((bind_address, 0))
+                targets = [(host, port)]
+            mav = mavlink2.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+            mav.robust_parsing = True
+            if signing_key is not None:
+                mav.signing.secret_key = signing_key
+                mav.signing.sign_outgoing = True
+                mav.signing.link_id = i
+                mav.signing.timestamp = _signing_timestamp()
+                mav.signing.allow_unsigned_callback = allow_unsigned
+            self.links.append(Link(text, kind, sock, mav, targets))
+
+    def close(self):
+        for link in self.links:
+            link.sock.close()
+
+    def receive(self, max_datagrams: int = 1000):
+        """[(link, address, datagram)] of what is waiting, without blocking."""
+        out = []
+        for link in self.links:
+            for _ in range(max_datagrams):
+                try:
+                    data, addr = link.sock.recvfrom(MAX_DATAGRAM)
+                except (BlockingIOError, InterruptedError):
+                    break
+                except OSError:          # e.g. ICMP port unreachable reported on a udpout socket
+                    continue
+                out.append((link, addr, data))
+        return out
+
+    @staticmethod
+    def parse(link: Link, data: bytes):
+        """The messages of one datagram (pymavlink 'BAD_DATA' objects for what did not parse).  The parser is
+        emptied after each datagram, so garbage cannot swallow the start of the next one."""
+        mav = link.mav
+        try:
+            msgs = mav.parse_buffer(data) or []
+        except Exception as exc:  # noqa: BLE001 - a parser exception is one more malformed datagram
+            msgs = [mavlink2.MAVLink_bad_data(bytearray(data), f"parser error: {exc}")]
+        mav.buf = bytearray()           # pymavlink keeps partial frames between calls
+        mav.buf_index = 0
+        mav.expected_length = mavlink2.HEADER_LEN_V1 + 2
+        return msgs
+
+    def send_to(self, link: Link, addr, msg):
+        try:
+            link.sock.sendto(msg.pack(link.mav), addr)
+            self.sent += 1
+        except OSError:
+            self.send_errors += 1
+
+    def broadcast(self, msg, now=None):
+        now = time.monotonic() if now is None else now
+        for link in self.links:
+            dests = link.destinations(now)
+            if not dests:
+                continue
+            buf = msg.pack(link.mav)
+            for addr in dests:
+                try:
+                    link.sock.sendto(buf, addr)
+                    self.sent += 1
+                except OSError:
+                    self.send_errors += 1
+
+    def heard(self, link: Link, addr, now):
+        link.peers[addr] = now
+
+
+def _signing_timestamp():
+    """MAVLink 2 signing time: 10 us units since 2015-01-01 00:00 UTC."""
+    return int((time.time() - 1420070400) * 1e5)

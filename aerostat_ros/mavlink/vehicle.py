@@ -1,0 +1,545 @@
+"""The MAVLink vehicle: what QGroundControl, MAVProxy and MAVSDK need from an autopilot (interfaces_study.md §4),
+for the simulated aerostat.  No ROS: the node feeds it a Telemetry snapshot and gives it two hooks (Actions for
+arming and manual wrenches, a ParameterStore for the parameter protocol); it answers each message through a
+reply callable and says which streamed messages are due.
+
+Identity: MAV_TYPE_AIRSHIP, MAV_AUTOPILOT_GENERIC, component 1, MAVLink 2; modes in ArduPilot Blimp's
+numbering (which pymavlink and MAVProxy show by name for an airship).  Only MANUAL exists without a controller;
+asking for another mode is DENIED with a STATUSTEXT saying why.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aerostat_ros import frames
+
+from . import mavlink2 as mav
+
+BLIMP_MODES = {0: "LAND", 1: "MANUAL", 2: "VELOCITY", 3: "LOITER", 4: "RTL"}
+MODE_MANUAL = 1
+AVAILABLE_MODES = (MODE_MANUAL,)          # the others need a controller, which does not exist yet
+PX4_MAIN_MODES = {1: "MANUAL", 2: "ALTCTL", 3: "POSCTL", 4: "AUTO", 5: "ACRO", 6: "OFFBOARD", 7: "STABILIZED"}
+FORCE_ARM_MAGIC = 21196
+
+# SYS_STATUS sensor bits (MAV_SYS_STATUS_SENSOR): what the simulated vehicle has, all healthy
+SENSORS = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL | mav.MAV_SYS_STATUS_SENSOR_3D_MAG
+           | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | mav.MAV_SYS_STATUS_SENSOR_GPS
+           | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mav.MAV_SYS_STATUS_AHRS)
+PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
+NO_FENCE_BREACH = mav.MAV_SYS_STATUS_GEOFENCE    # health bit only: no fence, so never breached (MAVProxy reads it)
+
+# honest capabilities: MAVLink 2, COMMAND_INT, the C-cast parameter encoding; no mission items, no offboard
+CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)
+VERSION = (0, 1, 0)
+
+# streams: name -> (message id, default rate Hz); the rates are bridge parameters
+STREAMS = {
+    "heartbeat": (mav.MAVLINK_MSG_ID_HEARTBEAT, 1.0),
+    "sys_status": (mav.MAVLINK_MSG_ID_SYS_STATUS, 1.0),
+    "attitude": (mav.MAVLINK_MSG_ID_ATTITUDE, 10.0),
+    "attitude_quaternion": (mav.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, 10.0),
+    "global_position_int": (mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 5.0),
+    "local_position_ned": (mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 5.0),
+    "gps_raw_int": (mav.MAVLINK_MSG_ID_GPS_RAW_INT, 2.0),
+    "vfr_hud": (mav.MAVLINK_MSG_ID_VFR_HUD, 4.0),
+    "home_position": (mav.MAVLINK_MSG_ID_HOME_POSITION, 0.5),
+    "extended_sys_state": (mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, 1.0),
+    "system_time": (mav.MAVLINK_MSG_ID_SYSTEM_TIME, 1.0),
+    "nacelle": (mav.MAVLINK_MSG_ID_DEBUG_VECT, 5.0),
+    "actuators": (mav.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS, 5.0),
+}
+STREAM_OF_ID = {mid: name for name, (mid, _) in STREAMS.items()}
+# what MAV_CMD_REQUEST_MESSAGE can ask for beyond the streams
+ON_REQUEST = (mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,)
+
+# messages that signing lets through unsigned (link housekeeping only)
+UNSIGNED_ALLOWED = (mav.MAVLINK_MSG_ID_HEARTBEAT, mav.MAVLINK_MSG_ID_RADIO_STATUS)
+COMMAND_IDS = (mav.MAVLINK_MSG_ID_COMMAND_LONG, mav.MAVLINK_MSG_ID_COMMAND_INT, mav.MAVLINK_MSG_ID_SET_MODE,
+               mav.MAVLINK_MSG_ID_PARAM_SET, mav.MAVLINK_MSG_ID_MANUAL_CONTROL, mav.MAVLINK_MSG_ID_MISSION_COUNT,
+               mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL)
+
+STALE_TELEMETRY_S = 2.0
+
+
+@dataclass
+class Telemetry:
+    """The vehicle's state, in MAVLink's frames (NED earth, FRD body), as the node last saw it."""
+    received: bool = False
+    updated_monotonic: float = -math.inf
+    sim_time_s: float = 0.0
+    position_ned_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    q_ned_frd: np.ndarray = field(default_factory=lambda: np.array([1.0, 0, 0, 0]))
+    velocity_ned_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    velocity_frd_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    rates_frd_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    thrust_n: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    tilt_rad: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    swing_rad: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    tension_n: float = 0.0
+    armed: bool = False
+    sim_fault: str = ""
+
+    def euler(self):
+        return frames.euler_zyx_from_quat(self.q_ned_frd)
+
+
+@dataclass
+class VehicleConfig:
+    system_id: int = 1
+    home_lat_deg: float = 31.025
+    home_lon_deg: float = 121.433
+    home_alt_m: float = 20_000.0
+    thrust_max_n: float = 100.0
+    manual_max_force_n: float = 50.0
+    manual_max_moment_nm: float = 300.0
+    manual_timeout_s: float = 0.5
+    manual_z_center: int = 500
+    rates_hz: dict = field(default_factory=lambda: {k: r for k, (_, r) in STREAMS.items()})
+
+
+@dataclass
+class Counters:
+    messages: int = 0
+    malformed: int = 0
+    wrong_target: int = 0
+    commands: int = 0
+    commands_unsupported: int = 0
+    commands_denied: int = 0
+    unsigned_refused: int = 0
+    param_sets_rejected: int = 0
+    manual_inputs: int = 0
+    mode_changes_denied: int = 0
+    gcs_heartbeats: int = 0
+
+
+class Actions:
+    """What the vehicle asks of the node (override in the adapter)."""
+
+    def arm(self, armed: bool, done):
+        """Arm (True) or disarm; call done(mav_result, text) when known."""
+        done(mav.MAV_RESULT_UNSUPPORTED, "no simulator attached")
+
+    def manual_wrench(self, force_flu_n, torque_flu_nm):
+        """A wrench request from manual control (base_link FLU)."""
+
+
+class ParameterStore:
+    """The parameter protocol's view (override in the adapter): ids in a fixed order, values as floats."""
+
+    def ids(self) -> list:
+        return []
+
+    def get(self, param_id: str):
+        """(value as float, MAV_PARAM_TYPE) or None when not known (yet)."""
+        return None
+
+    def set(self, param_id: str, value: float, done):
+        """Validate and apply; call done(ok, reason)."""
+        done(False, "no parameters")
+
+
+def _int(value) -> int:
+    """A command parameter as an integer; unused parameters come as NaN (MAVSDK), which reads as 0."""
+    return int(round(value)) if math.isfinite(value) else 0
+
+
+def _text(value) -> str:
+    if isinstance(value, (bytes, bytearray)):
+        value = value.decode("ascii", "replace")
+    return value.split("\x00", 1)[0]
+
+
+class Vehicle:
+    def __init__(self, config: VehicleConfig, actions: Actions = None, params: ParameterStore = None, clock=None):
+        self.config = config
+        self.actions = actions or Actions()
+        self.params = params or ParameterStore()
+        self.clock = clock or time.monotonic
+        self.telemetry = Telemetry()
+        self.mode = MODE_MANUAL
+        self.counters = Counters()
+        self.intervals_s = {}
+        self.next_due = {}
+        for name in STREAMS:
+            self.set_rate(name, config.rates_hz.get(name, STREAMS[name][1]))
+        self._manual_active = False
+        self._manual_last = -math.inf
+        self._statustext = []        # queued for broadcast
+        self.uid = 0x4145524F00000000 | config.system_id    # 'AERO' + system id
+
+    # --- streams ------------------------------------------------------------------------------------------
+    def set_rate(self, name: str, rate_hz: float):
+        """rate_hz <= 0 stops the stream."""
+        self.intervals_s[name] = 1.0 / rate_hz if rate_hz > 0 else math.inf
+        self.next_due[name] = self.clock()
+
+    def due(self, now=None) -> list:
+        """The messages to broadcast now: streams that are due, queued status texts, a manual-control timeout."""
+        now = self.clock() if now is None else now
+        out = list(self._statustext)
+        self._statustext.clear()
+        for name, interval in self.intervals_s.items():
+            if interval == math.inf or now < self.next_due[name]:
+                continue
+            # keep the phase (no drift), but do not burst after a stall
+            self.next_due[name] = max(self.next_due[name] + interval, now - interval)
+            if name != "heartbeat" and not self.telemetry.received:
+                continue
+            out.append(self.build(STREAMS[name][0]))
+        if self._manual_active and now - self._manual_last > self.config.manual_timeout_s:
+            self._manual_active = False
+            self.actions.manual_wrench(np.zeros(3), np.zeros(3))
+        return out
+
+    def status_text(self, text: str, severity=mav.MAV_SEVERITY_WARNING):
+        self._statustext.append(mav.MAVLink_statustext_message(severity, text[:50].encode()))
+
+    # --- state ----------------------------------------------------------------------------------------------
+    @property
+    def telemetry_fresh(self) -> bool:
+        return self.telemetry.received and self.clock() - self.telemetry.updated_monotonic < STALE_TELEMETRY_S
+
+    def prearm_failure(self) -> str:
+        if not self.telemetry_fresh:
+            return "no simulator data"
+        if self.telemetry.sim_fault:
+            return f"simulator fault: {self.telemetry.sim_fault}"[:50]
+        return ""
+
+    def system_status(self):
+        t = self.telemetry
+        if not t.received:
+            return mav.MAV_STATE_BOOT
+        if t.sim_fault or not self.telemetry_fresh:
+            return mav.MAV_STATE_CRITICAL
+        return mav.MAV_STATE_ACTIVE if t.armed else mav.MAV_STATE_STANDBY
+
+    def base_mode(self):
+        m = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mav.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        return m | (mav.MAV_MODE_FLAG_SAFETY_ARMED if self.telemetry.armed else 0)
+
+    def geodetic(self):
+        c = self.config
+        return frames.ned_to_geodetic(self.telemetry.position_ned_m, c.home_lat_deg, c.home_lon_deg, c.home_alt_m)
+
+    # --- messages -------------------------------------------------------------------------------------------
+    def build(self, msg_id: int):
+        t = self.telemetry
+        c = self.config
+        boot_ms = int(t.sim_time_s * 1000) & 0xFFFFFFFF
+        usec = int(t.sim_time_s * 1e6)
+        if msg_id == mav.MAVLINK_MSG_ID_HEARTBEAT:
+            return mav.MAVLink_heartbeat_message(mav.MAV_TYPE_AIRSHIP, mav.MAV_AUTOPILOT_GENERIC, self.base_mode(),
+                                                 self.mode, self.system_status(), 3)
+        if msg_id == mav.MAVLINK_MSG_ID_SYS_STATUS:
+            health = SENSORS | NO_FENCE_BREACH | (PREARM if not self.prearm_failure() else 0)
+            return mav.MAVLink_sys_status_message(SENSORS | PREARM, SENSORS | PREARM, health, 0, 0xFFFF, -1, -1,
+                                                  0, 0, 0, 0, 0, 0)
+        if msg_id == mav.MAVLINK_MSG_ID_ATTITUDE:
+            roll, pitch, yaw = t.euler()
+            p, q, r = t.rates_frd_radps
+            return mav.MAVLink_attitude_message(boot_ms, roll, pitch, yaw, p, q, r)
+        if msg_id == mav.MAVLINK_MSG_ID_ATTITUDE_QUATERNION:
+            w, x, y, z = t.q_ned_frd
+            p, q, r = t.rates_frd_radps
+            return mav.MAVLink_attitude_quaternion_message(boot_ms, w, x, y, z, p, q, r)
+        if msg_id == mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            lat, lon, alt = self.geodetic()
+            vx, vy, vz = (int(round(v * 100)) for v in t.velocity_ned_mps)
+            return mav.MAVLink_global_position_int_message(boot_ms, int(round(lat * 1e7)), int(round(lon * 1e7)),
+                                                           int(round(alt * 1000)),
+                                                           int(round((alt - c.home_alt_m) * 1000)), vx, vy, vz,
+                                                           self._heading_cdeg())
+        if msg_id == mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            (x, y, z), (vx, vy, vz) = t.position_ned_m, t.velocity_ned_mps
+            return mav.MAVLink_local_position_ned_message(boot_ms, x, y, z, vx, vy, vz)
+        if msg_id == mav.MAVLINK_MSG_ID_GPS_RAW_INT:
+            lat, lon, alt = self.geodetic()
+            ground = math.hypot(*t.velocity_ned_mps[:2])
+            cog = int(round(math.degrees(math.atan2(t.velocity_ned_mps[1], t.velocity_ned_mps[0])) % 360 * 100))
+            return mav.MAVLink_gps_raw_int_message(usec, mav.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)),
+                                                   int(round(lon * 1e7)), int(round(alt * 1000)), 100, 100,
+                                                   int(round(ground * 100)), cog if ground > 0.05 else 65535, 12)
+        if msg_id == mav.MAVLINK_MSG_ID_VFR_HUD:
+            _, _, alt = self.geodetic()
+            throttle = int(round(100 * float(np.sum(t.thrust_n)) / (4 * c.thrust_max_n)))
+            return mav.MAVLink_vfr_hud_message(float(np.linalg.norm(t.velocity_frd_mps)),
+                                               math.hypot(*t.velocity_ned_mps[:2]), self._heading_cdeg() // 100,
+                                               max(0, min(100, throttle)), alt, -float(t.velocity_ned_mps[2]))
+        if msg_id == mav.MAVLINK_MSG_ID_HOME_POSITION:
+            return mav.MAVLink_home_position_message(int(round(c.home_lat_deg * 1e7)), int(round(c.home_lon_deg * 1e7)),
+                                                     int(round(c.home_alt_m * 1000)), 0.0, 0.0, 0.0,
+                                                     [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, usec)
+        if msg_id == mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+            return mav.MAVLink_extended_sys_state_message(mav.MAV_VTOL_STATE_UNDEFINED, mav.MAV_LANDED_STATE_IN_AIR)
+        if msg_id == mav.MAVLINK_MSG_ID_SYSTEM_TIME:
+            return mav.MAVLink_system_time_message(int(time.time() * 1e6), boot_ms)
+        if msg_id == mav.MAVLINK_MSG_ID_DEBUG_VECT:
+            g1, g2 = t.swing_rad
+            return mav.MAVLink_debug_vect_message(b"NACELLE", usec, float(g1), float(g2), float(t.tension_n))
+        if msg_id == mav.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS:
+            values = [float(v) for v in t.thrust_n] + [float(v) for v in t.tilt_rad] + [0.0] * 24
+            return mav.MAVLink_actuator_output_status_message(usec, 8, values)
+        if msg_id == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            major, minor, patch = VERSION
+            return mav.MAVLink_autopilot_version_message(
+                CAPABILITIES, (major << 24) | (minor << 16) | (patch << 8) | mav.FIRMWARE_VERSION_TYPE_DEV, 0, 0, 0,
+                [0] * 8, [0] * 8, [0] * 8, 0, 0, self.uid)
+        raise KeyError(msg_id)
+
+    def _heading_cdeg(self):
+        _, _, yaw = self.telemetry.euler()
+        return int(round(math.degrees(yaw) % 360 * 100)) % 36000
+
+    def can_build(self, msg_id):
+        return msg_id in STREAM_OF_ID or msg_id in ON_REQUEST
+
+    # --- incoming -------------------------------------------------------------------------------------------
+    def for_me(self, target_system, target_component=0):
+        return target_system in (0, self.config.system_id) and target_component in (0, mav.MAV_COMP_ID_AUTOPILOT1)
+
+    def handle(self, msg, reply, broadcast):
+        """One received message.  reply(m) answers the sender; broadcast(m) reaches every ground station."""
+        kind = msg.get_type()
+        if kind == "BAD_DATA":
+            self.counters.malformed += 1
+            return
+        self.counters.messages += 1
+        handler = getattr(self, "_on_" + kind.lower(), None)
+        if handler is not None:
+            handler(msg, reply, broadcast)
+
+    def _on_heartbeat(self, msg, reply, broadcast):
+        if msg.type == mav.MAV_TYPE_GCS:
+            self.counters.gcs_heartbeats += 1
+
+    def _ack(self, reply, msg, command, result):
+        reply(mav.MAVLink_command_ack_message(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
+
+    def _on_command_long(self, msg, reply, broadcast):
+        self._command(msg, reply, msg.command, [msg.param1, msg.param2, msg.param3, msg.param4, msg.param5,
+                                                msg.param6, msg.param7])
+
+    def _on_command_int(self, msg, reply, broadcast):
+        self._command(msg, reply, msg.command, [msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y,
+                                                msg.z])
+
+    def _command(self, msg, reply, command, p):
+        if not self.for_me(msg.target_system, msg.target_component):
+            self.counters.wrong_target += 1
+            return
+        self.counters.commands += 1
+        if command == mav.MAV_CMD_COMPONENT_ARM_DISARM:
+            self._arm(msg, reply, p)
+        elif command == mav.MAV_CMD_DO_SET_MODE:
+            self._ack(reply, msg, command, self._set_mode_command(p))
+        elif command == mav.MAV_CMD_REQUEST_MESSAGE:
+            msg_id = _int(p[0])
+            if self.can_build(msg_id):
+                self._ack(reply, msg, command, mav.MAV_RESULT_ACCEPTED)
+                reply(self.build(msg_id))
+            else:
+                self.counters.commands_unsupported += 1
+                self._ack(reply, msg, command, mav.MAV_RESULT_UNSUPPORTED)
+        elif command == mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            self._ack(reply, msg, command, mav.MAV_RESULT_ACCEPTED)
+            reply(self.build(mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
+        elif command == mav.MAV_CMD_GET_HOME_POSITION:
+            self._ack(reply, msg, command, mav.MAV_RESULT_ACCEPTED)
+            reply(self.build(mav.MAVLINK_MSG_ID_HOME_POSITION))
+        elif command == mav.MAV_CMD_SET_MESSAGE_INTERVAL:
+            self._ack(reply, msg, command, self._set_interval(_int(p[0]), _int(p[1])))
+        else:
+            self.counters.commands_unsupported += 1
+            self._ack(reply, msg, command, mav.MAV_RESULT_UNSUPPORTED)
+
+    def _arm(self, msg, reply, p):
+        arm = p[0] >= 0.5
+        force = _int(p[1]) == FORCE_ARM_MAGIC
+        failure = self.prearm_failure()
+        if arm and failure and not (force and self.telemetry_fresh):
+            self.counters.commands_denied += 1
+            self.status_text(f"Arm refused: {failure}", mav.MAV_SEVERITY_CRITICAL)
+            self._ack(reply, msg, mav.MAV_CMD_COMPONENT_ARM_DISARM, mav.MAV_RESULT_DENIED)
+            return
+
+        def done(result, text=""):
+            if result == mav.MAV_RESULT_ACCEPTED:
+                self.telemetry.armed = arm        # the heartbeat shows it at once
+            elif text:
+                self.status_text(text, mav.MAV_SEVERITY_ERROR)
+            self._ack(reply, msg, mav.MAV_CMD_COMPONENT_ARM_DISARM, result)
+
+        self.actions.arm(arm, done)
+
+    def _set_mode_command(self, p):
+        base, custom, sub = _int(p[0]), _int(p[1]), _int(p[2])
+        if not base & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            self.status_text("Mode: only custom modes (Blimp numbering)")
+            return mav.MAV_RESULT_DENIED
+        if sub != 0 or custom not in BLIMP_MODES:
+            # PX4's encoding (MAVSDK): main mode in param2, sub mode in param3; none of them exists here
+            if custom not in PX4_MAIN_MODES:
+                return self._deny_mode(str(custom), unknown=True)
+            return self._deny_mode(PX4_MAIN_MODES[custom] + (f"/{sub}" if sub else ""))
+        return self._set_mode(custom)
+
+    def _set_mode(self, custom):
+        if custom not in BLIMP_MODES:
+            return self._deny_mode(str(custom), unknown=True)
+        if custom not in AVAILABLE_MODES:
+            return self._deny_mode(BLIMP_MODES[custom])
+        self.mode = custom
+        return mav.MAV_RESULT_ACCEPTED
+
+    def _deny_mode(self, name, unknown=False):
+        self.counters.mode_changes_denied += 1
+        self.status_text(f"Mode {name}: {'unknown' if unknown else 'needs a controller; MANUAL only'}")
+        return mav.MAV_RESULT_DENIED
+
+    def _on_set_mode(self, msg, reply, broadcast):
+        if msg.target_system != self.config.system_id:
+            self.counters.wrong_target += 1
+            return
+        self._set_mode(int(msg.custom_mode))
+
+    def _set_interval(self, msg_id, interval_us):
+        name = STREAM_OF_ID.get(msg_id)
+        if name is None:
+            self.counters.commands_unsupported += 1
+            return mav.MAV_RESULT_UNSUPPORTED
+        if interval_us == -1:
+            self.set_rate(name, 0.0)
+        elif interval_us == 0:
+            self.set_rate(name, self.config.rates_hz.get(name, STREAMS[name][1]))
+        elif interval_us > 0:
+            self.set_rate(name, 1e6 / interval_us)
+        else:
+            return mav.MAV_RESULT_DENIED
+        return mav.MAV_RESULT_ACCEPTED
+
+    # parameters
+    def _param_value(self, param_id, index=None):
+        got = self.params.get(param_id)
+        if got is None:
+            return None
+        ids = self.params.ids()
+        value, ptype = got
+        return mav.MAVLink_param_value_message(param_id.encode(), float(value), ptype, len(ids),
+                                               ids.index(param_id) if index is None else index)
+
+    def _on_param_request_list(self, msg, reply, broadcast):
+        if not self.for_me(msg.target_system, msg.target_component):
+            self.counters.wrong_target += 1
+            return
+        for i, pid in enumerate(self.params.ids()):
+            m = self._param_value(pid, i)
+            if m is not None:
+                reply(m)
+
+    def _on_param_request_read(self, msg, reply, broadcast):
+        if not self.for_me(msg.target_system, msg.target_component):
+            self.counters.wrong_target += 1
+            return
+        ids = self.params.ids()
+        if msg.param_index >= 0:
+            pid = ids[msg.param_index] if msg.param_index < len(ids) else None
+        else:
+            pid = _text(msg.param_id)
+            pid = pid if pid in ids else None
+        m = self._param_value(pid) if pid is not None else None
+        if m is None:
+            self.status_text(f"Param {_text(msg.param_id) or msg.param_index}: unknown")
+        else:
+            reply(m)
+
+    def _on_param_set(self, msg, reply, broadcast):
+        if not self.for_me(msg.target_system, msg.target_component):
+            self.counters.wrong_target += 1
+            return
+        pid = _text(msg.param_id)
+        if pid not in self.params.ids():
+            self.counters.param_sets_rejected += 1
+            self.status_text(f"Param {pid}: unknown")
+            return
+
+        def done(ok, reason=""):
+            m = self._param_value(pid)
+            if ok:
+                if m is not None:
+                    broadcast(m)            # every ground station sees the change
+                return
+            self.counters.param_sets_rejected += 1
+            self.status_text(f"{pid}: {reason}"[:50])
+            if m is not None:
+                reply(m)                    # always a PARAM_VALUE, with the value kept
+
+        if not math.isfinite(msg.param_value):
+            done(False, "not a number")
+            return
+        self.params.set(pid, float(msg.param_value), done)
+
+    # missions: none, and uploads refused
+    def _on_mission_request_list(self, msg, reply, broadcast):
+        if not self.for_me(msg.target_system, msg.target_component):
+            self.counters.wrong_target += 1
+            return
+        reply(mav.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type))
+
+    def _on_mission_count(self, msg, reply, broadcast):
+        if not self.for_me(msg.target_system, msg.target_component):
+            self.counters.wrong_target += 1
+            return
+        reply(mav.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                              mav.MAV_MISSION_UNSUPPORTED, msg.mission_type))
+
+    def _on_mission_clear_all(self, msg, reply, broadcast):
+        if not self.for_me(msg.target_system, msg.target_component):
+            self.counters.wrong_target += 1
+            return
+        reply(mav.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                              mav.MAV_MISSION_ACCEPTED, msg.mission_type))
+
+    # manual control: a wrench request, in MANUAL mode
+    def _on_manual_control(self, msg, reply, broadcast):
+        if msg.target != self.config.system_id:
+            self.counters.wrong_target += 1
+            return
+        if self.mode != MODE_MANUAL:
+            return
+        self.counters.manual_inputs += 1
+        c = self.config
+
+        def axis(v, center=0):
+            return 0.0 if v == 0x7FFF else max(-1.0, min(1.0, (v - center) / (1000.0 - center if center else 1000)))
+
+        surge, sway, yaw = axis(msg.x), axis(msg.y), axis(msg.r)
+        heave_up = axis(msg.z, c.manual_z_center)
+        # MAVLink x forward, y right, r yaw right; FLU: y left, z up, yaw left positive
+        force = np.array([surge, -sway, heave_up]) * c.manual_max_force_n
+        torque = np.array([0.0, 0.0, -yaw]) * c.manual_max_moment_nm
+        self._manual_active = True
+        self._manual_last = self.clock()
+        self.actions.manual_wrench(force, torque)
+
+    # time
+    def _on_timesync(self, msg, reply, broadcast):
+        if msg.tc1 == 0:
+            reply(mav.MAVLink_timesync_message(time.monotonic_ns(), msg.ts1))
+
+    def _on_ping(self, msg, reply, broadcast):
+        if msg.target_system == 0 and msg.target_component == 0:
+            reply(mav.MAVLink_ping_message(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent()))
+
+    def allow_unsigned(self, _mav, msg_id) -> bool:
+        """With signing on: link housekeeping may come unsigned; everything else is refused and counted."""
+        if msg_id in UNSIGNED_ALLOWED:
+            return True
+        self.counters.unsigned_refused += 1
+        return False

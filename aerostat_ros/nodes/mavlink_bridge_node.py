@@ -1,0 +1,385 @@
+"""aerostat_mavlink_bridge: the simulated aerostat as a MAVLink vehicle for QGroundControl, MAVProxy and MAVSDK.
+
+A thin adapter: the protocol is aerostat_ros.mavlink.vehicle (no ROS), the sockets aerostat_ros.mavlink.links,
+the frame conversions aerostat_ros.frames.  This node feeds the vehicle the sim's topics, arms through the sim's
+arm service, turns manual control into wrench requests for the allocator, and serves the parameter protocol over
+its own parameters and the sim's (the table is in msg_schemas/aerostat_mavlink_bridge.yaml).  One timer polls the
+sockets and sends the streams that are due, so the heartbeat stops if the node's main loop does.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+
+from aerostat_ros import contract, frames
+from aerostat_ros.mavlink import mavlink2 as mav
+from aerostat_ros.mavlink.links import EndpointError, Links, load_signing_key
+from aerostat_ros.mavlink.vehicle import STREAMS, Actions, ParameterStore, Vehicle, VehicleConfig
+from aerostat_ros.model.params import ParameterError
+from aerostat_ros.nodes.common import (MODEL_PARAMETERS, D, I, S, ThrottledLog, declare_parameters, model_params_of,
+                                       qos_of, seconds_of)
+
+STRING_ARRAY = 9      # rcl_interfaces ParameterType.PARAMETER_STRING_ARRAY
+SIM_PARAM_REFRESH_S = 2.0
+ARM_TIMEOUT_S = 3.0
+DIAG_ARMED_HOLD_S = 1.5   # after an arm call, trust its result over an older diagnostics message
+
+PARAMETERS = {
+    "system_id": (1, I, "MAVLink system id of the vehicle (component 1)", 1, 255, True),
+    "endpoints": (["udpout:127.0.0.1:14550", "udpout:127.0.0.1:14540"], STRING_ARRAY,
+                  "MAVLink links: udpout:HOST:PORT (send to a ground station there) or udpin:HOST:PORT (listen)",
+                  None, None, True),
+    "bind_address": ("127.0.0.1", S, "local address the udpout sockets bind", None, None, True),
+    "signing_key_file": ("", S, "MAVLink 2 signing key file (64 hex digits or a passphrase); empty = off",
+                         None, None, True),
+    "home_lat_deg": (31.025, D, "home latitude, deg (WGS-84); the NED origin", -90.0, 90.0, True),
+    "home_lon_deg": (121.433, D, "home longitude, deg", -180.0, 180.0, True),
+    "home_alt_m": (20_000.0, D, "home altitude above mean sea level, m", -500.0, 60_000.0, True),
+    "manual_max_force_n": (50.0, D, "force of a full manual-control stick, N", 0.0, 10_000.0, False),
+    "manual_max_moment_nm": (300.0, D, "yaw moment of a full manual-control stick, N m", 0.0, 100_000.0, False),
+    "manual_timeout_s": (0.5, D, "manual control older than this becomes a zero wrench, s", 0.05, 10.0, False),
+    "manual_z_center": (500, I, "MANUAL_CONTROL z that means no heave (500: 0..1000 throttle; 0: -1000..1000)",
+                        0, 500, False),
+    "poll_rate_hz": (200.0, D, "socket polling and stream scheduling rate, Hz", 10.0, 2000.0, True),
+    **{f"rate_{name}_hz": (rate, D, f"{name} stream rate, Hz (0 = off)", 0.0, 100.0, False)
+       for name, (_, rate) in STREAMS.items()},
+    **MODEL_PARAMETERS,
+}
+
+
+def _mav_type(value):
+    if isinstance(value, bool):
+        return mav.MAV_PARAM_TYPE_UINT8
+    if isinstance(value, int):
+        return mav.MAV_PARAM_TYPE_INT32
+    return mav.MAV_PARAM_TYPE_REAL32
+
+
+def _from_float(current, value: float):
+    """The MAVLink float as the ROS parameter's type, or ValueError."""
+    if isinstance(current, bool):
+        if value not in (0.0, 1.0):
+            raise ValueError("must be 0 or 1")
+        return bool(value)
+    if isinstance(current, int):
+        if value != math.floor(value):
+            raise ValueError("must be an integer")
+        return int(value)
+    return float(value)
+
+
+class BridgeParameters(ParameterStore):
+    """The MAVLink parameter table over this node's parameters and the sim's (cached, refreshed)."""
+
+    def __init__(self, node: "MavlinkBridgeNode", table: dict):
+        self.node = node
+        self.table = table
+        self._ids = list(table)
+        self.sim_values = {}
+        self.sim_node = None
+        self.sim_client = None
+        sim_nodes = {v["node"] for v in table.values() if v["node"] != "bridge"}
+        if len(sim_nodes) > 1:
+            raise ParameterError("mavlink_parameters", f"one remote node only, got {sorted(sim_nodes)}")
+        if sim_nodes:
+            self.sim_node = sim_nodes.pop()
+            self.sim_client = AsyncParameterClient(node, self.sim_node)
+
+    def ids(self):
+        return self._ids
+
+    def _entry(self, pid):
+        e = self.table[pid]
+        return e["node"], e["param"]
+
+    def value(self, pid):
+        where, name = self._entry(pid)
+        if where == "bridge":
+            return self.node.get_parameter(name).value
+        return self.sim_values.get(name)
+
+    def get(self, pid):
+        v = self.value(pid)
+        if v is None:
+            return None
+        return float(v), _mav_type(v)
+
+    def set(self, pid, value, done):
+        where, name = self._entry(pid)
+        current = self.value(pid)
+        if current is None:
+            done(False, "value not known yet")
+            return
+        try:
+            new = _from_float(current, value)
+        except ValueError as exc:
+            done(False, str(exc))
+            return
+        if where == "bridge":
+            try:
+                result = self.node.set_parameters([Parameter(name, value=new)])[0]
+            except Exception as exc:  # noqa: BLE001 - read-only, wrong type: all refusals
+                done(False, str(exc) or type(exc).__name__)
+                return
+            done(result.successful, result.reason)
+            return
+        if not self.sim_client.services_are_ready():
+            done(False, f"{self.sim_node} not reachable")
+            return
+        future = self.sim_client.set_parameters([Parameter(name, value=new)])
+
+        def finished(f):
+            try:
+                r = f.result().results[0]
+            except Exception as exc:  # noqa: BLE001
+                done(False, f"{self.sim_node}: {exc}")
+                return
+            if r.successful:
+                self.sim_values[name] = new
+            done(r.successful, r.reason)
+
+        future.add_done_callback(finished)
+
+    def refresh(self):
+        if self.sim_client is None or not self.sim_client.services_are_ready():
+            return
+        names = [e["param"] for e in self.table.values() if e["node"] == self.sim_node]
+        future = self.sim_client.get_parameters(names)
+
+        def finished(f):
+            try:
+                values = f.result().values
+            except Exception:  # noqa: BLE001 - try again at the next refresh
+                return
+            for n, v in zip(names, values):
+                value = parameter_value_to_python(v)
+                if value is not None:
+                    self.sim_values[n] = value
+
+        future.add_done_callback(finished)
+
+
+class BridgeActions(Actions):
+    def __init__(self, node: "MavlinkBridgeNode"):
+        self.node = node
+        self.pending = []        # (deadline, future, done)
+
+    def arm(self, armed, done):
+        n = self.node
+        if not n.arm_client.service_is_ready():
+            done(mav.MAV_RESULT_TEMPORARILY_REJECTED, "Arm: simulator not reachable")
+            return
+        future = n.arm_client.call_async(n.arm_client.srv_type.Request(data=bool(armed)))
+        self.pending.append((time.monotonic() + ARM_TIMEOUT_S, future, done))
+
+        def finished(f):
+            self.pending = [p for p in self.pending if p[1] is not f]
+            try:
+                r = f.result()
+            except Exception as exc:  # noqa: BLE001
+                done(mav.MAV_RESULT_FAILED, f"Arm: {exc}")
+                return
+            if r.success:
+                n.armed_hold_until = time.monotonic() + DIAG_ARMED_HOLD_S
+            done(mav.MAV_RESULT_ACCEPTED if r.success else mav.MAV_RESULT_FAILED, r.message)
+
+        future.add_done_callback(finished)
+
+    def expire(self, now):
+        for deadline, future, done in list(self.pending):
+            if now > deadline:
+                self.pending.remove((deadline, future, done))
+                future.cancel()
+                done(mav.MAV_RESULT_FAILED, "Arm: the simulator did not answer")
+
+    def manual_wrench(self, force_flu_n, torque_flu_nm):
+        n = self.node
+        msg = n.wrench_topic.msg_class()
+        msg.header.stamp = n.get_clock().now().to_msg()
+        msg.header.frame_id = n.wrench_topic.frame
+        msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = (float(v) for v in force_flu_n)
+        msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z = (float(v) for v in torque_flu_nm)
+        n.pub_wrench.publish(msg)
+
+
+class MavlinkBridgeNode(Node):
+    def __init__(self, **kwargs):
+        self.contract = contract.load("aerostat_mavlink_bridge")
+        super().__init__(self.contract.node, **kwargs)
+        p = declare_parameters(self, PARAMETERS)
+        model = model_params_of(p)
+        config = VehicleConfig(
+            system_id=p["system_id"], home_lat_deg=p["home_lat_deg"], home_lon_deg=p["home_lon_deg"],
+            home_alt_m=p["home_alt_m"], thrust_max_n=model.thrust_max_n,
+            manual_max_force_n=p["manual_max_force_n"], manual_max_moment_nm=p["manual_max_moment_nm"],
+            manual_timeout_s=p["manual_timeout_s"], manual_z_center=p["manual_z_center"],
+            rates_hz={name: p[f"rate_{name}_hz"] for name in STREAMS})
+        sim = contract.load("aerostat_sim")
+        self.arm_client = self.create_client(sim.service("arm").srv_class, sim.service("arm").name)
+        self.armed_hold_until = -math.inf
+        self.actions = BridgeActions(self)
+        self.store = BridgeParameters(self, contract.raw(self.contract.node)["mavlink_parameters"])
+        self.vehicle = Vehicle(config, self.actions, self.store)
+        key = load_signing_key(p["signing_key_file"]) if p["signing_key_file"] else None
+        self.signing = key is not None
+        self.links = Links(p["endpoints"], p["system_id"], mav.MAV_COMP_ID_AUTOPILOT1, p["bind_address"],
+                           signing_key=key, allow_unsigned=self.vehicle.allow_unsigned)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        t = self.contract.topics
+        self.wrench_topic = t["wrench_request"]
+        self.pub_wrench = self.create_publisher(self.wrench_topic.msg_class, self.wrench_topic.name,
+                                                qos_of(self.wrench_topic))
+        self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
+                                              qos_of(t["diagnostics"]))
+        for key_, handler in (("odom", self._on_odom), ("thruster_state", self._on_thrusters),
+                              ("nacelle_joint_states", self._on_swing), ("sling_wrench", self._on_sling),
+                              ("sim_diagnostics", self._on_sim_diagnostics)):
+            topic = t[key_]
+            self.create_subscription(topic.msg_class, topic.name, handler, qos_of(topic))
+
+        self.throttled = ThrottledLog(self.get_logger())
+        self.datagrams = 0
+        self.create_timer(1.0 / p["poll_rate_hz"], self._poll)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.create_timer(SIM_PARAM_REFRESH_S, self.store.refresh)
+        self.store.refresh()
+        self.get_logger().info(
+            f"aerostat_mavlink_bridge: system {p['system_id']} component 1, MAVLink 2"
+            f"{', signed' if self.signing else ''}, links {', '.join(p['endpoints'])}")
+
+    # --- parameters ---------------------------------------------------------------------------------------
+    def _on_set_parameters(self, changes):
+        c = self.vehicle.config
+        for prm in changes:
+            if prm.name.startswith("rate_") and prm.name.endswith("_hz"):
+                name = prm.name[len("rate_"):-len("_hz")]
+                c.rates_hz[name] = prm.value
+                self.vehicle.set_rate(name, prm.value)
+            elif prm.name in ("manual_max_force_n", "manual_max_moment_nm", "manual_timeout_s", "manual_z_center"):
+                setattr(c, prm.name, prm.value)
+        return SetParametersResult(successful=True)
+
+    # --- ROS inputs ---------------------------------------------------------------------------------------
+    def _touch(self, msg):
+        t = self.vehicle.telemetry
+        t.sim_time_s = seconds_of(msg.header.stamp)
+
+    def _on_odom(self, msg):
+        t = self.vehicle.telemetry
+        p, o = msg.pose.pose.position, msg.pose.pose.orientation
+        lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+        pos, q, vel_ned, vel_frd, rates = frames.odometry_to_ned([p.x, p.y, p.z], [o.w, o.x, o.y, o.z],
+                                                                 [lin.x, lin.y, lin.z], [ang.x, ang.y, ang.z])
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(q))):
+            self.throttled.warning("odom", "non-finite odometry ignored")
+            return
+        t.position_ned_m, t.q_ned_frd, t.velocity_ned_mps, t.velocity_frd_mps, t.rates_frd_radps = (
+            pos, q, vel_ned, vel_frd, rates)
+        self._touch(msg)
+        t.received = True
+        t.updated_monotonic = time.monotonic()
+
+    def _on_thrusters(self, msg):
+        t = self.vehicle.telemetry
+        if len(msg.effort) == 4 and len(msg.position) == 4:
+            t.thrust_n = np.array(msg.effort, dtype=float)
+            t.tilt_rad = np.array(msg.position, dtype=float)
+
+    def _on_swing(self, msg):
+        if len(msg.position) == 2:
+            self.vehicle.telemetry.swing_rad = np.array(msg.position, dtype=float)
+
+    def _on_sling(self, msg):
+        f = msg.wrench.force
+        self.vehicle.telemetry.tension_n = math.sqrt(f.x * f.x + f.y * f.y + f.z * f.z)
+
+    def _on_sim_diagnostics(self, msg):
+        for st in msg.status:
+            if st.name != "aerostat_sim":
+                continue
+            values = {kv.key: kv.value for kv in st.values}
+            t = self.vehicle.telemetry
+            if time.monotonic() > self.armed_hold_until and "armed" in values:
+                t.armed = values["armed"] == "true"
+            t.sim_fault = values.get("fault", "")
+
+    # --- MAVLink loop -------------------------------------------------------------------------------------
+    def _poll(self):
+        now = time.monotonic()
+        for link, addr, data in self.links.receive():
+            self.datagrams += 1
+            self.links.heard(link, addr, now)
+
+            def reply(m, link=link, addr=addr):
+                self.links.send_to(link, addr, m)
+
+            for msg in self.links.parse(link, data):
+                try:
+                    self.vehicle.handle(msg, reply, self.links.broadcast)
+                except Exception as exc:  # noqa: BLE001 - a message must never stop the vehicle
+                    self.vehicle.counters.malformed += 1
+                    self.throttled.warning("handle", f"MAVLink {msg.get_type()} could not be handled: {exc!r}")
+        self.actions.expire(now)
+        for m in self.vehicle.due(now):
+            self.links.broadcast(m, now)
+
+    def _publish_diagnostics(self):
+        msg = self.pub_diag.msg_type()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        st = DiagnosticStatus(name="aerostat_mavlink_bridge", hardware_id="aerostat_mavlink_bridge")
+        v = self.vehicle
+        if not v.telemetry.received:
+            st.level, st.message = DiagnosticStatus.WARN, "no simulator data yet"
+        elif not v.telemetry_fresh:
+            st.level, st.message = DiagnosticStatus.ERROR, "simulator data stale"
+        else:
+            st.level, st.message = DiagnosticStatus.OK, "streaming"
+        now = time.monotonic()
+        values = {"links": ", ".join(link.name for link in self.links.links),
+                  "peers": str(sum(len(link.destinations(now)) for link in self.links.links)),
+                  "signing": str(self.signing).lower(),
+                  "datagrams": str(self.datagrams),
+                  "messages_sent": str(self.links.sent),
+                  "mode": str(v.mode),
+                  **{k: str(val) for k, val in vars(v.counters).items()}}
+        st.values = [KeyValue(key=k, value=val) for k, val in values.items()]
+        msg.status = [st]
+        self.pub_diag.publish(msg)
+
+    def destroy_node(self):
+        self.links.close()
+        return super().destroy_node()
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = MavlinkBridgeNode()
+    except (ParameterError, EndpointError, OSError, ValueError) as exc:
+        print(f"aerostat_mavlink_bridge: cannot start: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

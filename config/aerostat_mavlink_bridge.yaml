@@ -1,0 +1,31 @@
+# ROS parameters of the aerostat_mavlink_bridge node (floats written as floats).
+aerostat_mavlink_bridge:
+  ros__parameters:
+    system_id: 1
+    # QGroundControl listens on 14550, MAVSDK and other offboard APIs on 14540 (as with PX4 SITL)
+    endpoints: ["udpout:127.0.0.1:14550", "udpout:127.0.0.1:14540"]
+    bind_address: "127.0.0.1"
+    signing_key_file: ""
+    home_lat_deg: 31.025
+    home_lon_deg: 121.433
+    home_alt_m: 20000.0
+    manual_max_force_n: 50.0
+    manual_max_moment_nm: 300.0
+    manual_timeout_s: 0.5
+    manual_z_center: 500
+    poll_rate_hz: 200.0
+    rate_heartbeat_hz: 1.0
+    rate_sys_status_hz: 1.0
+    rate_attitude_hz: 10.0
+    rate_attitude_quaternion_hz: 10.0
+    rate_global_position_int_hz: 5.0
+    rate_local_position_ned_hz: 5.0
+    rate_gps_raw_int_hz: 2.0
+    rate_vfr_hud_hz: 4.0
+    rate_home_position_hz: 0.5
+    rate_extended_sys_state_hz: 1.0
+    rate_system_time_hz: 1.0
+    rate_nacelle_hz: 5.0
+    rate_actuators_hz: 5.0
+    model_preset: demo_15m
+    model_params_file: ""

@@ -1,0 +1,68 @@
+# The contract of the aerostat_mavlink_bridge node (aerostat_ros.nodes.mavlink_bridge_node): the ROS topics it
+# reads and writes (`ref: NODE/KEY` = the same topic as in that node's contract), and the parameters it shows
+# to ground stations over the MAVLink parameter protocol.
+node: aerostat_mavlink_bridge
+frames:
+  body: base_link
+
+topics:
+  odom:
+    ref: aerostat_sim/odom
+    direction: subscribe
+  thruster_state:
+    ref: aerostat_sim/thruster_state
+    direction: subscribe
+  nacelle_joint_states:
+    ref: aerostat_sim/nacelle_joint_states
+    direction: subscribe
+  sling_wrench:
+    ref: aerostat_sim/sling_wrench
+    direction: subscribe
+  sim_diagnostics:
+    ref: aerostat_sim/diagnostics
+    direction: subscribe
+  wrench_request:
+    ref: aerostat_allocator/wrench_request
+    direction: publish
+  diagnostics:
+    name: /diagnostics
+    type: diagnostic_msgs/msg/DiagnosticArray
+    direction: publish
+    rate: 1.0
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      status: {meaning: "one status 'aerostat_mavlink_bridge': links, peers, messages, malformed datagrams, wrong targets, refused unsigned messages, rejected parameter sets, unsupported commands"}
+
+# Uses the sim's services: /aerostat/sim/arm (std_srvs/SetBool) for MAV_CMD_COMPONENT_ARM_DISARM.
+
+# MAVLink parameter id (at most 16 characters) -> the ROS parameter it shows.  node: bridge = this node.
+# Types follow the ROS parameter: double -> REAL32, integer -> INT32, bool -> UINT8 (C-cast encoding).
+mavlink_parameters:
+  SIM_PHYS_HZ: {node: aerostat_sim, param: physics_rate_hz}
+  SIM_PUB_HZ: {node: aerostat_sim, param: publish_rate_hz}
+  SIM_RTF: {node: aerostat_sim, param: real_time_factor}
+  SIM_LOCKSTEP: {node: aerostat_sim, param: lockstep}
+  SIM_LOCK_STEPS: {node: aerostat_sim, param: lockstep_steps}
+  SIM_CMD_TIMEOUT: {node: aerostat_sim, param: command_timeout_s}
+  SIM_START_ARMED: {node: aerostat_sim, param: start_armed}
+  MAV_SYSID: {node: bridge, param: system_id}
+  HOME_LAT: {node: bridge, param: home_lat_deg}
+  HOME_LON: {node: bridge, param: home_lon_deg}
+  HOME_ALT: {node: bridge, param: home_alt_m}
+  MAN_MAX_FORCE: {node: bridge, param: manual_max_force_n}
+  MAN_MAX_MOMENT: {node: bridge, param: manual_max_moment_nm}
+  MAN_TIMEOUT: {node: bridge, param: manual_timeout_s}
+  MAN_Z_CENTER: {node: bridge, param: manual_z_center}
+  SR_HEARTBEAT: {node: bridge, param: rate_heartbeat_hz}
+  SR_SYS_STATUS: {node: bridge, param: rate_sys_status_hz}
+  SR_ATTITUDE: {node: bridge, param: rate_attitude_hz}
+  SR_ATT_QUAT: {node: bridge, param: rate_attitude_quaternion_hz}
+  SR_GLOBAL_POS: {node: bridge, param: rate_global_position_int_hz}
+  SR_LOCAL_POS: {node: bridge, param: rate_local_position_ned_hz}
+  SR_GPS_RAW: {node: bridge, param: rate_gps_raw_int_hz}
+  SR_VFR_HUD: {node: bridge, param: rate_vfr_hud_hz}
+  SR_HOME: {node: bridge, param: rate_home_position_hz}
+  SR_EXT_STATE: {node: bridge, param: rate_extended_sys_state_hz}
+  SR_SYS_TIME: {node: bridge, param: rate_system_time_hz}
+  SR_NACELLE: {node: bridge, param: rate_nacelle_hz}
+  SR_ACTUATORS: {node: bridge, param: rate_actuators_hz}
