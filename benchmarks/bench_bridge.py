@@ -1,0 +1,90 @@
+"""Benchmark of aerostat_mavlink_bridge (a benchmark, not a test): with the sim and two ground stations
+connected (two raw pymavlink clients on their own ports), the achieved rate of each stream against its setting,
+and the command-to-ACK latency (COMMAND_LONG SET_MESSAGE_INTERVAL, sent one at a time).  Ends with one JSON line."""
+
+import json
+import os
+import random
+import statistics
+import sys
+import threading
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "test"))
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(201, 230)))
+os.environ.setdefault("ROS_LOG_DIR", str(ROOT / "log" / "ros"))
+
+from mavlink_helpers import GroundStation, free_udp_ports  # noqa: E402
+from ros_helpers import NodeProcess  # noqa: E402
+
+from aerostat_ros.mavlink import mavlink2 as mav  # noqa: E402
+from aerostat_ros.mavlink.vehicle import STREAMS  # noqa: E402
+
+NAMES = {mid: name for name, (mid, _) in STREAMS.items()}
+MEASURE_S = 10.0
+COMMANDS = 300
+
+
+def main():
+    ports = free_udp_ports(2)
+    log_dir = ROOT / "log" / "bench_bridge"
+    log_dir.mkdir(parents=True, exist_ok=True)
+    endpoints = "[" + ",".join(f"'udpout:127.0.0.1:{p}'" for p in ports) + "]"
+    procs = [NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "start_armed:=false"], log_dir / "sim.log"),
+             NodeProcess("aerostat_ros.nodes.mavlink_bridge_node", ["-p", f"endpoints:={endpoints}"],
+                         log_dir / "bridge.log")]
+    stations = [GroundStation(p) for p in ports]
+    try:
+        for s in stations:
+            if s.wait_heartbeat(60) is None:
+                raise SystemExit("no heartbeat from the bridge: " + procs[1].output()[-2000:])
+        time.sleep(2.0)                        # past start-up: the sim's odometry is flowing
+        counts = [dict() for _ in stations]
+
+        for s in stations:
+            s.drain()                          # what queued during the pause is not part of the window
+
+        def listen(i):
+            got = stations[i].collect(MEASURE_S)
+            counts[i].update({k: len(v) for k, v in got.items()})
+
+        threads = [threading.Thread(target=listen, args=(i,)) for i in range(len(stations))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+
+        latencies = []
+        gcs = stations[0]
+        gcs.drain()
+        for _ in range(COMMANDS):
+            t0 = time.perf_counter()
+            ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_VFR_HUD, 0, timeout=2.0)
+            if ack is not None:
+                latencies.append(1000 * (time.perf_counter() - t0))
+    finally:
+        for s in stations:
+            s.close()
+        for p in reversed(procs):
+            p.stop()
+
+    rates = {}
+    for name, (mid, setting) in STREAMS.items():
+        kind = mav.mavlink_map[mid].msgname
+        achieved = [c.get(kind, 0) / MEASURE_S for c in counts]
+        rates[name] = {"setting_hz": setting, "gcs1_hz": round(achieved[0], 2), "gcs2_hz": round(achieved[1], 2)}
+        print(f"{name:22s} setting {setting:5.1f} Hz   achieved {achieved[0]:6.2f} Hz and {achieved[1]:6.2f} Hz")
+    latencies.sort()
+    median = statistics.median(latencies)
+    p95 = latencies[int(0.95 * (len(latencies) - 1))]
+    print(f"command -> ACK: {len(latencies)} of {COMMANDS} acknowledged, median {median:.2f} ms, p95 {p95:.2f} ms")
+    print(json.dumps({"streams": rates, "ack_latency_ms": {"median": round(median, 3), "p95": round(p95, 3),
+                                                            "acked": len(latencies), "sent": COMMANDS},
+                      "ground_stations": len(stations), "window_s": MEASURE_S}))
+
+
+if __name__ == "__main__":
+    main()

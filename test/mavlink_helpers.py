@@ -1,0 +1,71 @@
+"""Helpers for the MAVLink bridge tests and benchmark: free UDP ports, a raw pymavlink ground station."""
+
+import socket
+import time
+
+from aerostat_ros.mavlink import mavlink2  # noqa: F401 - sets MAVLINK20 before pymavlink's mavutil loads
+from pymavlink import mavutil
+
+
+def free_udp_ports(n):
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
+    for s in socks:
+        s.bind(("127.0.0.1", 0))
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports
+
+
+class GroundStation:
+    """A raw pymavlink ground station listening on 127.0.0.1:port (system 255, component 190)."""
+
+    def __init__(self, port, signing_key=None):
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
+        if signing_key is not None:
+            self.conn.setup_signing(signing_key, sign_outgoing=True)
+        self.mav = self.conn.mav
+
+    def wait_heartbeat(self, timeout=30.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            m = self.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+            if m is not None and m.get_srcComponent() == 1:
+                return m
+        return None
+
+    def drain(self):
+        while self.conn.recv_match(blocking=False) is not None:
+            pass
+
+    def wait(self, kind, timeout=5.0, predicate=lambda m: True):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            m = self.conn.recv_match(type=kind, blocking=True, timeout=0.2)
+            if m is not None and predicate(m):
+                return m
+        return None
+
+    def collect(self, seconds):
+        """{type: [message, ...]} received over a period."""
+        out = {}
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            m = self.conn.recv_match(blocking=True, timeout=0.1)
+            if m is not None:
+                out.setdefault(m.get_type(), []).append(m)
+        return out
+
+    def command(self, command, *params, target_system=1, target_component=1, timeout=3.0):
+        """COMMAND_LONG; the matching COMMAND_ACK or None."""
+        p = list(params) + [0.0] * (7 - len(params))
+        self.mav.command_long_send(target_system, target_component, command, 0, *p)
+        return self.wait("COMMAND_ACK", timeout, lambda m: m.command == command)
+
+    @property
+    def vehicle_address(self):
+        """Where the vehicle's datagrams come from (pymavlink's udpin keeps its peers in `clients`)."""
+        return next(iter(self.conn.clients))
+
+    def close(self):
+        self.conn.close()

@@ -1,0 +1,44 @@
+"""aerostat-bringup (what `make run` starts): sim, allocator and MAVLink bridge together, from the shipped
+parameter files; a ground station sees the vehicle; everything stops, by PID, when the stack ends."""
+
+import subprocess
+import sys
+
+import yaml
+
+from aerostat_ros.nodes.bringup import STACK
+from mavlink_helpers import GroundStation, free_udp_ports
+from ros_helpers import ROOT
+
+
+def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
+    config = tmp_path / "config"
+    config.mkdir()
+    for _, _, name in STACK:
+        (config / name).write_text((ROOT / "config" / name).read_text())
+    (port,) = free_udp_ports(1)
+    bridge_file = config / "aerostat_mavlink_bridge.yaml"
+    data = yaml.safe_load(bridge_file.read_text())
+    data["aerostat_mavlink_bridge"]["ros__parameters"]["endpoints"] = [f"udpout:127.0.0.1:{port}"]
+    bridge_file.write_text(yaml.safe_dump(data))
+    gcs = GroundStation(port)
+    log = open(tmp_path / "bringup.log", "w")
+    proc = subprocess.Popen([sys.executable, "-m", "aerostat_ros.nodes.bringup", "--duration", "20",
+                             "--config-dir", str(config)], stdout=log, stderr=subprocess.STDOUT)
+    try:
+        hb = gcs.wait_heartbeat(40)
+        assert hb is not None
+        got = gcs.collect(2.0)
+        assert "ATTITUDE" in got and "GLOBAL_POSITION_INT" in got
+        assert got["HEARTBEAT"][-1].base_mode & 128 == 0            # the stack starts disarmed
+        assert proc.wait(timeout=60) == 0
+    finally:
+        gcs.close()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        log.close()
+    out = (tmp_path / "bringup.log").read_text()
+    for name, _, _ in STACK:
+        assert f"[bringup] started {name}" in out and f"[bringup] {name} (pid" in out
+    assert "exited with" not in out

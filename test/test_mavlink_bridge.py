@@ -1,0 +1,481 @@
+"""aerostat_mavlink_bridge with real clients started here: a raw pymavlink ground station, MAVSDK and MAVProxy,
+against the live sim (and allocator), all on loopback ports of their own."""
+
+import asyncio
+import math
+import os
+import random
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pymap3d
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+
+from aerostat_ros import contract, frames
+from aerostat_ros.mavlink import mavlink2 as mav
+from aerostat_ros.mavlink.vehicle import STREAMS
+from mavlink_helpers import GroundStation, free_udp_ports
+from ros_helpers import NodeProcess, Probe
+
+BRIDGE = "aerostat_ros.nodes.mavlink_bridge_node"
+SIM = contract.load("aerostat_sim")
+WRENCH = contract.load("aerostat_allocator").topic("wrench_request").name
+HOME = (31.025, 121.433, 20_000.0)
+
+
+def diag_values(probe, name):
+    for _, msg in reversed(probe.messages.get("/diagnostics", [])):
+        for st in msg.status:
+            if st.name == name:
+                return {kv.key: kv.value for kv in st.values}
+    return {}
+
+
+def ros_args(**params):
+    args = []
+    for k, v in params.items():
+        if isinstance(v, bool):
+            v = str(v).lower()
+        elif isinstance(v, list):
+            v = "[" + ",".join(f"'{x}'" for x in v) + "]"
+        args += ["-p", f"{k}:={v}"]
+    return args
+
+
+@pytest.fixture(scope="module")
+def ros():
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+@pytest.fixture(scope="module")
+def stack(ros, tmp_path_factory):
+    """sim (disarmed at start), allocator and a bridge sending to three ground-station ports."""
+    logs = tmp_path_factory.mktemp("bridge")
+    raw, sdk, proxy = free_udp_ports(3)
+    procs = [
+        NodeProcess("aerostat_ros.nodes.sim_node", ros_args(start_armed=False), logs / "sim.log"),
+        NodeProcess("aerostat_ros.nodes.allocator_node", [], logs / "allocator.log"),
+        NodeProcess(BRIDGE, ros_args(endpoints=[f"udpout:127.0.0.1:{p}" for p in (raw, sdk, proxy)]),
+                    logs / "bridge.log"),
+    ]
+    probe = Probe("bridge_test_probe")
+    probe.listen(Odometry, SIM.topic("odom").name)
+    probe.listen(DiagnosticArray, "/diagnostics")
+    probe.listen(WrenchStamped, WRENCH)
+    gcs = GroundStation(raw)
+    assert gcs.wait_heartbeat(30) is not None, procs[2].output()
+    yield {"procs": procs, "probe": probe, "gcs": gcs, "ports": {"raw": raw, "mavsdk": sdk, "mavproxy": proxy},
+           "logs": logs}
+    gcs.close()
+    probe.destroy()
+    for p in reversed(procs):
+        p.stop()
+
+
+def arm_sim(stack, armed):
+    from std_srvs.srv import SetBool
+    res = stack["probe"].call(SetBool, SIM.service("arm").name, SetBool.Request(data=armed))
+    assert res.success
+
+
+# --- identity, streams, commands ----------------------------------------------------------------------------
+def test_heartbeat_identity_and_stream_rates(stack):
+    gcs = stack["gcs"]
+    hb = gcs.wait_heartbeat()
+    assert (hb.type, hb.autopilot, hb.mavlink_version) == (mav.MAV_TYPE_AIRSHIP, mav.MAV_AUTOPILOT_GENERIC, 3)
+    assert hb.get_srcSystem() == 1 and hb.get_srcComponent() == 1
+    assert hb.get_msgbuf()[0] == 0xFD                       # MAVLink 2 framing
+    assert hb.custom_mode == 1 and hb.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    gcs.drain()
+    seconds = 4.0
+    got = gcs.collect(seconds)
+    expected = {"HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0,
+                "GLOBAL_POSITION_INT": 5.0, "LOCAL_POSITION_NED": 5.0, "GPS_RAW_INT": 2.0, "VFR_HUD": 4.0,
+                "EXTENDED_SYS_STATE": 1.0, "SYSTEM_TIME": 1.0, "DEBUG_VECT": 5.0, "ACTUATOR_OUTPUT_STATUS": 5.0}
+    for kind, rate in expected.items():
+        n = len(got.get(kind, []))
+        assert abs(n - rate * seconds) <= max(1.5, 0.25 * rate * seconds), (kind, n)
+    ss = got["SYS_STATUS"][-1]
+    assert ss.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK       # armable
+    assert got["EXTENDED_SYS_STATE"][-1].landed_state == mav.MAV_LANDED_STATE_IN_AIR
+    assert got["GPS_RAW_INT"][-1].fix_type == 3
+    home = gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION)
+    assert home.result == mav.MAV_RESULT_ACCEPTED
+    hp = gcs.wait("HOME_POSITION")
+    assert (hp.latitude, hp.longitude, hp.altitude) == (310250000, 1214330000, 20_000_000)
+
+
+def test_every_command_long_gets_an_ack_known_or_not(stack):
+    gcs = stack["gcs"]
+    known = [
+        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1], mav.MAV_RESULT_ACCEPTED),
+        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3], mav.MAV_RESULT_DENIED),     # LOITER
+        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 6], mav.MAV_RESULT_DENIED),     # OFFBOARD
+        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, 3], mav.MAV_RESULT_DENIED),  # PX4 hold
+        (mav.MAV_CMD_REQUEST_MESSAGE, [mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION], mav.MAV_RESULT_ACCEPTED),
+        (mav.MAV_CMD_REQUEST_MESSAGE, [397], mav.MAV_RESULT_UNSUPPORTED),          # COMPONENT_METADATA
+        (mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, [1], mav.MAV_RESULT_ACCEPTED),
+        (mav.MAV_CMD_SET_MESSAGE_INTERVAL, [mav.MAVLINK_MSG_ID_VFR_HUD, 500_000], mav.MAV_RESULT_ACCEPTED),
+        (mav.MAV_CMD_SET_MESSAGE_INTERVAL, [mav.MAVLINK_MSG_ID_VFR_HUD, 0], mav.MAV_RESULT_ACCEPTED),
+        (mav.MAV_CMD_SET_MESSAGE_INTERVAL, [9999, 100_000], mav.MAV_RESULT_UNSUPPORTED),
+        (mav.MAV_CMD_NAV_TAKEOFF, [], mav.MAV_RESULT_UNSUPPORTED),
+        (mav.MAV_CMD_NAV_LAND, [], mav.MAV_RESULT_UNSUPPORTED),
+        (mav.MAV_CMD_DO_REPOSITION, [], mav.MAV_RESULT_UNSUPPORTED),
+    ]
+    rng = random.Random(4)
+    unknown = [(c, [rng.uniform(-1e3, 1e3)], mav.MAV_RESULT_UNSUPPORTED) for c in (0, 1, 7777, 40000, 65535)]
+    gcs.drain()
+    for command, params, result in known + unknown:
+        ack = gcs.command(command, *params)
+        assert ack is not None, f"no ACK for command {command}"
+        assert ack.result == result, (command, ack.result)
+        assert (ack.target_system, ack.target_component) == (255, 190)
+    # the same over COMMAND_INT
+    gcs.mav.command_int_send(1, 1, 0, mav.MAV_CMD_REQUEST_MESSAGE, 0, 0, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+                             0, 0, 0, 0, 0, 0)
+    ack = gcs.wait("COMMAND_ACK", 3, lambda m: m.command == mav.MAV_CMD_REQUEST_MESSAGE)
+    assert ack is not None and ack.result == mav.MAV_RESULT_ACCEPTED
+    av = gcs.wait("AUTOPILOT_VERSION")
+    assert av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 and av.uid != 0
+    assert not av.capabilities & (mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
+    # a denied mode says why
+    gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3)
+    text = gcs.wait("STATUSTEXT", 3, lambda m: "LOITER" in m.text)
+    assert text is not None and "controller" in text.text
+
+
+def test_commands_for_another_vehicle_are_ignored_and_counted(stack):
+    gcs, probe = stack["gcs"], stack["probe"]
+    assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, target_system=7, timeout=1.0) is None
+    assert probe.wait_for(lambda: int(diag_values(probe, "aerostat_mavlink_bridge").get("wrong_target", 0)) >= 1, 5)
+
+
+def test_parameters_list_read_and_set_with_validation(stack):
+    gcs = stack["gcs"]
+    gcs.drain()
+    gcs.mav.param_request_list_send(1, 1)
+    seen = {}
+    end = time.monotonic() + 5
+    while time.monotonic() < end:
+        m = gcs.wait("PARAM_VALUE", 0.5)
+        if m is not None:
+            seen[m.param_index] = m
+        if seen and len(seen) == next(iter(seen.values())).param_count:
+            break
+    count = next(iter(seen.values())).param_count
+    assert len(seen) == count == len(contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"])
+    by_name = {m.param_id: m for m in seen.values()}
+    assert by_name["SIM_RTF"].param_value == 1.0 and by_name["SIM_RTF"].param_type == mav.MAV_PARAM_TYPE_REAL32
+    assert by_name["MAV_SYSID"].param_type == mav.MAV_PARAM_TYPE_INT32
+    assert by_name["SIM_LOCKSTEP"].param_type == mav.MAV_PARAM_TYPE_UINT8
+    # read by index
+    gcs.mav.param_request_read_send(1, 1, b"", by_name["HOME_ALT"].param_index)
+    assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "HOME_ALT").param_value == 20000.0
+    # a good set on the bridge and on the sim, each answered with the new value
+    gcs.mav.param_set_send(1, 1, b"MAN_MAX_FORCE", 42.0, mav.MAV_PARAM_TYPE_REAL32)
+    assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "MAN_MAX_FORCE").param_value == 42.0
+    gcs.mav.param_set_send(1, 1, b"SIM_CMD_TIMEOUT", 0.75, mav.MAV_PARAM_TYPE_REAL32)
+    assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "SIM_CMD_TIMEOUT").param_value == 0.75
+    # refused sets still answer, with the value kept and a reason
+    for pid, value in ((b"SIM_RTF", -5.0), (b"SIM_PHYS_HZ", 400.0), (b"SIM_LOCK_STEPS", 2.5),
+                       (b"MAV_SYSID", 9.0), (b"SR_ATTITUDE", 1e6)):
+        gcs.drain()
+        gcs.mav.param_set_send(1, 1, pid, value, mav.MAV_PARAM_TYPE_REAL32)
+        reply = gcs.wait("PARAM_VALUE", 3, lambda m, pid=pid: m.param_id == pid.decode())
+        assert reply is not None and reply.param_value == by_name[pid.decode()].param_value, pid
+    gcs.mav.param_set_send(1, 1, b"NO_SUCH_PARAM", 1.0, mav.MAV_PARAM_TYPE_REAL32)
+    assert gcs.wait("STATUSTEXT", 3, lambda m: "NO_SUCH_PARAM" in m.text) is not None
+    gcs.mav.param_set_send(1, 1, b"MAN_MAX_FORCE", 50.0, mav.MAV_PARAM_TYPE_REAL32)    # restore
+    assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "MAN_MAX_FORCE").param_value == 50.0
+
+
+def test_missions_none_and_uploads_refused_timesync_and_ping(stack):
+    gcs = stack["gcs"]
+    gcs.drain()
+    gcs.mav.mission_request_list_send(1, 1, mav.MAV_MISSION_TYPE_MISSION)
+    count = gcs.wait("MISSION_COUNT")
+    assert count is not None and count.count == 0
+    gcs.mav.mission_count_send(1, 1, 3, mav.MAV_MISSION_TYPE_MISSION)
+    ack = gcs.wait("MISSION_ACK")
+    assert ack is not None and ack.type == mav.MAV_MISSION_UNSUPPORTED
+    gcs.mav.timesync_send(0, 123456789)
+    ts = gcs.wait("TIMESYNC", 3, lambda m: m.ts1 == 123456789)
+    assert ts is not None and ts.tc1 > 0
+    gcs.mav.ping_send(5_000_000, 42, 0, 0)
+    ping = gcs.wait("PING", 3, lambda m: m.seq == 42)
+    assert ping is not None and (ping.target_system, ping.target_component) == (255, 190)
+
+
+def test_manual_control_becomes_a_wrench_request_and_times_out(stack):
+    gcs, probe = stack["gcs"], stack["probe"]
+    ack = gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
+    probe.messages[WRENCH].clear()
+    for _ in range(10):                       # half stick forward, quarter right, full yaw right, 0.75 throttle
+        gcs.mav.manual_control_send(1, 500, 250, 750, 1000, 0)
+        probe.spin_for(0.05)
+    assert probe.wait_for(lambda: len(probe.messages[WRENCH]) >= 5, 5)
+    w = probe.last(WRENCH)
+    assert w.header.frame_id == "base_link"
+    assert (w.wrench.force.x, w.wrench.force.y, w.wrench.force.z) == pytest.approx((25.0, -12.5, 25.0))
+    assert w.wrench.torque.z == pytest.approx(-300.0)      # yaw right is negative about FLU z
+    probe.spin_for(1.0)                                    # no more input: one zero request
+    last = probe.last(WRENCH)
+    assert (last.wrench.force.x, last.wrench.force.y, last.wrench.torque.z) == (0.0, 0.0, 0.0)
+
+
+def test_garbage_leaves_the_bridge_streaming(stack):
+    gcs, probe = stack["gcs"], stack["probe"]
+    target = gcs.vehicle_address
+    before = diag_values(probe, "aerostat_mavlink_bridge")
+    rng = random.Random(7)
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    # pure noise, truncated and corrupted MAVLink 2 frames, and valid frames for another vehicle
+    packer = mav.MAVLink(None, 255, 190)
+    valid = mav.MAVLink_command_long_message(9, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0).pack(packer)
+    n = 10_000
+    try:
+        for i in range(n):
+            kind = i % 4
+            if kind == 0:
+                data = rng.randbytes(rng.randint(1, 300))
+            elif kind == 1:
+                data = b"\xfd" + rng.randbytes(rng.randint(0, 40))
+            elif kind == 2:
+                frame = bytearray(valid)
+                frame[rng.randrange(1, len(frame))] ^= 0xFF
+                data = bytes(frame)
+            else:
+                data = valid
+            sender.sendto(data, target)
+            if i % 100 == 99:
+                time.sleep(0.01)       # paced, so the kernel's socket buffer drops nothing
+    finally:
+        sender.close()
+    gcs.drain()
+    got = gcs.collect(3.0)
+    assert abs(len(got.get("ATTITUDE", [])) - 30) <= 8       # still streaming at its rates
+    assert 2 <= len(got.get("HEARTBEAT", [])) <= 4
+    assert all(p.alive() for p in stack["procs"])
+
+    def delta(key):
+        return int(diag_values(probe, "aerostat_mavlink_bridge").get(key, 0)) - int(before.get(key, 0))
+
+    assert probe.wait_for(lambda: delta("datagrams") >= n, 5), delta("datagrams")
+    assert delta("wrong_target") >= n // 4                    # every valid frame for vehicle 9 counted
+    assert delta("malformed") >= n // 4                        # and at least one bad part per noise datagram
+    assert gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION).result == 0
+
+
+# --- real clients -------------------------------------------------------------------------------------------
+def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_parameter(stack):
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.param import ParamAsync
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    probe = stack["probe"]
+    odom_topic = SIM.topic("odom").name
+
+    async def first(gen):
+        async for x in gen:
+            return x
+
+    async def spin_ros():
+        while True:
+            rclpy.spin_once(probe.node, timeout_sec=0)
+            await asyncio.sleep(0.005)
+
+    async def push_wrench():
+        pub = probe.node.create_publisher(WrenchStamped, WRENCH, 10)
+        while True:
+            msg = WrenchStamped()
+            msg.header.frame_id = "base_link"
+            msg.wrench.force.x, msg.wrench.torque.z = 40.0, 300.0
+            pub.publish(msg)
+            await asyncio.sleep(0.1)
+
+    async def scenario():
+        config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+        async with Mavsdk(config) as sdk:
+            await sdk.add_any_connection(f"udpin://127.0.0.1:{stack['ports']['mavsdk']}")
+            system = await sdk.first_autopilot(timeout_s=20.0)
+            assert system is not None and await system.get_system_id() == 1
+            tel, action, param = TelemetryAsync(system), ActionAsync(system), ParamAsync(system)
+            health = None
+            end = time.monotonic() + 15
+            async for health in tel.subscribe_health():
+                if health.is_home_position_ok and health.is_armable or time.monotonic() > end:
+                    break
+            assert health.is_home_position_ok and health.is_global_position_ok and health.is_local_position_ok
+            assert health.is_armable and await asyncio.wait_for(first(tel.subscribe_health_all_ok()), 5)
+            home = await asyncio.wait_for(first(tel.subscribe_home()), 10)
+            assert (home.latitude_deg, home.longitude_deg) == pytest.approx(HOME[:2], abs=1e-7)
+            assert home.absolute_altitude_m == pytest.approx(HOME[2], abs=0.01)
+
+            await action.arm()
+            assert probe.wait_for(lambda: diag_values(probe, "aerostat_sim").get("armed") == "true", 5)
+            end = time.monotonic() + 5
+            while not await asyncio.wait_for(first(tel.subscribe_armed()), 5):
+                assert time.monotonic() < end
+                await asyncio.sleep(0.1)
+
+            pusher = asyncio.create_task(push_wrench())
+            await asyncio.sleep(6.0)               # the hull turns and moves: attitude and position are not trivial
+            q = await asyncio.wait_for(first(tel.subscribe_attitude_quaternion()), 5)
+            pos = await asyncio.wait_for(first(tel.subscribe_position()), 5)
+            received_at = time.monotonic()
+            pusher.cancel()
+
+            # attitude: the odometry with the same sim-time stamp, converted by the frames module
+            history = {round(m.header.stamp.sec * 1000 + m.header.stamp.nanosec / 1e6): m
+                       for _, m in probe.messages[odom_topic]}
+            odom = history[round(q.timestamp_us / 1000)]
+            o = odom.pose.pose.orientation
+            q_ned = frames.q_ned_frd_from_enu_flu(np.array([o.w, o.x, o.y, o.z]))
+            got = np.array([q.w, q.x, q.y, q.z])
+            assert min(np.abs(got - q_ned).max(), np.abs(got + q_ned).max()) < 1e-6
+            yaw = frames.euler_zyx_from_quat(q_ned)[2]
+            assert abs(yaw) > 0.01                  # it did turn
+            # position: against the odometry received around the same wall time
+            n, e, d = pymap3d.geodetic2ned(pos.latitude_deg, pos.longitude_deg, pos.absolute_altitude_m, *HOME)
+            near = [frames.enu_to_ned([m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z])
+                    for t, m in probe.messages[odom_topic] if abs(t - received_at) < 0.6]
+            assert min(np.linalg.norm(np.array([n, e, d]) - p) for p in near) < 0.05
+            assert math.hypot(n, e) > 0.05          # it did move
+
+            assert await param.get_param_float("SIM_RTF") == 1.0
+            await param.set_param_float("MAN_MAX_MOMENT", 123.0)
+            assert await param.get_param_float("MAN_MAX_MOMENT") == 123.0
+            await param.set_param_float("MAN_MAX_MOMENT", 300.0)
+            await action.disarm()
+            assert probe.wait_for(lambda: diag_values(probe, "aerostat_sim").get("armed") == "false", 5)
+
+    async def main():
+        spinner = asyncio.create_task(spin_ros())
+        try:
+            await asyncio.wait_for(scenario(), 90)
+        finally:
+            spinner.cancel()
+
+    asyncio.run(main())
+
+
+def test_mavproxy_headless_detects_the_vehicle_shows_blimp_modes_fetches_parameters_and_arms(stack, tmp_path):
+    exe = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
+    assert exe, "MAVProxy is not installed in the venv (requirements-nodeps.txt)"
+    probe = stack["probe"]
+    arm_sim(stack, False)
+    log = tmp_path / "mavproxy.log"
+    proc = subprocess.Popen([sys.executable, exe, f"--master=udpin:127.0.0.1:{stack['ports']['mavproxy']}",
+                             "--source-system=255", "--nowait", f"--state-basedir={tmp_path}"],
+                            stdin=subprocess.PIPE, stdout=open(log, "w"), stderr=subprocess.STDOUT, text=True,
+                            cwd=tmp_path)
+
+    def wait_log(text, timeout=30.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if text in log.read_text():
+                return True
+            time.sleep(0.2)
+        return False
+
+    def send(cmd):
+        proc.stdin.write(cmd + "\n")
+        proc.stdin.flush()
+
+    try:
+        assert wait_log("Detected vehicle 1:1"), log.read_text()
+        assert wait_log("Mode MANUAL"), log.read_text()
+        count = len(contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"])
+        assert wait_log(f"Received {count} parameters", 60), log.read_text()
+        send("mode")
+        assert wait_log("Available modes:  LAND, MANUAL, VELOCITY, LOITER, RTL"), log.read_text()
+        send("arm throttle")
+        assert wait_log("COMPONENT_ARM_DISARM: ACCEPTED"), log.read_text()
+        assert probe.wait_for(lambda: diag_values(probe, "aerostat_sim").get("armed") == "true", 5)
+        send("param show SIM_RTF")
+        assert wait_log("SIM_RTF          1.0"), log.read_text()
+    finally:
+        os.kill(proc.pid, 2)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            os.kill(proc.pid, 9)
+            proc.wait()
+        arm_sim(stack, False)
+
+
+# --- signing ------------------------------------------------------------------------------------------------
+def test_with_signing_an_unsigned_arm_is_refused_and_counted_a_signed_one_accepted(stack, tmp_path):
+    key = bytes(range(32))
+    key_file = tmp_path / "signing.key"
+    key_file.write_text(key.hex())
+    (port,) = free_udp_ports(1)
+    probe = stack["probe"]
+    arm_sim(stack, False)
+    bridge = NodeProcess(BRIDGE, ros_args(endpoints=[f"udpout:127.0.0.1:{port}"], signing_key_file=str(key_file)),
+                         tmp_path / "signed_bridge.log")
+    unsigned = GroundStation(port)
+    try:
+        hb = unsigned.wait_heartbeat(30)
+        assert hb is not None
+        assert hb.get_msgbuf()[2] & mav.MAVLINK_IFLAG_SIGNED          # the vehicle signs what it sends
+        assert probe.wait_for(lambda: diag_values(probe, "aerostat_sim").get("armed") == "false", 5)
+        ack = unsigned.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout=2.0)
+        assert ack is None
+        probe.spin_for(1.5)                                            # a fresh sim status: still disarmed
+        assert diag_values(probe, "aerostat_sim").get("armed") == "false"
+        assert probe.wait_for(lambda: any(int(st_values.get("unsigned_refused", 0)) >= 1
+                                          for st_values in _bridge_diags(probe, "true")), 5)
+        unsigned.close()
+
+        signed = GroundStation(port, signing_key=key)
+        assert signed.wait_heartbeat(10) is not None
+        ack = signed.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout=5.0)
+        assert ack is not None and ack.result == mav.MAV_RESULT_ACCEPTED
+        assert probe.wait_for(lambda: diag_values(probe, "aerostat_sim").get("armed") == "true", 5)
+        signed.close()
+    finally:
+        bridge.stop()
+        arm_sim(stack, False)
+
+
+def _bridge_diags(probe, signing):
+    out = []
+    for _, msg in probe.messages.get("/diagnostics", []):
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if st.name == "aerostat_mavlink_bridge" and values.get("signing") == signing:
+                out.append(values)
+    return out
+
+
+def test_bad_endpoints_stop_the_bridge_with_a_reason(tmp_path):
+    bad = NodeProcess(BRIDGE, ros_args(endpoints=["tcp:127.0.0.1:5760"]), tmp_path / "bad.log")
+    bad.proc.wait(timeout=30)
+    assert bad.proc.returncode == 2
+    assert "expected udpout:HOST:PORT or udpin:HOST:PORT" in bad.output()
+    bad.stop()
+
+
+def test_every_stream_has_a_rate_parameter_shown_over_mavlink():
+    """Every stream has a rate parameter in the node and a MAVLink parameter in the contract."""
+    from aerostat_ros.nodes.mavlink_bridge_node import PARAMETERS
+
+    table = contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"]
+    shown = {v["param"] for v in table.values() if v["node"] == "bridge"}
+    for name in STREAMS:
+        assert f"rate_{name}_hz" in PARAMETERS and f"rate_{name}_hz" in shown
+    assert all(len(pid) <= 16 for pid in table)
