@@ -41,7 +41,7 @@ import numpy as np
 from numba import njit
 
 from .params import AerostatParams
-from .thrusters import THRUSTER_COUNT, extended_thrust_matrix, wrench_from_thrusters
+from .thrusters import THRUSTER_COUNT, extended_thrust_matrix, join_components, wrench_from_thrusters
 
 NULL_SIGN = np.array([1.0, -1.0, 1.0, -1.0])     # u_i = u_p,i + s_i z  (null space of B, §9.2)
 ZERO_THRUST_N = 1e-10                              # below this f_i, delta_i keeps its previous value
@@ -61,10 +61,10 @@ class Allocation:
 
 
 def _components_to_commands(u, previous_tilt_rad, thrust_max_n, zero_thrust_n):
-    fz, ft = u[0::2], u[1::2]
-    thrust = np.minimum(np.hypot(fz, ft), thrust_max_n)
-    tilt = np.where(thrust <= zero_thrust_n, previous_tilt_rad, np.arctan2(ft, fz))
-    thrust = np.where(thrust <= zero_thrust_n, 0.0, thrust)
+    """(f_i, delta_i) from u_e (thrusters.join_components: the previous tilt where f_i is near zero), with such
+    thrusts set to exactly zero and rounding above f_max clipped."""
+    thrust, tilt = join_components(u, previous_tilt_rad, zero_thrust_n)
+    thrust = np.where(thrust <= zero_thrust_n, 0.0, np.minimum(thrust, thrust_max_n))
     return thrust, tilt
 
 

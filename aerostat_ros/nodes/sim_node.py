@@ -9,7 +9,6 @@ message is stamped with sim time.
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 
