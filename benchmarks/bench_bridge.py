@@ -28,6 +28,11 @@ MEASURE_S = 10.0
 COMMANDS = 300
 
 
+def cpu_seconds(pid):
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def main():
     ports = free_udp_ports(2)
     log_dir = ROOT / "log" / "bench_bridge"
@@ -52,10 +57,12 @@ def main():
             counts[i].update({k: len(v) for k, v in got.items()})
 
         threads = [threading.Thread(target=listen, args=(i,)) for i in range(len(stations))]
+        cpu0, wall0 = cpu_seconds(procs[1].proc.pid), time.monotonic()
         for t in threads:
             t.start()
         for t in threads:
             t.join()
+        bridge_cpu = (cpu_seconds(procs[1].proc.pid) - cpu0) / (time.monotonic() - wall0)
 
         latencies = []
         gcs = stations[0]
@@ -81,9 +88,11 @@ def main():
     median = statistics.median(latencies)
     p95 = latencies[int(0.95 * (len(latencies) - 1))]
     print(f"command -> ACK: {len(latencies)} of {COMMANDS} acknowledged, median {median:.2f} ms, p95 {p95:.2f} ms")
+    print(f"bridge process: {100 * bridge_cpu:.0f} % of a core while streaming to both")
     print(json.dumps({"streams": rates, "ack_latency_ms": {"median": round(median, 3), "p95": round(p95, 3),
                                                             "acked": len(latencies), "sent": COMMANDS},
-                      "ground_stations": len(stations), "window_s": MEASURE_S}))
+                      "bridge_cpu_fraction": round(bridge_cpu, 3), "ground_stations": len(stations),
+                      "window_s": MEASURE_S}))
 
 
 if __name__ == "__main__":

@@ -163,3 +163,17 @@ def test_end_to_end_the_hull_accelerates_as_the_model_predicts(probe, start_node
     predicted = np.concatenate([xdot[VELOCITY], xdot[RATES]])
     assert np.linalg.norm(predicted) > 1e-3
     assert np.allclose(measured, predicted, rtol=0.02, atol=0.02 * np.abs(predicted).max())
+
+
+def test_pseudo_inverse_mode_clips_thrust_at_the_limit_and_says_so(probe, start_node):
+    start_node(ALLOCATOR, mode="pseudo_inverse")
+    wait_connected(probe)
+    request(probe, [0.0, 0.0, 0.0], [0.0, 0.0, 2000.0])     # yaw 2000 N m: 66.7 N per thruster, within reach
+    assert probe.wait_for(lambda: probe.last(T["achieved"]) is not None, 10)
+    assert np.allclose(probe.last(T["thruster_command"]).effort, 2000.0 / (4 * 7.5), atol=1e-9)
+    n = len(probe.messages[T["achieved"]])
+    request(probe, [0.0, 0.0, 0.0], [0.0, 0.0, 6000.0])     # 200 N each by §9.2: clipped at 100 N
+    assert probe.wait_for(lambda: len(probe.messages[T["achieved"]]) > n, 10)
+    assert np.allclose(probe.last(T["thruster_command"]).effort, 100.0)
+    assert probe.last(T["achieved"]).wrench.torque.z == pytest.approx(4 * 100.0 * 7.5)
+    assert probe.wait_for(lambda: allocator_diag(probe)[1].get("feasible") == "false", 5)

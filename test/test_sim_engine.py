@@ -47,3 +47,20 @@ def test_fault_holds_the_last_good_state_and_reset_clears_it():
     assert eng.step(10) == 0
     eng.reset()
     assert eng.fault is None and eng.t_s == 0.0 and np.all(eng.x == 0.0)
+
+
+def test_tilts_turn_the_short_way_round_across_pi():
+    params = preset("demo_15m")
+    act = ThrusterActuators(params)
+    act.tilt_rad = np.array([3.10, -3.10, 0.0, 1.0])
+    cmd = np.array([-3.10, 3.10, 0.0, 1.0])            # 0.083 rad away across +-pi, not 6.2 rad
+    dt = 0.01
+    steps = 0
+    while not act.settled(np.zeros(4), cmd):
+        act.step(np.zeros(4), cmd, dt)
+        assert np.all(np.abs(act.tilt_rad) <= np.pi)
+        assert np.all(np.abs(act.tilt_rate_radps) <= params.tilt_rate_limit_radps + 1e-12)
+        steps += 1
+        assert steps < 100
+    assert steps == math.ceil((2 * np.pi - 6.2) / (params.tilt_rate_limit_radps * dt))
+    assert act.tilt_rate_radps[0] > 0 > act.tilt_rate_radps[1]       # T1 turned up through +pi, T2 down

@@ -13,7 +13,8 @@ class ThrusterActuators:
 
     Per step of dt: the thrust target is clipped to [0, thrust_max_n] and followed with the exact
     discretisation of a first-order lag (time constant thrust_time_constant_s; 0 = immediate); the tilt moves
-    towards its command at no more than tilt_rate_limit_radps.
+    towards its command at no more than tilt_rate_limit_radps, the short way round (a thruster turns freely
+    about its radial axis, so -3.1 rad is 0.08 rad from +3.1 rad); tilts are kept in [-pi, pi].
     """
 
     def __init__(self, params: AerostatParams):
@@ -35,8 +36,11 @@ class ThrusterActuators:
         else:
             self.thrust_n = target.astype(float)
         max_move = self.tilt_rate_limit_radps * dt
-        move = np.clip(np.asarray(tilt_cmd_rad, dtype=float) - self.tilt_rad, -max_move, max_move)
-        self.tilt_rad = self.tilt_rad + move
+        cmd = np.asarray(tilt_cmd_rad, dtype=float)
+        error = np.remainder(cmd - self.tilt_rad + math.pi, 2 * math.pi) - math.pi     # shortest way, [-pi, pi)
+        move = np.clip(error, -max_move, max_move)
+        reached = np.abs(error) <= max_move
+        self.tilt_rad = np.where(reached, cmd, np.remainder(self.tilt_rad + move + math.pi, 2 * math.pi) - math.pi)
         self.tilt_rate_radps = move / dt
 
     def settled(self, thrust_cmd_n, tilt_cmd_rad) -> bool:

@@ -19,9 +19,9 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from aerostat_ros import contract, frames
-from aerostat_ros.model.allocation import ConstrainedAllocator, PseudoInverseAllocator
+from aerostat_ros.model.allocation import Allocation, ConstrainedAllocator, PseudoInverseAllocator
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.model.thrusters import THRUSTER_COUNT
+from aerostat_ros.model.thrusters import THRUSTER_COUNT, wrench_from_thrusters
 from aerostat_ros.nodes.common import (BOOL_ARRAY, MODEL_PARAMETERS, B, D, S, ThrottledLog, declare_parameters,
                                        model_params_of, qos_of, seconds_of)
 
@@ -150,7 +150,7 @@ class AllocatorNode(Node):
         tau_frd = frames.wrench_flu_to_frd(flu[:3], flu[3:])
         try:
             a = (self.allocator.allocate(tau_frd, dt_s) if self.mode == "constrained"
-                 else self.allocator.allocate(tau_frd))
+                 else self._pseudo_inverse(tau_frd))
         except ValueError as exc:
             self._reject(str(exc))
             return
@@ -171,6 +171,17 @@ class AllocatorNode(Node):
         w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = force.tolist()
         w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = torque.tolist()
         self.pub_achieved.publish(w)
+
+    def _pseudo_inverse(self, tau_frd):
+        """§9.2 with each thrust clipped at f_max (the sim refuses more), and the achieved wrench told as is."""
+        a = self.allocator.allocate(tau_frd)
+        f_max = self.model_params.thrust_max_n
+        if np.all(a.thrust_n <= f_max):
+            return a
+        thrust = np.minimum(a.thrust_n, f_max)
+        achieved = wrench_from_thrusters(thrust, a.tilt_rad, self.model_params.derived.thruster_arm_m)
+        return Allocation(thrust, a.tilt_rad, achieved, tau_frd - achieved, False, a.thrust_n >= f_max,
+                          a.tilt_rate_limited)
 
     # --- diagnostics --------------------------------------------------------------------------------------
     def _publish_diagnostics(self):
