@@ -275,6 +275,9 @@ def test_garbage_leaves_the_bridge_streaming(stack):
     assert probe.wait_for(lambda: delta("datagrams") >= n, 5), delta("datagrams")
     assert delta("wrong_target") >= n // 4                    # every valid frame for vehicle 9 counted
     assert delta("malformed") >= n // 4                        # and at least one bad part per noise datagram
+    log = stack["procs"][2].output()
+    assert "malformed MAVLink data" in log and "messages for another system" in log     # logged, throttled
+    assert log.count("malformed MAVLink data") < 20
     assert gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION).result == 0
 
 

@@ -72,11 +72,16 @@ class ThrottledLog:
         self._last = {}
         self._suppressed = {}
 
-    def warning(self, key: str, text: str):
+    def period_passed(self, key: str) -> bool:
+        return time.monotonic() - self._last.get(key, -math.inf) >= self.period_s
+
+    def warning(self, key: str, text: str) -> bool:
+        """Log now unless this key logged within the period; True when it was logged."""
         now = time.monotonic()
         if now - self._last.get(key, -math.inf) >= self.period_s:
             n = self._suppressed.pop(key, 0)
             self._last[key] = now
             self.logger.warning(text + (f" ({n} more like it suppressed)" if n else ""))
-        else:
-            self._suppressed[key] = self._suppressed.get(key, 0) + 1
+            return True
+        self._suppressed[key] = self._suppressed.get(key, 0) + 1
+        return False

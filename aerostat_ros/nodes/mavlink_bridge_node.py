@@ -250,6 +250,7 @@ class MavlinkBridgeNode(Node):
             self.create_subscription(topic.msg_class, topic.name, handler, qos_of(topic))
 
         self.throttled = ThrottledLog(self.get_logger())
+        self._logged = {}
         self.datagrams = 0
         self.create_timer(1.0 / p["poll_rate_hz"], self._poll)
         self.create_timer(1.0, self._publish_diagnostics)
@@ -334,6 +335,21 @@ class MavlinkBridgeNode(Node):
         self.actions.expire(now)
         for m in self.vehicle.due(now):
             self.links.broadcast(m, now)
+        self._log_refusals()
+
+    def _log_refusals(self):
+        """A throttled warning for each kind of input the vehicle refused since the last one (counts in
+        /diagnostics)."""
+        c = vars(self.vehicle.counters)
+        for key, what in (("malformed", "malformed MAVLink data"), ("wrong_target", "messages for another system"),
+                          ("unsigned_refused", "unsigned messages refused (signing is on)"),
+                          ("param_sets_rejected", "parameter sets refused"),
+                          ("mode_changes_denied", "mode changes denied")):
+            if c[key] > self._logged.get(key, 0):
+                before = self._logged.get(key, 0)
+                if self.throttled.period_passed(key):
+                    self.throttled.warning(key, f"{what}: {c[key] - before} more, {c[key]} in all")
+                    self._logged[key] = c[key]
 
     def _publish_diagnostics(self):
         msg = self.pub_diag.msg_type()
