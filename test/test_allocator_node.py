@@ -133,15 +133,19 @@ def test_end_to_end_the_hull_accelerates_as_the_model_predicts(probe, start_node
                model_params_file=str(params_file))
     start_node(ALLOCATOR, model_params_file=str(params_file))
     wait_connected(probe)
-    assert probe.wait_for(lambda: probe.last(SIM.topic("odom").name) is not None, 20)
+
+    def sim_commands_accepted():
+        """From the sim's 1 Hz status (in lock-step it publishes odometry only when stepped)."""
+        return next((int(kv.value) for _, m in reversed(probe.messages[T["diagnostics"]])
+                     for st in m.status if st.name == "aerostat_sim"
+                     for kv in st.values if kv.key == "commands_accepted"), None)
+
+    assert probe.wait_for(lambda: sim_commands_accepted() is not None, 20)       # the sim is up
     request(probe, *REQUEST_FLU)
     assert probe.wait_for(lambda: probe.last(T["achieved"]) is not None, 10)
     achieved = wrench_of(probe.last(T["achieved"]))
-    # the sim must hold the command before it steps: wait until the sim's command counter says so
-    sim_diag = lambda: next((kv.value for _, m in reversed(probe.messages[T["diagnostics"]])  # noqa: E731
-                             for st in m.status if st.name == "aerostat_sim"
-                             for kv in st.values if kv.key == "commands_accepted"), "0")
-    assert probe.wait_for(lambda: int(sim_diag()) >= 1, 10)
+    # the sim must hold the command before it steps
+    assert probe.wait_for(lambda: sim_commands_accepted() >= 1, 10)
 
     dt = 1.0 / 200.0
     odom = SIM.topic("odom").name

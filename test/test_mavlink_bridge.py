@@ -344,7 +344,9 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
             # attitude: the odometry with the same sim-time stamp, converted by the frames module
             history = {round(m.header.stamp.sec * 1000 + m.header.stamp.nanosec / 1e6): m
                        for _, m in probe.messages[odom_topic]}
-            odom = history[round(q.timestamp_us / 1000)]
+            stamp_ms = min(history, key=lambda k: abs(k - q.timestamp_us / 1000))
+            assert abs(stamp_ms - q.timestamp_us / 1000) < 1.0, "no odometry with the attitude's sim time"
+            odom = history[stamp_ms]
             o = odom.pose.pose.orientation
             q_ned = frames.q_ned_frd_from_enu_flu(np.array([o.w, o.x, o.y, o.z]))
             got = np.array([q.w, q.x, q.y, q.z])
