@@ -155,6 +155,17 @@ def test_every_command_long_gets_an_ack_known_or_not(stack):
     assert text is not None and "controller" in text.text
 
 
+def test_legacy_set_mode_message_is_honoured_and_refusals_explained(stack):
+    gcs = stack["gcs"]
+    gcs.drain()
+    gcs.mav.set_mode_send(1, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)               # RTL: needs a controller
+    assert gcs.wait("STATUSTEXT", 3, lambda m: "RTL" in m.text) is not None
+    hb = gcs.wait("HEARTBEAT", 3)
+    assert hb.custom_mode == 1                                                        # still MANUAL
+    gcs.mav.set_mode_send(1, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1)
+    assert gcs.wait("HEARTBEAT", 3).custom_mode == 1
+
+
 def test_commands_for_another_vehicle_are_ignored_and_counted(stack):
     gcs, probe = stack["gcs"], stack["probe"]
     assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, target_system=7, timeout=1.0) is None

@@ -125,8 +125,8 @@ class Actions:
         """Arm (True) or disarm; call done(mav_result, text) when known."""
         done(mav.MAV_RESULT_UNSUPPORTED, "no simulator attached")
 
-    def manual_wrench(self, force_flu_n, torque_flu_nm):
-        """A wrench request from manual control (base_link FLU)."""
+    def manual_wrench(self, wrench_frd):
+        """A wrench request from manual control: [X, Y, Z, L, M, N] in the body's FRD axes, N and N m."""
 
 
 class ParameterStore:
@@ -194,7 +194,7 @@ class Vehicle:
             out.append(self.build(STREAMS[name][0]))
         if self._manual_active and now - self._manual_last > self.config.manual_timeout_s:
             self._manual_active = False
-            self.actions.manual_wrench(np.zeros(3), np.zeros(3))
+            self.actions.manual_wrench(np.zeros(6))
         return out
 
     def status_text(self, text: str, severity=mav.MAV_SEVERITY_WARNING):
@@ -519,14 +519,14 @@ class Vehicle:
         def axis(v, center=0):
             return 0.0 if v == 0x7FFF else max(-1.0, min(1.0, (v - center) / (1000.0 - center if center else 1000)))
 
+        # MAVLink's axes are the body's FRD ones: x forward, y right, r yaw right; z is throttle, up
         surge, sway, yaw = axis(msg.x), axis(msg.y), axis(msg.r)
         heave_up = axis(msg.z, c.manual_z_center)
-        # MAVLink x forward, y right, r yaw right; FLU: y left, z up, yaw left positive
-        force = np.array([surge, -sway, heave_up]) * c.manual_max_force_n
-        torque = np.array([0.0, 0.0, -yaw]) * c.manual_max_moment_nm
+        wrench_frd = np.array([surge * c.manual_max_force_n, sway * c.manual_max_force_n,
+                               -heave_up * c.manual_max_force_n, 0.0, 0.0, yaw * c.manual_max_moment_nm])
         self._manual_active = True
         self._manual_last = self.clock()
-        self.actions.manual_wrench(force, torque)
+        self.actions.manual_wrench(wrench_frd)
 
     # time
     def _on_timesync(self, msg, reply, broadcast):

@@ -203,8 +203,9 @@ class BridgeActions(Actions):
                 future.cancel()
                 done(mav.MAV_RESULT_FAILED, "Arm: the simulator did not answer")
 
-    def manual_wrench(self, force_flu_n, torque_flu_nm):
+    def manual_wrench(self, wrench_frd):
         n = self.node
+        force_flu_n, torque_flu_nm = frames.wrench_frd_to_flu(wrench_frd)
         msg = n.wrench_topic.msg_class()
         msg.header.stamp = n.get_clock().now().to_msg()
         msg.header.frame_id = n.wrench_topic.frame
