@@ -26,7 +26,9 @@ def test_quaternion_matches_the_model_rotation_and_round_trips(phi, theta, psi):
     via_enu = frames.quat_to_matrix(q_ros) @ frames.frd_to_flu(v_frd)
     assert np.allclose(via_ned, via_enu, atol=1e-12)
     back = frames.q_ned_frd_from_enu_flu(q_ros)
-    assert np.allclose(back, q if q[0] >= 0 else -q, atol=1e-12)
+    # the same rotation; q and -q are one rotation, and with w = 0 (a half turn) either sign may come back
+    assert min(np.abs(back - q).max(), np.abs(back + q).max()) < 1e-12
+    assert back[0] >= -1e-12
 
 
 def test_known_headings():
