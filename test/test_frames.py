@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from aerostat_ros import frames
@@ -15,6 +15,7 @@ angles = st.floats(-1.4, 1.4)
 
 @settings(max_examples=100, deadline=None)
 @given(angles, angles, st.floats(-math.pi, math.pi))
+@example(0.0, 0.0, math.pi)                    # a half turn: w = 0
 def test_quaternion_matches_the_model_rotation_and_round_trips(phi, theta, psi):
     q = frames.quat_from_euler_zyx(phi, theta, psi)
     assert np.allclose(frames.quat_to_matrix(q), rotation_body_to_earth(phi, theta, psi), atol=1e-12)
