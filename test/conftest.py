@@ -39,3 +39,13 @@ def start_node(tmp_path):
     for p in procs:
         p.stop()
         assert p.proc.returncode is not None
+
+
+@pytest.fixture(scope="module")
+def ros():
+    """rclpy initialised for one test module."""
+    import rclpy
+
+    rclpy.init()
+    yield
+    rclpy.shutdown()

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
@@ -29,11 +28,7 @@ ALLOCATOR = "aerostat_ros.nodes.allocator_node"
 REQUEST_FLU = ([20.0, -10.0, 15.0], [5.0, -8.0, 30.0])
 
 
-@pytest.fixture(scope="module", autouse=True)
-def ros():
-    rclpy.init()
-    yield
-    rclpy.shutdown()
+pytestmark = pytest.mark.usefixtures("ros")     # rclpy for this module (conftest)
 
 
 @pytest.fixture

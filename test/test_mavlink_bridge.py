@@ -52,13 +52,6 @@ def ros_args(**params):
 
 
 @pytest.fixture(scope="module")
-def ros():
-    rclpy.init()
-    yield
-    rclpy.shutdown()
-
-
-@pytest.fixture(scope="module")
 def stack(ros, tmp_path_factory):
     """sim (disarmed at start), allocator and a bridge sending to three ground-station ports."""
     logs = tmp_path_factory.mktemp("bridge")

@@ -304,6 +304,13 @@ class Vehicle:
     def for_me(self, target_system, target_component=0):
         return target_system in (0, self.config.system_id) and target_component in (0, mav.MAV_COMP_ID_AUTOPILOT1)
 
+    def _addressed(self, msg) -> bool:
+        """The message targets this vehicle (or everyone); if not it is counted and left alone."""
+        if self.for_me(msg.target_system, msg.target_component):
+            return True
+        self.counters.wrong_target += 1
+        return False
+
     def handle(self, msg, reply, broadcast):
         """One received message.  reply(m) answers the sender; broadcast(m) reaches every ground station."""
         kind = msg.get_type()
@@ -331,8 +338,7 @@ class Vehicle:
                                                 msg.z])
 
     def _command(self, msg, reply, command, p):
-        if not self.for_me(msg.target_system, msg.target_component):
-            self.counters.wrong_target += 1
+        if not self._addressed(msg):
             return
         self.counters.commands += 1
         if command == mav.MAV_CMD_COMPONENT_ARM_DISARM:
@@ -435,8 +441,7 @@ class Vehicle:
                                                ids.index(param_id) if index is None else index)
 
     def _on_param_request_list(self, msg, reply, broadcast):
-        if not self.for_me(msg.target_system, msg.target_component):
-            self.counters.wrong_target += 1
+        if not self._addressed(msg):
             return
         for i, pid in enumerate(self.params.ids()):
             m = self._param_value(pid, i)
@@ -444,8 +449,7 @@ class Vehicle:
                 reply(m)
 
     def _on_param_request_read(self, msg, reply, broadcast):
-        if not self.for_me(msg.target_system, msg.target_component):
-            self.counters.wrong_target += 1
+        if not self._addressed(msg):
             return
         ids = self.params.ids()
         if msg.param_index >= 0:
@@ -460,8 +464,7 @@ class Vehicle:
             reply(m)
 
     def _on_param_set(self, msg, reply, broadcast):
-        if not self.for_me(msg.target_system, msg.target_component):
-            self.counters.wrong_target += 1
+        if not self._addressed(msg):
             return
         pid = _text(msg.param_id)
         if pid not in self.params.ids():
@@ -487,21 +490,18 @@ class Vehicle:
 
     # missions: none, and uploads refused
     def _on_mission_request_list(self, msg, reply, broadcast):
-        if not self.for_me(msg.target_system, msg.target_component):
-            self.counters.wrong_target += 1
+        if not self._addressed(msg):
             return
         reply(mav.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type))
 
     def _on_mission_count(self, msg, reply, broadcast):
-        if not self.for_me(msg.target_system, msg.target_component):
-            self.counters.wrong_target += 1
+        if not self._addressed(msg):
             return
         reply(mav.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
                                               mav.MAV_MISSION_UNSUPPORTED, msg.mission_type))
 
     def _on_mission_clear_all(self, msg, reply, broadcast):
-        if not self.for_me(msg.target_system, msg.target_component):
-            self.counters.wrong_target += 1
+        if not self._addressed(msg):
             return
         reply(mav.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
                                               mav.MAV_MISSION_ACCEPTED, msg.mission_type))

@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from .params import AerostatParams
-from .thrusters import THRUSTER_COUNT, wrench_from_thrusters
+from .thrusters import THRUSTER_COUNT, wrap_angle_rad, wrench_from_thrusters
 
 
 class ThrusterActuators:
@@ -37,10 +37,10 @@ class ThrusterActuators:
             self.thrust_n = target.astype(float)
         max_move = self.tilt_rate_limit_radps * dt
         cmd = np.asarray(tilt_cmd_rad, dtype=float)
-        error = np.remainder(cmd - self.tilt_rad + math.pi, 2 * math.pi) - math.pi     # shortest way, [-pi, pi)
+        error = wrap_angle_rad(cmd - self.tilt_rad)                   # the shortest way round
         move = np.clip(error, -max_move, max_move)
         reached = np.abs(error) <= max_move
-        self.tilt_rad = np.where(reached, cmd, np.remainder(self.tilt_rad + move + math.pi, 2 * math.pi) - math.pi)
+        self.tilt_rad = np.where(reached, cmd, wrap_angle_rad(self.tilt_rad + move))
         self.tilt_rate_radps = move / dt
 
     def settled(self, thrust_cmd_n, tilt_cmd_rad) -> bool:

@@ -12,18 +12,16 @@ import math
 import sys
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from aerostat_ros import contract, frames
 from aerostat_ros.model.allocation import Allocation, ConstrainedAllocator, PseudoInverseAllocator
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, wrench_from_thrusters
-from aerostat_ros.nodes.common import (BOOL_ARRAY, MODEL_PARAMETERS, B, D, S, ThrottledLog, declare_parameters,
-                                       model_params_of, qos_of, seconds_of)
+from aerostat_ros.nodes.common import (B, BOOL_ARRAY, D, MODEL_PARAMETERS, S, declare_parameters, model_params_of,
+                                       qos_of, run_node, seconds_of, ThrottledLog)
 
 MODES = ("constrained", "pseudo_inverse")
 
@@ -219,21 +217,7 @@ class AllocatorNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = AllocatorNode()
-    except (ParameterError, OSError) as exc:
-        print(f"aerostat_allocator: cannot start: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("aerostat_allocator", AllocatorNode, (ParameterError, OSError), args)
 
 
 if __name__ == "__main__":

@@ -4,14 +4,18 @@ from the same preset or file the sim uses, throttled warnings."""
 from __future__ import annotations
 
 import math
+import sys
 import time
+
+import rclpy
 
 from builtin_interfaces.msg import Time as TimeMsg
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from aerostat_ros import contract
-from aerostat_ros.model.params import AerostatParams, load_params, preset
+from aerostat_ros.model.params import AerostatParams, ParameterError, load_params, preset
 
 D, I, B, S = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_BOOL,
               ParameterType.PARAMETER_STRING)
@@ -85,3 +89,23 @@ class ThrottledLog:
             return True
         self._suppressed[key] = self._suppressed.get(key, 0) + 1
         return False
+
+
+def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), args=None) -> int:
+    """A node's main: build it (a startup error exits 2 with a one-line reason), spin until Ctrl-C or
+    shutdown, clean up."""
+    rclpy.init(args=args)
+    try:
+        node = make_node()
+    except startup_errors as exc:
+        print(f"{name}: cannot start: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

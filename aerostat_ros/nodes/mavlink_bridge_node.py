@@ -14,10 +14,8 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
@@ -27,8 +25,8 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.vehicle import STREAMS, Actions, ParameterStore, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (MODEL_PARAMETERS, D, I, S, ThrottledLog, declare_parameters, model_params_of,
-                                       qos_of, seconds_of)
+from aerostat_ros.nodes.common import (D, I, MODEL_PARAMETERS, S, declare_parameters, model_params_of, qos_of,
+                                       run_node, seconds_of, ThrottledLog)
 
 STRING_ARRAY = 9      # rcl_interfaces ParameterType.PARAMETER_STRING_ARRAY
 SIM_PARAM_REFRESH_S = 2.0
@@ -381,21 +379,7 @@ class MavlinkBridgeNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = MavlinkBridgeNode()
-    except (ParameterError, EndpointError, OSError, ValueError) as exc:
-        print(f"aerostat_mavlink_bridge: cannot start: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("aerostat_mavlink_bridge", MavlinkBridgeNode, (ParameterError, EndpointError, OSError, ValueError), args)
 
 
 if __name__ == "__main__":

@@ -13,17 +13,15 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from aerostat_ros import contract, frames
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (MODEL_PARAMETERS, B, D, I, ThrottledLog, declare_parameters,
-                                       model_params_of, qos_of, stamp_of)
+from aerostat_ros.nodes.common import (B, D, I, MODEL_PARAMETERS, declare_parameters, model_params_of, qos_of,
+                                       run_node, stamp_of, ThrottledLog)
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
                                       LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY)
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
@@ -337,21 +335,7 @@ class AerostatSimNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = AerostatSimNode()
-    except (ParameterError, OSError, ModelFault) as exc:
-        print(f"aerostat_sim: cannot start: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("aerostat_sim", AerostatSimNode, (ParameterError, OSError, ModelFault), args)
 
 
 if __name__ == "__main__":

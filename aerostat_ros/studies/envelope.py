@@ -17,7 +17,7 @@ import numpy as np
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.integrate import simulate
-from aerostat_ros.model.linear import max_real_part, trim_forward
+from aerostat_ros.model.linear import max_real_part, stability_threshold, trim_forward
 from aerostat_ros.model.params import AerostatParams
 from aerostat_ros.model.state import W
 
@@ -54,7 +54,8 @@ def nacelle_mass_for_ratio(params: AerostatParams, ratio: float) -> float:
 
 
 def threshold(model: Model, low_n: float, high_n: float, tol_n: float) -> tuple:
-    """(thrust, bounded): bracket by doubling from low_n up to high_n, then bisect to tol_n."""
+    """(thrust, bounded): bracket by doubling from low_n up to high_n, then bisect to tol_n
+    (linear.stability_threshold)."""
     if max_real_part(model, low_n) >= 0:
         raise ValueError(f"the trim is unstable already at {low_n:g} N; lower --low")
     lo, hi = low_n, min(2 * low_n, high_n)
@@ -62,13 +63,7 @@ def threshold(model: Model, low_n: float, high_n: float, tol_n: float) -> tuple:
         if hi >= high_n:
             return high_n, False
         lo, hi = hi, min(2 * hi, high_n)
-    while hi - lo > tol_n:
-        mid = 0.5 * (lo + hi)
-        if max_real_part(model, mid) < 0:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi), True
+    return stability_threshold(model, lo, hi, tol_n), True
 
 
 def _deviation_ratio(model: Model, thrust_n: float, sigma: float):
