@@ -7,12 +7,13 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 
+import numpy as np
 import pytest
 import rclpy
 from nav_msgs.msg import Odometry
 
+from aerostat_ros.nodes.common import seconds_of
 from ros_helpers import ROOT, Probe
 
 RUN_LIKE_ROS2 = """
@@ -70,10 +71,8 @@ def test_installed_executable_runs_like_ros2_run(workspace, tmp_path):
         probe.listen(Odometry, "/colcon_test/odom")
         assert probe.wait_for(lambda: len(probe.messages["/colcon_test/odom"]) >= 10, 30), \
             (tmp_path / "sim.log").read_text()
-        msgs = probe.messages["/colcon_test/odom"]
-        n0, t0 = len(msgs), time.monotonic()
-        probe.spin_for(2.0)
-        assert (len(msgs) - n0) / (time.monotonic() - t0) == pytest.approx(20.0, rel=0.3)   # params file read
+        stamps = [seconds_of(m.header.stamp) for _, m in probe.messages["/colcon_test/odom"]]
+        assert np.median(np.diff(stamps)) == pytest.approx(1 / 20.0, rel=1e-3)   # params file read: 20 Hz
     finally:
         probe.destroy()
         rclpy.shutdown()

@@ -264,9 +264,12 @@ def test_garbage_leaves_the_bridge_streaming(stack):
                 data = valid
             sender.sendto(data, target)
             if i % 100 == 99:
-                time.sleep(0.01)       # paced, so the kernel's socket buffer drops nothing
+                time.sleep(0.01)       # paced; what the kernel still drops in a VM stall is counted below
+        time.sleep(0.2)
+        sender.sendto(valid, target)   # Linux reports its drop count with the next datagram read
     finally:
         sender.close()
+    total = n + 1
     gcs.drain()
     got = gcs.collect(3.0)
     assert abs(len(got.get("ATTITUDE", [])) - 30) <= 8       # still streaming at its rates
@@ -276,12 +279,18 @@ def test_garbage_leaves_the_bridge_streaming(stack):
     def delta(key):
         return int(diag_values(probe, "aerostat_mavlink_bridge").get(key, 0)) - int(before.get(key, 0))
 
-    assert probe.wait_for(lambda: delta("datagrams") >= n, 5), delta("datagrams")
-    assert delta("wrong_target") >= n // 4                    # every valid frame for vehicle 9 counted
-    assert delta("malformed") >= n // 4                        # and at least one bad part per noise datagram
+    # nothing lost silently: every datagram was read, or counted as dropped by the kernel
+    assert probe.wait_for(lambda: delta("datagrams") + delta("datagrams_dropped_by_kernel") >= total, 5), \
+        (delta("datagrams"), delta("datagrams_dropped_by_kernel"))
+    dropped = delta("datagrams_dropped_by_kernel")
+    assert delta("datagrams") + dropped == total
+    assert dropped < n // 10
+    assert delta("wrong_target") >= n // 4 + 1 - dropped      # every valid frame for vehicle 9 counted
+    assert delta("malformed") >= n // 4 - dropped             # and at least one bad part per noise datagram
     log = stack["procs"][2].output()
     assert "malformed MAVLink data" in log and "messages for another system" in log     # logged, throttled
     assert log.count("malformed MAVLink data") < 20
+    assert ("dropped by the kernel" in log) == (dropped > 0)
     assert gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION).result == 0
 
 

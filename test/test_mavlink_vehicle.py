@@ -1,12 +1,16 @@
-"""The MAVLink vehicle protocol without ROS or sockets: a fake clock, messages in, replies out."""
+"""The MAVLink vehicle protocol without ROS or sockets: a fake clock, messages in, replies out.  Then the UDP
+links alone, on loopback."""
 
 import math
+import socket
+import sys
+import time
 
 import numpy as np
 import pytest
 
 from aerostat_ros.mavlink import mavlink2 as mav
-from aerostat_ros.mavlink.links import EndpointError, parse_endpoint
+from aerostat_ros.mavlink.links import EndpointError, Links, parse_endpoint
 from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
 
 
@@ -141,3 +145,28 @@ def test_signing_lets_only_link_housekeeping_through_unsigned():
 def test_bad_endpoints_are_named(text):
     with pytest.raises(EndpointError, match="endpoint"):
         parse_endpoint(text)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="SO_RXQ_OVFL is Linux's")
+def test_datagrams_the_kernel_drops_are_counted():
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    probe.bind(("127.0.0.1", 0))
+    port = probe.getsockname()[1]
+    probe.close()
+    links = Links([f"udpin:127.0.0.1:{port}"], system_id=1)
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        assert links.counts_drops
+        links.links[0].sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)   # room for a few only
+        n = 300
+        for _ in range(n):
+            sender.sendto(b"\xfd" + bytes(99), ("127.0.0.1", port))
+        read = len(links.receive())
+        sender.sendto(b"\xfd", ("127.0.0.1", port))       # the count comes with the next datagram read
+        time.sleep(0.05)
+        read += len(links.receive())
+        assert links.kernel_drops > 0
+        assert read + links.kernel_drops == n + 1
+    finally:
+        sender.close()
+        links.close()

@@ -84,10 +84,13 @@ def test_odometry_arrives_at_the_configured_rate_with_ros_conventions(probe, sta
     start_sim(publish_rate_hz=50.0)
     assert probe.wait_for(lambda: len(probe.messages[T["odom"]]) > 5, 20)
     probe.spin_for(1.0)                       # past the initial burst of the reliable history
-    n0, t0 = len(probe.messages[T["odom"]]), time.monotonic()
+    n0 = len(probe.messages[T["odom"]])
     probe.spin_for(4.0)
-    rate = (len(probe.messages[T["odom"]]) - n0) / (time.monotonic() - t0)
-    assert rate == pytest.approx(50.0, rel=0.2)
+    window = probe.messages[T["odom"]][n0:]
+    stamps = np.array([sim_time(m) for _, m in window])
+    assert np.median(np.diff(stamps)) == pytest.approx(1 / 50.0, rel=1e-3)        # 50 Hz of sim time
+    (w0, first), (w1, last) = window[0], window[-1]
+    assert (sim_time(last) - sim_time(first)) / (w1 - w0) == pytest.approx(1.0, rel=0.2)   # sim time = wall time
     msg = probe.last(T["odom"])
     assert (msg.header.frame_id, msg.child_frame_id) == ("odom", "base_link")
     cov = np.array(msg.pose.covariance).reshape(6, 6)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import hashlib
 import socket
+import struct
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -17,6 +19,10 @@ from . import mavlink2
 
 PEER_TIMEOUT_S = 10.0
 MAX_DATAGRAM = 65535
+RECEIVE_BUFFER_BYTES = 1 << 20      # asked of the kernel; it caps this at net.core.rmem_max
+# Linux counts the datagrams it dropped for a full receive buffer and hands the running total over with the
+# next datagram received (socket(7), SO_RXQ_OVFL); Python's socket module does not name the option.
+SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40 if sys.platform.startswith("linux") else None)
 
 
 class EndpointError(ValueError):
@@ -60,6 +66,8 @@ class Link:
     mav: object
     targets: list = field(default_factory=list)       # fixed destinations (udpout)
     peers: dict = field(default_factory=dict)         # address -> last heard (monotonic)
+    counts_drops: bool = False                        # the kernel reports its drops on this socket
+    kernel_drops: int = 0                             # datagrams the kernel dropped, as last reported
 
     def destinations(self, now):
         live = [a for a, t in self.peers.items() if now - t < PEER_TIMEOUT_S]
@@ -78,6 +86,8 @@ class Links:
             kind, host, port = parse_endpoint(text)
             sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
             sock.setblocking(False)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
+            counts_drops = _enable_drop_count(sock)
             if kind == "udpin":
                 sock.bind((host, port))
                 targets = []
@@ -92,11 +102,21 @@ class Links:
                 mav.signing.link_id = i
                 mav.signing.timestamp = _signing_timestamp()
                 mav.signing.allow_unsigned_callback = allow_unsigned
-            self.links.append(Link(text, kind, sock, mav, targets))
+            self.links.append(Link(text, kind, sock, mav, targets, counts_drops=counts_drops))
 
     def close(self):
         for link in self.links:
             link.sock.close()
+
+    @property
+    def kernel_drops(self) -> int:
+        """Datagrams the kernel dropped before the bridge could read them (receive buffer full), over all links,
+        as reported with the datagrams received since; 0 where the platform does not report them."""
+        return sum(link.kernel_drops for link in self.links)
+
+    @property
+    def counts_drops(self) -> bool:
+        return all(link.counts_drops for link in self.links)
 
     def receive(self, max_datagrams: int = 1000):
         """[(link, address, datagram)] of what is waiting, without blocking."""
@@ -104,7 +124,11 @@ class Links:
         for link in self.links:
             for _ in range(max_datagrams):
                 try:
-                    data, addr = link.sock.recvfrom(MAX_DATAGRAM)
+                    if link.counts_drops:
+                        data, ancillary, _, addr = link.sock.recvmsg(MAX_DATAGRAM, _DROP_COUNT_SPACE)
+                        _note_drops(link, ancillary)
+                    else:
+                        data, addr = link.sock.recvfrom(MAX_DATAGRAM)
                 except (BlockingIOError, InterruptedError):
                     break
                 except OSError:          # e.g. ICMP port unreachable reported on a udpout socket
@@ -149,6 +173,25 @@ class Links:
 
     def heard(self, link: Link, addr, now):
         link.peers[addr] = now
+
+
+_DROP_COUNT_SPACE = socket.CMSG_SPACE(4) if hasattr(socket, "CMSG_SPACE") else 0
+
+
+def _enable_drop_count(sock) -> bool:
+    if SO_RXQ_OVFL is None or not _DROP_COUNT_SPACE:
+        return False
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, SO_RXQ_OVFL, 1)
+    except OSError:
+        return False
+    return True
+
+
+def _note_drops(link: Link, ancillary):
+    for level, kind, data in ancillary:
+        if level == socket.SOL_SOCKET and kind == SO_RXQ_OVFL and len(data) >= 4:
+            link.kernel_drops = max(link.kernel_drops, struct.unpack("=I", data[:4])[0])
 
 
 def _signing_timestamp():

@@ -339,11 +339,12 @@ class MavlinkBridgeNode(Node):
     def _log_refusals(self):
         """A throttled warning for each kind of input the vehicle refused since the last one (counts in
         /diagnostics)."""
-        c = vars(self.vehicle.counters)
+        c = dict(vars(self.vehicle.counters), datagrams_dropped_by_kernel=self.links.kernel_drops)
         for key, what in (("malformed", "malformed MAVLink data"), ("wrong_target", "messages for another system"),
                           ("unsigned_refused", "unsigned messages refused (signing is on)"),
                           ("param_sets_rejected", "parameter sets refused"),
-                          ("mode_changes_denied", "mode changes denied")):
+                          ("mode_changes_denied", "mode changes denied"),
+                          ("datagrams_dropped_by_kernel", "datagrams dropped by the kernel, receive buffer full")):
             if c[key] > self._logged.get(key, 0):
                 before = self._logged.get(key, 0)
                 if self.throttled.period_passed(key):
@@ -366,6 +367,8 @@ class MavlinkBridgeNode(Node):
                   "peers": str(sum(len(link.destinations(now)) for link in self.links.links)),
                   "signing": str(self.signing).lower(),
                   "datagrams": str(self.datagrams),
+                  "datagrams_dropped_by_kernel": (str(self.links.kernel_drops) if self.links.counts_drops
+                                                  else "not reported on this platform"),
                   "messages_sent": str(self.links.sent),
                   "mode": str(v.mode),
                   **{k: str(val) for k, val in vars(v.counters).items()}}
