@@ -2,9 +2,26 @@
 
 import socket
 import time
+from pathlib import Path
 
 from aerostat_ros.mavlink import mavlink2  # noqa: F401 - sets MAVLINK20 before pymavlink's mavutil loads
 from pymavlink import mavutil
+
+RECEIVE_BUFFER_BYTES = 1 << 20      # as the bridge asks; the kernel caps it at net.core.rmem_max
+
+
+def udp_kernel_drops(port, host_hex="0100007F"):
+    """Datagrams the kernel dropped for the IPv4 UDP socket bound to 127.0.0.1:port (the `drops` column of
+    /proc/net/udp), or None where the kernel does not say."""
+    try:
+        lines = Path("/proc/net/udp").read_text().splitlines()[1:]
+    except OSError:
+        return None
+    for line in lines:
+        fields = line.split()
+        if fields[1] == f"{host_hex}:{port:04X}":
+            return int(fields[-1])
+    return None
 
 
 def free_udp_ports(n):
@@ -21,7 +38,9 @@ class GroundStation:
     """A raw pymavlink ground station listening on 127.0.0.1:port (system 255, component 190)."""
 
     def __init__(self, port, signing_key=None):
+        self.port = port
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
+        self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
         if signing_key is not None:
             self.conn.setup_signing(signing_key, sign_outgoing=True)
         self.mav = self.conn.mav
@@ -61,6 +80,11 @@ class GroundStation:
         p = list(params) + [0.0] * (7 - len(params))
         self.mav.command_long_send(target_system, target_component, command, 0, *p)
         return self.wait("COMMAND_ACK", timeout, lambda m: m.command == command)
+
+    @property
+    def kernel_drops(self):
+        """Datagrams to this ground station that the kernel dropped (its receive buffer was full), or None."""
+        return udp_kernel_drops(self.port)
 
     @property
     def vehicle_address(self):

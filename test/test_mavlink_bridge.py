@@ -23,6 +23,7 @@ from nav_msgs.msg import Odometry
 from aerostat_ros import contract, frames
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.vehicle import STREAMS
+from aerostat_ros.nodes.common import seconds_of
 from mavlink_helpers import GroundStation, free_udp_ports
 from ros_helpers import NodeProcess, Probe
 
@@ -38,6 +39,22 @@ def diag_values(probe, name):
             if st.name == name:
                 return {kv.key: kv.value for kv in st.values}
     return {}
+
+
+def assert_streams_at_rates(gcs, expected_hz, seconds):
+    """Count each stream over `seconds`: within max(1.5, 25 %) of rate x seconds.  Datagrams the ground station's
+    own socket lost while this (test) process stalled are not the bridge's doing; each may have been any stream's,
+    so each widens the lower bound by one.  The messages received, by type."""
+    gcs.drain()
+    drops_before = gcs.kernel_drops
+    got = gcs.collect(seconds)
+    lost = 0 if drops_before is None else gcs.kernel_drops - drops_before
+    assert lost < 20, f"{lost} datagrams lost by the ground station's socket"
+    for kind, rate in expected_hz.items():
+        n, tolerance = len(got.get(kind, [])), max(1.5, 0.25 * rate * seconds)
+        assert n - rate * seconds <= tolerance, (kind, n)
+        assert rate * seconds - n <= tolerance + lost, (kind, n, lost)
+    return got
 
 
 def ros_args(**params):
@@ -90,15 +107,10 @@ def test_heartbeat_identity_and_stream_rates(stack):
     assert hb.get_srcSystem() == 1 and hb.get_srcComponent() == 1
     assert hb.get_msgbuf()[0] == 0xFD                       # MAVLink 2 framing
     assert hb.custom_mode == 1 and hb.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-    gcs.drain()
-    seconds = 4.0
-    got = gcs.collect(seconds)
     expected = {"HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0,
                 "GLOBAL_POSITION_INT": 5.0, "LOCAL_POSITION_NED": 5.0, "GPS_RAW_INT": 2.0, "VFR_HUD": 4.0,
                 "EXTENDED_SYS_STATE": 1.0, "SYSTEM_TIME": 1.0, "DEBUG_VECT": 5.0, "ACTUATOR_OUTPUT_STATUS": 5.0}
-    for kind, rate in expected.items():
-        n = len(got.get(kind, []))
-        assert abs(n - rate * seconds) <= max(1.5, 0.25 * rate * seconds), (kind, n)
+    got = assert_streams_at_rates(gcs, expected, 4.0)
     ss = got["SYS_STATUS"][-1]
     assert ss.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK       # armable
     assert got["EXTENDED_SYS_STATE"][-1].landed_state == mav.MAV_LANDED_STATE_IN_AIR
@@ -242,6 +254,9 @@ def test_manual_control_becomes_a_wrench_request_and_times_out(stack):
 def test_garbage_leaves_the_bridge_streaming(stack):
     gcs, probe = stack["gcs"], stack["probe"]
     target = gcs.vehicle_address
+    # counters as of now, not as of the last /diagnostics message the probe happened to read
+    now = time.time()
+    assert probe.wait_for(lambda: (m := probe.last("/diagnostics")) is not None and seconds_of(m.header.stamp) > now, 5)
     before = diag_values(probe, "aerostat_mavlink_bridge")
     rng = random.Random(7)
     sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -270,10 +285,7 @@ def test_garbage_leaves_the_bridge_streaming(stack):
     finally:
         sender.close()
     total = n + 1
-    gcs.drain()
-    got = gcs.collect(3.0)
-    assert abs(len(got.get("ATTITUDE", [])) - 30) <= 8       # still streaming at its rates
-    assert 2 <= len(got.get("HEARTBEAT", [])) <= 4
+    assert_streams_at_rates(gcs, {"ATTITUDE": 10.0, "HEARTBEAT": 1.0}, 3.0)      # still streaming at its rates
     assert all(p.alive() for p in stack["procs"])
 
     def delta(key):
