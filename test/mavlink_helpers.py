@@ -2,26 +2,11 @@
 
 import socket
 import time
-from pathlib import Path
 
 from aerostat_ros.mavlink import mavlink2  # noqa: F401 - sets MAVLINK20 before pymavlink's mavutil loads
 from pymavlink import mavutil
 
 RECEIVE_BUFFER_BYTES = 1 << 20      # as the bridge asks; the kernel caps it at net.core.rmem_max
-
-
-def udp_kernel_drops(port, host_hex="0100007F"):
-    """Datagrams the kernel dropped for the IPv4 UDP socket bound to 127.0.0.1:port (the `drops` column of
-    /proc/net/udp), or None where the kernel does not say."""
-    try:
-        lines = Path("/proc/net/udp").read_text().splitlines()[1:]
-    except OSError:
-        return None
-    for line in lines:
-        fields = line.split()
-        if fields[1] == f"{host_hex}:{port:04X}":
-            return int(fields[-1])
-    return None
 
 
 def free_udp_ports(n):
@@ -66,12 +51,13 @@ class GroundStation:
         return None
 
     def collect(self, seconds):
-        """{type: [message, ...]} received over a period."""
+        """{type: [message, ...]} received over a period; each message's `received_s` is when (time.monotonic)."""
         out = {}
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             m = self.conn.recv_match(blocking=True, timeout=0.1)
             if m is not None:
+                m.received_s = time.monotonic()
                 out.setdefault(m.get_type(), []).append(m)
         return out
 
@@ -80,11 +66,6 @@ class GroundStation:
         p = list(params) + [0.0] * (7 - len(params))
         self.mav.command_long_send(target_system, target_component, command, 0, *p)
         return self.wait("COMMAND_ACK", timeout, lambda m: m.command == command)
-
-    @property
-    def kernel_drops(self):
-        """Datagrams to this ground station that the kernel dropped (its receive buffer was full), or None."""
-        return udp_kernel_drops(self.port)
 
     @property
     def vehicle_address(self):

@@ -28,9 +28,9 @@ def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
     try:
         hb = gcs.wait_heartbeat(40)
         assert hb is not None
-        got = gcs.collect(2.0)
-        assert "ATTITUDE" in got and "GLOBAL_POSITION_INT" in got
-        assert got["HEARTBEAT"][-1].base_mode & 128 == 0            # the stack starts disarmed
+        assert hb.base_mode & 128 == 0                              # the stack starts disarmed
+        # the bridge beats from its start; telemetry follows once the sim's odometry reaches it
+        assert gcs.wait("ATTITUDE", 15) is not None and gcs.wait("GLOBAL_POSITION_INT", 5) is not None
         assert proc.wait(timeout=60) == 0
     finally:
         gcs.close()

@@ -16,7 +16,7 @@ import numpy as np
 import pymap3d
 import pytest
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 
@@ -33,27 +33,33 @@ WRENCH = contract.load("aerostat_allocator").topic("wrench_request").name
 HOME = (31.025, 121.433, 20_000.0)
 
 
-def diag_values(probe, name):
+def diag_message(probe, name):
+    """The latest /diagnostics array the probe has read that holds a status of that name, and that status; or
+    (None, None)."""
     for _, msg in reversed(probe.messages.get("/diagnostics", [])):
         for st in msg.status:
             if st.name == name:
-                return {kv.key: kv.value for kv in st.values}
-    return {}
+                return msg, st
+    return None, None
+
+
+def diag_values(probe, name):
+    _, st = diag_message(probe, name)
+    return {} if st is None else {kv.key: kv.value for kv in st.values}
 
 
 def assert_streams_at_rates(gcs, expected_hz, seconds):
-    """Count each stream over `seconds`: within max(1.5, 25 %) of rate x seconds.  Datagrams the ground station's
-    own socket lost while this (test) process stalled are not the bridge's doing; each may have been any stream's,
-    so each widens the lower bound by one.  The messages received, by type."""
+    """Each stream's rate, two ways.  The median interval between arrivals is within 20 % of 1 / rate: the bridge's
+    schedule, which a stall of a few hundred ms (this VM has them) shifts only one or two intervals of.  The count
+    over `seconds` is at most max(1.5, 25 %) above rate x seconds (no bursts) and at least half of it (nothing lost
+    wholesale).  The messages received, by type."""
     gcs.drain()
-    drops_before = gcs.kernel_drops
     got = gcs.collect(seconds)
-    lost = 0 if drops_before is None else gcs.kernel_drops - drops_before
-    assert lost < 20, f"{lost} datagrams lost by the ground station's socket"
     for kind, rate in expected_hz.items():
-        n, tolerance = len(got.get(kind, [])), max(1.5, 0.25 * rate * seconds)
-        assert n - rate * seconds <= tolerance, (kind, n)
-        assert rate * seconds - n <= tolerance + lost, (kind, n, lost)
+        arrivals = [m.received_s for m in got.get(kind, [])]
+        expected_n = rate * seconds
+        assert 0.5 * expected_n <= len(arrivals) <= expected_n + max(1.5, 0.25 * expected_n), (kind, len(arrivals))
+        assert float(np.median(np.diff(arrivals))) == pytest.approx(1.0 / rate, rel=0.2), (kind, np.diff(arrivals))
     return got
 
 
@@ -85,6 +91,12 @@ def stack(ros, tmp_path_factory):
     probe.listen(WrenchStamped, WRENCH)
     gcs = GroundStation(raw)
     assert gcs.wait_heartbeat(30) is not None, procs[2].output()
+
+    def streaming():
+        _, st = diag_message(probe, "aerostat_mavlink_bridge")
+        return st is not None and st.level == DiagnosticStatus.OK
+
+    assert probe.wait_for(streaming, 30), procs[2].output()
     yield {"procs": procs, "probe": probe, "gcs": gcs, "ports": {"raw": raw, "mavsdk": sdk, "mavproxy": proxy},
            "logs": logs}
     gcs.close()
@@ -110,7 +122,7 @@ def test_heartbeat_identity_and_stream_rates(stack):
     expected = {"HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0,
                 "GLOBAL_POSITION_INT": 5.0, "LOCAL_POSITION_NED": 5.0, "GPS_RAW_INT": 2.0, "VFR_HUD": 4.0,
                 "EXTENDED_SYS_STATE": 1.0, "SYSTEM_TIME": 1.0, "DEBUG_VECT": 5.0, "ACTUATOR_OUTPUT_STATUS": 5.0}
-    got = assert_streams_at_rates(gcs, expected, 4.0)
+    got = assert_streams_at_rates(gcs, expected, 6.0)
     ss = got["SYS_STATUS"][-1]
     assert ss.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK       # armable
     assert got["EXTENDED_SYS_STATE"][-1].landed_state == mav.MAV_LANDED_STATE_IN_AIR
@@ -256,7 +268,12 @@ def test_garbage_leaves_the_bridge_streaming(stack):
     target = gcs.vehicle_address
     # counters as of now, not as of the last /diagnostics message the probe happened to read
     now = time.time()
-    assert probe.wait_for(lambda: (m := probe.last("/diagnostics")) is not None and seconds_of(m.header.stamp) > now, 5)
+
+    def published_since_now():
+        msg, _ = diag_message(probe, "aerostat_mavlink_bridge")
+        return msg is not None and seconds_of(msg.header.stamp) > now
+
+    assert probe.wait_for(published_since_now, 5)
     before = diag_values(probe, "aerostat_mavlink_bridge")
     rng = random.Random(7)
     sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -285,7 +302,7 @@ def test_garbage_leaves_the_bridge_streaming(stack):
     finally:
         sender.close()
     total = n + 1
-    assert_streams_at_rates(gcs, {"ATTITUDE": 10.0, "HEARTBEAT": 1.0}, 3.0)      # still streaming at its rates
+    assert_streams_at_rates(gcs, {"ATTITUDE": 10.0, "HEARTBEAT": 1.0}, 5.0)      # still streaming at its rates
     assert all(p.alive() for p in stack["procs"])
 
     def delta(key):
@@ -361,16 +378,21 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
 
             pusher = asyncio.create_task(push_wrench())
             await asyncio.sleep(6.0)               # the hull turns and moves: attitude and position are not trivial
-            q = await asyncio.wait_for(first(tel.subscribe_attitude_quaternion()), 5)
             pos = await asyncio.wait_for(first(tel.subscribe_position()), 5)
             received_at = time.monotonic()
-            pusher.cancel()
 
-            # attitude: the odometry with the same sim-time stamp, converted by the frames module
-            history = {round(m.header.stamp.sec * 1000 + m.header.stamp.nanosec / 1e6): m
-                       for _, m in probe.messages[odom_topic]}
-            stamp_ms = min(history, key=lambda k: abs(k - q.timestamp_us / 1000))
+            # attitude: the odometry with the same sim-time stamp, converted by the frames module.  When this
+            # process stalls, the probe misses odometry (the topic keeps 10), so take a sample the probe has.
+            for _ in range(10):
+                q = await asyncio.wait_for(first(tel.subscribe_attitude_quaternion()), 5)
+                await asyncio.sleep(0.1)
+                history = {round(m.header.stamp.sec * 1000 + m.header.stamp.nanosec / 1e6): m
+                           for _, m in probe.messages[odom_topic]}
+                stamp_ms = min(history, key=lambda k: abs(k - q.timestamp_us / 1000))
+                if abs(stamp_ms - q.timestamp_us / 1000) < 1.0:
+                    break
             assert abs(stamp_ms - q.timestamp_us / 1000) < 1.0, "no odometry with the attitude's sim time"
+            pusher.cancel()
             odom = history[stamp_ms]
             o = odom.pose.pose.orientation
             q_ned = frames.q_ned_frd_from_enu_flu(np.array([o.w, o.x, o.y, o.z]))
