@@ -1,14 +1,30 @@
 """aerostat-bringup (what `make run` starts): sim, allocator and MAVLink bridge together, from the shipped
 parameter files; a ground station sees the vehicle; everything stops, by PID, when the stack ends."""
 
+import os
+import re
+import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import yaml
 
 from aerostat_ros.nodes.bringup import STACK
 from mavlink_helpers import GroundStation, free_udp_ports
 from ros_helpers import ROOT
+
+
+def node_pids(log_text):
+    return [int(pid) for pid in re.findall(r"\[bringup\] started \S+ \(pid (\d+)\)", log_text)]
+
+
+def alive(pid):
+    """A process of that PID exists and is not a zombie."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (FileNotFoundError, IndexError):
+        return False
 
 
 def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
@@ -34,11 +50,19 @@ def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
         assert proc.wait(timeout=60) == 0
     finally:
         gcs.close()
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        if proc.poll() is None:                 # a failed check: stop it as an operator would (it stops the nodes)
+            proc.terminate()
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:   # should it hang: it, then its nodes, by the PIDs it logged
+                proc.kill()
+                proc.wait()
+                for pid in node_pids((tmp_path / "bringup.log").read_text()):
+                    if alive(pid):
+                        os.kill(pid, signal.SIGKILL)
         log.close()
     out = (tmp_path / "bringup.log").read_text()
+    assert len(node_pids(out)) == len(STACK) and not any(alive(pid) for pid in node_pids(out))
     for name, _, _ in STACK:
         assert f"[bringup] started {name}" in out and f"[bringup] {name} (pid" in out
     assert "exited with" not in out
