@@ -4,9 +4,8 @@ import socket
 import time
 
 from aerostat_ros.mavlink import mavlink2  # noqa: F401 - sets MAVLINK20 before pymavlink's mavutil loads
+from aerostat_ros.mavlink.links import RECEIVE_BUFFER_BYTES      # a ground station's buffer as the bridge's
 from pymavlink import mavutil
-
-RECEIVE_BUFFER_BYTES = 1 << 20      # as the bridge asks; the kernel caps it at net.core.rmem_max
 
 
 def free_udp_ports(n):
@@ -23,7 +22,6 @@ class GroundStation:
     """A raw pymavlink ground station listening on 127.0.0.1:port (system 255, component 190)."""
 
     def __init__(self, port, signing_key=None):
-        self.port = port
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
         self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
         if signing_key is not None:
