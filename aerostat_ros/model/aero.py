@@ -1,9 +1,11 @@
-"""Hull aerodynamic coefficient curves CX(alpha), CZ(alpha), CM(alpha) (model_spec.md §6.3).
+"""Hull aerodynamic coefficient curves CX(alpha), CZ(alpha), CM(alpha) (docs/model.md §6.3).
 
-The curves are data: the default is the spec's calibrated analytic shapes sampled on a grid, and a user may
-replace them by a table of their own (alpha in degrees, any spacing).  Either way the kernel sees one form:
-a cubic spline resampled on a uniform grid over alpha in [-90, 90] deg, so that one evaluation costs an
-index computation and a cubic, and the curves are smooth (the linear analysis differentiates them).
+The curves are data: the default is the calibrated analytic shapes sampled on a grid, and a user may replace
+them by a table of their own (alpha in degrees, any spacing).  Either way the kernel sees one form: cubic
+splines on a uniform grid over alpha in [-90, 90] deg, so that one evaluation costs an index computation and a
+cubic.  The spline is split at alpha = 0 (two independent fits that meet there): CZ's cross-flow term
+-CDc sin(a)|sin(a)| jumps in its second derivative at zero, which one spline through zero would smear, putting
+the slope at zero (CN_alpha, which sets the stability) off by half a percent.
 """
 
 import math
@@ -13,7 +15,8 @@ import numpy as np
 
 ALPHA_MIN_RAD = -math.pi / 2
 ALPHA_MAX_RAD = math.pi / 2
-GRID_POINTS = 361  # 0.5 deg spacing; spline error on the analytic curves is below 1e-9
+GRID_POINTS = 361  # 0.5 deg spacing, a node at alpha = 0; error on the analytic curves below 1e-6 (tested)
+ALPHA_BREAK_RAD = 0.0
 
 CURVES = ("cx", "cz", "cm")
 
@@ -55,7 +58,7 @@ class CoefficientTable:
 
 
 def analytic_table(cd0, cn_alpha, cdc, cm_alpha_viscous, points=GRID_POINTS):
-    """The spec's calibrated shapes (§6.3), sampled on a uniform grid."""
+    """The calibrated shapes (docs/model.md §6.3), sampled on a uniform grid."""
     alpha = np.linspace(ALPHA_MIN_RAD, ALPHA_MAX_RAD, points)
     s, c = np.sin(alpha), np.cos(alpha)
     cx = -cd0 * c * c                                   # CX = -CD0 cos^2 a
@@ -71,28 +74,48 @@ def add_munk_moment(table: CoefficientTable, munk_slope: float) -> CoefficientTa
     return CoefficientTable(table.alpha_deg, table.cx, table.cz, tuple(cm))
 
 
+def _split_spline(x, y, where):
+    """Cubic spline through (x, y) evaluated at ``where``, fitted apart on each side of ALPHA_BREAK_RAD when the
+    data have a point there and four on each side (else one spline)."""
+    from scipy.interpolate import CubicSpline
+
+    left, right = x <= ALPHA_BREAK_RAD + 1e-12, x >= ALPHA_BREAK_RAD - 1e-12
+    if not np.any(left & right) or left.sum() < 4 or right.sum() < 4:
+        return CubicSpline(x, y)(where)
+    return np.where(where <= ALPHA_BREAK_RAD, CubicSpline(x[left], y[left])(where),
+                    CubicSpline(x[right], y[right])(where))
+
+
 def spline_coefficients(table: CoefficientTable, points=GRID_POINTS):
     """Uniform-grid cubic-spline coefficients for the kernel: array (3, points-1, 4).
 
-    Row [k, i] holds (c0, c1, c2, c3) of curve k on interval i, in powers of (alpha - alpha_i) in rad.
+    Row [k, i] holds (c0, c1, c2, c3) of curve k on interval i, in powers of (alpha - alpha_i) in rad.  With
+    an odd ``points`` the grid has a node at alpha = 0 and the two halves are fitted apart.
     """
     from scipy.interpolate import CubicSpline
 
     src_alpha = np.radians(np.asarray(table.alpha_deg))
     grid = np.linspace(ALPHA_MIN_RAD, ALPHA_MAX_RAD, points)
+    grid[np.abs(grid - ALPHA_BREAK_RAD) < 1e-12] = ALPHA_BREAK_RAD
+    halves = [slice(None)]
+    if points % 2 == 1:
+        mid = points // 2
+        halves = [slice(0, mid + 1), slice(mid, points)]
     out = np.empty((len(CURVES), points - 1, 4))
     for k, name in enumerate(CURVES):
         values = np.asarray(getattr(table, name))
         if len(src_alpha) == points and np.allclose(src_alpha, grid, atol=1e-12, rtol=0.0):
             resampled = values
         else:
-            resampled = CubicSpline(src_alpha, values)(grid)
-        spline = CubicSpline(grid, resampled)
-        # scipy stores c[m, i] for (x - x_i)^(3 - m)
-        out[k, :, 0] = spline.c[3]
-        out[k, :, 1] = spline.c[2]
-        out[k, :, 2] = spline.c[1]
-        out[k, :, 3] = spline.c[0]
+            resampled = _split_spline(src_alpha, values, grid)
+        for half in halves:
+            spline = CubicSpline(grid[half], resampled[half])
+            rows = slice(half.start or 0, (half.start or 0) + len(spline.x) - 1)
+            # scipy stores c[m, i] for (x - x_i)^(3 - m)
+            out[k, rows, 0] = spline.c[3]
+            out[k, rows, 1] = spline.c[2]
+            out[k, rows, 2] = spline.c[1]
+            out[k, rows, 3] = spline.c[0]
     return out
 
 

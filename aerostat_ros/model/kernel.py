@@ -1,16 +1,16 @@
-"""The fast kernel: the coupled double-body ODE of model_spec.md §11 and fixed-step RK4, compiled by numba.
+"""The fast kernel: the coupled double-body ODE of docs/model.md §11 and fixed-step RK4, compiled by numba.
 
-Design (why it is fast): the code is scalar, allocates nothing per evaluation, and replaces the spec's 8x8
+Design (why it is fast): the code is scalar, allocates nothing per evaluation, and replaces the paper's 8x8
 LU solve by an exact O(6) one.  An inextensible massless sling pulls along itself, F_S = T n with n = l/|l|
-(spec §10.4).  Dotting the nacelle's equation of motion with l and using l . l_ddot = -|l_dot|^2 (the
+(§10.4).  Dotting the nacelle's equation of motion with l and using l . l_ddot = -|l_dot|^2 (the
 constraint differentiated twice) gives the tension as a linear function of the hull accelerations,
 
     T = T0 - mL (n . V_dot + k . w_dot),   k = r_S x n,   T0 = (mL/l) (l . A + |l_dot|^2),
 
 so the hull equations become  (D + mL w w^T) a = b,  with D the diagonal of the rigid-body plus added mass
 and inertia and w = [n; k]: a rank-one update of a diagonal matrix, solved by Sherman-Morrison.  The
-nacelle's accelerations then follow from its own equation.  This is the same physics as the spec's 8x8
-system (the tests check energy conservation and the spec's checks against it), only solved in closed form.
+nacelle's accelerations then follow from its own equation.  This is the same physics as the paper's 8x8
+system (the tests check energy conservation and the paper's behaviours against it), only solved in closed form.
 
 Everything here works in the model's frames (NED/FRD, see state.py).  Parameters arrive packed in a float
 vector (layout below, filled by ``dynamics.pack``); the aerodynamic curves as spline coefficients
@@ -23,7 +23,10 @@ import numpy as np
 from numba import njit, prange
 
 from .aero import ALPHA_MAX_RAD, ALPHA_MIN_RAD
-from .state import AUX_SIZE, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_SIZE, THETA, U, V, W
+from .state import (AUX_AERO_FX, AUX_AERO_FY, AUX_AERO_FZ, AUX_AERO_MX, AUX_AERO_MY, AUX_AERO_MZ, AUX_AIRSPEED,
+                    AUX_INCIDENCE, AUX_LZ, AUX_SIZE, AUX_SLING_FX, AUX_SLING_FY, AUX_SLING_FZ, AUX_SLING_MX,
+                    AUX_SLING_MY, AUX_SLING_MZ, AUX_TENSION, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R,
+                    STATE_SIZE, TAU_L, TAU_M, TAU_N, TAU_X, TAU_Y, TAU_Z, THETA, U, V, W, X_N, Y_E, Z_D)
 
 # --- packed parameter layout ----------------------------------------------------------------------------
 P_MB = 0          # main-body mass mB, kg
@@ -42,7 +45,7 @@ P_RSZ = 12        # suspension point r_S = (0, 0, c), m
 P_L = 13          # sling length l, m
 P_SL = 14         # nacelle frontal area S_L, m^2
 P_CDL = 15        # nacelle drag coefficient C_DL
-P_KW0 = 16        # damping K_w0, K_wv, K_w2, K_r0 (spec §6.4)
+P_KW0 = 16        # damping K_w0, K_wv, K_w2, K_r0 (§6.4)
 P_KWV = 17
 P_KW2 = 18
 P_KR0 = 19
@@ -77,144 +80,203 @@ def _spline(spl, k, alpha):
     return spl[k, i, 0] + d * (spl[k, i, 1] + d * (spl[k, i, 2] + d * spl[k, i, 3]))
 
 
-@njit(cache=True)
-def dynamics(x, tau, prm, spl, xd, aux):
-    """x_dot = f(x, tau) into ``xd``, auxiliary outputs into ``aux``; returns a status code.
+# --- the pieces of one evaluation, each with its equation (docs/model.md) --------------------------------
+# Small inline helpers in the manner of Fossen's gnc.py: scalars in, scalars out, nothing allocated.
 
-    On FAULT_SLING_HORIZONTAL ``xd`` is not valid; on FAULT_SLACK_CABLE it is (the caller decides).
-    """
-    phi, th, psi = x[PHI], x[THETA], x[PSI]
-    u, v, w = x[U], x[V], x[W]
-    p, q, r = x[P], x[Q], x[R]
-    lx, ly, lxd, lyd = x[LX], x[LY], x[LX_DOT], x[LY_DOT]
+@njit(cache=True, inline="always")
+def euler_trig(phi, theta, psi):
+    """(cos, sin) of each Euler angle, computed once per evaluation."""
+    return math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
 
-    m_b, m_l = prm[P_MB], prm[P_ML]
-    m11, m33, m44 = prm[P_M11], prm[P_M33], prm[P_M44]
-    rho, g, c = prm[P_RHO], prm[P_G], prm[P_RSZ]
-    sling = prm[P_L]
 
-    # Kinematics (spec §4, paper Eqs. (1)-(2)): p_dot = R V, Theta_dot = T(Theta) w
-    cph, sph = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(th), math.sin(th)
-    cps, sps = math.cos(psi), math.sin(psi)
-    r00 = cps * cth
-    r01 = cps * sth * sph - sps * cph
-    r02 = cps * sth * cph + sps * sph
-    r10 = sps * cth
-    r11 = sps * sth * sph + cps * cph
-    r12 = sps * sth * cph - cps * sph
-    r20 = -sth
-    r21 = cth * sph
-    r22 = cth * cph
-    xd[0] = r00 * u + r01 * v + r02 * w
-    xd[1] = r10 * u + r11 * v + r12 * w
-    xd[2] = r20 * u + r21 * v + r22 * w
+@njit(cache=True, inline="always")
+def rotation(cph, sph, cth, sth, cps, sps):
+    """R = Rz(psi) Ry(theta) Rx(phi), body (FRD) to earth (NED), row by row (§4, Eq. (1))."""
+    return (cps * cth, cps * sth * sph - sps * cph, cps * sth * cph + sps * sph,
+            sps * cth, sps * sth * sph + cps * cph, sps * sth * cph - cps * sph,
+            -sth, cth * sph, cth * cph)
+
+
+@njit(cache=True, inline="always")
+def euler_rates(cph, sph, cth, sth, p, q, r):
+    """Theta_dot = T(Theta) omega (§4, Eq. (2)); singular at theta = +-90 deg."""
     tth = sth / cth
-    xd[PHI] = p + sph * tth * q + cph * tth * r
-    xd[THETA] = cph * q - sph * r
-    xd[PSI] = (sph * q + cph * r) / cth
+    return (p + sph * tth * q + cph * tth * r,
+            cph * q - sph * r,
+            (sph * q + cph * r) / cth)
 
-    # Down direction in B: R^T e3; wind in B: R^T V_w (spec §5, §8)
-    gx, gy, gz = r20, r21, r22
-    wn, we, wdn = prm[P_WIND_N], prm[P_WIND_E], prm[P_WIND_D]
-    wbx = r00 * wn + r10 * we + r20 * wdn
-    wby = r01 * wn + r11 * we + r21 * wdn
-    wbz = r02 * wn + r12 * we + r22 * wdn
-    ua, va, wa = u - wbx, v - wby, w - wbz
+
+@njit(cache=True, inline="always")
+def earth_to_body(r00, r01, r02, r10, r11, r12, r20, r21, r22, vn, ve, vd):
+    """R^T v: an earth-frame (NED) vector in the body frame (§5, Eq. (3))."""
+    return (r00 * vn + r10 * ve + r20 * vd,
+            r01 * vn + r11 * ve + r21 * vd,
+            r02 * vn + r12 * ve + r22 * vd)
+
+
+@njit(cache=True, inline="always")
+def airspeed_and_incidence(ua, va, wa):
+    """|V_a|, in-plane speed V_h, incidence alpha = atan2(w_a, V_h), and (cos, sin) of the flow azimuth
+    beta_h (§2, §5, Eqs. (4), (7)); beta_h = 0 when there is no in-plane flow."""
     vh = math.sqrt(ua * ua + va * va)
     speed = math.sqrt(ua * ua + va * va + wa * wa)
+    alpha = math.atan2(wa, vh) if speed > 0.0 else 0.0
+    if vh > 0.0:
+        return speed, alpha, ua / vh, va / vh
+    return speed, alpha, 1.0, 0.0
 
-    # Hull aerodynamics, axisymmetric form (spec §6.2), damping (§6.4)
-    fax = fay = faz = max_ = may = 0.0
-    alpha = 0.0
-    if speed > 0.0:
-        alpha = math.atan2(wa, vh)
-        if vh > 0.0:
-            cb, sb = ua / vh, va / vh
-        else:
-            cb, sb = 1.0, 0.0
-        qdyn = 0.5 * rho * speed * speed
-        cx = _spline(spl, 0, alpha)
-        cz = _spline(spl, 1, alpha)
-        cm = _spline(spl, 2, alpha)
-        fs = qdyn * prm[P_SREF]
-        fax, fay, faz = fs * cx * cb, fs * cx * sb, fs * cz
-        ms = qdyn * prm[P_VOL] * cm
-        max_, may = -ms * sb, ms * cb
-    kw = prm[P_KW0] + prm[P_KWV] * speed
-    kw2 = prm[P_KW2]
-    max_ -= kw * p + kw2 * p * abs(p)
-    may -= kw * q + kw2 * q * abs(q)
-    maz = -prm[P_KR0] * r
 
-    # Hull right-hand sides (spec §11), force part: -mB w x V - w x (M11 V_a) - M11 (w x V_w^B) + F_A + F_GB + F_T
-    wvx, wvy, wvz = q * w - r * v, r * u - p * w, p * v - q * u
-    mvx, mvy, mvz = m11 * ua, m11 * va, m33 * wa
-    fgb = (m_b - rho * prm[P_VOL]) * g                       # paper Eq. (12)
-    fhx = -m_b * wvx - (q * mvz - r * mvy) - m11 * (q * wbz - r * wby) + fax + fgb * gx + tau[0]
-    fhy = -m_b * wvy - (r * mvx - p * mvz) - m11 * (r * wbx - p * wbz) + fay + fgb * gy + tau[1]
-    fhz = -m_b * wvz - (p * mvy - q * mvx) - m33 * (p * wby - q * wbx) + faz + fgb * gz + tau[2]
-    # moment part: -w x ((I + M22) w) - [Munk] V_a x (M11 V_a) + M_A + M_T
-    d3, d4, d5 = prm[P_IXX] + m44, prm[P_IYY] + m44, prm[P_IZZ]
-    hx, hy, hz = d3 * p, d4 * q, d5 * r
-    munk = prm[P_MUNK]
-    mhx = -(q * hz - r * hy) - munk * (va * mvz - wa * mvy) + max_ + tau[3]
-    mhy = -(r * hx - p * hz) - munk * (wa * mvx - ua * mvz) + may + tau[4]
-    mhz = -(p * hy - q * hx) - munk * (ua * mvy - va * mvx) + maz + tau[5]
+@njit(cache=True, inline="always")
+def hull_aero(spl, rho, s_ref, vol, speed, alpha, cb, sb):
+    """Steady hull loads, axisymmetric form (§6.2, Eqs. (5)-(6)):
+    F_A = Q S_ref [CX cos b, CX sin b, CZ],  M_A = Q Vol CM [-sin b, cos b, 0]; zero in still air."""
+    if speed <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    qdyn = 0.5 * rho * speed * speed
+    fs = qdyn * s_ref
+    cx = _spline(spl, 0, alpha)
+    fz = fs * _spline(spl, 1, alpha)
+    ms = qdyn * vol * _spline(spl, 2, alpha)
+    return fs * cx * cb, fs * cx * sb, fz, -ms * sb, ms * cb
 
-    # Nacelle on the sling (spec §10)
-    lz2 = sling * sling - lx * lx - ly * ly
-    lz_min = prm[P_MIN_LZ] * sling
-    if not (lz2 > lz_min * lz_min):
-        aux[1] = math.sqrt(lz2) if lz2 > 0.0 else 0.0
-        return FAULT_SLING_HORIZONTAL
-    lz = math.sqrt(lz2)
+
+@njit(cache=True, inline="always")
+def rotational_damping(kw0, kwv, kw2, kr0, speed, p, q, r):
+    """M_damp = -[k_w p + K_w2 p|p|, k_w q + K_w2 q|q|, K_r0 r], k_w = K_w0 + K_wv |V_a| (§6.4)."""
+    kw = kw0 + kwv * speed
+    return -(kw * p + kw2 * p * abs(p)), -(kw * q + kw2 * q * abs(q)), -kr0 * r
+
+
+@njit(cache=True, inline="always")
+def cross(ax, ay, az, bx, by, bz):
+    """a x b."""
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(cache=True, inline="always")
+def sling_kinematics(sling, c, lx, ly, lxd, lyd):
+    """lz = +sqrt(l^2 - lx^2 - ly^2), lz_dot = -(lx lx_dot + ly ly_dot)/lz, r_L = r_S + l (§10.1, Eq. (16))."""
+    lz = math.sqrt(sling * sling - lx * lx - ly * ly)
     lzd = -(lx * lxd + ly * lyd) / lz
-    rlx, rly, rlz = lx, ly, c + lz                            # r_L = r_S + l (paper Eq. (16))
-    wrx, wry, wrz = q * rlz - r * rly, r * rlx - p * rlz, p * rly - q * rlx      # w x r_L
-    vlx = u + wrx + lxd - wbx                                 # v_L - V_w^B (paper Eqs. (17), (19))
-    vly = v + wry + lyd - wby
-    vlz = w + wrz + lzd - wbz
-    kd = -0.5 * rho * prm[P_SL] * prm[P_CDL] * math.sqrt(vlx * vlx + vly * vly + vlz * vlz)
-    # A = (G_L + F_LA)/mL - w x V - w x (w x r_L) - 2 w x l_dot
-    ax = g * gx + kd * vlx / m_l - wvx - (q * wrz - r * wry) - 2.0 * (q * lzd - r * lyd)
-    ay = g * gy + kd * vly / m_l - wvy - (r * wrx - p * wrz) - 2.0 * (r * lxd - p * lzd)
-    az = g * gz + kd * vlz / m_l - wvz - (p * wry - q * wrx) - 2.0 * (p * lyd - q * lxd)
-    nx, ny, nz = lx / sling, ly / sling, lz / sling
-    kx, ky = -c * ny, c * nx                                  # k = r_S x n (k_z = 0)
-    t0 = m_l / sling * (lx * ax + ly * ay + lz * az + lxd * lxd + lyd * lyd + lzd * lzd)
+    return lz, lzd, lx, ly, c + lz
 
-    # (D + mL w w^T) a = b, w = [n; k]: Sherman-Morrison
-    d0 = m_b + m11
-    d2 = m_b + m33
+
+@njit(cache=True, inline="always")
+def nacelle_free_acceleration(g, gx, gy, gz, kd_over_ml, vlx, vly, vlz, wvx, wvy, wvz,
+                              p, q, r, rlx, rly, rlz, lxd, lyd, lzd):
+    """A = (G_L + F_LA)/mL - w x V - w x (w x r_L) - 2 w x l_dot: the nacelle's acceleration terms that do
+    not depend on the hull's accelerations (§10.4; Eqs. (18)-(21)); F_LA/mL = kd_over_ml v_La."""
+    wrx, wry, wrz = cross(p, q, r, rlx, rly, rlz)
+    wwx, wwy, wwz = cross(p, q, r, wrx, wry, wrz)
+    wlx, wly, wlz = cross(p, q, r, lxd, lyd, lzd)
+    return (g * gx + kd_over_ml * vlx - wvx - wwx - 2.0 * wlx,
+            g * gy + kd_over_ml * vly - wvy - wwy - 2.0 * wly,
+            g * gz + kd_over_ml * vlz - wvz - wwz - 2.0 * wlz)
+
+
+@njit(cache=True, inline="always")
+def solve_hull_accelerations(m_l, d0, d2, d3, d4, d5, fhx, fhy, fhz, mhx, mhy, mhz, t0, nx, ny, nz, kx, ky):
+    """(D + mL w w^T) a = b with w = [n; k], b = [F_h + T0 n; M_h + T0 k], by Sherman-Morrison (§11):
+    a = y - z (mL w.y)/(1 + mL w.z), y = D^-1 b, z = D^-1 w.  Returns (V_dot, omega_dot)."""
     y0, y1, y2 = (fhx + t0 * nx) / d0, (fhy + t0 * ny) / d0, (fhz + t0 * nz) / d2
     y3, y4, y5 = (mhx + t0 * kx) / d3, (mhy + t0 * ky) / d4, mhz / d5
     z0, z1, z2, z3, z4 = nx / d0, ny / d0, nz / d2, kx / d3, ky / d4
     wy = nx * y0 + ny * y1 + nz * y2 + kx * y3 + ky * y4
     wz = nx * z0 + ny * z1 + nz * z2 + kx * z3 + ky * z4
     s = m_l * wy / (1.0 + m_l * wz)
-    udot, vdot, wdot = y0 - z0 * s, y1 - z1 * s, y2 - z2 * s
-    pdot, qdot, rdot = y3 - z3 * s, y4 - z4 * s, y5
-    tension = t0 - m_l * (nx * udot + ny * vdot + nz * wdot + kx * pdot + ky * qdot)
+    return y0 - z0 * s, y1 - z1 * s, y2 - z2 * s, y3 - z3 * s, y4 - z4 * s, y5
+
+
+@njit(cache=True)
+def dynamics(x, tau, prm, spl, xd, aux):
+    """x_dot = f(x, tau) into ``xd``, auxiliary outputs into ``aux``; returns a status code (§11).
+
+    On FAULT_SLING_HORIZONTAL ``xd`` is not valid; on FAULT_SLACK_CABLE it is (the caller decides).
+    """
+    u, v, w = x[U], x[V], x[W]
+    p, q, r = x[P], x[Q], x[R]
+    m_b, m_l = prm[P_MB], prm[P_ML]
+    m11, m33, m44 = prm[P_M11], prm[P_M33], prm[P_M44]
+    rho, g, c, sling = prm[P_RHO], prm[P_G], prm[P_RSZ], prm[P_L]
+
+    # kinematics (§4): p_dot = R V, Theta_dot = T(Theta) omega
+    cph, sph, cth, sth, cps, sps = euler_trig(x[PHI], x[THETA], x[PSI])
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(cph, sph, cth, sth, cps, sps)
+    xd[X_N] = r00 * u + r01 * v + r02 * w
+    xd[Y_E] = r10 * u + r11 * v + r12 * w
+    xd[Z_D] = r20 * u + r21 * v + r22 * w
+    xd[PHI], xd[THETA], xd[PSI] = euler_rates(cph, sph, cth, sth, p, q, r)
+
+    # gravity direction R^T e3 = (r20, r21, r22) and the wind in B (§5, §8)
+    gx, gy, gz = r20, r21, r22
+    wbx, wby, wbz = earth_to_body(r00, r01, r02, r10, r11, r12, r20, r21, r22,
+                                  prm[P_WIND_N], prm[P_WIND_E], prm[P_WIND_D])
+    ua, va, wa = u - wbx, v - wby, w - wbz                                      # V_a = V - V_w^B
+    speed, alpha, cb, sb = airspeed_and_incidence(ua, va, wa)
+
+    # hull air loads (§6.2, §6.4)
+    fax, fay, faz, max_, may = hull_aero(spl, rho, prm[P_SREF], prm[P_VOL], speed, alpha, cb, sb)
+    dmx, dmy, dmz = rotational_damping(prm[P_KW0], prm[P_KWV], prm[P_KW2], prm[P_KR0], speed, p, q, r)
+    max_, may, maz = max_ + dmx, may + dmy, dmz
+
+    # hull forces (§11): -mB w x V - w x (M11 V_a) - M11 (w x V_w^B) + F_A + F_GB + F_T
+    wvx, wvy, wvz = cross(p, q, r, u, v, w)
+    mvx, mvy, mvz = m11 * ua, m11 * va, m33 * wa                               # M11 V_a
+    cmx, cmy, cmz = cross(p, q, r, mvx, mvy, mvz)
+    cwx, cwy, cwz = cross(p, q, r, wbx, wby, wbz)
+    fgb = (m_b - rho * prm[P_VOL]) * g                                          # Eq. (12)
+    fhx = -m_b * wvx - cmx - m11 * cwx + fax + fgb * gx + tau[TAU_X]
+    fhy = -m_b * wvy - cmy - m11 * cwy + fay + fgb * gy + tau[TAU_Y]
+    fhz = -m_b * wvz - cmz - m33 * cwz + faz + fgb * gz + tau[TAU_Z]
+    # hull moments: -w x ((I + M22) w) - [Munk] V_a x (M11 V_a) + M_A + M_T  (§7.3)
+    d3, d4, d5 = prm[P_IXX] + m44, prm[P_IYY] + m44, prm[P_IZZ]
+    hwx, hwy, hwz = cross(p, q, r, d3 * p, d4 * q, d5 * r)
+    vmx, vmy, vmz = cross(ua, va, wa, mvx, mvy, mvz)
+    munk = prm[P_MUNK]
+    mhx = -hwx - munk * vmx + max_ + tau[TAU_L]
+    mhy = -hwy - munk * vmy + may + tau[TAU_M]
+    mhz = -hwz - munk * vmz + maz + tau[TAU_N]
+
+    # nacelle on the sling (§10)
+    lx, ly, lxd, lyd = x[LX], x[LY], x[LX_DOT], x[LY_DOT]
+    lz2 = sling * sling - lx * lx - ly * ly
+    lz_min = prm[P_MIN_LZ] * sling
+    if not (lz2 > lz_min * lz_min):
+        aux[AUX_LZ] = math.sqrt(lz2) if lz2 > 0.0 else 0.0
+        return FAULT_SLING_HORIZONTAL
+    lz, lzd, rlx, rly, rlz = sling_kinematics(sling, c, lx, ly, lxd, lyd)
+    wrx, wry, wrz = cross(p, q, r, rlx, rly, rlz)
+    vlx = u + wrx + lxd - wbx                                 # v_L - V_w^B (Eqs. (17), (19))
+    vly = v + wry + lyd - wby
+    vlz = w + wrz + lzd - wbz
+    kd_over_ml = -0.5 * rho * prm[P_SL] * prm[P_CDL] * math.sqrt(vlx * vlx + vly * vly + vlz * vlz) / m_l
+    ax, ay, az = nacelle_free_acceleration(g, gx, gy, gz, kd_over_ml, vlx, vly, vlz, wvx, wvy, wvz,
+                                           p, q, r, rlx, rly, rlz, lxd, lyd, lzd)
+    nx, ny, nz = lx / sling, ly / sling, lz / sling           # n = l/|l|
+    kx, ky = -c * ny, c * nx                                  # k = r_S x n (k_z = 0)
+    t0 = m_l / sling * (lx * ax + ly * ay + lz * az + lxd * lxd + lyd * lyd + lzd * lzd)    # T0 (§10.4)
+
+    udot, vdot, wdot, pdot, qdot, rdot = solve_hull_accelerations(
+        m_l, m_b + m11, m_b + m33, d3, d4, d5, fhx, fhy, fhz, mhx, mhy, mhz, t0, nx, ny, nz, kx, ky)
+    tension = t0 - m_l * (nx * udot + ny * vdot + nz * wdot + kx * pdot + ky * qdot)   # T (§10.4)
 
     # nacelle: l_ddot = A - T n / mL - V_dot - w_dot x r_L; the state keeps its x and y parts
-    lxdd = ax - tension * nx / m_l - udot - (qdot * rlz - rdot * rly)
-    lydd = ay - tension * ny / m_l - vdot - (rdot * rlx - pdot * rlz)
-
+    ox, oy, _ = cross(pdot, qdot, rdot, rlx, rly, rlz)
     xd[U], xd[V], xd[W] = udot, vdot, wdot
     xd[P], xd[Q], xd[R] = pdot, qdot, rdot
     xd[LX], xd[LY] = lxd, lyd
-    xd[LX_DOT], xd[LY_DOT] = lxdd, lydd
+    xd[LX_DOT] = ax - tension * nx / m_l - udot - ox
+    xd[LY_DOT] = ay - tension * ny / m_l - vdot - oy
 
-    fsx, fsy, fsz = tension * nx, tension * ny, tension * nz  # F_S, the sling's pull on the hull
-    aux[0] = tension
-    aux[1] = lz
-    aux[2] = alpha
-    aux[3] = speed
-    aux[4], aux[5], aux[6] = fax, fay, faz
-    aux[7], aux[8], aux[9] = max_, may, maz
-    aux[10], aux[11], aux[12] = fsx, fsy, fsz
-    aux[13], aux[14], aux[15] = -c * fsy, c * fsx, 0.0    # M_S = r_S x F_S (paper Eq. (23))
+    fsx, fsy, fsz = tension * nx, tension * ny, tension * nz  # F_S = T n, the sling's pull on the hull
+    aux[AUX_TENSION] = tension
+    aux[AUX_LZ] = lz
+    aux[AUX_INCIDENCE] = alpha
+    aux[AUX_AIRSPEED] = speed
+    aux[AUX_AERO_FX], aux[AUX_AERO_FY], aux[AUX_AERO_FZ] = fax, fay, faz
+    aux[AUX_AERO_MX], aux[AUX_AERO_MY], aux[AUX_AERO_MZ] = max_, may, maz
+    aux[AUX_SLING_FX], aux[AUX_SLING_FY], aux[AUX_SLING_FZ] = fsx, fsy, fsz
+    aux[AUX_SLING_MX], aux[AUX_SLING_MY], aux[AUX_SLING_MZ] = cross(0.0, 0.0, c, fsx, fsy, fsz)   # Eq. (23)
     if not (tension > prm[P_MIN_T]):
         return FAULT_SLACK_CABLE
     return OK

@@ -1,13 +1,14 @@
-"""State layout and frames of the double-body model: the one place that names state indices.
+"""State layout and frames of the double-body model: the one place that names state, output and wrench
+indices (a test fails on a bare index into these arrays anywhere else).
 
-Frames inside the model follow the paper (model_spec.md §2):
+Frames inside the model follow the paper (docs/model.md §2):
 
 * earth frame E: inertial, NED (x north, y east, z down); altitude h = -z_g;
 * body frame B: origin at the hull centre (centre of buoyancy = main-body CG), FRD (x forward, y right,
   z down towards the suspension point at the bottom pole);
 * Euler angles (phi, theta, psi): roll, pitch, yaw, ZYX sequence, R = Rz(psi) Ry(theta) Rx(phi) maps B to E.
 
-The 16-element state (model_spec.md §3)::
+The 16-element state (docs/model.md §3)::
 
     x = [x_g, y_g, z_g, phi, theta, psi, u, v, w, p, q, r, lx, ly, lx_dot, ly_dot]
 
@@ -60,10 +61,14 @@ AUX_TENSION = 0          # sling tension T, N (> 0 when taut)
 AUX_LZ = 1               # lz, m
 AUX_INCIDENCE = 2        # flow incidence alpha, rad
 AUX_AIRSPEED = 3         # |V_a|, m/s
-AUX_AERO_FORCE = slice(4, 7)     # F_A in B, N
-AUX_AERO_MOMENT = slice(7, 10)   # M_A steady + damping in B, N m (the Munk moment is not in it)
-AUX_SLING_FORCE = slice(10, 13)  # F_S, the sling's pull on the hull, in B, N
-AUX_SLING_MOMENT = slice(13, 16)  # M_S = r_S x F_S in B, N m
+AUX_AERO_FX, AUX_AERO_FY, AUX_AERO_FZ = 4, 5, 6          # F_A in B, N
+AUX_AERO_MX, AUX_AERO_MY, AUX_AERO_MZ = 7, 8, 9          # M_A steady + damping in B, N m (no Munk moment)
+AUX_SLING_FX, AUX_SLING_FY, AUX_SLING_FZ = 10, 11, 12    # F_S, the sling's pull on the hull, in B, N
+AUX_SLING_MX, AUX_SLING_MY, AUX_SLING_MZ = 13, 14, 15    # M_S = r_S x F_S in B, N m
+AUX_AERO_FORCE = slice(AUX_AERO_FX, AUX_AERO_FZ + 1)
+AUX_AERO_MOMENT = slice(AUX_AERO_MX, AUX_AERO_MZ + 1)
+AUX_SLING_FORCE = slice(AUX_SLING_FX, AUX_SLING_FZ + 1)
+AUX_SLING_MOMENT = slice(AUX_SLING_MX, AUX_SLING_MZ + 1)
 AUX_SIZE = 16
 
 AUX_NAMES = (
@@ -75,6 +80,9 @@ AUX_NAMES = (
 # The body wrench input tau = [X, Y, Z, L, M, N] in B (FRD), N and N m.
 WRENCH_SIZE = 6
 WRENCH_NAMES = ("X", "Y", "Z", "L", "M", "N")
+TAU_X, TAU_Y, TAU_Z, TAU_L, TAU_M, TAU_N = range(WRENCH_SIZE)
+WRENCH_FORCE = slice(TAU_X, TAU_Z + 1)
+WRENCH_MOMENT = slice(TAU_L, TAU_N + 1)
 
 
 def zero_state():
