@@ -106,7 +106,7 @@ def wrench_flu_to_frd(force_flu, torque_flu):
 
 
 def nacelle_swing_angles(lx, ly, lx_dot, ly_dot, sling_length_m):
-    """Swing angles (g1, g2) and rates of spec §10.5: l = l (sin g1 cos g2, -sin g2, cos g1 cos g2) in FRD.
+    """Swing angles (g1, g2) and rates of docs/model.md §10.5: l = l (sin g1 cos g2, -sin g2, cos g1 cos g2) in FRD.
 
     g1 > 0: nacelle forward of the suspension point; g2 > 0: nacelle to the left (FRD -y)."""
     l = sling_length_m

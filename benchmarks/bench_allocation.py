@@ -1,6 +1,6 @@
 """Benchmark of the thrust allocation library (a benchmark, not a test): prints figures, ends with one JSON line.
 
-  pinv_allocations_per_s           PseudoInverseAllocator.allocate (§9.2, no limits), random requests
+  pinv_allocations_per_s           PseudoInverseAllocator.allocate (docs/model.md §9.2, no limits), random requests
   constrained_allocations_per_s    ConstrainedAllocator.allocate at the physics step (dt = 5 ms, tilt-rate limit
                                    on) on a controller-like request sequence: a random walk of wrenches inside
                                    the thrusters' reach, so most calls are feasible and some saturate

@@ -16,7 +16,7 @@ import numpy as np
 from aerostat_ros.model import kernel
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.integrate import simulate
-from aerostat_ros.model.state import STATE_NAMES
+from aerostat_ros.model.state import STATE_NAMES, STATE_SIZE, TAU_X, U, WRENCH_SIZE, zero_state
 
 
 def best_of(fn, repeats=5):
@@ -34,16 +34,16 @@ def main():
     dt = 0.01
 
     # warm-up (compilation, cached on disk after the first run)
-    x = np.zeros(16)
+    x = zero_state()
     model.step_in_place(x, tau, dt, 10)
 
     n = 200_000
-    x = np.zeros(16)
+    x = zero_state()
     t_kernel = best_of(lambda: model.step_in_place(x, tau, dt, n))
     rk4_steps_per_s = n / t_kernel
 
     n_py = 20_000
-    x = np.zeros(16)
+    x = zero_state()
 
     def python_loop():
         for _ in range(n_py):
@@ -52,10 +52,10 @@ def main():
 
     scenarios, batch_steps = 1000, 2000
     rng = np.random.default_rng(0)
-    states = np.zeros((scenarios, 16))
-    states[:, 6] = rng.uniform(0.0, 4.0, scenarios)
-    taus = np.zeros((scenarios, 6))
-    taus[:, 0] = rng.uniform(0.0, 100.0, scenarios)
+    states = np.zeros((scenarios, STATE_SIZE))
+    states[:, U] = rng.uniform(0.0, 4.0, scenarios)
+    taus = np.zeros((scenarios, WRENCH_SIZE))
+    taus[:, TAU_X] = rng.uniform(0.0, 100.0, scenarios)
     prms = np.tile(model.packed, (scenarios, 1))
     status = np.zeros(scenarios, dtype=np.int64)
     done = np.zeros(scenarios, dtype=np.int64)
@@ -72,7 +72,7 @@ def main():
                    max_step=0.05)
     peak = np.max(np.abs(ref.states), axis=0)
     err = np.max(np.abs(rk.states - ref.states), axis=0)
-    rel = {STATE_NAMES[i]: float(err[i] / peak[i]) for i in range(16) if peak[i] > 0}
+    rel = {STATE_NAMES[i]: float(err[i] / peak[i]) for i in range(STATE_SIZE) if peak[i] > 0}
     worst = max(rel, key=rel.get)
 
     import numba

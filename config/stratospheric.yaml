@@ -1,2 +1,2 @@
-# The demo's shape and masses flown at 20 km ISA (model_spec.md §18).
+# The demo's shape and masses flown at 20 km ISA (docs/model.md §18).
 preset: stratospheric

@@ -40,7 +40,7 @@ topics:
     qos: {reliability: reliable, depth: 10}
     joints: [nacelle_swing_pitch, nacelle_swing_roll]
     fields:
-      position: {unit: rad, meaning: "swing angles g1, g2 of spec §10.5: l = l (sin g1 cos g2, -sin g2, cos g1 cos g2) in FRD; g1 > 0 nacelle forward, g2 > 0 nacelle to the left"}
+      position: {unit: rad, meaning: "swing angles g1, g2 of docs/model.md §10.5: l = l (sin g1 cos g2, -sin g2, cos g1 cos g2) in FRD; g1 > 0 nacelle forward, g2 > 0 nacelle to the left"}
       velocity: {unit: rad/s, meaning: their rates}
   thrust_wrench:
     name: /aerostat/wrench/thrust

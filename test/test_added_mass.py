@@ -1,4 +1,4 @@
-"""Lamb added masses of the oblate hull (spec §7.1): the spec's numbers and the sphere and disc limits."""
+"""Lamb added masses of the oblate hull (docs/model.md §7.1): the numbers of docs/model.md §7.1 and the sphere and disc limits."""
 
 import math
 
@@ -7,7 +7,7 @@ import pytest
 from aerostat_ros.model.added_mass import lamb_factors_oblate, oblate_added_masses
 
 
-def test_spec_values_for_the_demo_hull():
+def test_documented_values_for_the_demo_hull():
     k = lamb_factors_oblate(7.5, 3.0)
     assert (k.k1, k.k3, k.k_rot) == pytest.approx((0.25932, 1.42809, 0.58622), abs=1e-5)
 

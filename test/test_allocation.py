@@ -1,4 +1,4 @@
-"""Thrust allocation library (aerostat_ros.model.allocation): §9.2 pseudo-inverse and the constrained allocator."""
+"""Thrust allocation library (aerostat_ros.model.allocation): docs/model.md §9.2 pseudo-inverse and the constrained allocator."""
 
 import math
 
@@ -10,6 +10,7 @@ from scipy.optimize import minimize
 
 from aerostat_ros.model.allocation import ConstrainedAllocator, PseudoInverseAllocator
 from aerostat_ros.model.params import preset
+from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, extended_thrust_matrix, thrust_matrix
 
 PARAMS = preset("demo_15m")
@@ -38,7 +39,7 @@ def test_pseudo_inverse_reproduces_any_wrench(tau):
 
 @settings(max_examples=100, deadline=None)
 @given(wrenches)
-def test_pseudo_inverse_closed_forms_of_spec_9_2(tau):
+def test_pseudo_inverse_closed_forms_of_model_doc_9_2(tau):
     X, Y, Z, L, M, N = tau
     r = ARM
     expected = np.array([-Z / 4 + M / (2 * r), Y / 2 + N / (4 * r),       # f1z f1t
@@ -48,7 +49,7 @@ def test_pseudo_inverse_closed_forms_of_spec_9_2(tau):
     assert np.allclose(PseudoInverseAllocator(PARAMS).components(tau), expected, atol=1e-9)
 
 
-def test_pseudo_inverse_spec_example_surge_50_n():
+def test_pseudo_inverse_documented_example_surge_50_n():
     alloc = PseudoInverseAllocator(PARAMS).allocate([50.0, 0, 0, 0, 0, 0])
     assert np.allclose(alloc.thrust_n, [0, 25, 0, 25], atol=1e-12)
     assert np.degrees(alloc.tilt_rad[1]) == pytest.approx(-90) and np.degrees(alloc.tilt_rad[3]) == pytest.approx(90)
@@ -79,7 +80,7 @@ def test_near_zero_thrust_keeps_the_previous_tilt():
         alloc.allocate([30.0, -20.0, -50.0, 0, 0, 40.0])
         before = alloc.tilt_rad.copy()
         assert np.any(np.abs(before) > 0.1)
-        zero = alloc.allocate(np.zeros(6))
+        zero = alloc.allocate(np.zeros(WRENCH_SIZE))
         assert np.all(zero.thrust_n == 0.0)
         assert np.array_equal(zero.tilt_rad, before)
         # a surge request leaves T1 and T3 at zero thrust: their tilts stay where they were
@@ -214,7 +215,7 @@ def test_rate_limited_tilts_walk_to_the_solution():
     assert reproduces(a, np.array([50.0, 0, 0, 0, 0, 0]))
 
 
-@pytest.mark.parametrize("bad", [[np.nan, 0, 0, 0, 0, 0], [0, 0, 0, np.inf, 0, 0], [1, 2, 3], np.zeros((2, 6))])
+@pytest.mark.parametrize("bad", [[np.nan, 0, 0, 0, 0, 0], [0, 0, 0, np.inf, 0, 0], [1, 2, 3], np.zeros((2, WRENCH_SIZE))])
 def test_bad_requests_are_rejected_and_the_state_kept(bad):
     ca = ConstrainedAllocator(PARAMS)
     ca.allocate([10.0, 10.0, -10.0, 0, 0, 0])
@@ -223,7 +224,7 @@ def test_bad_requests_are_rejected_and_the_state_kept(bad):
         ca.allocate(bad)
     assert np.array_equal(ca.tilt_rad, before)
     with pytest.raises(ValueError):
-        ca.allocate(np.zeros(6), dt_s=-1.0)
+        ca.allocate(np.zeros(WRENCH_SIZE), dt_s=-1.0)
     with pytest.raises(ValueError):
         ConstrainedAllocator(PARAMS, force_weight=0.0)
     with pytest.raises(ValueError):

@@ -1,4 +1,4 @@
-"""The coupled ODE (spec §10-§11, §13): equilibrium, energy, symmetry, loud failures, RK4 vs adaptive."""
+"""The coupled ODE (docs/model.md §10-§11, §13): equilibrium, energy, symmetry, loud failures, RK4 vs adaptive."""
 
 import numpy as np
 import pytest
@@ -9,7 +9,8 @@ from aerostat_ros.model.errors import (ModelFault, NonFiniteInputError, NonFinit
                                        SlingHorizontalError)
 from aerostat_ros.model.integrate import InputSchedule, simulate
 from aerostat_ros.model.params import AerostatParams
-from aerostat_ros.model.state import LATERAL_STATES, STATE_NAMES, make_state, zero_state
+from aerostat_ros.model.state import (EULER, LATERAL_STATES, POSITION, RATES, SLING, SLING_RATE, STATE_NAMES, STATE_SIZE,
+                                      TAU_X, U, VELOCITY, WRENCH_SIZE, make_state, zero_state)
 
 CONSERVATIVE = AerostatParams(
     drag_coefficient_cd0=0.0, normal_force_slope_per_rad=0.0, crossflow_drag_coefficient=0.0,
@@ -29,17 +30,24 @@ def test_rest_is_an_equilibrium_and_stays_for_1000_s():
 def random_state(seed):
     rng = np.random.default_rng(seed)
     x = zero_state()
-    x[3:6] = rng.uniform(-0.3, 0.3, 3)          # attitude
-    x[6:9] = rng.uniform(-1.5, 1.5, 3)          # velocity
-    x[9:12] = rng.uniform(-0.1, 0.1, 3)         # rates
-    x[12:14] = rng.uniform(-0.3, 0.3, 2)        # sling offset (l = 1 m)
-    x[14:16] = rng.uniform(-0.3, 0.3, 2)
+    x[EULER] = rng.uniform(-0.3, 0.3, 3)
+    x[VELOCITY] = rng.uniform(-1.5, 1.5, 3)
+    x[RATES] = rng.uniform(-0.1, 0.1, 3)
+    x[SLING] = rng.uniform(-0.3, 0.3, 2)        # sling offset (l = 1 m)
+    x[SLING_RATE] = rng.uniform(-0.3, 0.3, 2)
     return x
+
+
+def at_rest(x):
+    """The same position, attitude and sling offset, every velocity and rate zero (potential energy only)."""
+    rest = zero_state()
+    rest[POSITION], rest[EULER], rest[SLING] = x[POSITION], x[EULER], x[SLING]
+    return rest
 
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_energy_is_conserved_without_dissipation(seed):
-    """All dissipation and inputs off: E of spec §13 holds to 1e-7 over 100 s from a random 3-D state.
+    """All dissipation and inputs off: E of docs/model.md §13 holds to 1e-7 over 100 s from a random 3-D state.
 
     The drift is measured relative to the initial kinetic energy (the potential's zero is arbitrary)."""
     m = Model(CONSERVATIVE)
@@ -47,7 +55,7 @@ def test_energy_is_conserved_without_dissipation(seed):
     res = simulate(m, x0, None, duration_s=100.0, dt=0.01, output_dt=0.5, method="adaptive",
                    rtol=1e-12, atol=1e-12)
     e = np.array([m.energy(x) for x in res.states])
-    kinetic0 = e[0] - Model(CONSERVATIVE).energy(np.r_[x0[:6], np.zeros(6), x0[12:14], 0, 0])
+    kinetic0 = e[0] - Model(CONSERVATIVE).energy(at_rest(x0))
     assert kinetic0 > 100.0
     assert np.max(np.abs(e - e[0])) / kinetic0 < 1e-7
     # and the motion is really 3-D and large
@@ -124,18 +132,18 @@ def test_a_fault_leaves_the_state_untouched():
 def test_batch_stepping_matches_single_trajectories():
     m = Model()
     n = 8
-    states = np.zeros((n, 16))
-    states[:, 6] = np.linspace(0.0, 3.0, n)
-    taus = np.zeros((n, 6))
-    taus[:, 0] = np.linspace(0.0, 100.0, n)
+    speeds = np.linspace(0.0, 3.0, n)
+    states = np.zeros((n, STATE_SIZE))
+    states[:, U] = speeds
+    taus = np.zeros((n, WRENCH_SIZE))
+    taus[:, TAU_X] = np.linspace(0.0, 100.0, n)
     prms = np.tile(m.packed, (n, 1))
     prms[-1, kernel.P_ML] = -1.0            # an impossible scenario faults alone
     status = np.zeros(n, dtype=np.int64)
     done = np.zeros(n, dtype=np.int64)
     kernel.rk4_batch(states, taus, prms, m.spline, 0.01, 500, status, done)
     for j in range(n - 1):
-        x = np.zeros(16)
-        x[6] = states[j, 6] * 0 + np.linspace(0.0, 3.0, n)[j]
+        x = make_state(u=speeds[j])
         m.step_in_place(x, taus[j].copy(), 0.01, 500)
         assert np.array_equal(x, states[j])
         assert status[j] == kernel.OK and done[j] == 500

@@ -1,4 +1,4 @@
-"""The paper's behaviours (model_spec.md §15), each in the form the spec states.
+"""The paper's behaviours (docs/model.md §15), each in the form docs/model.md states.
 
 Initial states are zero unless stated, no wind, mL = 150 kg, l = 1 m.  "Diverges" means Re(lambda) > 0 at the
 thrust trim and the peak over [100, 150] s at least 10x the peak over [20, 40] s.
@@ -11,7 +11,7 @@ from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.integrate import simulate
 from aerostat_ros.model.linear import max_real_part, modes, stability_threshold, trim_forward
 from aerostat_ros.model.params import AerostatParams
-from aerostat_ros.model.state import LATERAL_STATES, STATE_NAMES, make_state
+from aerostat_ros.model.state import LATERAL_STATES, STATE_NAMES, make_state, zero_state
 
 LATERAL = [STATE_NAMES[i] for i in LATERAL_STATES if STATE_NAMES[i] in ("v", "p", "r", "ly")]
 DT = 0.01
@@ -134,7 +134,7 @@ def test_c8_nacelle_mass_sets_stability():
 def test_c9_natural_frequency_increases_with_nacelle_mass():
     periods = []
     for mass in (150.0, 300.0, 600.0):
-        hull = [m for m in modes(Model(AerostatParams(nacelle_mass_kg=mass)), np.zeros(16))
+        hull = [m for m in modes(Model(AerostatParams(nacelle_mass_kg=mass)), zero_state())
                 if m.name == "hull long-period pitch"]
         periods.append(hull[0].period_s)
     assert periods[0] > periods[1] > periods[2]
@@ -153,4 +153,4 @@ def test_c10_envelope_increases_with_mass_ratio():
 
 
 def test_c12_rest_is_an_equilibrium(baseline):
-    assert np.all(baseline.derivative(np.zeros(16)) == 0.0)
+    assert np.all(baseline.derivative(zero_state()) == 0.0)

@@ -1,4 +1,4 @@
-"""Parameter set: presets, derived values against the spec's table (§12), YAML loading and validation."""
+"""Parameter set: presets, derived values against the table of docs/model.md §12, YAML loading and validation."""
 
 import math
 
@@ -8,9 +8,10 @@ import pytest
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.linear import jacobian, trim_forward
 from aerostat_ros.model.params import AerostatParams, ParameterError, from_mapping, load_params, preset
+from aerostat_ros.model.state import zero_state
 
 
-def test_demo_preset_matches_spec_table():
+def test_demo_preset_matches_documented_table():
     d = preset("demo_15m").derived
     assert d.volume_m3 == pytest.approx(706.86, abs=0.01)
     assert d.s_ref_m2 == pytest.approx(79.35, abs=0.01)
@@ -41,7 +42,7 @@ def test_stratospheric_preset_floats_at_20_km():
     assert p.hull_semi_axis_c_m / p.hull_semi_axis_a_m == pytest.approx(0.4)
     assert 2 * p.hull_semi_axis_a_m == pytest.approx(35.96, abs=0.05)
     # rest is an equilibrium there too
-    assert np.all(Model(p).derivative(np.zeros(16)) == 0.0)
+    assert np.all(Model(p).derivative(zero_state()) == 0.0)
 
 
 def test_yaml_file_overrides_a_preset(tmp_path):
@@ -98,7 +99,7 @@ def test_user_coefficient_table_replaces_the_curves():
 
 
 def test_munk_conventions_give_the_same_eigenvalues():
-    """Spec §7.3: the Munk moment in the added-mass terms or in CM, not both; the two agree."""
+    """docs/model.md §7.3: the Munk moment in the added-mass terms or in CM, not both; the two agree."""
     conv1 = Model(AerostatParams(munk_moment_in_added_mass=True))
     conv2 = Model(AerostatParams(munk_moment_in_added_mass=False))
     t1, t2 = trim_forward(conv1, 80.0), trim_forward(conv2, 80.0)

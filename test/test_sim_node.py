@@ -16,7 +16,7 @@ from aerostat_ros import contract, frames
 from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
-from aerostat_ros.model.state import zero_state
+from aerostat_ros.model.state import POSITION, VELOCITY, zero_state
 from ros_helpers import Probe
 
 C = contract.load("aerostat_sim")
@@ -116,7 +116,7 @@ def test_lockstep_matches_the_library_and_thrust_moves_the_hull(probe, start_sim
     for _ in range(n):
         act.step(np.array(FORWARD_25N["effort"]), np.array(FORWARD_25N["position"]), 1 / 200.0)
         x = model.step(x, act.wrench(), 1 / 200.0)
-    assert np.max(np.abs(pos - x[0:3])) < 1e-9 and np.max(np.abs(vel - x[6:9])) < 1e-9
+    assert np.max(np.abs(pos - x[POSITION])) < 1e-9 and np.max(np.abs(vel - x[VELOCITY])) < 1e-9
     assert vel[0] > 0.01          # the forward thrust moved the hull forward
 
 

@@ -1,4 +1,4 @@
-"""aerostat-study: each subcommand on a small grid, its numbers checked against the paper's behaviours (§15),
+"""aerostat-study: each subcommand on a small grid, its numbers checked against the paper's behaviours (docs/model.md §15),
 its figures opened, its bad arguments refused in one line."""
 
 import csv

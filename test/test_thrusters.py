@@ -1,4 +1,4 @@
-"""Thruster geometry (spec §9): h(delta) and the extended-thrust matrix B."""
+"""Thruster geometry (docs/model.md §9): h(delta) and the extended-thrust matrix B."""
 
 import numpy as np
 import pytest
@@ -20,7 +20,7 @@ def test_b_has_rank_6_and_the_documented_null_space():
     assert np.allclose(b @ z_alt, 0.0) and np.allclose(b @ t_alt, 0.0)
 
 
-def test_b_matches_the_spec_table():
+def test_b_matches_the_documented_table():
     expected = np.array([
         [0, 0, 0, -1, 0, 0, 0, 1],
         [0, 1, 0, 0, 0, -1, 0, 0],
@@ -42,7 +42,7 @@ def test_h_delta_f_equals_b_times_split_components(f, delta):
 
 
 def test_side_thrusters_tilted_make_pure_forward_force():
-    # spec §9.2 example: f2 = f4 = 25 N at delta2 = -90 deg, delta4 = +90 deg gives X = 50 N
+    # docs/model.md §9.2 example: f2 = f4 = 25 N at delta2 = -90 deg, delta4 = +90 deg gives X = 50 N
     tau = wrench_from_thrusters([0, 25, 0, 25], np.radians([0, -90, 0, 90]), ARM)
     assert np.allclose(tau, [50, 0, 0, 0, 0, 0], atol=1e-12)
 

@@ -1,4 +1,4 @@
-"""`aerostat_baseline`: integrate the paper's baseline case (spec §15 C3, a 50 N forward thrust step)
+"""`aerostat_baseline`: integrate the paper's baseline case (docs/model.md §15 C3, a 50 N forward thrust step)
 and print a short summary.  With --params/--preset it runs the same case for another aerostat."""
 
 import argparse
@@ -11,6 +11,7 @@ from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.integrate import simulate
 from aerostat_ros.model.linear import modes, trim_forward
 from aerostat_ros.model.params import ParameterError, load_params, preset
+from aerostat_ros.model.state import W
 
 
 def main(argv=None):
@@ -44,7 +45,7 @@ def main(argv=None):
           f"overshoot {100 * (res['u'].max() / trim.speed_mps - 1):.3f} %")
     late = res.window(0.75 * args.duration, args.duration)
     print(f"  pitch at trim {np.degrees(trim.pitch_rad):.4f} deg; late-window peaks: "
-          f"|w| {np.abs(res['w'][late] - trim.state[8]).max():.2e} m/s, |q| {np.abs(res['q'][late]).max():.2e} rad/s, "
+          f"|w| {np.abs(res['w'][late] - trim.state[W]).max():.2e} m/s, |q| {np.abs(res['q'][late]).max():.2e} rad/s, "
           f"|lx| {np.abs(res['lx'][late]).max():.2e} m")
     print(f"  sling tension {res['tension'].min():.1f} .. {res['tension'].max():.1f} N")
     print("  modes at trim:")

@@ -1,4 +1,4 @@
-"""The MAVLink vehicle: what QGroundControl, MAVProxy and MAVSDK need from an autopilot (interfaces_study.md §4),
+"""The MAVLink vehicle: what QGroundControl, MAVProxy and MAVSDK need from an autopilot,
 for the simulated aerostat.  No ROS: the node feeds it a Telemetry snapshot and gives it two hooks (Actions for
 arming and manual wrenches, a ParameterStore for the parameter protocol); it answers each message through a
 reply callable and says which streamed messages are due.
@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aerostat_ros import frames
+from aerostat_ros.model.state import WRENCH_SIZE
 
 from . import mavlink2 as mav
 
@@ -194,7 +195,7 @@ class Vehicle:
             out.append(self.build(STREAMS[name][0]))
         if self._manual_active and now - self._manual_last > self.config.manual_timeout_s:
             self._manual_active = False
-            self.actions.manual_wrench(np.zeros(6))
+            self.actions.manual_wrench(np.zeros(WRENCH_SIZE))
         return out
 
     def status_text(self, text: str, severity=mav.MAV_SEVERITY_WARNING):

@@ -1,4 +1,4 @@
-"""Lamb's inertia factors of an oblate spheroid and the hull's added masses (model_spec.md §7.1)."""
+"""Lamb's inertia factors of an oblate spheroid and the hull's added masses (docs/model.md §7.1)."""
 
 import math
 from dataclasses import dataclass
@@ -42,7 +42,7 @@ class AddedMasses:
 
 
 def oblate_added_masses(a_m: float, c_m: float, density_kgpm3: float) -> AddedMasses:
-    """Added masses of the oblate hull: m11 = k1 m_f, m33 = k3 m_f, m44 = k' I_f (spec §7.1)."""
+    """Added masses of the oblate hull: m11 = k1 m_f, m33 = k3 m_f, m44 = k' I_f (docs/model.md §7.1)."""
     k = lamb_factors_oblate(a_m, c_m)
     volume = 4.0 / 3.0 * math.pi * a_m * a_m * c_m
     m_f = density_kgpm3 * volume                     # displaced air mass

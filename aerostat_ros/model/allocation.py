@@ -3,7 +3,7 @@
 Geometry and limits come from the model parameters the simulator uses (thruster_arm_m, thrust_max_n,
 tilt_rate_limit_radps); nothing is copied.
 
-* ``PseudoInverseAllocator``: the extended-thrust weighted least-norm solution of model_spec.md §9.2, with no
+* ``PseudoInverseAllocator``: the extended-thrust weighted least-norm solution of docs/model.md §9.2, with no
   limits: u_e = W^-1 B^T (B W^-1 B^T)^-1 tau, then f_i = |(f_iz, f_it)|, delta_i = atan2(f_it, f_iz), keeping the
   previous delta_i where f_i is near zero.
 

@@ -1,7 +1,7 @@
 """The model as a Python object: one parameter set, packed once, over the compiled kernel.
 
 >>> m = Model()                       # demo_15m
->>> xd = m.derivative(zero_state())   # rest is an equilibrium (spec §15 C12)
+>>> xd = m.derivative(zero_state())   # rest is an equilibrium (docs/model.md §15 C12)
 """
 
 import math
@@ -11,7 +11,7 @@ import numpy as np
 from . import kernel
 from .errors import FAULTS, NonFiniteInputError, NonFiniteStateError
 from .params import AerostatParams
-from .state import (AUX_NAMES, AUX_SIZE, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_NAMES, STATE_SIZE,
+from .state import (AUX_LZ, AUX_NAMES, AUX_SIZE, AUX_TENSION, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_NAMES, STATE_SIZE,
                     THETA, U, V, W, WRENCH_NAMES, WRENCH_SIZE, Z_D)
 
 
@@ -118,18 +118,18 @@ class Model:
             cause = (f"state element(s) {', '.join(bad)} not finite" if bad
                      else "the integration step produced a non-finite state (it diverged)")
         elif status == kernel.FAULT_SLACK_CABLE:
-            cause = (f"sling tension {aux[0]:.4g} N <= min_tension_n = {self.params.min_tension_n} N "
+            cause = (f"sling tension {aux[AUX_TENSION]:.4g} N <= min_tension_n = {self.params.min_tension_n} N "
                      "(slack cable)")
         else:
             l = self.params.sling_length_m
-            cause = (f"sling near horizontal in the body frame: lz = {aux[1]:.4g} m <= "
+            cause = (f"sling near horizontal in the body frame: lz = {aux[AUX_LZ]:.4g} m <= "
                      f"{self.params.min_sling_lz_ratio} * l = {self.params.min_sling_lz_ratio * l:.4g} m "
                      f"(lx = {x[LX]:.4g} m, ly = {x[LY]:.4g} m)")
         raise cls(t, cause)
 
     # --- invariants -----------------------------------------------------------------------------------
     def energy(self, x) -> float:
-        """Total mechanical energy of spec §13 (conserved when every dissipation and input is off), J."""
+        """Total mechanical energy of docs/model.md §13 (conserved when every dissipation and input is off), J."""
         x = as_state(x)
         p, d = self.params, self.params.derived
         m_b, m_l = d.main_body_mass_kg, p.nacelle_mass_kg
@@ -152,7 +152,7 @@ class Model:
 
 
 def rotation_body_to_earth(phi, theta, psi) -> np.ndarray:
-    """R = Rz(psi) Ry(theta) Rx(phi), FRD body to NED earth (spec §4)."""
+    """R = Rz(psi) Ry(theta) Rx(phi), FRD body to NED earth (docs/model.md §4)."""
     cph, sph, cth, sth, cps, sps = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
                                     math.cos(psi), math.sin(psi))
     return np.array([

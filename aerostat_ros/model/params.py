@@ -2,7 +2,7 @@
 
 Every field carries its unit in its name and a source tag in its description: [P] the paper, [D] derived,
 [L] literature, [A] assumed, [A, cal] assumed and calibrated on the paper's qualitative results
-(see model_spec.md).  Fields set to ``None`` are derived from the others (see :class:`Derived`).
+(see docs/model.md).  Fields set to ``None`` are derived from the others (see :class:`Derived`).
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ class AerostatParams:
     nacelle_drag_coefficient: float = _f(0.47, "-", "[A] nacelle sphere drag coefficient C_DL", low=0.0,
                                          high=5.0)
 
-    # --- hull aerodynamics (spec §6.3) ---------------------------------------------------------------
+    # --- hull aerodynamics (docs/model.md §6.3) ---------------------------------------------------------------
     drag_coefficient_cd0: float = _f(0.20, "-", "[A, cal] zero-incidence drag CD0 on S_ref", low=0.0, high=5.0)
     normal_force_slope_per_rad: float = _f(2.0, "1/rad", "[A, cal] normal-force slope CN_alpha on S_ref",
                                            low=0.0, high=20.0)
@@ -76,9 +76,9 @@ class AerostatParams:
     aero_table: Optional[CoefficientTable] = _f(None, "-", "a table (alpha_deg, cx, cz, cm) replacing the "
                                                 "analytic curves; null = analytic", optional=True)
     munk_moment_in_added_mass: bool = _f(True, "-", "[A, cal] True: the Munk moment comes from the added-mass "
-                                         "terms (Convention 1, spec §7.3); False: it is folded into CM")
+                                         "terms (Convention 1, docs/model.md §7.3); False: it is folded into CM")
 
-    # --- rotational damping (spec §6.4) --------------------------------------------------------------
+    # --- rotational damping (docs/model.md §6.4) --------------------------------------------------------------
     k_omega0_nms_per_rad: float = _f(500.0, "N m s/rad", "[A, cal] still-air pitch/roll damping K_w0", low=0.0)
     k_omegav_nms2_per_radm: float = _f(1000.0, "N m s^2/(rad m)", "[A, cal] airspeed part K_wv", low=0.0)
     k_omega2_nms2_per_rad2: Optional[float] = _f(None, "N m s^2/rad^2", "[D] quadratic damping K_w2; null = "
@@ -86,7 +86,7 @@ class AerostatParams:
     damping_normal_drag_coefficient: float = _f(1.0, "-", "[A] C_Dn in the K_w2 estimate", low=0.0, high=5.0)
     k_r0_nms_per_rad: float = _f(100.0, "N m s/rad", "[A] yaw damping K_r0 (numerical)", low=0.0)
 
-    # --- thrusters (spec §9) and their actuator model --------------------------------------------------
+    # --- thrusters (docs/model.md §9) and their actuator model --------------------------------------------------
     thruster_arm_m: Optional[float] = _f(None, "m", "[A] radius rT of the thrusters; null = a (on the equator)",
                                          low=0.0, low_open=True, optional=True)
     thrust_max_n: float = _f(100.0, "N", "[A] largest thrust of one thruster", low=0.0, low_open=True)
@@ -126,7 +126,7 @@ class AerostatParams:
 
 @dataclass(frozen=True)
 class Derived:
-    """Quantities that follow from the parameters (spec §7, §8, §10, §12)."""
+    """Quantities that follow from the parameters (docs/model.md §7, §8, §10, §12)."""
 
     density_kgpm3: float
     volume_m3: float
@@ -175,7 +175,7 @@ class Derived:
             table = add_munk_moment(table, k.k3 - k.k1)     # Convention 2 (§7.3)
         k_w2 = p.k_omega2_nms2_per_rad2
         if k_w2 is None:
-            k_w2 = 4.0 / 15.0 * rho * p.damping_normal_drag_coefficient * a ** 5   # spec §6.4
+            k_w2 = 4.0 / 15.0 * rho * p.damping_normal_drag_coefficient * a ** 5   # docs/model.md §6.4
         return cls(
             density_kgpm3=rho, volume_m3=volume, s_ref_m2=volume ** (2.0 / 3.0),
             total_mass_kg=m_b + p.nacelle_mass_kg, main_body_mass_kg=m_b, inertia_kgm2=inertia,
@@ -292,7 +292,7 @@ def load_params(path) -> AerostatParams:
 # --- presets ---------------------------------------------------------------------------------------------
 
 def _demo_15m() -> AerostatParams:
-    """The paper's demo aerostat (spec §12): 15 m diameter, sea-level ISA, 150 kg nacelle on a 1 m sling."""
+    """The paper's demo aerostat (docs/model.md §12): 15 m diameter, sea-level ISA, 150 kg nacelle on a 1 m sling."""
     return AerostatParams()
 
 
@@ -300,7 +300,7 @@ STRATOSPHERIC_ALTITUDE_M = 20_000.0
 
 
 def _stratospheric() -> AerostatParams:
-    """The demo hull's shape and masses flown at 20 km ISA (spec §18).
+    """The demo hull's shape and masses flown at 20 km ISA (docs/model.md §18).
 
     Assumptions, stated: the same total mass (865.9 kg), nacelle (150 kg, 1 m ball, 1 m sling) and
     thickness ratio c/a = 0.4 as ``demo_15m``; the hull grows until buoyancy equals the total weight at

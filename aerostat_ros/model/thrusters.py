@@ -1,10 +1,12 @@
-"""Thruster geometry (model_spec.md §9): four tilting thrusters on the hull's equator.
+"""Thruster geometry (docs/model.md §9): four tilting thrusters on the hull's equator.
 
 Thruster i sits at r_i = rT e_ri (azimuth 0, 90, 180, 270 deg for i = 1..4: front, right, rear, left) and
 turns about its outward radial axis e_ri; delta_i = 0 points the thrust along -z_B (up).
 """
 
 import numpy as np
+
+from .state import WRENCH_SIZE
 
 THRUSTER_COUNT = 4
 AZIMUTHS_RAD = np.radians([0.0, 90.0, 180.0, 270.0])
@@ -27,11 +29,11 @@ def wrap_angle_rad(angle_rad):
 
 
 def thrust_matrix(tilt_rad, arm_m):
-    """h(delta), 6x4: tau_T = h(delta) f (spec §9.1, paper Eqs. (14)-(15))."""
+    """h(delta), 6x4: tau_T = h(delta) f (docs/model.md §9.1, paper Eqs. (14)-(15))."""
     delta = np.asarray(tilt_rad, dtype=float)
     if delta.shape != (THRUSTER_COUNT,):
         raise ValueError(f"tilt_rad must have {THRUSTER_COUNT} elements, got shape {delta.shape}")
-    h = np.empty((6, THRUSTER_COUNT))
+    h = np.empty((WRENCH_SIZE, THRUSTER_COUNT))
     for i in range(THRUSTER_COUNT):
         d = -np.cos(delta[i]) * E_Z + np.sin(delta[i]) * E_TANGENTIAL[i]    # unit thrust direction
         h[:3, i] = d
@@ -41,7 +43,7 @@ def thrust_matrix(tilt_rad, arm_m):
 
 def wrench_from_thrusters(thrust_n, tilt_rad, arm_m):
     """Body wrench [X, Y, Z, L, M, N] (FRD, N and N m) of thrusts f_i at tilts delta_i: h(delta) f, written
-    out column by column (spec §9.1 table) because the sim calls it every physics step."""
+    out column by column (docs/model.md §9.1 table) because the sim calls it every physics step."""
     f = np.asarray(thrust_n, dtype=float)
     delta = np.asarray(tilt_rad, dtype=float)
     if f.shape != (THRUSTER_COUNT,) or delta.shape != (THRUSTER_COUNT,):
@@ -59,9 +61,9 @@ def wrench_from_thrusters(thrust_n, tilt_rad, arm_m):
 
 
 def extended_thrust_matrix(arm_m):
-    """The constant 6x8 B of the extended-thrust formulation (spec §9.2): tau_T = B u_e,
+    """The constant 6x8 B of the extended-thrust formulation (docs/model.md §9.2): tau_T = B u_e,
     u_e = [f1z, f1t, f2z, f2t, f3z, f3t, f4z, f4t], f_iz = f_i cos delta_i (along -z), f_it = f_i sin delta_i."""
-    b = np.empty((6, 2 * THRUSTER_COUNT))
+    b = np.empty((WRENCH_SIZE, 2 * THRUSTER_COUNT))
     for i in range(THRUSTER_COUNT):
         r = arm_m * E_RADIAL[i]
         b[:3, 2 * i] = -E_Z
@@ -82,7 +84,7 @@ def split_components(thrust_n, tilt_rad):
 
 
 def join_components(u_e, previous_tilt_rad=None, zero_thrust_n=1e-9):
-    """(f_i, delta_i) from u_e; where f_i is near zero the previous tilt is kept (spec §9.2)."""
+    """(f_i, delta_i) from u_e; where f_i is near zero the previous tilt is kept (docs/model.md §9.2)."""
     u = np.asarray(u_e, dtype=float)
     fz, ft = u[0::2], u[1::2]
     f = np.hypot(fz, ft)

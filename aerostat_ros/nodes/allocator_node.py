@@ -19,6 +19,7 @@ from rclpy.node import Node
 from aerostat_ros import contract, frames
 from aerostat_ros.model.allocation import Allocation, ConstrainedAllocator, PseudoInverseAllocator
 from aerostat_ros.model.params import ParameterError
+from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, wrench_from_thrusters
 from aerostat_ros.nodes.common import (B, BOOL_ARRAY, D, MODEL_PARAMETERS, S, declare_parameters, model_params_of,
                                        qos_of, run_node, seconds_of, ThrottledLog)
@@ -27,7 +28,7 @@ MODES = ("constrained", "pseudo_inverse")
 
 # name: (default, type, description, low, high, read_only)
 PARAMETERS = {
-    "mode": ("constrained", S, "constrained (limits, failures, rate limit) or pseudo_inverse (spec §9.2, no "
+    "mode": ("constrained", S, "constrained (limits, failures, rate limit) or pseudo_inverse (docs/model.md §9.2, no "
                                "limits)", None, None, True),
     "force_weight": (1.0, D, "weight of the residual force, 1/N^2", 1e-9, 1e9, False),
     "moment_weight": (0.0, D, "weight of the residual moment, 1/(N m)^2; 0 = 1/arm^2", 0.0, 1e9, False),
@@ -171,7 +172,7 @@ class AllocatorNode(Node):
         self.pub_achieved.publish(w)
 
     def _pseudo_inverse(self, tau_frd):
-        """§9.2 with each thrust clipped at f_max (the sim refuses more), and the achieved wrench told as is."""
+        """docs/model.md §9.2 with each thrust clipped at f_max (the sim refuses more), and the achieved wrench told as is."""
         a = self.allocator.allocate(tau_frd)
         f_max = self.model_params.thrust_max_n
         if np.all(a.thrust_n <= f_max):
@@ -187,7 +188,7 @@ class AllocatorNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         st = DiagnosticStatus(name="aerostat_allocator", hardware_id="aerostat_allocator")
         a = self.last
-        residual = np.zeros(6) if a is None else a.residual
+        residual = np.zeros(WRENCH_SIZE) if a is None else a.residual
         if a is not None and not a.feasible:
             st.level, st.message = DiagnosticStatus.WARN, "request beyond the thrusters' reach: closest wrench sent"
         elif any(self.failed):

@@ -22,7 +22,7 @@ from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.nodes.common import (B, D, I, MODEL_PARAMETERS, declare_parameters, model_params_of, qos_of,
                                        run_node, stamp_of, ThrottledLog)
-from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
+from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_TENSION, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
                                       LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY)
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
 
@@ -269,7 +269,7 @@ class AerostatSimNode(Node):
         o.twist.twist.angular.x, o.twist.twist.angular.y, o.twist.twist.angular.z = ang.tolist()
         self.pubs["odom"].publish(o)
 
-        lz = aux[1]
+        lz = aux[AUX_LZ]
         off = frames.frd_to_flu([x[LX], x[LY], e.params.derived.suspension_point_m[2] + lz])
         self.m_offset.header.stamp = stamp
         self.m_offset.vector.x, self.m_offset.vector.y, self.m_offset.vector.z = off.tolist()
@@ -322,7 +322,7 @@ class AerostatSimNode(Node):
             "command_stale": str(stale).lower(),
             "commands_accepted": str(e.counters.commands_accepted),
             "commands_rejected": str(e.counters.commands_rejected),
-            "tension_n": f"{e.aux[0]:.3f}",
+            "tension_n": f"{e.aux[AUX_TENSION]:.3f}",
             "tension_margin_n": f"{e.tension_margin_n:.3f}",
             "armed": str(e.armed).lower(),
             "paused": str(e.paused).lower(),

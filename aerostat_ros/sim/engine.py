@@ -14,7 +14,7 @@ from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import AerostatParams
-from aerostat_ros.model.state import AUX_SIZE, zero_state
+from aerostat_ros.model.state import AUX_SIZE, AUX_TENSION, WRENCH_SIZE, zero_state
 from aerostat_ros.model.thrusters import THRUSTER_COUNT
 
 
@@ -61,7 +61,7 @@ class SimEngine:
         self.armed = self.start_armed
         self.paused = False
         self.fault: ModelFault | None = None
-        self.wrench = np.zeros(6)
+        self.wrench = np.zeros(WRENCH_SIZE)
         self.aux = np.zeros(AUX_SIZE)
         self._refresh_outputs()
 
@@ -154,6 +154,6 @@ class SimEngine:
 
     @property
     def tension_margin_n(self) -> float:
-        return float(self.aux[0] - self.params.min_tension_n)
+        return float(self.aux[AUX_TENSION] - self.params.min_tension_n)
 
 

@@ -1,4 +1,4 @@
-"""The paper's behaviours (model_spec.md §15, C1-C9) judged on a case's response data.
+"""The paper's behaviours (docs/model.md §15, C1-C9) judged on a case's response data.
 
 The checks take the data as the `responses` study writes it (one {"t", channel: array} per run), so they run
 on fresh results and on a CSV read back alike.  Where §15 names the paper's grid (u0 = 3 / 6 m/s, 50 / 100 N,

@@ -1,4 +1,4 @@
-"""The stability envelope (paper Fig. 26, §15 C10): for nacelle-to-main-body mass ratios at fixed total mass, the
+"""The stability envelope (paper Fig. 26, docs/model.md §15 C10): for nacelle-to-main-body mass ratios at fixed total mass, the
 largest open-loop forward thrust with every trim eigenvalue in the left half plane, and the trim speed there.
 
 Each point: bracket the threshold (doubling from a stable thrust until the trim is unstable), bisect on the sign

@@ -1,4 +1,4 @@
-"""Eigen-analysis against sling length and nacelle mass (§15 C6, C7, C9, C11): the period and damping of every
+"""Eigen-analysis against sling length and nacelle mass (docs/model.md §15 C6, C7, C9, C11): the period and damping of every
 oscillatory mode at the trim, so that one sees the sling move only the short-period nacelle mode."""
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ import numpy as np
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.linear import modes, trim_forward
 from aerostat_ros.model.params import AerostatParams
+from aerostat_ros.model.state import WRENCH_SIZE, zero_state
 
 from .parallel import SerialExecutor, run_all
 
@@ -38,7 +39,7 @@ def modes_at(task) -> list:
         trim = trim_forward(model, thrust_n)
         x, tau = trim.state, trim.wrench
     else:
-        x, tau = np.zeros(16), np.zeros(6)
+        x, tau = zero_state(), np.zeros(WRENCH_SIZE)
     return [ModeRow(sweep, value, thrust_n, m.name, m.plane, m.period_s, m.damping_ratio, m.eigenvalue.real,
                     m.eigenvalue.imag)
             for m in modes(model, x, tau) if np.isfinite(m.period_s)]

@@ -1,4 +1,4 @@
-"""The paper's time responses (§3-§4, Figs. 6-25; set-ups of model_spec.md §15): one case is a set of runs, each
+"""The paper's time responses (§3-§4, Figs. 6-25; set-ups of docs/model.md §15): one case is a set of runs, each
 a thrust step from an initial state, drawn as one line per run in panels of u, w, q, lx (and p, ly, v, r)."""
 
 from __future__ import annotations
