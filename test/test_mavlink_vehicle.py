@@ -170,3 +170,17 @@ def test_datagrams_the_kernel_drops_are_counted():
     finally:
         sender.close()
         links.close()
+
+
+def test_every_stream_and_requestable_message_has_a_builder_and_packs():
+    from aerostat_ros.mavlink.vehicle import ON_REQUEST, STREAM_OF_ID
+
+    v, _, _ = make_vehicle()
+    assert set(v.builders) == set(STREAM_OF_ID) | set(ON_REQUEST)
+    packer = mav.MAVLink(None, 1, 1)
+    for msg_id in v.builders:
+        msg = v.build(msg_id)
+        assert msg.get_msgId() == msg_id
+        msg.pack(packer)
+    with pytest.raises(KeyError):
+        v.build(mav.MAVLINK_MSG_ID_MISSION_ITEM_INT)

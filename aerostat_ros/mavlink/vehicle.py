@@ -66,6 +66,7 @@ COMMAND_IDS = (mav.MAVLINK_MSG_ID_COMMAND_LONG, mav.MAVLINK_MSG_ID_COMMAND_INT, 
                mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL)
 
 STALE_TELEMETRY_S = 2.0
+ACTUATOR_SLOTS = 32              # ACTUATOR_OUTPUT_STATUS.actuator has 32 floats
 
 
 @dataclass
@@ -173,6 +174,8 @@ class Vehicle:
         self._manual_last = -math.inf
         self._statustext = []        # queued for broadcast
         self.uid = 0x4145524F00000000 | config.system_id    # 'AERO' + system id
+        self.builders = self._builders()
+        self.handlers = self._handlers()
 
     # --- streams ------------------------------------------------------------------------------------------
     def set_rate(self, name: str, rate_hz: float):
@@ -230,76 +233,120 @@ class Vehicle:
         return frames.ned_to_geodetic(self.telemetry.position_ned_m, c.home_lat_deg, c.home_lon_deg, c.home_alt_m)
 
     # --- messages -------------------------------------------------------------------------------------------
+    def _builders(self):
+        """What the vehicle sends: message id -> the method that builds it from the telemetry."""
+        return {
+            mav.MAVLINK_MSG_ID_HEARTBEAT: self._build_heartbeat,
+            mav.MAVLINK_MSG_ID_SYS_STATUS: self._build_sys_status,
+            mav.MAVLINK_MSG_ID_ATTITUDE: self._build_attitude,
+            mav.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: self._build_attitude_quaternion,
+            mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: self._build_global_position_int,
+            mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED: self._build_local_position_ned,
+            mav.MAVLINK_MSG_ID_GPS_RAW_INT: self._build_gps_raw_int,
+            mav.MAVLINK_MSG_ID_VFR_HUD: self._build_vfr_hud,
+            mav.MAVLINK_MSG_ID_HOME_POSITION: self._build_home_position,
+            mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: self._build_extended_sys_state,
+            mav.MAVLINK_MSG_ID_SYSTEM_TIME: self._build_system_time,
+            mav.MAVLINK_MSG_ID_DEBUG_VECT: self._build_nacelle,
+            mav.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: self._build_actuator_output_status,
+            mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._build_autopilot_version,
+        }
+
     def build(self, msg_id: int):
-        t = self.telemetry
+        """The message ``msg_id`` from the current telemetry (KeyError for one the vehicle does not send)."""
+        return self.builders[msg_id]()
+
+    def _boot_ms(self):
+        return int(self.telemetry.sim_time_s * 1000) & 0xFFFFFFFF
+
+    def _usec(self):
+        return int(self.telemetry.sim_time_s * 1e6)
+
+    def _build_heartbeat(self):
+        return mav.MAVLink_heartbeat_message(mav.MAV_TYPE_AIRSHIP, mav.MAV_AUTOPILOT_GENERIC, self.base_mode(),
+                                             self.mode, self.system_status(), 3)
+
+    def _build_sys_status(self):
+        health = SENSORS | NO_FENCE_BREACH | (PREARM if not self.prearm_failure() else 0)
+        return mav.MAVLink_sys_status_message(SENSORS | PREARM, SENSORS | PREARM, health, 0, 0xFFFF, -1, -1,
+                                              0, 0, 0, 0, 0, 0)
+
+    def _build_attitude(self):
+        roll, pitch, yaw = self.telemetry.euler()
+        p, q, r = self.telemetry.rates_frd_radps
+        return mav.MAVLink_attitude_message(self._boot_ms(), roll, pitch, yaw, p, q, r)
+
+    def _build_attitude_quaternion(self):
+        w, x, y, z = self.telemetry.q_ned_frd
+        p, q, r = self.telemetry.rates_frd_radps
+        return mav.MAVLink_attitude_quaternion_message(self._boot_ms(), w, x, y, z, p, q, r)
+
+    def _build_global_position_int(self):
+        t, c = self.telemetry, self.config
+        lat, lon, alt = self.geodetic()
+        vx, vy, vz = (int(round(v * 100)) for v in t.velocity_ned_mps)
+        return mav.MAVLink_global_position_int_message(self._boot_ms(), int(round(lat * 1e7)), int(round(lon * 1e7)),
+                                                       int(round(alt * 1000)),
+                                                       int(round((alt - c.home_alt_m) * 1000)), vx, vy, vz,
+                                                       self._heading_cdeg())
+
+    def _build_local_position_ned(self):
+        (x, y, z), (vx, vy, vz) = self.telemetry.position_ned_m, self.telemetry.velocity_ned_mps
+        return mav.MAVLink_local_position_ned_message(self._boot_ms(), x, y, z, vx, vy, vz)
+
+    def _build_gps_raw_int(self):
+        v = self.telemetry.velocity_ned_mps
+        lat, lon, alt = self.geodetic()
+        ground = math.hypot(v[0], v[1])
+        cog = int(round(math.degrees(math.atan2(v[1], v[0])) % 360 * 100))
+        return mav.MAVLink_gps_raw_int_message(self._usec(), mav.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)),
+                                               int(round(lon * 1e7)), int(round(alt * 1000)), 100, 100,
+                                               int(round(ground * 100)), cog if ground > 0.05 else 65535, 12)
+
+    def _build_vfr_hud(self):
+        t, c = self.telemetry, self.config
+        _, _, alt = self.geodetic()
+        throttle = int(round(100 * float(np.sum(t.thrust_n)) / (len(t.thrust_n) * c.thrust_max_n)))
+        return mav.MAVLink_vfr_hud_message(float(np.linalg.norm(t.velocity_frd_mps)),
+                                           math.hypot(t.velocity_ned_mps[0], t.velocity_ned_mps[1]),
+                                           self._heading_cdeg() // 100, max(0, min(100, throttle)), alt,
+                                           -float(t.velocity_ned_mps[2]))
+
+    def _build_home_position(self):
         c = self.config
-        boot_ms = int(t.sim_time_s * 1000) & 0xFFFFFFFF
-        usec = int(t.sim_time_s * 1e6)
-        if msg_id == mav.MAVLINK_MSG_ID_HEARTBEAT:
-            return mav.MAVLink_heartbeat_message(mav.MAV_TYPE_AIRSHIP, mav.MAV_AUTOPILOT_GENERIC, self.base_mode(),
-                                                 self.mode, self.system_status(), 3)
-        if msg_id == mav.MAVLINK_MSG_ID_SYS_STATUS:
-            health = SENSORS | NO_FENCE_BREACH | (PREARM if not self.prearm_failure() else 0)
-            return mav.MAVLink_sys_status_message(SENSORS | PREARM, SENSORS | PREARM, health, 0, 0xFFFF, -1, -1,
-                                                  0, 0, 0, 0, 0, 0)
-        if msg_id == mav.MAVLINK_MSG_ID_ATTITUDE:
-            roll, pitch, yaw = t.euler()
-            p, q, r = t.rates_frd_radps
-            return mav.MAVLink_attitude_message(boot_ms, roll, pitch, yaw, p, q, r)
-        if msg_id == mav.MAVLINK_MSG_ID_ATTITUDE_QUATERNION:
-            w, x, y, z = t.q_ned_frd
-            p, q, r = t.rates_frd_radps
-            return mav.MAVLink_attitude_quaternion_message(boot_ms, w, x, y, z, p, q, r)
-        if msg_id == mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
-            lat, lon, alt = self.geodetic()
-            vx, vy, vz = (int(round(v * 100)) for v in t.velocity_ned_mps)
-            return mav.MAVLink_global_position_int_message(boot_ms, int(round(lat * 1e7)), int(round(lon * 1e7)),
-                                                           int(round(alt * 1000)),
-                                                           int(round((alt - c.home_alt_m) * 1000)), vx, vy, vz,
-                                                           self._heading_cdeg())
-        if msg_id == mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
-            (x, y, z), (vx, vy, vz) = t.position_ned_m, t.velocity_ned_mps
-            return mav.MAVLink_local_position_ned_message(boot_ms, x, y, z, vx, vy, vz)
-        if msg_id == mav.MAVLINK_MSG_ID_GPS_RAW_INT:
-            lat, lon, alt = self.geodetic()
-            ground = math.hypot(*t.velocity_ned_mps[:2])
-            cog = int(round(math.degrees(math.atan2(t.velocity_ned_mps[1], t.velocity_ned_mps[0])) % 360 * 100))
-            return mav.MAVLink_gps_raw_int_message(usec, mav.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)),
-                                                   int(round(lon * 1e7)), int(round(alt * 1000)), 100, 100,
-                                                   int(round(ground * 100)), cog if ground > 0.05 else 65535, 12)
-        if msg_id == mav.MAVLINK_MSG_ID_VFR_HUD:
-            _, _, alt = self.geodetic()
-            throttle = int(round(100 * float(np.sum(t.thrust_n)) / (4 * c.thrust_max_n)))
-            return mav.MAVLink_vfr_hud_message(float(np.linalg.norm(t.velocity_frd_mps)),
-                                               math.hypot(*t.velocity_ned_mps[:2]), self._heading_cdeg() // 100,
-                                               max(0, min(100, throttle)), alt, -float(t.velocity_ned_mps[2]))
-        if msg_id == mav.MAVLINK_MSG_ID_HOME_POSITION:
-            return mav.MAVLink_home_position_message(int(round(c.home_lat_deg * 1e7)), int(round(c.home_lon_deg * 1e7)),
-                                                     int(round(c.home_alt_m * 1000)), 0.0, 0.0, 0.0,
-                                                     [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, usec)
-        if msg_id == mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
-            return mav.MAVLink_extended_sys_state_message(mav.MAV_VTOL_STATE_UNDEFINED, mav.MAV_LANDED_STATE_IN_AIR)
-        if msg_id == mav.MAVLINK_MSG_ID_SYSTEM_TIME:
-            return mav.MAVLink_system_time_message(int(time.time() * 1e6), boot_ms)
-        if msg_id == mav.MAVLINK_MSG_ID_DEBUG_VECT:
-            g1, g2 = t.swing_rad
-            return mav.MAVLink_debug_vect_message(b"NACELLE", usec, float(g1), float(g2), float(t.tension_n))
-        if msg_id == mav.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS:
-            values = [float(v) for v in t.thrust_n] + [float(v) for v in t.tilt_rad] + [0.0] * 24
-            return mav.MAVLink_actuator_output_status_message(usec, 8, values)
-        if msg_id == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-            major, minor, patch = VERSION
-            return mav.MAVLink_autopilot_version_message(
-                CAPABILITIES, (major << 24) | (minor << 16) | (patch << 8) | mav.FIRMWARE_VERSION_TYPE_DEV, 0, 0, 0,
-                [0] * 8, [0] * 8, [0] * 8, 0, 0, self.uid)
-        raise KeyError(msg_id)
+        return mav.MAVLink_home_position_message(int(round(c.home_lat_deg * 1e7)), int(round(c.home_lon_deg * 1e7)),
+                                                 int(round(c.home_alt_m * 1000)), 0.0, 0.0, 0.0,
+                                                 [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, self._usec())
+
+    def _build_extended_sys_state(self):
+        return mav.MAVLink_extended_sys_state_message(mav.MAV_VTOL_STATE_UNDEFINED, mav.MAV_LANDED_STATE_IN_AIR)
+
+    def _build_system_time(self):
+        return mav.MAVLink_system_time_message(int(time.time() * 1e6), self._boot_ms())
+
+    def _build_nacelle(self):
+        g1, g2 = self.telemetry.swing_rad
+        return mav.MAVLink_debug_vect_message(b"NACELLE", self._usec(), float(g1), float(g2),
+                                              float(self.telemetry.tension_n))
+
+    def _build_actuator_output_status(self):
+        t = self.telemetry
+        values = [float(v) for v in t.thrust_n] + [float(v) for v in t.tilt_rad]
+        return mav.MAVLink_actuator_output_status_message(self._usec(), len(values),
+                                                          values + [0.0] * (ACTUATOR_SLOTS - len(values)))
+
+    def _build_autopilot_version(self):
+        major, minor, patch = VERSION
+        return mav.MAVLink_autopilot_version_message(
+            CAPABILITIES, (major << 24) | (minor << 16) | (patch << 8) | mav.FIRMWARE_VERSION_TYPE_DEV, 0, 0, 0,
+            [0] * 8, [0] * 8, [0] * 8, 0, 0, self.uid)
 
     def _heading_cdeg(self):
         _, _, yaw = self.telemetry.euler()
         return int(round(math.degrees(yaw) % 360 * 100)) % 36000
 
     def can_build(self, msg_id):
-        return msg_id in STREAM_OF_ID or msg_id in ON_REQUEST
+        return msg_id in self.builders
 
     # --- incoming -------------------------------------------------------------------------------------------
     def for_me(self, target_system, target_component=0):
@@ -319,9 +366,27 @@ class Vehicle:
             self.counters.malformed += 1
             return
         self.counters.messages += 1
-        handler = getattr(self, "_on_" + kind.lower(), None)
+        handler = self.handlers.get(msg.get_msgId())
         if handler is not None:
             handler(msg, reply, broadcast)
+
+    def _handlers(self):
+        """What the vehicle answers: message id -> handler(msg, reply, broadcast); the rest is counted only."""
+        return {
+            mav.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
+            mav.MAVLINK_MSG_ID_COMMAND_LONG: self._on_command_long,
+            mav.MAVLINK_MSG_ID_COMMAND_INT: self._on_command_int,
+            mav.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode,
+            mav.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self._on_param_request_list,
+            mav.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self._on_param_request_read,
+            mav.MAVLINK_MSG_ID_PARAM_SET: self._on_param_set,
+            mav.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self._on_mission_request_list,
+            mav.MAVLINK_MSG_ID_MISSION_COUNT: self._on_mission_count,
+            mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self._on_mission_clear_all,
+            mav.MAVLINK_MSG_ID_MANUAL_CONTROL: self._on_manual_control,
+            mav.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
+            mav.MAVLINK_MSG_ID_PING: self._on_ping,
+        }
 
     def _on_heartbeat(self, msg, reply, broadcast):
         if msg.type == mav.MAV_TYPE_GCS:

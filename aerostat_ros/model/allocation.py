@@ -45,6 +45,11 @@ from .thrusters import THRUSTER_COUNT, extended_thrust_matrix, join_components, 
 
 NULL_SIGN = np.array([1.0, -1.0, 1.0, -1.0])     # u_i = u_p,i + s_i z  (null space of B, §9.2)
 ZERO_THRUST_N = 1e-10                              # below this f_i, delta_i keeps its previous value
+# The exact solver's candidate points in the null-space plane: the unconstrained optimum, its projection onto
+# each thruster's set, and every crossing of two boundary curves (per thruster a circle and, with a tilt-rate
+# sector, its two edge lines; two curves cross in at most 2 points).
+BOUNDARY_CURVES = 3 * THRUSTER_COUNT
+MAX_CANDIDATES = 1 + THRUSTER_COUNT + 2 * (BOUNDARY_CURVES * (BOUNDARY_CURVES - 1) // 2)
 
 
 @dataclass(frozen=True)
@@ -245,14 +250,14 @@ def _project(px, py, cx, cy, r, has_sector, ex, ey, cos_h, sin_h):
 @njit(cache=True)
 def _exact(u_p, weights, radius, has_sector, axes, cos_h, sin_h, tol, u_out):
     """Least-weighted-thrust exact solution u = u_p + N z within the limits; False when there is none."""
-    n = 4
+    n = THRUSTER_COUNT
     cx = np.empty(n)
     cy = np.empty(n)
     ex = np.empty(n)
     ey = np.empty(n)
     wsum, z0x, z0y = 0.0, 0.0, 0.0
     for i in range(n):
-        s = 1.0 if i % 2 == 0 else -1.0
+        s = NULL_SIGN[i]
         cx[i], cy[i] = -s * u_p[2 * i], -s * u_p[2 * i + 1]
         ex[i], ey[i] = s * axes[i, 0], s * axes[i, 1]
         wsum += weights[i]
@@ -262,7 +267,7 @@ def _exact(u_p, weights, radius, has_sector, axes, cos_h, sin_h, tol, u_out):
     z0y /= wsum
 
     # candidate points: z0, its projection onto each set, the crossings of the boundary curves
-    cand = np.empty((16 + 2 * 66, 2))
+    cand = np.empty((MAX_CANDIDATES, 2))
     m = 0
     failed = -1
     for i in range(n):
@@ -347,7 +352,7 @@ def _exact(u_p, weights, radius, has_sector, axes, cos_h, sin_h, tol, u_out):
     if best == math.inf:
         return False
     for i in range(n):       # back to thruster components, projected onto the true limits (a move <= tol)
-        s = 1.0 if i % 2 == 0 else -1.0
+        s = NULL_SIGN[i]
         u_out[2 * i], u_out[2 * i + 1] = _project(u_p[2 * i] + s * zx, u_p[2 * i + 1] + s * zy, 0.0, 0.0,
                                                   radius[i], has_sector, axes[i, 0], axes[i, 1], cos_h, sin_h)
     return True
@@ -357,7 +362,7 @@ def _exact(u_p, weights, radius, has_sector, axes, cos_h, sin_h, tol, u_out):
 def _closest(tau, B, Q, lipschitz, radius, has_sector, axes, cos_h, sin_h, u, max_iter, tol):
     """FISTA with adaptive restart on 1/2 |Q^1/2 (B u - tau)|^2 over the limit sets; u in/out; returns the
     iterations used."""
-    n = 4
+    n = THRUSTER_COUNT
     x = u.copy()
     y = u.copy()
     xn = np.empty_like(u)

@@ -10,7 +10,6 @@ message is stamped with sim time.
 from __future__ import annotations
 
 import sys
-import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -25,9 +24,9 @@ from aerostat_ros.nodes.common import (B, D, I, MODEL_PARAMETERS, declare_parame
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_TENSION, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
                                       LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY)
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
+from aerostat_ros.sim.pacing import Pacer
 
 COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
-MAX_BURST_S = 0.1     # the most wall time one tick spends catching up before it counts an overrun
 
 
 # name: (default, type, description, low, high, read_only)
@@ -55,7 +54,7 @@ class AerostatSimNode(Node):
         self.engine = SimEngine(model_params, p["physics_rate_hz"], p["command_timeout_s"],
                                 start_armed=p["start_armed"])
         self.publish_rate_hz = p["publish_rate_hz"]
-        self.real_time_factor = p["real_time_factor"]
+        self.pacer = Pacer(self.engine.dt, p["real_time_factor"])
         self.lockstep = p["lockstep"]
         self.lockstep_steps = p["lockstep_steps"]
         self.publish_clock = p["publish_clock"]
@@ -75,18 +74,14 @@ class AerostatSimNode(Node):
         self.create_service(s["step"].srv_class, s["step"].name, self._on_step)
         self._make_messages()
 
-        self._anchor()
-        self.overruns = 0
-        self._rate_window = (time.monotonic(), 0)
-        self.achieved_rate_hz = 0.0
         self.throttled = ThrottledLog(self.get_logger())
         self._reported_fault = None
-        self.timer = self.create_timer(self._tick_period(), self._on_tick)
+        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick)
         self.create_timer(1.0, self._publish_diagnostics)
         self._publish_outputs()
         self.get_logger().info(
             f"aerostat_sim: {1.0 / self.engine.dt:g} Hz physics, {self.publish_rate_hz:g} Hz publishing, "
-            f"real_time_factor {self.real_time_factor:g}{', lock-step' if self.lockstep else ''}")
+            f"real_time_factor {self.pacer.real_time_factor:g}{', lock-step' if self.lockstep else ''}")
 
     # --- parameters ---------------------------------------------------------------------------------------
     def _on_set_parameters(self, changes):
@@ -99,8 +94,7 @@ class AerostatSimNode(Node):
             if prm.name == "publish_rate_hz":
                 self.publish_rate_hz = prm.value
             elif prm.name == "real_time_factor":
-                self.real_time_factor = prm.value
-                self._anchor()
+                self.pacer.set_real_time_factor(prm.value, self.engine.steps)
                 self._reset_timer()
             elif prm.name == "lockstep":
                 self.lockstep = prm.value
@@ -111,42 +105,20 @@ class AerostatSimNode(Node):
                 self.engine.command_timeout_s = prm.value
         return SetParametersResult(successful=True)
 
-    # --- time ---------------------------------------------------------------------------------------------
-    def _tick_period(self):
-        return 0.002 if self.real_time_factor == 0 else min(self.engine.dt / self.real_time_factor, 0.02)
-
+    # --- time (the pace itself is aerostat_ros.sim.pacing) -----------------------------------------------------
     def _reset_timer(self):
-        if hasattr(self, "timer"):
-            self.timer.cancel()
-            self.destroy_timer(self.timer)
-        self.timer = self.create_timer(self._tick_period(), self._on_tick)
+        self.timer.cancel()
+        self.destroy_timer(self.timer)
+        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick)
 
     def _anchor(self):
-        self._wall_ref = time.monotonic()
-        self._steps_ref = self.engine.steps
+        self.pacer.anchor(self.engine.steps)
 
     def _on_tick(self):
         if self.lockstep or self.engine.paused or self.engine.fault is not None:
             self._anchor()
-            self._check_fault()
-            return
-        start = time.monotonic()
-        if self.real_time_factor == 0:
-            budget_end = start + 0.01
-            while time.monotonic() < budget_end and self._advance(self._steps_per_publish()):
-                pass
         else:
-            due = self._steps_ref + int((start - self._wall_ref) * self.real_time_factor / self.engine.dt)
-            todo = due - self.engine.steps
-            while todo > 0 and self.engine.fault is None:
-                if time.monotonic() - start > MAX_BURST_S:
-                    self.overruns += 1
-                    self._anchor()        # give up catching up: sim time slips behind wall time
-                    break
-                done = self._advance(todo)
-                if not done:
-                    break
-                todo -= done
+            self.pacer.tick(self.engine.steps, self._advance, self._steps_per_publish())
         self._check_fault()
 
     def _steps_per_publish(self):
@@ -156,19 +128,9 @@ class AerostatSimNode(Node):
         """Step up to n, never past the next publishing instant, and publish when it is reached."""
         per = self._steps_per_publish()
         done = self.engine.step(min(n, per - self.engine.steps % per))
-        self._count_rate(done)
         if done and self.engine.steps % per == 0:
             self._publish_outputs()
         return done
-
-    def _count_rate(self, done):
-        t0, n0 = self._rate_window
-        n0 += done
-        now = time.monotonic()
-        if now - t0 >= 1.0:
-            self.achieved_rate_hz = n0 / (now - t0)
-            t0, n0 = now, 0
-        self._rate_window = (t0, n0)
 
     def _check_fault(self):
         fault = self.engine.fault
@@ -316,9 +278,9 @@ class AerostatSimNode(Node):
             st.level, st.message = DiagnosticStatus.OK, "running"
         values = {
             "sim_time_s": f"{e.t_s:.6f}",
-            "physics_rate_hz": f"{self.achieved_rate_hz:.1f}",
+            "physics_rate_hz": f"{self.pacer.meter.rate_hz:.1f}",
             "physics_rate_setting_hz": f"{1.0 / e.dt:g}",
-            "step_overruns": str(self.overruns),
+            "step_overruns": str(self.pacer.overruns),
             "command_stale": str(stale).lower(),
             "commands_accepted": str(e.counters.commands_accepted),
             "commands_rejected": str(e.counters.commands_rejected),
