@@ -26,6 +26,9 @@ SIM = contract.load("aerostat_sim")
 T = {k: t.name for k, t in A.topics.items()}
 ALLOCATOR = "aerostat_ros.nodes.allocator_node"
 REQUEST_FLU = ([20.0, -10.0, 15.0], [5.0, -8.0, 30.0])
+DEMO = preset("demo_15m")                     # the allocator node's default parameters
+ARM_M = DEMO.derived.thruster_arm_m
+F_MAX_N = DEMO.thrust_max_n
 
 
 pytestmark = pytest.mark.usefixtures("ros")     # rclpy for this module (conftest)
@@ -82,7 +85,7 @@ def test_a_request_becomes_the_library_allocation(probe, start_node):
     assert np.allclose(cmd.position, expected.tilt_rad, atol=1e-12)
     tau = frames.wrench_flu_to_frd(*REQUEST_FLU)
     assert np.allclose(wrench_of(probe.last(T["achieved"])), tau, atol=1e-9)
-    assert np.allclose(thrust_matrix(np.array(cmd.position), 7.5) @ np.array(cmd.effort), tau, atol=1e-9)
+    assert np.allclose(thrust_matrix(np.array(cmd.position), ARM_M) @ np.array(cmd.effort), tau, atol=1e-9)
 
 
 def test_bad_requests_are_rejected_logged_and_the_node_keeps_going(probe, start_node):
@@ -167,12 +170,13 @@ def test_end_to_end_the_hull_accelerates_as_the_model_predicts(probe, start_node
 def test_pseudo_inverse_mode_clips_thrust_at_the_limit_and_says_so(probe, start_node):
     start_node(ALLOCATOR, mode="pseudo_inverse")
     wait_connected(probe)
-    request(probe, [0.0, 0.0, 0.0], [0.0, 0.0, 2000.0])     # yaw 2000 N m: 66.7 N per thruster, within reach
+    within = 4 * ARM_M * 2.0 / 3.0 * F_MAX_N               # yaw needing 2/3 of f_max on each thruster
+    request(probe, [0.0, 0.0, 0.0], [0.0, 0.0, within])
     assert probe.wait_for(lambda: probe.last(T["achieved"]) is not None, 10)
-    assert np.allclose(probe.last(T["thruster_command"]).effort, 2000.0 / (4 * 7.5), atol=1e-9)
+    assert np.allclose(probe.last(T["thruster_command"]).effort, within / (4 * ARM_M), atol=1e-9)
     n = len(probe.messages[T["achieved"]])
-    request(probe, [0.0, 0.0, 0.0], [0.0, 0.0, 6000.0])     # 200 N each by §9.2: clipped at 100 N
+    request(probe, [0.0, 0.0, 0.0], [0.0, 0.0, 3 * within])    # 2 f_max each by §9.2: clipped at f_max
     assert probe.wait_for(lambda: len(probe.messages[T["achieved"]]) > n, 10)
-    assert np.allclose(probe.last(T["thruster_command"]).effort, 100.0)
-    assert probe.last(T["achieved"]).wrench.torque.z == pytest.approx(4 * 100.0 * 7.5)
+    assert np.allclose(probe.last(T["thruster_command"]).effort, F_MAX_N)
+    assert probe.last(T["achieved"]).wrench.torque.z == pytest.approx(4 * F_MAX_N * ARM_M)
     assert probe.wait_for(lambda: allocator_diag(probe)[1].get("feasible") == "false", 5)

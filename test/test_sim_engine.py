@@ -14,19 +14,47 @@ from aerostat_ros.sim.engine import CommandRejected, SimEngine
 NAMES = ["thruster_1", "thruster_2", "thruster_3", "thruster_4"]
 
 
-def test_engine_equals_step_by_step_library_through_a_watchdog_expiry():
+FORWARD = ([0.0, -1.0, 0.0, 1.0], [0.0, 30.0, 0.0, 30.0])     # (tilt rad, thrust N) of T1..T4
+
+
+def test_engine_equals_the_library_step_by_step_while_the_command_is_fresh():
     params = preset("demo_15m")
-    eng = SimEngine(params, 200.0, command_timeout_s=0.5, initial_state=make_state(u=1.0))
-    eng.command(NAMES, [0.0, -1.0, 0.0, 1.0], [0.0, 30.0, 0.0, 30.0])
-    eng.step(400)                      # 2 s: the command goes stale at 0.5 s
+    eng = SimEngine(params, 200.0, command_timeout_s=10.0, initial_state=make_state(u=1.0))
+    eng.command(NAMES, *FORWARD)
+    eng.step(400)
     model, act, x = Model(params), ThrusterActuators(params), make_state(u=1.0)
-    for k in range(400):
-        stale = k * 0.005 - 0.0 > 0.5
-        act.step(np.zeros(4) if stale else np.array([0.0, 30.0, 0.0, 30.0]), np.array([0.0, -1.0, 0.0, 1.0]),
-                 0.005)
-        x = model.step(x, act.wrench(), 0.005)
+    for _ in range(400):
+        act.step(np.array(FORWARD[1]), np.array(FORWARD[0]), eng.dt)
+        x = model.step(x, act.wrench(), eng.dt)
     assert np.array_equal(eng.x, x)
-    assert eng.command_stale and eng.t_s == pytest.approx(2.0)
+
+
+def test_chunked_steps_equal_single_steps_through_a_watchdog_expiry():
+    """The fast path (one kernel call for many steps once the actuators settle) is exact."""
+    params = preset("demo_15m")
+    chunked, single = (SimEngine(params, 200.0, command_timeout_s=0.5, initial_state=make_state(u=1.0))
+                       for _ in range(2))
+    for eng in (chunked, single):
+        eng.command(NAMES, *FORWARD)
+    chunked.step(400)
+    for _ in range(400):
+        single.step(1)
+    assert np.array_equal(chunked.x, single.x) and chunked.t_s == single.t_s == pytest.approx(2.0)
+
+
+def test_the_watchdog_fires_once_the_timeout_has_passed_and_the_thrust_dies():
+    eng = SimEngine(preset("demo_15m"), 200.0, command_timeout_s=0.5)
+    eng.command(NAMES, *FORWARD)
+    fresh_until = None
+    while not eng.command_stale:
+        fresh_until = eng.t_s
+        eng.step(1)
+    assert fresh_until == pytest.approx(0.5) and eng.t_s == pytest.approx(0.505)
+    eng.step(400)
+    assert np.all(eng.actuators.thrust_n < 1e-3 * max(FORWARD[1]))
+    assert np.array_equal(eng.actuators.tilt_rad, np.array(FORWARD[0]))     # tilt held
+    eng.command(NAMES, *FORWARD)                                            # a new command revives it
+    assert not eng.command_stale
 
 
 def test_rejected_command_keeps_the_last_good_one():

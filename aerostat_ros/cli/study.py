@@ -113,7 +113,8 @@ def cmd_responses(args, params, executor):
     png = output.response_figure(args.out / f"{stem}.png", case, results)
     print(f"{case.title}: {len(case.runs)} runs of {case.duration_s:g} s -> {csv_path}, {png}")
     for c in checks.evaluate(args.case, params, results):
-        print(f"  {c.id} {'pass' if c.passed else 'FAIL'}: {c.detail}")
+        verdict = "pass" if c.passed else "FAIL"
+        print(f"  {c.id} {verdict if c.judged else 'n/a'}: {c.detail}")
 
 
 def cmd_envelope(args, params, executor):

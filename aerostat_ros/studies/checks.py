@@ -1,9 +1,11 @@
 """The paper's behaviours (docs/model.md §15, C1-C9) judged on a case's response data.
 
 The checks take the data as the `responses` study writes it (one {"t", channel: array} per run), so they run
-on fresh results and on a CSV read back alike.  Where §15 names the paper's grid (u0 = 3 / 6 m/s, 50 / 100 N,
-150 / 300 / 600 kg) each check is stated for the grid given: C1 for the smallest u0 and C2 for the largest, C3 for
-runs whose trim is stable and C4 for those whose trim is not, C8 as "heavier is more stable".
+on fresh results and on a CSV read back alike.  Each verdict comes from the time series against what the paper
+**states** for that set-up (50 N converges and 100 N diverges for the 150 kg nacelle, ...: the tables below),
+never from the model's own linear prediction; a run the paper says nothing about is reported, not judged.
+The same functions serve `aerostat-study` and the test suite, which also feeds them responses built to violate
+each check.
 """
 
 from __future__ import annotations
@@ -13,8 +15,26 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerostat_ros.model.dynamics import Model
-from aerostat_ros.model.linear import max_real_part, trim_forward
+from aerostat_ros.model.linear import trim_forward
 
+# --- what the paper states (docs/model.md §15) ------------------------------------------------------------------
+CONVERGES, DIVERGES, LIGHTLY_DAMPED, SUSTAINED = "converges", "diverges", "lightly damped", "sustained"
+# forward thrust step (N) -> the fate of the hull oscillation for the baseline 150 kg nacelle, any sling length
+# and side speed (C3, C4, C5, C6)
+PAPER_THRUST_FATE = {50.0: CONVERGES, 100.0: DIVERGES}
+# (nacelle mass kg, thrust N) -> its fate at fixed total mass (C8)
+PAPER_MASS_FATE = {(150.0, 100.0): DIVERGES, (150.0, 150.0): DIVERGES,
+                   (300.0, 100.0): LIGHTLY_DAMPED, (300.0, 150.0): SUSTAINED,
+                   (600.0, 100.0): CONVERGES, (600.0, 150.0): CONVERGES}
+BASELINE_NACELLE_KG = 150.0
+HULL_CHANNELS = ("w", "q", "lx")
+
+# --- how a fate is read off a time series ------------------------------------------------------------------
+DIVERGENCE_GROWTH = 10.0        # §15: peak over [100, 150] s >= 10x the peak over [20, 40] s
+CONVERGED_FRACTION = 0.5        # converges: the last quarter's peak below this fraction of the run's peak
+LIGHT_DAMPING_FRACTION = 0.01   # lightly damped: converges, but keeps more than this of its peak over AFTER_START_S
+AFTER_START_S = (20.0, 60.0)    # a window after the start transient (the first swing of the thrust step)
+SUSTAINED_SPREAD = 0.25         # sustained: last-quarter peak within 25 % of the third quarter's
 HULL_BAND_HZ = (0.01, 0.2)      # the long-period hull mode (periods 5-100 s)
 SWING_BAND_HZ = (0.1, 2.0)      # the short-period nacelle swing (0.5-10 s)
 
@@ -24,6 +44,7 @@ class Check:
     id: str
     passed: bool
     detail: str
+    judged: bool = True          # False: the paper states nothing for this set-up (reported, not a verdict)
 
 
 def peak(d, name, t0, t1):
@@ -51,17 +72,54 @@ def hull_period(d, name="q"):
     return dominant_period(d, name, (HULL_BAND_HZ[0], min(HULL_BAND_HZ[1], 0.8 * swing_hz)), 20.0)
 
 
+def quarter_peaks(d, name):
+    """Peaks of a channel over the four quarters of the run."""
+    end = d["t"][-1]
+    return [peak(d, name, k * end / 4, (k + 1) * end / 4) for k in range(4)]
+
+
 def diverges(d, name):
     """§15: the peak over [100, 150] s is at least 10x the peak over [20, 40] s."""
-    return peak(d, name, 100, 150) >= 10 * peak(d, name, 20, 40)
+    return peak(d, name, 100, 150) >= DIVERGENCE_GROWTH * peak(d, name, 20, 40)
 
 
-def decays(d, name, fraction=0.5):
+def converges(d, name, fraction=CONVERGED_FRACTION):
     """The peak over the last quarter is below ``fraction`` of the whole run's (a channel that stays at zero
-    counts as decayed)."""
-    end = d["t"][-1]
-    whole = peak(d, name, 0, end)
-    return whole < 1e-9 or peak(d, name, 0.75 * end, end) < fraction * whole
+    counts as converged)."""
+    whole = peak(d, name, 0, d["t"][-1])
+    return whole < 1e-9 or quarter_peaks(d, name)[3] < fraction * whole
+
+
+def lightly_damped(d, name):
+    """Converges, but slowly: the last quarter keeps more than LIGHT_DAMPING_FRACTION of the peak over
+    AFTER_START_S."""
+    return converges(d, name) and quarter_peaks(d, name)[3] > LIGHT_DAMPING_FRACTION * peak(d, name, *AFTER_START_S)
+
+
+def sustained(d, name):
+    """A bounded oscillation that neither dies nor keeps growing: the last two quarters' peaks agree within
+    SUSTAINED_SPREAD and the oscillation has not converged."""
+    _, _, third, last = quarter_peaks(d, name)
+    return not converges(d, name) and third > 0 and abs(last / third - 1) < SUSTAINED_SPREAD
+
+
+FATE_TESTS = {CONVERGES: converges, DIVERGES: diverges, LIGHTLY_DAMPED: lightly_damped, SUSTAINED: sustained}
+
+
+def has_fate(d, fate, names=HULL_CHANNELS):
+    """Every channel in ``names`` shows ``fate`` (one of FATE_TESTS)."""
+    return all(FATE_TESTS[fate](d, n) for n in names)
+
+
+def paper_fate(thrust_n, nacelle_mass_kg=BASELINE_NACELLE_KG):
+    """What the paper states for a thrust step (and nacelle mass), or None where it states nothing."""
+    if nacelle_mass_kg == BASELINE_NACELLE_KG and thrust_n in PAPER_THRUST_FATE:
+        return PAPER_THRUST_FATE[thrust_n]
+    return PAPER_MASS_FATE.get((nacelle_mass_kg, thrust_n))
+
+
+def _nacelle_kg(params, run):
+    return run.changes.get("nacelle_mass_kg", params.nacelle_mass_kg)
 
 
 def _model(params, run):
@@ -105,27 +163,41 @@ def zero_input(params, results):
     return out
 
 
+def _not_stated(check, label, run):
+    return Check(check, True, f"{label}: not judged: the paper states nothing for X_T = {run.thrust_n:g} N "
+                              f"(it does for {', '.join(f'{t:g}' for t in PAPER_THRUST_FATE)} N)", judged=False)
+
+
 def zero_state(params, results):
+    """C3 (50 N: u rises overdamped to its trim, w, q, lx converge) and C4 (100 N: w, q, lx diverge)."""
     out = []
     for run, d in results:
-        model = _model(params, run)
-        sigma = max_real_part(model, run.thrust_n)
-        if sigma < 0:
-            u_trim = trim_forward(model, run.thrust_n).speed_mps
+        fate = paper_fate(run.thrust_n, _nacelle_kg(params, run))
+        if fate == CONVERGES:
+            u_trim = trim_forward(_model(params, run), run.thrust_n).speed_mps
             u = d["u"]
             overshoot = u.max() / u_trim - 1
-            ok = (overshoot < 0.01 and np.max(np.maximum.accumulate(u) - u) < 0.01 * u_trim
-                  and abs(u[-1] - u_trim) < 0.01 * u_trim and all(decays(d, n, 0.25) for n in ("w", "q", "lx")))
-            out.append(Check("C3", bool(ok), f"{run.label}: stable trim (max Re {sigma:.3g}); u -> {u[-1]:.4g} m/s "
-                                             f"(trim {u_trim:.4g}), overshoot {100 * overshoot:.2f} %; w, q, lx decay"))
+            settles = abs(u[-1] - u_trim) < 0.01 * u_trim
+            wiggle = np.max(np.maximum.accumulate(u) - u)
+            converged = has_fate(d, CONVERGES)
+            ok = overshoot < 0.01 and wiggle < 0.01 * u_trim and settles and converged
+            out.append(Check("C3", bool(ok), f"{run.label}: u -> {u[-1]:.4g} m/s (steady {u_trim:.4g}), overshoot "
+                                             f"{100 * overshoot:.2f} %, dips {wiggle:.2g} m/s; w, q, lx converge: "
+                                             f"{converged}"))
+        elif fate == DIVERGES:
+            grows = {n: peak(d, n, 100, 150) / max(peak(d, n, 20, 40), 1e-300) for n in HULL_CHANNELS}
+            ok = has_fate(d, DIVERGES)
+            out.append(Check("C4", bool(ok), f"{run.label}: w, q, lx diverge: {ok} (growth from [20, 40] s to "
+                                             f"[100, 150] s: " + ", ".join(f"{n} x{g:.3g}" for n, g in grows.items())
+                                             + f"; the paper's divergence is x{DIVERGENCE_GROWTH:g})"))
         else:
-            ok = all(diverges(d, n) for n in ("w", "q", "lx"))
-            out.append(Check("C4", bool(ok), f"{run.label}: unstable trim (max Re {sigma:.3g}); w, q, lx diverge: "
-                                             f"{ok}"))
+            out.append(_not_stated("C3/C4", run.label, run))
     return out
 
 
 def coupling(params, results):
+    """C5: with a side speed v0, u, q, lx as without it; p repeats q's period and ly lx's; at 50 N everything
+    converges, at 100 N w, q, lx diverge."""
     out = []
     by_group = {}
     for run, d in results:
@@ -145,27 +217,18 @@ def coupling(params, results):
             like = abs(tp / tq - 1) < 0.15 and abs(tly / tlx - 1) < 0.15
             ok &= like
             notes.append(f"p period {tp:.1f} s vs q {tq:.1f} s, ly {tly:.2f} s vs lx {tlx:.2f} s")
-            sigma = max_real_part(_model(params, run), run.thrust_n)
-            if sigma < 0:
-                settled = all(decays(d, n) for n in ("w", "q", "lx", "p", "ly", "v", "r"))
+            fate = paper_fate(run.thrust_n, _nacelle_kg(params, run))
+            if fate == CONVERGES:
+                settled = has_fate(d, CONVERGES, ("w", "q", "lx", "p", "ly", "v", "r"))
                 ok &= settled
-                notes.append(f"stable trim: everything decays ({settled})")
-            else:
-                grow = all(diverges(d, n) for n in ("w", "q", "lx"))
+                notes.append(f"everything converges ({settled})")
+            elif fate == DIVERGES:
+                grow = has_fate(d, DIVERGES)
                 ok &= grow
-                notes.append(f"unstable trim: w, q, lx diverge ({grow})")
+                notes.append(f"w, q, lx diverge ({grow})")
+            else:
+                notes.append("stability not judged (the paper states 50 and 100 N)")
             out.append(Check("C5", bool(ok), f"{group}, {run.label}: " + "; ".join(notes)))
-    return out
-
-
-def _verdicts(params, group_runs):
-    """Per run: (linear stable, time-domain verdict agreeing with it)."""
-    out = []
-    for run, d in group_runs:
-        stable = max_real_part(_model(params, run), run.thrust_n) < 0
-        agrees = all(decays(d, n) for n in ("w", "q", "lx")) if stable else all(diverges(d, n) for n in ("w", "q",
-                                                                                                         "lx"))
-        out.append((stable, agrees))
     return out
 
 
@@ -176,14 +239,29 @@ def _groups(results, key):
     return {g: sorted(rs, key=lambda r: r[0].changes[key]) for g, rs in groups.items()}
 
 
+def fate_of(d, names=HULL_CHANNELS):
+    """The fate the time series shows (the first of FATE_TESTS that every channel meets), or "unclear"."""
+    for fate in (DIVERGES, CONVERGES, SUSTAINED):
+        if has_fate(d, fate, names):
+            return fate
+    return "unclear"
+
+
 def sling(params, results):
+    """C6 (stability does not depend on l: each length meets the paper's fate for its thrust) and C7 (the swing
+    period and lx amplitude grow with l, the hull period barely moves)."""
     out = []
     for group, runs in _groups(results, "sling_length_m").items():
         lengths = [r.changes["sling_length_m"] for r, _ in runs]
-        verdicts = _verdicts(params, runs)
-        same = len({s for s, _ in verdicts}) == 1 and all(a for _, a in verdicts)
-        out.append(Check("C6", same, f"{group}: {'stable' if verdicts[0][0] else 'unstable'} for every l "
-                                     f"({_fmt(lengths)} m), time responses agreeing: {same}"))
+        seen = [fate_of(d) for _, d in runs]
+        fate = paper_fate(runs[0][0].thrust_n, _nacelle_kg(params, runs[0][0]))
+        if fate is not None:
+            ok = all(has_fate(d, fate) for _, d in runs)
+            detail = f"paper: {fate} for every l; seen {', '.join(seen)} for l = {_fmt(lengths)} m"
+        else:
+            ok = len(set(seen)) == 1 and seen[0] != "unclear"
+            detail = f"the same fate for every l = {_fmt(lengths)} m: {', '.join(seen)}"
+        out.append(Check("C6", bool(ok), f"{group}: {detail}"))
         swing = [dominant_period(d, "lx", SWING_BAND_HZ) for _, d in runs]
         amp = [peak(d, "lx", 0, d["t"][-1]) for _, d in runs]
         hull = [hull_period(d) for _, d in runs]
@@ -195,27 +273,32 @@ def sling(params, results):
 
 
 def mass(params, results):
+    """C8 (the nacelle mass sets stability: each run meets the paper's fate, heavier is steadier) and C9 (the
+    hull mode's frequency rises with mL)."""
     out = []
+    by_thrust = {}
     for group, runs in _groups(results, "nacelle_mass_kg").items():
         masses = [r.changes["nacelle_mass_kg"] for r, _ in runs]
-        sigma = [max_real_part(_model(params, r), r.thrust_n) for r, _ in runs]
-        ok = bool(np.all(np.diff(sigma) < 0))
-        lightest, heaviest = runs[0][1], runs[-1][1]
-        notes = []
-        if sigma[0] > 0:
-            grows = peak(lightest, "w", 100, lightest["t"][-1]) > 3 * peak(lightest, "w", 20, 40)
-            ok &= grows
-            notes.append(f"{masses[0]:g} kg grows ({grows})")
-        if sigma[-1] < 0:
-            end = heaviest["t"][-1]
-            converges = peak(heaviest, "w", 0.75 * end, end) < 0.05 * peak(heaviest, "w", 0, 0.25 * end)
-            ok &= converges
-            notes.append(f"{masses[-1]:g} kg converges ({converges})")
-        out.append(Check("C8", bool(ok), f"{group}: max Re at trim {_fmt(sigma)} 1/s falls with mL "
-                                         f"({_fmt(masses)} kg); " + ", ".join(notes)))
+        worst = [peak(d, "w", 0, d["t"][-1]) for _, d in runs]
+        ok = bool(np.all(np.diff(worst) < 0))
+        notes = [f"peak |w| {_fmt(worst)} m/s falls with mL ({_fmt(masses)} kg)"]
+        for run, d in runs:
+            fate = paper_fate(run.thrust_n, run.changes["nacelle_mass_kg"])
+            if fate is not None:
+                met = has_fate(d, fate)
+                ok &= met
+                notes.append(f"{run.label} {fate}: {met}")
+            by_thrust.setdefault(run.changes["nacelle_mass_kg"], {})[run.thrust_n] = d
+        out.append(Check("C8", bool(ok), f"{group}: " + ", ".join(notes)))
         hull = [hull_period(d) for _, d in runs]
         out.append(Check("C9", bool(np.all(np.diff(hull) < 0)), f"{group}: hull-mode period {_fmt(hull)} s: the "
                                                                 f"natural frequency rises with mL"))
+    light = by_thrust.get(BASELINE_NACELLE_KG, {})
+    if 100.0 in light and 150.0 in light:          # "more violent at 150 N"
+        early = [peak(light[t], "w", 0, 100) for t in (100.0, 150.0)]
+        ok = early[1] > 3 * early[0]
+        out.append(Check("C8", bool(ok), f"mL = {BASELINE_NACELLE_KG:g} kg: more violent at 150 N than at 100 N "
+                                         f"(peak |w| over [0, 100] s {_fmt(early)} m/s)"))
     return out
 
 
