@@ -85,3 +85,36 @@ class Probe:
 
     def destroy(self):
         self.node.destroy_node()
+
+
+# --- /diagnostics, read the same way by every test ---------------------------------------------------------------
+DIAGNOSTICS = "/diagnostics"
+
+
+def diagnostic_status(probe, name, topic=DIAGNOSTICS):
+    """(the latest DiagnosticArray the probe has that holds a status called ``name``, that status), or
+    (None, None).  The probe must listen to ``topic``."""
+    for _, msg in reversed(probe.messages.get(topic, [])):
+        for st in msg.status:
+            if st.name == name:
+                return msg, st
+    return None, None
+
+
+def diagnostic_values(probe, name, topic=DIAGNOSTICS):
+    """The key/values of the latest status called ``name`` ({} before the first)."""
+    _, st = diagnostic_status(probe, name, topic)
+    return {} if st is None else {kv.key: kv.value for kv in st.values}
+
+
+def diagnostic_level(probe, name, topic=DIAGNOSTICS):
+    _, st = diagnostic_status(probe, name, topic)
+    return None if st is None else st.level
+
+
+def wait_diagnostic(probe, name, key, predicate, timeout=10.0, topic=DIAGNOSTICS):
+    """Wait until the status ``name`` has ``key`` with predicate(value) true; the assertion shows the values."""
+    def holds():
+        values = diagnostic_values(probe, name, topic)
+        return key in values and predicate(values[key])
+    assert probe.wait_for(holds, timeout), diagnostic_values(probe, name, topic)

@@ -19,7 +19,7 @@ from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import load_params, preset
 from aerostat_ros.model.state import RATES, VELOCITY, zero_state
 from aerostat_ros.model.thrusters import thrust_matrix
-from ros_helpers import Probe
+from ros_helpers import Probe, diagnostic_level, diagnostic_values
 
 A = contract.load("aerostat_allocator")
 SIM = contract.load("aerostat_sim")
@@ -56,11 +56,8 @@ def request(probe, force, torque, frame="base_link"):
 
 
 def allocator_diag(probe):
-    for _, msg in reversed(probe.messages[T["diagnostics"]]):
-        for st in msg.status:
-            if st.name == "aerostat_allocator":
-                return st.level, {kv.key: kv.value for kv in st.values}
-    return None, {}
+    return (diagnostic_level(probe, "aerostat_allocator", T["diagnostics"]),
+            diagnostic_values(probe, "aerostat_allocator", T["diagnostics"]))
 
 
 def wait_connected(probe, timeout=20.0):

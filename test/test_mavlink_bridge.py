@@ -25,27 +25,12 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.vehicle import STREAMS
 from aerostat_ros.nodes.common import seconds_of
 from mavlink_helpers import GroundStation, free_udp_ports
-from ros_helpers import NodeProcess, Probe
+from ros_helpers import NodeProcess, Probe, diagnostic_status, diagnostic_values
 
 BRIDGE = "aerostat_ros.nodes.mavlink_bridge_node"
 SIM = contract.load("aerostat_sim")
 WRENCH = contract.load("aerostat_allocator").topic("wrench_request").name
 HOME = (31.025, 121.433, 20_000.0)
-
-
-def diag_message(probe, name):
-    """The latest /diagnostics array the probe has read that holds a status of that name, and that status; or
-    (None, None)."""
-    for _, msg in reversed(probe.messages.get("/diagnostics", [])):
-        for st in msg.status:
-            if st.name == name:
-                return msg, st
-    return None, None
-
-
-def diag_values(probe, name):
-    _, st = diag_message(probe, name)
-    return {} if st is None else {kv.key: kv.value for kv in st.values}
 
 
 def assert_streams_at_rates(gcs, expected_hz, seconds):
@@ -93,7 +78,7 @@ def stack(ros, tmp_path_factory):
     assert gcs.wait_heartbeat(30) is not None, procs[2].output()
 
     def streaming():
-        _, st = diag_message(probe, "aerostat_mavlink_bridge")
+        _, st = diagnostic_status(probe, "aerostat_mavlink_bridge")
         return st is not None and st.level == DiagnosticStatus.OK
 
     assert probe.wait_for(streaming, 30), procs[2].output()
@@ -186,7 +171,7 @@ def test_legacy_set_mode_message_is_honoured_and_refusals_explained(stack):
 def test_commands_for_another_vehicle_are_ignored_and_counted(stack):
     gcs, probe = stack["gcs"], stack["probe"]
     assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, target_system=7, timeout=1.0) is None
-    assert probe.wait_for(lambda: int(diag_values(probe, "aerostat_mavlink_bridge").get("wrong_target", 0)) >= 1, 5)
+    assert probe.wait_for(lambda: int(diagnostic_values(probe, "aerostat_mavlink_bridge").get("wrong_target", 0)) >= 1, 5)
 
 
 def test_parameters_list_read_and_set_with_validation(stack):
@@ -270,11 +255,11 @@ def test_garbage_leaves_the_bridge_streaming(stack):
     now = time.time()
 
     def published_since_now():
-        msg, _ = diag_message(probe, "aerostat_mavlink_bridge")
+        msg, _ = diagnostic_status(probe, "aerostat_mavlink_bridge")
         return msg is not None and seconds_of(msg.header.stamp) > now
 
     assert probe.wait_for(published_since_now, 5)
-    before = diag_values(probe, "aerostat_mavlink_bridge")
+    before = diagnostic_values(probe, "aerostat_mavlink_bridge")
     rng = random.Random(7)
     sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     # pure noise, truncated and corrupted MAVLink 2 frames, and valid frames for another vehicle
@@ -306,7 +291,7 @@ def test_garbage_leaves_the_bridge_streaming(stack):
     assert all(p.alive() for p in stack["procs"])
 
     def delta(key):
-        return int(diag_values(probe, "aerostat_mavlink_bridge").get(key, 0)) - int(before.get(key, 0))
+        return int(diagnostic_values(probe, "aerostat_mavlink_bridge").get(key, 0)) - int(before.get(key, 0))
 
     # nothing lost silently: every datagram was read, or counted as dropped by the kernel
     assert probe.wait_for(lambda: delta("datagrams") + delta("datagrams_dropped_by_kernel") >= total, 5), \
@@ -370,14 +355,21 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
             assert home.absolute_altitude_m == pytest.approx(HOME[2], abs=0.01)
 
             await action.arm()
-            assert probe.wait_for(lambda: diag_values(probe, "aerostat_sim").get("armed") == "true", 5)
+            assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "true", 5)
             end = time.monotonic() + 5
             while not await asyncio.wait_for(first(tel.subscribe_armed()), 5):
                 assert time.monotonic() < end
                 await asyncio.sleep(0.1)
 
             pusher = asyncio.create_task(push_wrench())
-            await asyncio.sleep(6.0)               # the hull turns and moves: attitude and position are not trivial
+
+            def odom_sim_time():
+                return seconds_of(probe.messages[odom_topic][-1][1].header.stamp) if probe.messages[odom_topic] else 0
+
+            start, end = odom_sim_time(), time.monotonic() + 60
+            while odom_sim_time() < start + 6.0:     # 6 s of sim time: the hull turns and moves
+                assert time.monotonic() < end, "the sim did not advance 6 s"
+                await asyncio.sleep(0.1)
             pos = await asyncio.wait_for(first(tel.subscribe_position()), 5)
             received_at = time.monotonic()
 
@@ -412,7 +404,7 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
             assert await param.get_param_float("MAN_MAX_MOMENT") == 123.0
             await param.set_param_float("MAN_MAX_MOMENT", 300.0)
             await action.disarm()
-            assert probe.wait_for(lambda: diag_values(probe, "aerostat_sim").get("armed") == "false", 5)
+            assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "false", 5)
 
     async def main():
         spinner = asyncio.create_task(spin_ros())
@@ -456,7 +448,7 @@ def test_mavproxy_headless_detects_the_vehicle_shows_blimp_modes_fetches_paramet
         assert wait_log("Available modes:  LAND, MANUAL, VELOCITY, LOITER, RTL"), log.read_text()
         send("arm throttle")
         assert wait_log("COMPONENT_ARM_DISARM: ACCEPTED"), log.read_text()
-        assert probe.wait_for(lambda: diag_values(probe, "aerostat_sim").get("armed") == "true", 5)
+        assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "true", 5)
         send("param show SIM_RTF")
         assert wait_log("SIM_RTF          1.0"), log.read_text()
     finally:
@@ -484,11 +476,11 @@ def test_with_signing_an_unsigned_arm_is_refused_and_counted_a_signed_one_accept
         hb = unsigned.wait_heartbeat(30)
         assert hb is not None
         assert hb.get_msgbuf()[2] & mav.MAVLINK_IFLAG_SIGNED          # the vehicle signs what it sends
-        assert probe.wait_for(lambda: diag_values(probe, "aerostat_sim").get("armed") == "false", 5)
+        assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "false", 5)
         ack = unsigned.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout=2.0)
         assert ack is None
         probe.spin_for(1.5)                                            # a fresh sim status: still disarmed
-        assert diag_values(probe, "aerostat_sim").get("armed") == "false"
+        assert diagnostic_values(probe, "aerostat_sim").get("armed") == "false"
         assert probe.wait_for(lambda: any(int(st_values.get("unsigned_refused", 0)) >= 1
                                           for st_values in _bridge_diags(probe, "true")), 5)
         unsigned.close()
@@ -497,7 +489,7 @@ def test_with_signing_an_unsigned_arm_is_refused_and_counted_a_signed_one_accept
         assert signed.wait_heartbeat(10) is not None
         ack = signed.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout=5.0)
         assert ack is not None and ack.result == mav.MAV_RESULT_ACCEPTED
-        assert probe.wait_for(lambda: diag_values(probe, "aerostat_sim").get("armed") == "true", 5)
+        assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "true", 5)
         signed.close()
     finally:
         bridge.stop()

@@ -2,9 +2,9 @@
 links alone, on loopback."""
 
 import math
+import select
 import socket
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -163,7 +163,7 @@ def test_datagrams_the_kernel_drops_are_counted():
             sender.sendto(b"\xfd" + bytes(99), ("127.0.0.1", port))
         read = len(links.receive())
         sender.sendto(b"\xfd", ("127.0.0.1", port))       # the count comes with the next datagram read
-        time.sleep(0.05)
+        assert select.select([links.links[0].sock], [], [], 5.0)[0]
         read += len(links.receive())
         assert links.kernel_drops > 0
         assert read + links.kernel_drops == n + 1

@@ -17,7 +17,7 @@ from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
 from aerostat_ros.model.state import POSITION, VELOCITY, zero_state
-from ros_helpers import Probe
+from ros_helpers import Probe, diagnostic_values, wait_diagnostic
 
 C = contract.load("aerostat_sim")
 T = {k: t.name for k, t in C.topics.items()}
@@ -52,14 +52,11 @@ def command(probe, names=JOINTS, position=None, effort=None):
 
 
 def diag(probe):
-    msg = probe.last(T["diagnostics"])
-    if msg is None:
-        return {}
-    return {kv.key: kv.value for kv in msg.status[0].values}
+    return diagnostic_values(probe, "aerostat_sim", T["diagnostics"])
 
 
 def wait_diag(probe, key, predicate, timeout=10.0):
-    assert probe.wait_for(lambda: key in diag(probe) and predicate(diag(probe)[key]), timeout), diag(probe)
+    wait_diagnostic(probe, "aerostat_sim", key, predicate, timeout, T["diagnostics"])
 
 
 def step(probe, times=1):
