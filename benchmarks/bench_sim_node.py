@@ -39,6 +39,7 @@ def stamp(m):
 
 
 def start(**params):
+    params = {"start_armed": True, **params}       # the node starts disarmed; the benchmark flies
     args = []
     for k, v in params.items():
         args += ["-p", f"{k}:={str(v).lower() if isinstance(v, bool) else v}"]

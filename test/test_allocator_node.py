@@ -125,7 +125,7 @@ def test_end_to_end_the_hull_accelerates_as_the_model_predicts(probe, start_node
     params_file.write_text(yaml.safe_dump({"preset": "demo_15m", "thrust_time_constant_s": 0.0,
                                            "tilt_rate_limit_radps": 1000.0}))
     start_node("aerostat_ros.nodes.sim_node", lockstep=True, lockstep_steps=1, command_timeout_s=1000.0,
-               model_params_file=str(params_file))
+               model_params_file=str(params_file), start_armed=True)
     start_node(ALLOCATOR, model_params_file=str(params_file))
     wait_connected(probe)
 

@@ -1,16 +1,18 @@
 """The coupled ODE (docs/model.md §10-§11, §13): equilibrium, energy, symmetry, loud failures, RK4 vs adaptive."""
 
+import math
+
 import numpy as np
 import pytest
 
 from aerostat_ros.model import kernel
-from aerostat_ros.model.dynamics import Model
+from aerostat_ros.model.dynamics import Model, rotation_body_to_earth
 from aerostat_ros.model.errors import (ModelFault, NonFiniteInputError, NonFiniteStateError, SlackCableError,
                                        SlingHorizontalError)
 from aerostat_ros.model.integrate import InputSchedule, simulate
 from aerostat_ros.model.params import AerostatParams
-from aerostat_ros.model.state import (EULER, LATERAL_STATES, POSITION, RATES, SLING, SLING_RATE, STATE_NAMES, STATE_SIZE,
-                                      TAU_X, U, VELOCITY, WRENCH_SIZE, make_state, zero_state)
+from aerostat_ros.model.state import (EULER, LATERAL_STATES, PHI, POSITION, PSI, RATES, SLING, SLING_RATE, STATE_NAMES,
+                                      STATE_SIZE, TAU_X, THETA, U, VELOCITY, WRENCH_SIZE, make_state, zero_state)
 
 CONSERVATIVE = AerostatParams(
     drag_coefficient_cd0=0.0, normal_force_slope_per_rad=0.0, crossflow_drag_coefficient=0.0,
@@ -148,3 +150,79 @@ def test_batch_stepping_matches_single_trajectories():
         assert np.array_equal(x, states[j])
         assert status[j] == kernel.OK and done[j] == 500
     assert status[-1] != kernel.OK
+
+
+# --- wind (docs/model.md §5, §7.2) ----------------------------------------------------------------------------
+
+WIND_NED = (3.0, -2.0, 0.5)
+
+
+def test_wind_is_galilean_a_steady_wind_is_the_same_physics_as_moving_through_still_air():
+    """Seen from a frame drifting with the wind the air is still and the hull moves at V - V_w^B.  The body-frame
+    accelerations agree once the turning of the wind vector in B is added: V_dot = V2_dot - omega x V_w^B.  This
+    checks the airspeed terms, the added-mass term -M11 (omega x V_w^B) and the nacelle's drag together."""
+    windy = Model(AerostatParams(wind_ned_mps=WIND_NED))
+    still = Model()
+    for seed in (3, 4, 5):
+        x = random_state(seed)
+        rot = rotation_body_to_earth(x[PHI], x[THETA], x[PSI])
+        wind_b = rot.T @ np.array(WIND_NED)
+        x2 = x.copy()
+        x2[VELOCITY] = x[VELOCITY] - wind_b
+        tau = np.random.default_rng(seed).uniform(-50, 50, WRENCH_SIZE)
+        xd, xd2 = windy.derivative(x, tau), still.derivative(x2, tau)
+        assert np.allclose(xd[VELOCITY], xd2[VELOCITY] - np.cross(x[RATES], wind_b), rtol=1e-9, atol=1e-12)
+        for group in (RATES, EULER, SLING, SLING_RATE):
+            assert np.allclose(xd[group], xd2[group], rtol=1e-9, atol=1e-12)
+        assert np.allclose(xd[POSITION], xd2[POSITION] + np.array(WIND_NED), rtol=1e-9, atol=1e-12)
+        assert windy.outputs(x, tau)["airspeed"] == pytest.approx(still.outputs(x2, tau)["airspeed"], rel=1e-12)
+
+
+def test_the_galilean_check_fails_without_the_added_mass_wind_term():
+    """The failing case: the same comparison without -omega x V_w^B does not hold when the hull rotates."""
+    windy, still = Model(AerostatParams(wind_ned_mps=WIND_NED)), Model()
+    x = random_state(3)
+    wind_b = rotation_body_to_earth(x[PHI], x[THETA], x[PSI]).T @ np.array(WIND_NED)
+    x2 = x.copy()
+    x2[VELOCITY] -= wind_b
+    assert not np.allclose(windy.derivative(x)[VELOCITY], still.derivative(x2)[VELOCITY], rtol=1e-6, atol=1e-9)
+
+
+def test_with_no_thrust_the_hull_drifts_with_a_steady_wind():
+    res = simulate(Model(AerostatParams(wind_ned_mps=(2.0, 0.0, 0.0))), None, None, duration_s=600.0, dt=0.02,
+                   output_dt=1.0)
+    u = res["u"]
+    assert res["x"][-1] > 0 and 0.9 * 2.0 < u[-1] < 2.0                # quadratic drag: it approaches slowly
+    assert res["airspeed"][-1] < 0.1 * res["airspeed"][0]
+
+
+# --- inputs to simulate -----------------------------------------------------------------------------------------
+
+def test_a_callable_input_is_held_over_each_step_like_a_constant_and_a_schedule():
+    tau = [50.0, 0, 0, 0, 0, 0]
+    const = simulate(Model(), None, tau, duration_s=20.0, dt=0.01)
+    call = simulate(Model(), None, lambda t: tau, duration_s=20.0, dt=0.01)
+    assert np.array_equal(const.states, call.states)
+    step_at = 5.0
+    sched = simulate(Model(), None, InputSchedule([0.0, step_at], [np.zeros(WRENCH_SIZE), tau]), duration_s=20.0,
+                     dt=0.01)
+    call = simulate(Model(), None, lambda t: tau if t >= step_at - 1e-9 else np.zeros(WRENCH_SIZE),
+                    duration_s=20.0, dt=0.01)
+    assert np.array_equal(sched.states, call.states)
+
+
+def test_a_smooth_callable_input_agrees_between_rk4_and_the_adaptive_reference():
+    def tau(t):
+        return [40.0 * math.sin(0.3 * t), 0.0, 0.0, 0.0, 200.0 * math.cos(0.2 * t), 0.0]
+
+    rk4 = simulate(Model(), None, tau, duration_s=60.0, dt=0.005, output_dt=1.0)
+    ref = simulate(Model(), None, tau, duration_s=60.0, output_dt=1.0, method="adaptive", rtol=1e-10, atol=1e-12)
+    for name in ("u", "w", "q", "lx"):
+        assert np.max(np.abs(rk4[name] - ref[name])) < 2e-3 * np.max(np.abs(ref[name])), name
+
+
+def test_a_callable_input_that_returns_a_bad_wrench_is_refused():
+    with pytest.raises(ValueError):
+        simulate(Model(), None, lambda t: [1.0, 2.0], duration_s=1.0, dt=0.01)
+    with pytest.raises(NonFiniteInputError):
+        simulate(Model(), None, lambda t: [math.nan] * WRENCH_SIZE, duration_s=1.0, dt=0.01)

@@ -184,3 +184,22 @@ def test_every_stream_and_requestable_message_has_a_builder_and_packs():
         msg.pack(packer)
     with pytest.raises(KeyError):
         v.build(mav.MAVLINK_MSG_ID_MISSION_ITEM_INT)
+
+
+def test_signing_keys_from_hex_or_a_passphrase(tmp_path):
+    import hashlib
+
+    from aerostat_ros.mavlink.links import load_signing_key
+
+    key = bytes(range(32))
+    (tmp_path / "hex").write_text(key.hex().upper() + "\n")
+    assert load_signing_key(tmp_path / "hex") == key
+    (tmp_path / "phrase").write_text("  correct horse battery staple\n")
+    assert load_signing_key(tmp_path / "phrase") == hashlib.sha256(b"correct horse battery staple").digest()
+    (tmp_path / "short").write_text("abcd")                   # hex, but not 32 bytes: a passphrase
+    assert load_signing_key(tmp_path / "short") == hashlib.sha256(b"abcd").digest()
+    (tmp_path / "empty").write_text(" \n")
+    with pytest.raises(ValueError, match="empty"):
+        load_signing_key(tmp_path / "empty")
+    with pytest.raises(OSError):
+        load_signing_key(tmp_path / "missing")

@@ -19,7 +19,7 @@ FORWARD = ([0.0, -1.0, 0.0, 1.0], [0.0, 30.0, 0.0, 30.0])     # (tilt rad, thrus
 
 def test_engine_equals_the_library_step_by_step_while_the_command_is_fresh():
     params = preset("demo_15m")
-    eng = SimEngine(params, 200.0, command_timeout_s=10.0, initial_state=make_state(u=1.0))
+    eng = SimEngine(params, 200.0, command_timeout_s=10.0, initial_state=make_state(u=1.0), start_armed=True)
     eng.command(NAMES, *FORWARD)
     eng.step(400)
     model, act, x = Model(params), ThrusterActuators(params), make_state(u=1.0)
@@ -32,7 +32,8 @@ def test_engine_equals_the_library_step_by_step_while_the_command_is_fresh():
 def test_chunked_steps_equal_single_steps_through_a_watchdog_expiry():
     """The fast path (one kernel call for many steps once the actuators settle) is exact."""
     params = preset("demo_15m")
-    chunked, single = (SimEngine(params, 200.0, command_timeout_s=0.5, initial_state=make_state(u=1.0))
+    chunked, single = (SimEngine(params, 200.0, command_timeout_s=0.5, initial_state=make_state(u=1.0),
+                                 start_armed=True)
                        for _ in range(2))
     for eng in (chunked, single):
         eng.command(NAMES, *FORWARD)
@@ -43,7 +44,7 @@ def test_chunked_steps_equal_single_steps_through_a_watchdog_expiry():
 
 
 def test_the_watchdog_fires_once_the_timeout_has_passed_and_the_thrust_dies():
-    eng = SimEngine(preset("demo_15m"), 200.0, command_timeout_s=0.5)
+    eng = SimEngine(preset("demo_15m"), 200.0, command_timeout_s=0.5, start_armed=True)
     eng.command(NAMES, *FORWARD)
     fresh_until = None
     while not eng.command_stale:
@@ -67,7 +68,7 @@ def test_rejected_command_keeps_the_last_good_one():
 
 def test_fault_holds_the_last_good_state_and_reset_clears_it():
     eng = SimEngine(preset("demo_15m").replace(thrust_max_n=1e5, tilt_rate_limit_radps=1e3,
-                                               thrust_time_constant_s=0.0), command_timeout_s=100.0)
+                                               thrust_time_constant_s=0.0), command_timeout_s=100.0, start_armed=True)
     eng.command(NAMES, [math.pi] * 4, [1e5] * 4)
     done = eng.step(100)
     assert eng.fault is not None and done < 100 and np.all(np.isfinite(eng.x))
@@ -92,3 +93,16 @@ def test_tilts_turn_the_short_way_round_across_pi():
         assert steps < 100
     assert steps == math.ceil((2 * np.pi - 6.2) / (params.tilt_rate_limit_radps * dt))
     assert act.tilt_rate_radps[0] > 0 > act.tilt_rate_radps[1]       # T1 turned up through +pi, T2 down
+
+
+def test_the_engine_starts_disarmed_and_a_disarmed_engine_gives_no_thrust():
+    eng = SimEngine(preset("demo_15m"), 200.0, command_timeout_s=10.0)
+    assert not eng.armed
+    eng.command(NAMES, *FORWARD)
+    eng.step(100)
+    assert np.all(eng.actuators.thrust_n == 0.0) and np.all(eng.x == 0.0)
+    eng.armed = True
+    eng.step(100)
+    assert eng.actuators.thrust_n[1] > 0.0
+    eng.reset()
+    assert not eng.armed                          # reset goes back to the start's disarmed state

@@ -7,6 +7,7 @@ import time
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -16,7 +17,7 @@ from aerostat_ros import contract, frames
 from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
-from aerostat_ros.model.state import POSITION, VELOCITY, zero_state
+from aerostat_ros.model.state import LX, LY, POSITION, VELOCITY, zero_state
 from ros_helpers import Probe, diagnostic_values, wait_diagnostic
 
 C = contract.load("aerostat_sim")
@@ -36,6 +37,7 @@ def probe():
     p.listen(JointState, T["thruster_state"])
     p.listen(DiagnosticArray, T["diagnostics"])
     p.listen(Clock, T["clock"])
+    p.listen(Vector3Stamped, T["nacelle_offset"])
     p.cmd_pub = p.node.create_publisher(JointState, T["thruster_command"], 10)
     yield p
     p.destroy()
@@ -43,7 +45,7 @@ def probe():
 
 @pytest.fixture
 def start_sim(start_node):
-    return lambda **params: start_node("aerostat_ros.nodes.sim_node", **params)
+    return lambda **params: start_node("aerostat_ros.nodes.sim_node", **{"start_armed": True, **params})
 
 
 def command(probe, names=JOINTS, position=None, effort=None):
@@ -115,6 +117,25 @@ def test_lockstep_matches_the_library_and_thrust_moves_the_hull(probe, start_sim
         x = model.step(x, act.wrench(), 1 / 200.0)
     assert np.max(np.abs(pos - x[POSITION])) < 1e-9 and np.max(np.abs(vel - x[VELOCITY])) < 1e-9
     assert vel[0] > 0.01          # the forward thrust moved the hull forward
+
+    # the nacelle's offset from the hull centre, in base_link (FLU), for the same sim time
+    assert probe.wait_for(lambda: probe.last(T["nacelle_offset"]) is not None
+                          and sim_time(probe.last(T["nacelle_offset"])) == pytest.approx(n / 200.0), 10)
+    off = probe.last(T["nacelle_offset"])
+    assert off.header.frame_id == C.topic("nacelle_offset").frame
+    lz = model.outputs(x)["lz"]
+    expected = frames.frd_to_flu([x[LX], x[LY], params.derived.suspension_point_m[2] + lz])
+    got = np.array([off.vector.x, off.vector.y, off.vector.z])
+    assert np.max(np.abs(got - expected)) < 1e-9
+    assert abs(x[LX]) > 1e-4 and got[2] < -params.derived.suspension_point_m[2]     # swung, and below the hull
+
+
+def test_as_fast_as_possible_outruns_the_wall_clock(probe, start_sim):
+    start_sim(real_time_factor=0.0)
+    assert probe.wait_for(lambda: probe.last(T["odom"]) is not None, 20)
+    assert probe.wait_for(lambda: sim_time(probe.last(T["odom"])) > 60.0, 20)      # 60 s of sim time in < 20 s
+    wait_diag(probe, "physics_rate_hz", lambda v: float(v) > 200.0)
+    assert diag(probe)["step_overruns"] == "0"
 
 
 def test_watchdog_zeroes_thrust_and_holds_tilt(probe, start_sim):

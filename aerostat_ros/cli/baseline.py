@@ -2,12 +2,14 @@
 and print a short summary.  With --params/--preset it runs the same case for another aerostat."""
 
 import argparse
+import math
 import sys
 import time
 
 import numpy as np
 
 from aerostat_ros.model.dynamics import Model
+from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.integrate import simulate
 from aerostat_ros.model.linear import modes, trim_forward
 from aerostat_ros.model.params import ParameterError, load_params, preset
@@ -27,14 +29,21 @@ def main(argv=None):
     except (ParameterError, OSError) as exc:
         print(f"aerostat_baseline: {exc}", file=sys.stderr)
         return 2
-    if not args.duration > 0:
+    if not (args.duration > 0 and math.isfinite(args.duration)):
         print("aerostat_baseline: --duration must be > 0", file=sys.stderr)
+        return 2
+    if not math.isfinite(args.thrust):
+        print("aerostat_baseline: --thrust must be finite", file=sys.stderr)
         return 2
     model = Model(params)
     start = time.perf_counter()
-    res = simulate(model, inputs=[args.thrust, 0, 0, 0, 0, 0], duration_s=args.duration, dt=0.01)
+    try:
+        res = simulate(model, inputs=[args.thrust, 0, 0, 0, 0, 0], duration_s=args.duration, dt=0.01)
+        trim = trim_forward(model, args.thrust)
+    except (ModelFault, RuntimeError) as exc:
+        print(f"aerostat_baseline: the run stopped: {exc}", file=sys.stderr)
+        return 1
     wall = time.perf_counter() - start
-    trim = trim_forward(model, args.thrust)
     d = params.derived
     print(f"aerostat baseline: X_T = {args.thrust:g} N step, {args.duration:g} s, RK4 dt = 0.01 s "
           f"({wall:.2f} s wall incl. compile)")

@@ -350,7 +350,7 @@ def rk4_trajectory(x, tau_steps, prm, spl, dt, stride, out_x, out_aux, aux):
     """
     work = np.empty((5, STATE_SIZE))
     xd = np.empty(STATE_SIZE)
-    st = dynamics(x, tau_steps[0], prm, spl, xd, aux)
+    st = evaluate(x, tau_steps[0], prm, spl, xd, aux)
     out_x[0] = x
     out_aux[0] = aux
     if st != OK:

@@ -38,7 +38,7 @@ PARAMETERS = {
     "lockstep_steps": (1, I, "physics steps per step-service call", 1, 1_000_000, False),
     "command_timeout_s": (0.5, D, "sim seconds without a command before thrust goes to zero", 0.01, 3600.0, False),
     "publish_clock": (True, B, "publish /clock with sim time", None, None, True),
-    "start_armed": (True, B, "armed at start and after reset", None, None, True),
+    "start_armed": (False, B, "armed at start and after reset (disarmed: zero thrust)", None, None, True),
     **MODEL_PARAMETERS,
 }
 

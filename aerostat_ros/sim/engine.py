@@ -34,7 +34,7 @@ class SimEngine:
     """Fixed-step RK4 of the aerostat with its thruster actuators."""
 
     def __init__(self, params: AerostatParams, physics_rate_hz: float = 200.0, command_timeout_s: float = 0.5,
-                 initial_state=None, start_armed: bool = True):
+                 initial_state=None, start_armed: bool = False):
         self.params = params
         self.model = Model(params)
         self.dt = 1.0 / physics_rate_hz

@@ -1,0 +1,51 @@
+"""README's claims that a test can keep true: the benchmarks `make bench` runs, the disarmed start, the model
+documented in the repository (no pointer to a file a user who clones it does not have)."""
+
+import re
+
+import yaml
+
+from ros_helpers import ROOT
+
+README = (ROOT / "README.md").read_text()
+
+
+def test_make_bench_runs_every_benchmark_and_readme_names_them_all():
+    makefile = (ROOT / "Makefile").read_text()
+    bench_block = makefile.split("\nbench:", 1)[1].split("\n\n", 1)[0]
+    run = set(re.findall(r"benchmarks/(bench_\w+\.py)", bench_block))
+    present = {p.name for p in (ROOT / "benchmarks").glob("bench_*.py")}
+    assert run == present
+    sentence = README.split("`make bench` prints the benchmarks", 1)[1].split(".\n", 1)[0]
+    assert set(re.findall(r"bench_\w+\.py", sentence)) == present
+
+
+def test_the_sim_starts_disarmed_in_the_node_the_config_and_readme():
+    from aerostat_ros.nodes.sim_node import PARAMETERS
+
+    assert PARAMETERS["start_armed"][0] is False
+    config = yaml.safe_load((ROOT / "config" / "aerostat_sim.yaml").read_text())
+    assert config["aerostat_sim"]["ros__parameters"]["start_armed"] is False
+    assert "The stack starts **disarmed**" in README and "the node starts disarmed" in README
+
+
+def test_the_model_is_explained_in_the_repository_and_nothing_points_outside_it():
+    assert (ROOT / "docs" / "model.md").exists() and "docs/model.md" in README
+    offenders = []
+    for path in [ROOT / "README.md", *ROOT.glob("docs/*.md"), *ROOT.rglob("*.py"), *ROOT.glob("config/*.yaml"),
+                 *ROOT.glob("msg_schemas/*.yaml")]:
+        if ".venv" in path.parts or "build" in path.parts or "install" in path.parts:
+            continue
+        text = path.read_text()
+        if "../shared" in text or "model_spec.md" in text or "interfaces_study.md" in text:
+            offenders.append(str(path.relative_to(ROOT)))
+    assert offenders == [path for path in offenders if path.endswith("test_readme.py")]
+
+
+def test_every_section_the_code_cites_exists_in_the_model_doc():
+    headings = set(re.findall(r"^#{2,3} (\d+(?:\.\d+)?)\.? ", (ROOT / "docs" / "model.md").read_text(), re.M))
+    cited = set()
+    for path in [*ROOT.glob("aerostat_ros/**/*.py"), *ROOT.glob("test/*.py"), *ROOT.glob("benchmarks/*.py"),
+                 ROOT / "README.md"]:
+        cited |= set(re.findall(r"docs/model\.md §(\d+(?:\.\d+)?)", path.read_text()))
+    assert cited and cited <= headings, cited - headings
