@@ -5,6 +5,7 @@ import math
 import select
 import socket
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -137,7 +138,116 @@ def test_signing_lets_only_link_housekeeping_through_unsigned():
     assert v.allow_unsigned(None, mav.MAVLINK_MSG_ID_HEARTBEAT)
     assert not v.allow_unsigned(None, mav.MAVLINK_MSG_ID_COMMAND_LONG)
     assert not v.allow_unsigned(None, mav.MAVLINK_MSG_ID_PARAM_SET)
+
+
+# --- links: signing and peers, on loopback ------------------------------------------------------------------
+
+KEY = bytes(range(32))
+
+
+def free_port():
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+@pytest.fixture
+def signed_links():
+    ports = [free_port(), free_port()]
+    v, _, _ = make_vehicle()
+    links = Links([f"udpin:127.0.0.1:{p}" for p in ports], system_id=1, signing_key=KEY,
+                  allow_unsigned=v.allow_unsigned)
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sender.bind(("127.0.0.1", 0))
+    yield links, ports, sender, v
+    sender.close()
+    links.close()
+
+
+def gcs_packer(key=KEY, timestamp=None, link_id=0):
+    packer = mav.MAVLink(None, 255, 190)
+    if key is not None:
+        packer.signing.secret_key = key
+        packer.signing.sign_outgoing = True
+        packer.signing.link_id = link_id
+        packer.signing.timestamp = timestamp if timestamp is not None else int((time.time() - 1420070400) * 1e5)
+    return packer
+
+
+def deliver(links, vehicle, sender, port, frame):
+    """Send one datagram to a link and hand what it parses to the vehicle; the parsed messages."""
+    sender.sendto(frame, ("127.0.0.1", port))
+    sock = next(link.sock for link in links.links if link.sock.getsockname()[1] == port)
+    assert select.select([sock], [], [], 5.0)[0]
+    got = []
+    for link, addr, data in links.receive():
+        for msg in links.parse(link, data):
+            links.heard(link, addr, 0.0, msg)
+            vehicle.handle(msg, lambda m: None, lambda m: None)
+            got.append(msg)
+    return got
+
+
+def command_frame(packer):
+    return mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, 148, 0, 0, 0, 0, 0, 0).pack(packer)
+
+
+def test_a_signed_frame_replayed_into_another_link_is_refused_once(signed_links):
+    links, ports, sender, v = signed_links
+    frame = command_frame(gcs_packer())
+    (first,) = deliver(links, v, sender, ports[0], frame)
+    assert first.get_type() == "COMMAND_LONG" and first._signed
+    (again,) = deliver(links, v, sender, ports[1], frame)           # the same bytes, on the other link
+    assert again.get_type() == "BAD_DATA"
+    assert v.counters.unsigned_refused == 1 and v.counters.malformed == 0
+
+
+def test_a_forged_far_future_frame_does_not_lock_the_ground_station_out(signed_links):
+    links, ports, sender, v = signed_links
+    future = bytearray(command_frame(gcs_packer(timestamp=int((time.time() - 1420070400 + 10 * 365 * 86400) * 1e5))))
+    future[-1] ^= 0xFF                                               # the signature no longer verifies
+    (forged,) = deliver(links, v, sender, ports[0], bytes(future))
+    assert forged.get_type() == "BAD_DATA"
+    (real,) = deliver(links, v, sender, ports[0], command_frame(gcs_packer()))
+    assert real.get_type() == "COMMAND_LONG"                        # the real station still gets through
+    assert v.counters.unsigned_refused == 1
+
+
+def test_unsigned_and_wrongly_keyed_frames_are_refused_but_heartbeats_pass(signed_links):
+    links, ports, sender, v = signed_links
+    (unsigned,) = deliver(links, v, sender, ports[0], command_frame(gcs_packer(key=None)))
+    (wrong_key,) = deliver(links, v, sender, ports[0], command_frame(gcs_packer(key=bytes(32))))
+    assert unsigned.get_type() == wrong_key.get_type() == "BAD_DATA"
+    hb = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
+    (beat,) = deliver(links, v, sender, ports[0], hb.pack(gcs_packer(key=None)))
+    assert beat.get_type() == "HEARTBEAT"
     assert v.counters.unsigned_refused == 2
+    assert links.peer_count(0.0) == 0                    # unsigned: no stream target when signing is on
+
+
+def test_peers_need_a_valid_message_are_bounded_and_pruned():
+    port = free_port()
+    v, _, _ = make_vehicle()
+    links = Links([f"udpin:127.0.0.1:{port}"], system_id=1, max_peers=2)
+    senders = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(4)]
+    try:
+        for s_ in senders:
+            s_.bind(("127.0.0.1", 0))
+        deliver(links, v, senders[0], port, b"\x01")                   # garbage earns nothing
+        assert links.peer_count(0.0) == 0
+        hb = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
+        for s_ in senders:
+            deliver(links, v, s_, port, hb.pack(gcs_packer(key=None)))
+        assert links.peer_count(0.0) == 2 and links.peers_refused == 2
+        from aerostat_ros.mavlink.links import PEER_TIMEOUT_S
+        assert links.peer_count(PEER_TIMEOUT_S + 1.0) == 0             # silent peers are pruned
+        assert links.links[0].destinations(PEER_TIMEOUT_S + 1.0) == []
+    finally:
+        for s_ in senders:
+            s_.close()
+        links.close()
 
 
 @pytest.mark.parametrize("text", ["tcp:127.0.0.1:5760", "udpout:127.0.0.1", "udpin:127.0.0.1:x",
@@ -203,3 +313,81 @@ def test_signing_keys_from_hex_or_a_passphrase(tmp_path):
         load_signing_key(tmp_path / "empty")
     with pytest.raises(OSError):
         load_signing_key(tmp_path / "missing")
+
+
+# --- telemetry in: checked at the edge; packing never fails ---------------------------------------------------
+GOOD_POSE = dict(sim_time_s=12.5, position_ned_m=[10.0, -5.0, -100.0], q_ned_frd=[1.0, 0, 0, 0],
+                 velocity_ned_mps=[1.0, 0.5, 0.0], velocity_frd_mps=[1.0, 0.5, 0.0], rates_frd_radps=[0, 0, 0.1])
+
+
+@pytest.mark.parametrize("field, bad", [
+    ("sim_time_s", -1.0), ("sim_time_s", math.nan), ("sim_time_s", 1e300),
+    ("position_ned_m", [0.0, 0.0, -1e9]), ("position_ned_m", [math.nan, 0, 0]), ("position_ned_m", [0.0, 0.0]),
+    ("q_ned_frd", [0.0, 0.0, 0.0, 0.0]), ("q_ned_frd", [math.inf, 0, 0, 0]), ("q_ned_frd", [1.0, 0, 0]),
+    ("velocity_ned_mps", [math.nan, 0, 0]), ("velocity_ned_mps", [1e6, 0, 0]),
+    ("velocity_frd_mps", [0, -math.inf, 0]), ("rates_frd_radps", [0, 0, 1e4]), ("rates_frd_radps", "abc"),
+])
+def test_a_bad_pose_is_refused_counted_and_the_last_good_kept(field, bad):
+    from aerostat_ros.mavlink.telemetry import TelemetryRejected
+
+    v, _, _ = make_vehicle()
+    v.take_pose(**GOOD_POSE)
+    before = v.build(mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT)
+    with pytest.raises(TelemetryRejected):
+        v.take_pose(**{**GOOD_POSE, field: bad})
+    assert v.counters.telemetry_rejected == 1
+    after = v.build(mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT)
+    assert (after.relative_alt, after.vx, after.time_boot_ms) == (before.relative_alt, before.vx, 12500)
+
+
+@pytest.mark.parametrize("thrust, tilt", [([math.nan] * 4, [0.0] * 4), ([1.0] * 3, [0.0] * 4),
+                                          ([1.0] * 4, [math.inf] * 4), ([1e300] * 4, [0.0] * 4)])
+def test_bad_thruster_states_are_refused(thrust, tilt):
+    from aerostat_ros.mavlink.telemetry import TelemetryRejected
+
+    v, _, _ = make_vehicle()
+    v.take_thrusters(1.0, [10.0] * 4, [0.1] * 4)
+    with pytest.raises(TelemetryRejected):
+        v.take_thrusters(1.0, thrust, tilt)
+    assert v.build(mav.MAVLINK_MSG_ID_VFR_HUD).throttle == 10
+    assert v.counters.telemetry_rejected == 1
+
+
+def test_every_message_packs_at_the_bounds_of_what_is_accepted():
+    from aerostat_ros.mavlink import telemetry as tm
+
+    v, _, _ = make_vehicle()
+    d, s = tm.MAX_DISTANCE_M, tm.MAX_SPEED_MPS
+    v.take_pose(tm.MAX_SIM_TIME_S, [d, -d, -d], [0.5, 0.5, 0.5, 0.5], [s, -s, s], [s, s, -s], [100, -100, 100])
+    v.take_thrusters(tm.MAX_SIM_TIME_S, [tm.MAX_THRUST_N] * 4, [-2 * math.pi] * 4)
+    v.take_swing(0.0, [math.pi, -math.pi])
+    v.take_sling_force(0.0, [0.0, 0.0, tm.MAX_TENSION_N])
+    packer = mav.MAVLink(None, 1, 1)
+    for msg_id in v.builders:
+        v.build(msg_id).pack(packer)
+    assert v.build(mav.MAVLINK_MSG_ID_VFR_HUD).throttle == 100                  # clamped to its percent
+
+
+def test_a_message_that_cannot_be_built_is_counted_and_the_others_still_go_out():
+    v, clock, _ = make_vehicle()
+    v.telemetry.swing_rad = np.array([1.0])              # bypassing the checks: DEBUG_VECT cannot be built
+    clock.t += 10.0
+    out = v.due()
+    assert v.counters.build_errors == 1
+    assert {m.get_type() for m in out} >= {"HEARTBEAT", "ATTITUDE", "GLOBAL_POSITION_INT"}
+
+
+@pytest.mark.parametrize("value, kind, expected", [(1e20, "int32", 2 ** 31 - 1), (-1e20, "int16", -2 ** 15),
+                                                   (math.nan, "uint16", 0), (math.inf, "int32", 0), (2.6, "uint8", 3),
+                                                   (-3.0, "uint32", 0)])
+def test_int_fields_clamp_to_their_range(value, kind, expected):
+    from aerostat_ros.mavlink.telemetry import int_field
+
+    assert int_field(value, kind) == expected
+
+
+def test_float_fields_stay_packable():
+    from aerostat_ros.mavlink.telemetry import FLOAT32_MAX, float_field
+
+    assert float_field(1e300) == FLOAT32_MAX and float_field(-math.inf) == -FLOAT32_MAX
+    assert math.isnan(float_field(math.nan)) and float_field(2.5) == 2.5

@@ -4,6 +4,12 @@ sequence; what comes in on a link is answered on that link, to the peer it came 
 Endpoints are written like pymavlink's and MAVProxy's:
   udpout:HOST:PORT   send to HOST:PORT (a ground station listening there) from a socket bound to bind_address
   udpin:HOST:PORT    listen on HOST:PORT; send to every peer heard there in the last PEER_TIMEOUT_S
+
+A peer becomes a stream target only once it has sent a valid MAVLink message (a signed one when signing is on),
+at most ``max_peers`` per link, and it is dropped after PEER_TIMEOUT_S of silence: a datagram from a spoofed or
+random source port earns nothing.  Signing (MAVLink 2) keeps one replay table for the whole vehicle, keyed by the
+sender's (link id, system, component) as the signing spec says, and a frame moves its stream's timestamp only
+once its signature verifies.
 """
 
 from __future__ import annotations
@@ -18,6 +24,8 @@ from dataclasses import dataclass, field
 from . import mavlink2
 
 PEER_TIMEOUT_S = 10.0
+MAX_PEERS = 8                       # per link (a ground station or two, an offboard API, a logger...)
+SIGNING_NEW_STREAM_S = 60.0         # a new signed stream may start at most this far behind our signing clock
 MAX_DATAGRAM = 65535
 RECEIVE_BUFFER_BYTES = 1 << 20      # asked of the kernel; it caps this at net.core.rmem_max
 # Linux counts the datagrams it dropped for a full receive buffer and hands the running total over with the
@@ -27,6 +35,32 @@ SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40 if sys.platform.startswith("linu
 
 class EndpointError(ValueError):
     pass
+
+
+class SigningMAVLink(mavlink2.MAVLink):
+    """pymavlink's parser with the MAVLink 2 signature check in the order the signing spec needs: the
+    signature first, then the timestamp; a frame with a bad signature leaves the replay table untouched (in
+    pymavlink 2.4 it stores the timestamp first, so one forged far-future frame locks the sender out)."""
+
+    def check_signature(self, msgbuf, srcSystem, srcComponent):
+        signing = self.signing
+        h = hashlib.new("sha256")
+        h.update(signing.secret_key)
+        h.update(msgbuf[:-6])
+        if h.digest()[:6] != msgbuf[-6:]:
+            return False
+        tlow, thigh = self.mav_sign_unpacker.unpack(msgbuf[-12:-6])
+        timestamp = tlow + (thigh << 32)
+        stream_key = (msgbuf[-13], srcSystem, srcComponent)       # (link id, system, component) of the sender
+        last = signing.stream_timestamps.get(stream_key)
+        if last is not None:
+            if timestamp <= last:
+                return False                                       # a replay, or out of order
+        elif timestamp + SIGNING_NEW_STREAM_S * 1e5 < signing.timestamp:
+            return False                                           # a new stream from too long ago
+        signing.stream_timestamps[stream_key] = timestamp
+        signing.timestamp = max(signing.timestamp, timestamp)
+        return True
 
 
 def parse_endpoint(text: str):
@@ -65,23 +99,31 @@ class Link:
     sock: socket.socket
     mav: object
     targets: list = field(default_factory=list)       # fixed destinations (udpout)
-    peers: dict = field(default_factory=dict)         # address -> last heard (monotonic)
+    peers: dict = field(default_factory=dict)         # address -> last heard (monotonic), valid senders only
     counts_drops: bool = False                        # the kernel reports its drops on this socket
     kernel_drops: int = 0                             # datagrams the kernel dropped, as last reported
 
+    def prune(self, now):
+        for addr in [a for a, t in self.peers.items() if now - t >= PEER_TIMEOUT_S]:
+            del self.peers[addr]
+
     def destinations(self, now):
-        live = [a for a, t in self.peers.items() if now - t < PEER_TIMEOUT_S]
-        return list(dict.fromkeys(self.targets + live))
+        self.prune(now)
+        return list(dict.fromkeys(self.targets + list(self.peers)))
 
 
 class Links:
     """The set of UDP links of one vehicle (system id, component 1)."""
 
     def __init__(self, endpoints, system_id: int, component_id: int = 1, bind_address: str = "127.0.0.1",
-                 signing_key: bytes | None = None, allow_unsigned=None):
+                 signing_key: bytes | None = None, allow_unsigned=None, max_peers: int = MAX_PEERS):
         self.links = []
         self.sent = 0
         self.send_errors = 0
+        self.max_peers = max_peers
+        self.peers_refused = 0          # valid senders turned away because a link had max_peers already
+        self.signing = signing_key is not None
+        replay_table = {}               # one for the vehicle: (link id, system, component) -> last timestamp
         for i, text in enumerate(endpoints):
             kind, host, port = parse_endpoint(text)
             sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -94,9 +136,10 @@ class Links:
             else:
                 sock.bind((bind_address, 0))
                 targets = [(host, port)]
-            mav = mavlink2.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+            mav = SigningMAVLink(None, srcSystem=system_id, srcComponent=component_id)
             mav.robust_parsing = True
             if signing_key is not None:
+                mav.signing.stream_timestamps = replay_table
                 mav.signing.secret_key = signing_key
                 mav.signing.sign_outgoing = True
                 mav.signing.link_id = i
@@ -171,8 +214,23 @@ class Links:
                 except OSError:
                     self.send_errors += 1
 
-    def heard(self, link: Link, addr, now):
+    def heard(self, link: Link, addr, now, msg) -> bool:
+        """Note a peer on a link after it sent ``msg``; only a valid message (signed when signing is on) makes
+        it a stream target, and only while the link has room.  True when the peer is (still) a target."""
+        if msg.get_type() == "BAD_DATA" or (self.signing and not getattr(msg, "_signed", False)):
+            return addr in link.peers
+        if addr not in link.peers:
+            link.prune(now)
+            if len(link.peers) >= self.max_peers:
+                self.peers_refused += 1
+                return False
         link.peers[addr] = now
+        return True
+
+    def peer_count(self, now) -> int:
+        for link in self.links:
+            link.prune(now)
+        return sum(len(link.peers) for link in self.links)
 
 
 _DROP_COUNT_SPACE = socket.CMSG_SPACE(4) if hasattr(socket, "CMSG_SPACE") else 0

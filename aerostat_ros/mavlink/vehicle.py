@@ -19,6 +19,9 @@ import numpy as np
 from aerostat_ros import frames
 from aerostat_ros.model.state import WRENCH_SIZE
 
+from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, check_tension, check_thrusters,
+                        check_time, float_field, int_field)
+
 from . import mavlink2 as mav
 
 BLIMP_MODES = {0: "LAND", 1: "MANUAL", 2: "VELOCITY", 3: "LOITER", 4: "RTL"}
@@ -70,28 +73,6 @@ ACTUATOR_SLOTS = 32              # ACTUATOR_OUTPUT_STATUS.actuator has 32 floats
 
 
 @dataclass
-class Telemetry:
-    """The vehicle's state, in MAVLink's frames (NED earth, FRD body), as the node last saw it."""
-    received: bool = False
-    updated_monotonic: float = -math.inf
-    sim_time_s: float = 0.0
-    position_ned_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    q_ned_frd: np.ndarray = field(default_factory=lambda: np.array([1.0, 0, 0, 0]))
-    velocity_ned_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    velocity_frd_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    rates_frd_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    thrust_n: np.ndarray = field(default_factory=lambda: np.zeros(4))
-    tilt_rad: np.ndarray = field(default_factory=lambda: np.zeros(4))
-    swing_rad: np.ndarray = field(default_factory=lambda: np.zeros(2))
-    tension_n: float = 0.0
-    armed: bool = False
-    sim_fault: str = ""
-
-    def euler(self):
-        return frames.euler_zyx_from_quat(self.q_ned_frd)
-
-
-@dataclass
 class VehicleConfig:
     system_id: int = 1
     home_lat_deg: float = 31.025
@@ -118,6 +99,8 @@ class Counters:
     manual_inputs: int = 0
     mode_changes_denied: int = 0
     gcs_heartbeats: int = 0
+    telemetry_rejected: int = 0      # simulator samples refused at the edge (non-finite, out of range, bad size)
+    build_errors: int = 0            # messages that could not be built (never expected: values are checked)
 
 
 class Actions:
@@ -195,7 +178,10 @@ class Vehicle:
             self.next_due[name] = max(self.next_due[name] + interval, now - interval)
             if name != "heartbeat" and not self.telemetry.received:
                 continue
-            out.append(self.build(STREAMS[name][0]))
+            try:
+                out.append(self.build(STREAMS[name][0]))
+            except Exception:  # noqa: BLE001 - one message that cannot be built must not stop the others
+                self.counters.build_errors += 1
         if self._manual_active and now - self._manual_last > self.config.manual_timeout_s:
             self._manual_active = False
             self.actions.manual_wrench(np.zeros(WRENCH_SIZE))
@@ -203,6 +189,36 @@ class Vehicle:
 
     def status_text(self, text: str, severity=mav.MAV_SEVERITY_WARNING):
         self._statustext.append(mav.MAVLink_statustext_message(severity, text[:50].encode()))
+
+    # --- telemetry in: checked at the edge, the last good sample kept ----------------------------------------
+    def _take(self, check, *values):
+        try:
+            return check(*values)
+        except (TelemetryRejected, TypeError, ValueError) as exc:
+            self.counters.telemetry_rejected += 1
+            raise TelemetryRejected(str(exc)) from None
+
+    def take_pose(self, sim_time_s, position_ned_m, q_ned_frd, velocity_ned_mps, velocity_frd_mps,
+                  rates_frd_radps):
+        """An odometry sample (MAVLink frames); TelemetryRejected, counted, if it breaks a bound."""
+        t = self.telemetry
+        (t.sim_time_s, t.position_ned_m, t.q_ned_frd, t.velocity_ned_mps, t.velocity_frd_mps,
+         t.rates_frd_radps) = self._take(check_pose, sim_time_s, position_ned_m, q_ned_frd, velocity_ned_mps,
+                                         velocity_frd_mps, rates_frd_radps)
+        t.received = True
+        t.updated_monotonic = self.clock()
+
+    def take_thrusters(self, sim_time_s, thrust_n, tilt_rad):
+        self._take(check_time, sim_time_s)
+        self.telemetry.thrust_n, self.telemetry.tilt_rad = self._take(check_thrusters, thrust_n, tilt_rad)
+
+    def take_swing(self, sim_time_s, swing_rad):
+        self._take(check_time, sim_time_s)
+        self.telemetry.swing_rad = self._take(check_swing, swing_rad)
+
+    def take_sling_force(self, sim_time_s, force_n):
+        self._take(check_time, sim_time_s)
+        self.telemetry.tension_n = self._take(check_tension, force_n)
 
     # --- state ----------------------------------------------------------------------------------------------
     @property
@@ -257,10 +273,10 @@ class Vehicle:
         return self.builders[msg_id]()
 
     def _boot_ms(self):
-        return int(self.telemetry.sim_time_s * 1000) & 0xFFFFFFFF
+        return int_field(self.telemetry.sim_time_s * 1000, "uint32")
 
     def _usec(self):
-        return int(self.telemetry.sim_time_s * 1e6)
+        return int_field(self.telemetry.sim_time_s * 1e6, "uint64")
 
     def _build_heartbeat(self):
         return mav.MAVLink_heartbeat_message(mav.MAV_TYPE_AIRSHIP, mav.MAV_AUTOPILOT_GENERIC, self.base_mode(),
@@ -284,38 +300,40 @@ class Vehicle:
     def _build_global_position_int(self):
         t, c = self.telemetry, self.config
         lat, lon, alt = self.geodetic()
-        vx, vy, vz = (int(round(v * 100)) for v in t.velocity_ned_mps)
-        return mav.MAVLink_global_position_int_message(self._boot_ms(), int(round(lat * 1e7)), int(round(lon * 1e7)),
-                                                       int(round(alt * 1000)),
-                                                       int(round((alt - c.home_alt_m) * 1000)), vx, vy, vz,
+        vx, vy, vz = (int_field(v * 100, "int16") for v in t.velocity_ned_mps)
+        return mav.MAVLink_global_position_int_message(self._boot_ms(), int_field(lat * 1e7, "int32"),
+                                                       int_field(lon * 1e7, "int32"), int_field(alt * 1000, "int32"),
+                                                       int_field((alt - c.home_alt_m) * 1000, "int32"), vx, vy, vz,
                                                        self._heading_cdeg())
 
     def _build_local_position_ned(self):
         (x, y, z), (vx, vy, vz) = self.telemetry.position_ned_m, self.telemetry.velocity_ned_mps
-        return mav.MAVLink_local_position_ned_message(self._boot_ms(), x, y, z, vx, vy, vz)
+        return mav.MAVLink_local_position_ned_message(self._boot_ms(), *(float_field(v) for v in (x, y, z, vx, vy, vz)))
 
     def _build_gps_raw_int(self):
         v = self.telemetry.velocity_ned_mps
         lat, lon, alt = self.geodetic()
         ground = math.hypot(v[0], v[1])
-        cog = int(round(math.degrees(math.atan2(v[1], v[0])) % 360 * 100))
-        return mav.MAVLink_gps_raw_int_message(self._usec(), mav.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)),
-                                               int(round(lon * 1e7)), int(round(alt * 1000)), 100, 100,
-                                               int(round(ground * 100)), cog if ground > 0.05 else 65535, 12)
+        cog = int_field(math.degrees(math.atan2(v[1], v[0])) % 360 * 100, "uint16") % 36000
+        return mav.MAVLink_gps_raw_int_message(self._usec(), mav.GPS_FIX_TYPE_3D_FIX, int_field(lat * 1e7, "int32"),
+                                               int_field(lon * 1e7, "int32"), int_field(alt * 1000, "int32"), 100, 100,
+                                               int_field(ground * 100, "uint16", 65535),
+                                               cog if ground > 0.05 else 65535, 12)
 
     def _build_vfr_hud(self):
         t, c = self.telemetry, self.config
         _, _, alt = self.geodetic()
-        throttle = int(round(100 * float(np.sum(t.thrust_n)) / (len(t.thrust_n) * c.thrust_max_n)))
-        return mav.MAVLink_vfr_hud_message(float(np.linalg.norm(t.velocity_frd_mps)),
-                                           math.hypot(t.velocity_ned_mps[0], t.velocity_ned_mps[1]),
-                                           self._heading_cdeg() // 100, max(0, min(100, throttle)), alt,
-                                           -float(t.velocity_ned_mps[2]))
+        throttle = int_field(100 * float(np.sum(t.thrust_n)) / (len(t.thrust_n) * c.thrust_max_n), "uint16")
+        return mav.MAVLink_vfr_hud_message(float_field(np.linalg.norm(t.velocity_frd_mps)),
+                                           float_field(math.hypot(t.velocity_ned_mps[0], t.velocity_ned_mps[1])),
+                                           self._heading_cdeg() // 100, min(100, throttle), float_field(alt),
+                                           float_field(-t.velocity_ned_mps[2]))
 
     def _build_home_position(self):
         c = self.config
-        return mav.MAVLink_home_position_message(int(round(c.home_lat_deg * 1e7)), int(round(c.home_lon_deg * 1e7)),
-                                                 int(round(c.home_alt_m * 1000)), 0.0, 0.0, 0.0,
+        return mav.MAVLink_home_position_message(int_field(c.home_lat_deg * 1e7, "int32"),
+                                                 int_field(c.home_lon_deg * 1e7, "int32"),
+                                                 int_field(c.home_alt_m * 1000, "int32"), 0.0, 0.0, 0.0,
                                                  [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, self._usec())
 
     def _build_extended_sys_state(self):
@@ -326,12 +344,12 @@ class Vehicle:
 
     def _build_nacelle(self):
         g1, g2 = self.telemetry.swing_rad
-        return mav.MAVLink_debug_vect_message(b"NACELLE", self._usec(), float(g1), float(g2),
-                                              float(self.telemetry.tension_n))
+        return mav.MAVLink_debug_vect_message(b"NACELLE", self._usec(), float_field(g1), float_field(g2),
+                                              float_field(self.telemetry.tension_n))
 
     def _build_actuator_output_status(self):
         t = self.telemetry
-        values = [float(v) for v in t.thrust_n] + [float(v) for v in t.tilt_rad]
+        values = [float_field(v) for v in t.thrust_n] + [float_field(v) for v in t.tilt_rad]
         return mav.MAVLink_actuator_output_status_message(self._usec(), len(values),
                                                           values + [0.0] * (ACTUATOR_SLOTS - len(values)))
 
@@ -343,7 +361,7 @@ class Vehicle:
 
     def _heading_cdeg(self):
         _, _, yaw = self.telemetry.euler()
-        return int(round(math.degrees(yaw) % 360 * 100)) % 36000
+        return int_field(math.degrees(yaw) % 360 * 100, "uint16") % 36000
 
     def can_build(self, msg_id):
         return msg_id in self.builders
@@ -363,7 +381,10 @@ class Vehicle:
         """One received message.  reply(m) answers the sender; broadcast(m) reaches every ground station."""
         kind = msg.get_type()
         if kind == "BAD_DATA":
-            self.counters.malformed += 1
+            if "signature" in str(getattr(msg, "reason", "")):
+                self.counters.unsigned_refused += 1      # refused by signing (unsigned, forged or replayed)
+            else:
+                self.counters.malformed += 1
             return
         self.counters.messages += 1
         handler = self.handlers.get(msg.get_msgId())
@@ -605,7 +626,4 @@ class Vehicle:
 
     def allow_unsigned(self, _mav, msg_id) -> bool:
         """With signing on: link housekeeping may come unsigned; everything else is refused and counted."""
-        if msg_id in UNSIGNED_ALLOWED:
-            return True
-        self.counters.unsigned_refused += 1
-        return False
+        return msg_id in UNSIGNED_ALLOWED      # a refusal comes back as BAD_DATA and is counted once, in handle

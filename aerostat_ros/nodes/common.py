@@ -91,6 +91,18 @@ class ThrottledLog:
         return False
 
 
+def guarded(handler, refused, key):
+    """``handler`` as a ROS callback that never ends the node: whatever it raises on a message (a refusal with
+    its reason, or a fault nobody foresaw) goes to ``refused(key, exc)``, which counts and logs it."""
+    def callback(msg):
+        try:
+            handler(msg)
+        except Exception as exc:  # noqa: BLE001 - nothing that arrives on a topic may end a node
+            refused(key, exc)
+    callback.__name__ = getattr(handler, "__name__", "callback")
+    return callback
+
+
 def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), args=None) -> int:
     """A node's main: build it (a startup error exits 2 with a one-line reason), spin until Ctrl-C or
     shutdown, clean up."""

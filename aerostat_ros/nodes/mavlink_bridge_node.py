@@ -22,11 +22,11 @@ from rclpy.parameter_client import AsyncParameterClient
 
 from aerostat_ros import contract, frames
 from aerostat_ros.mavlink import mavlink2 as mav
-from aerostat_ros.mavlink.links import EndpointError, Links, load_signing_key
+from aerostat_ros.mavlink.links import MAX_PEERS, EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.vehicle import STREAMS, Actions, ParameterStore, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.nodes.common import (D, I, MODEL_PARAMETERS, S, declare_parameters, model_params_of, qos_of,
-                                       run_node, seconds_of, ThrottledLog)
+                                       guarded, run_node, seconds_of, ThrottledLog)
 
 STRING_ARRAY = 9      # rcl_interfaces ParameterType.PARAMETER_STRING_ARRAY
 SIM_PARAM_REFRESH_S = 2.0
@@ -49,6 +49,8 @@ PARAMETERS = {
     "manual_timeout_s": (0.5, D, "manual control older than this becomes a zero wrench, s", 0.05, 10.0, False),
     "manual_z_center": (500, I, "MANUAL_CONTROL z that means no heave (500: 0..1000 throttle; 0: -1000..1000)",
                         0, 500, False),
+    "max_peers": (MAX_PEERS, I, "ground stations a udpin link streams to at once (valid senders only)", 1, 64,
+                  True),
     "poll_rate_hz": (200.0, D, "socket polling and stream scheduling rate, Hz", 10.0, 2000.0, True),
     **{f"rate_{name}_hz": (rate, D, f"{name} stream rate, Hz (0 = off)", 0.0, 100.0, False)
        for name, (_, rate) in STREAMS.items()},
@@ -233,7 +235,7 @@ class MavlinkBridgeNode(Node):
         key = load_signing_key(p["signing_key_file"]) if p["signing_key_file"] else None
         self.signing = key is not None
         self.links = Links(p["endpoints"], p["system_id"], mav.MAV_COMP_ID_AUTOPILOT1, p["bind_address"],
-                           signing_key=key, allow_unsigned=self.vehicle.allow_unsigned)
+                           signing_key=key, allow_unsigned=self.vehicle.allow_unsigned, max_peers=p["max_peers"])
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         t = self.contract.topics
@@ -242,13 +244,15 @@ class MavlinkBridgeNode(Node):
                                                 qos_of(self.wrench_topic))
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
+        self.throttled = ThrottledLog(self.get_logger())
+        self.rejected = {}           # topic key -> messages refused
         for key_, handler in (("odom", self._on_odom), ("thruster_state", self._on_thrusters),
                               ("nacelle_joint_states", self._on_swing), ("sling_wrench", self._on_sling),
                               ("sim_diagnostics", self._on_sim_diagnostics)):
             topic = t[key_]
-            self.create_subscription(topic.msg_class, topic.name, handler, qos_of(topic))
+            self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key_),
+                                     qos_of(topic))
 
-        self.throttled = ThrottledLog(self.get_logger())
         self._logged = {}
         self.datagrams = 0
         self.create_timer(1.0 / p["poll_rate_hz"], self._poll)
@@ -271,39 +275,29 @@ class MavlinkBridgeNode(Node):
                 setattr(c, prm.name, prm.value)
         return SetParametersResult(successful=True)
 
-    # --- ROS inputs ---------------------------------------------------------------------------------------
-    def _touch(self, msg):
-        t = self.vehicle.telemetry
-        t.sim_time_s = seconds_of(msg.header.stamp)
+    # --- ROS inputs: converted here, checked by the vehicle (aerostat_ros.mavlink.telemetry) ----------------
+    def _refused(self, topic, exc):
+        self.rejected[topic] = self.rejected.get(topic, 0) + 1
+        self.throttled.warning(f"rejected_{topic}", f"{topic} refused ({self.rejected[topic]} so far), keeping the "
+                                                   f"last good state: {exc}")
 
     def _on_odom(self, msg):
-        t = self.vehicle.telemetry
         p, o = msg.pose.pose.position, msg.pose.pose.orientation
         lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
-        pos, q, vel_ned, vel_frd, rates = frames.odometry_to_ned([p.x, p.y, p.z], [o.w, o.x, o.y, o.z],
-                                                                 [lin.x, lin.y, lin.z], [ang.x, ang.y, ang.z])
-        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(q))):
-            self.throttled.warning("odom", "non-finite odometry ignored")
-            return
-        t.position_ned_m, t.q_ned_frd, t.velocity_ned_mps, t.velocity_frd_mps, t.rates_frd_radps = (
-            pos, q, vel_ned, vel_frd, rates)
-        self._touch(msg)
-        t.received = True
-        t.updated_monotonic = time.monotonic()
+        with np.errstate(all="ignore"):
+            pos, q, vel_ned, vel_frd, rates = frames.odometry_to_ned([p.x, p.y, p.z], [o.w, o.x, o.y, o.z],
+                                                                     [lin.x, lin.y, lin.z], [ang.x, ang.y, ang.z])
+        self.vehicle.take_pose(seconds_of(msg.header.stamp), pos, q, vel_ned, vel_frd, rates)
 
     def _on_thrusters(self, msg):
-        t = self.vehicle.telemetry
-        if len(msg.effort) == 4 and len(msg.position) == 4:
-            t.thrust_n = np.array(msg.effort, dtype=float)
-            t.tilt_rad = np.array(msg.position, dtype=float)
+        self.vehicle.take_thrusters(seconds_of(msg.header.stamp), msg.effort, msg.position)
 
     def _on_swing(self, msg):
-        if len(msg.position) == 2:
-            self.vehicle.telemetry.swing_rad = np.array(msg.position, dtype=float)
+        self.vehicle.take_swing(seconds_of(msg.header.stamp), msg.position)
 
     def _on_sling(self, msg):
         f = msg.wrench.force
-        self.vehicle.telemetry.tension_n = math.sqrt(f.x * f.x + f.y * f.y + f.z * f.z)
+        self.vehicle.take_sling_force(seconds_of(msg.header.stamp), [f.x, f.y, f.z])
 
     def _on_sim_diagnostics(self, msg):
         for st in msg.status:
@@ -320,12 +314,12 @@ class MavlinkBridgeNode(Node):
         now = time.monotonic()
         for link, addr, data in self.links.receive():
             self.datagrams += 1
-            self.links.heard(link, addr, now)
 
             def reply(m, link=link, addr=addr):
                 self.links.send_to(link, addr, m)
 
             for msg in self.links.parse(link, data):
+                self.links.heard(link, addr, now, msg)
                 try:
                     self.vehicle.handle(msg, reply, self.links.broadcast)
                 except Exception as exc:  # noqa: BLE001 - a message must never stop the vehicle
@@ -364,14 +358,16 @@ class MavlinkBridgeNode(Node):
             st.level, st.message = DiagnosticStatus.OK, "streaming"
         now = time.monotonic()
         values = {"links": ", ".join(link.name for link in self.links.links),
-                  "peers": str(sum(len(link.destinations(now)) for link in self.links.links)),
+                  "peers": str(self.links.peer_count(now)),
+                  "peers_refused": str(self.links.peers_refused),
                   "signing": str(self.signing).lower(),
                   "datagrams": str(self.datagrams),
                   "datagrams_dropped_by_kernel": (str(self.links.kernel_drops) if self.links.counts_drops
                                                   else "not reported on this platform"),
                   "messages_sent": str(self.links.sent),
                   "mode": str(v.mode),
-                  **{k: str(val) for k, val in vars(v.counters).items()}}
+                  **{k: str(val) for k, val in vars(v.counters).items()},
+                  **{f"rejected_{topic}": str(n) for topic, n in self.rejected.items()}}
         st.values = [KeyValue(key=k, value=val) for k, val in values.items()]
         msg.status = [st]
         self.pub_diag.publish(msg)

@@ -1,0 +1,117 @@
+"""The MAVLink bridge against bad ROS input (issue: one bad message killed it, and the stack with it).
+
+A bridge alone, fed by this test in place of the sim: after a good sample, every bad one (NaN effort, NaN
+velocity, a negative stamp, 1e9 m up, wrong sizes, inf, huge values) is refused, counted in /diagnostics and
+logged, the bridge keeps streaming, and the ground station keeps seeing the last good state."""
+
+import math
+
+import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+
+from aerostat_ros import contract
+from aerostat_ros.mavlink import mavlink2 as mav  # noqa: F401 - MAVLink 2 before pymavlink loads
+from mavlink_helpers import GroundStation, free_udp_ports
+from ros_helpers import NodeProcess, Probe, diagnostic_values
+
+BRIDGE = contract.load("aerostat_mavlink_bridge")
+TOPIC = {k: t.name for k, t in BRIDGE.topics.items()}
+GOOD_UP_M = 100.0
+
+pytestmark = pytest.mark.usefixtures("ros")
+
+
+@pytest.fixture(scope="module")
+def lone_bridge(ros, tmp_path_factory):
+    log = tmp_path_factory.mktemp("bridge_inputs") / "bridge.log"
+    (port,) = free_udp_ports(1)
+    bridge = NodeProcess("aerostat_ros.nodes.mavlink_bridge_node",
+                         ["-p", f"endpoints:=['udpout:127.0.0.1:{port}']"], log)
+    probe = Probe("bridge_inputs_probe")
+    probe.listen(DiagnosticArray, "/diagnostics")
+    pubs = {key: probe.node.create_publisher(cls, TOPIC[key], 10)
+            for key, cls in (("odom", Odometry), ("thruster_state", JointState),
+                             ("nacelle_joint_states", JointState), ("sling_wrench", WrenchStamped))}
+    gcs = GroundStation(port)
+    assert gcs.wait_heartbeat(30) is not None, bridge.output()
+    assert probe.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 20)
+    yield bridge, probe, pubs, gcs
+    gcs.close()
+    probe.destroy()
+    bridge.stop()
+
+
+def stamp(t_s):
+    sec = math.floor(t_s)
+    return Time(sec=int(sec), nanosec=int(round((t_s - sec) * 1e9)))
+
+
+def odometry(t_s=10.0, up_m=GOOD_UP_M, vx=1.0, qw=1.0):
+    m = Odometry()
+    m.header.stamp = stamp(t_s)
+    m.header.frame_id = "odom"
+    m.pose.pose.position.z = up_m
+    m.pose.pose.orientation.w = qw
+    m.twist.twist.linear.x = vx
+    return m
+
+
+def joints(effort, position, t_s=10.0):
+    m = JointState()
+    m.header.stamp = stamp(t_s)
+    m.effort, m.position = list(effort), list(position)
+    return m
+
+
+def rejected(probe, key):
+    return int(diagnostic_values(probe, "aerostat_mavlink_bridge").get(f"rejected_{key}", 0))
+
+
+BAD_ODOMETRY = [odometry(vx=math.nan), odometry(vx=math.inf), odometry(up_m=1e9), odometry(up_m=-1e300),
+                odometry(t_s=-5.0), odometry(qw=0.0), odometry(vx=1e6)]
+BAD_THRUSTERS = [joints([math.nan] * 4, [0.0] * 4), joints([1.0] * 4, [math.inf] * 4), joints([1.0] * 3, [0.0] * 4),
+                 joints([1e300] * 4, [0.0] * 4), joints([], []), joints([1.0] * 4, [0.0] * 4, t_s=-1.0)]
+BAD_SWING = [joints([], [math.nan, 0.0]), joints([], [0.0]), joints([], [10.0, 0.0])]
+
+
+def bad_sling():
+    m = WrenchStamped()
+    m.header.stamp = stamp(10.0)
+    m.wrench.force.z = math.inf
+    return m
+
+
+def test_bad_ros_input_is_refused_counted_and_the_last_good_state_streams_on(lone_bridge):
+    bridge, probe, pubs, gcs = lone_bridge
+    pubs["odom"].publish(odometry())
+    pubs["thruster_state"].publish(joints([10.0, 20.0, 30.0, 40.0], [0.0] * 4))
+    good = gcs.wait("GLOBAL_POSITION_INT", 10, lambda m: m.relative_alt == int(GOOD_UP_M * 1000))
+    assert good is not None, bridge.output()
+
+    for m in BAD_ODOMETRY:
+        pubs["odom"].publish(m)
+    for m in BAD_THRUSTERS:
+        pubs["thruster_state"].publish(m)
+    for m in BAD_SWING:
+        pubs["nacelle_joint_states"].publish(m)
+    pubs["sling_wrench"].publish(bad_sling())
+
+    def all_counted():
+        return (rejected(probe, "odom") == len(BAD_ODOMETRY) and rejected(probe, "thruster_state") == len(BAD_THRUSTERS)
+                and rejected(probe, "nacelle_joint_states") == len(BAD_SWING) and rejected(probe, "sling_wrench") == 1)
+
+    assert probe.wait_for(all_counted, 15), diagnostic_values(probe, "aerostat_mavlink_bridge")
+    assert bridge.alive()
+    gcs.drain()
+    pos = gcs.wait("GLOBAL_POSITION_INT", 5)
+    hud = gcs.wait("VFR_HUD", 5)
+    assert pos.relative_alt == int(GOOD_UP_M * 1000) and pos.vy == 100    # the last good odometry (FLU x = east)
+    assert hud.throttle == round(100 * 100.0 / (4 * 100.0))                      # the last good thrusts
+    assert gcs.wait("HEARTBEAT", 5) is not None
+    values = diagnostic_values(probe, "aerostat_mavlink_bridge")
+    assert int(values["telemetry_rejected"]) == len(BAD_ODOMETRY) + len(BAD_THRUSTERS) + len(BAD_SWING) + 1
+    assert "refused" in bridge.output() and "Traceback" not in bridge.output()
