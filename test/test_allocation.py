@@ -252,3 +252,36 @@ def test_idle_thrusters_are_steered_so_a_pure_moment_becomes_reachable():
     assert a.feasible and reproduces(a, tau)
     assert steps * dt * PARAMS.tilt_rate_limit_radps >= 0.5 * math.pi      # some thruster turned past 90 deg
     assert np.max(np.abs(a.tilt_rad)) > 0.5 * math.pi
+
+
+# --- any finite request, however large (hardening) ------------------------------------------------------------
+DIRECTION = np.array([1.0, 0.5, -0.3, 0.2, 0.1, 0.05])
+
+
+@pytest.mark.parametrize("magnitude", [1e9, 1e50, 1e167, 1e307, 1.7e308])
+def test_a_huge_finite_request_gives_the_closest_wrench_of_a_far_request_and_a_finite_state(magnitude):
+    """Before: >= 1e307 published NaN and kept NaN tilts for good; >= 1e167 gave zero thrust called feasible."""
+    reference = ConstrainedAllocator(PARAMS).allocate(DIRECTION * 1e6, dt_s=0.005)
+    ca = ConstrainedAllocator(PARAMS)
+    a = ca.allocate(DIRECTION * magnitude, dt_s=0.005)
+    for values in (a.thrust_n, a.tilt_rad, a.achieved, a.residual, ca.tilt_rad):
+        assert np.all(np.isfinite(values))
+    assert np.all((0.0 <= a.thrust_n) & (a.thrust_n <= PARAMS.thrust_max_n))
+    assert not a.feasible
+    assert np.allclose(a.achieved, reference.achieved, atol=1e-6 * 4 * PARAMS.thrust_max_n)
+    assert np.isfinite(ca.weighted_residual(a.residual))
+    after = ca.allocate([10.0, 0.0, -20.0, 0.0, 0.0, 0.0])       # the next request is served as usual
+    assert after.feasible and np.allclose(after.achieved, [10.0, 0.0, -20.0, 0.0, 0.0, 0.0], atol=1e-9)
+
+
+def test_the_request_scaling_is_what_makes_huge_requests_safe():
+    """The failing case: without the scaling (limit raised past the request), the plane geometry overflows."""
+    import aerostat_ros.model.allocation as allocation
+
+    saved = allocation.REQUEST_SCALE_LIMIT
+    try:
+        allocation.REQUEST_SCALE_LIMIT = math.inf
+        a = ConstrainedAllocator(PARAMS).allocate(DIRECTION * 1e167, dt_s=0.005)
+        assert a.feasible and np.all(a.thrust_n == 0.0)          # the old wrong answer: "feasible", no thrust
+    finally:
+        allocation.REQUEST_SCALE_LIMIT = saved

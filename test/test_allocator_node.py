@@ -101,6 +101,31 @@ def test_bad_requests_are_rejected_logged_and_the_node_keeps_going(probe, start_
     assert "frame_id must be 'base_link'" in log and "rejected" in log
 
 
+def test_a_huge_finite_request_never_poisons_the_allocator(probe, start_node):
+    """Before: a component of 1e307 published NaN thrusts and left NaN in the allocator for good."""
+    node = start_node(ALLOCATOR)
+    wait_connected(probe)
+    for big in (1e167, 1e307, 1.7e308, -1.7e308):
+        n = len(probe.messages[T["thruster_command"]])
+        request(probe, [big, 0.0, 0.0], [0.0, big, 0.0])
+        assert probe.wait_for(lambda: len(probe.messages[T["thruster_command"]]) > n, 10)
+        cmd = probe.last(T["thruster_command"])
+        assert np.all(np.isfinite(cmd.effort)) and np.all(np.isfinite(cmd.position))
+        assert all(0.0 <= f <= F_MAX_N for f in cmd.effort)
+
+    def served():                                                 # ordinary requests afterwards: served exactly
+        request(probe, *REQUEST_FLU)                              # once the tilts have slewed at their rate limit
+        probe.spin_for(0.05)
+        got = probe.last(T["achieved"])
+        f = got.wrench.force
+        return np.allclose([f.x, f.y, f.z], REQUEST_FLU[0], atol=1e-6)
+
+    assert probe.wait_for(served, 20)
+    assert probe.wait_for(lambda: allocator_diag(probe)[1].get("feasible") == "true", 5)
+    assert all(np.isfinite(float(v)) for k, v in allocator_diag(probe)[1].items() if k.startswith("residual"))
+    assert node.alive()
+
+
 def test_saturation_and_failures_show_in_diagnostics(probe, start_node):
     start_node(ALLOCATOR, thruster_failed=[False, True, False, False])
     wait_connected(probe)

@@ -35,6 +35,7 @@ tilt_rate_limit_radps); nothing is copied.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,11 +46,19 @@ from .thrusters import THRUSTER_COUNT, extended_thrust_matrix, join_components, 
 
 NULL_SIGN = np.array([1.0, -1.0, 1.0, -1.0])     # u_i = u_p,i + s_i z  (null space of B, §9.2)
 ZERO_THRUST_N = 1e-10                              # below this f_i, delta_i keeps its previous value
+# A request larger (in the weighted norm) than this many times the thrusters' reach is scaled down to it along its
+# own direction before solving: the closest achievable wrench to a point that far out no longer depends on how far
+# (it changes by less than 1e-6 of the reach, tested), and the plane geometry stays far from overflow.
+REQUEST_SCALE_LIMIT = 1e4
 # The exact solver's candidate points in the null-space plane: the unconstrained optimum, its projection onto
 # each thruster's set, and every crossing of two boundary curves (per thruster a circle and, with a tilt-rate
 # sector, its two edge lines; two curves cross in at most 2 points).
 BOUNDARY_CURVES = 3 * THRUSTER_COUNT
 MAX_CANDIDATES = 1 + THRUSTER_COUNT + 2 * (BOUNDARY_CURVES * (BOUNDARY_CURVES - 1) // 2)
+
+
+class AllocationError(ValueError):
+    """An allocation that could not be made (the allocator's state is as before the call)."""
 
 
 @dataclass(frozen=True)
@@ -144,6 +153,8 @@ class ConstrainedAllocator:
         self.lipschitz = float(np.linalg.eigvalsh(self.B.T @ (self.Q[:, None] * self.B)).max())
         self.failed = np.zeros(THRUSTER_COUNT, dtype=bool)
         self.tilt_rad = np.zeros(THRUSTER_COUNT)
+        # the weighted norm of the largest force the thrusters can make together
+        self.reach = math.sqrt(self.force_weight) * THRUSTER_COUNT * self.thrust_max_n
 
     # --- configuration ----------------------------------------------------------------------------------
     def set_failed(self, thruster_index: int, failed: bool = True):
@@ -157,9 +168,14 @@ class ConstrainedAllocator:
 
     # --- allocation -------------------------------------------------------------------------------------
     def allocate(self, tau, dt_s: float | None = None) -> Allocation:
-        tau = _checked_wrench(tau)
+        """The allocation for ``tau``; ValueError (the state untouched) for a request that is not a finite
+        6-vector or a dt_s that is not a non-negative number."""
+        requested = _checked_wrench(tau)
         if dt_s is not None and not (math.isfinite(dt_s) and dt_s >= 0):
             raise ValueError(f"dt_s must be a non-negative number, got {dt_s}")
+        big, rel = self._norm_parts(requested)
+        limit = REQUEST_SCALE_LIMIT * self.reach
+        tau = requested if big * rel <= limit else requested * ((limit / big) / rel)
         half = math.inf if dt_s is None else self.tilt_rate_limit_radps * dt_s
         # a sector wider than a half plane is not convex: use the half plane (conservative); none past pi
         has_sector = half < math.pi
@@ -187,7 +203,10 @@ class ConstrainedAllocator:
         else:
             rate_limited = np.zeros(THRUSTER_COUNT, dtype=bool)
         achieved = wrench_from_thrusters(thrust, tilt, self.arm_m)
-        residual = tau - achieved
+        residual = requested - achieved
+        if not (np.all(np.isfinite(thrust)) and np.all(np.isfinite(tilt)) and np.all(np.isfinite(achieved))):
+            raise AllocationError(f"allocation of {requested.tolist()} came out non-finite; state kept")
+        thrust = np.clip(thrust, 0.0, self.thrust_max_n)
         self.tilt_rad = tilt
         return Allocation(thrust, tilt, achieved, residual, bool(feasible), thrust >= self.thrust_max_n * (1 - 1e-9),
                           rate_limited, iterations)
@@ -211,9 +230,19 @@ class ConstrainedAllocator:
         return u, False, iterations
 
     def weighted_residual(self, residual) -> float:
-        """|Q^1/2 r|: the norm the allocator minimises when a request cannot be met."""
-        r = np.asarray(residual, float)
-        return float(np.sqrt(np.sum(self.Q * r * r)))
+        """|Q^1/2 r|: the norm the allocator minimises when a request cannot be met (scaled, so that it does
+        not overflow for any finite r)."""
+        big, rel = self._norm_parts(residual)
+        return min(big * rel, sys.float_info.max)
+
+    def _norm_parts(self, r):
+        """(m, n) with |Q^1/2 r| = m n, m = max |r_i|: the norm without overflow."""
+        r = np.asarray(r, float)
+        big = float(np.max(np.abs(r))) if r.size else 0.0
+        if big == 0.0:
+            return 0.0, 0.0
+        r = r / big
+        return big, float(np.sqrt(np.sum(self.Q * r * r)))
 
 
 # --- plane geometry (numba) ---------------------------------------------------------------------------------

@@ -21,8 +21,8 @@ from aerostat_ros.model.allocation import Allocation, ConstrainedAllocator, Pseu
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, wrench_from_thrusters
-from aerostat_ros.nodes.common import (B, BOOL_ARRAY, D, MODEL_PARAMETERS, S, declare_parameters, model_params_of,
-                                       qos_of, run_node, seconds_of, ThrottledLog)
+from aerostat_ros.nodes.common import (B, BOOL_ARRAY, D, MODEL_PARAMETERS, S, ThrottledLog, declare_parameters, guarded,
+                                       model_params_of, qos_of, run_node, seconds_of)
 
 MODES = ("constrained", "pseudo_inverse")
 
@@ -66,7 +66,9 @@ class AllocatorNode(Node):
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
         req = t["wrench_request"]
-        self.create_subscription(req.msg_class, req.name, self._on_request, qos_of(req))
+        self.create_subscription(req.msg_class, req.name,
+                                 guarded(self._on_request, lambda _key, exc: self._reject(repr(exc)), "request"),
+                                 qos_of(req))
         self.m_command = t["thruster_command"].msg_class()
         self.m_command.name = self.joints
         self.m_achieved = t["achieved"].msg_class()
@@ -205,8 +207,8 @@ class AllocatorNode(Node):
             "requests_rejected": str(self.rejected),
             "requests_saturated": str(self.saturated_requests),
             "feasible": "" if a is None else str(a.feasible).lower(),
-            "residual_force_n": f"{math.hypot(*residual[:3]):.6g}",
-            "residual_moment_nm": f"{math.hypot(*residual[3:]):.6g}",
+            "residual_force_n": f"{min(math.hypot(*residual[:3]), sys.float_info.max):.6g}",
+            "residual_moment_nm": f"{min(math.hypot(*residual[3:]), sys.float_info.max):.6g}",
             "thrust_saturated": "" if a is None else names(a.thrust_saturated),
             "tilt_rate_limited": "" if a is None else names(a.tilt_rate_limited),
             "failed_thrusters": names(self.failed),
