@@ -36,7 +36,8 @@ topics:
 # Uses the sim's services: /aerostat/sim/arm (std_srvs/SetBool) for MAV_CMD_COMPONENT_ARM_DISARM.
 
 # MAVLink parameter id (at most 16 characters) -> the ROS parameter it shows.  node: bridge = this node.
-# Types follow the ROS parameter: double -> REAL32, integer -> INT32, bool -> UINT8 (C-cast encoding).
+# Every parameter goes over MAVLink as MAV_PARAM_TYPE_REAL32 holding its value (integers and booleans included:
+# the one encoding every ground station reads the same); a set is checked against the ROS parameter's type and range.
 mavlink_parameters:
   SIM_PHYS_HZ: {node: aerostat_sim, param: physics_rate_hz}
   SIM_PUB_HZ: {node: aerostat_sim, param: publish_rate_hz}

@@ -7,6 +7,7 @@ import os
 import random
 import shutil
 import socket
+import struct
 import subprocess
 import sys
 import time
@@ -190,8 +191,9 @@ def test_parameters_list_read_and_set_with_validation(stack):
     assert len(seen) == count == len(contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"])
     by_name = {m.param_id: m for m in seen.values()}
     assert by_name["SIM_RTF"].param_value == 1.0 and by_name["SIM_RTF"].param_type == mav.MAV_PARAM_TYPE_REAL32
-    assert by_name["MAV_SYSID"].param_type == mav.MAV_PARAM_TYPE_INT32
-    assert by_name["SIM_LOCKSTEP"].param_type == mav.MAV_PARAM_TYPE_UINT8
+    assert all(m.param_type == mav.MAV_PARAM_TYPE_REAL32 for m in seen.values())      # one encoding for all
+    assert by_name["MAV_SYSID"].param_value == 1.0 and by_name["MAN_Z_CENTER"].param_value == 500.0
+    assert by_name["SIM_LOCKSTEP"].param_value == 0.0 and by_name["SIM_LOCK_STEPS"].param_value == 1.0
     # read by index
     gcs.mav.param_request_read_send(1, 1, b"", by_name["HOME_ALT"].param_index)
     assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "HOME_ALT").param_value == 20000.0
@@ -202,11 +204,25 @@ def test_parameters_list_read_and_set_with_validation(stack):
     assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "SIM_CMD_TIMEOUT").param_value == 0.75
     # refused sets still answer, with the value kept and a reason
     for pid, value in ((b"SIM_RTF", -5.0), (b"SIM_PHYS_HZ", 400.0), (b"SIM_LOCK_STEPS", 2.5),
-                       (b"MAV_SYSID", 9.0), (b"SR_ATTITUDE", 1e6)):
+                       (b"MAV_SYSID", 9.0), (b"SR_ATTITUDE", 1e6), (b"MAN_Z_CENTER", 1e20),
+                       (b"SIM_LOCK_STEPS", 3.4e38), (b"MAN_Z_CENTER", math.inf), (b"SIM_LOCKSTEP", 2.0),
+                       (b"SIM_RTF", math.nan)):
         gcs.drain()
         gcs.mav.param_set_send(1, 1, pid, value, mav.MAV_PARAM_TYPE_REAL32)
         reply = gcs.wait("PARAM_VALUE", 3, lambda m, pid=pid: m.param_id == pid.decode())
         assert reply is not None and reply.param_value == by_name[pid.decode()].param_value, pid
+    # the refusal names the valid range
+    gcs.drain()
+    gcs.mav.param_set_send(1, 1, b"SIM_RTF", -1.0, mav.MAV_PARAM_TYPE_REAL32)
+    assert gcs.wait("STATUSTEXT", 3, lambda m: m.text == "SIM_RTF: 0..10000, got -1") is not None
+    # an integer sent with an integer type, C-cast (MAVProxy) or bytewise (MAVSDK, QGroundControl): both read right
+    gcs.mav.param_set_send(1, 1, b"MAN_Z_CENTER", 250.0, mav.MAV_PARAM_TYPE_INT32)
+    assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "MAN_Z_CENTER").param_value == 250.0
+    bytewise = struct.unpack(">f", struct.pack(">i", 400))[0]
+    gcs.mav.param_set_send(1, 1, b"MAN_Z_CENTER", bytewise, mav.MAV_PARAM_TYPE_INT32)
+    assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "MAN_Z_CENTER").param_value == 400.0
+    gcs.mav.param_set_send(1, 1, b"MAN_Z_CENTER", 500.0, mav.MAV_PARAM_TYPE_REAL32)
+    assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "MAN_Z_CENTER").param_value == 500.0
     gcs.mav.param_set_send(1, 1, b"NO_SUCH_PARAM", 1.0, mav.MAV_PARAM_TYPE_REAL32)
     assert gcs.wait("STATUSTEXT", 3, lambda m: "NO_SUCH_PARAM" in m.text) is not None
     gcs.mav.param_set_send(1, 1, b"MAN_MAX_FORCE", 50.0, mav.MAV_PARAM_TYPE_REAL32)    # restore
@@ -313,6 +329,7 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.param import ParamAsync
+    from mavsdk.plugins.param import ParamError, ParamResult
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
     probe = stack["probe"]
@@ -403,6 +420,22 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
             await param.set_param_float("MAN_MAX_MOMENT", 123.0)
             assert await param.get_param_float("MAN_MAX_MOMENT") == 123.0
             await param.set_param_float("MAN_MAX_MOMENT", 300.0)
+            # every parameter, with its true value: integers and booleans as REAL32, read the same as pymavlink
+            every = await param.get_all_params()
+            got = {p.name: p.value for p in every.float_params}
+            table = contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"]
+            assert set(got) == set(table) and not every.int_params
+            assert (got["MAN_Z_CENTER"], got["MAV_SYSID"], got["SIM_LOCKSTEP"], got["SIM_START_ARMED"],
+                    got["SIM_LOCK_STEPS"]) == (500.0, 1.0, 0.0, 0.0, 1.0)
+            await param.set_param_float("MAN_Z_CENTER", 400.0)
+            assert await param.get_param_float("MAN_Z_CENTER") == 400.0
+            await param.set_param_float("MAN_Z_CENTER", 500.0)
+            with pytest.raises(ParamError) as refused:                 # an int set of a REAL32 parameter
+                await param.set_param_int("MAN_Z_CENTER", 400)
+            assert refused.value.result == ParamResult.WRONG_TYPE
+            with pytest.raises(ParamError):                            # out of range: refused, not a hang
+                await param.set_param_float("SIM_RTF", -1.0)
+            assert await param.get_param_float("SIM_RTF") == 1.0
             await action.disarm()
             assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "false", 5)
 
@@ -451,6 +484,18 @@ def test_mavproxy_headless_detects_the_vehicle_shows_blimp_modes_fetches_paramet
         assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "true", 5)
         send("param show SIM_RTF")
         assert wait_log("SIM_RTF          1.0"), log.read_text()
+        send("param show MAN_Z_CENTER")                      # an integer and a boolean, shown as pymavlink reads them
+        assert wait_log("MAN_Z_CENTER     500.0"), log.read_text()
+        send("param show SIM_LOCKSTEP")
+        assert wait_log("SIM_LOCKSTEP     0.0"), log.read_text()
+        send("param set MAN_Z_CENTER 250")
+
+        def shows_250():
+            send("param show MAN_Z_CENTER")
+            return wait_log("MAN_Z_CENTER     250.0", 1.0)
+
+        assert any(shows_250() for _ in range(10)), log.read_text()
+        send("param set MAN_Z_CENTER 500")
     finally:
         os.kill(proc.pid, 2)
         try:

@@ -4,6 +4,7 @@ links alone, on loopback."""
 import math
 import select
 import socket
+import struct
 import sys
 import time
 
@@ -391,3 +392,77 @@ def test_float_fields_stay_packable():
 
     assert float_field(1e300) == FLOAT32_MAX and float_field(-math.inf) == -FLOAT32_MAX
     assert math.isnan(float_field(math.nan)) and float_field(2.5) == 2.5
+
+
+# --- ground-station conveniences: FTP NAK, long status texts, parameter encodings -----------------------------
+
+def ftp_request(opcode, seq=7, target=1):
+    from aerostat_ros.mavlink.vehicle import FTP_HEADER, FTP_PAYLOAD
+
+    body = FTP_HEADER.pack(seq, 0, opcode, 0, 0, 0, 0, 0) + b"@PARAM/param.pck"
+    return mav.MAVLink_file_transfer_protocol_message(0, target, 1, list(body) + [0] * (FTP_PAYLOAD - len(body)))
+
+
+@pytest.mark.parametrize("opcode, reply_op, error", [(4, 129, 10), (3, 129, 10), (5, 129, 7), (15, 129, 7),
+                                                     (1, 128, None), (2, 128, None)])
+def test_ftp_requests_are_answered_at_once_so_clients_fall_back(opcode, reply_op, error):
+    from aerostat_ros.mavlink.vehicle import FTP_HEADER
+
+    v, _, _ = make_vehicle()
+    (ans,) = send(v, ftp_request(opcode))
+    seq, _, op, size, req_op, _, _, _ = FTP_HEADER.unpack_from(bytes(ans.payload))
+    assert (seq, op, req_op) == (8, reply_op, opcode)
+    assert (bytes(ans.payload)[FTP_HEADER.size] if size else None) == error
+    assert (ans.target_system, ans.target_component) == (255, 190)
+
+
+def test_ftp_for_another_vehicle_or_too_short_is_counted_not_answered():
+    v, _, _ = make_vehicle()
+    assert send(v, ftp_request(4, target=9)) == [] and v.counters.wrong_target == 1
+    short = mav.MAVLink_file_transfer_protocol_message(0, 1, 1, [0] * 251)
+    assert len(send(v, short)) == 1                      # a zero header is a valid request (opcode 0: unknown)
+
+
+def test_long_status_texts_go_in_chunks_a_ground_station_can_join():
+    v, _, _ = make_vehicle()
+    text = "SIM_RTF: " + "x" * 120
+    v.status_text(text)
+    v.status_text("short")
+    out = [m for m in v.due() if m.get_type() == "STATUSTEXT"]
+    chunks = [m for m in out if m.id != 0]
+    assert len({m.id for m in chunks}) == 1 and [m.chunk_seq for m in chunks] == [0, 1, 2]
+    joined = b"".join(bytes(m.text, "latin-1") if isinstance(m.text, str) else m.text for m in chunks).decode()
+    assert joined == text
+    assert [m.text for m in out if m.id == 0] == ["short"]
+    v.status_text("y" * 100)                             # an exact multiple ends with an empty chunk
+    assert [len(m.text) for m in v.due() if m.get_type() == "STATUSTEXT"] == [50, 50, 0]
+
+
+@pytest.mark.parametrize("value, ptype, expected", [
+    (250.0, mav.MAV_PARAM_TYPE_INT32, 250.0),                                              # C-cast
+    (struct.unpack(">f", struct.pack(">i", 400))[0], mav.MAV_PARAM_TYPE_INT32, 400.0),   # bytewise
+    (struct.unpack(">f", struct.pack(">xxxB", 1))[0], mav.MAV_PARAM_TYPE_UINT8, 1.0),
+    (0.75, mav.MAV_PARAM_TYPE_REAL32, 0.75), (1e20, mav.MAV_PARAM_TYPE_INT32, 1e20),
+])
+def test_param_set_values_are_read_in_either_integer_encoding(value, ptype, expected):
+    from aerostat_ros.mavlink.vehicle import param_set_value
+
+    assert param_set_value(value, ptype) == expected
+
+
+def test_a_param_set_always_gets_a_param_value_even_for_absurd_values():
+    class Store:
+        def ids(self):
+            return ["MAN_Z_CENTER"]
+
+        def get(self, pid):
+            return 500.0, mav.MAV_PARAM_TYPE_REAL32
+
+        def set(self, pid, value, done):
+            done(False, f"0..500, got {value:g}")
+
+    v = Vehicle(VehicleConfig(), Recorder(), Store(), clock=Clock())
+    for value in (1e20, 3.4e38, math.inf, -math.inf, math.nan):
+        out = send(v, mav.MAVLink_param_set_message(1, 1, b"MAN_Z_CENTER", value, mav.MAV_PARAM_TYPE_INT32))
+        assert [m.param_value for m in out] == [500.0]
+    assert v.counters.param_sets_rejected == 5

@@ -11,6 +11,7 @@ asking for another mode is DENIED with a STATUSTEXT saying why.
 from __future__ import annotations
 
 import math
+import struct
 import time
 from dataclasses import dataclass, field
 
@@ -37,9 +38,21 @@ SENSORS = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCE
 PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
 NO_FENCE_BREACH = mav.MAV_SYS_STATUS_GEOFENCE    # health bit only: no fence, so never breached (MAVProxy reads it)
 
-# honest capabilities: MAVLink 2, COMMAND_INT, the C-cast parameter encoding; no mission items, no offboard
-CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)
+# honest capabilities: MAVLink 2, COMMAND_INT; every parameter is REAL32, so neither integer encoding bit applies
+CAPABILITIES = mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+INTEGER_PARAM_TYPES = {mav.MAV_PARAM_TYPE_UINT8: ">xxxB", mav.MAV_PARAM_TYPE_INT8: ">xxxb",
+                       mav.MAV_PARAM_TYPE_UINT16: ">xxH", mav.MAV_PARAM_TYPE_INT16: ">xxh",
+                       mav.MAV_PARAM_TYPE_UINT32: ">I", mav.MAV_PARAM_TYPE_INT32: ">i"}
+STATUSTEXT_CHUNK = 50
+PARAM_PENDING_S = 10.0        # how long a parameter list request waits for values not known yet
+
+# MAVLink FTP (the file transfer protocol): the header of FILE_TRANSFER_PROTOCOL.payload and the codes used
+FTP_HEADER = struct.Struct("<HBBBBBBI")       # seq, session, opcode, size, req_opcode, burst_complete, pad, offset
+FTP_PAYLOAD = 251
+FTP_OP_TERMINATE_SESSION, FTP_OP_RESET_SESSIONS = 1, 2
+FTP_OPEN_OPS = (3, 4, 11, 14)                 # ListDirectory, OpenFileRO, OpenFileWO, CalcFileCRC32
+FTP_OP_ACK, FTP_OP_NAK = 128, 129
+FTP_ERR_UNKNOWN_COMMAND, FTP_ERR_FILE_NOT_FOUND = 7, 10
 VERSION = (0, 1, 0)
 
 # streams: name -> (message id, default rate Hz); the rates are bridge parameters
@@ -134,6 +147,19 @@ def _int(value) -> int:
     return int(round(value)) if math.isfinite(value) else 0
 
 
+def param_set_value(value: float, param_type: int) -> float:
+    """The number a PARAM_SET means.  The vehicle shows every parameter as REAL32, but a client that sends an
+    integer type may encode it C-cast (the float holds the value) or bytewise (the float's bits hold it, as
+    MAVSDK and QGroundControl do for a generic autopilot): an integer-valued float is taken as C-cast, anything
+    else is decoded bytewise."""
+    v = float(value)
+    fmt = INTEGER_PARAM_TYPES.get(param_type)
+    if fmt is None or not math.isfinite(v) or v == math.floor(v):
+        return v                      # REAL32, C-cast, or not a number at all (refused by the store)
+    (raw,) = struct.unpack(fmt, struct.pack(">f", v))
+    return float(raw)
+
+
 def _text(value) -> str:
     if isinstance(value, (bytes, bytearray)):
         value = value.decode("ascii", "replace")
@@ -156,6 +182,8 @@ class Vehicle:
         self._manual_active = False
         self._manual_last = -math.inf
         self._statustext = []        # queued for broadcast
+        self._text_id = 0
+        self._pending_params = []    # (deadline, reply, ids) of list requests still owed values
         self.uid = 0x4145524F00000000 | config.system_id    # 'AERO' + system id
         self.builders = self._builders()
         self.handlers = self._handlers()
@@ -169,6 +197,7 @@ class Vehicle:
     def due(self, now=None) -> list:
         """The messages to broadcast now: streams that are due, queued status texts, a manual-control timeout."""
         now = self.clock() if now is None else now
+        self._send_pending_params(now)
         out = list(self._statustext)
         self._statustext.clear()
         for name, interval in self.intervals_s.items():
@@ -188,7 +217,18 @@ class Vehicle:
         return out
 
     def status_text(self, text: str, severity=mav.MAV_SEVERITY_WARNING):
-        self._statustext.append(mav.MAVLink_statustext_message(severity, text[:50].encode()))
+        """Queue a STATUSTEXT for every ground station; a text over 50 characters goes as MAVLink 2 chunks with
+        one id and chunk_seq 0, 1, ... (the last one shorter than 50, or an empty one after a full chunk)."""
+        data = text.encode("utf-8", "replace")
+        if len(data) <= STATUSTEXT_CHUNK:
+            self._statustext.append(mav.MAVLink_statustext_message(severity, data, 0, 0))
+            return
+        self._text_id = self._text_id % 0xFFFF + 1
+        chunks = [data[i:i + STATUSTEXT_CHUNK] for i in range(0, len(data), STATUSTEXT_CHUNK)]
+        if len(chunks[-1]) == STATUSTEXT_CHUNK:
+            chunks.append(b"")                # tells the receiver the text ended
+        for seq, chunk in enumerate(chunks[:256]):
+            self._statustext.append(mav.MAVLink_statustext_message(severity, chunk, self._text_id, seq))
 
     # --- telemetry in: checked at the edge, the last good sample kept ----------------------------------------
     def _take(self, check, *values):
@@ -229,7 +269,7 @@ class Vehicle:
         if not self.telemetry_fresh:
             return "no simulator data"
         if self.telemetry.sim_fault:
-            return f"simulator fault: {self.telemetry.sim_fault}"[:50]
+            return f"simulator fault: {self.telemetry.sim_fault}"
         return ""
 
     def system_status(self):
@@ -407,7 +447,30 @@ class Vehicle:
             mav.MAVLINK_MSG_ID_MANUAL_CONTROL: self._on_manual_control,
             mav.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
             mav.MAVLINK_MSG_ID_PING: self._on_ping,
+            mav.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_file_transfer_protocol,
         }
+
+    def _on_file_transfer_protocol(self, msg, reply, broadcast):
+        """No files are served: every MAVLink FTP request gets a NAK at once (FileNotFound for an open or a
+        listing, UnknownCommand otherwise), so clients that try FTP first (MAVProxy's parameter download) fall back
+        to the parameter protocol without waiting out their time-outs."""
+        if not (msg.target_network == 0 and self.for_me(msg.target_system, msg.target_component)):
+            self.counters.wrong_target += 1
+            return
+        payload = bytes(msg.payload)
+        if len(payload) < FTP_HEADER.size:
+            self.counters.malformed += 1
+            return
+        seq, session, opcode, _, _, _, _, offset = FTP_HEADER.unpack_from(payload)
+        if opcode in (FTP_OP_TERMINATE_SESSION, FTP_OP_RESET_SESSIONS):
+            reply_op, data = FTP_OP_ACK, b""
+        else:
+            reply_op = FTP_OP_NAK
+            data = bytes([FTP_ERR_FILE_NOT_FOUND if opcode in FTP_OPEN_OPS else FTP_ERR_UNKNOWN_COMMAND])
+        header = FTP_HEADER.pack((seq + 1) & 0xFFFF, session, reply_op, len(data), opcode, 0, 0, offset)
+        body = header + data
+        reply(mav.MAVLink_file_transfer_protocol_message(0, msg.get_srcSystem(), msg.get_srcComponent(),
+                                                         list(body) + [0] * (FTP_PAYLOAD - len(body))))
 
     def _on_heartbeat(self, msg, reply, broadcast):
         if msg.type == mav.MAV_TYPE_GCS:
@@ -530,10 +593,29 @@ class Vehicle:
     def _on_param_request_list(self, msg, reply, broadcast):
         if not self._addressed(msg):
             return
+        missing = []
         for i, pid in enumerate(self.params.ids()):
             m = self._param_value(pid, i)
             if m is not None:
                 reply(m)
+            else:
+                missing.append(pid)
+        if missing:                  # values not known yet (the sim's, before the first refresh): sent when they are
+            self._pending_params.append((self.clock() + PARAM_PENDING_S, reply, missing))
+
+    def _send_pending_params(self, now):
+        keep = []
+        for deadline, reply, missing in self._pending_params:
+            still = []
+            for pid in missing:
+                m = self._param_value(pid)
+                if m is not None:
+                    reply(m)
+                else:
+                    still.append(pid)
+            if still and now < deadline:
+                keep.append((deadline, reply, still))
+        self._pending_params = keep
 
     def _on_param_request_read(self, msg, reply, broadcast):
         if not self._addressed(msg):
@@ -566,14 +648,11 @@ class Vehicle:
                     broadcast(m)            # every ground station sees the change
                 return
             self.counters.param_sets_rejected += 1
-            self.status_text(f"{pid}: {reason}"[:50])
+            self.status_text(f"{pid}: {reason}")
             if m is not None:
                 reply(m)                    # always a PARAM_VALUE, with the value kept
 
-        if not math.isfinite(msg.param_value):
-            done(False, "not a number")
-            return
-        self.params.set(pid, float(msg.param_value), done)
+        self.params.set(pid, param_set_value(msg.param_value, msg.param_type), done)
 
     # missions: none, and uploads refused
     def _on_mission_request_list(self, msg, reply, broadcast):

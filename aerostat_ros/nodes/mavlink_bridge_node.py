@@ -58,33 +58,41 @@ PARAMETERS = {
 }
 
 
-def _mav_type(value):
-    if isinstance(value, bool):
-        return mav.MAV_PARAM_TYPE_UINT8
-    if isinstance(value, int):
-        return mav.MAV_PARAM_TYPE_INT32
-    return mav.MAV_PARAM_TYPE_REAL32
+# Every parameter goes over MAVLink as REAL32 holding its value: the one encoding QGroundControl, MAVProxy,
+# MAVSDK and pymavlink all read the same for a generic autopilot (C-cast integers are read bytewise by MAVSDK and
+# QGroundControl, bytewise integers as floats by MAVProxy).  Integers and booleans are exact in a float32 up to
+# 2^24; the table's integer parameters stay far below it (tested).
+PARAM_TYPE = mav.MAV_PARAM_TYPE_REAL32
+FLOAT32_EXACT_INT = 2 ** 24
 
 
-def _from_float(current, value: float):
-    """The MAVLink float as the ROS parameter's type, or ValueError."""
+def _from_float(current, value: float, low=None, high=None):
+    """The MAVLink float as the ROS parameter's type within [low, high], or ValueError naming the valid range."""
+    span = f"{low:g}..{high:g}" if low is not None and high is not None else None
+    if not math.isfinite(value):
+        raise ValueError(f"{span + ', ' if span else ''}got {value}")
     if isinstance(current, bool):
         if value not in (0.0, 1.0):
-            raise ValueError("must be 0 or 1")
+            raise ValueError(f"0 or 1, got {value:g}")
         return bool(value)
     if isinstance(current, int):
-        if value != math.floor(value):
-            raise ValueError("must be an integer")
-        return int(value)
-    return float(value)
+        if value != math.floor(value) or abs(value) > FLOAT32_EXACT_INT:
+            raise ValueError(f"{'an integer ' + span if span else 'an integer'}, got {value:g}")
+        new = int(value)
+    else:
+        new = float(value)
+    if span is not None and not low <= new <= high:
+        raise ValueError(f"{span}, got {value:g}")
+    return new
 
 
 class BridgeParameters(ParameterStore):
     """The MAVLink parameter table over this node's parameters and the sim's (cached, refreshed)."""
 
-    def __init__(self, node: "MavlinkBridgeNode", table: dict):
+    def __init__(self, node: "MavlinkBridgeNode", table: dict, ranges: dict):
         self.node = node
         self.table = table
+        self.ranges = ranges             # MAVLink id -> (low, high) of the ROS parameter, or (None, None)
         self._ids = list(table)
         self.sim_values = {}
         self.sim_node = None
@@ -113,7 +121,7 @@ class BridgeParameters(ParameterStore):
         v = self.value(pid)
         if v is None:
             return None
-        return float(v), _mav_type(v)
+        return float(v), PARAM_TYPE
 
     def set(self, pid, value, done):
         where, name = self._entry(pid)
@@ -122,7 +130,7 @@ class BridgeParameters(ParameterStore):
             done(False, "value not known yet")
             return
         try:
-            new = _from_float(current, value)
+            new = _from_float(current, value, *self.ranges.get(pid, (None, None)))
         except ValueError as exc:
             done(False, str(exc))
             return
@@ -168,6 +176,18 @@ class BridgeParameters(ParameterStore):
                     self.sim_values[n] = value
 
         future.add_done_callback(finished)
+
+
+def parameter_ranges(table: dict) -> dict:
+    """MAVLink id -> (low, high) of the ROS parameter it shows, from the owning node's parameter table."""
+    from aerostat_ros.nodes.sim_node import PARAMETERS as SIM_PARAMETERS
+
+    owners = {"bridge": PARAMETERS, "aerostat_sim": SIM_PARAMETERS}
+    out = {}
+    for pid, entry in table.items():
+        spec = owners.get(entry["node"], {}).get(entry["param"])
+        out[pid] = (spec[3], spec[4]) if spec is not None else (None, None)
+    return out
 
 
 class BridgeActions(Actions):
@@ -230,7 +250,8 @@ class MavlinkBridgeNode(Node):
         self.arm_client = self.create_client(sim.service("arm").srv_class, sim.service("arm").name)
         self.armed_hold_until = -math.inf
         self.actions = BridgeActions(self)
-        self.store = BridgeParameters(self, contract.raw(self.contract.node)["mavlink_parameters"])
+        table = contract.raw(self.contract.node)["mavlink_parameters"]
+        self.store = BridgeParameters(self, table, parameter_ranges(table))
         self.vehicle = Vehicle(config, self.actions, self.store)
         key = load_signing_key(p["signing_key_file"]) if p["signing_key_file"] else None
         self.signing = key is not None
