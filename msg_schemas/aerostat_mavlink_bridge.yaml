@@ -67,3 +67,4 @@ mavlink_parameters:
   SR_SYS_TIME: {node: bridge, param: rate_system_time_hz}
   SR_NACELLE: {node: bridge, param: rate_nacelle_hz}
   SR_ACTUATORS: {node: bridge, param: rate_actuators_hz}
+  SR_CUR_MODE: {node: bridge, param: rate_current_mode_hz}

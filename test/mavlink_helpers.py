@@ -22,7 +22,8 @@ class GroundStation:
     """A raw pymavlink ground station listening on 127.0.0.1:port (system 255, component 190)."""
 
     def __init__(self, port, signing_key=None):
-        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190,
+                                               dialect="all")
         self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
         if signing_key is not None:
             self.conn.setup_signing(signing_key, sign_outgoing=True)

@@ -568,3 +568,22 @@ def test_every_stream_has_a_rate_parameter_shown_over_mavlink():
     for name in STREAMS:
         assert f"rate_{name}_hz" in PARAMETERS and f"rate_{name}_hz" in shown
     assert all(len(pid) <= 16 for pid in table)
+
+
+def test_standard_modes_protocol_names_the_modes_for_any_ground_station(stack):
+    """What QGroundControl asks a generic autopilot for (pymavlink here, with the `all` dialect)."""
+    from aerostat_ros.mavlink.vehicle import FLIGHT_MODES
+
+    gcs = stack["gcs"]
+    gcs.drain()
+    ack = gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0)
+    assert ack is not None and ack.result == mav.MAV_RESULT_ACCEPTED
+    names = {}
+    end = time.monotonic() + 5
+    while len(names) < len(FLIGHT_MODES) and time.monotonic() < end:
+        m = gcs.wait("AVAILABLE_MODES", 1.0)
+        if m is not None:
+            names[m.mode_index] = m.mode_name
+    assert [names[i] for i in sorted(names)] == [f.name for f in FLIGHT_MODES]
+    current = gcs.wait("CURRENT_MODE", 5)                 # streamed at 0.5 Hz
+    assert current is not None and current.custom_mode == 1

@@ -466,3 +466,38 @@ def test_a_param_set_always_gets_a_param_value_even_for_absurd_values():
         out = send(v, mav.MAVLink_param_set_message(1, 1, b"MAN_Z_CENTER", value, mav.MAV_PARAM_TYPE_INT32))
         assert [m.param_value for m in out] == [500.0]
     assert v.counters.param_sets_rejected == 5
+
+
+# --- the standard modes protocol -------------------------------------------------------------------------------
+
+def test_available_modes_on_request_name_every_mode_and_mark_what_cannot_be_entered():
+    from aerostat_ros.mavlink.vehicle import AVAILABLE_MODES, FLIGHT_MODES
+
+    v, _, _ = make_vehicle()
+    out = command(v, mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0)
+    ack, modes = out[0], out[1:]
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
+    assert [m.mode_name for m in modes] == [f.name for f in FLIGHT_MODES]
+    assert [m.mode_index for m in modes] == list(range(1, len(FLIGHT_MODES) + 1))
+    assert all(m.number_modes == len(FLIGHT_MODES) for m in modes)
+    by_name = {m.mode_name: m for m in modes}
+    assert by_name["LOITER"].standard_mode == mav.MAV_STANDARD_MODE_POSITION_HOLD
+    assert by_name["RTL"].standard_mode == mav.MAV_STANDARD_MODE_SAFE_RECOVERY
+    assert by_name["LAND"].standard_mode == mav.MAV_STANDARD_MODE_LAND
+    for m in modes:
+        selectable = not m.properties & mav.MAV_MODE_PROPERTY_NOT_USER_SELECTABLE
+        assert selectable == (m.custom_mode in AVAILABLE_MODES)
+    (ack, one) = command(v, mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 2)
+    assert one.mode_index == 2 and one.mode_name == "MANUAL"
+    (ack,) = command(v, mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 99)
+    assert ack.result == mav.MAV_RESULT_DENIED
+
+
+def test_current_mode_streams_and_the_monitor_answers():
+    v, clock, _ = make_vehicle()
+    clock.t += 10.0
+    current = [m for m in v.due() if m.get_type() == "CURRENT_MODE"]
+    assert len(current) == 1 and current[0].custom_mode == 1
+    assert current[0].standard_mode == mav.MAV_STANDARD_MODE_NON_STANDARD
+    (ack, monitor) = command(v, mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED and monitor.seq == 0

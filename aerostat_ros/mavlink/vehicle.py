@@ -25,9 +25,27 @@ from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, c
 
 from . import mavlink2 as mav
 
-BLIMP_MODES = {0: "LAND", 1: "MANUAL", 2: "VELOCITY", 3: "LOITER", 4: "RTL"}
+@dataclass(frozen=True)
+class FlightMode:
+    """One flight mode: its custom_mode number (ArduPilot Blimp's), name and MAV_STANDARD_MODE."""
+    number: int
+    name: str
+    standard: int
+
+
+# the flight modes in Blimp's numbering, as MAVProxy and pymavlink name them, with the standard mode that fits
+FLIGHT_MODES = (
+    FlightMode(0, "LAND", mav.MAV_STANDARD_MODE_LAND),
+    FlightMode(1, "MANUAL", mav.MAV_STANDARD_MODE_NON_STANDARD),
+    FlightMode(2, "VELOCITY", mav.MAV_STANDARD_MODE_NON_STANDARD),
+    FlightMode(3, "LOITER", mav.MAV_STANDARD_MODE_POSITION_HOLD),
+    FlightMode(4, "RTL", mav.MAV_STANDARD_MODE_SAFE_RECOVERY),
+)
+BLIMP_MODES = {m.number: m.name for m in FLIGHT_MODES}
+MODE_OF_NUMBER = {m.number: m for m in FLIGHT_MODES}
 MODE_MANUAL = 1
 AVAILABLE_MODES = (MODE_MANUAL,)          # the others need a controller, which does not exist yet
+AVAILABLE_MODES_SEQ = 0                   # the set never changes while the vehicle runs
 PX4_MAIN_MODES = {1: "MANUAL", 2: "ALTCTL", 3: "POSCTL", 4: "AUTO", 5: "ACRO", 6: "OFFBOARD", 7: "STABILIZED"}
 FORCE_ARM_MAGIC = 21196
 
@@ -70,10 +88,11 @@ STREAMS = {
     "system_time": (mav.MAVLINK_MSG_ID_SYSTEM_TIME, 1.0),
     "nacelle": (mav.MAVLINK_MSG_ID_DEBUG_VECT, 5.0),
     "actuators": (mav.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS, 5.0),
+    "current_mode": (mav.MAVLINK_MSG_ID_CURRENT_MODE, 0.5),
 }
 STREAM_OF_ID = {mid: name for name, (mid, _) in STREAMS.items()}
 # what MAV_CMD_REQUEST_MESSAGE can ask for beyond the streams
-ON_REQUEST = (mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,)
+ON_REQUEST = (mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR)
 
 # messages that signing lets through unsigned (link housekeeping only)
 UNSIGNED_ALLOWED = (mav.MAVLINK_MSG_ID_HEARTBEAT, mav.MAVLINK_MSG_ID_RADIO_STATUS)
@@ -181,7 +200,7 @@ class Vehicle:
             self.set_rate(name, config.rates_hz.get(name, STREAMS[name][1]))
         self._manual_active = False
         self._manual_last = -math.inf
-        self._statustext = []        # queued for broadcast
+        self._queued = []            # status texts and mode changes, broadcast with the next streams
         self._text_id = 0
         self._pending_params = []    # (deadline, reply, ids) of list requests still owed values
         self.uid = 0x4145524F00000000 | config.system_id    # 'AERO' + system id
@@ -198,8 +217,8 @@ class Vehicle:
         """The messages to broadcast now: streams that are due, queued status texts, a manual-control timeout."""
         now = self.clock() if now is None else now
         self._send_pending_params(now)
-        out = list(self._statustext)
-        self._statustext.clear()
+        out = list(self._queued)
+        self._queued.clear()
         for name, interval in self.intervals_s.items():
             if interval == math.inf or now < self.next_due[name]:
                 continue
@@ -221,14 +240,14 @@ class Vehicle:
         one id and chunk_seq 0, 1, ... (the last one shorter than 50, or an empty one after a full chunk)."""
         data = text.encode("utf-8", "replace")
         if len(data) <= STATUSTEXT_CHUNK:
-            self._statustext.append(mav.MAVLink_statustext_message(severity, data, 0, 0))
+            self._queued.append(mav.MAVLink_statustext_message(severity, data, 0, 0))
             return
         self._text_id = self._text_id % 0xFFFF + 1
         chunks = [data[i:i + STATUSTEXT_CHUNK] for i in range(0, len(data), STATUSTEXT_CHUNK)]
         if len(chunks[-1]) == STATUSTEXT_CHUNK:
             chunks.append(b"")                # tells the receiver the text ended
         for seq, chunk in enumerate(chunks[:256]):
-            self._statustext.append(mav.MAVLink_statustext_message(severity, chunk, self._text_id, seq))
+            self._queued.append(mav.MAVLink_statustext_message(severity, chunk, self._text_id, seq))
 
     # --- telemetry in: checked at the edge, the last good sample kept ----------------------------------------
     def _take(self, check, *values):
@@ -306,6 +325,8 @@ class Vehicle:
             mav.MAVLINK_MSG_ID_DEBUG_VECT: self._build_nacelle,
             mav.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: self._build_actuator_output_status,
             mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._build_autopilot_version,
+            mav.MAVLINK_MSG_ID_CURRENT_MODE: self._build_current_mode,
+            mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR: self._build_available_modes_monitor,
         }
 
     def build(self, msg_id: int):
@@ -392,6 +413,25 @@ class Vehicle:
         values = [float_field(v) for v in t.thrust_n] + [float_field(v) for v in t.tilt_rad]
         return mav.MAVLink_actuator_output_status_message(self._usec(), len(values),
                                                           values + [0.0] * (ACTUATOR_SLOTS - len(values)))
+
+    def _build_current_mode(self):
+        mode = MODE_OF_NUMBER[self.mode]
+        return mav.MAVLink_current_mode_message(mode.standard, mode.number, mode.number)
+
+    def _build_available_modes_monitor(self):
+        return mav.MAVLink_available_modes_monitor_message(AVAILABLE_MODES_SEQ)
+
+    def available_modes(self, index=0):
+        """AVAILABLE_MODES for every mode (index 0) or one (1..n); a mode that cannot be entered yet is marked
+        not user selectable, so a ground station names it in a heartbeat but does not offer it."""
+        out = []
+        for i, mode in enumerate(FLIGHT_MODES, start=1):
+            if index not in (0, i):
+                continue
+            props = 0 if mode.number in AVAILABLE_MODES else mav.MAV_MODE_PROPERTY_NOT_USER_SELECTABLE
+            out.append(mav.MAVLink_available_modes_message(len(FLIGHT_MODES), i, mode.standard, mode.number, props,
+                                                           mode.name.encode()))
+        return out
 
     def _build_autopilot_version(self):
         major, minor, patch = VERSION
@@ -497,7 +537,12 @@ class Vehicle:
             self._ack(reply, msg, command, self._set_mode_command(p))
         elif command == mav.MAV_CMD_REQUEST_MESSAGE:
             msg_id = _int(p[0])
-            if self.can_build(msg_id):
+            if msg_id == mav.MAVLINK_MSG_ID_AVAILABLE_MODES:
+                modes = self.available_modes(_int(p[1]))
+                self._ack(reply, msg, command, mav.MAV_RESULT_ACCEPTED if modes else mav.MAV_RESULT_DENIED)
+                for m in modes:
+                    reply(m)
+            elif self.can_build(msg_id):
                 self._ack(reply, msg, command, mav.MAV_RESULT_ACCEPTED)
                 reply(self.build(msg_id))
             else:
@@ -551,7 +596,10 @@ class Vehicle:
             return self._deny_mode(str(custom), unknown=True)
         if custom not in AVAILABLE_MODES:
             return self._deny_mode(BLIMP_MODES[custom])
+        changed = custom != self.mode
         self.mode = custom
+        if changed:                       # CURRENT_MODE goes out on every change, not only at its stream rate
+            self._queued.append(self._build_current_mode())
         return mav.MAV_RESULT_ACCEPTED
 
     def _deny_mode(self, name, unknown=False):
