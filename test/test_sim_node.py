@@ -271,6 +271,21 @@ def test_live_graph_matches_the_contract(probe, start_sim):
     assert own == {s.name for s in C.services.values()}
 
 
+def test_use_sim_time_does_not_stop_the_sim_that_owns_the_clock(probe, start_sim):
+    """Before: with use_sim_time the sim's timers waited on its own /clock and nothing was ever published."""
+    start_sim(use_sim_time=True, real_time_factor=5.0)
+    assert probe.wait_for(lambda: probe.last(T["odom"]) is not None
+                          and sim_time(probe.last(T["odom"])) > 3.0, 20)
+    assert probe.last(T["clock"]) is not None
+    wait_diag(probe, "sim_time_s", lambda v: float(v) > 3.0)
+
+
+def test_a_real_time_factor_that_would_freeze_the_sim_is_refused_at_start(start_sim):
+    sim = start_sim(real_time_factor=1e-300)
+    sim.proc.wait(timeout=30)
+    assert sim.proc.returncode == 2 and "real_time_factor" in sim.output()
+
+
 def test_parameter_sets_are_checked(probe, start_sim):
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
@@ -284,6 +299,11 @@ def test_parameter_sets_are_checked(probe, start_sim):
 
     bad_range = set_param("real_time_factor", -1.0)
     assert not bad_range.successful and bad_range.reason
+    frozen = set_param("real_time_factor", 1e-300)                   # would all but stop sim time
+    assert not frozen.successful and "0 (as fast as possible) or 0.001..10000" in frozen.reason
+    many = SetParameters.Request(parameters=[Parameter(name="lockstep_steps", value=ParameterValue(
+        type=ParameterType.PARAMETER_INTEGER, integer_value=1_000_000))])
+    assert not probe.call(SetParameters, "/aerostat_sim/set_parameters", many).results[0].successful
     too_fast = set_param("publish_rate_hz", 900.0)                 # above the 200 Hz physics rate
     assert not too_fast.successful and "physics_rate_hz" in too_fast.reason
     read_only = set_param("physics_rate_hz", 500.0)

@@ -14,6 +14,7 @@ import sys
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aerostat_ros import contract, frames
@@ -27,6 +28,7 @@ from aerostat_ros.sim.engine import CommandRejected, SimEngine
 from aerostat_ros.sim.pacing import Pacer
 
 COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
+MIN_REAL_TIME_FACTOR = 1e-3   # below it (other than 0, as fast as possible) sim time would all but stop
 
 
 # name: (default, type, description, low, high, read_only)
@@ -35,7 +37,8 @@ PARAMETERS = {
     "publish_rate_hz": (50.0, D, "output publishing rate, Hz (sim time)", 0.1, 1000.0, False),
     "real_time_factor": (1.0, D, "sim seconds per wall second; 0 = as fast as possible", 0.0, 10000.0, False),
     "lockstep": (False, B, "advance only on the step service", None, None, False),
-    "lockstep_steps": (1, I, "physics steps per step-service call", 1, 1_000_000, False),
+    "lockstep_steps": (1, I, "physics steps per step-service call (at most MAX_LOCKSTEP_STEPS: one call stays "
+                             "under about half a second of wall time)", 1, 10_000, False),
     "command_timeout_s": (0.5, D, "sim seconds without a command before thrust goes to zero", 0.01, 3600.0, False),
     "publish_clock": (True, B, "publish /clock with sim time", None, None, True),
     "start_armed": (False, B, "armed at start and after reset (disarmed: zero thrust)", None, None, True),
@@ -53,6 +56,10 @@ class AerostatSimNode(Node):
         self.params = model_params
         self.engine = SimEngine(model_params, p["physics_rate_hz"], p["command_timeout_s"],
                                 start_armed=p["start_armed"])
+        for name in ("publish_rate_hz", "real_time_factor"):
+            reason = self._refusal(name, p[name])
+            if reason:
+                raise ParameterError(name, reason)
         self.publish_rate_hz = p["publish_rate_hz"]
         self.pacer = Pacer(self.engine.dt, p["real_time_factor"])
         self.lockstep = p["lockstep"]
@@ -76,8 +83,10 @@ class AerostatSimNode(Node):
 
         self.throttled = ThrottledLog(self.get_logger())
         self._reported_fault = None
-        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick)
-        self.create_timer(1.0, self._publish_diagnostics)
+        # the sim keeps its own pace on the wall clock whatever use_sim_time says: it is the source of /clock
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
         self._publish_outputs()
         self.get_logger().info(
             f"aerostat_sim: {1.0 / self.engine.dt:g} Hz physics, {self.publish_rate_hz:g} Hz publishing, "
@@ -86,10 +95,9 @@ class AerostatSimNode(Node):
     # --- parameters ---------------------------------------------------------------------------------------
     def _on_set_parameters(self, changes):
         for prm in changes:
-            if prm.name == "publish_rate_hz" and prm.value > 1.0 / self.engine.dt:
-                return SetParametersResult(successful=False,
-                                           reason=f"publish_rate_hz must not exceed physics_rate_hz "
-                                                  f"({1.0 / self.engine.dt:g})")
+            reason = self._refusal(prm.name, prm.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
         for prm in changes:
             if prm.name == "publish_rate_hz":
                 self.publish_rate_hz = prm.value
@@ -105,11 +113,19 @@ class AerostatSimNode(Node):
                 self.engine.command_timeout_s = prm.value
         return SetParametersResult(successful=True)
 
+    def _refusal(self, name, value):
+        """Why a value the descriptor's range lets through is still refused ('' when it is fine)."""
+        if name == "publish_rate_hz" and value > 1.0 / self.engine.dt:
+            return f"publish_rate_hz must not exceed physics_rate_hz ({1.0 / self.engine.dt:g})"
+        if name == "real_time_factor" and 0.0 < value < MIN_REAL_TIME_FACTOR:
+            return f"real_time_factor: 0 (as fast as possible) or {MIN_REAL_TIME_FACTOR:g}..10000, got {value:g}"
+        return ""
+
     # --- time (the pace itself is aerostat_ros.sim.pacing) -----------------------------------------------------
     def _reset_timer(self):
         self.timer.cancel()
         self.destroy_timer(self.timer)
-        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick)
+        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
 
     def _anchor(self):
         self.pacer.anchor(self.engine.steps)
