@@ -6,6 +6,7 @@ import math
 import os
 import random
 import shutil
+import signal
 import socket
 import struct
 import subprocess
@@ -587,3 +588,31 @@ def test_standard_modes_protocol_names_the_modes_for_any_ground_station(stack):
     assert [names[i] for i in sorted(names)] == [f.name for f in FLIGHT_MODES]
     current = gcs.wait("CURRENT_MODE", 5)                 # streamed at 0.5 Hz
     assert current is not None and current.custom_mode == 1
+
+
+def test_an_arm_request_that_times_out_never_takes_effect_later(stack):
+    """Before: the sim, stopped, answered late and armed anyway; rclpy logged an unhandled exception."""
+    gcs, probe = stack["gcs"], stack["probe"]
+    sim = stack["procs"][0]
+    arm_sim(stack, False)
+    os.kill(sim.proc.pid, signal.SIGSTOP)
+    try:
+        gcs.drain()
+        gcs.mav.command_long_send(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+        ack = gcs.wait("COMMAND_ACK", 8, lambda m: m.command == mav.MAV_CMD_COMPONENT_ARM_DISARM)
+        assert ack is not None and ack.result == mav.MAV_RESULT_FAILED
+    finally:
+        os.kill(sim.proc.pid, signal.SIGCONT)
+    start = time.monotonic()
+
+    def fresh_disarmed():
+        msg, st = diagnostic_status(probe, "aerostat_sim")
+        return msg is not None and seconds_of(msg.header.stamp) > 0 and probe.messages["/diagnostics"][-1][0] > start \
+            and diagnostic_values(probe, "aerostat_sim").get("armed") == "false"
+
+    assert probe.wait_for(fresh_disarmed, 10)
+    probe.spin_for(2.0)
+    assert diagnostic_values(probe, "aerostat_sim").get("armed") == "false"
+    assert probe.wait_for(lambda: "ignored, its sender has given up on it" in sim.output(), 10), sim.output()
+    assert "Unhandled exception" not in stack["procs"][2].output()
+    gcs.wait_heartbeat(10)

@@ -11,7 +11,8 @@ import rclpy
 
 from builtin_interfaces.msg import Time as TimeMsg
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, await_or_execute
+from rclpy.exceptions import InvalidHandle
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from aerostat_ros import contract
@@ -103,6 +104,39 @@ def guarded(handler, refused, key):
     return callback
 
 
+class RequestInfoExecutor(SingleThreadedExecutor):
+    """The single-threaded executor, also keeping each service request's rmw_service_info (its DDS source and
+    received timestamps) on the Service as ``last_request_info`` while the callback runs, so that a node can
+    refuse a request that waited too long to be served (rclpy's callbacks see only the request).  The method it
+    overrides is rclpy 7's (pinned); the rest of the executor is rclpy's own."""
+
+    def _take_service(self, srv):
+        try:
+            with srv.handle:
+                request_and_header = srv.handle.service_take_request(srv.srv_type.Request)
+        except InvalidHandle:
+            return None
+
+        async def _execute():
+            request, header = request_and_header
+            if header is None:
+                return
+            srv.last_request_info = header
+            try:
+                response = await await_or_execute(srv.callback, request, srv.srv_type.Response())
+            finally:
+                srv.last_request_info = None
+            srv.send_response(response, header)
+        return _execute
+
+
+def request_age_s(service) -> float:
+    """Seconds since the client sent the request being served (0 when the middleware gives no stamp)."""
+    info = getattr(service, "last_request_info", None)
+    sent_ns = getattr(info, "source_timestamp", 0) if info is not None else 0
+    return max(0.0, (time.time_ns() - sent_ns) * 1e-9) if sent_ns > 0 else 0.0
+
+
 def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), args=None) -> int:
     """A node's main: build it (a startup error exits 2 with a one-line reason), spin until Ctrl-C or
     shutdown, clean up."""
@@ -114,7 +148,7 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
         rclpy.try_shutdown()
         return 2
     try:
-        rclpy.spin(node)
+        rclpy.spin(node, executor=RequestInfoExecutor())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

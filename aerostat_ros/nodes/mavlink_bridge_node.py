@@ -196,19 +196,30 @@ class BridgeActions(Actions):
         self.pending = []        # (deadline, future, done)
 
     def arm(self, armed, done):
+        """Ask the sim; FAILED after ARM_TIMEOUT_S without an answer.  The sim refuses a request that reaches it
+        later than its max_request_age_s (below ARM_TIMEOUT_S), so a request given up on here never takes effect
+        there; an answer that comes after the time-out is logged and otherwise ignored."""
         n = self.node
         if not n.arm_client.service_is_ready():
             done(mav.MAV_RESULT_TEMPORARILY_REJECTED, "Arm: simulator not reachable")
             return
         future = n.arm_client.call_async(n.arm_client.srv_type.Request(data=bool(armed)))
-        self.pending.append((time.monotonic() + ARM_TIMEOUT_S, future, done))
+        entry = [time.monotonic() + ARM_TIMEOUT_S, future, done]
+        self.pending.append(entry)
 
         def finished(f):
-            self.pending = [p for p in self.pending if p[1] is not f]
+            if entry not in self.pending:           # timed out (answered FAILED already) or cancelled
+                if not f.cancelled() and f.exception() is None and f.result() is not None:
+                    n.get_logger().warning(f"late answer to an arm request that had timed out: {f.result().message}")
+                return
+            self.pending.remove(entry)
             try:
                 r = f.result()
             except Exception as exc:  # noqa: BLE001
                 done(mav.MAV_RESULT_FAILED, f"Arm: {exc}")
+                return
+            if r is None:
+                done(mav.MAV_RESULT_FAILED, "Arm: no answer")
                 return
             if r.success:
                 n.armed_hold_until = time.monotonic() + DIAG_ARMED_HOLD_S
@@ -217,10 +228,10 @@ class BridgeActions(Actions):
         future.add_done_callback(finished)
 
     def expire(self, now):
-        for deadline, future, done in list(self.pending):
+        for entry in list(self.pending):
+            deadline, _, done = entry
             if now > deadline:
-                self.pending.remove((deadline, future, done))
-                future.cancel()
+                self.pending.remove(entry)          # the late answer, if any, is only logged (see arm)
                 done(mav.MAV_RESULT_FAILED, "Arm: the simulator did not answer")
 
     def manual_wrench(self, wrench_frd):

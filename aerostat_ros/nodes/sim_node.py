@@ -20,8 +20,8 @@ from rclpy.node import Node
 from aerostat_ros import contract, frames
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (B, D, I, MODEL_PARAMETERS, declare_parameters, model_params_of, qos_of,
-                                       run_node, stamp_of, ThrottledLog)
+from aerostat_ros.nodes.common import (B, D, I, MODEL_PARAMETERS, ThrottledLog, declare_parameters, model_params_of,
+                                       qos_of, request_age_s, run_node, stamp_of)
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_TENSION, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
                                       LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY)
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
@@ -41,6 +41,8 @@ PARAMETERS = {
                              "under about half a second of wall time)", 1, 10_000, False),
     "command_timeout_s": (0.5, D, "sim seconds without a command before thrust goes to zero", 0.01, 3600.0, False),
     "publish_clock": (True, B, "publish /clock with sim time", None, None, True),
+    "max_request_age_s": (2.0, D, "arm requests older than this (sent, then not served in time: the sender has "
+                                  "given up on them) are refused", 0.1, 60.0, False),
     "start_armed": (False, B, "armed at start and after reset (disarmed: zero thrust)", None, None, True),
     **MODEL_PARAMETERS,
 }
@@ -77,7 +79,7 @@ class AerostatSimNode(Node):
         s = self.contract.services
         self.create_service(s["reset"].srv_class, s["reset"].name, self._on_reset)
         self.create_service(s["pause"].srv_class, s["pause"].name, self._on_pause)
-        self.create_service(s["arm"].srv_class, s["arm"].name, self._on_arm)
+        self.arm_service = self.create_service(s["arm"].srv_class, s["arm"].name, self._on_arm)
         self.create_service(s["step"].srv_class, s["step"].name, self._on_step)
         self._make_messages()
 
@@ -182,6 +184,14 @@ class AerostatSimNode(Node):
         return response
 
     def _on_arm(self, request, response):
+        age = request_age_s(self.arm_service)
+        limit = self.get_parameter("max_request_age_s").value
+        if age > limit:
+            response.success = False
+            response.message = (f"{'arm' if request.data else 'disarm'} request sent {age:.1f} s ago (more than "
+                                f"max_request_age_s = {limit:g} s): ignored, its sender has given up on it")
+            self.get_logger().warning(response.message)
+            return response
         self.engine.armed = bool(request.data)
         response.success = True
         response.message = "armed" if self.engine.armed else "disarmed: thrust held at zero"
