@@ -273,10 +273,12 @@ def test_datagrams_the_kernel_drops_are_counted():
         for _ in range(n):
             sender.sendto(b"\xfd" + bytes(99), ("127.0.0.1", port))
         read = len(links.receive())
-        sender.sendto(b"\xfd", ("127.0.0.1", port))       # the count comes with the next datagram read
+        links.refresh_kernel_drops()                       # read now, without another datagram
+        assert links.kernel_drops > 0
+        assert read + links.kernel_drops == n
+        sender.sendto(b"\xfd", ("127.0.0.1", port))       # and the count that comes with the next datagram agrees
         assert select.select([links.links[0].sock], [], [], 5.0)[0]
         read += len(links.receive())
-        assert links.kernel_drops > 0
         assert read + links.kernel_drops == n + 1
     finally:
         sender.close()
@@ -501,3 +503,56 @@ def test_current_mode_streams_and_the_monitor_answers():
     assert current[0].standard_mode == mav.MAV_STANDARD_MODE_NON_STANDARD
     (ack, monitor) = command(v, mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR)
     assert ack.result == mav.MAV_RESULT_ACCEPTED and monitor.seq == 0
+
+
+def test_a_reboot_resets_the_simulation_and_other_reboot_kinds_are_unsupported():
+    class Resets(Recorder):
+        resets = 0
+
+        def reset_simulation(self, done):
+            Resets.resets += 1
+            done(mav.MAV_RESULT_ACCEPTED, "")
+
+    clock = Clock()
+    v = Vehicle(VehicleConfig(), Resets(), clock=clock)
+    (ack, *_) = command(v, mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED and Resets.resets == 1
+    (ack,) = command(v, mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 0)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED and Resets.resets == 1
+    for kind in (2, 3):
+        (ack,) = command(v, mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, kind)
+        assert ack.result == mav.MAV_RESULT_UNSUPPORTED
+
+
+def test_a_sim_fault_is_told_once_with_its_cause_and_shows_in_heartbeat_and_sys_status():
+    v, clock, _ = make_vehicle()
+    v.take_sim_fault("SlackCableError at t = 12 s: sling tension -3 N <= min_tension_n = 0 N (slack cable)")
+    v.take_sim_fault("SlackCableError at t = 12 s: sling tension -3 N <= min_tension_n = 0 N (slack cable)")
+    clock.t += 10
+    out = v.due()
+    texts = [m for m in out if m.get_type() == "STATUSTEXT"]
+    assert {m.severity for m in texts} == {mav.MAV_SEVERITY_CRITICAL}
+    assert "slack cable" in "".join(m.text for m in texts) and len({m.id for m in texts}) == 1   # one text, chunked
+    hb = next(m for m in out if m.get_type() == "HEARTBEAT")
+    assert hb.system_status == mav.MAV_STATE_CRITICAL
+    st = next(m for m in out if m.get_type() == "SYS_STATUS")
+    assert not st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_AHRS
+    v.take_sim_fault("")
+    assert any("cleared" in m.text for m in v.due() if m.get_type() == "STATUSTEXT")
+
+
+def test_sys_status_is_consistent_and_the_battery_unknown():
+    v, clock, _ = make_vehicle()
+    st = v.build(mav.MAVLINK_MSG_ID_SYS_STATUS)
+    present, enabled, health = (st.onboard_control_sensors_present, st.onboard_control_sensors_enabled,
+                                st.onboard_control_sensors_health)
+    assert health & ~present == 0 and enabled & ~present == 0
+    assert (st.voltage_battery, st.current_battery, st.battery_remaining) == (65535, -1, -1)
+
+
+def test_manual_control_to_every_vehicle_is_taken_and_a_plain_mode_denial_counted():
+    v, _, actions = make_vehicle()
+    send(v, mav.MAVLink_manual_control_message(0, 1000, 0, 500, 0, 0))
+    assert len(actions.wrenches) == 1 and v.counters.wrong_target == 0
+    (ack,) = command(v, mav.MAV_CMD_DO_SET_MODE, 0, 1)             # no custom-mode flag
+    assert ack.result == mav.MAV_RESULT_DENIED and v.counters.mode_changes_denied == 1

@@ -236,13 +236,34 @@ def test_model_fault_is_reported_and_reset_recovers(probe, start_sim, tmp_path):
     res = probe.call(Trigger, S["step"], Trigger.Request())
     assert not res.success and "SlackCable" in res.message
     wait_diag(probe, "fault", lambda v: "SlackCable" in v)
+    n = len(probe.messages[T["odom"]])
     assert not probe.call(Trigger, S["step"], Trigger.Request()).success     # holds, keeps serving
+    assert probe.wait_for(lambda: len(probe.messages[T["odom"]]) > n, 5)    # the held state, flagged
+    assert probe.last(T["odom"]).pose.covariance[0] == -1.0
     assert probe.call(Trigger, S["reset"], Trigger.Request()).success
     wait_diag(probe, "fault", lambda v: v == "")
+    assert probe.wait_for(lambda: probe.last(T["odom"]).pose.covariance[0] > 0, 5)
     command(probe, position=[0.0] * 4, effort=[0.0] * 4)
     wait_diag(probe, "commands_accepted", lambda v: int(v) >= 2)
     assert probe.call(Trigger, S["step"], Trigger.Request()).success
     assert sim.alive() and "model fault" in sim.output()
+
+
+def test_after_a_fault_in_real_time_the_held_state_is_still_published(probe, start_sim, tmp_path):
+    """Before: odometry stopped at a fault, and a ground station saw only "no simulator data"."""
+    strong = tmp_path / "strong.yaml"
+    strong.write_text("preset: demo_15m\nthrust_max_n: 100000.0\ntilt_rate_limit_radps: 1000.0\n"
+                      "thrust_time_constant_s: 0.0\n")
+    start_sim(command_timeout_s=1000.0, model_params_file=str(strong), publish_rate_hz=20.0)
+    assert probe.wait_for(lambda: probe.last(T["odom"]) is not None, 20)
+    command(probe, position=[math.pi] * 4, effort=[100000.0] * 4)
+    wait_diag(probe, "fault", lambda v: "SlackCable" in v)
+    held_t = sim_time(probe.last(T["odom"]))
+    n = len(probe.messages[T["odom"]])
+    probe.spin_for(1.0)
+    assert len(probe.messages[T["odom"]]) - n >= 10                         # 20 Hz of wall time, less stalls
+    assert sim_time(probe.last(T["odom"])) == held_t                         # sim time stands still
+    assert probe.last(T["odom"]).pose.covariance[0] == -1.0                  # and the state says it is held
 
 
 def test_live_graph_matches_the_contract(probe, start_sim):

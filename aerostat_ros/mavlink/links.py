@@ -15,6 +15,7 @@ once its signature verifies.
 from __future__ import annotations
 
 import hashlib
+import os
 import socket
 import struct
 import sys
@@ -157,6 +158,18 @@ class Links:
         as reported with the datagrams received since; 0 where the platform does not report them."""
         return sum(link.kernel_drops for link in self.links)
 
+    def refresh_kernel_drops(self):
+        """Read each socket's drop count now from /proc/net/udp (Linux), without waiting for the next datagram
+        to bring it (SO_RXQ_OVFL hands it over only with one)."""
+        counts = _proc_udp_drops()
+        for link in self.links:
+            try:
+                inode = os.fstat(link.sock.fileno()).st_ino
+            except OSError:
+                continue
+            if inode in counts:
+                link.kernel_drops = max(link.kernel_drops, counts[inode])
+
     @property
     def counts_drops(self) -> bool:
         return all(link.counts_drops for link in self.links)
@@ -250,6 +263,22 @@ def _note_drops(link: Link, ancillary):
     for level, kind, data in ancillary:
         if level == socket.SOL_SOCKET and kind == SO_RXQ_OVFL and len(data) >= 4:
             link.kernel_drops = max(link.kernel_drops, struct.unpack("=I", data[:4])[0])
+
+
+def _proc_udp_drops() -> dict:
+    """socket inode -> drops, from /proc/net/udp and udp6 (empty where they do not exist)."""
+    out = {}
+    for table in ("/proc/net/udp", "/proc/net/udp6"):
+        try:
+            with open(table) as f:
+                next(f)
+                for line in f:
+                    cols = line.split()
+                    if len(cols) >= 13:
+                        out[int(cols[9])] = int(cols[12])
+        except (OSError, ValueError, StopIteration):
+            continue
+    return out
 
 
 def _signing_timestamp():

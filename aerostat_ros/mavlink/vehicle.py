@@ -54,7 +54,9 @@ SENSORS = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCE
            | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | mav.MAV_SYS_STATUS_SENSOR_GPS
            | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mav.MAV_SYS_STATUS_AHRS)
 PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
-NO_FENCE_BREACH = mav.MAV_SYS_STATUS_GEOFENCE    # health bit only: no fence, so never breached (MAVProxy reads it)
+GEOFENCE = mav.MAV_SYS_STATUS_GEOFENCE    # present and healthy, not enabled: no fence, so never breached (MAVProxy
+                                          # reads the health bit)
+SIMULATION_BITS = mav.MAV_SYS_STATUS_AHRS | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS    # unhealthy on a model fault
 
 # honest capabilities: MAVLink 2, COMMAND_INT; every parameter is REAL32, so neither integer encoding bit applies
 CAPABILITIES = mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
@@ -144,6 +146,10 @@ class Actions:
 
     def manual_wrench(self, wrench_frd):
         """A wrench request from manual control: [X, Y, Z, L, M, N] in the body's FRD axes, N and N m."""
+
+    def reset_simulation(self, done):
+        """Back to the initial state (an autopilot reboot, as SITL does); call done(mav_result, text)."""
+        done(mav.MAV_RESULT_UNSUPPORTED, "no simulator attached")
 
 
 class ParameterStore:
@@ -279,6 +285,18 @@ class Vehicle:
         self._take(check_time, sim_time_s)
         self.telemetry.tension_n = self._take(check_tension, force_n)
 
+    def take_sim_fault(self, cause: str):
+        """The simulator's fault ('' when none): a new one goes to every ground station as a CRITICAL
+        STATUSTEXT with its cause, its clearing (a reset) as an INFO one."""
+        cause = str(cause)
+        if cause == self.telemetry.sim_fault:
+            return
+        if cause:
+            self.status_text(f"Simulator fault: {cause}", mav.MAV_SEVERITY_CRITICAL)
+        else:
+            self.status_text("Simulator fault cleared", mav.MAV_SEVERITY_INFO)
+        self.telemetry.sim_fault = cause
+
     # --- state ----------------------------------------------------------------------------------------------
     @property
     def telemetry_fresh(self) -> bool:
@@ -344,9 +362,14 @@ class Vehicle:
                                              self.mode, self.system_status(), 3)
 
     def _build_sys_status(self):
-        health = SENSORS | NO_FENCE_BREACH | (PREARM if not self.prearm_failure() else 0)
-        return mav.MAVLink_sys_status_message(SENSORS | PREARM, SENSORS | PREARM, health, 0, 0xFFFF, -1, -1,
-                                              0, 0, 0, 0, 0, 0)
+        """Every health bit has its present bit; the battery is "unknown" as the message defines it (voltage
+        UINT16_MAX, current -1, remaining -1): an aerostat on a simulated power bus."""
+        present = SENSORS | PREARM | GEOFENCE
+        enabled = SENSORS | PREARM
+        health = SENSORS | GEOFENCE | (PREARM if not self.prearm_failure() else 0)
+        if self.telemetry.sim_fault or not self.telemetry_fresh:
+            health &= ~SIMULATION_BITS
+        return mav.MAVLink_sys_status_message(present, enabled, health, 0, 0xFFFF, -1, -1, 0, 0, 0, 0, 0, 0)
 
     def _build_attitude(self):
         roll, pitch, yaw = self.telemetry.euler()
@@ -554,11 +577,36 @@ class Vehicle:
         elif command == mav.MAV_CMD_GET_HOME_POSITION:
             self._ack(reply, msg, command, mav.MAV_RESULT_ACCEPTED)
             reply(self.build(mav.MAVLINK_MSG_ID_HOME_POSITION))
+        elif command == mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN:
+            self._reboot(msg, reply, p)
         elif command == mav.MAV_CMD_SET_MESSAGE_INTERVAL:
             self._ack(reply, msg, command, self._set_interval(_int(p[0]), _int(p[1])))
         else:
             self.counters.commands_unsupported += 1
             self._ack(reply, msg, command, mav.MAV_RESULT_UNSUPPORTED)
+
+    def _reboot(self, msg, reply, p):
+        """param1 = 1 (reboot the autopilot) resets the simulation to its initial state, disarmed, as a SITL
+        reboot does; 0 does nothing; a shutdown or a bootloader restart is not something a simulator does."""
+        command = mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN
+        action = _int(p[0])
+        if action == 0:
+            self._ack(reply, msg, command, mav.MAV_RESULT_ACCEPTED)
+            return
+        if action != 1:
+            self.counters.commands_unsupported += 1
+            self._ack(reply, msg, command, mav.MAV_RESULT_UNSUPPORTED)
+            return
+
+        def done(result, text=""):
+            if result == mav.MAV_RESULT_ACCEPTED:
+                self.mode = MODE_MANUAL
+                self.status_text("Reboot: simulation reset to its initial state", mav.MAV_SEVERITY_NOTICE)
+            elif text:
+                self.status_text(text, mav.MAV_SEVERITY_ERROR)
+            self._ack(reply, msg, command, result)
+
+        self.actions.reset_simulation(done)
 
     def _arm(self, msg, reply, p):
         arm = p[0] >= 0.5
@@ -582,6 +630,7 @@ class Vehicle:
     def _set_mode_command(self, p):
         base, custom, sub = _int(p[0]), _int(p[1]), _int(p[2])
         if not base & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            self.counters.mode_changes_denied += 1
             self.status_text("Mode: only custom modes (Blimp numbering)")
             return mav.MAV_RESULT_DENIED
         if sub != 0 or custom not in BLIMP_MODES:
@@ -722,7 +771,7 @@ class Vehicle:
 
     # manual control: a wrench request, in MANUAL mode
     def _on_manual_control(self, msg, reply, broadcast):
-        if msg.target != self.config.system_id:
+        if msg.target not in (0, self.config.system_id):      # 0: every vehicle
             self.counters.wrong_target += 1
             return
         if self.mode != MODE_MANUAL:

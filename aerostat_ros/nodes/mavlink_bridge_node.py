@@ -196,32 +196,40 @@ class BridgeActions(Actions):
         self.pending = []        # (deadline, future, done)
 
     def arm(self, armed, done):
+        self._call(self.node.arm_client, self.node.arm_client.srv_type.Request(data=bool(armed)), done, "Arm",
+                   hold_armed=True)
+
+    def reset_simulation(self, done):
+        self._call(self.node.reset_client, self.node.reset_client.srv_type.Request(), done, "Reboot")
+
+    def _call(self, client, request, done, what, hold_armed=False):
         """Ask the sim; FAILED after ARM_TIMEOUT_S without an answer.  The sim refuses a request that reaches it
         later than its max_request_age_s (below ARM_TIMEOUT_S), so a request given up on here never takes effect
         there; an answer that comes after the time-out is logged and otherwise ignored."""
         n = self.node
-        if not n.arm_client.service_is_ready():
-            done(mav.MAV_RESULT_TEMPORARILY_REJECTED, "Arm: simulator not reachable")
+        if not client.service_is_ready():
+            done(mav.MAV_RESULT_TEMPORARILY_REJECTED, f"{what}: simulator not reachable")
             return
-        future = n.arm_client.call_async(n.arm_client.srv_type.Request(data=bool(armed)))
-        entry = [time.monotonic() + ARM_TIMEOUT_S, future, done]
+        future = client.call_async(request)
+        entry = [time.monotonic() + ARM_TIMEOUT_S, future, done, what]
         self.pending.append(entry)
 
         def finished(f):
-            if entry not in self.pending:           # timed out (answered FAILED already) or cancelled
+            if entry not in self.pending:           # timed out: answered FAILED already
                 if not f.cancelled() and f.exception() is None and f.result() is not None:
-                    n.get_logger().warning(f"late answer to an arm request that had timed out: {f.result().message}")
+                    n.get_logger().warning(f"late answer to a {what} request that had timed out: "
+                                           f"{f.result().message}")
                 return
             self.pending.remove(entry)
             try:
                 r = f.result()
             except Exception as exc:  # noqa: BLE001
-                done(mav.MAV_RESULT_FAILED, f"Arm: {exc}")
+                done(mav.MAV_RESULT_FAILED, f"{what}: {exc}")
                 return
             if r is None:
-                done(mav.MAV_RESULT_FAILED, "Arm: no answer")
+                done(mav.MAV_RESULT_FAILED, f"{what}: no answer")
                 return
-            if r.success:
+            if r.success and hold_armed:
                 n.armed_hold_until = time.monotonic() + DIAG_ARMED_HOLD_S
             done(mav.MAV_RESULT_ACCEPTED if r.success else mav.MAV_RESULT_FAILED, r.message)
 
@@ -229,10 +237,10 @@ class BridgeActions(Actions):
 
     def expire(self, now):
         for entry in list(self.pending):
-            deadline, _, done = entry
+            deadline, _, done, what = entry
             if now > deadline:
-                self.pending.remove(entry)          # the late answer, if any, is only logged (see arm)
-                done(mav.MAV_RESULT_FAILED, "Arm: the simulator did not answer")
+                self.pending.remove(entry)          # the late answer, if any, is only logged (see _call)
+                done(mav.MAV_RESULT_FAILED, f"{what}: the simulator did not answer")
 
     def manual_wrench(self, wrench_frd):
         n = self.node
@@ -259,6 +267,7 @@ class MavlinkBridgeNode(Node):
             rates_hz={name: p[f"rate_{name}_hz"] for name in STREAMS})
         sim = contract.load("aerostat_sim")
         self.arm_client = self.create_client(sim.service("arm").srv_class, sim.service("arm").name)
+        self.reset_client = self.create_client(sim.service("reset").srv_class, sim.service("reset").name)
         self.armed_hold_until = -math.inf
         self.actions = BridgeActions(self)
         table = contract.raw(self.contract.node)["mavlink_parameters"]
@@ -339,7 +348,7 @@ class MavlinkBridgeNode(Node):
             t = self.vehicle.telemetry
             if time.monotonic() > self.armed_hold_until and "armed" in values:
                 t.armed = values["armed"] == "true"
-            t.sim_fault = values.get("fault", "")
+            self.vehicle.take_sim_fault(values.get("fault", ""))
 
     # --- MAVLink loop -------------------------------------------------------------------------------------
     def _poll(self):
@@ -378,6 +387,7 @@ class MavlinkBridgeNode(Node):
                     self._logged[key] = c[key]
 
     def _publish_diagnostics(self):
+        self.links.refresh_kernel_drops()
         msg = self.pub_diag.msg_type()
         msg.header.stamp = self.get_clock().now().to_msg()
         st = DiagnosticStatus(name="aerostat_mavlink_bridge", hardware_id="aerostat_mavlink_bridge")

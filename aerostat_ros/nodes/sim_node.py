@@ -9,6 +9,7 @@ message is stamped with sim time.
 
 from __future__ import annotations
 
+import math
 import sys
 
 import numpy as np
@@ -41,7 +42,7 @@ PARAMETERS = {
                              "under about half a second of wall time)", 1, 10_000, False),
     "command_timeout_s": (0.5, D, "sim seconds without a command before thrust goes to zero", 0.01, 3600.0, False),
     "publish_clock": (True, B, "publish /clock with sim time", None, None, True),
-    "max_request_age_s": (2.0, D, "arm requests older than this (sent, then not served in time: the sender has "
+    "max_request_age_s": (2.0, D, "arm and reset requests older than this (sent, then not served in time: the sender has "
                                   "given up on them) are refused", 0.1, 60.0, False),
     "start_armed": (False, B, "armed at start and after reset (disarmed: zero thrust)", None, None, True),
     **MODEL_PARAMETERS,
@@ -77,7 +78,7 @@ class AerostatSimNode(Node):
         cmd = t["thruster_command"]
         self.create_subscription(cmd.msg_class, cmd.name, self._on_command, qos_of(cmd))
         s = self.contract.services
-        self.create_service(s["reset"].srv_class, s["reset"].name, self._on_reset)
+        self.reset_service = self.create_service(s["reset"].srv_class, s["reset"].name, self._on_reset)
         self.create_service(s["pause"].srv_class, s["pause"].name, self._on_pause)
         self.arm_service = self.create_service(s["arm"].srv_class, s["arm"].name, self._on_arm)
         self.create_service(s["step"].srv_class, s["step"].name, self._on_step)
@@ -85,6 +86,7 @@ class AerostatSimNode(Node):
 
         self.throttled = ThrottledLog(self.get_logger())
         self._reported_fault = None
+        self._held_published_s = -math.inf
         # the sim keeps its own pace on the wall clock whatever use_sim_time says: it is the source of /clock
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
@@ -135,9 +137,19 @@ class AerostatSimNode(Node):
     def _on_tick(self):
         if self.lockstep or self.engine.paused or self.engine.fault is not None:
             self._anchor()
+            if not self.lockstep:
+                self._publish_held()
         else:
             self.pacer.tick(self.engine.steps, self._advance, self._steps_per_publish())
         self._check_fault()
+
+    def _publish_held(self):
+        """Paused or faulted, the state does not move, but it is still published at the publishing rate (of wall
+        time, sim time standing still), so subscribers see a live simulator holding its state, not silence."""
+        now = self.steady.now().nanoseconds * 1e-9
+        if now - self._held_published_s >= 1.0 / self.publish_rate_hz:
+            self._held_published_s = now
+            self._publish_outputs()
 
     def _steps_per_publish(self):
         return max(1, int(round(1.0 / (self.publish_rate_hz * self.engine.dt))))
@@ -168,6 +180,8 @@ class AerostatSimNode(Node):
             self.throttled.warning("command", f"thruster command could not be read: {exc!r}")
 
     def _on_reset(self, request, response):
+        if self._too_old(self.reset_service, "reset", response):
+            return response
         self.engine.reset()
         self._reported_fault = None
         self._anchor()
@@ -183,14 +197,20 @@ class AerostatSimNode(Node):
         response.message = "paused" if self.engine.paused else "running"
         return response
 
-    def _on_arm(self, request, response):
-        age = request_age_s(self.arm_service)
+    def _too_old(self, service, what, response):
+        """True (and the response filled) for a request that waited longer than max_request_age_s."""
+        age = request_age_s(service)
         limit = self.get_parameter("max_request_age_s").value
-        if age > limit:
-            response.success = False
-            response.message = (f"{'arm' if request.data else 'disarm'} request sent {age:.1f} s ago (more than "
-                                f"max_request_age_s = {limit:g} s): ignored, its sender has given up on it")
-            self.get_logger().warning(response.message)
+        if age <= limit:
+            return False
+        response.success = False
+        response.message = (f"{what} request sent {age:.1f} s ago (more than max_request_age_s = {limit:g} s): "
+                            "ignored, its sender has given up on it")
+        self.get_logger().warning(response.message)
+        return True
+
+    def _on_arm(self, request, response):
+        if self._too_old(self.arm_service, "arm" if request.data else "disarm", response):
             return response
         self.engine.armed = bool(request.data)
         response.success = True
@@ -203,6 +223,7 @@ class AerostatSimNode(Node):
             response.success, response.message = False, "not in lock-step mode (set parameter lockstep:=true)"
             return response
         if self.engine.fault is not None:
+            self._publish_outputs()              # the held state, flagged, for a controller waiting on it
             response.success, response.message = False, f"model fault, reset first: {self.engine.fault}"
             return response
         done = self.engine.step(self.lockstep_steps)
@@ -246,6 +267,10 @@ class AerostatSimNode(Node):
 
         o = self.m_odom
         o.header.stamp = stamp
+        # a held state after a model fault is flagged as the sensor messages flag invalid data: covariance[0] = -1
+        flag = -1.0 if e.fault is not None else COVARIANCE
+        if o.pose.covariance[0] != flag:
+            o.pose.covariance[0] = o.twist.covariance[0] = flag
         pos = frames.ned_to_enu(x[POSITION])
         o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = pos.tolist()
         q = frames.attitude_enu_flu(x[PHI], x[THETA], x[PSI])
