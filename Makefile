@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_LOG_DIR ?= $(CURDIR)/log/ros
 
-.PHONY: venv run test bench figures clean
+.PHONY: venv run test fuzz bench figures clean
 
 venv: $(STAMP)
 
@@ -26,6 +26,10 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q test
+
+# The fuzz harness with ten times the examples of `make test` (and a fresh random seed each run).
+fuzz: $(STAMP)
+	FUZZ_SCALE=10 $(BIN)/python -m pytest -q test/test_fuzz.py test/test_fuzz_nodes.py
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_model.py

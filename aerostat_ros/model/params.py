@@ -331,5 +331,5 @@ def preset(name: str) -> AerostatParams:
     """A named parameter set: ``demo_15m`` (default, the paper's demo) or ``stratospheric``."""
     try:
         return PRESETS[name]()
-    except KeyError:
+    except (KeyError, TypeError):
         raise ParameterError("preset", f"unknown preset {name!r}; known: {', '.join(PRESETS)}") from None

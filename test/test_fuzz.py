@@ -1,0 +1,267 @@
+"""The fuzz harness, ROS-free part: every input surface of the libraries the nodes are thin adapters over, fed
+hypothesis-generated input.  For each: nothing raises but the documented refusal, every output is finite and
+within its limits, and the counters add up.  Seeded with the defects found by hand (the `example`s).
+`make test` runs a bounded number of examples (derandomized, the same every run); `make fuzz` ten times more."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
+
+from aerostat_ros.mavlink import mavlink2 as mav
+from aerostat_ros.mavlink.links import Links
+from aerostat_ros.mavlink.telemetry import TelemetryRejected
+from aerostat_ros.mavlink.vehicle import Actions, ParameterStore, Vehicle, VehicleConfig
+from aerostat_ros.model.allocation import ConstrainedAllocator, PseudoInverseAllocator
+from aerostat_ros.model.params import ParameterError, from_mapping, preset
+from aerostat_ros.model.thrusters import THRUSTER_COUNT
+from aerostat_ros.sim.engine import CommandRejected, SimEngine
+from fuzz_strategies import TROUBLE, fuzz_settings, mavlink_messages, numbers, odd_sizes, wrenches
+
+PARAMS = preset("demo_15m")
+JOINTS = ["thruster_1", "thruster_2", "thruster_3", "thruster_4"]
+
+
+class Clock:
+    t = 1000.0
+
+    def __call__(self):
+        return self.t
+
+
+class Store(ParameterStore):
+    """Two parameters with ranges, refusing what is outside (as the bridge's store does)."""
+
+    values = {"SIM_RTF": 1.0, "MAN_Z_CENTER": 500.0}
+    ranges = {"SIM_RTF": (0.0, 1e4), "MAN_Z_CENTER": (0.0, 500.0)}
+
+    def ids(self):
+        return list(self.values)
+
+    def get(self, pid):
+        return self.values[pid], mav.MAV_PARAM_TYPE_REAL32
+
+    def set(self, pid, value, done):
+        low, high = self.ranges[pid]
+        if math.isfinite(value) and low <= value <= high:
+            self.values[pid] = value
+            done(True, "")
+        else:
+            done(False, f"{low:g}..{high:g}, got {value}")
+
+
+class Quiet(Actions):
+    def arm(self, armed, done):
+        done(mav.MAV_RESULT_ACCEPTED, "")
+
+    def reset_simulation(self, done):
+        done(mav.MAV_RESULT_ACCEPTED, "")
+
+    def manual_wrench(self, wrench_frd):
+        assert np.all(np.isfinite(wrench_frd)), wrench_frd
+
+
+def fresh_vehicle():
+    v = Vehicle(VehicleConfig(), Quiet(), Store(), clock=Clock())
+    v.take_pose(1.0, [0.0, 0.0, -10.0], [1.0, 0, 0, 0], [0.5, 0, 0], [0.5, 0, 0], [0, 0, 0])
+    return v
+
+
+PACKER = mav.MAVLink(None, 1, 1)
+GCS = mav.MAVLink(None, 255, 190)
+
+
+def packs(msg):
+    msg.pack(PACKER)
+    return msg
+
+
+def counted(v):
+    c = v.counters
+    return c.messages + c.malformed + c.unsigned_refused
+
+
+# --- MAVLink in ---------------------------------------------------------------------------------------------
+
+@fuzz_settings(300)
+@given(st.lists(mavlink_messages, min_size=1, max_size=5))
+@example([mav.MAVLink_param_set_message(1, 1, b"MAN_Z_CENTER", 1e20, mav.MAV_PARAM_TYPE_INT32)])
+@example([mav.MAVLink_param_set_message(1, 1, b"MAN_Z_CENTER", 3.4e38, mav.MAV_PARAM_TYPE_INT32)])
+@example([mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, math.nan, *[math.inf] * 6)])
+@example([mav.MAVLink_manual_control_message(0, 32767, -32768, 32767, -32768, 65535)])
+def test_any_mavlink_message_is_handled_answered_packably_and_counted(messages):
+    v = fresh_vehicle()
+    parser = mav.MAVLink(None, 1, 1)
+    for msg in messages:
+        (parsed,) = parser.parse_buffer(msg.pack(GCS))
+        out = []
+        before = counted(v)
+        v.handle(parsed, out.append, out.append)
+        assert counted(v) == before + 1
+        for reply in out:
+            packs(reply)
+            if reply.get_type() == "PARAM_VALUE":
+                assert math.isfinite(reply.param_value)
+        if parsed.get_type() == "PARAM_SET" and parsed.target_system in (0, 1) and parsed.target_component in (0, 1):
+            pid = parsed.param_id
+            assert pid not in Store.values or [m.get_type() for m in out] == ["PARAM_VALUE"], out
+    v.clock.t += 5.0
+    for m in v.due():
+        packs(m)
+    assert all(math.isfinite(x) and 0 <= x <= 1e4 for x in (Store.values["SIM_RTF"],))
+
+
+@fuzz_settings(300)
+@given(st.binary(max_size=300))
+@example(b"\xfd" + bytes(40))
+@example(b"\xfe\x09" + bytes(20))
+def test_any_datagram_parses_to_messages_or_bad_data(data):
+    links = Links([], system_id=1)
+    v = fresh_vehicle()
+
+    class FakeLink:
+        mav = mav.MAVLink(None, 1, 1)
+
+    FakeLink.mav.robust_parsing = True
+    for msg in links.parse(FakeLink, data):
+        before = counted(v)
+        v.handle(msg, lambda m: packs(m), lambda m: packs(m))
+        assert counted(v) == before + 1
+
+
+# --- telemetry in (what the bridge takes from the sim's topics) -----------------------------------------------
+
+@fuzz_settings(300)
+@given(st.tuples(numbers, odd_sizes, odd_sizes, odd_sizes, odd_sizes, odd_sizes))
+@example((math.nan, [0, 0, 0], [1, 0, 0, 0], [math.nan, 0, 0], [0, 0, 0], [0, 0, 0]))
+@example((-5.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0]))
+@example((1.0, [0, 0, -1e9], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0]))
+def test_any_odometry_sample_is_taken_or_refused_and_every_message_still_packs(sample):
+    v = fresh_vehicle()
+    before = v.telemetry.position_ned_m.copy()
+    try:
+        v.take_pose(*sample)
+    except TelemetryRejected:
+        assert np.array_equal(v.telemetry.position_ned_m, before) and v.counters.telemetry_rejected == 1
+    for msg_id in v.builders:
+        packs(v.build(msg_id))
+
+
+@fuzz_settings(300)
+@given(numbers, odd_sizes, odd_sizes, odd_sizes, odd_sizes)
+@example(1.0, [math.nan] * 4, [0.0] * 4, [0.0, 0.0], [0.0, 0.0, 1.0])
+def test_any_thruster_swing_or_sling_sample_is_taken_or_refused(t, effort, position, swing, force):
+    v = fresh_vehicle()
+    for take, args in ((v.take_thrusters, (t, effort, position)), (v.take_swing, (t, swing)),
+                       (v.take_sling_force, (t, force))):
+        try:
+            take(*args)
+        except TelemetryRejected:
+            pass
+    tel = v.telemetry
+    for values in (tel.thrust_n, tel.tilt_rad, tel.swing_rad, [tel.tension_n]):
+        assert np.all(np.isfinite(values))
+    for msg_id in v.builders:
+        packs(v.build(msg_id))
+
+
+# --- wrench requests (the allocator) ------------------------------------------------------------------------
+
+@fuzz_settings(300)
+@given(st.lists(st.tuples(wrenches, st.one_of(st.none(), numbers)), min_size=1, max_size=4))
+@example([([1e307, 0, 0, 0, 0, 0], 0.005)])
+@example([([1e167, 1e167, 0, 0, 0, 0], 0.005), ([10.0, 0, 0, 0, 0, 0], 0.005)])
+def test_any_wrench_request_gives_a_finite_command_within_limits_or_a_refusal(requests):
+    ca = ConstrainedAllocator(PARAMS)
+    for tau, dt in requests:
+        try:
+            a = ca.allocate(tau, dt)
+        except ValueError:
+            assert np.all(np.isfinite(ca.tilt_rad))
+            continue
+        assert np.all(np.isfinite(a.thrust_n)) and np.all(np.isfinite(a.tilt_rad))
+        assert np.all((a.thrust_n >= 0) & (a.thrust_n <= PARAMS.thrust_max_n))
+        assert np.all(np.isfinite(a.achieved)) and np.all(np.isfinite(ca.tilt_rad))
+        assert math.isfinite(ca.weighted_residual(a.residual))
+
+
+@fuzz_settings(200)
+@given(wrenches)
+def test_the_pseudo_inverse_never_returns_nan(tau):
+    try:
+        a = PseudoInverseAllocator(PARAMS).allocate(tau)
+    except ValueError:
+        return
+    assert not np.any(np.isnan(a.thrust_n)) and not np.any(np.isnan(a.tilt_rad))
+
+
+# --- thruster commands (the sim engine) ---------------------------------------------------------------------
+
+names = st.one_of(st.just(JOINTS), st.permutations(JOINTS), st.lists(st.sampled_from(JOINTS + ["x", ""]),
+                                                                     max_size=5))
+
+
+@fuzz_settings(150)
+@given(st.lists(st.tuples(names, odd_sizes, odd_sizes), min_size=1, max_size=3), st.integers(1, 50))
+@example([(JOINTS, [0.0] * 4, [math.nan] * 4)], 10)
+@example([(JOINTS, [1e300] * 4, [50.0] * 4)], 10)
+def test_any_thruster_command_is_taken_or_refused_and_the_state_stays_finite(commands, steps):
+    eng = SimEngine(PARAMS, 200.0, command_timeout_s=10.0, start_armed=True)
+    accepted = rejected = 0
+    for cmd in commands:
+        try:
+            eng.command(*cmd)
+            accepted += 1
+        except CommandRejected:
+            rejected += 1
+        assert np.all(np.isfinite(eng.thrust_cmd_n)) and np.all(np.isfinite(eng.tilt_cmd_rad))
+        assert np.all((0 <= eng.thrust_cmd_n) & (eng.thrust_cmd_n <= PARAMS.thrust_max_n))
+    eng.step(steps)
+    assert np.all(np.isfinite(eng.x))
+    assert (eng.counters.commands_accepted, eng.counters.commands_rejected) == (accepted, rejected)
+    assert eng.actuators.thrust_n.shape == (THRUSTER_COUNT,)
+
+
+# --- parameter files ----------------------------------------------------------------------------------------
+
+FIELDS = ["nacelle_mass_kg", "sling_length_m", "hull_semi_axis_a_m", "hull_semi_axis_c_m", "thrust_max_n",
+          "air_density_kgpm3", "wind_ned_mps", "drag_coefficient_cd0", "min_sling_lz_ratio", "preset", "nonsense",
+          "aero_table", "hull_inertia_kgm2", "main_body_mass_kg"]
+values = st.one_of(numbers, st.text(max_size=5), st.none(), st.booleans(), st.lists(numbers, max_size=4),
+                   st.dictionaries(st.text(max_size=4), numbers, max_size=3))
+
+
+@fuzz_settings(300)
+@given(st.dictionaries(st.sampled_from(FIELDS), values, max_size=4))
+@example({"nacelle_mass_kg": -1.0})
+@example({"wind_ned_mps": [math.nan, 0, 0]})
+@example({"hull_semi_axis_c_m": 10.0})
+def test_any_parameter_mapping_gives_a_valid_set_or_a_named_refusal(mapping):
+    try:
+        p = from_mapping(mapping)
+    except ParameterError as exc:
+        assert exc.key
+        return
+    d = p.derived
+    for v in (d.main_body_mass_kg, d.volume_m3, d.m11_kg, d.m33_kg, d.m44_kgm2, p.sling_length_m):
+        assert math.isfinite(v) and v > 0
+
+
+def test_the_troublesome_numbers_are_in_the_strategies():
+    assert math.nan in [x for x in TROUBLE if x != x] or any(x != x for x in TROUBLE)
+    assert 1e307 in TROUBLE and -math.inf in TROUBLE
+
+
+@pytest.mark.parametrize("value", TROUBLE)
+def test_each_troublesome_number_as_every_wrench_component(value):
+    ca = ConstrainedAllocator(PARAMS)
+    for i in range(6):
+        tau = np.zeros(6)
+        tau[i] = value
+        try:
+            a = ca.allocate(tau, 0.005)
+        except ValueError:
+            continue
+        assert np.all(np.isfinite(a.thrust_n)) and np.all(np.isfinite(ca.tilt_rad))

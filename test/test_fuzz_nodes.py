@@ -1,0 +1,191 @@
+"""The fuzz harness, across processes: the running stack (sim, allocator, bridge) fed hypothesis-generated input
+on every topic a node subscribes to, MAVLink frames on the bridge's port and parameter sets on every node.
+After each example every node is alive; at the end, what they published is finite and within limits and their
+counters add up.  `make test` runs a bounded number of examples; `make fuzz` ten times more."""
+
+import math
+import socket
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from hypothesis import given
+from hypothesis import strategies as st
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from sensor_msgs.msg import JointState
+
+from aerostat_ros import contract
+from aerostat_ros.mavlink import mavlink2 as mav
+from fuzz_strategies import fuzz_settings, mavlink_messages, numbers, odd_sizes
+from mavlink_helpers import GroundStation, free_udp_ports
+from ros_helpers import NodeProcess, Probe, diagnostic_values
+
+SIM, ALLOC, BRIDGE = (contract.load(n) for n in ("aerostat_sim", "aerostat_allocator", "aerostat_mavlink_bridge"))
+F_MAX = 100.0
+GCS_SENDER = mav.MAVLink(None, 255, 190)
+
+pytestmark = pytest.mark.usefixtures("ros")
+
+
+@pytest.fixture(scope="module")
+def stack(ros, tmp_path_factory):
+    logs = tmp_path_factory.mktemp("fuzz_nodes")
+    gcs_port, bridge_port = free_udp_ports(2)
+    procs = [NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "start_armed:=true", "-p", "real_time_factor:=5.0"],
+                         logs / "sim.log"),
+             NodeProcess("aerostat_ros.nodes.allocator_node", [], logs / "allocator.log"),
+             NodeProcess("aerostat_ros.nodes.mavlink_bridge_node",
+                         ["-p", f"endpoints:=['udpout:127.0.0.1:{gcs_port}','udpin:127.0.0.1:{bridge_port}']"],
+                         logs / "bridge.log")]
+    probe = Probe("fuzz_probe")
+    probe.listen(DiagnosticArray, "/diagnostics")
+    probe.listen(JointState, SIM.topic("thruster_command").name)
+    probe.listen(Odometry, SIM.topic("odom").name)
+    pubs = {"wrench": probe.node.create_publisher(WrenchStamped, ALLOC.topic("wrench_request").name, 10),
+            "command": probe.node.create_publisher(JointState, SIM.topic("thruster_command").name, 10),
+            "odom": probe.node.create_publisher(Odometry, SIM.topic("odom").name, 10),
+            "thrusters": probe.node.create_publisher(JointState, SIM.topic("thruster_state").name, 10),
+            "swing": probe.node.create_publisher(JointState, SIM.topic("nacelle_joint_states").name, 10),
+            "sling": probe.node.create_publisher(WrenchStamped, SIM.topic("sling_wrench").name, 10),
+            "diagnostics": probe.node.create_publisher(DiagnosticArray, "/diagnostics", 10)}
+    gcs = GroundStation(gcs_port)
+    assert gcs.wait_heartbeat(30) is not None, procs[2].output()
+    assert probe.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 20)
+    udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sent = {"wrench": 0}
+    yield {"procs": procs, "probe": probe, "pubs": pubs, "gcs": gcs, "udp": udp, "port": bridge_port, "sent": sent}
+    udp.close()
+    gcs.close()
+    probe.destroy()
+    for p in reversed(procs):
+        p.stop()
+
+
+def all_alive(stack):
+    return [p.output()[-2000:] for p in stack["procs"] if not p.alive()]
+
+
+def stamp(t):
+    if not math.isfinite(t) or abs(t) > 2e9:
+        t = -1.0 if t < 0 else 0.0
+    sec = math.floor(t)
+    return Time(sec=int(sec), nanosec=min(int((t - sec) * 1e9), 999_999_999))
+
+
+def wrench_msg(values, frame, t):
+    m = WrenchStamped()
+    m.header.frame_id, m.header.stamp = frame, stamp(t)
+    m.wrench.force.x, m.wrench.force.y, m.wrench.force.z, m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z = \
+        (float(v) for v in values)
+    return m
+
+
+FUZZ_FRAME = "fuzz"     # marks what this test published on topics the nodes also publish on
+
+
+def joint_msg(names, position, effort, t):
+    m = JointState()
+    m.header.stamp, m.header.frame_id = stamp(t), FUZZ_FRAME
+    m.name, m.position, m.effort = list(names), [float(v) for v in position], [float(v) for v in effort]
+    return m
+
+
+def odom_msg(values, t):
+    m = Odometry()
+    m.header.stamp, m.header.frame_id = stamp(t), FUZZ_FRAME
+    p, o, lin, ang = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist.linear, m.twist.twist.angular
+    p.x, p.y, p.z, o.w, o.x, o.y, o.z, lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = (float(v) for v in values)
+    return m
+
+
+joint_names = st.one_of(st.just([f"thruster_{i}" for i in range(1, 5)]),
+                        st.lists(st.sampled_from(["thruster_1", "thruster_2", "thruster_3", "thruster_4", "x"]),
+                                 max_size=5))
+frames_ = st.sampled_from(["base_link", "base_link", "odom", ""])
+
+
+@fuzz_settings(25)
+@given(wrench=st.tuples(st.lists(numbers, min_size=6, max_size=6), frames_, numbers),
+       command=st.tuples(joint_names, odd_sizes, odd_sizes, numbers),
+       odom=st.tuples(st.lists(numbers, min_size=13, max_size=13), numbers),
+       thrusters=st.tuples(odd_sizes, odd_sizes, numbers), swing=st.tuples(odd_sizes, numbers),
+       sling=st.tuples(st.lists(numbers, min_size=6, max_size=6), numbers),
+       diag=st.dictionaries(st.sampled_from(["armed", "fault", "sim_time_s", "x"]), st.text(max_size=8), max_size=3),
+       frames=st.lists(mavlink_messages, max_size=4))
+def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, command, odom, thrusters, swing, sling,
+                                                                diag, frames):
+    pubs, probe = stack["pubs"], stack["probe"]
+    pubs["wrench"].publish(wrench_msg(*wrench))
+    stack["sent"]["wrench"] += 1
+    pubs["command"].publish(joint_msg(command[0], command[1], command[2], command[3]))
+    pubs["odom"].publish(odom_msg(*odom))
+    pubs["thrusters"].publish(joint_msg([], thrusters[1], thrusters[0], thrusters[2]))
+    pubs["swing"].publish(joint_msg([], swing[0], [], swing[1]))
+    pubs["sling"].publish(wrench_msg(sling[0], "base_link", sling[1]))
+    status = DiagnosticStatus(name="aerostat_sim", hardware_id="fuzz",
+                              values=[KeyValue(key=k, value=v) for k, v in diag.items()])
+    pubs["diagnostics"].publish(DiagnosticArray(status=[status]))
+    for msg in frames:
+        stack["udp"].sendto(msg.pack(GCS_SENDER), ("127.0.0.1", stack["port"]))
+    probe.spin_for(0.05)
+    assert not all_alive(stack)
+
+
+PARAM_TARGETS = {"aerostat_sim": ["real_time_factor", "publish_rate_hz", "command_timeout_s", "lockstep_steps",
+                                  "max_request_age_s"],
+                 "aerostat_allocator": ["force_weight", "moment_weight", "max_rate_limit_interval_s"],
+                 "aerostat_mavlink_bridge": ["manual_max_force_n", "manual_timeout_s", "manual_z_center",
+                                             "rate_attitude_hz"]}
+
+
+@fuzz_settings(25)
+@given(node=st.sampled_from(sorted(PARAM_TARGETS)), data=st.data(),
+       value=st.one_of(numbers, st.integers(-2 ** 63, 2 ** 63 - 1), st.booleans(), st.text(max_size=4)))
+def test_parameter_sets_of_any_value_are_answered_and_leave_every_node_alive(stack, node, data, value):
+    name = data.draw(st.sampled_from(PARAM_TARGETS[node]))
+    if isinstance(value, bool):
+        pv = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+    elif isinstance(value, int):
+        pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    elif isinstance(value, float):
+        pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+    else:
+        pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+    req = SetParameters.Request(parameters=[Parameter(name=name, value=pv)])
+    res = stack["probe"].call(SetParameters, f"/{node}/set_parameters", req)
+    assert len(res.results) == 1
+    if isinstance(value, float) and not math.isfinite(value):
+        assert not res.results[0].successful
+    assert not all_alive(stack)
+
+
+def test_after_the_fuzz_outputs_are_finite_and_counters_add_up(stack):
+    probe, gcs = stack["probe"], stack["gcs"]
+    assert not all_alive(stack)
+    commands = [c for _, c in probe.messages[SIM.topic("thruster_command").name] if c.header.frame_id != FUZZ_FRAME]
+    assert commands                                               # the allocator's answers to the fuzzed requests
+    for cmd in commands:
+        assert np.all(np.isfinite(cmd.effort)) and np.all(np.isfinite(cmd.position))
+        assert all(0.0 <= f <= F_MAX for f in cmd.effort)
+    sim_odom = [m for _, m in probe.messages[SIM.topic("odom").name] if m.header.frame_id != FUZZ_FRAME]
+    for odom in sim_odom[-20:]:
+        p = odom.pose.pose.position
+        assert all(math.isfinite(v) for v in (p.x, p.y, p.z))
+    assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_allocator").get("requests_accepted") is not None,
+                          5)
+
+    def allocator_counts_add_up():
+        v = diagnostic_values(probe, "aerostat_allocator")
+        return int(v.get("requests_accepted", 0)) + int(v.get("requests_rejected", 0)) >= stack["sent"]["wrench"]
+
+    assert probe.wait_for(allocator_counts_add_up, 5), diagnostic_values(probe, "aerostat_allocator")
+    gcs.drain()
+    for _ in range(20):
+        m = gcs.wait("GLOBAL_POSITION_INT", 2)
+        assert m is not None
+    hb = gcs.wait_heartbeat(5)
+    assert hb is not None
