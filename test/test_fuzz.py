@@ -16,6 +16,7 @@ from aerostat_ros.mavlink.telemetry import TelemetryRejected
 from aerostat_ros.mavlink.vehicle import Actions, ParameterStore, Vehicle, VehicleConfig
 from aerostat_ros.model.allocation import ConstrainedAllocator, PseudoInverseAllocator
 from aerostat_ros.model.params import ParameterError, from_mapping, preset
+from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
 from fuzz_strategies import TROUBLE, fuzz_settings, mavlink_messages, numbers, odd_sizes, wrenches
@@ -257,8 +258,8 @@ def test_the_troublesome_numbers_are_in_the_strategies():
 @pytest.mark.parametrize("value", TROUBLE)
 def test_each_troublesome_number_as_every_wrench_component(value):
     ca = ConstrainedAllocator(PARAMS)
-    for i in range(6):
-        tau = np.zeros(6)
+    for i in range(WRENCH_SIZE):
+        tau = np.zeros(WRENCH_SIZE)
         tau[i] = value
         try:
             a = ca.allocate(tau, 0.005)

@@ -331,6 +331,7 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.param import ParamAsync
     from mavsdk.plugins.param import ParamError, ParamResult
+    from mavsdk.plugins.telemetry import FlightMode
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
     probe = stack["probe"]
@@ -437,6 +438,8 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
             with pytest.raises(ParamError):                            # out of range: refused, not a hang
                 await param.set_param_float("SIM_RTF", -1.0)
             assert await param.get_param_float("SIM_RTF") == 1.0
+            # MAVSDK names flight modes for PX4 and ArduPilot autopilots only (README says so): MANUAL reads UNKNOWN
+            assert await asyncio.wait_for(first(tel.flight_mode()), 5) == FlightMode.UNKNOWN
             await action.disarm()
             assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "false", 5)
 

@@ -258,6 +258,7 @@ def test_after_a_fault_in_real_time_the_held_state_is_still_published(probe, sta
     assert probe.wait_for(lambda: probe.last(T["odom"]) is not None, 20)
     command(probe, position=[math.pi] * 4, effort=[100000.0] * 4)
     wait_diag(probe, "fault", lambda v: "SlackCable" in v)
+    assert probe.wait_for(lambda: probe.last(T["odom"]).pose.covariance[0] == -1.0, 5)   # the held state, flagged
     held_t = sim_time(probe.last(T["odom"]))
     n = len(probe.messages[T["odom"]])
     probe.spin_for(1.0)
