@@ -439,7 +439,7 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
                 await param.set_param_float("SIM_RTF", -1.0)
             assert await param.get_param_float("SIM_RTF") == 1.0
             # MAVSDK names flight modes for PX4 and ArduPilot autopilots only (README says so): MANUAL reads UNKNOWN
-            assert await asyncio.wait_for(first(tel.flight_mode()), 5) == FlightMode.UNKNOWN
+            assert await asyncio.wait_for(first(tel.subscribe_flight_mode()), 5) == FlightMode.UNKNOWN
             await action.disarm()
             assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "false", 5)
 
