@@ -25,7 +25,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- pip-only, pinned in requirements.txt (no rosdep keys we can vouch for): ambiance, pymavlink, pymap3d -->
+  <!-- Runtime imports with no rosdep key we can vouch for, pinned in requirements.txt and declared in setup.py's
+       install_requires (pip installs them): ambiance (ISA atmosphere), pymavlink (the MAVLink bridge),
+       pymap3d (NED <-> geodetic for the ground station).  test_packaging keeps this list and the imports equal. -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -16,7 +16,9 @@ setup(
         (os.path.join("share", package_name, "launch"), glob("launch/*.launch.py")),
         (os.path.join("share", package_name, "msg_schemas"), glob("msg_schemas/*.yaml")),
     ],
-    install_requires=["setuptools"],
+    # every runtime import (versions pinned in requirements.txt; rclpy and the message packages come from ROS)
+    install_requires=["setuptools", "numpy", "scipy", "numba", "PyYAML", "matplotlib", "tqdm", "ambiance",
+                      "pymavlink", "pymap3d"],
     zip_safe=True,
     maintainer="aerostat_ros developers",
     maintainer_email="aerostat-ros@example.org",

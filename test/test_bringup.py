@@ -66,3 +66,31 @@ def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
     for name, _, _ in STACK:
         assert f"[bringup] started {name}" in out and f"[bringup] {name} (pid" in out
     assert "exited with" not in out
+
+
+def test_a_killed_bringup_orphans_nothing(tmp_path):
+    """SIGKILL leaves bringup no chance to stop its nodes; PR_SET_PDEATHSIG makes the kernel do it."""
+    import time
+
+    log_path = tmp_path / "bringup.log"
+    log = open(log_path, "w")
+    proc = subprocess.Popen([sys.executable, "-m", "aerostat_ros.nodes.bringup", "--duration", "60"],
+                            stdout=log, stderr=subprocess.STDOUT)
+    try:
+        end = time.monotonic() + 30
+        while len(node_pids(log_path.read_text())) < len(STACK) and time.monotonic() < end:
+            time.sleep(0.1)
+        pids = node_pids(log_path.read_text())
+        assert len(pids) == len(STACK)
+        proc.kill()
+        proc.wait()
+        end = time.monotonic() + 15
+        while any(alive(pid) for pid in pids) and time.monotonic() < end:
+            time.sleep(0.1)
+        orphans = [pid for pid in pids if alive(pid)]
+    finally:
+        for pid in node_pids(log_path.read_text()):
+            if alive(pid):
+                os.kill(pid, signal.SIGKILL)
+        log.close()
+    assert not orphans

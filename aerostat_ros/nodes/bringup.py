@@ -1,5 +1,6 @@
 """aerostat-bringup: start the whole stack as separate processes, each with its parameter file; prefix and
-forward their logs; stop them all, by PID, on Ctrl-C or as soon as one dies.
+forward their logs; stop them all, by PID, on Ctrl-C or as soon as one dies.  On Linux each child also gets
+PR_SET_PDEATHSIG: should bringup itself be killed (SIGKILL, no chance to clean up), the kernel stops its nodes.
 
 ROS installs can use launch/aerostat.launch.py instead (launch_ros is not on PyPI)."""
 
@@ -30,6 +31,19 @@ def config_dir() -> Path:
         return Path(get_package_share_directory("aerostat_ros")) / "config"
     except Exception:  # noqa: BLE001
         return Path(sys.prefix) / "share" / "aerostat_ros" / "config"
+
+
+PR_SET_PDEATHSIG = 1        # prctl(2)
+
+
+def _die_with_parent():
+    """In the child, before exec: ask the kernel for SIGTERM when the parent dies (Linux; elsewhere nothing)."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
 
 
 def _forward(name, stream, lock):
@@ -71,7 +85,7 @@ def main(argv=None):
     for name, module, params in STACK:
         cmd = [sys.executable, "-u", "-m", module, "--ros-args", "--params-file", str(cfg / params)]
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                             start_new_session=True)
+                             start_new_session=True, preexec_fn=_die_with_parent)
         procs.append((name, p))
         threading.Thread(target=_forward, args=(name, p.stdout, lock), daemon=True).start()
         print(f"[bringup] started {name} (pid {p.pid})", flush=True)
