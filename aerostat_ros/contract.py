@@ -15,6 +15,13 @@ from pathlib import Path
 import yaml
 
 PACKAGE = "aerostat_ros"
+DEFAULT_NAMESPACE = "/aerostat"     # the nodes' namespace unless remapped (-r __ns:=/other)
+
+
+def resolve(name: str, namespace: str = DEFAULT_NAMESPACE) -> str:
+    """A contract name as ROS resolves it for a node in ``namespace``: relative names go under it, absolute
+    ones (/diagnostics, /clock) stay."""
+    return name if name.startswith("/") else f"{namespace.rstrip('/')}/{name}"
 
 
 def schema_dir() -> Path:
@@ -53,6 +60,11 @@ class Topic:
     def msg_class(self):
         return message_class(self.type)
 
+    @property
+    def resolved(self) -> str:
+        """The name in the default namespace (what a tool outside the namespace subscribes to)."""
+        return resolve(self.name)
+
     def field_range(self, field_name: str, params=None):
         """(low, high) of a field; a bound written 'param:NAME' is read from ``params``."""
         low, high = self.fields[field_name]["range"]
@@ -69,6 +81,10 @@ class Service:
     @property
     def srv_class(self):
         return message_class(self.type)
+
+    @property
+    def resolved(self) -> str:
+        return resolve(self.name)
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 # ROS parameters of the aerostat_allocator node (floats written as floats).
 # model_preset / model_params_file must name the same model as the sim's (config/aerostat_sim.yaml).
-aerostat_allocator:
+/**/aerostat_allocator:   # any namespace (a fleet runs one per vehicle)
   ros__parameters:
     mode: constrained
     force_weight: 1.0

@@ -1,5 +1,5 @@
 # ROS parameters of the aerostat_mavlink_bridge node (floats written as floats).
-aerostat_mavlink_bridge:
+/**/aerostat_mavlink_bridge:   # any namespace (a fleet runs one per vehicle)
   ros__parameters:
     system_id: 1
     # QGroundControl listens on 14550, MAVSDK and other offboard APIs on 14540 (as with PX4 SITL)

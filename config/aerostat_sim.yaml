@@ -1,5 +1,5 @@
 # ROS parameters of the aerostat_sim node (floats written as floats).
-aerostat_sim:
+/**/aerostat_sim:   # any namespace (a fleet runs one per vehicle)
   ros__parameters:
     physics_rate_hz: 200.0
     publish_rate_hz: 50.0

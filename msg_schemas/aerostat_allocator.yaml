@@ -7,7 +7,7 @@ frames:
 
 topics:
   wrench_request:
-    name: /aerostat/wrench_request
+    name: wrench_request
     type: geometry_msgs/msg/WrenchStamped
     direction: subscribe
     frame: base_link
@@ -19,7 +19,7 @@ topics:
     ref: aerostat_sim/thruster_command
     direction: publish
   achieved:
-    name: /aerostat/allocation/achieved
+    name: allocation/achieved
     type: geometry_msgs/msg/WrenchStamped
     direction: publish
     frame: base_link

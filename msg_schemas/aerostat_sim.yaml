@@ -1,7 +1,10 @@
 # The topic contract of the aerostat_sim node: every topic and service it offers, as data.
 # Code takes names, types, frames and limits from here (aerostat_ros/contract.py); tests check the live
 # graph against it; README's interface table is generated from it.
-# Frames: ROS side ENU (odom) / FLU (base_link), REP-103/105.  Units SI.
+# Frames: ROS side ENU (odom) / FLU (base_link), REP-103/105, each with the node's frame_prefix
+# (e.g. aerostat1/base_link).  Units SI.
+# Names: relative to the node's namespace (default /aerostat, so `odom` is /aerostat/odom; `-r __ns:=/other`
+# moves them all), except the global /diagnostics and /clock.
 node: aerostat_sim
 frames:
   world: odom            # ENU, identity to map for this ground-truth sim
@@ -9,7 +12,7 @@ frames:
 
 topics:
   odom:
-    name: /aerostat/odom
+    name: odom
     type: nav_msgs/msg/Odometry
     direction: publish
     frame: odom
@@ -23,7 +26,7 @@ topics:
       twist.twist.angular: {unit: rad/s, meaning: hull angular rate in base_link (FLU)}
       pose.covariance: {unit: "m^2, rad^2", meaning: small non-zero diagonal (ground truth)}
   nacelle_offset:
-    name: /aerostat/nacelle/offset
+    name: nacelle/offset
     type: geometry_msgs/msg/Vector3Stamped
     direction: publish
     frame: base_link
@@ -32,7 +35,7 @@ topics:
     fields:
       vector: {unit: m, meaning: nacelle centre relative to the hull centre, in base_link (FLU)}
   nacelle_joint_states:
-    name: /aerostat/nacelle/joint_states
+    name: nacelle/joint_states
     type: sensor_msgs/msg/JointState
     direction: publish
     frame: base_link
@@ -43,7 +46,7 @@ topics:
       position: {unit: rad, meaning: "swing angles g1, g2 of docs/model.md §10.5: l = l (sin g1 cos g2, -sin g2, cos g1 cos g2) in FRD; g1 > 0 nacelle forward, g2 > 0 nacelle to the left"}
       velocity: {unit: rad/s, meaning: their rates}
   thrust_wrench:
-    name: /aerostat/wrench/thrust
+    name: wrench/thrust
     type: geometry_msgs/msg/WrenchStamped
     direction: publish
     frame: base_link
@@ -53,7 +56,7 @@ topics:
       wrench.force: {unit: N, meaning: thrust force applied by the four thrusters, FLU}
       wrench.torque: {unit: N m, meaning: its moment about the hull centre, FLU}
   aero_wrench:
-    name: /aerostat/wrench/aero
+    name: wrench/aero
     type: geometry_msgs/msg/WrenchStamped
     direction: publish
     frame: base_link
@@ -63,7 +66,7 @@ topics:
       wrench.force: {unit: N, meaning: hull aerodynamic force, FLU}
       wrench.torque: {unit: N m, meaning: steady aerodynamic moment plus rotational damping about the hull centre, FLU (the Munk moment is in the added-mass terms)}
   sling_wrench:
-    name: /aerostat/wrench/sling
+    name: wrench/sling
     type: geometry_msgs/msg/WrenchStamped
     direction: publish
     frame: base_link
@@ -73,7 +76,7 @@ topics:
       wrench.force: {unit: N, meaning: "the sling's pull on the hull, FLU; the cable tension is its magnitude"}
       wrench.torque: {unit: N m, meaning: its moment about the hull centre, FLU}
   thruster_state:
-    name: /aerostat/thrusters/state
+    name: thrusters/state
     type: sensor_msgs/msg/JointState
     direction: publish
     rate: publish_rate_hz
@@ -84,7 +87,7 @@ topics:
       velocity: {unit: rad/s, meaning: actual tilt rate}
       effort: {unit: N, meaning: actual thrust f_i}
   thruster_command:
-    name: /aerostat/thrusters/command
+    name: thrusters/command
     type: sensor_msgs/msg/JointState
     direction: subscribe
     qos: {reliability: reliable, depth: 10}
@@ -112,18 +115,18 @@ topics:
 
 services:
   reset:
-    name: /aerostat/sim/reset
+    name: sim/reset
     type: std_srvs/srv/Trigger
     meaning: back to the initial state; clears a model fault
   pause:
-    name: /aerostat/sim/pause
+    name: sim/pause
     type: std_srvs/srv/SetBool
     meaning: "true pauses time, false resumes"
   arm:
-    name: /aerostat/sim/arm
+    name: sim/arm
     type: std_srvs/srv/SetBool
     meaning: "true arms; disarmed means zero thrust"
   step:
-    name: /aerostat/sim/step
+    name: sim/step
     type: std_srvs/srv/Trigger
     meaning: in lock-step mode, advances lockstep_steps physics steps and publishes

@@ -23,7 +23,7 @@ from ros_helpers import Probe, diagnostic_level, diagnostic_values
 
 A = contract.load("aerostat_allocator")
 SIM = contract.load("aerostat_sim")
-T = {k: t.name for k, t in A.topics.items()}
+T = {k: t.resolved for k, t in A.topics.items()}
 ALLOCATOR = "aerostat_ros.nodes.allocator_node"
 REQUEST_FLU = ([20.0, -10.0, 15.0], [5.0, -8.0, 30.0])
 DEMO = preset("demo_15m")                     # the allocator node's default parameters
@@ -40,8 +40,8 @@ def probe():
     p.listen(JointState, T["thruster_command"])
     p.listen(WrenchStamped, T["achieved"])
     p.listen(DiagnosticArray, T["diagnostics"])
-    p.listen(Odometry, SIM.topic("odom").name)
-    p.listen(WrenchStamped, SIM.topic("thrust_wrench").name)
+    p.listen(Odometry, SIM.topic("odom").resolved)
+    p.listen(WrenchStamped, SIM.topic("thrust_wrench").resolved)
     p.request_pub = p.node.create_publisher(WrenchStamped, T["wrench_request"], 10)
     yield p
     p.destroy()
@@ -168,10 +168,10 @@ def test_end_to_end_the_hull_accelerates_as_the_model_predicts(probe, start_node
     assert probe.wait_for(lambda: sim_commands_accepted() >= 1, 10)
 
     dt = 1.0 / 200.0
-    odom = SIM.topic("odom").name
+    odom = SIM.topic("odom").resolved
     for k in range(2):
         n = len(probe.messages[odom])
-        res = probe.call(Trigger, SIM.service("step").name, Trigger.Request())
+        res = probe.call(Trigger, SIM.service("step").resolved, Trigger.Request())
         assert res.success, res.message
         assert probe.wait_for(lambda: len(probe.messages[odom]) > n, 10)
     msg = probe.last(odom)
@@ -181,8 +181,8 @@ def test_end_to_end_the_hull_accelerates_as_the_model_predicts(probe, start_node
     measured = np.concatenate([v, w]) / (2 * dt)
 
     # the sim applied exactly the allocated wrench
-    assert probe.wait_for(lambda: probe.last(SIM.topic("thrust_wrench").name) is not None, 5)
-    assert np.allclose(wrench_of(probe.last(SIM.topic("thrust_wrench").name)), achieved, atol=1e-9)
+    assert probe.wait_for(lambda: probe.last(SIM.topic("thrust_wrench").resolved) is not None, 5)
+    assert np.allclose(wrench_of(probe.last(SIM.topic("thrust_wrench").resolved)), achieved, atol=1e-9)
     xdot = Model(load_params(params_file)).derivative(zero_state(), achieved)
     predicted = np.concatenate([xdot[VELOCITY], xdot[RATES]])
     assert np.linalg.norm(predicted) > 1e-3

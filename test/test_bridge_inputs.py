@@ -19,7 +19,7 @@ from mavlink_helpers import GroundStation, free_udp_ports
 from ros_helpers import NodeProcess, Probe, diagnostic_values
 
 BRIDGE = contract.load("aerostat_mavlink_bridge")
-TOPIC = {k: t.name for k, t in BRIDGE.topics.items()}
+TOPIC = {k: t.resolved for k, t in BRIDGE.topics.items()}
 GOOD_UP_M = 100.0
 
 pytestmark = pytest.mark.usefixtures("ros")

@@ -35,7 +35,7 @@ def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
     (port,) = free_udp_ports(1)
     bridge_file = config / "aerostat_mavlink_bridge.yaml"
     data = yaml.safe_load(bridge_file.read_text())
-    data["aerostat_mavlink_bridge"]["ros__parameters"]["endpoints"] = [f"udpout:127.0.0.1:{port}"]
+    data["/**/aerostat_mavlink_bridge"]["ros__parameters"]["endpoints"] = [f"udpout:127.0.0.1:{port}"]
     bridge_file.write_text(yaml.safe_dump(data))
     gcs = GroundStation(port)
     log = open(tmp_path / "bringup.log", "w")

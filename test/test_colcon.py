@@ -59,7 +59,7 @@ def test_colcon_installs_every_executable(workspace):
 
 def test_installed_executable_runs_like_ros2_run(workspace, tmp_path):
     params = tmp_path / "params.yaml"
-    params.write_text("aerostat_sim:\n  ros__parameters:\n    publish_rate_hz: 20.0\n")
+    params.write_text("/**/aerostat_sim:\n  ros__parameters:\n    publish_rate_hz: 20.0\n")
     cmd = (f". install/setup.sh && exec {sys.executable} -c \"$RUN\" aerostat_sim "
            f"--ros-args --params-file {params} -r /aerostat/odom:=/colcon_test/odom")
     log = open(tmp_path / "sim.log", "w")

@@ -43,14 +43,14 @@ def stack(ros, tmp_path_factory):
                          logs / "bridge.log")]
     probe = Probe("fuzz_probe")
     probe.listen(DiagnosticArray, "/diagnostics")
-    probe.listen(JointState, SIM.topic("thruster_command").name)
-    probe.listen(Odometry, SIM.topic("odom").name)
-    pubs = {"wrench": probe.node.create_publisher(WrenchStamped, ALLOC.topic("wrench_request").name, 10),
-            "command": probe.node.create_publisher(JointState, SIM.topic("thruster_command").name, 10),
-            "odom": probe.node.create_publisher(Odometry, SIM.topic("odom").name, 10),
-            "thrusters": probe.node.create_publisher(JointState, SIM.topic("thruster_state").name, 10),
-            "swing": probe.node.create_publisher(JointState, SIM.topic("nacelle_joint_states").name, 10),
-            "sling": probe.node.create_publisher(WrenchStamped, SIM.topic("sling_wrench").name, 10),
+    probe.listen(JointState, SIM.topic("thruster_command").resolved)
+    probe.listen(Odometry, SIM.topic("odom").resolved)
+    pubs = {"wrench": probe.node.create_publisher(WrenchStamped, ALLOC.topic("wrench_request").resolved, 10),
+            "command": probe.node.create_publisher(JointState, SIM.topic("thruster_command").resolved, 10),
+            "odom": probe.node.create_publisher(Odometry, SIM.topic("odom").resolved, 10),
+            "thrusters": probe.node.create_publisher(JointState, SIM.topic("thruster_state").resolved, 10),
+            "swing": probe.node.create_publisher(JointState, SIM.topic("nacelle_joint_states").resolved, 10),
+            "sling": probe.node.create_publisher(WrenchStamped, SIM.topic("sling_wrench").resolved, 10),
             "diagnostics": probe.node.create_publisher(DiagnosticArray, "/diagnostics", 10)}
     gcs = GroundStation(gcs_port)
     assert gcs.wait_heartbeat(30) is not None, procs[2].output()
@@ -156,7 +156,7 @@ def test_parameter_sets_of_any_value_are_answered_and_leave_every_node_alive(sta
     else:
         pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
     req = SetParameters.Request(parameters=[Parameter(name=name, value=pv)])
-    res = stack["probe"].call(SetParameters, f"/{node}/set_parameters", req)
+    res = stack["probe"].call(SetParameters, f"/aerostat/{node}/set_parameters", req)
     assert len(res.results) == 1
     if isinstance(value, float) and not math.isfinite(value):
         assert not res.results[0].successful
@@ -166,12 +166,12 @@ def test_parameter_sets_of_any_value_are_answered_and_leave_every_node_alive(sta
 def test_after_the_fuzz_outputs_are_finite_and_counters_add_up(stack):
     probe, gcs = stack["probe"], stack["gcs"]
     assert not all_alive(stack)
-    commands = [c for _, c in probe.messages[SIM.topic("thruster_command").name] if c.header.frame_id != FUZZ_FRAME]
+    commands = [c for _, c in probe.messages[SIM.topic("thruster_command").resolved] if c.header.frame_id != FUZZ_FRAME]
     assert commands                                               # the allocator's answers to the fuzzed requests
     for cmd in commands:
         assert np.all(np.isfinite(cmd.effort)) and np.all(np.isfinite(cmd.position))
         assert all(0.0 <= f <= F_MAX for f in cmd.effort)
-    sim_odom = [m for _, m in probe.messages[SIM.topic("odom").name] if m.header.frame_id != FUZZ_FRAME]
+    sim_odom = [m for _, m in probe.messages[SIM.topic("odom").resolved] if m.header.frame_id != FUZZ_FRAME]
     for odom in sim_odom[-20:]:
         p = odom.pose.pose.position
         assert all(math.isfinite(v) for v in (p.x, p.y, p.z))

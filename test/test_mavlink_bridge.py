@@ -31,7 +31,7 @@ from ros_helpers import NodeProcess, Probe, diagnostic_status, diagnostic_values
 
 BRIDGE = "aerostat_ros.nodes.mavlink_bridge_node"
 SIM = contract.load("aerostat_sim")
-WRENCH = contract.load("aerostat_allocator").topic("wrench_request").name
+WRENCH = contract.load("aerostat_allocator").topic("wrench_request").resolved
 HOME = (31.025, 121.433, 20_000.0)
 
 
@@ -73,7 +73,7 @@ def stack(ros, tmp_path_factory):
                     logs / "bridge.log"),
     ]
     probe = Probe("bridge_test_probe")
-    probe.listen(Odometry, SIM.topic("odom").name)
+    probe.listen(Odometry, SIM.topic("odom").resolved)
     probe.listen(DiagnosticArray, "/diagnostics")
     probe.listen(WrenchStamped, WRENCH)
     gcs = GroundStation(raw)
@@ -94,7 +94,7 @@ def stack(ros, tmp_path_factory):
 
 def arm_sim(stack, armed):
     from std_srvs.srv import SetBool
-    res = stack["probe"].call(SetBool, SIM.service("arm").name, SetBool.Request(data=armed))
+    res = stack["probe"].call(SetBool, SIM.service("arm").resolved, SetBool.Request(data=armed))
     assert res.success
 
 
@@ -335,7 +335,7 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
     probe = stack["probe"]
-    odom_topic = SIM.topic("odom").name
+    odom_topic = SIM.topic("odom").resolved
 
     async def first(gen):
         async for x in gen:

@@ -25,7 +25,7 @@ def test_the_sim_starts_disarmed_in_the_node_the_config_and_readme():
 
     assert PARAMETERS["start_armed"][0] is False
     config = yaml.safe_load((ROOT / "config" / "aerostat_sim.yaml").read_text())
-    assert config["aerostat_sim"]["ros__parameters"]["start_armed"] is False
+    assert config["/**/aerostat_sim"]["ros__parameters"]["start_armed"] is False
     assert "The stack starts **disarmed**" in README and "the node starts disarmed" in README
 
 

@@ -18,11 +18,11 @@ from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
 from aerostat_ros.model.state import LX, LY, POSITION, VELOCITY, zero_state
-from ros_helpers import Probe, diagnostic_values, wait_diagnostic
+from ros_helpers import Probe, diagnostic_status, diagnostic_values, wait_diagnostic
 
 C = contract.load("aerostat_sim")
-T = {k: t.name for k, t in C.topics.items()}
-S = {k: s.name for k, s in C.services.items()}
+T = {k: t.resolved for k, t in C.topics.items()}
+S = {k: s.resolved for k, s in C.services.items()}
 JOINTS = list(C.topic("thruster_command").joints)
 FORWARD_25N = dict(position=[0.0, -math.pi / 2, 0.0, math.pi / 2], effort=[0.0, 25.0, 0.0, 25.0])
 
@@ -272,25 +272,25 @@ def test_live_graph_matches_the_contract(probe, start_sim):
     node = probe.node
 
     def graph():
-        if "aerostat_sim" not in node.get_node_names():
+        if ("aerostat_sim", contract.DEFAULT_NAMESPACE) not in node.get_node_names_and_namespaces():
             return {}, {}, {}
-        topics = dict(node.get_publisher_names_and_types_by_node("aerostat_sim", "/"))
-        subs = dict(node.get_subscriber_names_and_types_by_node("aerostat_sim", "/"))
-        srvs = dict(node.get_service_names_and_types_by_node("aerostat_sim", "/"))
+        topics = dict(node.get_publisher_names_and_types_by_node("aerostat_sim", contract.DEFAULT_NAMESPACE))
+        subs = dict(node.get_subscriber_names_and_types_by_node("aerostat_sim", contract.DEFAULT_NAMESPACE))
+        srvs = dict(node.get_service_names_and_types_by_node("aerostat_sim", contract.DEFAULT_NAMESPACE))
         return topics, subs, srvs
 
     assert probe.wait_for(lambda: T["odom"] in graph()[0] and S["step"] in graph()[2], 20)
     pubs, subs, srvs = graph()
     for key, topic in C.topics.items():
         live = pubs if topic.direction == "publish" else subs
-        assert live.get(topic.name) == [topic.type], key
+        assert live.get(topic.resolved) == [topic.type], key
     for key, srv in C.services.items():
-        assert srvs.get(srv.name) == [srv.type], key
+        assert srvs.get(srv.resolved) == [srv.type], key
     standard = {"/rosout", "/parameter_events"}
-    assert set(pubs) - standard <= {t.name for t in C.topics.values()}
-    assert set(subs) - standard <= {t.name for t in C.topics.values()}
-    own = {s for s in srvs if not s.startswith("/aerostat_sim/")}       # parameter services are standard
-    assert own == {s.name for s in C.services.values()}
+    assert set(pubs) - standard <= {t.resolved for t in C.topics.values()}
+    assert set(subs) - standard <= {t.resolved for t in C.topics.values()}
+    own = {s for s in srvs if not s.startswith("/aerostat/aerostat_sim/")}   # parameter services are standard
+    assert own == {s.resolved for s in C.services.values()}
 
 
 def test_use_sim_time_does_not_stop_the_sim_that_owns_the_clock(probe, start_sim):
@@ -317,7 +317,7 @@ def test_parameter_sets_are_checked(probe, start_sim):
     def set_param(name, value):
         v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
         req = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
-        return probe.call(SetParameters, "/aerostat_sim/set_parameters", req).results[0]
+        return probe.call(SetParameters, "/aerostat/aerostat_sim/set_parameters", req).results[0]
 
     bad_range = set_param("real_time_factor", -1.0)
     assert not bad_range.successful and bad_range.reason
@@ -325,7 +325,7 @@ def test_parameter_sets_are_checked(probe, start_sim):
     assert not frozen.successful and "0 (as fast as possible) or 0.001..10000" in frozen.reason
     many = SetParameters.Request(parameters=[Parameter(name="lockstep_steps", value=ParameterValue(
         type=ParameterType.PARAMETER_INTEGER, integer_value=1_000_000))])
-    assert not probe.call(SetParameters, "/aerostat_sim/set_parameters", many).results[0].successful
+    assert not probe.call(SetParameters, "/aerostat/aerostat_sim/set_parameters", many).results[0].successful
     too_fast = set_param("publish_rate_hz", 900.0)                 # above the 200 Hz physics rate
     assert not too_fast.successful and "physics_rate_hz" in too_fast.reason
     read_only = set_param("physics_rate_hz", 500.0)
@@ -334,3 +334,25 @@ def test_parameter_sets_are_checked(probe, start_sim):
     probe.messages[T["odom"]].clear()
     probe.spin_for(2.0)
     assert len(probe.messages[T["odom"]]) == pytest.approx(20, abs=6)
+
+
+def test_a_namespace_remap_moves_every_name_and_the_frame_prefix_every_frame(probe, tmp_path):
+    from ros_helpers import NodeProcess
+
+    other = "/aerostat2"
+    probe.listen(Odometry, contract.resolve(C.topic("odom").name, other))
+    sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", f"__ns:={other}", "-p", "frame_prefix:=aerostat2/"],
+                      tmp_path / "sim2.log")
+    try:
+        topic = f"{other}/odom"
+        assert probe.wait_for(lambda: probe.last(topic) is not None, 20), sim.output()
+        odom = probe.last(topic)
+        assert (odom.header.frame_id, odom.child_frame_id) == ("aerostat2/odom", "aerostat2/base_link")
+        assert probe.last(T["odom"]) is None                     # nothing on the default namespace's names
+        names = dict(probe.node.get_service_names_and_types_by_node("aerostat_sim", other))
+        assert f"{other}/sim/arm" in names and f"{other}/aerostat_sim/set_parameters" in names
+        wait_diagnostic(probe, "aerostat_sim", "sim_time_s", lambda v: float(v) > 0.5, topic=T["diagnostics"])
+        _, st = diagnostic_status(probe, "aerostat_sim", T["diagnostics"])
+        assert st.hardware_id == "aerostat2"
+    finally:
+        sim.stop()

@@ -21,8 +21,9 @@ from aerostat_ros.model.allocation import Allocation, ConstrainedAllocator, Pseu
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, wrench_from_thrusters
-from aerostat_ros.nodes.common import (B, BOOL_ARRAY, D, MODEL_PARAMETERS, S, ThrottledLog, declare_parameters, guarded,
-                                       model_params_of, qos_of, run_node, seconds_of)
+from aerostat_ros.nodes.common import (B, BOOL_ARRAY, D, FRAME_PARAMETERS, MODEL_PARAMETERS, S, ThrottledLog,
+                                       declare_parameters, guarded, model_params_of, prefixed, qos_of, run_node,
+                                       seconds_of, vehicle_name)
 
 MODES = ("constrained", "pseudo_inverse")
 
@@ -38,6 +39,7 @@ PARAMETERS = {
                                      "requests", None, None, False),
     "max_rate_limit_interval_s": (1.0, D, "a longer gap between requests lifts the rate limit for the next one",
                                   0.001, 3600.0, False),
+    **FRAME_PARAMETERS,
     **MODEL_PARAMETERS,
 }
 
@@ -45,7 +47,7 @@ PARAMETERS = {
 class AllocatorNode(Node):
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_allocator")
-        super().__init__(self.contract.node, **kwargs)
+        super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p = declare_parameters(self, PARAMETERS)
         if p["mode"] not in MODES:
             raise ParameterError("mode", f"must be one of {MODES}, got {p['mode']!r}")
@@ -58,7 +60,7 @@ class AllocatorNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         t = self.contract.topics
-        self.frame_body = self.contract.frames["body"]
+        self.frame_body = prefixed(p["frame_prefix"], self.contract.frames["body"])
         self.joints = list(t["thruster_command"].joints)
         self.pub_command = self.create_publisher(t["thruster_command"].msg_class, t["thruster_command"].name,
                                                  qos_of(t["thruster_command"]))
@@ -188,7 +190,7 @@ class AllocatorNode(Node):
     def _publish_diagnostics(self):
         msg = self.pub_diag.msg_type()
         msg.header.stamp = self.get_clock().now().to_msg()
-        st = DiagnosticStatus(name="aerostat_allocator", hardware_id="aerostat_allocator")
+        st = DiagnosticStatus(name="aerostat_allocator", hardware_id=vehicle_name(self))
         a = self.last
         residual = np.zeros(WRENCH_SIZE) if a is None else a.residual
         if a is not None and not a.feasible:

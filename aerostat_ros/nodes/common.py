@@ -22,6 +22,23 @@ D, I, B, S = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, P
               ParameterType.PARAMETER_STRING)
 BOOL_ARRAY = ParameterType.PARAMETER_BOOL_ARRAY
 
+# frame ids: every node of one vehicle prefixes its frames the same way (multi-robot stacks: 'aerostat1/')
+FRAME_PARAMETERS = {
+    "frame_prefix": ("", S, "prefix of every frame id this node writes or expects, e.g. 'aerostat1/' (default: "
+                            "none, frames odom and base_link)", None, None, True),
+}
+
+
+def prefixed(prefix: str, frame):
+    """A contract frame id with the vehicle's prefix (None and '' stay as they are)."""
+    return f"{prefix}{frame}" if frame else frame
+
+
+def vehicle_name(node) -> str:
+    """The vehicle a node serves: its namespace without the slash (the diagnostics' hardware_id)."""
+    return node.get_namespace().strip("/") or node.get_name()
+
+
 # the model parameter source: every node that needs the model declares these, so all use one parameter set
 MODEL_PARAMETERS = {
     "model_preset": ("demo_15m", S, "model parameter preset (demo_15m, stratospheric)", None, None, True),

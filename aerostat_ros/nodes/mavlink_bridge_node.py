@@ -25,8 +25,9 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import MAX_PEERS, EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.vehicle import STREAMS, Actions, ParameterStore, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (D, I, MODEL_PARAMETERS, S, declare_parameters, model_params_of, qos_of,
-                                       guarded, run_node, seconds_of, ThrottledLog)
+from aerostat_ros.nodes.common import (D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, ThrottledLog, declare_parameters,
+                                       guarded, model_params_of, prefixed, qos_of, run_node, seconds_of,
+                                       vehicle_name)
 
 STRING_ARRAY = 9      # rcl_interfaces ParameterType.PARAMETER_STRING_ARRAY
 SIM_PARAM_REFRESH_S = 2.0
@@ -54,6 +55,7 @@ PARAMETERS = {
     "poll_rate_hz": (200.0, D, "socket polling and stream scheduling rate, Hz", 10.0, 2000.0, True),
     **{f"rate_{name}_hz": (rate, D, f"{name} stream rate, Hz (0 = off)", 0.0, 100.0, False)
        for name, (_, rate) in STREAMS.items()},
+    **FRAME_PARAMETERS,
     **MODEL_PARAMETERS,
 }
 
@@ -247,7 +249,7 @@ class BridgeActions(Actions):
         force_flu_n, torque_flu_nm = frames.wrench_frd_to_flu(wrench_frd)
         msg = n.wrench_topic.msg_class()
         msg.header.stamp = n.get_clock().now().to_msg()
-        msg.header.frame_id = n.wrench_topic.frame
+        msg.header.frame_id = prefixed(n.frame_prefix, n.wrench_topic.frame)
         msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = (float(v) for v in force_flu_n)
         msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z = (float(v) for v in torque_flu_nm)
         n.pub_wrench.publish(msg)
@@ -256,9 +258,10 @@ class BridgeActions(Actions):
 class MavlinkBridgeNode(Node):
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_mavlink_bridge")
-        super().__init__(self.contract.node, **kwargs)
+        super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p = declare_parameters(self, PARAMETERS)
         model = model_params_of(p)
+        self.frame_prefix = p["frame_prefix"]
         config = VehicleConfig(
             system_id=p["system_id"], home_lat_deg=p["home_lat_deg"], home_lon_deg=p["home_lon_deg"],
             home_alt_m=p["home_alt_m"], thrust_max_n=model.thrust_max_n,
@@ -390,7 +393,7 @@ class MavlinkBridgeNode(Node):
         self.links.refresh_kernel_drops()
         msg = self.pub_diag.msg_type()
         msg.header.stamp = self.get_clock().now().to_msg()
-        st = DiagnosticStatus(name="aerostat_mavlink_bridge", hardware_id="aerostat_mavlink_bridge")
+        st = DiagnosticStatus(name="aerostat_mavlink_bridge", hardware_id=vehicle_name(self))
         v = self.vehicle
         if not v.telemetry.received:
             st.level, st.message = DiagnosticStatus.WARN, "no simulator data yet"

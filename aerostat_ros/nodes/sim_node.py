@@ -21,8 +21,9 @@ from rclpy.node import Node
 from aerostat_ros import contract, frames
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (B, D, I, MODEL_PARAMETERS, ThrottledLog, declare_parameters, model_params_of,
-                                       qos_of, request_age_s, run_node, stamp_of)
+from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, ThrottledLog, declare_parameters,
+                                       model_params_of, prefixed, qos_of, request_age_s, run_node, stamp_of,
+                                       vehicle_name)
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_TENSION, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
                                       LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY)
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
@@ -45,6 +46,7 @@ PARAMETERS = {
     "max_request_age_s": (2.0, D, "arm and reset requests older than this (sent, then not served in time: the sender has "
                                   "given up on them) are refused", 0.1, 60.0, False),
     "start_armed": (False, B, "armed at start and after reset (disarmed: zero thrust)", None, None, True),
+    **FRAME_PARAMETERS,
     **MODEL_PARAMETERS,
 }
 
@@ -52,7 +54,7 @@ PARAMETERS = {
 class AerostatSimNode(Node):
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_sim")
-        super().__init__(self.contract.node, **kwargs)
+        super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p = declare_parameters(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         model_params = model_params_of(p)
@@ -70,8 +72,9 @@ class AerostatSimNode(Node):
         self.publish_clock = p["publish_clock"]
 
         t = self.contract.topics
-        self.frame_world = self.contract.frames["world"]
-        self.frame_body = self.contract.frames["body"]
+        self.frame_prefix = p["frame_prefix"]
+        self.frame_world = prefixed(self.frame_prefix, self.contract.frames["world"])
+        self.frame_body = prefixed(self.frame_prefix, self.contract.frames["body"])
         self.pubs = {key: self.create_publisher(topic.msg_class, topic.name, qos_of(topic))
                      for key, topic in t.items()
                      if topic.direction == "publish" and (key != "clock" or self.publish_clock)}
@@ -240,20 +243,21 @@ class AerostatSimNode(Node):
     def _make_messages(self):
         t = self.contract.topics
         self.m_odom = t["odom"].msg_class()
-        self.m_odom.header.frame_id = t["odom"].frame
-        self.m_odom.child_frame_id = t["odom"].child_frame
+        fp = self.frame_prefix
+        self.m_odom.header.frame_id = prefixed(fp, t["odom"].frame)
+        self.m_odom.child_frame_id = prefixed(fp, t["odom"].child_frame)
         cov = np.zeros(36)
         cov[::7] = COVARIANCE
         self.m_odom.pose.covariance = cov.tolist()
         self.m_odom.twist.covariance = cov.tolist()
         self.m_offset = t["nacelle_offset"].msg_class()
-        self.m_offset.header.frame_id = t["nacelle_offset"].frame
+        self.m_offset.header.frame_id = prefixed(fp, t["nacelle_offset"].frame)
         self.m_swing = t["nacelle_joint_states"].msg_class()
-        self.m_swing.header.frame_id = t["nacelle_joint_states"].frame
+        self.m_swing.header.frame_id = prefixed(fp, t["nacelle_joint_states"].frame)
         self.m_swing.name = list(t["nacelle_joint_states"].joints)
         self.m_wrench = {k: t[k].msg_class() for k in ("thrust_wrench", "aero_wrench", "sling_wrench")}
         for k, m in self.m_wrench.items():
-            m.header.frame_id = t[k].frame
+            m.header.frame_id = prefixed(fp, t[k].frame)
         self.m_thrusters = t["thruster_state"].msg_class()
         self.m_thrusters.name = list(t["thruster_state"].joints)
         if "clock" in self.pubs:
@@ -319,7 +323,7 @@ class AerostatSimNode(Node):
         e = self.engine
         msg = self.contract.topic("diagnostics").msg_class()
         msg.header.stamp = stamp_of(e.t_s)
-        st = DiagnosticStatus(name="aerostat_sim", hardware_id="aerostat_sim")
+        st = DiagnosticStatus(name="aerostat_sim", hardware_id=vehicle_name(self))
         stale = e.command_stale
         if e.fault is not None:
             st.level, st.message = DiagnosticStatus.ERROR, f"model fault: {e.fault}"
