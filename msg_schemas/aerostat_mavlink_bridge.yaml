@@ -18,8 +18,11 @@ topics:
   sling_wrench:
     ref: aerostat_sim/sling_wrench
     direction: subscribe
-  sim_diagnostics:
-    ref: aerostat_sim/diagnostics
+  sim_armed:
+    ref: aerostat_sim/armed
+    direction: subscribe
+  sim_fault:
+    ref: aerostat_sim/fault
     direction: subscribe
   wrench_request:
     ref: aerostat_allocator/wrench_request

@@ -95,6 +95,22 @@ topics:
     fields:
       position: {unit: rad, meaning: commanded tilt delta_i, range: [-3.141592653589793, 3.141592653589793]}
       effort: {unit: N, meaning: commanded thrust f_i, range: [0.0, param:thrust_max_n]}
+  armed:
+    name: sim/armed
+    type: std_msgs/msg/Bool
+    direction: publish
+    rate: on change (latched)
+    qos: {reliability: reliable, depth: 1, durability: transient_local}
+    fields:
+      data: {meaning: "armed (true) or disarmed: zero thrust (false); what the ground station shows"}
+  fault:
+    name: sim/fault
+    type: std_msgs/msg/String
+    direction: publish
+    rate: on change (latched)
+    qos: {reliability: reliable, depth: 1, durability: transient_local}
+    fields:
+      data: {meaning: "the model fault holding the state (its class, time and cause), empty when none"}
   diagnostics:
     name: /diagnostics
     type: diagnostic_msgs/msg/DiagnosticArray

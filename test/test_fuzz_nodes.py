@@ -9,7 +9,7 @@ import socket
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from hypothesis import given
 from hypothesis import strategies as st
@@ -17,9 +17,11 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, String
 
 from aerostat_ros import contract
 from aerostat_ros.mavlink import mavlink2 as mav
+from aerostat_ros.nodes.common import qos_of
 from fuzz_strategies import fuzz_settings, mavlink_messages, numbers, odd_sizes
 from mavlink_helpers import GroundStation, free_udp_ports
 from ros_helpers import NodeProcess, Probe, diagnostic_values
@@ -51,7 +53,8 @@ def stack(ros, tmp_path_factory):
             "thrusters": probe.node.create_publisher(JointState, SIM.topic("thruster_state").resolved, 10),
             "swing": probe.node.create_publisher(JointState, SIM.topic("nacelle_joint_states").resolved, 10),
             "sling": probe.node.create_publisher(WrenchStamped, SIM.topic("sling_wrench").resolved, 10),
-            "diagnostics": probe.node.create_publisher(DiagnosticArray, "/diagnostics", 10)}
+            "armed": probe.node.create_publisher(Bool, SIM.topic("armed").resolved, qos_of(SIM.topic("armed"))),
+            "fault": probe.node.create_publisher(String, SIM.topic("fault").resolved, qos_of(SIM.topic("fault")))}
     gcs = GroundStation(gcs_port)
     assert gcs.wait_heartbeat(30) is not None, procs[2].output()
     assert probe.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 20)
@@ -114,10 +117,10 @@ frames_ = st.sampled_from(["base_link", "base_link", "odom", ""])
        odom=st.tuples(st.lists(numbers, min_size=13, max_size=13), numbers),
        thrusters=st.tuples(odd_sizes, odd_sizes, numbers), swing=st.tuples(odd_sizes, numbers),
        sling=st.tuples(st.lists(numbers, min_size=6, max_size=6), numbers),
-       diag=st.dictionaries(st.sampled_from(["armed", "fault", "sim_time_s", "x"]), st.text(max_size=8), max_size=3),
+       status=st.tuples(st.booleans(), st.text(max_size=80)),
        frames=st.lists(mavlink_messages, max_size=4))
 def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, command, odom, thrusters, swing, sling,
-                                                                diag, frames):
+                                                                status, frames):
     pubs, probe = stack["pubs"], stack["probe"]
     pubs["wrench"].publish(wrench_msg(*wrench))
     stack["sent"]["wrench"] += 1
@@ -126,9 +129,8 @@ def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, c
     pubs["thrusters"].publish(joint_msg([], thrusters[1], thrusters[0], thrusters[2]))
     pubs["swing"].publish(joint_msg([], swing[0], [], swing[1]))
     pubs["sling"].publish(wrench_msg(sling[0], "base_link", sling[1]))
-    status = DiagnosticStatus(name="aerostat_sim", hardware_id="fuzz",
-                              values=[KeyValue(key=k, value=v) for k, v in diag.items()])
-    pubs["diagnostics"].publish(DiagnosticArray(status=[status]))
+    pubs["armed"].publish(Bool(data=status[0]))
+    pubs["fault"].publish(String(data=status[1]))
     for msg in frames:
         stack["udp"].sendto(msg.pack(GCS_SENDER), ("127.0.0.1", stack["port"]))
     probe.spin_for(0.05)

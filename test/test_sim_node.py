@@ -356,3 +356,33 @@ def test_a_namespace_remap_moves_every_name_and_the_frame_prefix_every_frame(pro
         assert st.hardware_id == "aerostat2"
     finally:
         sim.stop()
+
+
+def test_armed_and_fault_are_typed_latched_topics_a_late_subscriber_gets(probe, start_sim):
+    from std_msgs.msg import Bool, String
+
+    from aerostat_ros.nodes.common import qos_of
+
+    start_sim(start_armed=False)
+    assert probe.wait_for(lambda: probe.last(T["odom"]) is not None, 20)
+    probe.spin_for(0.5)
+    late = Probe("late_status_probe")                       # joins after the sim has published them
+    try:
+        late.messages[T["armed"]], late.messages[T["fault"]] = [], []
+        late.node.create_subscription(Bool, T["armed"], lambda m: late.messages[T["armed"]].append((0, m)),
+                                      qos_of(C.topic("armed")))
+        late.node.create_subscription(String, T["fault"], lambda m: late.messages[T["fault"]].append((0, m)),
+                                      qos_of(C.topic("fault")))
+        assert late.wait_for(lambda: late.last(T["armed"]) is not None and late.last(T["fault"]) is not None, 10)
+        assert late.last(T["armed"]).data is False and late.last(T["fault"]).data == ""
+        assert probe.call(SetBool, S["arm"], SetBool.Request(data=True)).success
+        assert late.wait_for(lambda: late.last(T["armed"]).data is True, 5)
+    finally:
+        late.destroy()
+
+
+def test_the_bridge_reads_the_sims_state_from_typed_topics_not_diagnostics():
+    bridge = contract.load("aerostat_mavlink_bridge")
+    subscribed = {t.resolved for t in bridge.topics.values() if t.direction == "subscribe"}
+    assert C.topic("armed").resolved in subscribed and C.topic("fault").resolved in subscribed
+    assert "/diagnostics" not in subscribed

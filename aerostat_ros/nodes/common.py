@@ -13,7 +13,7 @@ from builtin_interfaces.msg import Time as TimeMsg
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, await_or_execute
 from rclpy.exceptions import InvalidHandle
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from aerostat_ros import contract
 from aerostat_ros.model.params import AerostatParams, ParameterError, load_params, preset
@@ -51,7 +51,9 @@ def qos_of(topic: contract.Topic) -> QoSProfile:
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=int(q.get("depth", 10)),
         reliability=(ReliabilityPolicy.BEST_EFFORT if q.get("reliability") == "best_effort"
-                     else ReliabilityPolicy.RELIABLE))
+                     else ReliabilityPolicy.RELIABLE),
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if q.get("durability") == "transient_local"
+                    else DurabilityPolicy.VOLATILE))
 
 
 def stamp_of(t_s: float) -> TimeMsg:

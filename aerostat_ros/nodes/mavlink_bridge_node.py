@@ -292,7 +292,7 @@ class MavlinkBridgeNode(Node):
         self.rejected = {}           # topic key -> messages refused
         for key_, handler in (("odom", self._on_odom), ("thruster_state", self._on_thrusters),
                               ("nacelle_joint_states", self._on_swing), ("sling_wrench", self._on_sling),
-                              ("sim_diagnostics", self._on_sim_diagnostics)):
+                              ("sim_armed", self._on_sim_armed), ("sim_fault", self._on_sim_fault)):
             topic = t[key_]
             self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key_),
                                      qos_of(topic))
@@ -343,15 +343,12 @@ class MavlinkBridgeNode(Node):
         f = msg.wrench.force
         self.vehicle.take_sling_force(seconds_of(msg.header.stamp), [f.x, f.y, f.z])
 
-    def _on_sim_diagnostics(self, msg):
-        for st in msg.status:
-            if st.name != "aerostat_sim":
-                continue
-            values = {kv.key: kv.value for kv in st.values}
-            t = self.vehicle.telemetry
-            if time.monotonic() > self.armed_hold_until and "armed" in values:
-                t.armed = values["armed"] == "true"
-            self.vehicle.take_sim_fault(values.get("fault", ""))
+    def _on_sim_armed(self, msg):
+        if time.monotonic() > self.armed_hold_until:     # an arm answer just in is newer than a latched sample
+            self.vehicle.telemetry.armed = bool(msg.data)
+
+    def _on_sim_fault(self, msg):
+        self.vehicle.take_sim_fault(msg.data)
 
     # --- MAVLink loop -------------------------------------------------------------------------------------
     def _poll(self):

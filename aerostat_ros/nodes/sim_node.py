@@ -90,6 +90,7 @@ class AerostatSimNode(Node):
         self.throttled = ThrottledLog(self.get_logger())
         self._reported_fault = None
         self._held_published_s = -math.inf
+        self._status_sent = {}
         # the sim keeps its own pace on the wall clock whatever use_sim_time says: it is the source of /clock
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
@@ -165,7 +166,21 @@ class AerostatSimNode(Node):
             self._publish_outputs()
         return done
 
+    def _publish_status(self):
+        """The typed, latched status topics (armed, fault), each published when it changes."""
+        e = self.engine
+        fault = str(e.fault) if e.fault is not None else ""
+        if e.armed != self._status_sent.get("armed"):
+            self._status_sent["armed"] = e.armed
+            self.m_armed.data = bool(e.armed)
+            self.pubs["armed"].publish(self.m_armed)
+        if fault != self._status_sent.get("fault"):
+            self._status_sent["fault"] = fault
+            self.m_fault.data = fault
+            self.pubs["fault"].publish(self.m_fault)
+
     def _check_fault(self):
+        self._publish_status()
         fault = self.engine.fault
         if fault is not None and fault is not self._reported_fault:
             self._reported_fault = fault
@@ -187,6 +202,7 @@ class AerostatSimNode(Node):
             return response
         self.engine.reset()
         self._reported_fault = None
+        self._publish_status()
         self._anchor()
         self._publish_outputs()
         response.success, response.message = True, "reset to the initial state"
@@ -216,6 +232,7 @@ class AerostatSimNode(Node):
         if self._too_old(self.arm_service, "arm" if request.data else "disarm", response):
             return response
         self.engine.armed = bool(request.data)
+        self._publish_status()
         response.success = True
         response.message = "armed" if self.engine.armed else "disarmed: thrust held at zero"
         self.get_logger().info(response.message)
@@ -262,6 +279,8 @@ class AerostatSimNode(Node):
         self.m_thrusters.name = list(t["thruster_state"].joints)
         if "clock" in self.pubs:
             self.m_clock = t["clock"].msg_class()
+        self.m_armed = t["armed"].msg_class()
+        self.m_fault = t["fault"].msg_class()
 
     def _publish_outputs(self):
         e = self.engine
