@@ -22,7 +22,7 @@ from aerostat_ros import contract, frames
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, ThrottledLog, declare_parameters,
-                                       model_params_of, prefixed, qos_of, request_age_s, run_node, stamp_of,
+                                       model_params_of, prefixed, qos_of, request_age_s, run_node, seconds_of, stamp_of,
                                        vehicle_name)
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_TENSION, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
                                       LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY)
@@ -30,6 +30,7 @@ from aerostat_ros.sim.engine import CommandRejected, SimEngine
 from aerostat_ros.sim.pacing import Pacer
 
 COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
+CONTROLLER_RESEND_S = 0.2    # controller lock-step: the awaited frame is sent again this often (wall time)
 MIN_REAL_TIME_FACTOR = 1e-3   # below it (other than 0, as fast as possible) sim time would all but stop
 
 
@@ -43,6 +44,13 @@ PARAMETERS = {
                              "under about half a second of wall time)", 1, 10_000, False),
     "command_timeout_s": (0.5, D, "sim seconds without a command before thrust goes to zero", 0.01, 3600.0, False),
     "publish_clock": (True, B, "publish /clock with sim time", None, None, True),
+    "clock_rate_hz": (100.0, D, "/clock rate, Hz of sim time (at most physics_rate_hz; in lock-step modes /clock "
+                                "goes out every physics step)", 1.0, 5000.0, True),
+    "controller_lockstep": (False, B, "wait for the controller: after each published frame advance only once a "
+                                      "thruster command stamped at or after it has arrived (or the timeout)",
+                            None, None, False),
+    "controller_timeout_s": (1.0, D, "wall seconds a controller lock-step frame waits for its command before it "
+                                     "goes on with the last one (counted)", 0.001, 60.0, False),
     "max_request_age_s": (2.0, D, "arm and reset requests older than this (sent, then not served in time: the sender has "
                                   "given up on them) are refused", 0.1, 60.0, False),
     "start_armed": (False, B, "armed at start and after reset (disarmed: zero thrust)", None, None, True),
@@ -69,6 +77,11 @@ class AerostatSimNode(Node):
         self.pacer = Pacer(self.engine.dt, p["real_time_factor"])
         self.lockstep = p["lockstep"]
         self.lockstep_steps = p["lockstep_steps"]
+        self.clock_rate_hz = min(p["clock_rate_hz"], 1.0 / self.engine.dt)
+        self.controller_lockstep = p["controller_lockstep"]
+        self.controller_timeouts = 0
+        self._awaiting_s = None          # controller lock-step: the frame (sim time) whose command is awaited
+        self._awaiting_since = 0.0
         self.publish_clock = p["publish_clock"]
 
         t = self.contract.topics
@@ -117,6 +130,10 @@ class AerostatSimNode(Node):
                 self._anchor()
             elif prm.name == "lockstep_steps":
                 self.lockstep_steps = prm.value
+            elif prm.name == "controller_lockstep":
+                self.controller_lockstep = prm.value
+                self._awaiting_s = None
+                self._anchor()
             elif prm.name == "command_timeout_s":
                 self.engine.command_timeout_s = prm.value
         return SetParametersResult(successful=True)
@@ -139,7 +156,9 @@ class AerostatSimNode(Node):
         self.pacer.anchor(self.engine.steps)
 
     def _on_tick(self):
-        if self.lockstep or self.engine.paused or self.engine.fault is not None:
+        if self.controller_lockstep and not self.lockstep and not self.engine.paused and self.engine.fault is None:
+            self._controller_tick()
+        elif self.lockstep or self.engine.paused or self.engine.fault is not None:
             self._anchor()
             if not self.lockstep:
                 self._publish_held()
@@ -158,13 +177,60 @@ class AerostatSimNode(Node):
     def _steps_per_publish(self):
         return max(1, int(round(1.0 / (self.publish_rate_hz * self.engine.dt))))
 
+    def _steps_per_clock(self):
+        return max(1, int(round(1.0 / (self.clock_rate_hz * self.engine.dt))))
+
     def _advance(self, n):
-        """Step up to n, never past the next publishing instant, and publish when it is reached."""
-        per = self._steps_per_publish()
-        done = self.engine.step(min(n, per - self.engine.steps % per))
+        """Step up to n, never past the next publishing or /clock instant, and publish what is due there."""
+        per, per_clock = self._steps_per_publish(), self._steps_per_clock()
+        steps = self.engine.steps
+        done = self.engine.step(min(n, per - steps % per, per_clock - steps % per_clock))
         if done and self.engine.steps % per == 0:
             self._publish_outputs()
+        elif done and self.engine.steps % per_clock == 0:
+            self._publish_clock()
         return done
+
+    # --- controller lock-step: the sim waits for the controller (as PX4 SITL's lock-step with Gazebo) --------------
+    def _controller_frame(self):
+        """Advance one publishing period and publish the frame; then wait for a command stamped at or after it."""
+        per = self._steps_per_publish()
+        target = self.engine.steps + (per - self.engine.steps % per)
+        while self.engine.steps < target:
+            if not self.engine.step(1):
+                break
+            if self.engine.steps < target:
+                self._publish_clock()               # every physics step, in lock-step
+        self._publish_outputs()
+        self._awaiting_s = self.engine.t_s
+        self._awaiting_since = self.steady.now().nanoseconds * 1e-9
+
+    def _controller_tick(self):
+        """From the timer: start, re-send the awaited frame now and then (a controller that joins late sees it),
+        or give up waiting after controller_timeout_s (counted)."""
+        if self._awaiting_s is None and self.engine.steps == 0:
+            self._awaiting_s, self._awaiting_since = 0.0, self.steady.now().nanoseconds * 1e-9   # the first frame
+            self._publish_outputs()
+            return
+        if self._awaiting_s is not None:
+            now = self.steady.now().nanoseconds * 1e-9
+            waited = now - self._awaiting_since
+            if waited < self.get_parameter("controller_timeout_s").value:
+                if now - self._held_published_s >= CONTROLLER_RESEND_S:
+                    self._held_published_s = now
+                    self._publish_outputs()         # the same frame again: same stamp, same state
+                return
+            self.controller_timeouts += 1
+            self.throttled.warning("controller", f"no command stamped >= {self._awaiting_s:.3f} s within "
+                                                 f"controller_timeout_s ({self.controller_timeouts} so far): going "
+                                                 "on with the last one")
+        self._controller_frame()
+
+    def _command_arrived(self, stamp_s):
+        if self._awaiting_s is not None and stamp_s >= self._awaiting_s - 1e-9:
+            self._awaiting_s = None
+            if self.controller_lockstep and not self.engine.paused and self.engine.fault is None:
+                self._controller_frame()            # at once: the round trip sets the pace
 
     def _publish_status(self):
         """The typed, latched status topics (armed, fault), each published when it changes."""
@@ -191,6 +257,7 @@ class AerostatSimNode(Node):
     def _on_command(self, msg):
         try:
             self.engine.command(msg.name, msg.position, msg.effort)
+            self._command_arrived(seconds_of(msg.header.stamp))
         except CommandRejected as exc:
             self.throttled.warning("command", f"thruster command rejected ({self.engine.counters.commands_rejected}"
                                             f" so far), keeping the last good one: {exc}")
@@ -246,7 +313,13 @@ class AerostatSimNode(Node):
             self._publish_outputs()              # the held state, flagged, for a controller waiting on it
             response.success, response.message = False, f"model fault, reset first: {self.engine.fault}"
             return response
-        done = self.engine.step(self.lockstep_steps)
+        done = 0
+        for _ in range(self.lockstep_steps):       # /clock every physics step, the outputs at the end
+            if not self.engine.step(1):
+                break
+            done += 1
+            if done < self.lockstep_steps:
+                self._publish_clock()
         self._publish_outputs()
         self._check_fault()
         ok = done == self.lockstep_steps
@@ -334,8 +407,11 @@ class AerostatSimNode(Node):
         th.effort = e.actuators.thrust_n.tolist()
         self.pubs["thruster_state"].publish(th)
 
+        self._publish_clock(stamp)
+
+    def _publish_clock(self, stamp=None):
         if "clock" in self.pubs:
-            self.m_clock.clock = stamp
+            self.m_clock.clock = stamp if stamp is not None else stamp_of(self.engine.t_s)
             self.pubs["clock"].publish(self.m_clock)
 
     def _publish_diagnostics(self):
@@ -355,6 +431,8 @@ class AerostatSimNode(Node):
             "physics_rate_hz": f"{self.pacer.meter.rate_hz:.1f}",
             "physics_rate_setting_hz": f"{1.0 / e.dt:g}",
             "step_overruns": str(self.pacer.overruns),
+            "controller_lockstep": str(self.controller_lockstep).lower(),
+            "controller_timeouts": str(self.controller_timeouts),
             "command_stale": str(stale).lower(),
             "commands_accepted": str(e.counters.commands_accepted),
             "commands_rejected": str(e.counters.commands_rejected),

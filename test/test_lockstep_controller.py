@@ -1,0 +1,72 @@
+"""Controller lock-step: the sim waits, after each published frame, for a thruster command stamped at or after
+it (here from the example controller through the allocator), so a closed-loop run is deterministic and as fast
+as the round trip allows.  Two identical runs give bit-identical odometry."""
+
+import math
+import sys
+
+import pytest
+from nav_msgs.msg import Odometry
+
+from aerostat_ros import contract
+from ros_helpers import ROOT, NodeProcess, Probe, diagnostic_values
+
+SIM = contract.load("aerostat_sim")
+ODOM = SIM.topic("odom").resolved
+SIM_SECONDS = 10.0
+
+pytestmark = pytest.mark.usefixtures("ros")
+
+
+def closed_loop_run(tmp_path, tag):
+    """Odometry (sim time -> pose and twist) over SIM_SECONDS of a lock-step closed loop, and the sim's log."""
+    probe = Probe(f"lockstep_probe_{tag}")
+    probe.listen(Odometry, ODOM, qos=1000)
+    from diagnostic_msgs.msg import DiagnosticArray
+    probe.listen(DiagnosticArray, "/diagnostics")
+    procs = [NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "controller_lockstep:=true", "-p", "start_armed:=true",
+                                                         "-p", "controller_timeout_s:=30.0"], tmp_path / f"sim{tag}.log"),
+             NodeProcess("aerostat_ros.nodes.allocator_node", ["-p", "use_sim_time:=true"],
+                         tmp_path / f"alloc{tag}.log")]
+    controller = None
+    try:
+        # the loop starts once everyone is there: the sim's first frame waits for the first command
+        assert probe.wait_for(lambda: probe.messages[ODOM], 20), procs[0].output()
+        import subprocess
+        controller = subprocess.Popen([sys.executable, str(ROOT / "examples" / "cruise_controller.py"), "--ros-args",
+                                       "-p", "use_sim_time:=true"], stdout=open(tmp_path / f"ctl{tag}.log", "w"),
+                                      stderr=subprocess.STDOUT)
+
+        def sim_t(m):
+            return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+        assert probe.wait_for(lambda: sim_t(probe.messages[ODOM][-1][1]) >= SIM_SECONDS, 90), procs[0].output()
+        values = diagnostic_values(probe, "aerostat_sim")
+    finally:
+        if controller is not None:
+            controller.terminate()
+            controller.wait(10)
+        for p in reversed(procs):
+            p.stop()
+        probe.destroy()
+    frames = {}
+    for _, m in probe.messages[ODOM]:
+        t = round(sim_t(m), 6)
+        if t <= SIM_SECONDS:
+            p, tw = m.pose.pose, m.twist.twist
+            frames[t] = (p.position.x, p.position.y, p.position.z, p.orientation.w, p.orientation.z,
+                         tw.linear.x, tw.linear.z, tw.angular.y, tw.angular.z)
+    return frames, values
+
+
+def test_two_identical_closed_loop_runs_in_lockstep_give_bit_identical_odometry(tmp_path):
+    first, diag1 = closed_loop_run(tmp_path, "a")
+    second, diag2 = closed_loop_run(tmp_path, "b")
+    common = sorted(set(first) & set(second))
+    assert len(common) >= 0.9 * SIM_SECONDS * 50          # nearly every 50 Hz frame seen in both runs
+    assert all(first[t] == second[t] for t in common)      # bit for bit
+    assert diag1["controller_timeouts"] == diag2["controller_timeouts"] == "0"
+    late = first[common[-1]]
+    assert late[5] > 0.3                                    # the controller did fly it forward
+    assert all(math.isfinite(v) for v in late)
+
