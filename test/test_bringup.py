@@ -10,7 +10,7 @@ from pathlib import Path
 
 import yaml
 
-from aerostat_ros.nodes.bringup import STACK
+from aerostat_ros.stack import STACK
 from mavlink_helpers import GroundStation, free_udp_ports
 from ros_helpers import ROOT
 
@@ -27,11 +27,38 @@ def alive(pid):
         return False
 
 
+def diagnostics_stamps(names, timeout=20.0):
+    """{status name: its /diagnostics header stamp in s}, once each name has been seen (an rclpy probe)."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from ros_helpers import Probe
+
+    rclpy.init()
+    probe = Probe("bringup_probe")
+    try:
+        probe.listen(DiagnosticArray, "/diagnostics")
+        stamps = {}
+
+        def seen():
+            for _, msg in probe.messages["/diagnostics"]:
+                for st in msg.status:
+                    if st.name in names:
+                        stamps[st.name] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            return len(stamps) == len(names)
+
+        probe.wait_for(seen, timeout)
+        return stamps
+    finally:
+        probe.destroy()
+        rclpy.shutdown()
+
+
 def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
     config = tmp_path / "config"
     config.mkdir()
-    for _, _, name in STACK:
-        (config / name).write_text((ROOT / "config" / name).read_text())
+    for node in STACK:
+        (config / node.params_file).write_text((ROOT / "config" / node.params_file).read_text())
     (port,) = free_udp_ports(1)
     bridge_file = config / "aerostat_mavlink_bridge.yaml"
     data = yaml.safe_load(bridge_file.read_text())
@@ -47,6 +74,10 @@ def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
         assert hb.base_mode & 128 == 0                              # the stack starts disarmed
         # the bridge beats from its start; telemetry follows once the sim's odometry reaches it
         assert gcs.wait("ATTITUDE", 15) is not None and gcs.wait("GLOBAL_POSITION_INT", 5) is not None
+        # sim time end to end: the allocator and the bridge stamp with the sim's /clock, not the wall clock
+        stamps = diagnostics_stamps(("aerostat_allocator", "aerostat_mavlink_bridge", "aerostat_sim"))
+        assert set(stamps) == {"aerostat_allocator", "aerostat_mavlink_bridge", "aerostat_sim"}, stamps
+        assert all(0.0 < t < 1e5 for t in stamps.values()), stamps         # seconds of sim time, not since 1970
         assert proc.wait(timeout=60) == 0
     finally:
         gcs.close()
@@ -63,8 +94,8 @@ def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
         log.close()
     out = (tmp_path / "bringup.log").read_text()
     assert len(node_pids(out)) == len(STACK) and not any(alive(pid) for pid in node_pids(out))
-    for name, _, _ in STACK:
-        assert f"[bringup] started {name}" in out and f"[bringup] {name} (pid" in out
+    for node in STACK:
+        assert f"[bringup] started {node.name}" in out and f"[bringup] {node.name} (pid" in out
     assert "exited with" not in out
 
 

@@ -13,12 +13,8 @@ import threading
 import time
 from pathlib import Path
 
-# (name, module, parameter file under config/)
-STACK = [
-    ("aerostat_sim", "aerostat_ros.nodes.sim_node", "aerostat_sim.yaml"),
-    ("aerostat_allocator", "aerostat_ros.nodes.allocator_node", "aerostat_allocator.yaml"),
-    ("aerostat_mavlink_bridge", "aerostat_ros.nodes.mavlink_bridge_node", "aerostat_mavlink_bridge.yaml"),
-]
+from aerostat_ros.contract import DEFAULT_NAMESPACE
+from aerostat_ros.stack import STACK, ros_arguments
 
 
 def config_dir() -> Path:
@@ -71,6 +67,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="aerostat-bringup", description=__doc__)
     ap.add_argument("--duration", type=float, default=0.0, help="stop after this many seconds (0: run until Ctrl-C)")
     ap.add_argument("--config-dir", type=Path, default=None, help="folder of the parameter files")
+    ap.add_argument("--namespace", default=DEFAULT_NAMESPACE, help=f"the nodes' namespace (default {DEFAULT_NAMESPACE})")
+    ap.add_argument("--use-sim-time", action=argparse.BooleanOptionalAction, default=True,
+                    help="every node but the sim on the sim's /clock (default on)")
+    ap.add_argument("--preset", default=None, help="model preset for every node (default: the parameter files')")
     args = ap.parse_args(argv)
     cfg = args.config_dir or config_dir()
     lock = threading.Lock()
@@ -82,8 +82,10 @@ def main(argv=None):
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    for name, module, params in STACK:
-        cmd = [sys.executable, "-u", "-m", module, "--ros-args", "--params-file", str(cfg / params)]
+    for node in STACK:
+        name = node.name
+        cmd = [sys.executable, "-u", "-m", node.module,
+               *ros_arguments(node, cfg / node.params_file, args.namespace, args.use_sim_time, args.preset)]
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              start_new_session=True, preexec_fn=_die_with_parent)
         procs.append((name, p))

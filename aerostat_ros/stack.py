@@ -1,0 +1,36 @@
+"""The stack, defined once: which nodes, with which parameter file, and which run on sim time.  Used by
+aerostat-bringup (processes from the venv) and by launch/aerostat.launch.py (ros2 launch on a ROS install)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from aerostat_ros.contract import DEFAULT_NAMESPACE
+
+
+@dataclass(frozen=True)
+class StackNode:
+    name: str            # the node's name (and its executable's)
+    module: str          # python -m MODULE runs it
+    params_file: str     # under config/
+    owns_clock: bool     # the sim publishes /clock and paces itself on the wall clock; the others follow it
+
+
+STACK = (
+    StackNode("aerostat_sim", "aerostat_ros.nodes.sim_node", "aerostat_sim.yaml", owns_clock=True),
+    StackNode("aerostat_allocator", "aerostat_ros.nodes.allocator_node", "aerostat_allocator.yaml", owns_clock=False),
+    StackNode("aerostat_mavlink_bridge", "aerostat_ros.nodes.mavlink_bridge_node", "aerostat_mavlink_bridge.yaml",
+              owns_clock=False),
+)
+MODEL_NODES = ("aerostat_sim", "aerostat_allocator", "aerostat_mavlink_bridge")   # declare model_preset
+
+
+def ros_arguments(node: StackNode, params_path, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bool = True,
+                  preset: str | None = None) -> list:
+    """The --ros-args of one node of the stack: its parameter file, its namespace, use_sim_time (true for every
+    node but the one that owns the clock) and the model preset."""
+    args = ["--ros-args", "--params-file", str(params_path), "-r", f"__ns:={namespace}"]
+    args += ["-p", f"use_sim_time:={'true' if use_sim_time and not node.owns_clock else 'false'}"]
+    if preset:
+        args += ["-p", f"model_preset:={preset}"]
+    return args
