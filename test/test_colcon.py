@@ -82,12 +82,16 @@ def test_installed_executable_runs_like_ros2_run(workspace, tmp_path):
 
 
 def test_launch_file_compiles_and_names_existing_executables(workspace):
+    """The launch file compiles and takes its nodes from the one stack definition, whose executables colcon
+    installed and whose parameter files exist (launch_ros itself is not on PyPI, so it is not run here)."""
+    from aerostat_ros.stack import STACK
+
     path = ROOT / "launch" / "aerostat.launch.py"
-    tree = ast.parse(path.read_text(), filename=str(path))
-    compile(tree, str(path), "exec")
-    nodes = next(n for n in tree.body if isinstance(n, ast.Assign) and n.targets[0].id == "NODES")
-    named = [elt.elts[0].value for elt in nodes.value.elts]
-    config = [elt.elts[1].value for elt in nodes.value.elts]
+    text = path.read_text()
+    compile(ast.parse(text, filename=str(path)), str(path), "exec")
+    assert "from aerostat_ros.stack import STACK" in text and "for n in STACK" in text
+    for arg in ("namespace", "use_sim_time", "preset"):
+        assert f'DeclareLaunchArgument("{arg}"' in text
     lib = workspace / "install" / "aerostat_ros" / "lib" / "aerostat_ros"
-    assert named and all((lib / exe).exists() for exe in named)
-    assert all((ROOT / "config" / c).exists() for c in config)
+    assert all((lib / n.name).exists() for n in STACK)
+    assert all((ROOT / "config" / n.params_file).exists() for n in STACK)
