@@ -34,3 +34,30 @@ def ros_arguments(node: StackNode, params_path, namespace: str = DEFAULT_NAMESPA
     if preset:
         args += ["-p", f"model_preset:={preset}"]
     return args
+
+
+def fleet_port(base: int, k: int) -> int:
+    """Vehicle k's (1-based) port for a base port: 14550 + 10 (k - 1), as several SITL instances do."""
+    return base + 10 * (k - 1)
+
+
+def fleet_commands(n: int, params_dir, use_sim_time: bool = True, preset: str | None = None) -> list:
+    """[(label, module, ros args)] for a fleet of n vehicles: one sim hosting aerostat1..n (namespace /, each
+    vehicle under /aerostatK with frames aerostatK/...), and per vehicle an allocator and a MAVLink bridge in
+    /aerostatK, the bridge as MAVLink system K sending to 127.0.0.1:14550+10(K-1) and 14540+10(K-1)."""
+    sim, allocator, bridge = STACK
+    names = [f"aerostat{k}" for k in range(1, n + 1)]
+    vehicles = "[" + ",".join(f"'{v}'" for v in names) + "]"
+    out = [(sim.name, sim.module, ros_arguments(sim, params_dir / sim.params_file, "/", use_sim_time, preset)
+            + ["-p", f"vehicles:={vehicles}"])]
+    for k, name in enumerate(names, start=1):
+        extra = ["-p", f"frame_prefix:={name}/"]
+        out.append((f"{allocator.name}[{name}]", allocator.module,
+                    ros_arguments(allocator, params_dir / allocator.params_file, f"/{name}", use_sim_time, preset)
+                    + extra))
+        endpoints = f"['udpout:127.0.0.1:{fleet_port(14550, k)}','udpout:127.0.0.1:{fleet_port(14540, k)}']"
+        out.append((f"{bridge.name}[{name}]", bridge.module,
+                    ros_arguments(bridge, params_dir / bridge.params_file, f"/{name}", use_sim_time, preset)
+                    + extra + ["-p", f"system_id:={k}", "-p", f"endpoints:={endpoints}", "-p",
+                               "sim_node:=/aerostat_sim"]))
+    return out

@@ -279,7 +279,12 @@ def test_live_graph_matches_the_contract(probe, start_sim):
         srvs = dict(node.get_service_names_and_types_by_node("aerostat_sim", contract.DEFAULT_NAMESPACE))
         return topics, subs, srvs
 
-    assert probe.wait_for(lambda: T["odom"] in graph()[0] and S["step"] in graph()[2], 20)
+    def complete():
+        pubs, subs, srvs = graph()
+        return (all(t.resolved in (pubs if t.direction == "publish" else subs) for t in C.topics.values())
+                and all(sv.resolved in srvs for sv in C.services.values()))
+
+    assert probe.wait_for(complete, 20), graph()
     pubs, subs, srvs = graph()
     for key, topic in C.topics.items():
         live = pubs if topic.direction == "publish" else subs

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from aerostat_ros.contract import DEFAULT_NAMESPACE
-from aerostat_ros.stack import STACK, ros_arguments
+from aerostat_ros.stack import STACK, fleet_commands, ros_arguments
 
 
 def config_dir() -> Path:
@@ -71,6 +71,8 @@ def main(argv=None):
     ap.add_argument("--use-sim-time", action=argparse.BooleanOptionalAction, default=True,
                     help="every node but the sim on the sim's /clock (default on)")
     ap.add_argument("--preset", default=None, help="model preset for every node (default: the parameter files')")
+    ap.add_argument("--vehicles", type=int, default=1,
+                    help="a fleet of N vehicles in one sim (aerostat1..N), an allocator and a bridge each")
     args = ap.parse_args(argv)
     cfg = args.config_dir or config_dir()
     lock = threading.Lock()
@@ -82,10 +84,15 @@ def main(argv=None):
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    for node in STACK:
-        name = node.name
-        cmd = [sys.executable, "-u", "-m", node.module,
-               *ros_arguments(node, cfg / node.params_file, args.namespace, args.use_sim_time, args.preset)]
+    if not 1 <= args.vehicles <= 64:
+        ap.error("--vehicles must be 1..64")
+    if args.vehicles == 1:
+        commands = [(n.name, n.module, ros_arguments(n, cfg / n.params_file, args.namespace, args.use_sim_time,
+                                                     args.preset)) for n in STACK]
+    else:
+        commands = fleet_commands(args.vehicles, cfg, args.use_sim_time, args.preset)
+    for name, module, ros_args in commands:
+        cmd = [sys.executable, "-u", "-m", module, *ros_args]
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              start_new_session=True, preexec_fn=_die_with_parent)
         procs.append((name, p))

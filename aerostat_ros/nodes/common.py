@@ -8,11 +8,12 @@ import sys
 import time
 
 import rclpy
+from rclpy.parameter import Parameter
 
 from builtin_interfaces.msg import Time as TimeMsg
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, await_or_execute
-from rclpy.exceptions import InvalidHandle
+from rclpy.exceptions import InvalidHandle, ParameterUninitializedException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from aerostat_ros import contract
@@ -21,6 +22,7 @@ from aerostat_ros.model.params import AerostatParams, ParameterError, load_param
 D, I, B, S = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_BOOL,
               ParameterType.PARAMETER_STRING)
 BOOL_ARRAY = ParameterType.PARAMETER_BOOL_ARRAY
+STRING_ARRAY = ParameterType.PARAMETER_STRING_ARRAY
 
 # frame ids: every node of one vehicle prefixes its frames the same way (multi-robot stacks: 'aerostat1/')
 FRAME_PARAMETERS = {
@@ -76,9 +78,21 @@ def descriptor(description, kind, low=None, high=None, read_only=False, step=0.0
 
 def declare_parameters(node, table: dict) -> dict:
     """Declare {name: (default, type, description, low, high, read_only)}; return their values."""
+    values = {}
     for name, (default, kind, desc, low, high, ro) in table.items():
-        node.declare_parameter(name, default, descriptor(desc, kind, low, high, ro))
-    return {name: node.get_parameter(name).value for name in table}
+        if isinstance(default, list) and not default:
+            # rclpy takes [] for a byte array: declare the type itself, and read "not set" as the empty default
+            node.declare_parameter(name, Parameter.Type.from_parameter_value(["x"] if kind == STRING_ARRAY else
+                                                                             [False]),
+                                   descriptor(desc, kind, low, high, ro))
+            try:
+                values[name] = list(node.get_parameter(name).value or [])
+            except ParameterUninitializedException:
+                values[name] = []
+        else:
+            node.declare_parameter(name, default, descriptor(desc, kind, low, high, ro))
+            values[name] = node.get_parameter(name).value
+    return values
 
 
 def model_params_of(values: dict) -> AerostatParams:
@@ -170,6 +184,9 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
         rclpy.spin(node, executor=RequestInfoExecutor())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:  # noqa: BLE001 - a shutdown that lands mid-wait surfaces as an RCLError: not a failure
+        if rclpy.ok():
+            raise
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

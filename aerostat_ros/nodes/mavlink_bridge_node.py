@@ -25,17 +25,18 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import MAX_PEERS, EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.vehicle import STREAMS, Actions, ParameterStore, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, ThrottledLog, declare_parameters,
+from aerostat_ros.nodes.common import (D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, STRING_ARRAY, ThrottledLog, declare_parameters,
                                        guarded, model_params_of, prefixed, qos_of, run_node, seconds_of,
                                        vehicle_name)
 
-STRING_ARRAY = 9      # rcl_interfaces ParameterType.PARAMETER_STRING_ARRAY
 SIM_PARAM_REFRESH_S = 2.0
 ARM_TIMEOUT_S = 3.0
 DIAG_ARMED_HOLD_S = 1.5   # after an arm call, trust its result over an older diagnostics message
 
 PARAMETERS = {
     "system_id": (1, I, "MAVLink system id of the vehicle (component 1)", 1, 255, True),
+    "sim_node": ("aerostat_sim", S, "the sim node whose parameters the SIM_* ids show: relative (beside the bridge) "
+                                    "or absolute (/aerostat_sim, a fleet's one sim)", None, None, True),
     "endpoints": (["udpout:127.0.0.1:14550", "udpout:127.0.0.1:14540"], STRING_ARRAY,
                   "MAVLink links: udpout:HOST:PORT (send to a ground station there) or udpin:HOST:PORT (listen)",
                   None, None, True),
@@ -103,7 +104,9 @@ class BridgeParameters(ParameterStore):
         if len(sim_nodes) > 1:
             raise ParameterError("mavlink_parameters", f"one remote node only, got {sorted(sim_nodes)}")
         if sim_nodes:
-            self.sim_node = sim_nodes.pop()
+            self.table_node = sim_nodes.pop()
+            # where that node runs: beside the bridge (relative), or the fleet's one sim (/aerostat_sim)
+            self.sim_node = node.get_parameter("sim_node").value or self.table_node
             self.sim_client = AsyncParameterClient(node, self.sim_node)
 
     def ids(self):
@@ -164,7 +167,7 @@ class BridgeParameters(ParameterStore):
     def refresh(self):
         if self.sim_client is None or not self.sim_client.services_are_ready():
             return
-        names = [e["param"] for e in self.table.values() if e["node"] == self.sim_node]
+        names = [e["param"] for e in self.table.values() if e["node"] == self.table_node]
         future = self.sim_client.get_parameters(names)
 
         def finished(f):

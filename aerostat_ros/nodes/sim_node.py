@@ -1,16 +1,18 @@
-"""aerostat_sim: the real-time ROS 2 node over the simulation engine.
+"""aerostat_sim: the real-time ROS 2 node over the simulation engine, for one vehicle or a fleet.
 
-A thin adapter: names, types, frames and QoS come from msg_schemas/aerostat_sim.yaml; the physics, the
-actuators, the watchdog and the command checks live in aerostat_ros.sim.engine; frame conversions in
-aerostat_ros.frames.  Time: the engine integrates on its own fixed step; a wall-clock timer paces it at
-real_time_factor (0 = as fast as it can); in lock-step mode only the step service advances it.  Every
-message is stamped with sim time.
+An adapter: names, types, frames and QoS come from msg_schemas/aerostat_sim.yaml; the physics, the actuators,
+the watchdog and the command checks live in aerostat_ros.sim.engine; the pace in aerostat_ros.sim.pacing; frame
+conversions in aerostat_ros.frames.  Two classes, one job each: ``VehicleSim`` is one vehicle's engine with its
+topics and services (under the node's namespace, or its own in a fleet), ``AerostatSimNode`` keeps the one clock:
+it paces, steps every vehicle together and publishes /clock.  Every message is stamped with sim time.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -20,18 +22,20 @@ from rclpy.node import Node
 
 from aerostat_ros import contract, frames
 from aerostat_ros.model.errors import ModelFault
-from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, ThrottledLog, declare_parameters,
+from aerostat_ros.model.params import ParameterError, load_params, preset
+from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, STRING_ARRAY, ThrottledLog,
+                                       declare_parameters,
                                        model_params_of, prefixed, qos_of, request_age_s, run_node, seconds_of, stamp_of,
                                        vehicle_name)
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_TENSION, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
-                                      LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY)
+                                      LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY, zero_state)
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
 from aerostat_ros.sim.pacing import Pacer
 
 COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
 CONTROLLER_RESEND_S = 0.2    # controller lock-step: the awaited frame is sent again this often (wall time)
-MIN_REAL_TIME_FACTOR = 1e-3   # below it (other than 0, as fast as possible) sim time would all but stop
+MIN_REAL_TIME_FACTOR = 1e-3
+VEHICLE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")   # below it (other than 0, as fast as possible) sim time would all but stop
 
 
 # name: (default, type, description, low, high, read_only)
@@ -54,185 +58,137 @@ PARAMETERS = {
     "max_request_age_s": (2.0, D, "arm and reset requests older than this (sent, then not served in time: the sender has "
                                   "given up on them) are refused", 0.1, 60.0, False),
     "start_armed": (False, B, "armed at start and after reset (disarmed: zero thrust)", None, None, True),
+    "vehicles": ([], STRING_ARRAY, "a fleet in this one sim: entries NAMESPACE[:PRESET_OR_YAML][@EAST,NORTH[,UP]], "
+                                   "each vehicle's topics and services under /NAMESPACE and its frames prefixed "
+                                   "NAMESPACE/; empty = one vehicle in the node's own namespace", None, None, True),
     **FRAME_PARAMETERS,
     **MODEL_PARAMETERS,
 }
 
 
-class AerostatSimNode(Node):
-    def __init__(self, **kwargs):
-        self.contract = contract.load("aerostat_sim")
-        super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        model_params = model_params_of(p)
-        self.params = model_params
-        self.engine = SimEngine(model_params, p["physics_rate_hz"], p["command_timeout_s"],
-                                start_armed=p["start_armed"])
-        for name in ("publish_rate_hz", "real_time_factor"):
-            reason = self._refusal(name, p[name])
-            if reason:
-                raise ParameterError(name, reason)
-        self.publish_rate_hz = p["publish_rate_hz"]
-        self.pacer = Pacer(self.engine.dt, p["real_time_factor"])
-        self.lockstep = p["lockstep"]
-        self.lockstep_steps = p["lockstep_steps"]
-        self.clock_rate_hz = min(p["clock_rate_hz"], 1.0 / self.engine.dt)
-        self.controller_lockstep = p["controller_lockstep"]
-        self.controller_timeouts = 0
-        self._awaiting_s = None          # controller lock-step: the frame (sim time) whose command is awaited
-        self._awaiting_since = 0.0
-        self.publish_clock = p["publish_clock"]
+@dataclass(frozen=True)
+class VehicleSpec:
+    """One vehicle of the sim: its namespace (None: the node's own), frame prefix, model and start position."""
+    namespace: str | None
+    frame_prefix: str
+    params: object
+    initial_state: np.ndarray
 
-        t = self.contract.topics
-        self.frame_prefix = p["frame_prefix"]
-        self.frame_world = prefixed(self.frame_prefix, self.contract.frames["world"])
-        self.frame_body = prefixed(self.frame_prefix, self.contract.frames["body"])
-        self.pubs = {key: self.create_publisher(topic.msg_class, topic.name, qos_of(topic))
-                     for key, topic in t.items()
-                     if topic.direction == "publish" and (key != "clock" or self.publish_clock)}
-        cmd = t["thruster_command"]
-        self.create_subscription(cmd.msg_class, cmd.name, self._on_command, qos_of(cmd))
-        s = self.contract.services
-        self.reset_service = self.create_service(s["reset"].srv_class, s["reset"].name, self._on_reset)
-        self.create_service(s["pause"].srv_class, s["pause"].name, self._on_pause)
-        self.arm_service = self.create_service(s["arm"].srv_class, s["arm"].name, self._on_arm)
-        self.create_service(s["step"].srv_class, s["step"].name, self._on_step)
-        self._make_messages()
 
-        self.throttled = ThrottledLog(self.get_logger())
-        self._reported_fault = None
-        self._held_published_s = -math.inf
-        self._status_sent = {}
-        # the sim keeps its own pace on the wall clock whatever use_sim_time says: it is the source of /clock
-        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
-        self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
-        self._publish_outputs()
-        self.get_logger().info(
-            f"aerostat_sim: {1.0 / self.engine.dt:g} Hz physics, {self.publish_rate_hz:g} Hz publishing, "
-            f"real_time_factor {self.pacer.real_time_factor:g}{', lock-step' if self.lockstep else ''}")
-
-    # --- parameters ---------------------------------------------------------------------------------------
-    def _on_set_parameters(self, changes):
-        for prm in changes:
-            reason = self._refusal(prm.name, prm.value)
-            if reason:
-                return SetParametersResult(successful=False, reason=reason)
-        for prm in changes:
-            if prm.name == "publish_rate_hz":
-                self.publish_rate_hz = prm.value
-            elif prm.name == "real_time_factor":
-                self.pacer.set_real_time_factor(prm.value, self.engine.steps)
-                self._reset_timer()
-            elif prm.name == "lockstep":
-                self.lockstep = prm.value
-                self._anchor()
-            elif prm.name == "lockstep_steps":
-                self.lockstep_steps = prm.value
-            elif prm.name == "controller_lockstep":
-                self.controller_lockstep = prm.value
-                self._awaiting_s = None
-                self._anchor()
-            elif prm.name == "command_timeout_s":
-                self.engine.command_timeout_s = prm.value
-        return SetParametersResult(successful=True)
-
-    def _refusal(self, name, value):
-        """Why a value the descriptor's range lets through is still refused ('' when it is fine)."""
-        if name == "publish_rate_hz" and value > 1.0 / self.engine.dt:
-            return f"publish_rate_hz must not exceed physics_rate_hz ({1.0 / self.engine.dt:g})"
-        if name == "real_time_factor" and 0.0 < value < MIN_REAL_TIME_FACTOR:
-            return f"real_time_factor: 0 (as fast as possible) or {MIN_REAL_TIME_FACTOR:g}..10000, got {value:g}"
-        return ""
-
-    # --- time (the pace itself is aerostat_ros.sim.pacing) -----------------------------------------------------
-    def _reset_timer(self):
-        self.timer.cancel()
-        self.destroy_timer(self.timer)
-        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
-
-    def _anchor(self):
-        self.pacer.anchor(self.engine.steps)
-
-    def _on_tick(self):
-        if self.controller_lockstep and not self.lockstep and not self.engine.paused and self.engine.fault is None:
-            self._controller_tick()
-        elif self.lockstep or self.engine.paused or self.engine.fault is not None:
-            self._anchor()
-            if not self.lockstep:
-                self._publish_held()
+def parse_vehicles(entries, default_params, frame_prefix="") -> list:
+    """The vehicles parameter as VehicleSpecs; ParameterError naming the bad entry."""
+    if not entries:
+        return [VehicleSpec(None, frame_prefix, default_params, zero_state())]
+    out, seen = [], set()
+    for entry in entries:
+        text = str(entry).strip()
+        where = ""
+        if "@" in text:
+            text, where = text.split("@", 1)
+        name, _, model = text.partition(":")
+        if not VEHICLE_NAME.fullmatch(name) or name in seen:
+            raise ParameterError("vehicles", f"{entry!r}: a vehicle needs a unique name of letters, digits and _ "
+                                             "(starting with a letter)")
+        seen.add(name)
+        if not model:
+            params = default_params
+        elif model.endswith((".yaml", ".yml")):
+            params = load_params(model)
         else:
-            self.pacer.tick(self.engine.steps, self._advance, self._steps_per_publish())
-        self._check_fault()
+            params = preset(model)
+        x = zero_state()
+        if where:
+            try:
+                enu = [float(v) for v in where.split(",")]
+            except ValueError:
+                raise ParameterError("vehicles", f"{entry!r}: the start position is EAST,NORTH[,UP] in m") from None
+            if len(enu) not in (2, 3) or not all(math.isfinite(v) and abs(v) <= 1e6 for v in enu):
+                raise ParameterError("vehicles", f"{entry!r}: the start position is EAST,NORTH[,UP] in m, finite")
+            x[POSITION] = frames.enu_to_ned(enu + [0.0] * (3 - len(enu)))
+        out.append(VehicleSpec(name, f"{name}/", params, x))
+    return out
 
-    def _publish_held(self):
-        """Paused or faulted, the state does not move, but it is still published at the publishing rate (of wall
-        time, sim time standing still), so subscribers see a live simulator holding its state, not silence."""
-        now = self.steady.now().nanoseconds * 1e-9
-        if now - self._held_published_s >= 1.0 / self.publish_rate_hz:
-            self._held_published_s = now
-            self._publish_outputs()
 
-    def _steps_per_publish(self):
-        return max(1, int(round(1.0 / (self.publish_rate_hz * self.engine.dt))))
+class VehicleSim:
+    """One vehicle: its engine, and its topics, services, messages and status on the node."""
 
-    def _steps_per_clock(self):
-        return max(1, int(round(1.0 / (self.clock_rate_hz * self.engine.dt))))
+    def __init__(self, node: "AerostatSimNode", spec: VehicleSpec, physics_rate_hz, command_timeout_s, start_armed,
+                 fleet: bool):
+        self.node = node
+        self.spec = spec
+        self.fleet = fleet
+        self.contract = node.contract
+        self.engine = SimEngine(spec.params, physics_rate_hz, command_timeout_s, initial_state=spec.initial_state,
+                                start_armed=start_armed)
+        self.name = spec.namespace or vehicle_name(node)
+        self.frame_prefix = spec.frame_prefix
+        t = self.contract.topics
+        self.pubs = {key: node.create_publisher(topic.msg_class, self._name(topic.name), qos_of(topic))
+                     for key, topic in t.items()
+                     if topic.direction == "publish" and key not in ("clock", "diagnostics")}
+        cmd = t["thruster_command"]
+        node.create_subscription(cmd.msg_class, self._name(cmd.name), self._on_command, qos_of(cmd))
+        s = self.contract.services
+        self.reset_service = node.create_service(s["reset"].srv_class, self._name(s["reset"].name), self._on_reset)
+        node.create_service(s["pause"].srv_class, self._name(s["pause"].name), self._on_pause)
+        self.arm_service = node.create_service(s["arm"].srv_class, self._name(s["arm"].name), self._on_arm)
+        node.create_service(s["step"].srv_class, self._name(s["step"].name), node.on_step)
+        self._make_messages()
+        self.throttled = ThrottledLog(node.get_logger())
+        self.reported_fault = None
+        self._status_sent = {}
+        self.awaiting_s = None            # controller lock-step: the frame whose command is awaited
 
-    def _advance(self, n):
-        """Step up to n, never past the next publishing or /clock instant, and publish what is due there."""
-        per, per_clock = self._steps_per_publish(), self._steps_per_clock()
-        steps = self.engine.steps
-        done = self.engine.step(min(n, per - steps % per, per_clock - steps % per_clock))
-        if done and self.engine.steps % per == 0:
-            self._publish_outputs()
-        elif done and self.engine.steps % per_clock == 0:
-            self._publish_clock()
-        return done
+    def _name(self, name):
+        return name if self.spec.namespace is None else contract.resolve(name, "/" + self.spec.namespace)
 
-    # --- controller lock-step: the sim waits for the controller (as PX4 SITL's lock-step with Gazebo) --------------
-    def _controller_frame(self):
-        """Advance one publishing period and publish the frame; then wait for a command stamped at or after it."""
-        per = self._steps_per_publish()
-        target = self.engine.steps + (per - self.engine.steps % per)
-        while self.engine.steps < target:
-            if not self.engine.step(1):
-                break
-            if self.engine.steps < target:
-                self._publish_clock()               # every physics step, in lock-step
-        self._publish_outputs()
-        self._awaiting_s = self.engine.t_s
-        self._awaiting_since = self.steady.now().nanoseconds * 1e-9
+    @property
+    def log(self):
+        return self.node.get_logger()
 
-    def _controller_tick(self):
-        """From the timer: start, re-send the awaited frame now and then (a controller that joins late sees it),
-        or give up waiting after controller_timeout_s (counted)."""
-        if self._awaiting_s is None and self.engine.steps == 0:
-            self._awaiting_s, self._awaiting_since = 0.0, self.steady.now().nanoseconds * 1e-9   # the first frame
-            self._publish_outputs()
-            return
-        if self._awaiting_s is not None:
-            now = self.steady.now().nanoseconds * 1e-9
-            waited = now - self._awaiting_since
-            if waited < self.get_parameter("controller_timeout_s").value:
-                if now - self._held_published_s >= CONTROLLER_RESEND_S:
-                    self._held_published_s = now
-                    self._publish_outputs()         # the same frame again: same stamp, same state
-                return
-            self.controller_timeouts += 1
-            self.throttled.warning("controller", f"no command stamped >= {self._awaiting_s:.3f} s within "
-                                                 f"controller_timeout_s ({self.controller_timeouts} so far): going "
-                                                 "on with the last one")
-        self._controller_frame()
+    # --- commands and services ----------------------------------------------------------------------------
+    def _on_command(self, msg):
+        try:
+            self.engine.command(msg.name, msg.position, msg.effort)
+            self.node.command_arrived(self, seconds_of(msg.header.stamp))
+        except CommandRejected as exc:
+            self.throttled.warning("command", f"{self.name}: thruster command rejected "
+                                              f"({self.engine.counters.commands_rejected} so far), keeping the last "
+                                              f"good one: {exc}")
+        except Exception as exc:  # noqa: BLE001 - the node never dies from input it receives
+            self.throttled.warning("command", f"{self.name}: thruster command could not be read: {exc!r}")
 
-    def _command_arrived(self, stamp_s):
-        if self._awaiting_s is not None and stamp_s >= self._awaiting_s - 1e-9:
-            self._awaiting_s = None
-            if self.controller_lockstep and not self.engine.paused and self.engine.fault is None:
-                self._controller_frame()            # at once: the round trip sets the pace
+    def _on_reset(self, request, response):
+        if self.node.too_old(self.reset_service, "reset", response):
+            return response
+        self.engine.reset(keep_time=self.fleet)
+        self.reported_fault = None
+        self.publish_status()
+        self.node.anchor()
+        self.publish_outputs()
+        response.success, response.message = True, "reset to the initial state"
+        self.log.info(f"{self.name}: reset to the initial state")
+        return response
 
-    def _publish_status(self):
+    def _on_pause(self, request, response):
+        self.engine.paused = bool(request.data)
+        self.node.anchor()
+        response.success = True
+        response.message = "paused" if self.engine.paused else "running"
+        return response
+
+    def _on_arm(self, request, response):
+        if self.node.too_old(self.arm_service, "arm" if request.data else "disarm", response):
+            return response
+        self.engine.armed = bool(request.data)
+        self.publish_status()
+        response.success = True
+        response.message = "armed" if self.engine.armed else "disarmed: thrust held at zero"
+        self.log.info(f"{self.name}: {response.message}")
+        return response
+
+    # --- status -------------------------------------------------------------------------------------------
+    def publish_status(self):
         """The typed, latched status topics (armed, fault), each published when it changes."""
         e = self.engine
         fault = str(e.fault) if e.fault is not None else ""
@@ -245,89 +201,45 @@ class AerostatSimNode(Node):
             self.m_fault.data = fault
             self.pubs["fault"].publish(self.m_fault)
 
-    def _check_fault(self):
-        self._publish_status()
+    def check_fault(self) -> bool:
+        """Publish the status; True when a new fault appeared (logged)."""
+        self.publish_status()
         fault = self.engine.fault
-        if fault is not None and fault is not self._reported_fault:
-            self._reported_fault = fault
-            self.get_logger().error(f"model fault, holding the last good state until reset: {fault}")
-            self._publish_diagnostics()
+        if fault is not None and fault is not self.reported_fault:
+            self.reported_fault = fault
+            self.log.error(f"{self.name}: model fault, holding the last good state until reset: {fault}")
+            return True
+        return False
 
-    # --- commands and services ----------------------------------------------------------------------------
-    def _on_command(self, msg):
-        try:
-            self.engine.command(msg.name, msg.position, msg.effort)
-            self._command_arrived(seconds_of(msg.header.stamp))
-        except CommandRejected as exc:
-            self.throttled.warning("command", f"thruster command rejected ({self.engine.counters.commands_rejected}"
-                                            f" so far), keeping the last good one: {exc}")
-        except Exception as exc:  # noqa: BLE001 - the node never dies from input it receives
-            self.throttled.warning("command", f"thruster command could not be read: {exc!r}")
-
-    def _on_reset(self, request, response):
-        if self._too_old(self.reset_service, "reset", response):
-            return response
-        self.engine.reset()
-        self._reported_fault = None
-        self._publish_status()
-        self._anchor()
-        self._publish_outputs()
-        response.success, response.message = True, "reset to the initial state"
-        self.get_logger().info("reset to the initial state")
-        return response
-
-    def _on_pause(self, request, response):
-        self.engine.paused = bool(request.data)
-        self._anchor()
-        response.success = True
-        response.message = "paused" if self.engine.paused else "running"
-        return response
-
-    def _too_old(self, service, what, response):
-        """True (and the response filled) for a request that waited longer than max_request_age_s."""
-        age = request_age_s(service)
-        limit = self.get_parameter("max_request_age_s").value
-        if age <= limit:
-            return False
-        response.success = False
-        response.message = (f"{what} request sent {age:.1f} s ago (more than max_request_age_s = {limit:g} s): "
-                            "ignored, its sender has given up on it")
-        self.get_logger().warning(response.message)
-        return True
-
-    def _on_arm(self, request, response):
-        if self._too_old(self.arm_service, "arm" if request.data else "disarm", response):
-            return response
-        self.engine.armed = bool(request.data)
-        self._publish_status()
-        response.success = True
-        response.message = "armed" if self.engine.armed else "disarmed: thrust held at zero"
-        self.get_logger().info(response.message)
-        return response
-
-    def _on_step(self, request, response):
-        if not self.lockstep:
-            response.success, response.message = False, "not in lock-step mode (set parameter lockstep:=true)"
-            return response
-        if self.engine.fault is not None:
-            self._publish_outputs()              # the held state, flagged, for a controller waiting on it
-            response.success, response.message = False, f"model fault, reset first: {self.engine.fault}"
-            return response
-        done = 0
-        for _ in range(self.lockstep_steps):       # /clock every physics step, the outputs at the end
-            if not self.engine.step(1):
-                break
-            done += 1
-            if done < self.lockstep_steps:
-                self._publish_clock()
-        self._publish_outputs()
-        self._check_fault()
-        ok = done == self.lockstep_steps
-        response.success = ok
-        response.message = (f"stepped {done} to t = {self.engine.t_s:.6f} s" if ok
-                            else f"stepped {done} of {self.lockstep_steps}: "
-                                 f"{'paused' if self.engine.paused else self.engine.fault}")
-        return response
+    def diagnostic_status(self, pacer, controller_timeouts, controller_lockstep) -> DiagnosticStatus:
+        e = self.engine
+        st = DiagnosticStatus(name="aerostat_sim", hardware_id=self.name)
+        stale = e.command_stale
+        if e.fault is not None:
+            st.level, st.message = DiagnosticStatus.ERROR, f"model fault: {e.fault}"
+        elif stale:
+            st.level, st.message = DiagnosticStatus.WARN, "thruster command stale: thrust zero, tilt held"
+        else:
+            st.level, st.message = DiagnosticStatus.OK, "running"
+        values = {
+            "sim_time_s": f"{e.t_s:.6f}",
+            "physics_rate_hz": f"{pacer.meter.rate_hz:.1f}",
+            "physics_rate_setting_hz": f"{1.0 / e.dt:g}",
+            "step_overruns": str(pacer.overruns),
+            "controller_lockstep": str(controller_lockstep).lower(),
+            "controller_timeouts": str(controller_timeouts),
+            "command_stale": str(stale).lower(),
+            "commands_accepted": str(e.counters.commands_accepted),
+            "commands_rejected": str(e.counters.commands_rejected),
+            "tension_n": f"{e.aux[AUX_TENSION]:.3f}",
+            "tension_margin_n": f"{e.tension_margin_n:.3f}",
+            "armed": str(e.armed).lower(),
+            "paused": str(e.paused).lower(),
+            "fault": str(e.fault) if e.fault is not None else "",
+            "faults": str(e.counters.faults),
+        }
+        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        return st
 
     # --- outputs ------------------------------------------------------------------------------------------
     def _make_messages(self):
@@ -350,12 +262,10 @@ class AerostatSimNode(Node):
             m.header.frame_id = prefixed(fp, t[k].frame)
         self.m_thrusters = t["thruster_state"].msg_class()
         self.m_thrusters.name = list(t["thruster_state"].joints)
-        if "clock" in self.pubs:
-            self.m_clock = t["clock"].msg_class()
         self.m_armed = t["armed"].msg_class()
         self.m_fault = t["fault"].msg_class()
 
-    def _publish_outputs(self):
+    def publish_outputs(self):
         e = self.engine
         x = e.x
         aux = e.outputs()
@@ -407,45 +317,262 @@ class AerostatSimNode(Node):
         th.effort = e.actuators.thrust_n.tolist()
         self.pubs["thruster_state"].publish(th)
 
-        self._publish_clock(stamp)
+    @property
+    def stopped(self) -> bool:
+        return self.engine.paused or self.engine.fault is not None
 
-    def _publish_clock(self, stamp=None):
-        if "clock" in self.pubs:
-            self.m_clock.clock = stamp if stamp is not None else stamp_of(self.engine.t_s)
-            self.pubs["clock"].publish(self.m_clock)
+
+class AerostatSimNode(Node):
+    """The one clock: parameters, pacing, stepping every vehicle together, /clock and /diagnostics."""
+
+    def __init__(self, **kwargs):
+        self.contract = contract.load("aerostat_sim")
+        super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
+        p = declare_parameters(self, PARAMETERS)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        model_params = model_params_of(p)
+        self.params = model_params
+        self.dt = 1.0 / p["physics_rate_hz"]
+        specs = parse_vehicles(p["vehicles"], model_params, p["frame_prefix"])
+        self.fleet = bool(p["vehicles"])
+        self.vehicles = [VehicleSim(self, spec, p["physics_rate_hz"], p["command_timeout_s"], p["start_armed"],
+                                    self.fleet) for spec in specs]
+        for name in ("publish_rate_hz", "real_time_factor"):
+            reason = self._refusal(name, p[name])
+            if reason:
+                raise ParameterError(name, reason)
+        self.steps = 0                   # the fleet's clock, in physics steps
+        self.publish_rate_hz = p["publish_rate_hz"]
+        self.pacer = Pacer(self.dt, p["real_time_factor"])
+        self.lockstep = p["lockstep"]
+        self.lockstep_steps = p["lockstep_steps"]
+        self.clock_rate_hz = min(p["clock_rate_hz"], 1.0 / self.dt)
+        self.controller_lockstep = p["controller_lockstep"]
+        self.controller_timeouts = 0
+        self._awaiting_since = 0.0
+        t = self.contract.topics
+        self.pub_clock = (self.create_publisher(t["clock"].msg_class, t["clock"].name, qos_of(t["clock"]))
+                          if p["publish_clock"] else None)
+        self.m_clock = t["clock"].msg_class()
+        self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
+                                              qos_of(t["diagnostics"]))
+        self.throttled = ThrottledLog(self.get_logger())
+        self._held_published_s = -math.inf
+        # the sim keeps its own pace on the wall clock whatever use_sim_time says: it is the source of /clock
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
+        self._publish_outputs()
+        self.get_logger().info(
+            f"aerostat_sim: {len(self.vehicles)} vehicle(s) ({', '.join(v.name for v in self.vehicles)}), "
+            f"{1.0 / self.dt:g} Hz physics, {self.publish_rate_hz:g} Hz publishing, "
+            f"real_time_factor {self.pacer.real_time_factor:g}{', lock-step' if self.lockstep else ''}")
+
+    @property
+    def t_s(self):
+        return self.steps * self.dt
+
+    @property
+    def stopped(self) -> bool:
+        """Every vehicle paused or faulted: the clock stands still."""
+        return all(v.stopped for v in self.vehicles)
+
+    # --- parameters ---------------------------------------------------------------------------------------
+    def _on_set_parameters(self, changes):
+        for prm in changes:
+            reason = self._refusal(prm.name, prm.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        for prm in changes:
+            if prm.name == "publish_rate_hz":
+                self.publish_rate_hz = prm.value
+            elif prm.name == "real_time_factor":
+                self.pacer.set_real_time_factor(prm.value, self.steps)
+                self._reset_timer()
+            elif prm.name == "lockstep":
+                self.lockstep = prm.value
+                self.anchor()
+            elif prm.name == "lockstep_steps":
+                self.lockstep_steps = prm.value
+            elif prm.name == "controller_lockstep":
+                self.controller_lockstep = prm.value
+                for v in self.vehicles:
+                    v.awaiting_s = None
+                self.anchor()
+            elif prm.name == "command_timeout_s":
+                for v in self.vehicles:
+                    v.engine.command_timeout_s = prm.value
+        return SetParametersResult(successful=True)
+
+    def _refusal(self, name, value):
+        """Why a value the descriptor's range lets through is still refused ('' when it is fine)."""
+        if name == "publish_rate_hz" and value > 1.0 / self.dt:
+            return f"publish_rate_hz must not exceed physics_rate_hz ({1.0 / self.dt:g})"
+        if name == "real_time_factor" and 0.0 < value < MIN_REAL_TIME_FACTOR:
+            return f"real_time_factor: 0 (as fast as possible) or {MIN_REAL_TIME_FACTOR:g}..10000, got {value:g}"
+        return ""
+
+    def too_old(self, service, what, response):
+        """True (and the response filled) for a request that waited longer than max_request_age_s."""
+        age = request_age_s(service)
+        limit = self.get_parameter("max_request_age_s").value
+        if age <= limit:
+            return False
+        response.success = False
+        response.message = (f"{what} request sent {age:.1f} s ago (more than max_request_age_s = {limit:g} s): "
+                            "ignored, its sender has given up on it")
+        self.get_logger().warning(response.message)
+        return True
+
+    # --- time (the pace itself is aerostat_ros.sim.pacing) -----------------------------------------------------
+    def _reset_timer(self):
+        self.timer.cancel()
+        self.destroy_timer(self.timer)
+        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
+
+    def anchor(self):
+        if not self.fleet and self.vehicles[0].engine.steps != self.steps:
+            self.steps = self.vehicles[0].engine.steps          # one vehicle: a reset takes the clock back too
+        self.pacer.anchor(self.steps)
+
+    def _on_tick(self):
+        if self.controller_lockstep and not self.lockstep and not self.stopped:
+            self._controller_tick()
+        elif self.lockstep or self.stopped:
+            self.anchor()
+            if not self.lockstep:
+                self._publish_held()
+        else:
+            self.pacer.tick(self.steps, self._advance, self._steps_per_publish())
+        self._check_faults()
+
+    def _publish_held(self):
+        """Paused or faulted, the state does not move, but it is still published at the publishing rate (of wall
+        time, sim time standing still), so subscribers see a live simulator holding its state, not silence."""
+        now = self.steady.now().nanoseconds * 1e-9
+        if now - self._held_published_s >= 1.0 / self.publish_rate_hz:
+            self._held_published_s = now
+            self._publish_outputs()
+
+    def _steps_per_publish(self):
+        return max(1, int(round(1.0 / (self.publish_rate_hz * self.dt))))
+
+    def _steps_per_clock(self):
+        return max(1, int(round(1.0 / (self.clock_rate_hz * self.dt))))
+
+    def _step_all(self, n) -> int:
+        """n physics steps of every vehicle that can move (paused or faulted ones hold); the steps the clock
+        advanced (0 when none could move)."""
+        done = max(v.engine.step(n) for v in self.vehicles)
+        self.steps += done
+        return done
+
+    def _advance(self, n):
+        """Step up to n, never past the next publishing or /clock instant, and publish what is due there."""
+        per, per_clock = self._steps_per_publish(), self._steps_per_clock()
+        done = self._step_all(min(n, per - self.steps % per, per_clock - self.steps % per_clock))
+        if done and self.steps % per == 0:
+            self._publish_outputs()
+        elif done and self.steps % per_clock == 0:
+            self._publish_clock()
+        return done
+
+    # --- controller lock-step: the sim waits for the controller (as PX4 SITL's lock-step with Gazebo) --------------
+    def _controller_frame(self):
+        """Advance one publishing period and publish the frame; then wait for each vehicle's command stamped at or
+        after it."""
+        per = self._steps_per_publish()
+        target = self.steps + (per - self.steps % per)
+        while self.steps < target:
+            if not self._step_all(1):
+                break
+            if self.steps < target:
+                self._publish_clock()               # every physics step, in lock-step
+        self._publish_outputs()
+        for v in self.vehicles:
+            v.awaiting_s = v.engine.t_s
+        self._awaiting_since = self.steady.now().nanoseconds * 1e-9
+
+    def _awaiting(self):
+        return [v for v in self.vehicles if v.awaiting_s is not None and not v.stopped]
+
+    def _controller_tick(self):
+        """From the timer: start, re-send the awaited frame now and then (a controller that joins late sees it),
+        or give up waiting after controller_timeout_s (counted)."""
+        now = self.steady.now().nanoseconds * 1e-9
+        if self.steps == 0 and all(v.awaiting_s is None for v in self.vehicles):
+            for v in self.vehicles:
+                v.awaiting_s = 0.0                  # the first frame
+            self._awaiting_since = now
+            self._publish_outputs()
+            return
+        if self._awaiting():
+            if now - self._awaiting_since < self.get_parameter("controller_timeout_s").value:
+                if now - self._held_published_s >= CONTROLLER_RESEND_S:
+                    self._held_published_s = now
+                    self._publish_outputs()         # the same frame again: same stamp, same state
+                return
+            self.controller_timeouts += 1
+            self.throttled.warning("controller", f"no command for {[v.name for v in self._awaiting()]} within "
+                                                 f"controller_timeout_s ({self.controller_timeouts} so far): going "
+                                                 "on with the last ones")
+        self._controller_frame()
+
+    def command_arrived(self, vehicle, stamp_s):
+        if vehicle.awaiting_s is not None and stamp_s >= vehicle.awaiting_s - 1e-9:
+            vehicle.awaiting_s = None
+            if self.controller_lockstep and not self.lockstep and not self.stopped and not self._awaiting():
+                self._controller_frame()            # at once: the round trip sets the pace
+
+    def _check_faults(self):
+        if any([v.check_fault() for v in self.vehicles]):
+            self._publish_diagnostics()
+
+    # --- the step service (every vehicle's sim/step steps the whole sim: one clock) ---------------------------------
+    def on_step(self, request, response):
+        if not self.lockstep:
+            response.success, response.message = False, "not in lock-step mode (set parameter lockstep:=true)"
+            return response
+        if self.stopped:
+            self._publish_outputs()              # the held state, flagged, for a controller waiting on it
+            faults = [f"{v.name}: {v.engine.fault}" for v in self.vehicles if v.engine.fault is not None]
+            response.success = False
+            response.message = (f"model fault, reset first: {'; '.join(faults)}" if faults else "paused")
+            return response
+        done = 0
+        for _ in range(self.lockstep_steps):       # /clock every physics step, the outputs at the end
+            if not self._step_all(1):
+                break
+            done += 1
+            if done < self.lockstep_steps:
+                self._publish_clock()
+        self._publish_outputs()
+        self._check_faults()
+        ok = done == self.lockstep_steps and not any(v.engine.fault is not None for v in self.vehicles)
+        response.success = ok
+        faults = "; ".join(str(v.engine.fault) for v in self.vehicles if v.engine.fault is not None)
+        response.message = (f"stepped {done} to t = {self.t_s:.6f} s" if ok
+                            else f"stepped {done} of {self.lockstep_steps}: {faults or 'paused'}")
+        return response
+
+    # --- outputs ------------------------------------------------------------------------------------------
+    def _publish_outputs(self):
+        for v in self.vehicles:
+            v.publish_outputs()
+        self._publish_clock()
+
+    def _publish_clock(self):
+        if self.pub_clock is not None:
+            t = self.vehicles[0].engine.t_s if not self.fleet else self.t_s
+            self.m_clock.clock = stamp_of(t)
+            self.pub_clock.publish(self.m_clock)
 
     def _publish_diagnostics(self):
-        e = self.engine
         msg = self.contract.topic("diagnostics").msg_class()
-        msg.header.stamp = stamp_of(e.t_s)
-        st = DiagnosticStatus(name="aerostat_sim", hardware_id=vehicle_name(self))
-        stale = e.command_stale
-        if e.fault is not None:
-            st.level, st.message = DiagnosticStatus.ERROR, f"model fault: {e.fault}"
-        elif stale:
-            st.level, st.message = DiagnosticStatus.WARN, "thruster command stale: thrust zero, tilt held"
-        else:
-            st.level, st.message = DiagnosticStatus.OK, "running"
-        values = {
-            "sim_time_s": f"{e.t_s:.6f}",
-            "physics_rate_hz": f"{self.pacer.meter.rate_hz:.1f}",
-            "physics_rate_setting_hz": f"{1.0 / e.dt:g}",
-            "step_overruns": str(self.pacer.overruns),
-            "controller_lockstep": str(self.controller_lockstep).lower(),
-            "controller_timeouts": str(self.controller_timeouts),
-            "command_stale": str(stale).lower(),
-            "commands_accepted": str(e.counters.commands_accepted),
-            "commands_rejected": str(e.counters.commands_rejected),
-            "tension_n": f"{e.aux[AUX_TENSION]:.3f}",
-            "tension_margin_n": f"{e.tension_margin_n:.3f}",
-            "armed": str(e.armed).lower(),
-            "paused": str(e.paused).lower(),
-            "fault": str(e.fault) if e.fault is not None else "",
-            "faults": str(e.counters.faults),
-        }
-        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg.status = [st]
-        self.pubs["diagnostics"].publish(msg)
+        msg.header.stamp = stamp_of(self.vehicles[0].engine.t_s if not self.fleet else self.t_s)
+        msg.status = [v.diagnostic_status(self.pacer, self.controller_timeouts, self.controller_lockstep)
+                      for v in self.vehicles]
+        self.pub_diag.publish(msg)
 
 
 def main(args=None):

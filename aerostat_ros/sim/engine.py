@@ -50,10 +50,13 @@ class SimEngine:
         self.reset()
 
     # --- lifecycle ---------------------------------------------------------------------------------------
-    def reset(self):
+    def reset(self, keep_time: bool = False):
+        """Back to the initial state, disarmed unless start_armed; keep_time leaves sim time running (a vehicle
+        of a fleet, whose clock is the fleet's)."""
         self.x = self.initial_state.copy()
-        self.t_s = 0.0
-        self.steps = 0
+        if not keep_time or not hasattr(self, "steps"):
+            self.t_s = 0.0
+            self.steps = 0
         self.actuators.reset()
         self.thrust_cmd_n = np.zeros(THRUSTER_COUNT)
         self.tilt_cmd_rad = np.zeros(THRUSTER_COUNT)
