@@ -25,39 +25,59 @@ STACK = (
 MODEL_NODES = ("aerostat_sim", "aerostat_allocator", "aerostat_mavlink_bridge")   # declare model_preset
 
 
-def ros_arguments(node: StackNode, params_path, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bool = True,
-                  preset: str | None = None) -> list:
-    """The --ros-args of one node of the stack: its parameter file, its namespace, use_sim_time (true for every
-    node but the one that owns the clock) and the model preset."""
-    args = ["--ros-args", "--params-file", str(params_path), "-r", f"__ns:={namespace}"]
-    args += ["-p", f"use_sim_time:={'true' if use_sim_time and not node.owns_clock else 'false'}"]
-    if preset:
-        args += ["-p", f"model_preset:={preset}"]
+@dataclass(frozen=True)
+class PlannedNode:
+    """One process of a stack: which node, its label in logs, its namespace and its parameters beyond its file."""
+    label: str
+    node: StackNode
+    namespace: str
+    parameters: dict
+
+
+def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bool = True,
+         preset: str | None = None) -> list:
+    """The processes of the stack.  One vehicle: sim, allocator and bridge in ``namespace``.  A fleet of n: one
+    sim (namespace /) hosting aerostat1..n (each under /aerostatK, frames aerostatK/...), and per vehicle an
+    allocator and a MAVLink bridge in /aerostatK, the bridge as MAVLink system K sending to 127.0.0.1:14550+10(K-1)
+    and 14540+10(K-1).  Every node but the sim runs on the sim's /clock when ``use_sim_time``."""
+    def params(node, **extra):
+        out = {"use_sim_time": bool(use_sim_time and not node.owns_clock)}
+        if preset:
+            out["model_preset"] = preset
+        return {**out, **extra}
+
+    sim, allocator, bridge = STACK
+    if vehicles == 1:
+        return [PlannedNode(n.name, n, namespace, params(n)) for n in STACK]
+    names = [f"aerostat{k}" for k in range(1, vehicles + 1)]
+    out = [PlannedNode(sim.name, sim, "/", params(sim, vehicles=names))]
+    for k, name in enumerate(names, start=1):
+        out.append(PlannedNode(f"{allocator.name}[{name}]", allocator, f"/{name}",
+                               params(allocator, frame_prefix=f"{name}/")))
+        endpoints = [f"udpout:127.0.0.1:{fleet_port(14550, k)}", f"udpout:127.0.0.1:{fleet_port(14540, k)}"]
+        out.append(PlannedNode(f"{bridge.name}[{name}]", bridge, f"/{name}",
+                               params(bridge, frame_prefix=f"{name}/", system_id=k, endpoints=endpoints,
+                                      sim_node="/aerostat_sim")))
+    return out
+
+
+def _ros_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(f"'{v}'" for v in value) + "]"
+    return str(value)
+
+
+def ros_arguments(planned: PlannedNode, params_dir) -> list:
+    """The --ros-args of a planned process: its parameter file, namespace and parameters."""
+    args = ["--ros-args", "--params-file", str(params_dir / planned.node.params_file), "-r",
+            f"__ns:={planned.namespace}"]
+    for key, value in planned.parameters.items():
+        args += ["-p", f"{key}:={_ros_value(value)}"]
     return args
 
 
 def fleet_port(base: int, k: int) -> int:
     """Vehicle k's (1-based) port for a base port: 14550 + 10 (k - 1), as several SITL instances do."""
     return base + 10 * (k - 1)
-
-
-def fleet_commands(n: int, params_dir, use_sim_time: bool = True, preset: str | None = None) -> list:
-    """[(label, module, ros args)] for a fleet of n vehicles: one sim hosting aerostat1..n (namespace /, each
-    vehicle under /aerostatK with frames aerostatK/...), and per vehicle an allocator and a MAVLink bridge in
-    /aerostatK, the bridge as MAVLink system K sending to 127.0.0.1:14550+10(K-1) and 14540+10(K-1)."""
-    sim, allocator, bridge = STACK
-    names = [f"aerostat{k}" for k in range(1, n + 1)]
-    vehicles = "[" + ",".join(f"'{v}'" for v in names) + "]"
-    out = [(sim.name, sim.module, ros_arguments(sim, params_dir / sim.params_file, "/", use_sim_time, preset)
-            + ["-p", f"vehicles:={vehicles}"])]
-    for k, name in enumerate(names, start=1):
-        extra = ["-p", f"frame_prefix:={name}/"]
-        out.append((f"{allocator.name}[{name}]", allocator.module,
-                    ros_arguments(allocator, params_dir / allocator.params_file, f"/{name}", use_sim_time, preset)
-                    + extra))
-        endpoints = f"['udpout:127.0.0.1:{fleet_port(14550, k)}','udpout:127.0.0.1:{fleet_port(14540, k)}']"
-        out.append((f"{bridge.name}[{name}]", bridge.module,
-                    ros_arguments(bridge, params_dir / bridge.params_file, f"/{name}", use_sim_time, preset)
-                    + extra + ["-p", f"system_id:={k}", "-p", f"endpoints:={endpoints}", "-p",
-                               "sim_node:=/aerostat_sim"]))
-    return out

@@ -1,28 +1,35 @@
 """Launch the aerostat stack on a ROS 2 install: ros2 launch aerostat_ros aerostat.launch.py [namespace:=/aerostat]
-[use_sim_time:=true] [preset:=demo_15m].  The stack is aerostat_ros.stack, as for aerostat-bringup."""
+[use_sim_time:=true] [preset:=demo_15m] [vehicles:=1].  The stack is aerostat_ros.stack.plan, as for
+aerostat-bringup: vehicles:=N > 1 is a fleet in one sim with an allocator and a MAVLink bridge per vehicle."""
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch_ros.actions import Node
 
 from aerostat_ros.contract import DEFAULT_NAMESPACE
-from aerostat_ros.stack import STACK
+from aerostat_ros.stack import plan
+
+
+def nodes(context):
+    config = os.path.join(get_package_share_directory("aerostat_ros"), "config")
+    get = context.launch_configurations.get
+    planned = plan(int(get("vehicles", "1")), get("namespace", DEFAULT_NAMESPACE),
+                   get("use_sim_time", "true").lower() == "true", get("preset") or None)
+    return [Node(package="aerostat_ros", executable=p.node.name, name=p.node.name, namespace=p.namespace,
+                 output="screen", parameters=[os.path.join(config, p.node.params_file), p.parameters])
+            for p in planned]
 
 
 def generate_launch_description():
-    config = os.path.join(get_package_share_directory("aerostat_ros"), "config")
-    use_sim_time = LaunchConfiguration("use_sim_time")
-    args = [DeclareLaunchArgument("namespace", default_value=DEFAULT_NAMESPACE, description="the nodes' namespace"),
-            DeclareLaunchArgument("use_sim_time", default_value="true",
-                                  description="every node but the sim on the sim's /clock"),
-            DeclareLaunchArgument("preset", default_value="demo_15m", description="model preset for every node")]
-    nodes = [Node(package="aerostat_ros", executable=n.name, name=n.name, namespace=LaunchConfiguration("namespace"),
-                  output="screen",
-                  parameters=[os.path.join(config, n.params_file), {"model_preset": LaunchConfiguration("preset")},
-                              {"use_sim_time": False if n.owns_clock else use_sim_time}])
-             for n in STACK]
-    return LaunchDescription(args + nodes)
+    return LaunchDescription([
+        DeclareLaunchArgument("namespace", default_value=DEFAULT_NAMESPACE, description="the nodes' namespace"),
+        DeclareLaunchArgument("use_sim_time", default_value="true",
+                              description="every node but the sim on the sim's /clock"),
+        DeclareLaunchArgument("preset", default_value="", description="model preset for every node (empty: the "
+                                                                      "parameter files')"),
+        DeclareLaunchArgument("vehicles", default_value="1", description="a fleet of N vehicles in one sim"),
+        OpaqueFunction(function=nodes),
+    ])

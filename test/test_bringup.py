@@ -125,3 +125,21 @@ def test_a_killed_bringup_orphans_nothing(tmp_path):
                 os.kill(pid, signal.SIGKILL)
         log.close()
     assert not orphans
+
+
+def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
+    from aerostat_ros.stack import plan, ros_arguments
+
+    one = plan(1)
+    assert [p.node.name for p in one] == [n.name for n in STACK] and {p.namespace for p in one} == {"/aerostat"}
+    assert [p.parameters["use_sim_time"] for p in one] == [False, True, True]        # the sim owns the clock
+    fleet = plan(3, preset="stratospheric")
+    assert len(fleet) == 1 + 2 * 3 and fleet[0].parameters["vehicles"] == ["aerostat1", "aerostat2", "aerostat3"]
+    bridges = [p for p in fleet if p.node.name == "aerostat_mavlink_bridge"]
+    assert [b.parameters["system_id"] for b in bridges] == [1, 2, 3]
+    assert bridges[2].parameters["endpoints"] == ["udpout:127.0.0.1:14570", "udpout:127.0.0.1:14560"]
+    assert all(p.parameters["model_preset"] == "stratospheric" for p in fleet)
+    args = ros_arguments(bridges[1], ROOT / "config")
+    assert args[:2] == ["--ros-args", "--params-file"] and "__ns:=/aerostat2" in args
+    assert "frame_prefix:=aerostat2/" in args
+    assert "endpoints:=['udpout:127.0.0.1:14560','udpout:127.0.0.1:14550']" in args

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from aerostat_ros.contract import DEFAULT_NAMESPACE
-from aerostat_ros.stack import STACK, fleet_commands, ros_arguments
+from aerostat_ros.stack import plan, ros_arguments
 
 
 def config_dir() -> Path:
@@ -86,13 +86,9 @@ def main(argv=None):
     signal.signal(signal.SIGTERM, on_signal)
     if not 1 <= args.vehicles <= 64:
         ap.error("--vehicles must be 1..64")
-    if args.vehicles == 1:
-        commands = [(n.name, n.module, ros_arguments(n, cfg / n.params_file, args.namespace, args.use_sim_time,
-                                                     args.preset)) for n in STACK]
-    else:
-        commands = fleet_commands(args.vehicles, cfg, args.use_sim_time, args.preset)
-    for name, module, ros_args in commands:
-        cmd = [sys.executable, "-u", "-m", module, *ros_args]
+    for planned in plan(args.vehicles, args.namespace, args.use_sim_time, args.preset):
+        name = planned.label
+        cmd = [sys.executable, "-u", "-m", planned.node.module, *ros_arguments(planned, cfg)]
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              start_new_session=True, preexec_fn=_die_with_parent)
         procs.append((name, p))
