@@ -6,7 +6,6 @@ from detecting the vehicle to holding every parameter (its FTP attempt first, th
 
 import json
 import os
-import random
 import shutil
 import signal
 import statistics
@@ -17,11 +16,7 @@ import threading
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "test"))
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(201, 230)))
-os.environ.setdefault("ROS_LOG_DIR", str(ROOT / "log" / "ros"))
+from ros_bench_env import ROOT, cpu_seconds  # noqa: E402  (first: the environment and the test helpers)
 
 from mavlink_helpers import GroundStation, free_udp_ports  # noqa: E402
 from ros_helpers import NodeProcess  # noqa: E402
@@ -32,11 +27,6 @@ from aerostat_ros.mavlink.vehicle import STREAMS  # noqa: E402
 NAMES = {mid: name for name, (mid, _) in STREAMS.items()}
 MEASURE_S = 10.0
 COMMANDS = 300
-
-
-def cpu_seconds(pid):
-    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def mavproxy_param_fetch_s(port, count):

@@ -4,16 +4,9 @@ CPU per vehicle; then 4 vehicles in real time: the CPU in all (goal < 1 core).  
 
 import json
 import os
-import random
-import sys
 import time
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "test"))
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(201, 230)))
-os.environ.setdefault("ROS_LOG_DIR", str(ROOT / "log" / "ros"))
+from ros_bench_env import ROOT, cpu_seconds  # noqa: E402  (first: the environment and the test helpers)
 
 import rclpy  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
@@ -21,11 +14,6 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from ros_helpers import NodeProcess, Probe  # noqa: E402
 
 MEASURE_S = 10.0
-
-
-def cpu_seconds(pid):
-    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def clock_s(probe):

@@ -5,17 +5,11 @@ the time-outs; goal >= 20.  Ends with one JSON line."""
 
 import json
 import os
-import random
 import subprocess
 import sys
 import time
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "test"))
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(201, 230)))
-os.environ.setdefault("ROS_LOG_DIR", str(ROOT / "log" / "ros"))
+from ros_bench_env import ROOT  # noqa: E402  (first: the environment and the test helpers)
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
