@@ -28,7 +28,8 @@ from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETE
                                        model_params_of, prefixed, qos_of, request_age_s, run_node, seconds_of, stamp_of,
                                        vehicle_name)
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_TENSION, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
-                                      LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY, zero_state)
+                                      LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY, WRENCH_FORCE,
+                                      WRENCH_MOMENT, zero_state)
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
 from aerostat_ros.sim.pacing import Pacer
 
@@ -265,11 +266,12 @@ class VehicleSim:
         self.m_armed = t["armed"].msg_class()
         self.m_fault = t["fault"].msg_class()
 
-    def publish_outputs(self):
+    def publish_outputs(self, stamp=None):
+        """Every output topic of the vehicle, stamped with its sim time (``stamp``: that time, made once)."""
         e = self.engine
         x = e.x
         aux = e.outputs()
-        stamp = stamp_of(e.t_s)
+        stamp = stamp if stamp is not None else stamp_of(e.t_s)
 
         o = self.m_odom
         o.header.stamp = stamp
@@ -300,12 +302,12 @@ class VehicleSim:
         self.m_swing.velocity = list(rates)
         self.pubs["nacelle_joint_states"].publish(self.m_swing)
 
-        for key, wrench in (("thrust_wrench", e.wrench),
-                            ("aero_wrench", np.r_[aux[AUX_AERO_FORCE], aux[AUX_AERO_MOMENT]]),
-                            ("sling_wrench", np.r_[aux[AUX_SLING_FORCE], aux[AUX_SLING_MOMENT]])):
+        for key, force_frd, torque_frd in (("thrust_wrench", e.wrench[WRENCH_FORCE], e.wrench[WRENCH_MOMENT]),
+                                           ("aero_wrench", aux[AUX_AERO_FORCE], aux[AUX_AERO_MOMENT]),
+                                           ("sling_wrench", aux[AUX_SLING_FORCE], aux[AUX_SLING_MOMENT])):
             m = self.m_wrench[key]
             m.header.stamp = stamp
-            force, torque = frames.wrench_frd_to_flu(wrench)
+            force, torque = frames.frd_to_flu(force_frd), frames.frd_to_flu(torque_frd)
             m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = force.tolist()
             m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z = torque.tolist()
             self.pubs[key].publish(m)
@@ -557,14 +559,17 @@ class AerostatSimNode(Node):
 
     # --- outputs ------------------------------------------------------------------------------------------
     def _publish_outputs(self):
+        stamp = self._clock_stamp()
         for v in self.vehicles:
-            v.publish_outputs()
-        self._publish_clock()
+            v.publish_outputs(stamp if not self.fleet else None)
+        self._publish_clock(stamp)
 
-    def _publish_clock(self):
+    def _clock_stamp(self):
+        return stamp_of(self.vehicles[0].engine.t_s if not self.fleet else self.t_s)
+
+    def _publish_clock(self, stamp=None):
         if self.pub_clock is not None:
-            t = self.vehicles[0].engine.t_s if not self.fleet else self.t_s
-            self.m_clock.clock = stamp_of(t)
+            self.m_clock.clock = stamp if stamp is not None else self._clock_stamp()
             self.pub_clock.publish(self.m_clock)
 
     def _publish_diagnostics(self):
