@@ -26,11 +26,12 @@ pytestmark = pytest.mark.usefixtures("ros")
 
 
 @pytest.fixture(scope="module")
-def lone_bridge(ros, tmp_path_factory):
+def lone_bridge(ros, tmp_path_factory, request):
     log = tmp_path_factory.mktemp("bridge_inputs") / "bridge.log"
     (port,) = free_udp_ports(1)
     bridge = NodeProcess("aerostat_ros.nodes.mavlink_bridge_node",
                          ["-p", f"endpoints:=['udpout:127.0.0.1:{port}']"], log)
+    request.addfinalizer(bridge.stop)          # stopped by PID even when the set-up below fails
     probe = Probe("bridge_inputs_probe")
     probe.listen(DiagnosticArray, "/diagnostics")
     pubs = {key: probe.node.create_publisher(cls, TOPIC[key], 10)

@@ -32,7 +32,7 @@ def service(vehicle, key):
 
 
 @pytest.fixture(scope="module")
-def fleet(ros, tmp_path_factory):
+def fleet(ros, tmp_path_factory, request):
     logs = tmp_path_factory.mktemp("fleet")
     (gcs_port,) = free_udp_ports(1)
     vehicles = "['aerostat1','aerostat2@100.0,0.0']"
@@ -44,6 +44,8 @@ def fleet(ros, tmp_path_factory):
                                  ["-r", f"__ns:=/{v}", "-p", f"system_id:={k}", "-p", "sim_node:=/aerostat_sim",
                                   "-p", f"frame_prefix:={v}/", "-p", f"endpoints:=['udpout:127.0.0.1:{gcs_port}']",
                                   "-p", "use_sim_time:=true"], logs / f"bridge{k}.log"))
+    for p in procs:
+        request.addfinalizer(p.stop)          # stopped by PID even when the set-up below fails
     probe = Probe("fleet_probe")
     for v in FLEET:
         probe.listen(Odometry, name(v, "odom"))

@@ -34,7 +34,7 @@ pytestmark = pytest.mark.usefixtures("ros")
 
 
 @pytest.fixture(scope="module")
-def stack(ros, tmp_path_factory):
+def stack(ros, tmp_path_factory, request):
     logs = tmp_path_factory.mktemp("fuzz_nodes")
     gcs_port, bridge_port = free_udp_ports(2)
     procs = [NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "start_armed:=true", "-p", "real_time_factor:=5.0"],
@@ -43,6 +43,8 @@ def stack(ros, tmp_path_factory):
              NodeProcess("aerostat_ros.nodes.mavlink_bridge_node",
                          ["-p", f"endpoints:=['udpout:127.0.0.1:{gcs_port}','udpin:127.0.0.1:{bridge_port}']"],
                          logs / "bridge.log")]
+    for p in procs:
+        request.addfinalizer(p.stop)          # stopped by PID even when the set-up below fails
     probe = Probe("fuzz_probe")
     probe.listen(DiagnosticArray, "/diagnostics")
     probe.listen(JointState, SIM.topic("thruster_command").resolved)

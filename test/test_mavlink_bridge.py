@@ -62,7 +62,7 @@ def ros_args(**params):
 
 
 @pytest.fixture(scope="module")
-def stack(ros, tmp_path_factory):
+def stack(ros, tmp_path_factory, request):
     """sim (disarmed at start), allocator and a bridge sending to three ground-station ports."""
     logs = tmp_path_factory.mktemp("bridge")
     raw, sdk, proxy = free_udp_ports(3)
@@ -72,6 +72,8 @@ def stack(ros, tmp_path_factory):
         NodeProcess(BRIDGE, ros_args(endpoints=[f"udpout:127.0.0.1:{p}" for p in (raw, sdk, proxy)]),
                     logs / "bridge.log"),
     ]
+    for p in procs:
+        request.addfinalizer(p.stop)          # stopped by PID even when the set-up below fails
     probe = Probe("bridge_test_probe")
     probe.listen(Odometry, SIM.topic("odom").resolved)
     probe.listen(DiagnosticArray, "/diagnostics")
