@@ -22,7 +22,6 @@ STACK = (
     StackNode("aerostat_mavlink_bridge", "aerostat_ros.nodes.mavlink_bridge_node", "aerostat_mavlink_bridge.yaml",
               owns_clock=False),
 )
-MODEL_NODES = ("aerostat_sim", "aerostat_allocator", "aerostat_mavlink_bridge")   # declare model_preset
 
 
 @dataclass(frozen=True)

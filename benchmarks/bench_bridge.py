@@ -5,7 +5,6 @@ from detecting the vehicle to holding every parameter (its FTP attempt first, th
 < 2 s).  Ends with one JSON line."""
 
 import json
-import os
 import shutil
 import signal
 import statistics

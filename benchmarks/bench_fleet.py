@@ -3,7 +3,6 @@ publishing (50 Hz of sim time, every topic of every vehicle), as fast as possibl
 CPU per vehicle; then 4 vehicles in real time: the CPU in all (goal < 1 core).  Ends with one JSON line."""
 
 import json
-import os
 import time
 
 from ros_bench_env import ROOT, cpu_seconds  # noqa: E402  (first: the environment and the test helpers)

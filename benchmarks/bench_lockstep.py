@@ -4,7 +4,6 @@ sim time.  Prints the closed-loop real-time factor (sim seconds per wall second)
 the time-outs; goal >= 20.  Ends with one JSON line."""
 
 import json
-import os
 import subprocess
 import sys
 import time

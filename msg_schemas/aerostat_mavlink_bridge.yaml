@@ -36,7 +36,8 @@ topics:
     fields:
       status: {meaning: "one status 'aerostat_mavlink_bridge': links, peers, messages, malformed datagrams, wrong targets, refused unsigned messages, rejected parameter sets, unsupported commands"}
 
-# Uses the sim's services: /aerostat/sim/arm (std_srvs/SetBool) for MAV_CMD_COMPONENT_ARM_DISARM.
+# Uses the sim's services (in the bridge's namespace): sim/arm (std_srvs/SetBool) for MAV_CMD_COMPONENT_ARM_DISARM,
+# sim/reset (std_srvs/Trigger) for MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN.
 
 # MAVLink parameter id (at most 16 characters) -> the ROS parameter it shows.  node: bridge = this node.
 # Every parameter goes over MAVLink as MAV_PARAM_TYPE_REAL32 holding its value (integers and booleans included:

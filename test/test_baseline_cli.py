@@ -1,7 +1,6 @@
 """aerostat_baseline, the first thing `make run` runs: the paper's baseline case printed, bad arguments refused
 in one line with exit code 2."""
 
-import math
 
 import pytest
 

@@ -29,17 +29,24 @@ def test_the_sim_starts_disarmed_in_the_node_the_config_and_readme():
     assert "The stack starts **disarmed**" in README and "the node starts disarmed" in README
 
 
-def test_the_model_is_explained_in_the_repository_and_nothing_points_outside_it():
-    assert (ROOT / "docs" / "model.md").exists() and "docs/model.md" in README
-    offenders = []
+def project_texts():
+    """README, docs, code, config and contract: what a user who clones the repository reads."""
     for path in [ROOT / "README.md", *ROOT.glob("docs/*.md"), *ROOT.rglob("*.py"), *ROOT.glob("config/*.yaml"),
                  *ROOT.glob("msg_schemas/*.yaml")]:
-        if ".venv" in path.parts or "build" in path.parts or "install" in path.parts:
-            continue
-        text = path.read_text()
-        if "../shared" in text or "model_spec.md" in text or "interfaces_study.md" in text:
-            offenders.append(str(path.relative_to(ROOT)))
-    assert offenders == [path for path in offenders if path.endswith("test_readme.py")]
+        if not ({".venv", "build", "install", "log"} & set(path.relative_to(ROOT).parts)):
+            yield path, path.read_text()
+
+
+def test_the_model_is_explained_in_the_repository_and_nothing_points_outside_it():
+    """Every document named is one the repository has, and no path climbs out of it: a clone has nothing
+    beside it."""
+    assert (ROOT / "docs" / "model.md").exists() and "docs/model.md" in README
+    have = {p.name for p in ROOT.rglob("*.md") if ".venv" not in p.parts}
+    missing, climbing = [], []
+    for path, text in project_texts():
+        missing += [f"{path.relative_to(ROOT)}: {m}" for m in re.findall(r"[\w-]+\.md\b", text) if m not in have]
+        climbing += [f"{path.relative_to(ROOT)}: {m}" for m in re.findall(r"\.\./\w+", text)]
+    assert not missing and not climbing, missing + climbing
 
 
 def test_every_section_the_code_cites_exists_in_the_model_doc():

@@ -82,9 +82,7 @@ def declare_parameters(node, table: dict) -> dict:
     for name, (default, kind, desc, low, high, ro) in table.items():
         if isinstance(default, list) and not default:
             # rclpy takes [] for a byte array: declare the type itself, and read "not set" as the empty default
-            node.declare_parameter(name, Parameter.Type.from_parameter_value(["x"] if kind == STRING_ARRAY else
-                                                                             [False]),
-                                   descriptor(desc, kind, low, high, ro))
+            node.declare_parameter(name, Parameter.Type(kind), descriptor(desc, kind, low, high, ro))
             try:
                 values[name] = list(node.get_parameter(name).value or [])
             except ParameterUninitializedException:

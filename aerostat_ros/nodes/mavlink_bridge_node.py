@@ -30,8 +30,8 @@ from aerostat_ros.nodes.common import (D, FRAME_PARAMETERS, I, MODEL_PARAMETERS,
                                        vehicle_name)
 
 SIM_PARAM_REFRESH_S = 2.0
-ARM_TIMEOUT_S = 3.0
-DIAG_ARMED_HOLD_S = 1.5   # after an arm call, trust its result over an older diagnostics message
+REQUEST_TIMEOUT_S = 3.0   # an arm or reset request the sim has not answered by then is FAILED
+ARMED_HOLD_S = 1.5        # after an arm answer, trust it over a sim/armed sample that may be older
 
 PARAMETERS = {
     "system_id": (1, I, "MAVLink system id of the vehicle (component 1)", 1, 255, True),
@@ -98,7 +98,7 @@ class BridgeParameters(ParameterStore):
         self.ranges = ranges             # MAVLink id -> (low, high) of the ROS parameter, or (None, None)
         self._ids = list(table)
         self.sim_values = {}
-        self.sim_node = None
+        self.table_node = self.sim_node = None
         self.sim_client = None
         sim_nodes = {v["node"] for v in table.values() if v["node"] != "bridge"}
         if len(sim_nodes) > 1:
@@ -198,7 +198,7 @@ def parameter_ranges(table: dict) -> dict:
 class BridgeActions(Actions):
     def __init__(self, node: "MavlinkBridgeNode"):
         self.node = node
-        self.pending = []        # (deadline, future, done)
+        self.pending = []        # [deadline, future, done, what] of requests not answered yet
 
     def arm(self, armed, done):
         self._call(self.node.arm_client, self.node.arm_client.srv_type.Request(data=bool(armed)), done, "Arm",
@@ -208,15 +208,15 @@ class BridgeActions(Actions):
         self._call(self.node.reset_client, self.node.reset_client.srv_type.Request(), done, "Reboot")
 
     def _call(self, client, request, done, what, hold_armed=False):
-        """Ask the sim; FAILED after ARM_TIMEOUT_S without an answer.  The sim refuses a request that reaches it
-        later than its max_request_age_s (below ARM_TIMEOUT_S), so a request given up on here never takes effect
+        """Ask the sim; FAILED after REQUEST_TIMEOUT_S without an answer.  The sim refuses a request that reaches it
+        later than its max_request_age_s (below REQUEST_TIMEOUT_S), so a request given up on here never takes effect
         there; an answer that comes after the time-out is logged and otherwise ignored."""
         n = self.node
         if not client.service_is_ready():
             done(mav.MAV_RESULT_TEMPORARILY_REJECTED, f"{what}: simulator not reachable")
             return
         future = client.call_async(request)
-        entry = [time.monotonic() + ARM_TIMEOUT_S, future, done, what]
+        entry = [time.monotonic() + REQUEST_TIMEOUT_S, future, done, what]
         self.pending.append(entry)
 
         def finished(f):
@@ -235,7 +235,7 @@ class BridgeActions(Actions):
                 done(mav.MAV_RESULT_FAILED, f"{what}: no answer")
                 return
             if r.success and hold_armed:
-                n.armed_hold_until = time.monotonic() + DIAG_ARMED_HOLD_S
+                n.armed_hold_until = time.monotonic() + ARMED_HOLD_S
             done(mav.MAV_RESULT_ACCEPTED if r.success else mav.MAV_RESULT_FAILED, r.message)
 
         future.add_done_callback(finished)

@@ -165,7 +165,7 @@ class VehicleSim:
         self.engine.reset(keep_time=self.fleet)
         self.reported_fault = None
         self.publish_status()
-        self.node.anchor()
+        self.node.vehicle_reset()
         self.publish_outputs()
         response.success, response.message = True, "reset to the initial state"
         self.log.info(f"{self.name}: reset to the initial state")
@@ -333,7 +333,6 @@ class AerostatSimNode(Node):
         p = declare_parameters(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         model_params = model_params_of(p)
-        self.params = model_params
         self.dt = 1.0 / p["physics_rate_hz"]
         specs = parse_vehicles(p["vehicles"], model_params, p["frame_prefix"])
         self.fleet = bool(p["vehicles"])
@@ -433,9 +432,13 @@ class AerostatSimNode(Node):
         self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
 
     def anchor(self):
-        if not self.fleet and self.vehicles[0].engine.steps != self.steps:
-            self.steps = self.vehicles[0].engine.steps          # one vehicle: a reset takes the clock back too
         self.pacer.anchor(self.steps)
+
+    def vehicle_reset(self):
+        """One vehicle alone: its reset takes the clock back to 0 too (a fleet's clock runs on)."""
+        if not self.fleet:
+            self.steps = 0
+        self.anchor()
 
     def _on_tick(self):
         if self.controller_lockstep and not self.lockstep and not self.stopped:
