@@ -354,8 +354,14 @@ def test_a_namespace_remap_moves_every_name_and_the_frame_prefix_every_frame(pro
         odom = probe.last(topic)
         assert (odom.header.frame_id, odom.child_frame_id) == ("aerostat2/odom", "aerostat2/base_link")
         assert probe.last(T["odom"]) is None                     # nothing on the default namespace's names
-        names = dict(probe.node.get_service_names_and_types_by_node("aerostat_sim", other))
-        assert f"{other}/sim/arm" in names and f"{other}/aerostat_sim/set_parameters" in names
+        def services():
+            try:
+                return dict(probe.node.get_service_names_and_types_by_node("aerostat_sim", other))
+            except Exception:  # noqa: BLE001 - the graph may not list the node yet
+                return {}
+
+        assert probe.wait_for(lambda: f"{other}/sim/arm" in services()
+                              and f"{other}/aerostat_sim/set_parameters" in services(), 10), services()
         wait_diagnostic(probe, "aerostat_sim", "sim_time_s", lambda v: float(v) > 0.5, topic=T["diagnostics"])
         _, st = diagnostic_status(probe, "aerostat_sim", T["diagnostics"])
         assert st.hardware_id == "aerostat2"
