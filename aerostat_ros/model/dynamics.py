@@ -41,7 +41,13 @@ def pack(params: AerostatParams) -> np.ndarray:
     prm[kernel.P_WIND_N], prm[kernel.P_WIND_E], prm[kernel.P_WIND_D] = params.wind_ned_mps
     prm[kernel.P_MIN_T] = params.min_tension_n
     prm[kernel.P_MIN_LZ] = params.min_sling_lz_ratio
+    prm[kernel.P_ALT0] = params.altitude_m
     return prm
+
+
+def steady_wind_profile(params: AerostatParams) -> np.ndarray:
+    """The kernel's profile table (one row: altitude_m, n, e, d) for the parameter file's constant wind."""
+    return np.array([[params.altitude_m, *params.wind_ned_mps]], dtype=float)
 
 
 def as_wrench(tau) -> np.ndarray:
@@ -67,6 +73,7 @@ class Model:
     def __init__(self, params: AerostatParams = None):
         self.params = params if params is not None else AerostatParams()
         self.packed = pack(self.params)
+        self.steady_profile = steady_wind_profile(self.params)
         self.spline = self.params.derived.spline
         self._xd = np.empty(STATE_SIZE)
         self._aux = np.empty(AUX_SIZE)
@@ -100,9 +107,29 @@ class Model:
             self.raise_fault(st, t, x, tau, self._aux)
         return out
 
-    def step_in_place(self, x: np.ndarray, tau: np.ndarray, dt: float, n_steps: int = 1, t: float = 0.0) -> int:
-        """Advance ``x`` (float64, 16) in place by n_steps; on a fault, raises with x at the last good step."""
-        st, done = kernel.rk4_steps(x, tau, self.packed, self.spline, dt, n_steps, self._aux)
+    def set_wind(self, wind_ned_mps, accel_ned_mps2=(0.0, 0.0, 0.0)):
+        """The wind that derivative/outputs/step see (NED, m/s; its acceleration, m/s^2)."""
+        self.packed[kernel.P_WIND_N:kernel.P_WIND_D + 1] = wind_ned_mps
+        self.packed[kernel.P_WIND_AN:kernel.P_WIND_AD + 1] = accel_ned_mps2
+
+    @property
+    def wind_ned_mps(self) -> np.ndarray:
+        """The wind the model holds now (the last step's, after step_in_place)."""
+        return self.packed[kernel.P_WIND_N:kernel.P_WIND_D + 1].copy()
+
+    def step_in_place(self, x: np.ndarray, tau: np.ndarray, dt: float, n_steps: int = 1, t: float = 0.0,
+                      wind_series: np.ndarray = None, profile: np.ndarray = None) -> int:
+        """Advance ``x`` (float64, 16) in place by n_steps; on a fault, raises with x at the last good step.
+
+        The wind: the mean ``profile`` (rows altitude_m, n, e, d; default the parameter file's constant wind)
+        at the hull's altitude plus ``wind_series`` (n_steps + 1 rows, NED; default zero), docs/model.md §19.5.
+        """
+        if wind_series is None:
+            wind_series = np.zeros((n_steps + 1, 3))
+        if profile is None:
+            profile = self.steady_profile
+        st, done = kernel.rk4_steps(x, tau, self.packed, self.spline, dt, n_steps, self._aux, wind_series,
+                                    profile)
         if st != kernel.OK:
             self.raise_fault(st, t + done * dt, x, tau, self._aux)
         return done

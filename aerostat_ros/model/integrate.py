@@ -18,7 +18,8 @@ from . import kernel
 from .dynamics import Model, as_state, as_wrench
 from .errors import ModelFault
 from .params import AerostatParams
-from .state import AUX_NAMES, AUX_SIZE, STATE_NAMES, STATE_SIZE, WRENCH_SIZE, zero_state
+from .state import AUX_NAMES, AUX_SIZE, STATE_NAMES, STATE_SIZE, WRENCH_SIZE, Z_D, zero_state
+from .wind import WindField
 
 
 @dataclass(frozen=True)
@@ -83,6 +84,7 @@ class SimulationResult:
     aux: np.ndarray
     wrench: np.ndarray
     method: str
+    wind_ned: Optional[np.ndarray] = None      # the wind applied at each sample, NED, m/s (rk4)
 
     CHANNELS = STATE_NAMES + AUX_NAMES
 
@@ -113,12 +115,14 @@ class SimulationResult:
 
 def simulate(model: Union[Model, AerostatParams, None] = None, x0=None, inputs: Inputs = None, *,
              duration_s: float, dt: float = 0.01, output_dt: Optional[float] = None, method: str = "rk4",
-             rtol: float = 1e-10, atol: float = 1e-12, max_step: float = 0.1) -> SimulationResult:
+             rtol: float = 1e-10, atol: float = 1e-12, max_step: float = 0.1,
+             wind: Optional[WindField] = None) -> SimulationResult:
     """Integrate the model from x0 (default: rest) for duration_s under ``inputs``.
 
     method "rk4": fixed step dt.  method "adaptive": DOP853 with (rtol, atol, max_step), sampled on the same
-    output grid.  output_dt (default dt) must be a multiple of dt.  A fault raises its ModelFault subclass
-    naming the time and the cause; nothing returns a NaN trajectory.
+    output grid (steady wind only).  output_dt (default dt) must be a multiple of dt.  ``wind``: a WindField
+    with the step dt (default: the parameter file's constant wind); it is advanced by the run.  A fault
+    raises its ModelFault subclass naming the time and the cause; nothing returns a NaN trajectory.
     """
     if not isinstance(model, Model):
         model = Model(model)
@@ -139,17 +143,27 @@ def simulate(model: Union[Model, AerostatParams, None] = None, x0=None, inputs: 
     else:
         tau_steps = np.array([as_wrench(inputs(t)) for t in t_steps]).reshape(n_steps, WRENCH_SIZE)
     t_out = np.arange(n_steps // stride + 1) * (stride * dt)
+    if wind is None:
+        profile, series = model.steady_profile, np.zeros((n_steps + 1, 3))
+    else:
+        if abs(wind.dt_s - dt) > 1e-12:
+            raise ValueError(f"the wind field's step {wind.dt_s} s must be the integration step {dt} s")
+        profile, series = wind.profile, wind.advance(n_steps)
     if method == "rk4":
         out_x = np.empty((len(t_out), STATE_SIZE))
         out_aux = np.empty((len(t_out), AUX_SIZE))
         x, aux = x0.copy(), np.empty(AUX_SIZE)
-        st, done = kernel.rk4_trajectory(x, np.ascontiguousarray(tau_steps), model.packed, model.spline,
-                                         dt, stride, out_x, out_aux, aux)
+        st, done = kernel.rk4_trajectory(x, np.ascontiguousarray(tau_steps), model.packed.copy(), model.spline,
+                                         dt, stride, out_x, out_aux, aux, series, np.ascontiguousarray(profile))
         if st != kernel.OK:
             model.raise_fault(st, done * dt, x, tau_steps[min(done, n_steps - 1)], aux)
         wrench = np.vstack([tau_steps[::stride], tau_steps[-1:]])[: len(t_out)]
-        return SimulationResult(t_out, out_x, out_aux, wrench, "rk4")
+        altitude = model.params.altitude_m - out_x[:, Z_D]
+        mean = np.column_stack([np.interp(altitude, profile[:, 0], profile[:, k]) for k in (1, 2, 3)])
+        return SimulationResult(t_out, out_x, out_aux, wrench, "rk4", wind_ned=mean + series[::stride])
     if method == "adaptive":
+        if wind is not None and not wind.steady or len(profile) > 1:
+            raise ValueError("the adaptive integrator takes a steady, uniform wind only; use method 'rk4'")
         return _adaptive(model, x0, inputs, t_out, rtol, atol, max_step)
     raise ValueError(f"unknown method {method!r}; use 'rk4' or 'adaptive'")
 

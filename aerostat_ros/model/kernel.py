@@ -50,12 +50,16 @@ P_KWV = 17
 P_KW2 = 18
 P_KR0 = 19
 P_MUNK = 20       # 1.0: Munk moment through the added-mass terms (Convention 1); 0.0: in CM (Convention 2)
-P_WIND_N = 21     # wind in E (NED), m/s
+P_WIND_N = 21     # wind in E (NED) at the step's start, m/s (set every step from the wind input, §19.5)
 P_WIND_E = 22
 P_WIND_D = 23
 P_MIN_T = 24      # slack-cable threshold, N
 P_MIN_LZ = 25     # sling-horizontal threshold on lz/l
-P_SIZE = 26
+P_WIND_AN = 26    # wind acceleration in E (NED) over the step, m/s^2 (§19.5)
+P_WIND_AE = 27
+P_WIND_AD = 28
+P_ALT0 = 29       # altitude of z_g = 0, m (the mean wind profile is looked up at P_ALT0 - z_g)
+P_SIZE = 30
 
 # --- status codes -----------------------------------------------------------------------------------------
 OK = 0
@@ -188,9 +192,10 @@ def solve_hull_accelerations(m_l, d0, d2, d3, d4, d5, fhx, fhy, fhz, mhx, mhy, m
 
 
 @njit(cache=True)
-def dynamics(x, tau, prm, spl, xd, aux):
+def dynamics(x, tau, prm, spl, xd, aux, t_off=0.0):
     """x_dot = f(x, tau) into ``xd``, auxiliary outputs into ``aux``; returns a status code (§11).
 
+    The wind is prm's wind plus t_off times its acceleration (t_off: time into the step, §19.5).
     On FAULT_SLING_HORIZONTAL ``xd`` is not valid; on FAULT_SLACK_CABLE it is (the caller decides).
     """
     u, v, w = x[U], x[V], x[W]
@@ -209,8 +214,10 @@ def dynamics(x, tau, prm, spl, xd, aux):
 
     # gravity direction R^T e3 = (r20, r21, r22) and the wind in B (§5, §8)
     gx, gy, gz = r20, r21, r22
-    wbx, wby, wbz = earth_to_body(r00, r01, r02, r10, r11, r12, r20, r21, r22,
-                                  prm[P_WIND_N], prm[P_WIND_E], prm[P_WIND_D])
+    awn, awe, awd = prm[P_WIND_AN], prm[P_WIND_AE], prm[P_WIND_AD]
+    wbx, wby, wbz = earth_to_body(r00, r01, r02, r10, r11, r12, r20, r21, r22, prm[P_WIND_N] + t_off * awn,
+                                  prm[P_WIND_E] + t_off * awe, prm[P_WIND_D] + t_off * awd)
+    abx, aby, abz = earth_to_body(r00, r01, r02, r10, r11, r12, r20, r21, r22, awn, awe, awd)   # R^T a_w
     ua, va, wa = u - wbx, v - wby, w - wbz                                      # V_a = V - V_w^B
     speed, alpha, cb, sb = airspeed_and_incidence(ua, va, wa)
 
@@ -219,15 +226,17 @@ def dynamics(x, tau, prm, spl, xd, aux):
     dmx, dmy, dmz = rotational_damping(prm[P_KW0], prm[P_KWV], prm[P_KW2], prm[P_KR0], speed, p, q, r)
     max_, may, maz = max_ + dmx, may + dmy, dmz
 
-    # hull forces (§11): -mB w x V - w x (M11 V_a) - M11 (w x V_w^B) + F_A + F_GB + F_T
+    # hull forces (§11, §19.5): -mB w x V - w x (M11 V_a) - M11 (w x V_w^B) + (rho Vol + M11) R^T a_w
+    #                          + F_A + F_GB + F_T
     wvx, wvy, wvz = cross(p, q, r, u, v, w)
     mvx, mvy, mvz = m11 * ua, m11 * va, m33 * wa                               # M11 V_a
     cmx, cmy, cmz = cross(p, q, r, mvx, mvy, mvz)
     cwx, cwy, cwz = cross(p, q, r, wbx, wby, wbz)
     fgb = (m_b - rho * prm[P_VOL]) * g                                          # Eq. (12)
-    fhx = -m_b * wvx - cmx - m11 * cwx + fax + fgb * gx + tau[TAU_X]
-    fhy = -m_b * wvy - cmy - m11 * cwy + fay + fgb * gy + tau[TAU_Y]
-    fhz = -m_b * wvz - cmz - m33 * cwz + faz + fgb * gz + tau[TAU_Z]
+    m_air = rho * prm[P_VOL]                                                    # displaced air (Froude-Krylov)
+    fhx = -m_b * wvx - cmx - m11 * cwx + (m_air + m11) * abx + fax + fgb * gx + tau[TAU_X]
+    fhy = -m_b * wvy - cmy - m11 * cwy + (m_air + m11) * aby + fay + fgb * gy + tau[TAU_Y]
+    fhz = -m_b * wvz - cmz - m33 * cwz + (m_air + m33) * abz + faz + fgb * gz + tau[TAU_Z]
     # hull moments: -w x ((I + M22) w) - [Munk] V_a x (M11 V_a) + M_A + M_T  (§7.3)
     d3, d4, d5 = prm[P_IXX] + m44, prm[P_IYY] + m44, prm[P_IZZ]
     hwx, hwy, hwz = cross(p, q, r, d3 * p, d4 * q, d5 * r)
@@ -301,24 +310,27 @@ def rk4_step(x, tau, prm, spl, dt, xout, aux, work):
         return FAULT_NONFINITE_INPUT
     if not _all_finite(x):
         return FAULT_NONFINITE_STATE
+    if not (math.isfinite(prm[P_WIND_N] + prm[P_WIND_E] + prm[P_WIND_D])
+            and math.isfinite(prm[P_WIND_AN] + prm[P_WIND_AE] + prm[P_WIND_AD])):
+        return FAULT_NONFINITE_INPUT
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
-    st = dynamics(x, tau, prm, spl, k1, aux)
+    st = dynamics(x, tau, prm, spl, k1, aux, 0.0)
     if st != OK:
         return st
     h2 = 0.5 * dt
     for i in range(STATE_SIZE):
         tmp[i] = x[i] + h2 * k1[i]
-    st = dynamics(tmp, tau, prm, spl, k2, aux)
+    st = dynamics(tmp, tau, prm, spl, k2, aux, h2)
     if st != OK:
         return st
     for i in range(STATE_SIZE):
         tmp[i] = x[i] + h2 * k2[i]
-    st = dynamics(tmp, tau, prm, spl, k3, aux)
+    st = dynamics(tmp, tau, prm, spl, k3, aux, h2)
     if st != OK:
         return st
     for i in range(STATE_SIZE):
         tmp[i] = x[i] + dt * k3[i]
-    st = dynamics(tmp, tau, prm, spl, k4, aux)
+    st = dynamics(tmp, tau, prm, spl, k4, aux, dt)
     if st != OK:
         return st
     h6 = dt / 6.0
@@ -331,25 +343,67 @@ def rk4_step(x, tau, prm, spl, dt, xout, aux, work):
     return OK
 
 
+@njit(cache=True, inline="always")
+def mean_wind(profile, altitude_m):
+    """The mean wind (NED) at an altitude from profile rows (altitude_m, n, e, d): linear, held beyond the ends
+    (§19.1)."""
+    k = profile.shape[0]
+    if k == 1 or altitude_m <= profile[0, 0]:
+        return profile[0, 1], profile[0, 2], profile[0, 3]
+    if altitude_m >= profile[k - 1, 0]:
+        return profile[k - 1, 1], profile[k - 1, 2], profile[k - 1, 3]
+    i = 0
+    while profile[i + 1, 0] < altitude_m:
+        i += 1
+    f = (altitude_m - profile[i, 0]) / (profile[i + 1, 0] - profile[i, 0])
+    return (profile[i, 1] + f * (profile[i + 1, 1] - profile[i, 1]),
+            profile[i, 2] + f * (profile[i + 1, 2] - profile[i, 2]),
+            profile[i, 3] + f * (profile[i + 1, 3] - profile[i, 3]))
+
+
 @njit(cache=True)
-def rk4_steps(x, tau, prm, spl, dt, n_steps, aux):
-    """Advance ``x`` in place by n_steps RK4 steps with a constant tau; returns (status, steps done)."""
+def set_wind(prm, x, wind_series, k, profile, dt):
+    """prm's wind for step k: the mean at the hull's altitude plus wind_series[k], accelerating to
+    wind_series[k + 1] over the step (linear in time, §19.5); with k = the last row, no acceleration."""
+    mn, me, md = mean_wind(profile, prm[P_ALT0] - x[Z_D])
+    prm[P_WIND_N] = mn + wind_series[k, 0]
+    prm[P_WIND_E] = me + wind_series[k, 1]
+    prm[P_WIND_D] = md + wind_series[k, 2]
+    if k + 1 < wind_series.shape[0]:
+        prm[P_WIND_AN] = (wind_series[k + 1, 0] - wind_series[k, 0]) / dt
+        prm[P_WIND_AE] = (wind_series[k + 1, 1] - wind_series[k, 1]) / dt
+        prm[P_WIND_AD] = (wind_series[k + 1, 2] - wind_series[k, 2]) / dt
+    else:
+        prm[P_WIND_AN] = prm[P_WIND_AE] = prm[P_WIND_AD] = 0.0
+
+
+@njit(cache=True)
+def rk4_steps(x, tau, prm, spl, dt, n_steps, aux, wind_series, profile):
+    """Advance ``x`` in place by n_steps RK4 steps with a constant tau; returns (status, steps done).
+
+    The wind of step k comes from ``profile`` at the hull's altitude plus wind_series[k] (n_steps + 1 rows,
+    §19.5); prm's wind entries are written as it goes and left at the wind of the final time.
+    """
     work = np.empty((5, STATE_SIZE))
     for k in range(n_steps):
+        set_wind(prm, x, wind_series, k, profile, dt)
         st = rk4_step(x, tau, prm, spl, dt, x, aux, work)
         if st != OK:
             return st, k
+    set_wind(prm, x, wind_series, n_steps, profile, dt)
     return OK, n_steps
 
 
 @njit(cache=True)
-def rk4_trajectory(x, tau_steps, prm, spl, dt, stride, out_x, out_aux, aux):
+def rk4_trajectory(x, tau_steps, prm, spl, dt, stride, out_x, out_aux, aux, wind_series, profile):
     """Integrate ``x`` in place with tau_steps[k] held over step k, storing every ``stride``-th state and
-    its outputs (row 0 = the initial state).  Returns (status, steps done); on a fault ``x`` is the last
-    good state and ``aux`` holds the failing evaluation's outputs.
+    its outputs (row 0 = the initial state).  The wind as in rk4_steps (wind_series: len(tau_steps) + 1 rows;
+    prm's wind entries are overwritten).  Returns (status, steps done); on a fault ``x`` is the last good
+    state and ``aux`` holds the failing evaluation's outputs.
     """
     work = np.empty((5, STATE_SIZE))
     xd = np.empty(STATE_SIZE)
+    set_wind(prm, x, wind_series, 0, profile, dt)
     st = evaluate(x, tau_steps[0], prm, spl, xd, aux)
     out_x[0] = x
     out_aux[0] = aux
@@ -357,11 +411,13 @@ def rk4_trajectory(x, tau_steps, prm, spl, dt, stride, out_x, out_aux, aux):
         return st, 0
     row = 1
     for k in range(tau_steps.shape[0]):
+        set_wind(prm, x, wind_series, k, profile, dt)
         st = rk4_step(x, tau_steps[k], prm, spl, dt, x, aux, work)
         if st != OK:
             return st, k
         if (k + 1) % stride == 0:
-            st = dynamics(x, tau_steps[k], prm, spl, xd, aux)
+            set_wind(prm, x, wind_series, k + 1, profile, dt)
+            st = dynamics(x, tau_steps[k], prm, spl, xd, aux, 0.0)
             out_x[row] = x
             out_aux[row] = aux
             row += 1
@@ -372,7 +428,8 @@ def rk4_trajectory(x, tau_steps, prm, spl, dt, stride, out_x, out_aux, aux):
 
 @njit(cache=True, parallel=True)
 def rk4_batch(states, taus, prms, spl, dt, n_steps, status, steps_done):
-    """Step many scenarios together (in parallel): states (n, 16) in place, taus (n, 6), prms (n, P_SIZE).
+    """Step many scenarios together (in parallel): states (n, 16) in place, taus (n, 6), prms (n, P_SIZE),
+    each with the steady wind its prm holds.
 
     A scenario that faults stops where it was; ``status`` and ``steps_done`` say what happened to each.
     """
