@@ -111,6 +111,23 @@ topics:
     qos: {reliability: reliable, depth: 1, durability: transient_local}
     fields:
       data: {meaning: "the model fault holding the state (its class, time and cause), empty when none"}
+  wind:
+    name: wind
+    type: geometry_msgs/msg/Vector3Stamped
+    direction: publish
+    frame: odom
+    rate: publish_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      vector: {unit: m/s, meaning: "the wind acting on the hull now (mean + turbulence + gusts, or the fresh wind input), in odom (ENU): the velocity of the air, the direction it blows towards"}
+  wind_input:
+    name: wind/input
+    type: geometry_msgs/msg/Vector3Stamped
+    direction: subscribe
+    frame: odom
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      vector: {unit: m/s, meaning: "a wind that replaces the sim's wind field while it is fresh (wind_input_timeout_s of sim time since it arrived), odom (ENU); frame_id must be the odom frame (with the frame prefix) or empty", range: [-100.0, 100.0]}
   diagnostics:
     name: /diagnostics
     type: diagnostic_msgs/msg/DiagnosticArray
@@ -142,6 +159,10 @@ services:
     name: sim/arm
     type: std_srvs/srv/SetBool
     meaning: "true arms; disarmed means zero thrust"
+  trigger_gust:
+    name: wind/trigger_gust
+    type: std_srvs/srv/Trigger
+    meaning: "a 1 - cosine gust (wind_gust_amplitude_mps, wind_gust_length_m, from wind_gust_from_deg) starting now, at the wind field's reference speed"
   step:
     name: sim/step
     type: std_srvs/srv/Trigger

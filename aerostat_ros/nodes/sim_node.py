@@ -23,20 +23,24 @@ from rclpy.node import Node
 from aerostat_ros import contract, frames
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError, load_params, preset
-from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, STRING_ARRAY, ThrottledLog,
+from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, STRING_ARRAY, ThrottledLog,
                                        declare_parameters,
                                        model_params_of, prefixed, qos_of, request_age_s, run_node, seconds_of, stamp_of,
                                        vehicle_name)
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_TENSION, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
                                       LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY, WRENCH_FORCE,
                                       WRENCH_MOMENT, zero_state)
-from aerostat_ros.sim.engine import CommandRejected, SimEngine
+from aerostat_ros.model.wind import SEVERITIES, WindConfig, dryden_intensity_and_scale
+from aerostat_ros.sim.engine import CommandRejected, SimEngine, WindRejected
 from aerostat_ros.sim.pacing import Pacer
 
 COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
 CONTROLLER_RESEND_S = 0.2    # controller lock-step: the awaited frame is sent again this often (wall time)
 MIN_REAL_TIME_FACTOR = 1e-3
 VEHICLE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")   # below it (other than 0, as fast as possible) sim time would all but stop
+WIND_PARAMETERS = ("wind_speed_mps", "wind_from_deg", "wind_up_mps", "wind_file", "wind_turbulence_level",
+                   "wind_turbulence_intensity_mps", "wind_seed", "wind_reference_speed_floor_mps")
+TURBULENCE_BY_LEVEL = ("none",) + SEVERITIES
 
 
 # name: (default, type, description, low, high, read_only)
@@ -59,6 +63,26 @@ PARAMETERS = {
     "max_request_age_s": (2.0, D, "arm and reset requests older than this (sent, then not served in time: the sender has "
                                   "given up on them) are refused", 0.1, 60.0, False),
     "start_armed": (False, B, "armed at start and after reset (disarmed: zero thrust)", None, None, True),
+    # the wind (docs/model.md §19), settable while running; it adds to the model file's constant wind_ned_mps
+    "wind_speed_mps": (0.0, D, "mean horizontal wind speed, m/s (MAVLink SIM_WIND_SPD)", 0.0, 100.0, False),
+    "wind_from_deg": (0.0, D, "compass direction the mean wind blows from, deg (0 = from the north; SIM_WIND_DIR)",
+                      0.0, 360.0, False),
+    "wind_up_mps": (0.0, D, "mean vertical wind, m/s, up positive", -20.0, 20.0, False),
+    "wind_file": ("", S, "a YAML file with a wind: mapping (profile_rows over altitude, gusts, custom turbulence; "
+                         "docs/model.md §19.6); its profile replaces the speed and direction above", None, None,
+                  False),
+    "wind_turbulence_level": (0, I, "Dryden turbulence of MIL-F-8785C at the vehicle's altitude: 0 none, 1 light, "
+                                    "2 moderate, 3 severe (SIM_TURB_LVL)", 0, 3, False),
+    "wind_turbulence_intensity_mps": (0.0, D, "0: the level's intensities; > 0: this sigma on every axis with the "
+                                              "level's scale lengths (SIM_WIND_TURB)", 0.0, 20.0, False),
+    "wind_seed": (0, I, "turbulence seed (vehicle k of a fleet uses seed + k)", 0, 16_777_215, False),
+    "wind_reference_speed_floor_mps": (1.0, D, "the frozen-field reference speed is max(|mean wind|, this), m/s",
+                                       0.01, 100.0, False),
+    "wind_gust_amplitude_mps": (2.0, D, "amplitude of the gust wind/trigger_gust starts, m/s", 0.0, 50.0, False),
+    "wind_gust_length_m": (50.0, D, "gust length d_m (rise distance), m", 0.1, 10000.0, False),
+    "wind_gust_from_deg": (0.0, D, "compass direction the gust blows from, deg", 0.0, 360.0, False),
+    "wind_input_timeout_s": (1.0, D, "sim seconds a wind/input message replaces the wind field", 0.01, 3600.0,
+                             False),
     "vehicles": ([], STRING_ARRAY, "a fleet in this one sim: entries NAMESPACE[:PRESET_OR_YAML][@EAST,NORTH[,UP]], "
                                    "each vehicle's topics and services under /NAMESPACE and its frames prefixed "
                                    "NAMESPACE/; empty = one vehicle in the node's own namespace", None, None, True),
@@ -110,17 +134,54 @@ def parse_vehicles(entries, default_params, frame_prefix="") -> list:
     return out
 
 
+def wind_config_of(values: dict, params, altitude_m: float, seed_offset: int = 0) -> WindConfig:
+    """The WindConfig the node's wind parameters describe (values: name -> value), for a vehicle whose model
+    parameters are ``params``; ValueError naming what is wrong."""
+    base = {}
+    if values["wind_file"]:
+        import yaml
+
+        try:
+            with open(values["wind_file"]) as f:
+                doc = yaml.safe_load(f) or {}
+        except (OSError, yaml.YAMLError) as exc:
+            raise ValueError(f"wind_file {values['wind_file']!r} cannot be read: {exc}") from None
+        if not isinstance(doc, dict) or not isinstance(doc.get("wind"), dict):
+            raise ValueError(f"wind_file {values['wind_file']!r} needs a 'wind:' mapping")
+        base = WindConfig.from_dict(doc["wind"])
+        base = {f: getattr(base, f) for f in ("profile_rows", "gusts", "sigma_mps", "scale_m", "turbulence",
+                                              "mean_ned_mps")}
+    mean = (np.asarray(params.wind_ned_mps, dtype=float) + np.asarray(base.get("mean_ned_mps", (0.0, 0.0, 0.0)))
+            + frames.wind_ned_from_meteorological(values["wind_speed_mps"], values["wind_from_deg"],
+                                                  values["wind_up_mps"]))
+    level = TURBULENCE_BY_LEVEL[values["wind_turbulence_level"]]
+    turbulence, sigma, scale = base.get("turbulence", "none"), base.get("sigma_mps", (0.0,) * 3), \
+        base.get("scale_m", (100.0,) * 3)
+    if level != "none":
+        turbulence = level
+        if values["wind_turbulence_intensity_mps"] > 0:
+            _, scale_by_level = dryden_intensity_and_scale(max(altitude_m, 0.0), level)
+            turbulence, sigma, scale = "custom", (values["wind_turbulence_intensity_mps"],) * 3, \
+                tuple(scale_by_level)
+    return WindConfig(mean_ned_mps=tuple(mean), profile_rows=base.get("profile_rows", ()), turbulence=turbulence,
+                      sigma_mps=tuple(sigma), scale_m=tuple(scale), seed=int(values["wind_seed"]) + seed_offset,
+                      reference_speed_floor_mps=values["wind_reference_speed_floor_mps"],
+                      gusts=base.get("gusts", ()))
+
+
 class VehicleSim:
     """One vehicle: its engine, and its topics, services, messages and status on the node."""
 
     def __init__(self, node: "AerostatSimNode", spec: VehicleSpec, physics_rate_hz, command_timeout_s, start_armed,
-                 fleet: bool):
+                 fleet: bool, index: int = 0, wind_values: dict = None):
         self.node = node
         self.spec = spec
         self.fleet = fleet
+        self.index = index
         self.contract = node.contract
         self.engine = SimEngine(spec.params, physics_rate_hz, command_timeout_s, initial_state=spec.initial_state,
-                                start_armed=start_armed)
+                                start_armed=start_armed, wind_input_timeout_s=wind_values["wind_input_timeout_s"])
+        self.set_wind(wind_values)
         self.name = spec.namespace or vehicle_name(node)
         self.frame_prefix = spec.frame_prefix
         t = self.contract.topics
@@ -129,7 +190,11 @@ class VehicleSim:
                      if topic.direction == "publish" and key not in ("clock", "diagnostics")}
         cmd = t["thruster_command"]
         node.create_subscription(cmd.msg_class, self._name(cmd.name), self._on_command, qos_of(cmd))
+        wind_in = t["wind_input"]
+        self.wind_frame = prefixed(spec.frame_prefix, wind_in.frame)
+        node.create_subscription(wind_in.msg_class, self._name(wind_in.name), self._on_wind_input, qos_of(wind_in))
         s = self.contract.services
+        node.create_service(s["trigger_gust"].srv_class, self._name(s["trigger_gust"].name), self._on_trigger_gust)
         self.reset_service = node.create_service(s["reset"].srv_class, self._name(s["reset"].name), self._on_reset)
         node.create_service(s["pause"].srv_class, self._name(s["pause"].name), self._on_pause)
         self.arm_service = node.create_service(s["arm"].srv_class, self._name(s["arm"].name), self._on_arm)
@@ -158,6 +223,43 @@ class VehicleSim:
                                               f"good one: {exc}")
         except Exception as exc:  # noqa: BLE001 - the node never dies from input it receives
             self.throttled.warning("command", f"{self.name}: thruster command could not be read: {exc!r}")
+
+    def set_wind(self, values: dict):
+        """The wind of the node's parameters (values: name -> value) for this vehicle; ValueError if it can't be."""
+        config = wind_config_of(values, self.spec.params, self.engine.altitude_m, self.index)
+        try:
+            self.engine.set_wind_config(config)
+        except WindRejected as exc:
+            raise ValueError(str(exc)) from None
+
+    def _on_wind_input(self, msg):
+        try:
+            if msg.header.frame_id not in ("", self.wind_frame):
+                self.engine.counters.wind_inputs_rejected += 1
+                raise WindRejected(f"frame_id {msg.header.frame_id!r}: a wind input is in {self.wind_frame!r} (ENU)")
+            self.engine.wind_input(frames.enu_to_ned([msg.vector.x, msg.vector.y, msg.vector.z]))
+        except WindRejected as exc:
+            self.throttled.warning("wind", f"{self.name}: wind input rejected "
+                                           f"({self.engine.counters.wind_inputs_rejected} so far), keeping the "
+                                           f"wind as it was: {exc}")
+        except Exception as exc:  # noqa: BLE001 - the node never dies from input it receives
+            self.engine.counters.wind_inputs_rejected += 1
+            self.throttled.warning("wind", f"{self.name}: wind input could not be read: {exc!r}")
+
+    def _on_trigger_gust(self, request, response):
+        n = self.node
+        amplitude = n.get_parameter("wind_gust_amplitude_mps").value
+        direction = frames.wind_ned_from_meteorological(1.0, n.get_parameter("wind_gust_from_deg").value)
+        try:
+            gust = self.engine.trigger_gust(amplitude, n.get_parameter("wind_gust_length_m").value, direction)
+        except WindRejected as exc:
+            response.success, response.message = False, f"gust refused: {exc}"
+            return response
+        response.success = True
+        response.message = (f"gust of {gust.amplitude_mps:g} m/s from {n.get_parameter('wind_gust_from_deg').value:g}"
+                            f" deg, rising over {gust.rise_time_s:.3g} s from t = {gust.start_time_s:.3f} s")
+        self.log.info(f"{self.name}: {response.message}")
+        return response
 
     def _on_reset(self, request, response):
         if self.node.too_old(self.reset_service, "reset", response):
@@ -232,6 +334,12 @@ class VehicleSim:
             "command_stale": str(stale).lower(),
             "commands_accepted": str(e.counters.commands_accepted),
             "commands_rejected": str(e.counters.commands_rejected),
+            "wind_n_e_d_mps": ", ".join(f"{v:.3f}" for v in e.wind_ned_mps),
+            "wind_input_fresh": str(e.wind_input_fresh).lower(),
+            "wind_inputs_accepted": str(e.counters.wind_inputs_accepted),
+            "wind_inputs_rejected": str(e.counters.wind_inputs_rejected),
+            "wind_turbulence": e.wind_config.turbulence,
+            "gusts": str(e.counters.gusts),
             "tension_n": f"{e.aux[AUX_TENSION]:.3f}",
             "tension_margin_n": f"{e.tension_margin_n:.3f}",
             "armed": str(e.armed).lower(),
@@ -263,6 +371,8 @@ class VehicleSim:
             m.header.frame_id = prefixed(fp, t[k].frame)
         self.m_thrusters = t["thruster_state"].msg_class()
         self.m_thrusters.name = list(t["thruster_state"].joints)
+        self.m_wind = t["wind"].msg_class()
+        self.m_wind.header.frame_id = prefixed(fp, t["wind"].frame)
         self.m_armed = t["armed"].msg_class()
         self.m_fault = t["fault"].msg_class()
 
@@ -312,6 +422,11 @@ class VehicleSim:
             m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z = torque.tolist()
             self.pubs[key].publish(m)
 
+        wind = frames.ned_to_enu(e.wind_ned_mps)
+        self.m_wind.header.stamp = stamp
+        self.m_wind.vector.x, self.m_wind.vector.y, self.m_wind.vector.z = wind.tolist()
+        self.pubs["wind"].publish(self.m_wind)
+
         th = self.m_thrusters
         th.header.stamp = stamp
         th.position = e.actuators.tilt_rad.tolist()
@@ -336,8 +451,12 @@ class AerostatSimNode(Node):
         self.dt = 1.0 / p["physics_rate_hz"]
         specs = parse_vehicles(p["vehicles"], model_params, p["frame_prefix"])
         self.fleet = bool(p["vehicles"])
-        self.vehicles = [VehicleSim(self, spec, p["physics_rate_hz"], p["command_timeout_s"], p["start_armed"],
-                                    self.fleet) for spec in specs]
+        self.wind_values = {k: p[k] for k in WIND_PARAMETERS + ("wind_input_timeout_s",)}
+        try:
+            self.vehicles = [VehicleSim(self, spec, p["physics_rate_hz"], p["command_timeout_s"], p["start_armed"],
+                                        self.fleet, k, self.wind_values) for k, spec in enumerate(specs)]
+        except ValueError as exc:
+            raise ParameterError("wind", str(exc)) from None
         for name in ("publish_rate_hz", "real_time_factor"):
             reason = self._refusal(name, p[name])
             if reason:
@@ -384,6 +503,18 @@ class AerostatSimNode(Node):
             reason = self._refusal(prm.name, prm.value)
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
+        wind = {prm.name: prm.value for prm in changes if prm.name in WIND_PARAMETERS}
+        if wind:
+            values = {**self.wind_values, **wind}
+            try:                                  # every vehicle's new wind is made before any is changed
+                for v in self.vehicles:
+                    v.engine.make_wind_field(wind_config_of(values, v.spec.params, v.engine.altitude_m, v.index))
+            except (ValueError, WindRejected) as exc:
+                return SetParametersResult(successful=False, reason=f"wind refused: {exc}")
+            self.wind_values = values
+            for v in self.vehicles:
+                v.set_wind(values)
+            self.get_logger().info(f"wind set: {', '.join(f'{k} = {x}' for k, x in wind.items())}")
         for prm in changes:
             if prm.name == "publish_rate_hz":
                 self.publish_rate_hz = prm.value
@@ -403,6 +534,10 @@ class AerostatSimNode(Node):
             elif prm.name == "command_timeout_s":
                 for v in self.vehicles:
                     v.engine.command_timeout_s = prm.value
+            elif prm.name == "wind_input_timeout_s":
+                self.wind_values["wind_input_timeout_s"] = prm.value
+                for v in self.vehicles:
+                    v.engine.wind_input_timeout_s = prm.value
         return SetParametersResult(successful=True)
 
     def _refusal(self, name, value):

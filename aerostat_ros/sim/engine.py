@@ -14,12 +14,17 @@ from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import AerostatParams
-from aerostat_ros.model.state import AUX_SIZE, AUX_TENSION, WRENCH_SIZE, zero_state
+from aerostat_ros.model.state import AUX_SIZE, AUX_TENSION, WRENCH_SIZE, Z_D, zero_state
 from aerostat_ros.model.thrusters import THRUSTER_COUNT
+from aerostat_ros.model.wind import MAX_WIND_MPS, OneMinusCosineGust, WindConfig, WindField, build_wind_field
 
 
 class CommandRejected(ValueError):
     """A thruster command that breaks the contract; the message names the fault."""
+
+
+class WindRejected(ValueError):
+    """A wind input or setting that cannot be applied; the message names the fault."""
 
 
 @dataclass
@@ -28,13 +33,17 @@ class Counters:
     commands_accepted: int = 0
     commands_rejected: int = 0
     faults: int = 0
+    wind_inputs_accepted: int = 0
+    wind_inputs_rejected: int = 0
+    gusts: int = 0
 
 
 class SimEngine:
     """Fixed-step RK4 of the aerostat with its thruster actuators."""
 
     def __init__(self, params: AerostatParams, physics_rate_hz: float = 200.0, command_timeout_s: float = 0.5,
-                 initial_state=None, start_armed: bool = False):
+                 initial_state=None, start_armed: bool = False, wind: WindConfig | None = None,
+                 wind_input_timeout_s: float = 1.0):
         self.params = params
         self.model = Model(params)
         self.dt = 1.0 / physics_rate_hz
@@ -47,6 +56,8 @@ class SimEngine:
         self.thrust_range = topic.field_range("effort", params)
         self.actuators = ThrusterActuators(params)
         self.counters = Counters()
+        self.wind_config = wind if wind is not None else WindConfig(mean_ned_mps=params.wind_ned_mps)
+        self.wind_input_timeout_s = wind_input_timeout_s
         self.reset()
 
     # --- lifecycle ---------------------------------------------------------------------------------------
@@ -66,7 +77,81 @@ class SimEngine:
         self.fault: ModelFault | None = None
         self.wrench = np.zeros(WRENCH_SIZE)
         self.aux = np.zeros(AUX_SIZE)
+        self.wind_input_ned_mps = np.zeros(3)
+        self.last_wind_input_t_s = -math.inf
+        self._triggered_gusts = []
+        self._build_wind()
         self._refresh_outputs()
+
+    # --- wind (docs/model.md §19) ---------------------------------------------------------------------------
+    @property
+    def altitude_m(self) -> float:
+        return self.params.altitude_m - float(self.x[Z_D])
+
+    def _build_wind(self):
+        self.wind = self.make_wind_field(self.wind_config)
+        self.wind.gusts.extend(self._triggered_gusts)
+        self._hold_wind_now()
+
+    def make_wind_field(self, config: WindConfig) -> WindField:
+        """The field of a configuration at this vehicle's altitude, from now (WindRejected if it cannot be made)."""
+        try:
+            return build_wind_field(config, max(self.altitude_m, 0.0), self.dt,
+                                    2.0 * self.params.hull_semi_axis_a_m, t_s=self.t_s)
+        except ValueError as exc:
+            raise WindRejected(str(exc)) from None
+
+    def set_wind_config(self, config: WindConfig):
+        """A new wind from now on (the turbulence starts again from its seed; triggered gusts stay)."""
+        self.make_wind_field(config)             # raises before anything changes
+        self.wind_config = config
+        self._build_wind()
+
+    def trigger_gust(self, amplitude_mps: float, length_m: float, direction_ned) -> OneMinusCosineGust:
+        """A 1 - cosine gust starting now, passing at the field's reference speed."""
+        try:
+            gust = OneMinusCosineGust(amplitude_mps, length_m, tuple(direction_ned), self.t_s,
+                                      self.wind.reference_speed_mps)
+        except ValueError as exc:
+            raise WindRejected(str(exc)) from None
+        self._triggered_gusts.append(gust)
+        self.wind.gusts.append(gust)
+        self.counters.gusts += 1
+        return gust
+
+    def wind_input(self, wind_ned_mps):
+        """An external wind (NED, m/s) that replaces the field while it is fresh (wind_input_timeout_s)."""
+        w = np.asarray(wind_ned_mps, dtype=float).reshape(-1)
+        try:
+            if w.shape != (3,):
+                raise WindRejected(f"a wind is 3 values, got {w.size}")
+            if not np.all(np.isfinite(w)):
+                raise WindRejected(f"non-finite wind {w.tolist()}")
+            if np.any(np.abs(w) > MAX_WIND_MPS):
+                raise WindRejected(f"wind components must be within +-{MAX_WIND_MPS:g} m/s, got {w.tolist()}")
+        except WindRejected:
+            self.counters.wind_inputs_rejected += 1
+            raise
+        self.wind_input_ned_mps = w
+        self.last_wind_input_t_s = self.t_s
+        self.counters.wind_inputs_accepted += 1
+        self._hold_wind_now()
+
+    @property
+    def wind_input_fresh(self) -> bool:
+        return self.t_s - self.last_wind_input_t_s <= self.wind_input_timeout_s
+
+    def _hold_wind_now(self):
+        """The model's wind set to what acts at this instant (for the outputs between steps)."""
+        if self.wind_input_fresh:
+            self.model.set_wind(self.wind_input_ned_mps)
+        else:
+            self.model.set_wind(self.wind.mean.at(self.altitude_m) + self.wind.peek())
+
+    @property
+    def wind_ned_mps(self) -> np.ndarray:
+        """The wind acting on the vehicle now, NED, m/s."""
+        return self.model.wind_ned_mps
 
     # --- commands ----------------------------------------------------------------------------------------
     def validate_command(self, names, position, effort):
@@ -125,8 +210,17 @@ class SimEngine:
             else:
                 self.actuators.step(thrust, self.tilt_cmd_rad, self.dt)      # stale: thrust to zero, tilt held
                 self.wrench = self.actuators.wrench()
+            fresh = self.wind_input_fresh
+            if fresh:                              # an external wind holds until it goes stale
+                to_expiry = math.floor((self.last_wind_input_t_s + self.wind_input_timeout_s - self.t_s) / self.dt)
+                chunk = max(1, min(chunk, to_expiry + 1))
+            series = self.wind.advance(chunk)      # the field keeps time even while an input replaces it
+            profile = self.wind.profile
+            if fresh:
+                series = np.zeros((chunk + 1, 3))
+                profile = np.array([[0.0, *self.wind_input_ned_mps]])
             try:
-                steps = self.model.step_in_place(self.x, self.wrench, self.dt, chunk, self.t_s)
+                steps = self.model.step_in_place(self.x, self.wrench, self.dt, chunk, self.t_s, series, profile)
             except ModelFault as fault:           # x is the last good state, `good` steps into the chunk
                 good = int(round((fault.time_s - self.t_s) / self.dt))
                 self.steps += good

@@ -1,0 +1,141 @@
+"""The wind in the running sim: set live by parameters, driven from outside on wind/input (fresh, then timed out),
+gusts on a service, published on wind; bad input rejected, counted, the last good wind kept."""
+
+import math
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from std_srvs.srv import Trigger
+
+from aerostat_ros import contract
+from ros_helpers import Probe, diagnostic_values
+
+C = contract.load("aerostat_sim")
+T = {k: t.resolved for k, t in C.topics.items()}
+S = {k: s.resolved for k, s in C.services.items()}
+SET = "/aerostat/aerostat_sim/set_parameters"
+STEPS = 200                      # physics steps per step-service call: 1 s of sim time
+
+pytestmark = pytest.mark.usefixtures("ros")
+
+
+@pytest.fixture
+def probe():
+    p = Probe()
+    p.listen(Vector3Stamped, T["wind"])
+    p.listen(Odometry, T["odom"])
+    p.listen(DiagnosticArray, T["diagnostics"])
+    p.wind_pub = p.node.create_publisher(Vector3Stamped, T["wind_input"], 10)
+    yield p
+    p.destroy()
+
+
+@pytest.fixture
+def sim(start_node, probe):
+    proc = start_node("aerostat_ros.nodes.sim_node", lockstep=True, lockstep_steps=STEPS, wind_speed_mps=2.0,
+                      wind_from_deg=90.0, wind_input_timeout_s=1.5)
+    assert probe.wait_for(lambda: probe.last(T["diagnostics"]) is not None, 20)
+    assert probe.call(Trigger, S["step"], Trigger.Request()).success          # t = 1 s
+    assert probe.wait_for(lambda: probe.last(T["wind"]) is not None, 10)
+    return proc
+
+
+def stamp_s(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def step(probe):
+    """One step-service call; returns the wind message of the frame it published."""
+    before = stamp_s(probe.last(T["wind"]))
+    res = probe.call(Trigger, S["step"], Trigger.Request())
+    assert res.success, res.message
+    assert probe.wait_for(lambda: stamp_s(probe.last(T["wind"])) > before + 0.5, 10)
+    return probe.last(T["wind"])
+
+
+def enu(msg):
+    return np.array([msg.vector.x, msg.vector.y, msg.vector.z])
+
+
+def set_params(probe, **values):
+    params = []
+    for name, v in values.items():
+        if isinstance(v, str):
+            pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=v)
+        elif isinstance(v, int):
+            pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=v)
+        else:
+            pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
+        params.append(Parameter(name=name, value=pv))
+    return probe.call(SetParameters, SET, SetParameters.Request(parameters=params)).results[0]
+
+
+def send_wind(probe, east, north, up, frame="odom"):
+    m = Vector3Stamped()
+    m.header.frame_id = frame
+    m.vector.x, m.vector.y, m.vector.z = east, north, up
+    probe.wind_pub.publish(m)
+
+
+def diag(probe):
+    return diagnostic_values(probe, "aerostat_sim", T["diagnostics"])
+
+
+def test_the_mean_wind_is_published_in_enu_and_pushes_the_hull(probe, sim):
+    w = probe.last(T["wind"])
+    assert w.header.frame_id == "odom"
+    np.testing.assert_allclose(enu(w), [-2.0, 0.0, 0.0], atol=1e-12)     # from the east: the air moves west
+    for _ in range(20):
+        step(probe)
+    v = probe.last(T["odom"]).twist.twist.linear           # FLU; the hull faces north, so west is +y (left)
+    assert v.y > 0.2 and abs(v.x) < 0.05
+
+
+def test_wind_parameters_change_it_live_and_bad_ones_are_refused(probe, sim):
+    assert set_params(probe, wind_speed_mps=3.0, wind_from_deg=0.0).successful
+    np.testing.assert_allclose(enu(step(probe)), [0.0, -3.0, 0.0], atol=1e-12)     # from the north: to the south
+    missing = set_params(probe, wind_file="/nonexistent/wind.yaml")
+    assert not missing.successful and "wind_file" in missing.reason
+    assert not set_params(probe, wind_speed_mps=math.nan).successful
+    assert not set_params(probe, wind_speed_mps=1e9).successful
+    assert not set_params(probe, wind_turbulence_level=7).successful
+    np.testing.assert_allclose(enu(step(probe)), [0.0, -3.0, 0.0], atol=1e-12)     # the last good wind kept
+    assert set_params(probe, wind_turbulence_level=2, wind_seed=3).successful
+    a, b = enu(step(probe)), enu(step(probe))
+    assert not np.allclose(a, b) and np.all(np.abs(a - [0.0, -3.0, 0.0]) < 10.0)    # turbulence: it moves
+    assert probe.wait_for(lambda: diag(probe).get("wind_turbulence") == "moderate", 5)
+
+
+def test_wind_input_overrides_while_fresh_then_times_out(probe, sim):
+    send_wind(probe, 1.0, 2.0, 0.5)
+    assert probe.wait_for(lambda: diag(probe).get("wind_inputs_accepted") == "1", 5)
+    np.testing.assert_allclose(enu(step(probe)), [1.0, 2.0, 0.5])            # 1 s later: still fresh (1.5 s)
+    np.testing.assert_allclose(enu(step(probe)), [-2.0, 0.0, 0.0], atol=1e-12)   # 2 s: stale, the field again
+
+
+def test_bad_wind_input_is_rejected_counted_and_the_wind_kept(probe, sim):
+    for east, north, up, frame in ((math.nan, 0.0, 0.0, "odom"), (math.inf, 0.0, 0.0, "odom"),
+                                   (1e6, 0.0, 0.0, "odom"), (1.0, 0.0, 0.0, "base_link")):
+        send_wind(probe, east, north, up, frame)
+    assert probe.wait_for(lambda: diag(probe).get("wind_inputs_rejected") == "4", 10)
+    np.testing.assert_allclose(enu(step(probe)), [-2.0, 0.0, 0.0], atol=1e-12)
+    assert probe.wait_for(lambda: diag(probe).get("wind_inputs_accepted") == "0", 5)
+    assert sim.alive
+
+
+def test_a_triggered_gust_rises_and_falls(probe, sim):
+    assert set_params(probe, wind_gust_amplitude_mps=4.0, wind_gust_length_m=4.0, wind_gust_from_deg=180.0
+                      ).successful
+    res = probe.call(Trigger, S["trigger_gust"], Trigger.Request())
+    assert res.success and "4 m/s" in res.message
+    # reference speed 2 m/s: the gust rises over 2 s to 4 m/s from the south (air moving north, ENU +y)
+    winds = [enu(step(probe)) for _ in range(6)]
+    north = np.array([w[1] for w in winds])
+    np.testing.assert_allclose(north[:4], [2.0, 4.0, 2.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(north[4:], 0.0, atol=1e-12)
+    assert probe.wait_for(lambda: diag(probe).get("gusts") == "1", 5)
