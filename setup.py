@@ -18,7 +18,7 @@ setup(
     ],
     # every runtime import (versions pinned in requirements.txt; rclpy and the message packages come from ROS)
     install_requires=["setuptools", "numpy", "scipy", "numba", "PyYAML", "matplotlib", "tqdm", "ambiance",
-                      "pymavlink", "pymap3d"],
+                      "pymavlink", "pymap3d", "dask", "distributed"],
     zip_safe=True,
     maintainer="aerostat_ros developers",
     maintainer_email="aerostat-ros@example.org",

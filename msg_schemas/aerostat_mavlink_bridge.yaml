@@ -24,6 +24,9 @@ topics:
   sim_fault:
     ref: aerostat_sim/fault
     direction: subscribe
+  wind:
+    ref: aerostat_sim/wind
+    direction: subscribe
   wrench_request:
     ref: aerostat_allocator/wrench_request
     direction: publish
@@ -50,6 +53,10 @@ mavlink_parameters:
   SIM_LOCK_STEPS: {node: aerostat_sim, param: lockstep_steps}
   SIM_CMD_TIMEOUT: {node: aerostat_sim, param: command_timeout_s}
   SIM_START_ARMED: {node: aerostat_sim, param: start_armed}
+  SIM_WIND_SPD: {node: aerostat_sim, param: wind_speed_mps}
+  SIM_WIND_DIR: {node: aerostat_sim, param: wind_from_deg}
+  SIM_TURB_LVL: {node: aerostat_sim, param: wind_turbulence_level}
+  SIM_WIND_TURB: {node: aerostat_sim, param: wind_turbulence_intensity_mps}
   MAV_SYSID: {node: bridge, param: system_id}
   HOME_LAT: {node: bridge, param: home_lat_deg}
   HOME_LON: {node: bridge, param: home_lon_deg}
@@ -72,3 +79,5 @@ mavlink_parameters:
   SR_NACELLE: {node: bridge, param: rate_nacelle_hz}
   SR_ACTUATORS: {node: bridge, param: rate_actuators_hz}
   SR_CUR_MODE: {node: bridge, param: rate_current_mode_hz}
+  SR_WIND_COV: {node: bridge, param: rate_wind_cov_hz}
+  SR_WIND: {node: bridge, param: rate_wind_hz}

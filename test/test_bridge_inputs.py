@@ -9,7 +9,7 @@ import math
 import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
@@ -36,7 +36,8 @@ def lone_bridge(ros, tmp_path_factory, request):
     probe.listen(DiagnosticArray, "/diagnostics")
     pubs = {key: probe.node.create_publisher(cls, TOPIC[key], 10)
             for key, cls in (("odom", Odometry), ("thruster_state", JointState),
-                             ("nacelle_joint_states", JointState), ("sling_wrench", WrenchStamped))}
+                             ("nacelle_joint_states", JointState), ("sling_wrench", WrenchStamped),
+                             ("wind", Vector3Stamped))}
     gcs = GroundStation(port)
     assert gcs.wait_heartbeat(30) is not None, bridge.output()
     assert probe.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 20)
@@ -79,6 +80,17 @@ BAD_THRUSTERS = [joints([math.nan] * 4, [0.0] * 4), joints([1.0] * 4, [math.inf]
 BAD_SWING = [joints([], [math.nan, 0.0]), joints([], [0.0]), joints([], [10.0, 0.0])]
 
 
+def wind(east, north, up, t_s=10.0):
+    m = Vector3Stamped()
+    m.header.stamp = stamp(t_s)
+    m.header.frame_id = "odom"
+    m.vector.x, m.vector.y, m.vector.z = east, north, up
+    return m
+
+
+BAD_WIND = [wind(math.nan, 0.0, 0.0), wind(0.0, math.inf, 0.0), wind(0.0, 0.0, 1e6), wind(1.0, 1.0, 0.0, t_s=-2.0)]
+
+
 def bad_sling():
     m = WrenchStamped()
     m.header.stamp = stamp(10.0)
@@ -90,8 +102,10 @@ def test_bad_ros_input_is_refused_counted_and_the_last_good_state_streams_on(lon
     bridge, probe, pubs, gcs = lone_bridge
     pubs["odom"].publish(odometry())
     pubs["thruster_state"].publish(joints([10.0, 20.0, 30.0, 40.0], [0.0] * 4))
+    pubs["wind"].publish(wind(3.0, 0.0, 0.0))           # air moving east: from 270 deg
     good = gcs.wait("GLOBAL_POSITION_INT", 10, lambda m: m.relative_alt == int(GOOD_UP_M * 1000))
     assert good is not None, bridge.output()
+    assert gcs.wait("WIND_COV", 10, lambda m: m.wind_y == pytest.approx(3.0)) is not None
 
     for m in BAD_ODOMETRY:
         pubs["odom"].publish(m)
@@ -100,10 +114,13 @@ def test_bad_ros_input_is_refused_counted_and_the_last_good_state_streams_on(lon
     for m in BAD_SWING:
         pubs["nacelle_joint_states"].publish(m)
     pubs["sling_wrench"].publish(bad_sling())
+    for m in BAD_WIND:
+        pubs["wind"].publish(m)
 
     def all_counted():
         return (rejected(probe, "odom") == len(BAD_ODOMETRY) and rejected(probe, "thruster_state") == len(BAD_THRUSTERS)
-                and rejected(probe, "nacelle_joint_states") == len(BAD_SWING) and rejected(probe, "sling_wrench") == 1)
+                and rejected(probe, "nacelle_joint_states") == len(BAD_SWING) and rejected(probe, "sling_wrench") == 1
+                and rejected(probe, "wind") == len(BAD_WIND))
 
     assert probe.wait_for(all_counted, 15), diagnostic_values(probe, "aerostat_mavlink_bridge")
     assert bridge.alive()
@@ -112,7 +129,11 @@ def test_bad_ros_input_is_refused_counted_and_the_last_good_state_streams_on(lon
     hud = gcs.wait("VFR_HUD", 5)
     assert pos.relative_alt == int(GOOD_UP_M * 1000) and pos.vy == 100    # the last good odometry (FLU x = east)
     assert hud.throttle == round(100 * 100.0 / (4 * 100.0))                      # the last good thrusts
+    cov, ardu = gcs.wait("WIND_COV", 5), gcs.wait("WIND", 5)
+    assert (cov.wind_x, cov.wind_y, cov.wind_z) == pytest.approx((0.0, 3.0, 0.0))  # the last good wind
+    assert (ardu.direction, ardu.speed) == pytest.approx((270.0, 3.0))
     assert gcs.wait("HEARTBEAT", 5) is not None
     values = diagnostic_values(probe, "aerostat_mavlink_bridge")
-    assert int(values["telemetry_rejected"]) == len(BAD_ODOMETRY) + len(BAD_THRUSTERS) + len(BAD_SWING) + 1
+    assert int(values["telemetry_rejected"]) == (len(BAD_ODOMETRY) + len(BAD_THRUSTERS) + len(BAD_SWING) + 1
+                                                 + len(BAD_WIND))
     assert "refused" in bridge.output() and "Traceback" not in bridge.output()

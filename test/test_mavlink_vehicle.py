@@ -356,6 +356,26 @@ def test_bad_thruster_states_are_refused(thrust, tilt):
     assert v.counters.telemetry_rejected == 1
 
 
+def test_wind_goes_out_as_wind_cov_and_ardupilot_wind_with_its_variability():
+    from aerostat_ros.mavlink.telemetry import TelemetryRejected
+
+    v, _, _ = make_vehicle()
+    v.take_wind(0.0, [0.0, -2.0, 0.5])                 # air moving west and down: blowing from the east
+    cov, ardu = v.build(mav.MAVLINK_MSG_ID_WIND_COV), v.build(mav.MAVLINK_MSG_ID_WIND)
+    assert (cov.wind_x, cov.wind_y, cov.wind_z) == pytest.approx((0.0, -2.0, 0.5))
+    assert (cov.var_horiz, cov.var_vert) == (0.0, 0.0)
+    assert (ardu.direction, ardu.speed, ardu.speed_z) == pytest.approx((90.0, 2.0, 0.5))
+    rng = np.random.default_rng(0)
+    for k in range(1, 2001):                           # 200 s of 10 Hz samples, sigma 0.5 m/s east
+        v.take_wind(0.1 * k, [0.0, -2.0 + 0.5 * rng.standard_normal(), 0.5])
+    cov = v.build(mav.MAVLINK_MSG_ID_WIND_COV)
+    assert cov.var_horiz == pytest.approx(0.5, rel=0.25) and cov.var_vert == pytest.approx(0.0, abs=1e-9)
+    for bad in ([math.nan, 0, 0], [0, 0, 1e6], [1.0, 2.0]):
+        with pytest.raises(TelemetryRejected):
+            v.take_wind(300.0, bad)
+    assert v.build(mav.MAVLINK_MSG_ID_WIND_COV).wind_z == pytest.approx(0.5)
+
+
 def test_every_message_packs_at_the_bounds_of_what_is_accepted():
     from aerostat_ros.mavlink import telemetry as tm
 

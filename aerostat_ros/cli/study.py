@@ -4,20 +4,27 @@ demo aerostat or any parameter set, as CSV and PNG files.
   aerostat-study responses --case zero-state            Figs. 10-13 (C3, C4)
   aerostat-study envelope --points 50                   Fig. 26 (C10)
   aerostat-study modes --slings 1 2 5 10                periods and damping against l and mL (C6, C7, C11)
+  aerostat-study gust --amplitudes 1 2 4                open-loop responses to a 1 - cosine gust on each axis
+  aerostat-study turbulence --seeds 200 --level moderate   motion statistics in Dryden turbulence over seeds
 
-Sweeps run in parallel on a concurrent.futures process pool (--executor, --workers) with a progress bar."""
+Sweeps run in parallel on a concurrent.futures process pool (--executor, --workers) with a progress bar, or on a
+Dask cluster: --executor dask [--scheduler tcp://HOST:PORT] (no address: a LocalCluster of --workers)."""
 
 from __future__ import annotations
 
 import argparse
 import math
+
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError, load_params, preset
-from aerostat_ros.studies import checks, envelope, modes, responses
+from aerostat_ros.model.wind import SEVERITIES, WindConfig
+from aerostat_ros.studies import checks, envelope, gust, modes, responses, turbulence
 from aerostat_ros.studies.parallel import EXECUTORS, make_executor
 
 PROG = "aerostat-study"
@@ -63,6 +70,9 @@ def parser():
     common.add_argument("--executor", choices=EXECUTORS, default="process",
                         help="where tasks run: process pool (default), thread pool, or serial")
     common.add_argument("--workers", type=int, default=None, help="pool size (default: the CPU count)")
+    common.add_argument("--scheduler", default=None,
+                        help="with --executor dask: the scheduler's address, tcp://HOST:PORT (default: a "
+                             "LocalCluster of --workers processes)")
     common.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     ap = Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -92,6 +102,23 @@ def parser():
     m.add_argument("--slings", type=positive_floats, nargs="+", default=[1.0, 2.0, 5.0, 10.0, 20.0])
     m.add_argument("--masses", type=positive_floats, nargs="+", default=[75.0, 150.0, 300.0, 600.0])
     m.add_argument("--thrust", type=non_negative, default=50.0, help="trim thrust, N (0 = hover; default 50)")
+
+    g = sub.add_parser("gust", parents=[common], help="open-loop responses to a 1 - cosine gust on each axis")
+    g.add_argument("--amplitudes", type=positive_floats, nargs="+", default=[1.0, 2.0, 4.0], help="m/s")
+    g.add_argument("--length", type=positive_floats, default=15.0, help="gust length d_m, m (default 15)")
+    g.add_argument("--speed", type=positive_floats, default=3.0,
+                   help="speed the gust passes at, m/s (default 3: it rises over d_m / 3 s)")
+    g.add_argument("--start", type=non_negative, default=5.0, help="gust start, s (default 5)")
+    g.add_argument("--thrust", type=non_negative, default=0.0, help="forward trim thrust, N (default 0: at rest)")
+    g.add_argument("--duration", type=positive_floats, default=120.0, help="simulated time, s (default 120)")
+
+    t = sub.add_parser("turbulence", parents=[common], help="motion statistics in Dryden turbulence over seeds")
+    t.add_argument("--seeds", type=int, default=50, help="number of seeds, 0 .. N-1 (default 50)")
+    t.add_argument("--level", choices=SEVERITIES, default="moderate", help="MIL-F-8785C severity (default moderate)")
+    t.add_argument("--mean-wind", type=float, nargs=3, default=[0.0, -1.5, 0.0], metavar=("N", "E", "D"),
+                   help="mean wind, NED m/s (default 0 -1.5 0: 1.5 m/s from the east)")
+    t.add_argument("--thrust", type=non_negative, default=0.0, help="forward thrust held, N (default 0: drifting)")
+    t.add_argument("--duration", type=positive_floats, default=600.0, help="simulated time per seed, s (default 600)")
     return ap
 
 
@@ -164,7 +191,47 @@ def cmd_modes(args, params, executor):
     print(modes.format_table(rows))
 
 
-COMMANDS = {"responses": cmd_responses, "envelope": cmd_envelope, "modes": cmd_modes}
+def cmd_gust(args, params, executor):
+    from aerostat_ros.studies import output
+
+    gust_runs = gust.runs(tuple(args.amplitudes), args.length, args.speed, args.start, args.thrust, args.duration)
+    results = gust.run_all_gusts(params, gust_runs, executor, progress=not args.no_progress)
+    for run, data in results:
+        if "fault" in data:
+            print(f"{run.axis}, {run.amplitude_mps:g} m/s: stopped by a model fault, left out: {data['fault']}",
+                  file=sys.stderr)
+    csv_path = output.write_csv(args.out / "gust.csv", *gust.rows(results))
+    png = output.gust_figure(args.out / "gust.png", {a: c for a, (_, c) in gust.AXES.items()}, results)
+    print(f"1 - cosine gusts, d_m = {args.length:g} m at {args.speed:g} m/s, {len(gust_runs)} runs -> {csv_path}, {png}")
+    for run, data in results:
+        if "fault" not in data:
+            channels = [c for c in gust.AXES[run.axis][1] if c not in ("z", "tension")]
+            peaks = ", ".join(f"{c} {gust.peak_response(data, c, run.start_s):.3g}" for c in channels)
+            span = np.ptp(data["tension"])
+            print(f"  {run.axis:18s} {run.amplitude_mps:4g} m/s: peaks {peaks}; tension range {span:.4g} N")
+
+
+def cmd_turbulence(args, params, executor):
+    from aerostat_ros.studies import output
+
+    if args.seeds < 1:
+        raise UsageError(f"--seeds must be >= 1, got {args.seeds}")
+    run = turbulence.TurbulenceRun(WindConfig(mean_ned_mps=tuple(args.mean_wind), turbulence=args.level),
+                                   args.duration, args.thrust)
+    results = turbulence.sweep(params, run, range(args.seeds), executor, progress=not args.no_progress)
+    faults = [r for r in results if "fault" in r]
+    for r in faults:
+        print(f"seed {r['seed']}: stopped by a model fault, left out: {r['fault']}", file=sys.stderr)
+    csv_path = output.write_csv(args.out / "turbulence.csv", *turbulence.rows(results))
+    png = output.turbulence_figure(args.out / "turbulence.png", results, turbulence.STATS)
+    print(f"{args.level} turbulence, mean wind {args.mean_wind} m/s NED, {args.seeds} seeds x {args.duration:g} s"
+          f" -> {csv_path}, {png}")
+    for name, (mean, p95) in turbulence.summary(results).items():
+        print(f"  {name:16s} mean {mean:9.4g}   p95 over seeds {p95:9.4g}")
+
+
+COMMANDS = {"responses": cmd_responses, "envelope": cmd_envelope, "modes": cmd_modes, "gust": cmd_gust,
+            "turbulence": cmd_turbulence}
 
 
 def main(argv=None):
@@ -174,7 +241,9 @@ def main(argv=None):
             raise UsageError(f"--workers must be >= 1, got {args.workers}")
         params = load_model_params(args)
         start = time.perf_counter()
-        with make_executor(args.executor, args.workers) as executor:
+        if args.scheduler is not None and args.executor != "dask":
+            raise UsageError("--scheduler needs --executor dask")
+        with make_executor(args.executor, args.workers, args.scheduler) as executor:
             COMMANDS[args.command](args, params, executor)
         print(f"({args.command}: {time.perf_counter() - start:.1f} s wall, executor {args.executor})")
     except UsageError as exc:

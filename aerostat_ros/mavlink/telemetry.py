@@ -44,6 +44,10 @@ class Telemetry:
     tilt_rad: np.ndarray = field(default_factory=lambda: np.zeros(THRUSTER_COUNT))
     swing_rad: np.ndarray = field(default_factory=lambda: np.zeros(SWING_ANGLES))
     tension_n: float = 0.0
+    wind_ned_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    wind_var_horiz_m2ps2: float = 0.0      # variance of the wind about its running mean (WIND_COV)
+    wind_var_vert_m2ps2: float = 0.0
+    wind_time_s: float = -math.inf
     armed: bool = False
     sim_fault: str = ""
 
@@ -92,6 +96,10 @@ def check_thrusters(thrust_n, tilt_rad):
 
 def check_swing(swing_rad):
     return _vector("nacelle swing", swing_rad, SWING_ANGLES, math.pi)
+
+
+def check_wind(wind_ned_mps):
+    return _vector("wind", wind_ned_mps, 3, MAX_SPEED_MPS)
 
 
 def check_tension(force_n) -> float:

@@ -21,7 +21,7 @@ from aerostat_ros import frames
 from aerostat_ros.model.state import WRENCH_SIZE
 
 from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, check_tension, check_thrusters,
-                        check_time, float_field, int_field)
+                        check_time, check_wind, float_field, int_field)
 
 from . import mavlink2 as mav
 
@@ -91,7 +91,10 @@ STREAMS = {
     "nacelle": (mav.MAVLINK_MSG_ID_DEBUG_VECT, 5.0),
     "actuators": (mav.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS, 5.0),
     "current_mode": (mav.MAVLINK_MSG_ID_CURRENT_MODE, 0.5),
+    "wind_cov": (mav.MAVLINK_MSG_ID_WIND_COV, 1.0),
+    "wind": (mav.MAVLINK_MSG_ID_WIND, 1.0),                 # ArduPilot's WIND (MAVProxy's console reads it)
 }
+WIND_VARIANCE_TIME_S = 10.0      # the running mean and variance of the wind (WIND_COV) over about this sim time
 STREAM_OF_ID = {mid: name for name, (mid, _) in STREAMS.items()}
 # what MAV_CMD_REQUEST_MESSAGE can ask for beyond the streams
 ON_REQUEST = (mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR)
@@ -285,6 +288,22 @@ class Vehicle:
         self._take(check_time, sim_time_s)
         self.telemetry.tension_n = self._take(check_tension, force_n)
 
+    def take_wind(self, sim_time_s, wind_ned_mps):
+        """A wind sample (NED): kept, and folded into the running mean and variance WIND_COV reports."""
+        t_s = self._take(check_time, sim_time_s)
+        w = self._take(check_wind, wind_ned_mps)
+        t = self.telemetry
+        if not math.isfinite(t.wind_time_s) or t_s <= t.wind_time_s:
+            self._wind_mean = w.copy()
+            t.wind_var_horiz_m2ps2 = t.wind_var_vert_m2ps2 = 0.0
+        else:
+            a = 1.0 - math.exp(-(t_s - t.wind_time_s) / WIND_VARIANCE_TIME_S)
+            dev = w - self._wind_mean
+            self._wind_mean += a * dev
+            t.wind_var_horiz_m2ps2 = (1 - a) * (t.wind_var_horiz_m2ps2 + a * float(dev[0] ** 2 + dev[1] ** 2))
+            t.wind_var_vert_m2ps2 = (1 - a) * (t.wind_var_vert_m2ps2 + a * float(dev[2] ** 2))
+        t.wind_ned_mps, t.wind_time_s = w, t_s
+
     def take_sim_fault(self, cause: str):
         """The simulator's fault ('' when none): a new one goes to every ground station as a CRITICAL
         STATUSTEXT with its cause, its clearing (a reset) as an INFO one."""
@@ -344,6 +363,8 @@ class Vehicle:
             mav.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: self._build_actuator_output_status,
             mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._build_autopilot_version,
             mav.MAVLINK_MSG_ID_CURRENT_MODE: self._build_current_mode,
+            mav.MAVLINK_MSG_ID_WIND_COV: self._build_wind_cov,
+            mav.MAVLINK_MSG_ID_WIND: self._build_wind,
             mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR: self._build_available_modes_monitor,
         }
 
@@ -436,6 +457,22 @@ class Vehicle:
         values = [float_field(v) for v in t.thrust_n] + [float_field(v) for v in t.tilt_rad]
         return mav.MAVLink_actuator_output_status_message(self._usec(), len(values),
                                                           values + [0.0] * (ACTUATOR_SLOTS - len(values)))
+
+    def _build_wind_cov(self):
+        """The wind acting on the vehicle (the air's velocity, NED) with its variability about a running mean;
+        exact (ground truth), so the accuracies are 0."""
+        t = self.telemetry
+        _, _, alt = self.geodetic()
+        n, e, d = (float_field(v) for v in t.wind_ned_mps)
+        return mav.MAVLink_wind_cov_message(self._usec(), n, e, d, float_field(math.sqrt(t.wind_var_horiz_m2ps2)),
+                                            float_field(math.sqrt(t.wind_var_vert_m2ps2)), float_field(alt),
+                                            0.0, 0.0)
+
+    def _build_wind(self):
+        """ArduPilot's WIND: the direction the wind blows from (deg), its horizontal speed, and its down
+        component, as ArduPilot fills it."""
+        speed, from_deg, up = frames.meteorological_from_wind_ned(self.telemetry.wind_ned_mps)
+        return mav.MAVLink_wind_message(float_field(from_deg), float_field(speed), float_field(-up))
 
     def _build_current_mode(self):
         mode = MODE_OF_NUMBER[self.mode]

@@ -295,7 +295,8 @@ class MavlinkBridgeNode(Node):
         self.rejected = {}           # topic key -> messages refused
         for key_, handler in (("odom", self._on_odom), ("thruster_state", self._on_thrusters),
                               ("nacelle_joint_states", self._on_swing), ("sling_wrench", self._on_sling),
-                              ("sim_armed", self._on_sim_armed), ("sim_fault", self._on_sim_fault)):
+                              ("sim_armed", self._on_sim_armed), ("sim_fault", self._on_sim_fault),
+                              ("wind", self._on_wind)):
             topic = t[key_]
             self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key_),
                                      qos_of(topic))
@@ -345,6 +346,10 @@ class MavlinkBridgeNode(Node):
     def _on_sling(self, msg):
         f = msg.wrench.force
         self.vehicle.take_sling_force(seconds_of(msg.header.stamp), [f.x, f.y, f.z])
+
+    def _on_wind(self, msg):
+        v = msg.vector
+        self.vehicle.take_wind(seconds_of(msg.header.stamp), frames.enu_to_ned([v.x, v.y, v.z]))
 
     def _on_sim_armed(self, msg):
         if time.monotonic() > self.armed_hold_until:     # an arm answer just in is newer than a latched sample

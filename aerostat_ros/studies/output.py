@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 DPI = 100
 PANEL_IN = (6.0, 2.4)           # one panel, inches (600 x 240 px)
 UNITS = {"u": "u (m/s)", "w": "w (m/s)", "q": "q (rad/s)", "lx": "lx (m)", "v": "v (m/s)", "p": "p (rad/s)",
-         "r": "r (rad/s)", "ly": "ly (m)"}
+         "r": "r (rad/s)", "ly": "ly (m)", "z": "z (m, down)", "tension": "tension (N)"}
 
 
 def write_csv(path: Path, header, rows):
@@ -103,3 +103,54 @@ def modes_figure(path: Path, rows, title_suffix=""):
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return path
+
+
+def gust_figure(path: Path, axes_channels: dict, results, title_suffix=""):
+    """One column per gust axis, its channels down, one line per amplitude; the gust itself on top."""
+    names = list(axes_channels)
+    n_rows = 1 + max(len(c) for c in axes_channels.values())
+    fig, axes = plt.subplots(n_rows, len(names), figsize=(PANEL_IN[0] * len(names), PANEL_IN[1] * n_rows),
+                             dpi=DPI, squeeze=False, sharex=True)
+    for col, axis in enumerate(names):
+        for run, data in results:
+            if run.axis != axis or "fault" in data:
+                continue
+            label = f"{run.amplitude_mps:g} m/s"
+            wind = (data["wind_n"] ** 2 + data["wind_e"] ** 2 + data["wind_d"] ** 2) ** 0.5
+            axes[0, col].plot(data["t"], wind, lw=1.0, label=label)
+            for row, name in enumerate(axes_channels[axis], start=1):
+                axes[row, col].plot(data["t"], data[name], lw=1.0, label=label)
+                axes[row, col].set_ylabel(UNITS.get(name, name))
+        axes[0, col].set_title(axis)
+        axes[0, col].set_ylabel("|gust| (m/s)")
+        axes[0, col].legend(fontsize=7, loc="best")
+        for ax in axes[:, col]:
+            ax.grid(alpha=0.3)
+        for ax in axes[1 + len(axes_channels[axis]):, col]:
+            ax.set_visible(False)
+        axes[len(axes_channels[axis]), col].set_xlabel("t (s)")
+        axes[len(axes_channels[axis]), col].tick_params(labelbottom=True)
+    fig.suptitle("Open-loop responses to a 1 - cosine gust" + title_suffix)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def turbulence_figure(path: Path, results, stats, title_suffix=""):
+    """The spread over seeds of each statistic (a box per statistic, grouped by unit)."""
+    good = [r for r in results if "fault" not in r]
+    groups = (("deg", [s for s in stats if s.endswith("_deg")]), ("N", ["tension_range_n"]), ("m", ["drift_m"]))
+    fig, axes = plt.subplots(1, 3, figsize=(2.2 * PANEL_IN[0], 2 * PANEL_IN[1]), dpi=DPI,
+                             gridspec_kw={"width_ratios": [6, 1, 1]})
+    for ax, (unit, names) in zip(axes, groups):
+        ax.boxplot([[r[n] for r in good] for n in names], showfliers=True)
+        ax.set_xticks(range(1, len(names) + 1), [n.rsplit("_", 1)[0] for n in names], rotation=30, fontsize=7)
+        ax.set_ylabel(unit)
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"Motion in Dryden turbulence over {len(good)} seeds" + title_suffix)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+

@@ -6,7 +6,7 @@ import os
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from contextlib import contextmanager
 
-EXECUTORS = ("process", "thread", "serial")
+EXECUTORS = ("process", "thread", "serial", "dask")
 
 
 class SerialExecutor(Executor):
@@ -24,12 +24,22 @@ class SerialExecutor(Executor):
 
 
 @contextmanager
-def make_executor(kind: str = "process", workers: int | None = None):
-    """An executor by name; the process pool is the default (the model is CPU-bound numba code)."""
+def make_executor(kind: str = "process", workers: int | None = None, scheduler: str | None = None):
+    """An executor by name; the process pool is the default (the model is CPU-bound numba code).
+
+    ``dask``: the tasks go to a dask.distributed cluster, the one at ``scheduler`` (tcp://HOST:PORT) or, without
+    one, a LocalCluster of ``workers`` single-threaded worker processes on 127.0.0.1 started for the run.
+    """
     if kind not in EXECUTORS:
         raise ValueError(f"executor must be one of {EXECUTORS}, got {kind!r}")
+    if scheduler is not None and kind != "dask":
+        raise ValueError("a scheduler address goes with the dask executor only")
     if kind == "serial":
         yield SerialExecutor()
+        return
+    if kind == "dask":
+        with dask_client(workers, scheduler) as client:
+            yield client.get_executor()
         return
     workers = workers or os.cpu_count() or 1
     pool = ProcessPoolExecutor(workers) if kind == "process" else ThreadPoolExecutor(workers)
@@ -37,6 +47,30 @@ def make_executor(kind: str = "process", workers: int | None = None):
         yield pool
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+@contextmanager
+def dask_client(workers: int | None = None, scheduler: str | None = None):
+    """A dask.distributed Client: connected to ``scheduler``, or to a LocalCluster of its own (stopped after)."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        if not scheduler.startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")):
+            raise ValueError(f"a Dask scheduler address looks like tcp://HOST:PORT, got {scheduler!r}")
+        client = Client(scheduler, timeout="20s")
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                           host="127.0.0.1", dashboard_address=None, silence_logs=40)
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
 
 
 def run_all(executor: Executor, fn, items, progress: bool = False, label: str = ""):
