@@ -314,6 +314,12 @@ def turbulence_axes_to_ned(mean_ned_mps) -> np.ndarray:
     return np.array([[cu, -su, 0.0], [su, cu, 0.0], [0.0, 0.0, 1.0]])
 
 
+def axes_to_ned(uvw, axes) -> np.ndarray:
+    """(n, 3) turbulence in its axes -> NED, column by column (no BLAS call: a threaded matrix product on many
+    short rows costs more than it saves, and oversubscribes the cores of a process pool)."""
+    return uvw[:, 0:1] * axes[:, 0] + uvw[:, 1:2] * axes[:, 1] + uvw[:, 2:3] * axes[:, 2]
+
+
 # --- discrete gust ---------------------------------------------------------------------------------------------
 
 
@@ -409,7 +415,7 @@ class WindField:
             more = self.turbulence.advance(n)
             turb = np.vstack([self._next_turbulence[None, :], more])
             self._next_turbulence = more[-1]
-            out += turb @ self._axes.T
+            out += axes_to_ned(turb, self._axes)
         for gust in self.gusts:
             out += gust.velocity(t)
         self.t_s = float(t[-1])
@@ -421,7 +427,7 @@ class WindField:
         if self.turbulence is not None:
             if self._next_turbulence is None:
                 self._next_turbulence = self.turbulence.advance(1)[0]
-            out += self._axes @ self._next_turbulence
+            out += axes_to_ned(self._next_turbulence[None, :], self._axes)[0]
         for gust in self.gusts:
             out += gust.velocity(self.t_s)
         return out

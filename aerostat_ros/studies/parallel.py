@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -42,11 +43,26 @@ def make_executor(kind: str = "process", workers: int | None = None, scheduler: 
             yield client.get_executor()
         return
     workers = workers or os.cpu_count() or 1
-    pool = ProcessPoolExecutor(workers) if kind == "process" else ThreadPoolExecutor(workers)
+    if kind == "process":
+        single_threaded_libraries()
+        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    else:
+        pool = ThreadPoolExecutor(workers)
     try:
         yield pool
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def single_threaded_libraries():
+    """Worker processes started from now on run one BLAS/OpenMP thread each (as Dask's nanny starts its workers):
+    the studies' work is in numba, and the BLAS threads of one worker, spinning after each small call, take the
+    cores of the others (measured: a 2-process pool no faster than one process without this)."""
+    for name in ONE_THREAD:
+        os.environ.setdefault(name, "1")
 
 
 @contextmanager
@@ -63,8 +79,14 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
         finally:
             client.close()
         return
-    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None, silence_logs=40)
+    import dask
+
+    # the workers' sampling profiler (every 10 ms) is for a dashboard this cluster does not have; off, it leaves
+    # its share of the cores to the tasks
+    with dask.config.set({"distributed.worker.profile.enabled": False,
+                          "distributed.admin.system-monitor.gil.enabled": False}):
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
     client = Client(cluster)
     try:
         yield client

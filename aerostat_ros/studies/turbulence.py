@@ -80,10 +80,25 @@ def seed_stats(args) -> dict:
             "tension_range_n": float(tension.max() - tension.min()), "drift_m": drift}
 
 
+TASKS_PER_SWEEP = 32     # seeds go to the executor in about this many tasks (a task per seed costs a scheduler
+                         # round trip and a copy of the parameters each; measured on Dask: 1.4x instead of 1.8x)
+
+
+def seeds_stats(args) -> list:
+    """seed_stats for a batch of seeds (one task)."""
+    params, run, seeds = args
+    return [seed_stats((params, run, s)) for s in seeds]
+
+
 def sweep(params: AerostatParams, run: TurbulenceRun, seeds, executor=None, progress=False) -> list:
-    """seed_stats for every seed, in the order of seeds."""
-    return run_all(executor or SerialExecutor(), seed_stats, [(params, run, int(s)) for s in seeds], progress,
-                   "seeds")
+    """seed_stats for every seed, in the order of seeds, in batches of consecutive seeds (a seed's result does
+    not depend on its batch)."""
+    seeds = [int(s) for s in seeds]
+    size = max(1, -(-len(seeds) // TASKS_PER_SWEEP))
+    batches = [seeds[i:i + size] for i in range(0, len(seeds), size)]
+    done = run_all(executor or SerialExecutor(), seeds_stats, [(params, run, b) for b in batches], progress,
+                   "seed batches")
+    return [r for batch in done for r in batch]
 
 
 def summary(results) -> dict:
