@@ -36,6 +36,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_sim_node.py
 	$(BIN)/python benchmarks/bench_allocation.py
 	$(BIN)/python benchmarks/bench_study.py
+	$(BIN)/python benchmarks/bench_turbulence.py
 	$(BIN)/python benchmarks/bench_bridge.py
 	$(BIN)/python benchmarks/bench_lockstep.py
 	$(BIN)/python benchmarks/bench_fleet.py
@@ -49,3 +50,5 @@ figures: $(STAMP)
 	for c in zero-input zero-state coupling sling mass; do $(BIN)/aerostat-study responses --case $$c --out $(FIGURES) --no-progress || exit 1; done
 	$(BIN)/aerostat-study envelope --points 50 --out $(FIGURES) --no-progress
 	$(BIN)/aerostat-study modes --out $(FIGURES) --no-progress
+	$(BIN)/aerostat-study gust --out $(FIGURES) --no-progress
+	$(BIN)/aerostat-study turbulence --seeds 200 --out $(FIGURES) --no-progress
