@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from hypothesis import given
 from hypothesis import strategies as st
 from nav_msgs.msg import Odometry
@@ -49,6 +49,7 @@ def stack(ros, tmp_path_factory, request):
     probe.listen(DiagnosticArray, "/diagnostics")
     probe.listen(JointState, SIM.topic("thruster_command").resolved)
     probe.listen(Odometry, SIM.topic("odom").resolved)
+    probe.listen(Vector3Stamped, SIM.topic("wind").resolved)
     pubs = {"wrench": probe.node.create_publisher(WrenchStamped, ALLOC.topic("wrench_request").resolved, 10),
             "command": probe.node.create_publisher(JointState, SIM.topic("thruster_command").resolved, 10),
             "odom": probe.node.create_publisher(Odometry, SIM.topic("odom").resolved, 10),
@@ -56,7 +57,9 @@ def stack(ros, tmp_path_factory, request):
             "swing": probe.node.create_publisher(JointState, SIM.topic("nacelle_joint_states").resolved, 10),
             "sling": probe.node.create_publisher(WrenchStamped, SIM.topic("sling_wrench").resolved, 10),
             "armed": probe.node.create_publisher(Bool, SIM.topic("armed").resolved, qos_of(SIM.topic("armed"))),
-            "fault": probe.node.create_publisher(String, SIM.topic("fault").resolved, qos_of(SIM.topic("fault")))}
+            "fault": probe.node.create_publisher(String, SIM.topic("fault").resolved, qos_of(SIM.topic("fault"))),
+            "wind_input": probe.node.create_publisher(Vector3Stamped, SIM.topic("wind_input").resolved, 10),
+            "wind": probe.node.create_publisher(Vector3Stamped, SIM.topic("wind").resolved, 10)}
     gcs = GroundStation(gcs_port)
     assert gcs.wait_heartbeat(30) is not None, procs[2].output()
     assert probe.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 20)
@@ -92,6 +95,13 @@ def wrench_msg(values, frame, t):
 FUZZ_FRAME = "fuzz"     # marks what this test published on topics the nodes also publish on
 
 
+def vector_msg(values, frame, t):
+    m = Vector3Stamped()
+    m.header.stamp, m.header.frame_id = stamp(t), frame
+    m.vector.x, m.vector.y, m.vector.z = (float(v) for v in values)
+    return m
+
+
 def joint_msg(names, position, effort, t):
     m = JointState()
     m.header.stamp, m.header.frame_id = stamp(t), FUZZ_FRAME
@@ -120,9 +130,10 @@ frames_ = st.sampled_from(["base_link", "base_link", "odom", ""])
        thrusters=st.tuples(odd_sizes, odd_sizes, numbers), swing=st.tuples(odd_sizes, numbers),
        sling=st.tuples(st.lists(numbers, min_size=6, max_size=6), numbers),
        status=st.tuples(st.booleans(), st.text(max_size=80)),
+       wind=st.tuples(st.lists(numbers, min_size=3, max_size=3), frames_, numbers),
        frames=st.lists(mavlink_messages, max_size=4))
 def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, command, odom, thrusters, swing, sling,
-                                                                status, frames):
+                                                                status, wind, frames):
     pubs, probe = stack["pubs"], stack["probe"]
     pubs["wrench"].publish(wrench_msg(*wrench))
     stack["sent"]["wrench"] += 1
@@ -133,6 +144,8 @@ def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, c
     pubs["sling"].publish(wrench_msg(sling[0], "base_link", sling[1]))
     pubs["armed"].publish(Bool(data=status[0]))
     pubs["fault"].publish(String(data=status[1]))
+    pubs["wind_input"].publish(vector_msg(*wind))              # to the sim
+    pubs["wind"].publish(vector_msg(wind[0], FUZZ_FRAME, wind[2]))   # to the bridge, as if from the sim
     for msg in frames:
         stack["udp"].sendto(msg.pack(GCS_SENDER), ("127.0.0.1", stack["port"]))
     probe.spin_for(0.05)
@@ -140,7 +153,9 @@ def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, c
 
 
 PARAM_TARGETS = {"aerostat_sim": ["real_time_factor", "publish_rate_hz", "command_timeout_s", "lockstep_steps",
-                                  "max_request_age_s"],
+                                  "max_request_age_s", "wind_speed_mps", "wind_from_deg", "wind_turbulence_level",
+                                  "wind_turbulence_intensity_mps", "wind_seed", "wind_file", "wind_gust_length_m",
+                                  "wind_input_timeout_s"],
                  "aerostat_allocator": ["force_weight", "moment_weight", "max_rate_limit_interval_s"],
                  "aerostat_mavlink_bridge": ["manual_max_force_n", "manual_timeout_s", "manual_z_center",
                                              "rate_attitude_hz"]}
@@ -179,6 +194,10 @@ def test_after_the_fuzz_outputs_are_finite_and_counters_add_up(stack):
     for odom in sim_odom[-20:]:
         p = odom.pose.pose.position
         assert all(math.isfinite(v) for v in (p.x, p.y, p.z))
+    sim_wind = [m for _, m in probe.messages[SIM.topic("wind").resolved] if m.header.frame_id != FUZZ_FRAME]
+    assert sim_wind
+    for w in sim_wind:
+        assert all(math.isfinite(v) and abs(v) <= 200.0 for v in (w.vector.x, w.vector.y, w.vector.z))
     assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_allocator").get("requests_accepted") is not None,
                           5)
 

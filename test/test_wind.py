@@ -172,6 +172,19 @@ def test_config_rejects_bad_values_with_their_names():
         WindConfig.from_dict({"mean": [0, 0, 0]})
 
 
+@pytest.mark.parametrize("doc", [
+    {"mean_ned_mps": "east"}, {"mean_ned_mps": [1, 2]}, {"mean_ned_mps": [1e9, 0, 0]}, {"profile_rows": 5},
+    {"profile_rows": [[0, 1, 2]]}, {"profile_rows": [["a", 0, 0, 0]]}, {"turbulence": 3}, {"seed": "x"},
+    {"seed": -5}, {"gusts": [{"amplitude_mps": 1.0}]}, {"gusts": [{"amplitude_mps": "big", "length_m": 1}]},
+    {"gusts": 7}, {"gusts": [{"amplitude_mps": 1.0, "length_m": 10.0, "colour": "red"}]},
+    {"averaging_length_m": "hull"}, {"averaging_length_m": -1.0}, {"reference_speed_floor_mps": math.inf},
+    {"turbulence": "custom", "sigma_mps": [1, 1]}, {"turbulence": "custom", "scale_m": [0, 1, 1]},
+])
+def test_a_bad_wind_mapping_is_a_value_error(doc):
+    with pytest.raises(ValueError):
+        WindConfig.from_dict(doc)
+
+
 def test_reference_speed_is_the_mean_wind_with_a_floor():
     calm = build_wind_field(WindConfig(turbulence="light"), 100.0, DT, 15.0)
     windy = build_wind_field(WindConfig(mean_ned_mps=(3.0, 4.0, 0.0), turbulence="light"), 100.0, DT, 15.0)

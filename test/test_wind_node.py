@@ -139,3 +139,18 @@ def test_a_triggered_gust_rises_and_falls(probe, sim):
     np.testing.assert_allclose(north[:4], [2.0, 4.0, 2.0, 0.0], atol=1e-9)
     np.testing.assert_allclose(north[4:], 0.0, atol=1e-12)
     assert probe.wait_for(lambda: diag(probe).get("gusts") == "1", 5)
+
+
+def test_a_wind_file_gives_a_profile_and_a_bad_one_is_refused(probe, sim, tmp_path):
+    good = tmp_path / "layer.yaml"
+    good.write_text("wind:\n  profile_rows: [[-100, 0, 4, 0], [100, 0, 0, 0]]\n")   # at 0 m: half of 4 m/s east
+    assert set_params(probe, wind_speed_mps=0.0, wind_file=str(good)).successful
+    np.testing.assert_allclose(enu(step(probe)), [2.0, 0.0, 0.0], atol=1e-3)       # the air moving east
+    for text in ("wind: [1, 2]\n", "wind:\n  profile_rows: [[0, 1, 2]]\n", "wind:\n  gusts: [{amplitude_mps: x}]\n",
+                 "wind:\n  speed: 3\n", "not: [yaml\n"):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(text)
+        res = set_params(probe, wind_file=str(bad))
+        assert not res.successful and "wind" in res.reason, (text, res.reason)
+    np.testing.assert_allclose(enu(step(probe)), [2.0, 0.0, 0.0], atol=1e-2)       # the good file's wind kept
+    assert sim.alive

@@ -488,6 +488,12 @@ class WindConfig:
             raise ValueError(f"seed must be an integer in [0, 2^63), got {self.seed!r}")
         if self.turbulence == "custom":
             DrydenTurbulence(self.sigma_mps, self.scale_m, 1.0, 0.01)           # raises on bad values
+        if self.averaging_length_m is not None and not (
+                isinstance(self.averaging_length_m, (int, float)) and math.isfinite(self.averaging_length_m)
+                and 0 <= self.averaging_length_m <= 1e4):
+            raise ValueError(f"averaging_length_m must be null or in [0, 1e4] m, got {self.averaging_length_m!r}")
+        if not all(isinstance(g, OneMinusCosineGust) for g in self.gusts):
+            raise ValueError("gusts must be OneMinusCosineGust pieces")
 
     @property
     def mean(self) -> WindProfile:
@@ -502,16 +508,19 @@ class WindConfig:
         unknown = sorted(set(d) - known)
         if unknown:
             raise ValueError(f"unknown wind key(s) {unknown}; known: {sorted(known)}")
-        d = dict(d)
-        if "gusts" in d:
-            d["gusts"] = tuple(g if isinstance(g, OneMinusCosineGust) else OneMinusCosineGust(**g)
-                               for g in d["gusts"])
-        if "profile_rows" in d:
-            d["profile_rows"] = tuple(tuple(float(v) for v in row) for row in d["profile_rows"])
-        for key in ("mean_ned_mps", "sigma_mps", "scale_m"):
-            if key in d:
-                d[key] = tuple(d[key])
-        return cls(**d)
+        try:
+            d = dict(d)
+            if "gusts" in d:
+                d["gusts"] = tuple(g if isinstance(g, OneMinusCosineGust) else OneMinusCosineGust(**g)
+                                   for g in d["gusts"])
+            if "profile_rows" in d:
+                d["profile_rows"] = tuple(tuple(float(v) for v in row) for row in d["profile_rows"])
+            for key in ("mean_ned_mps", "sigma_mps", "scale_m"):
+                if key in d:
+                    d[key] = tuple(d[key])
+            return cls(**d)
+        except TypeError as exc:          # a wrong shape or type in the YAML: a ValueError naming it
+            raise ValueError(f"wind: {exc}") from None
 
 
 def reference_speed(mean_ned_mps, floor_mps: float) -> float:
