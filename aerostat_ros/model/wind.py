@@ -210,13 +210,21 @@ MAX_FILTER_STATES = 3
 
 
 @njit(cache=True)
-def _run_filters(state, phi, root, c, noise, out):
-    """out[k] = C x_k for the three axes' filters (padded to 3 states), x_{k+1} = Phi x_k + S nu_k."""
+def _run_filters(state, phi, root, c, noise, axes, out):
+    """out[k] = axes (C x_k) over the three axes' filters (padded to 3 states): the turbulence in the frame whose
+    columns ``axes`` holds; x_{k+1} = Phi x_k + S nu_k."""
+    n = out.shape[0]
+    for k in range(n):
+        out[k, 0] = out[k, 1] = out[k, 2] = 0.0
     for ax in range(3):
         x0, x1, x2 = state[ax, 0], state[ax, 1], state[ax, 2]
         f, r, cc = phi[ax], root[ax], c[ax]
-        for k in range(out.shape[0]):
-            out[k, ax] = cc[0] * x0 + cc[1] * x1 + cc[2] * x2
+        e0, e1, e2 = axes[0, ax], axes[1, ax], axes[2, ax]
+        for k in range(n):
+            y = cc[0] * x0 + cc[1] * x1 + cc[2] * x2
+            out[k, 0] += e0 * y
+            out[k, 1] += e1 * y
+            out[k, 2] += e2 * y
             n0, n1, n2 = noise[k, ax, 0], noise[k, ax, 1], noise[k, ax, 2]
             y0 = f[0, 0] * x0 + f[0, 1] * x1 + f[0, 2] * x2 + r[0, 0] * n0 + r[0, 1] * n1 + r[0, 2] * n2
             y1 = f[1, 0] * x0 + f[1, 1] * x1 + f[1, 2] * x2 + r[1, 0] * n0 + r[1, 1] * n1 + r[1, 2] * n2
@@ -289,17 +297,18 @@ class DrydenTurbulence:
         transient), then the driving noise."""
         if seed is not None:
             self.seed = int(seed)
-        self._rng = np.random.default_rng(self.seed)
+        self._rng = np.random.Generator(np.random.SFC64(self.seed))   # a third faster than PCG64 here
         self._state = np.zeros((3, MAX_FILTER_STATES))
         for ax in range(3):
             chol = self._stationary[ax]
             self._state[ax, : chol.shape[0]] = chol @ self._rng.standard_normal(chol.shape[0])
 
-    def advance(self, n: int) -> np.ndarray:
-        """(n, 3) turbulence (u, v, w) at this step and the next n - 1; the state moves on n steps."""
+    def advance(self, n: int, axes=None, out=None) -> np.ndarray:
+        """(n, 3) turbulence at this step and the next n - 1, as (u, v, w), or in the frame whose columns are
+        ``axes`` (the turbulence axes in NED); into ``out`` if given.  The state moves on n steps."""
         noise = self._rng.standard_normal((n, 3, MAX_FILTER_STATES))
-        out = np.empty((n, 3))
-        _run_filters(self._state, self.phi, self.root, self.c, noise, out)
+        out = np.empty((n, 3)) if out is None else out
+        _run_filters(self._state, self.phi, self.root, self.c, noise, np.eye(3) if axes is None else axes, out)
         return out
 
 
@@ -312,12 +321,6 @@ def turbulence_axes_to_ned(mean_ned_mps) -> np.ndarray:
         return np.eye(3)
     cu, su = n / speed, e / speed
     return np.array([[cu, -su, 0.0], [su, cu, 0.0], [0.0, 0.0, 1.0]])
-
-
-def axes_to_ned(uvw, axes) -> np.ndarray:
-    """(n, 3) turbulence in its axes -> NED, column by column (no BLAS call: a threaded matrix product on many
-    short rows costs more than it saves, and oversubscribes the cores of a process pool)."""
-    return uvw[:, 0:1] * axes[:, 0] + uvw[:, 1:2] * axes[:, 1] + uvw[:, 2:3] * axes[:, 2]
 
 
 # --- discrete gust ---------------------------------------------------------------------------------------------
@@ -407,27 +410,31 @@ class WindField:
     def advance(self, n: int) -> np.ndarray:
         """(n + 1, 3) NED time-varying wind at the current time and the next n steps; time moves on n steps (the
         last row is the first of the next call)."""
-        t = self.t_s + np.arange(n + 1) * self.dt_s
-        out = np.zeros((n + 1, 3))
+        out = np.empty((n + 1, 3))
         if self.turbulence is not None:
-            if self._next_turbulence is None:
-                self._next_turbulence = self.turbulence.advance(1)[0]
-            more = self.turbulence.advance(n)
-            turb = np.vstack([self._next_turbulence[None, :], more])
-            self._next_turbulence = more[-1]
-            out += axes_to_ned(turb, self._axes)
-        for gust in self.gusts:
-            out += gust.velocity(t)
-        self.t_s = float(t[-1])
+            out[0] = self.peek_turbulence()
+            self.turbulence.advance(n, self._axes, out[1:])
+            self._next_turbulence = out[n].copy()
+        else:
+            out[:] = 0.0
+        if self.gusts:
+            t = self.t_s + np.arange(n + 1) * self.dt_s
+            for gust in self.gusts:
+                out += gust.velocity(t)
+        self.t_s += n * self.dt_s
         return out
+
+    def peek_turbulence(self) -> np.ndarray:
+        """The turbulence now (NED), without advancing."""
+        if self._next_turbulence is None:
+            self._next_turbulence = self.turbulence.advance(1, self._axes)[0]
+        return self._next_turbulence
 
     def peek(self) -> np.ndarray:
         """The time-varying part now, without advancing."""
         out = np.zeros(3)
         if self.turbulence is not None:
-            if self._next_turbulence is None:
-                self._next_turbulence = self.turbulence.advance(1)[0]
-            out += axes_to_ned(self._next_turbulence[None, :], self._axes)[0]
+            out += self.peek_turbulence()
         for gust in self.gusts:
             out += gust.velocity(self.t_s)
         return out
