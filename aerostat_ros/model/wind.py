@@ -49,6 +49,9 @@ class WindProfile:
             raise ValueError(f"wind profile components must be within +-{MAX_WIND_MPS:g} m/s")
         object.__setattr__(self, "altitude_m", tuple(alt.tolist()))
         object.__setattr__(self, "wind_ned_mps", tuple(map(tuple, wind.tolist())))
+        table = np.column_stack([alt, wind])
+        table.setflags(write=False)
+        object.__setattr__(self, "_table", table)
 
     @classmethod
     def constant(cls, wind_ned_mps) -> "WindProfile":
@@ -64,8 +67,8 @@ class WindProfile:
 
     @property
     def table(self) -> np.ndarray:
-        """(k, 4) rows for the kernel: altitude_m, n, e, d."""
-        return np.column_stack([self.altitude_m, self.wind_ned_mps])
+        """(k, 4) rows for the kernel: altitude_m, n, e, d (read-only, made once)."""
+        return self._table
 
     def at(self, altitude_m: float) -> np.ndarray:
         t = self.table
