@@ -118,3 +118,16 @@ def wait_diagnostic(probe, name, key, predicate, timeout=10.0, topic=DIAGNOSTICS
         values = diagnostic_values(probe, name, topic)
         return key in values and predicate(values[key])
     assert probe.wait_for(holds, timeout), diagnostic_values(probe, name, topic)
+
+
+def parameter_value(value):
+    """An rcl_interfaces ParameterValue of the value's own type (bool, int, float or str)."""
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+
+    if isinstance(value, bool):
+        return ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+    if isinstance(value, int):
+        return ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    if isinstance(value, float):
+        return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+    return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)

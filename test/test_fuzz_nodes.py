@@ -14,7 +14,7 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from hypothesis import given
 from hypothesis import strategies as st
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.msg import Parameter
 from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
@@ -24,7 +24,7 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.nodes.common import qos_of
 from fuzz_strategies import fuzz_settings, mavlink_messages, numbers, odd_sizes
 from mavlink_helpers import GroundStation, free_udp_ports
-from ros_helpers import NodeProcess, Probe, diagnostic_values
+from ros_helpers import NodeProcess, Probe, diagnostic_values, parameter_value
 
 SIM, ALLOC, BRIDGE = (contract.load(n) for n in ("aerostat_sim", "aerostat_allocator", "aerostat_mavlink_bridge"))
 F_MAX = 100.0
@@ -166,15 +166,7 @@ PARAM_TARGETS = {"aerostat_sim": ["real_time_factor", "publish_rate_hz", "comman
        value=st.one_of(numbers, st.integers(-2 ** 63, 2 ** 63 - 1), st.booleans(), st.text(max_size=4)))
 def test_parameter_sets_of_any_value_are_answered_and_leave_every_node_alive(stack, node, data, value):
     name = data.draw(st.sampled_from(PARAM_TARGETS[node]))
-    if isinstance(value, bool):
-        pv = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
-    elif isinstance(value, int):
-        pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
-    elif isinstance(value, float):
-        pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
-    else:
-        pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
-    req = SetParameters.Request(parameters=[Parameter(name=name, value=pv)])
+    req = SetParameters.Request(parameters=[Parameter(name=name, value=parameter_value(value))])
     res = stack["probe"].call(SetParameters, f"/aerostat/{node}/set_parameters", req)
     assert len(res.results) == 1
     if isinstance(value, float) and not math.isfinite(value):

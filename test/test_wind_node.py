@@ -8,12 +8,12 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.msg import Parameter
 from rcl_interfaces.srv import SetParameters
 from std_srvs.srv import Trigger
 
 from aerostat_ros import contract
-from ros_helpers import Probe, diagnostic_values
+from ros_helpers import Probe, diagnostic_values, parameter_value
 
 C = contract.load("aerostat_sim")
 T = {k: t.resolved for k, t in C.topics.items()}
@@ -63,15 +63,7 @@ def enu(msg):
 
 
 def set_params(probe, **values):
-    params = []
-    for name, v in values.items():
-        if isinstance(v, str):
-            pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=v)
-        elif isinstance(v, int):
-            pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=v)
-        else:
-            pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
-        params.append(Parameter(name=name, value=pv))
+    params = [Parameter(name=name, value=parameter_value(v)) for name, v in values.items()]
     return probe.call(SetParameters, SET, SetParameters.Request(parameters=params)).results[0]
 
 
