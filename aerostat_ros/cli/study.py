@@ -6,6 +6,7 @@ demo aerostat or any parameter set, as CSV and PNG files.
   aerostat-study modes --slings 1 2 5 10                periods and damping against l and mL (C6, C7, C11)
   aerostat-study gust --amplitudes 1 2 4                open-loop responses to a 1 - cosine gust on each axis
   aerostat-study turbulence --seeds 200 --level moderate   motion statistics in Dryden turbulence over seeds
+  aerostat-study closed-loop --points 20               the closed loop's envelope beside Fig. 26
 
 Sweeps run in parallel on a concurrent.futures process pool (--executor, --workers) with a progress bar, or on a
 Dask cluster: --executor dask [--scheduler tcp://HOST:PORT] (no address: a LocalCluster of --workers)."""
@@ -24,7 +25,7 @@ import numpy as np
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError, load_params, preset
 from aerostat_ros.model.wind import SEVERITIES, WindConfig
-from aerostat_ros.studies import checks, envelope, gust, modes, responses, turbulence
+from aerostat_ros.studies import checks, closed_loop, envelope, gust, modes, responses, turbulence
 from aerostat_ros.studies.parallel import EXECUTORS, make_executor
 
 PROG = "aerostat-study"
@@ -119,6 +120,13 @@ def parser():
                    help="mean wind, NED m/s (default 0 -1.5 0: 1.5 m/s from the east)")
     t.add_argument("--thrust", type=non_negative, default=0.0, help="forward thrust held, N (default 0: drifting)")
     t.add_argument("--duration", type=positive_floats, default=600.0, help="simulated time per seed, s (default 600)")
+
+    c = sub.add_parser("closed-loop", parents=[common], help="the closed loop's stability envelope beside Fig. 26")
+    c.add_argument("--ratio-min", type=positive_floats, default=0.05, help="smallest mL/mB (default 0.05)")
+    c.add_argument("--ratio-max", type=positive_floats, default=2.5, help="largest mL/mB (default 2.5)")
+    c.add_argument("--points", type=int, default=20, help="number of mass ratios (default 20)")
+    c.add_argument("--max-force", type=positive_floats, default=200.0,
+                   help="largest forward force of the thrusters, N (default 200: two of 100 N tilted fully)")
     return ap
 
 
@@ -230,8 +238,26 @@ def cmd_turbulence(args, params, executor):
         print(f"  {name:16s} mean {mean:9.4g}   p95 over seeds {p95:9.4g}")
 
 
+def cmd_closed_loop(args, params, executor):
+    from aerostat_ros.studies import output
+
+    if args.ratio_min > args.ratio_max:
+        raise ValueError(f"--ratio-min {args.ratio_min:g} is above --ratio-max {args.ratio_max:g}")
+    ratios = envelope.mass_ratios(args.ratio_min, args.ratio_max, args.points)
+    points = closed_loop.closed_loop_envelope(params, ratios, args.max_force, executor, not args.no_progress)
+    csv_path = output.write_csv(args.out / "closed_loop.csv", *closed_loop.rows(points))
+    png = output.closed_loop_figure(args.out / "closed_loop.png", points)
+    print(f"closed-loop envelope, {len(points)} mass ratios {ratios[0]:g} .. {ratios[-1]:g} -> {csv_path}, {png}")
+    for p in points:
+        print(f"  mL/mB {p.mass_ratio:6.3f}  reachable {p.reachable_speed_mps:5.2f} m/s  open loop stable to "
+              f"{p.open_loop_max_speed_mps:5.2f}  closed loop to {p.closed_loop_max_speed_mps:5.2f} m/s"
+              f"  least damping {p.least_damping:.3f}")
+    everywhere = all(p.stable_everywhere for p in points)
+    print(f"  closed loop stable at every reachable speed for every mass ratio: {'yes' if everywhere else 'NO'}")
+
+
 COMMANDS = {"responses": cmd_responses, "envelope": cmd_envelope, "modes": cmd_modes, "gust": cmd_gust,
-            "turbulence": cmd_turbulence}
+            "turbulence": cmd_turbulence, "closed-loop": cmd_closed_loop}
 
 
 def main(argv=None):

@@ -154,3 +154,25 @@ def turbulence_figure(path: Path, results, stats, title_suffix=""):
     plt.close(fig)
     return path
 
+
+def closed_loop_figure(path: Path, points, title_suffix=""):
+    """Largest stable forward speed against the mass ratio, open loop (Fig. 26) and closed loop, with the
+    reachable speed; below, the closed loop's least damping ratio over the speeds."""
+    fig, axes = plt.subplots(2, 1, figsize=(PANEL_IN[0], 2 * PANEL_IN[1] + 0.8), dpi=DPI, sharex=True)
+    r = [p.mass_ratio for p in points]
+    axes[0].plot(r, [p.reachable_speed_mps for p in points], ":", color="0.4", label="reachable (largest thrust)")
+    axes[0].plot(r, [p.open_loop_max_speed_mps for p in points], "-", color="C0", label="open loop (Fig. 26)")
+    axes[0].plot(r, [p.closed_loop_max_speed_mps for p in points], "--", color="C2", lw=2, label="closed loop")
+    axes[0].set_ylabel("largest stable speed (m/s)")
+    axes[0].legend(fontsize=7)
+    axes[1].plot(r, [p.least_damping for p in points], "-", color="C2")
+    axes[1].set_ylabel("closed loop: least damping")
+    axes[1].set_xlabel("mass ratio mL / mB")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle("Stability envelope, open and closed loop" + title_suffix)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
