@@ -21,11 +21,12 @@ import numpy as np
 
 from aerostat_ros.model.dynamics import rotation_body_to_earth
 from aerostat_ros.model.state import (EULER, LX, LX_DOT, LY, LY_DOT, P, PHI, POSITION, PSI, Q, R, STATE_SIZE,
-                                      TAU_L, TAU_M, TAU_X, TAU_Y, TAU_Z, THETA, U, V, VELOCITY, W, WRENCH_SIZE)
+                                      TAU_L, TAU_M, TAU_X, TAU_Y, THETA, U, V, VELOCITY, W, WRENCH_SIZE)
+
+from aerostat_ros.model.linear import REDUCED_STATES
 
 from .design import INTEGRATED, N_REDUCED, GainSchedule
 from .params import ControllerParams
-from aerostat_ros.model.linear import REDUCED_STATES
 
 MAX_POSITION_M = 1.0e6
 MAX_SPEED_SETPOINT_MPS = 100.0

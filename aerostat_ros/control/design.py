@@ -17,8 +17,7 @@ import numpy as np
 
 from aerostat_ros.model.dynamics import Model, as_wrench
 from aerostat_ros.model.linear import REDUCED_STATES, jacobian, trim_forward
-from aerostat_ros.model.state import (LX, LX_DOT, LY, LY_DOT, P, PHI, Q, R, STATE_SIZE, TAU_X, THETA, U, V, W,
-                                      WRENCH_SIZE, zero_state)
+from aerostat_ros.model.state import LX, LX_DOT, LY, LY_DOT, P, PHI, Q, R, THETA, U, V, W, WRENCH_SIZE, zero_state
 
 INTEGRATED = (U, V, W)                 # the velocity errors the loop integrates
 N_REDUCED = len(REDUCED_STATES)
@@ -150,6 +149,3 @@ def max_forward_speed(model: Model, max_forward_force_n: float) -> float:
     """The trim airspeed at the largest forward force the thrusters can give."""
     return trim_forward(model, max_forward_force_n).speed_mps
 
-
-__all__ = ["Weights", "GainSchedule", "TrimPoint", "design", "trim_at_speed", "closed_loop_matrix", "lqr",
-           "augmented", "input_matrix", "max_forward_speed", "STATE_SIZE", "TAU_X"]
