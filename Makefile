@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_allocation.py
 	$(BIN)/python benchmarks/bench_study.py
 	$(BIN)/python benchmarks/bench_turbulence.py
+	$(BIN)/python benchmarks/bench_control.py
 	$(BIN)/python benchmarks/bench_bridge.py
 	$(BIN)/python benchmarks/bench_lockstep.py
 	$(BIN)/python benchmarks/bench_fleet.py
@@ -52,3 +53,4 @@ figures: $(STAMP)
 	$(BIN)/aerostat-study modes --out $(FIGURES) --no-progress
 	$(BIN)/aerostat-study gust --out $(FIGURES) --no-progress
 	$(BIN)/aerostat-study turbulence --seeds 200 --out $(FIGURES) --no-progress
+	$(BIN)/aerostat-study closed-loop --points 20 --out $(FIGURES) --no-progress

@@ -31,6 +31,7 @@ setup(
             "aerostat_sim = aerostat_ros.nodes.sim_node:main",
             "aerostat_allocator = aerostat_ros.nodes.allocator_node:main",
             "aerostat_mavlink_bridge = aerostat_ros.nodes.mavlink_bridge_node:main",
+            "aerostat_controller = aerostat_ros.nodes.controller_node:main",
             "aerostat-bringup = aerostat_ros.nodes.bringup:main",
         ],
     },

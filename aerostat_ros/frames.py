@@ -120,6 +120,16 @@ def nacelle_swing_angles(lx, ly, lx_dot, ly_dot, sling_length_m):
     return (g1, g2), (g1_dot, g2_dot)
 
 
+def sling_from_swing_angles(g1, g2, g1_dot, g2_dot, sling_length_m):
+    """(lx, ly, lx_dot, ly_dot) from the swing angles and rates: the inverse of nacelle_swing_angles."""
+    l = sling_length_m
+    lx = l * math.sin(g1) * math.cos(g2)
+    ly = -l * math.sin(g2)
+    lx_dot = l * (math.cos(g1) * math.cos(g2) * g1_dot - math.sin(g1) * math.sin(g2) * g2_dot)
+    ly_dot = -l * math.cos(g2) * g2_dot
+    return lx, ly, lx_dot, ly_dot
+
+
 def ned_to_geodetic(ned_m, home_lat_deg, home_lon_deg, home_alt_m):
     """(lat deg, lon deg, alt m) of a point given in the local NED frame whose origin is the home position
     (WGS-84, through pymap3d)."""

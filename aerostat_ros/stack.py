@@ -21,6 +21,8 @@ STACK = (
     StackNode("aerostat_allocator", "aerostat_ros.nodes.allocator_node", "aerostat_allocator.yaml", owns_clock=False),
     StackNode("aerostat_mavlink_bridge", "aerostat_ros.nodes.mavlink_bridge_node", "aerostat_mavlink_bridge.yaml",
               owns_clock=False),
+    StackNode("aerostat_controller", "aerostat_ros.nodes.controller_node", "aerostat_controller.yaml",
+              owns_clock=False),
 )
 
 
@@ -35,17 +37,18 @@ class PlannedNode:
 
 def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bool = True,
          preset: str | None = None) -> list:
-    """The processes of the stack.  One vehicle: sim, allocator and bridge in ``namespace``.  A fleet of n: one
-    sim (namespace /) hosting aerostat1..n (each under /aerostatK, frames aerostatK/...), and per vehicle an
-    allocator and a MAVLink bridge in /aerostatK, the bridge as MAVLink system K sending to 127.0.0.1:14550+10(K-1)
-    and 14540+10(K-1).  Every node but the sim runs on the sim's /clock when ``use_sim_time``."""
+    """The processes of the stack.  One vehicle: sim, allocator, bridge and controller in ``namespace``.  A fleet of
+    n: one sim (namespace /) hosting aerostat1..n (each under /aerostatK, frames aerostatK/...), and per vehicle an
+    allocator, a MAVLink bridge and a controller in /aerostatK, the bridge as MAVLink system K sending to
+    127.0.0.1:14550+10(K-1) and 14540+10(K-1).  Every node but the sim runs on the sim's /clock when
+    ``use_sim_time``."""
     def params(node, **extra):
         out = {"use_sim_time": bool(use_sim_time and not node.owns_clock)}
         if preset:
             out["model_preset"] = preset
         return {**out, **extra}
 
-    sim, allocator, bridge = STACK
+    sim, allocator, bridge, controller = STACK
     if vehicles == 1:
         return [PlannedNode(n.name, n, namespace, params(n)) for n in STACK]
     names = [f"aerostat{k}" for k in range(1, vehicles + 1)]
@@ -57,6 +60,8 @@ def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bo
         out.append(PlannedNode(f"{bridge.name}[{name}]", bridge, f"/{name}",
                                params(bridge, frame_prefix=f"{name}/", system_id=k, endpoints=endpoints,
                                       sim_node="/aerostat_sim")))
+        out.append(PlannedNode(f"{controller.name}[{name}]", controller, f"/{name}",
+                               params(controller, frame_prefix=f"{name}/")))
     return out
 
 

@@ -132,9 +132,9 @@ def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
 
     one = plan(1)
     assert [p.node.name for p in one] == [n.name for n in STACK] and {p.namespace for p in one} == {"/aerostat"}
-    assert [p.parameters["use_sim_time"] for p in one] == [False, True, True]        # the sim owns the clock
+    assert [p.parameters["use_sim_time"] for p in one] == [False, True, True, True]  # the sim owns the clock
     fleet = plan(3, preset="stratospheric")
-    assert len(fleet) == 1 + 2 * 3 and fleet[0].parameters["vehicles"] == ["aerostat1", "aerostat2", "aerostat3"]
+    assert len(fleet) == 1 + 3 * 3 and fleet[0].parameters["vehicles"] == ["aerostat1", "aerostat2", "aerostat3"]
     bridges = [p for p in fleet if p.node.name == "aerostat_mavlink_bridge"]
     assert [b.parameters["system_id"] for b in bridges] == [1, 2, 3]
     assert bridges[2].parameters["endpoints"] == ["udpout:127.0.0.1:14570", "udpout:127.0.0.1:14560"]
