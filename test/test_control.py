@@ -85,7 +85,7 @@ def test_a_square_path_reaches_every_waypoint_then_holds(schedule):
         return best
 
     xt = np.array([cross_track(p) for p in f.states[:, [X_N, Y_E]]])
-    assert np.percentile(xt, 95) < 3.5 and xt.max() < 6.0
+    assert np.percentile(xt, 95) < 2.0 and xt.max() < 3.0          # measured 0.96 and 1.7 m
 
 
 def test_saturation_does_not_wind_the_integrators_up(schedule):

@@ -246,6 +246,7 @@ def cmd_closed_loop(args, params, executor):
     ratios = envelope.mass_ratios(args.ratio_min, args.ratio_max, args.points)
     points = closed_loop.closed_loop_envelope(params, ratios, args.max_force, executor, not args.no_progress)
     csv_path = output.write_csv(args.out / "closed_loop.csv", *closed_loop.rows(points))
+    output.write_csv(args.out / "closed_loop_speeds.csv", *closed_loop.speed_rows(points))
     png = output.closed_loop_figure(args.out / "closed_loop.png", points)
     print(f"closed-loop envelope, {len(points)} mass ratios {ratios[0]:g} .. {ratios[-1]:g} -> {csv_path}, {png}")
     for p in points:

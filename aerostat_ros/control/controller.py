@@ -288,7 +288,8 @@ class StationKeepingController:
 
     def _path_target(self, pos, dt):
         """(carrot position, velocity feed-forward, heading): the carrot moves along the current leg at the path
-        speed, no more than the leash ahead of the vehicle; a waypoint within the acceptance radius is reached."""
+        speed, slowing towards its end (path_accel_mps2), no more than the leash ahead of the vehicle; a waypoint
+        within the acceptance radius is reached."""
         sp, p = self.setpoint, self.params
         speed = min(sp.speed_mps or p.path_speed_mps, p.max_speed_mps)
         radius = sp.acceptance_radius_m or p.acceptance_radius_m
@@ -308,6 +309,8 @@ class StationKeepingController:
         if np.linalg.norm((self.carrot - start) - along * direction) > 1e-6 or along < 0:
             along = max(float(np.dot(pos - start, direction)), 0.0)   # a new leg: start from the vehicle's projection
         vehicle_along = float(np.dot(pos - start, direction))
+        # slower towards the waypoint, so the turn there (or the stop at the last) is flown: v <= sqrt(2 a d)
+        speed = min(speed, math.sqrt(2.0 * p.path_accel_mps2 * max(length - along, 0.0)) + FLOW_FRAME_MIN_SPEED_MPS)
         along = min(along + speed * dt, vehicle_along + p.leash_m, length)
         self.carrot = start + along * direction
         heading = math.atan2(direction[1], direction[0]) if length > 1e-9 else (self.hold_heading or 0.0)

@@ -17,6 +17,8 @@ TABLE = {
     "max_yaw_rate_radps": (0.1, "rad/s", 0.001, 2.0, "largest yaw-rate target"),
     "acceptance_radius_m": (5.0, "m", 0.1, 1000.0, "a path waypoint is reached within this distance"),
     "path_speed_mps": (1.5, "m/s", 0.05, 20.0, "speed along a path unless its waypoints say otherwise"),
+    "path_accel_mps2": (0.05, "m/s^2", 0.001, 10.0, "a path's speed falls towards each waypoint as sqrt(2 a d), so "
+                                                   "the vehicle can turn there"),
     "integrator_limit_n": (150.0, "N", 0.0, 1000.0, "largest force the velocity integrators may hold"),
     "max_force_n": (200.0, "N", 1.0, 1.0e5, "largest force request on any axis (the thrusters' reach)"),
     "max_moment_nm": (1500.0, "N m", 1.0, 1.0e6, "largest moment request on any axis"),
@@ -36,6 +38,7 @@ class ControllerParams:
     max_yaw_rate_radps: float = TABLE["max_yaw_rate_radps"][0]
     acceptance_radius_m: float = TABLE["acceptance_radius_m"][0]
     path_speed_mps: float = TABLE["path_speed_mps"][0]
+    path_accel_mps2: float = TABLE["path_accel_mps2"][0]
     integrator_limit_n: float = TABLE["integrator_limit_n"][0]
     max_force_n: float = TABLE["max_force_n"][0]
     max_moment_nm: float = TABLE["max_moment_nm"][0]

@@ -82,3 +82,11 @@ def rows(points):
                           f"{p.open_loop_max_speed_mps:.6g}", f"{p.closed_loop_max_speed_mps:.6g}",
                           p.stable_everywhere, f"{p.least_damping:.6g}", f"{p.max_real_per_s:.6g}"]
                          for p in points]
+
+
+def speed_rows(points):
+    """Per mass ratio and speed: the largest real part of the open and the closed loop's eigenvalues."""
+    return ("mass_ratio", "speed_mps", "open_loop_max_real_per_s", "closed_loop_max_real_per_s"), [
+        [f"{p.mass_ratio:.6g}", f"{v:.6g}", f"{o:.6g}", f"{c:.6g}"]
+        for p in points for v, o, c in zip(p.speeds_mps, p.open_loop_max_real, p.closed_loop_max_real)]
+
