@@ -148,3 +148,17 @@ def test_the_parameter_table_checks_every_value_and_names_it():
     with pytest.raises(ValueError, match="unknown controller parameter"):
         ControllerParams.from_dict({"gain": 1.0})
     assert markdown_table().count("\n") == len(TABLE) + 2
+
+
+def test_the_closed_loop_study_cli_writes_its_files_and_refuses_bad_arguments(tmp_path, capsys):
+    from aerostat_ros.cli import study
+
+    assert study.main(["closed-loop", "--points", "2", "--executor", "serial", "--no-progress",
+                       "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "stable at every reachable speed for every mass ratio: yes" in out
+    assert len((tmp_path / "closed_loop.csv").read_text().splitlines()) == 3
+    assert (tmp_path / "closed_loop.png").stat().st_size > 10_000
+    assert (tmp_path / "closed_loop_speeds.csv").read_text().count("\n") == 1 + 2 * 25
+    assert study.main(["closed-loop", "--ratio-min", "2", "--ratio-max", "1", "--out", str(tmp_path)]) == 2
+    assert "above --ratio-max" in capsys.readouterr().err
