@@ -27,7 +27,7 @@ from aerostat_ros.control.params import TABLE, ControllerParams
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import (EULER, LX, LX_DOT, LY, LY_DOT, POSITION, PSI, RATES, STATE_SIZE, VELOCITY,
-                                      WRENCH_FORCE, WRENCH_MOMENT)
+                                      WRENCH_FORCE, WRENCH_MOMENT, WRENCH_SIZE)
 from aerostat_ros.nodes.common import (D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, ThrottledLog, declare_parameters,
                                        guarded, model_params_of, prefixed, qos_of, run_node, seconds_of,
                                        vehicle_name)
@@ -227,7 +227,7 @@ class ControllerNode(Node):
                 self.get_logger().error(f"odometry stale ({age:.2f} s old): zero wrench request")
             self.stale = True
             self.counts["stale_zero_requests"] += 1
-            self._publish(np.zeros(6), self.get_clock().now().to_msg())
+            self._publish(np.zeros(WRENCH_SIZE), self.get_clock().now().to_msg())
 
     def _publish_diagnostics(self):
         st = DiagnosticStatus(name="aerostat_controller", hardware_id=vehicle_name(self))
