@@ -24,6 +24,7 @@ from aerostat_ros.model.state import (EULER, LX, LX_DOT, LY, LY_DOT, P, PHI, POS
                                       TAU_L, TAU_M, TAU_X, TAU_Y, THETA, U, V, VELOCITY, W, WRENCH_SIZE)
 
 from aerostat_ros.model.linear import REDUCED_STATES
+from aerostat_ros.validation import checked_vector
 
 from .design import INTEGRATED, N_REDUCED, GainSchedule
 from .params import ControllerParams
@@ -46,14 +47,7 @@ class SetpointRejected(ValueError):
 
 
 def _finite_vector(name, values, size, bound):
-    v = np.asarray(values, dtype=float).reshape(-1)
-    if v.shape != (size,):
-        raise SetpointRejected(f"{name} needs {size} values, got {v.size}")
-    if not np.all(np.isfinite(v)):
-        raise SetpointRejected(f"{name} is not finite: {v.tolist()}")
-    if np.any(np.abs(v) > bound):
-        raise SetpointRejected(f"{name} beyond +-{bound:g}: {v.tolist()}")
-    return v
+    return checked_vector(name, values, size, bound, SetpointRejected)
 
 
 def _finite(name, value, low, high):

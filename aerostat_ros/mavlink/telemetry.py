@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aerostat_ros.model.thrusters import THRUSTER_COUNT
+from aerostat_ros.validation import checked_vector
 
 # bounds on what the simulator may report (a real aerostat stays far inside them; MAVLink's fields hold them)
 MAX_DISTANCE_M = 1.0e6          # from home, per axis (GLOBAL_POSITION_INT altitude in mm fits int32 up to 2.1e6 m)
@@ -58,14 +59,7 @@ class Telemetry:
 
 
 def _vector(name, values, size, bound):
-    v = np.asarray(values, dtype=float).reshape(-1)
-    if v.shape != (size,):
-        raise TelemetryRejected(f"{name} has {v.size} values, expected {size}")
-    if not np.all(np.isfinite(v)):
-        raise TelemetryRejected(f"{name} not finite: {v.tolist()}")
-    if np.any(np.abs(v) > bound):
-        raise TelemetryRejected(f"{name} beyond +-{bound:g}: {v.tolist()}")
-    return v
+    return checked_vector(name, values, size, bound, TelemetryRejected)
 
 
 def check_time(sim_time_s) -> float:

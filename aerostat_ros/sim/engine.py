@@ -17,6 +17,7 @@ from aerostat_ros.model.params import AerostatParams
 from aerostat_ros.model.state import AUX_SIZE, AUX_TENSION, WRENCH_SIZE, Z_D, zero_state
 from aerostat_ros.model.thrusters import THRUSTER_COUNT
 from aerostat_ros.model.wind import MAX_WIND_MPS, OneMinusCosineGust, WindConfig, WindField, build_wind_field
+from aerostat_ros.validation import checked_vector
 
 
 class CommandRejected(ValueError):
@@ -121,14 +122,8 @@ class SimEngine:
 
     def wind_input(self, wind_ned_mps):
         """An external wind (NED, m/s) that replaces the field while it is fresh (wind_input_timeout_s)."""
-        w = np.asarray(wind_ned_mps, dtype=float).reshape(-1)
         try:
-            if w.shape != (3,):
-                raise WindRejected(f"a wind is 3 values, got {w.size}")
-            if not np.all(np.isfinite(w)):
-                raise WindRejected(f"non-finite wind {w.tolist()}")
-            if np.any(np.abs(w) > MAX_WIND_MPS):
-                raise WindRejected(f"wind components must be within +-{MAX_WIND_MPS:g} m/s, got {w.tolist()}")
+            w = checked_vector("wind (m/s)", wind_ned_mps, 3, MAX_WIND_MPS, WindRejected)
         except WindRejected:
             self.counters.wind_inputs_rejected += 1
             raise

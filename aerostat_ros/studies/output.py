@@ -17,6 +17,15 @@ UNITS = {"u": "u (m/s)", "w": "w (m/s)", "q": "q (rad/s)", "lx": "lx (m)", "v": 
          "r": "r (rad/s)", "ly": "ly (m)", "z": "z (m, down)", "tension": "tension (N)"}
 
 
+def finish(fig, path: Path, title: str) -> Path:
+    """Title, tight layout, write the PNG, close the figure."""
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
 def write_csv(path: Path, header, rows):
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", newline="") as f:
@@ -54,11 +63,7 @@ def response_figure(path: Path, case, results, title_suffix=""):
                 ax.legend(fontsize=7, loc="best")
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
-    fig.suptitle(case.title + title_suffix)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return finish(fig, path, case.title + title_suffix)
 
 
 def envelope_figure(path: Path, points, title_suffix=""):
@@ -78,11 +83,7 @@ def envelope_figure(path: Path, points, title_suffix=""):
     axes[1].set_xlabel("mass ratio mL / mB")
     for ax in axes:
         ax.grid(alpha=0.3)
-    fig.suptitle("Open-loop stability envelope (Fig. 26)" + title_suffix)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return finish(fig, path, "Open-loop stability envelope (Fig. 26)" + title_suffix)
 
 
 def modes_figure(path: Path, rows, title_suffix=""):
@@ -98,11 +99,7 @@ def modes_figure(path: Path, rows, title_suffix=""):
         ax.set_yscale("log")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
-    fig.suptitle("Longitudinal modes at trim" + title_suffix)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return finish(fig, path, "Longitudinal modes at trim" + title_suffix)
 
 
 def gust_figure(path: Path, axes_channels: dict, results, title_suffix=""):
@@ -130,11 +127,7 @@ def gust_figure(path: Path, axes_channels: dict, results, title_suffix=""):
             ax.set_visible(False)
         axes[len(axes_channels[axis]), col].set_xlabel("t (s)")
         axes[len(axes_channels[axis]), col].tick_params(labelbottom=True)
-    fig.suptitle("Open-loop responses to a 1 - cosine gust" + title_suffix)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return finish(fig, path, "Open-loop responses to a 1 - cosine gust" + title_suffix)
 
 
 def turbulence_figure(path: Path, results, stats, title_suffix=""):
@@ -148,11 +141,7 @@ def turbulence_figure(path: Path, results, stats, title_suffix=""):
         ax.set_xticks(range(1, len(names) + 1), [n.rsplit("_", 1)[0] for n in names], rotation=30, fontsize=7)
         ax.set_ylabel(unit)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"Motion in Dryden turbulence over {len(good)} seeds" + title_suffix)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return finish(fig, path, f"Motion in Dryden turbulence over {len(good)} seeds" + title_suffix)
 
 
 def closed_loop_figure(path: Path, points, title_suffix=""):
@@ -170,9 +159,5 @@ def closed_loop_figure(path: Path, points, title_suffix=""):
     axes[1].set_xlabel("mass ratio mL / mB")
     for ax in axes:
         ax.grid(alpha=0.3)
-    fig.suptitle("Stability envelope, open and closed loop" + title_suffix)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return finish(fig, path, "Stability envelope, open and closed loop" + title_suffix)
 
