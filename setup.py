@@ -18,7 +18,8 @@ setup(
     ],
     # every runtime import (versions pinned in requirements.txt; rclpy and the message packages come from ROS)
     install_requires=["setuptools", "numpy", "scipy", "numba", "PyYAML", "matplotlib", "tqdm", "ambiance",
-                      "pymavlink", "pymap3d", "dask", "distributed"],
+                      "pymavlink", "pymap3d", "dask", "distributed", "mcap",
+                      "mcap-ros2-support"],
     zip_safe=True,
     maintainer="aerostat_ros developers",
     maintainer_email="aerostat-ros@example.org",
@@ -32,6 +33,8 @@ setup(
             "aerostat_allocator = aerostat_ros.nodes.allocator_node:main",
             "aerostat_mavlink_bridge = aerostat_ros.nodes.mavlink_bridge_node:main",
             "aerostat_controller = aerostat_ros.nodes.controller_node:main",
+            "aerostat-record = aerostat_ros.nodes.recorder_node:main",
+            "aerostat-plot = aerostat_ros.cli.plot:main",
             "aerostat-bringup = aerostat_ros.nodes.bringup:main",
         ],
     },

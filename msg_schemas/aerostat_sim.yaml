@@ -142,7 +142,7 @@ topics:
     direction: publish
     when: publish_clock
     rate: publish_rate_hz
-    qos: {reliability: reliable, depth: 10}
+    qos: {reliability: reliable, depth: 1000}   # lock-step sends one per physics step, in bursts: room for them
     fields:
       clock: {unit: s, meaning: simulation time}
 

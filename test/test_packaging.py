@@ -8,7 +8,7 @@ import sys
 from ros_helpers import ROOT
 
 # import name -> distribution name, where they differ
-DISTRIBUTION = {"yaml": "PyYAML"}
+DISTRIBUTION = {"yaml": "PyYAML", "mcap_ros2": "mcap-ros2-support"}
 ROS = {"rclpy", "rcl_interfaces", "builtin_interfaces", "std_msgs", "geometry_msgs", "nav_msgs", "sensor_msgs",
        "std_srvs", "rosgraph_msgs", "diagnostic_msgs", "ament_index_python", "launch", "launch_ros"}
 

@@ -1,0 +1,145 @@
+"""aerostat-record and aerostat-plot: a 60 s sim-time run recorded to MCAP and read back with an independent reader
+(mcap + mcap-ros2-support's own CDR decoder, not rclpy): every topic the sim publishes is there with its count,
+stamps monotonic, values equal to what a subscriber received; the plots come from the file; bad files are clear
+errors."""
+
+import signal
+
+import pytest
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from aerostat_ros import contract
+from aerostat_ros.cli import plot
+from aerostat_ros.recording.msgdefs import field_types, full_definition
+from ros_helpers import NodeProcess, Probe
+
+SIM = contract.load("aerostat_sim")
+STEPS = 200                                 # physics steps per step call: 1 s of sim time, one published frame
+CALLS = 60
+
+pytestmark = pytest.mark.usefixtures("ros")
+
+
+def test_message_definitions_carry_every_dependency_once():
+    text = full_definition("nav_msgs/msg/Odometry")
+    deps = [line[5:] for line in text.splitlines() if line.startswith("MSG: ")]
+    assert len(deps) == len(set(deps))
+    assert {"std_msgs/Header", "geometry_msgs/PoseWithCovariance", "geometry_msgs/Vector3",
+            "builtin_interfaces/Time"} <= set(deps)
+    assert field_types("int32 A=1\nfloat64[36] c\nHeader h\nstring<=5 s\n", "std_msgs") == ["std_msgs/Header"]
+    with pytest.raises(FileNotFoundError, match="no definition"):
+        full_definition("nope_msgs/msg/Nothing")
+
+
+@pytest.fixture(scope="module")
+def recorded(ros, tmp_path_factory, request):
+    """A 60 s lock-step run of the sim with the recorder on; (path, what the probe got)."""
+    d = tmp_path_factory.mktemp("record")
+    path = d / "run.mcap"
+    recorder = NodeProcess("aerostat_ros.nodes.recorder_node", ["-p", f"output:={path}", "-p", "use_sim_time:=true"],
+                           d / "recorder.log")
+    sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "lockstep:=true", "-p", f"lockstep_steps:={STEPS}",
+                                                      "-p", "start_armed:=true", "-p", "command_timeout_s:=1000.0"],
+                      d / "sim.log")
+    request.addfinalizer(sim.stop)
+    request.addfinalizer(recorder.stop)
+    probe = Probe("record_probe")
+    odom = SIM.topic("odom").resolved
+    probe.listen(Odometry, odom, qos=1000)
+    published = [t.resolved for t in SIM.topics.values() if t.direction == "publish"]
+    assert probe.wait_for(lambda: probe.node.count_publishers(odom) >= 1 and probe.node.count_subscribers(odom) >= 2
+                          and all(probe.node.count_subscribers(n) >= 1 for n in published), 30), recorder.output()
+    probe.spin_for(1.0)                     # matched both ways (the sim's writers see the recorder's readers)
+    cmd = probe.node.create_publisher(JointState, SIM.topic("thruster_command").resolved, 10)
+    probe.wait_for(lambda: cmd.get_subscription_count() >= 1, 10)
+    cmd.publish(JointState(name=list(SIM.topic("thruster_command").joints), position=[0.0, -1.5708, 0.0, 1.5708],
+                           effort=[0.0, 25.0, 0.0, 25.0]))          # 50 N forward: the run has something to show
+    probe.spin_for(0.5)
+    for _ in range(CALLS):      # paced: each call bursts 200 /clock messages (the recorder's speed: the benchmark)
+        assert probe.call(Trigger, SIM.service("step").resolved, Trigger.Request()).success
+        probe.spin_for(0.1)
+    assert probe.wait_for(lambda: sum(1 for _, m in probe.messages[odom] if m.header.stamp.sec >= CALLS) >= 1, 20)
+    probe.spin_for(1.0)
+    recorder.proc.send_signal(signal.SIGINT)
+    recorder.proc.wait(timeout=20)
+    got = [m for _, m in probe.messages[odom]]
+    probe.destroy()
+    sim.stop()
+    return path, got, recorder.output()
+
+
+def read_all(path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        qos = {c.topic: c.metadata.get("offered_qos_profiles", "") for c in summary.channels.values()}
+        for schema, channel, message, decoded in reader.iter_decoded_messages():
+            out.setdefault(channel.topic, []).append((message.log_time, decoded))
+        profile = reader.get_header().profile
+    return out, qos, profile
+
+
+def stamp_s(m):
+    return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+
+
+def test_every_sim_topic_is_recorded_with_its_count_in_order_and_equal_to_what_was_published(recorded):
+    path, got, log = recorded
+    assert "lost 0" in log, log[-1500:]
+    messages, qos, profile = read_all(path)
+    assert profile == "ros2"
+    frames = CALLS                                           # a lock-step call publishes its last frame
+    for key, t in SIM.topics.items():
+        if t.direction != "publish" or key in ("armed", "fault", "diagnostics"):
+            continue
+        name = t.resolved
+        assert name in messages, (name, sorted(messages))
+        if key == "clock":
+            times = [m.clock.sec + 1e-9 * m.clock.nanosec for _, m in messages[name]]
+            assert sum(1 for s in times if s > 0) == CALLS * STEPS          # every physics step in lock-step
+            assert all(b > a for a, b in zip(times, times[1:]))
+            continue
+        times = [stamp_s(m) for _, m in messages[name]]
+        assert sum(1 for s in times if s > 0) == frames, (name, len(times))
+        assert all(b >= a for a, b in zip(times, times[1:]))
+        assert "reliability" in qos[name]
+    log_times = [lt for lt, _ in messages[SIM.topic("odom").resolved]]
+    assert all(b >= a for a, b in zip(log_times, log_times[1:]))
+    assert max(log_times) <= (CALLS + 1) * 1e9                              # log times are sim time
+    recorded_odom = {stamp_s(m): m for _, m in messages[SIM.topic("odom").resolved]}
+    compared = 0
+    for m in got:
+        r = recorded_odom.get(stamp_s(m))
+        if r is None:
+            continue
+        a, b = m.pose.pose.position, r.pose.pose.position
+        assert (a.x, a.y, a.z) == (b.x, b.y, b.z)
+        assert m.twist.twist.linear.x == r.twist.twist.linear.x
+        compared += 1
+    assert compared >= frames
+    assert got[-1].twist.twist.linear.x > 0.05                              # it flew forward
+    assert messages[SIM.topic("armed").resolved][0][1].data is True        # the latched status, too
+
+
+def test_aerostat_plot_draws_the_run_and_refuses_bad_files(recorded, tmp_path, capsys):
+    path, _, _ = recorded
+    assert plot.main([str(path), "--out", str(tmp_path / "plots")]) == 0
+    for name in ("longitudinal.png", "thrust_tension.png", "track.png"):
+        assert (tmp_path / "plots" / name).stat().st_size > 10_000
+    assert "odometry samples" in capsys.readouterr().out
+    text = tmp_path / "notes.mcap"
+    text.write_text("this is not a recording\n")
+    truncated = tmp_path / "cut.mcap"
+    truncated.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 3])
+    for bad in (text, truncated, tmp_path / "missing.mcap"):
+        assert plot.main([str(bad), "--out", str(tmp_path / "x")]) == 2
+        err = capsys.readouterr().err
+        assert "aerostat-plot: error:" in err and "Traceback" not in err
+    assert plot.main([str(path), "--namespace", "/other", "--out", str(tmp_path / "y")]) == 2
+    assert "no odometry" in capsys.readouterr().err
