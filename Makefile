@@ -54,3 +54,4 @@ figures: $(STAMP)
 	$(BIN)/aerostat-study gust --out $(FIGURES) --no-progress
 	$(BIN)/aerostat-study turbulence --seeds 200 --out $(FIGURES) --no-progress
 	$(BIN)/aerostat-study closed-loop --points 20 --out $(FIGURES) --no-progress
+	$(BIN)/python -m aerostat_ros.view.render $(FIGURES)/scene.png

@@ -19,6 +19,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
@@ -28,7 +29,7 @@
   <!-- Runtime imports with no rosdep key we can vouch for, pinned in requirements.txt and declared in setup.py's
        install_requires (pip installs them): ambiance (ISA atmosphere), pymavlink (the MAVLink bridge),
        pymap3d (NED <-> geodetic for the ground station), dask and distributed (study sweeps on a cluster),
-       mcap and mcap_ros2 (recording runs, aerostat-plot).
+       mcap and mcap_ros2 (recording runs, aerostat-plot), foxglove (foxglove-sdk: the live view).
        test_packaging keeps this list and the imports equal. -->
 
   <test_depend>python3-pytest</test_depend>

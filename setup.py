@@ -19,7 +19,7 @@ setup(
     # every runtime import (versions pinned in requirements.txt; rclpy and the message packages come from ROS)
     install_requires=["setuptools", "numpy", "scipy", "numba", "PyYAML", "matplotlib", "tqdm", "ambiance",
                       "pymavlink", "pymap3d", "dask", "distributed", "mcap",
-                      "mcap-ros2-support"],
+                      "mcap-ros2-support", "foxglove-sdk"],
     zip_safe=True,
     maintainer="aerostat_ros developers",
     maintainer_email="aerostat-ros@example.org",
@@ -34,6 +34,7 @@ setup(
             "aerostat_mavlink_bridge = aerostat_ros.nodes.mavlink_bridge_node:main",
             "aerostat_controller = aerostat_ros.nodes.controller_node:main",
             "aerostat-record = aerostat_ros.nodes.recorder_node:main",
+            "aerostat_viewer = aerostat_ros.nodes.viewer_node:main",
             "aerostat-plot = aerostat_ros.cli.plot:main",
             "aerostat-bringup = aerostat_ros.nodes.bringup:main",
         ],

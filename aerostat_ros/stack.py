@@ -23,7 +23,9 @@ STACK = (
               owns_clock=False),
     StackNode("aerostat_controller", "aerostat_ros.nodes.controller_node", "aerostat_controller.yaml",
               owns_clock=False),
+    StackNode("aerostat_viewer", "aerostat_ros.nodes.viewer_node", "aerostat_viewer.yaml", owns_clock=False),
 )
+FOXGLOVE_PORT = 8765           # vehicle k of a fleet: 8765 + (k - 1)
 
 
 @dataclass(frozen=True)
@@ -36,21 +38,21 @@ class PlannedNode:
 
 
 def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bool = True,
-         preset: str | None = None) -> list:
+         preset: str | None = None, view: bool = True) -> list:
     """The processes of the stack.  One vehicle: sim, allocator, bridge and controller in ``namespace``.  A fleet of
     n: one sim (namespace /) hosting aerostat1..n (each under /aerostatK, frames aerostatK/...), and per vehicle an
     allocator, a MAVLink bridge and a controller in /aerostatK, the bridge as MAVLink system K sending to
-    127.0.0.1:14550+10(K-1) and 14540+10(K-1).  Every node but the sim runs on the sim's /clock when
-    ``use_sim_time``."""
+    127.0.0.1:14550+10(K-1) and 14540+10(K-1), the viewer serving Foxglove on 127.0.0.1:8765+(K-1).  Every node but
+    the sim runs on the sim's /clock when ``use_sim_time``.  ``view`` False leaves the viewers out."""
     def params(node, **extra):
         out = {"use_sim_time": bool(use_sim_time and not node.owns_clock)}
         if preset:
             out["model_preset"] = preset
         return {**out, **extra}
 
-    sim, allocator, bridge, controller = STACK
+    sim, allocator, bridge, controller, viewer = STACK
     if vehicles == 1:
-        return [PlannedNode(n.name, n, namespace, params(n)) for n in STACK]
+        return [PlannedNode(n.name, n, namespace, params(n)) for n in STACK if view or n is not viewer]
     names = [f"aerostat{k}" for k in range(1, vehicles + 1)]
     out = [PlannedNode(sim.name, sim, "/", params(sim, vehicles=names))]
     for k, name in enumerate(names, start=1):
@@ -62,6 +64,9 @@ def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bo
                                       sim_node="/aerostat_sim")))
         out.append(PlannedNode(f"{controller.name}[{name}]", controller, f"/{name}",
                                params(controller, frame_prefix=f"{name}/")))
+        if view:
+            out.append(PlannedNode(f"{viewer.name}[{name}]", viewer, f"/{name}",
+                                   params(viewer, frame_prefix=f"{name}/", foxglove_port=FOXGLOVE_PORT + k - 1)))
     return out
 
 

@@ -1,5 +1,5 @@
 """Launch the aerostat stack on a ROS 2 install: ros2 launch aerostat_ros aerostat.launch.py [namespace:=/aerostat]
-[use_sim_time:=true] [preset:=demo_15m] [vehicles:=1].  The stack is aerostat_ros.stack.plan, as for
+[use_sim_time:=true] [preset:=demo_15m] [vehicles:=1] [view:=true].  The stack is aerostat_ros.stack.plan, as for
 aerostat-bringup: vehicles:=N > 1 is a fleet in one sim with an allocator and a MAVLink bridge per vehicle."""
 
 import os
@@ -17,7 +17,8 @@ def nodes(context):
     config = os.path.join(get_package_share_directory("aerostat_ros"), "config")
     get = context.launch_configurations.get
     planned = plan(int(get("vehicles", "1")), get("namespace", DEFAULT_NAMESPACE),
-                   get("use_sim_time", "true").lower() == "true", get("preset") or None)
+                   get("use_sim_time", "true").lower() == "true", get("preset") or None,
+                   get("view", "true").lower() == "true")
     return [Node(package="aerostat_ros", executable=p.node.name, name=p.node.name, namespace=p.namespace,
                  output="screen", parameters=[os.path.join(config, p.node.params_file), p.parameters])
             for p in planned]
@@ -31,5 +32,7 @@ def generate_launch_description():
         DeclareLaunchArgument("preset", default_value="", description="model preset for every node (empty: the "
                                                                       "parameter files')"),
         DeclareLaunchArgument("vehicles", default_value="1", description="a fleet of N vehicles in one sim"),
+        DeclareLaunchArgument("view", default_value="true",
+                              description="the live view (Foxglove on 127.0.0.1:8765, RViz markers)"),
         OpaqueFunction(function=nodes),
     ])

@@ -64,6 +64,10 @@ def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
     data = yaml.safe_load(bridge_file.read_text())
     data["/**/aerostat_mavlink_bridge"]["ros__parameters"]["endpoints"] = [f"udpout:127.0.0.1:{port}"]
     bridge_file.write_text(yaml.safe_dump(data))
+    viewer_file = config / "aerostat_viewer.yaml"
+    view = yaml.safe_load(viewer_file.read_text())
+    view["/**/aerostat_viewer"]["ros__parameters"]["foxglove_port"] = 0       # a free port: 8765 may be in use
+    viewer_file.write_text(yaml.safe_dump(view))
     gcs = GroundStation(port)
     log = open(tmp_path / "bringup.log", "w")
     proc = subprocess.Popen([sys.executable, "-m", "aerostat_ros.nodes.bringup", "--duration", "20",
@@ -132,13 +136,15 @@ def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
 
     one = plan(1)
     assert [p.node.name for p in one] == [n.name for n in STACK] and {p.namespace for p in one} == {"/aerostat"}
-    assert [p.parameters["use_sim_time"] for p in one] == [False, True, True, True]  # the sim owns the clock
+    assert [p.parameters["use_sim_time"] for p in one] == [False, True, True, True, True]  # the sim owns the clock
+    assert [p.node.name for p in plan(1, view=False)] == [n.name for n in STACK if n.name != "aerostat_viewer"]
     fleet = plan(3, preset="stratospheric")
-    assert len(fleet) == 1 + 3 * 3 and fleet[0].parameters["vehicles"] == ["aerostat1", "aerostat2", "aerostat3"]
+    assert len(fleet) == 1 + 4 * 3 and fleet[0].parameters["vehicles"] == ["aerostat1", "aerostat2", "aerostat3"]
     bridges = [p for p in fleet if p.node.name == "aerostat_mavlink_bridge"]
     assert [b.parameters["system_id"] for b in bridges] == [1, 2, 3]
     assert bridges[2].parameters["endpoints"] == ["udpout:127.0.0.1:14570", "udpout:127.0.0.1:14560"]
     assert all(p.parameters["model_preset"] == "stratospheric" for p in fleet)
+    assert [p.parameters["foxglove_port"] for p in fleet if p.node.name == "aerostat_viewer"] == [8765, 8766, 8767]
     args = ros_arguments(bridges[1], ROOT / "config")
     assert args[:2] == ["--ros-args", "--params-file"] and "__ns:=/aerostat2" in args
     assert "frame_prefix:=aerostat2/" in args

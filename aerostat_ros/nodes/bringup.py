@@ -71,6 +71,8 @@ def main(argv=None):
     ap.add_argument("--use-sim-time", action=argparse.BooleanOptionalAction, default=True,
                     help="every node but the sim on the sim's /clock (default on)")
     ap.add_argument("--preset", default=None, help="model preset for every node (default: the parameter files')")
+    ap.add_argument("--view", action=argparse.BooleanOptionalAction, default=True,
+                    help="the live view: Foxglove on 127.0.0.1:8765 and RViz markers (default on; --no-view)")
     ap.add_argument("--vehicles", type=int, default=1,
                     help="a fleet of N vehicles in one sim (aerostat1..N), an allocator and a bridge each")
     args = ap.parse_args(argv)
@@ -86,7 +88,7 @@ def main(argv=None):
     signal.signal(signal.SIGTERM, on_signal)
     if not 1 <= args.vehicles <= 64:
         ap.error("--vehicles must be 1..64")
-    for planned in plan(args.vehicles, args.namespace, args.use_sim_time, args.preset):
+    for planned in plan(args.vehicles, args.namespace, args.use_sim_time, args.preset, args.view):
         name = planned.label
         cmd = [sys.executable, "-u", "-m", planned.node.module, *ros_arguments(planned, cfg)]
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,

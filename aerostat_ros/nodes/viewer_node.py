@@ -1,0 +1,255 @@
+"""aerostat_viewer: the vehicle seen live in Foxglove (a foxglove-sdk WebSocket server on 127.0.0.1:8765) and in
+RViz (visualization_msgs/MarkerArray on `markers`, in the odom frame).  An adapter over aerostat_ros.view.scene:
+
+* Foxglove: a SceneUpdate (`/<ns>/scene`: the hull as its spheroid, the nacelle, the sling, the thrust arrows in
+  base_link; the wind and the controller's target in odom), FrameTransforms odom -> base_link -> nacelle
+  (`/<ns>/transforms`), a LocationFix from the home position (`/<ns>/location`), and the contract's topics as JSON
+  channels (odometry, wrenches, thruster state, swing, wind, diagnostics) for the plot panel.  Log times are the
+  odometry's stamps (sim time).
+* RViz: the same shapes as markers in odom (no TF here: tf2 is not on PyPI), so a fixed frame of `odom` shows them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from rclpy.node import Node
+
+from aerostat_ros import contract, frames
+from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, declare_parameters, guarded,
+                                       model_params_of, prefixed, qos_of, run_node, seconds_of)
+from aerostat_ros.view.scene import vehicle_shapes
+
+PARAMETERS = {
+    "foxglove": (True, B, "serve the Foxglove live view", None, None, True),
+    "foxglove_host": ("127.0.0.1", S, "address the Foxglove WebSocket server binds", None, None, True),
+    "foxglove_port": (8765, I, "its port (0: a free one, logged)", 0, 65535, True),
+    "markers": (True, B, "publish visualization_msgs/MarkerArray on markers", None, None, True),
+    "view_rate_hz": (10.0, D, "scene, transforms and markers per second (wall time)", 0.1, 100.0, True),
+    "home_lat_deg": (31.025, D, "home latitude for the map's LocationFix, deg", -90.0, 90.0, True),
+    "home_lon_deg": (121.433, D, "home longitude, deg", -180.0, 180.0, True),
+    "home_alt_m": (20000.0, D, "home altitude, m", -1000.0, 100000.0, True),
+    **FRAME_PARAMETERS,
+    **MODEL_PARAMETERS,
+}
+FORWARDED = ("odom", "thrust_wrench", "aero_wrench", "sling_wrench", "thruster_state", "nacelle_joint_states",
+             "nacelle_offset", "wind")
+
+
+def message_dict(msg):
+    """A ROS message as plain data (nested dicts, lists, numbers), for a JSON channel."""
+    if hasattr(msg, "get_fields_and_field_types"):
+        return {name: message_dict(getattr(msg, name)) for name in msg.get_fields_and_field_types()}
+    if isinstance(msg, (list, tuple)) or hasattr(msg, "tolist"):
+        return [message_dict(v) for v in (msg.tolist() if hasattr(msg, "tolist") else msg)]
+    if isinstance(msg, float) and not math.isfinite(msg):
+        return None
+    return msg
+
+
+def quat_x_to(v):
+    """(w, x, y, z) turning the x axis onto v (identity for a null v)."""
+    v = np.asarray(v, dtype=float)
+    n = np.linalg.norm(v)
+    if n < 1e-12:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    v = v / n
+    axis = np.cross([1.0, 0.0, 0.0], v)
+    s, c = np.linalg.norm(axis), v[0]
+    if s < 1e-12:
+        return np.array([1.0, 0.0, 0.0, 0.0]) if c > 0 else np.array([0.0, 0.0, 0.0, 1.0])
+    half = math.atan2(s, c) / 2
+    return np.concatenate([[math.cos(half)], axis / s * math.sin(half)])
+
+
+class ViewerNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("aerostat_viewer", namespace=contract.DEFAULT_NAMESPACE, **kwargs)
+        p = declare_parameters(self, PARAMETERS)
+        self.p = p
+        self.model_params = model_params_of(p)
+        self.sim = contract.load("aerostat_sim")
+        fp = p["frame_prefix"]
+        self.frame_world = prefixed(fp, self.sim.frames["world"])
+        self.frame_body = prefixed(fp, self.sim.frames["body"])
+        self.frame_nacelle = prefixed(fp, "nacelle")
+        self.state = {}
+        t = self.sim.topics
+        for key in FORWARDED:
+            self.create_subscription(t[key].msg_class, t[key].name, guarded(self._taker(key), self._refused, key),
+                                     qos_of(t[key]))
+        self.create_subscription(t["diagnostics"].msg_class, t["diagnostics"].name,
+                                 guarded(self._taker("diagnostics"), self._refused, "diagnostics"),
+                                 qos_of(t["diagnostics"]))
+        ctl = contract.load("aerostat_controller").topic("position_setpoint")
+        self.create_subscription(ctl.msg_class, ctl.name, guarded(self._taker("target"), self._refused, "target"),
+                                 qos_of(ctl))
+        self.refused = 0
+        self.server = None
+        self.channels = {}
+        if p["foxglove"]:
+            self._start_foxglove(p["foxglove_host"], p["foxglove_port"])
+        self.pub_markers = None
+        if p["markers"]:
+            from visualization_msgs.msg import MarkerArray
+
+            self.pub_markers = self.create_publisher(MarkerArray, "markers", 10)
+        self.create_timer(1.0 / p["view_rate_hz"], self._on_tick)
+
+    # --- inputs -------------------------------------------------------------------------------------------
+    def _taker(self, key):
+        def take(msg):
+            self.state[key] = msg
+            ch = self.channels.get(key)
+            if ch is not None:
+                ch.log(message_dict(msg), log_time=self._log_time())
+        return take
+
+    def _refused(self, key, exc):
+        self.refused += 1
+        self.get_logger().warning(f"{key} refused ({self.refused} so far): {exc}")
+
+    def _log_time(self) -> int:
+        odom = self.state.get("odom")
+        return int(seconds_of(odom.header.stamp) * 1e9) if odom is not None else 0
+
+    # --- Foxglove -----------------------------------------------------------------------------------------
+    def _start_foxglove(self, host, port):
+        import foxglove
+        from foxglove.channels import FrameTransformsChannel, LocationFixChannel, SceneUpdateChannel
+
+        self.server = foxglove.start_server(name="aerostat_ros", host=host, port=port)
+        ns = self.get_namespace().rstrip("/")
+        self.ch_scene = SceneUpdateChannel(f"{ns}/scene")
+        self.ch_tf = FrameTransformsChannel(f"{ns}/transforms")
+        self.ch_fix = LocationFixChannel(f"{ns}/location")
+        for key in FORWARDED + ("diagnostics",):
+            name = contract.resolve(self.sim.topic(key).name, self.get_namespace())
+            self.channels[key] = foxglove.Channel(name, message_encoding="json")
+        self.get_logger().info(f"foxglove server on {host}:{self.server.port}")
+
+    def _foxglove(self, shapes, stamp_ns):
+        from foxglove import messages as fm
+
+        def pose(pos, q=(1.0, 0.0, 0.0, 0.0)):
+            return fm.Pose(position=fm.Vector3(x=pos[0], y=pos[1], z=pos[2]),
+                           orientation=fm.Quaternion(w=q[0], x=q[1], y=q[2], z=q[3]))
+
+        ts = fm.Timestamp(stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
+        entities = []
+        for s in shapes:
+            frame = self.frame_body if s.frame == "body" else self.frame_world
+            color = fm.Color(r=s.color[0], g=s.color[1], b=s.color[2], a=s.color[3])
+            kw = {}
+            if s.kind in ("ellipsoid", "sphere"):
+                kw["spheres"] = [fm.SpherePrimitive(pose=pose(s.points[0]), size=fm.Vector3(x=s.size[0], y=s.size[1],
+                                                                                            z=s.size[2]), color=color)]
+            elif s.kind == "line":
+                kw["lines"] = [fm.LinePrimitive(pose=pose((0.0, 0.0, 0.0)), thickness=0.05,
+                                                points=[fm.Point3(x=p[0], y=p[1], z=p[2]) for p in s.points],
+                                                color=color)]
+            else:
+                start, end = np.asarray(s.points[0]), np.asarray(s.points[1])
+                length = float(np.linalg.norm(end - start))
+                kw["arrows"] = [fm.ArrowPrimitive(pose=pose(start, quat_x_to(end - start)), shaft_length=0.8 * length,
+                                                  shaft_diameter=0.15, head_length=0.2 * length, head_diameter=0.4,
+                                                  color=color)]
+            entities.append(fm.SceneEntity(timestamp=ts, frame_id=frame, id=s.key, **kw))
+        self.ch_scene.log(fm.SceneUpdate(entities=entities), log_time=stamp_ns)
+        odom = self.state["odom"]
+        p, o = odom.pose.pose.position, odom.pose.pose.orientation
+        off = self.state.get("nacelle_offset_flu", np.zeros(3))
+        tfs = [fm.FrameTransform(timestamp=ts, parent_frame_id=self.frame_world, child_frame_id=self.frame_body,
+                                 translation=fm.Vector3(x=p.x, y=p.y, z=p.z),
+                                 rotation=fm.Quaternion(w=o.w, x=o.x, y=o.y, z=o.z)),
+               fm.FrameTransform(timestamp=ts, parent_frame_id=self.frame_body, child_frame_id=self.frame_nacelle,
+                                 translation=fm.Vector3(x=off[0], y=off[1], z=off[2]),
+                                 rotation=fm.Quaternion(w=1.0, x=0.0, y=0.0, z=0.0))]
+        self.ch_tf.log(fm.FrameTransforms(transforms=tfs), log_time=stamp_ns)
+        lat, lon, alt = frames.ned_to_geodetic(frames.enu_to_ned([p.x, p.y, p.z]), self.p["home_lat_deg"],
+                                               self.p["home_lon_deg"], self.p["home_alt_m"])
+        self.ch_fix.log(fm.LocationFix(timestamp=ts, frame_id=self.frame_world, latitude=lat, longitude=lon,
+                                       altitude=alt), log_time=stamp_ns)
+
+    # --- RViz ---------------------------------------------------------------------------------------------
+    def _markers(self, shapes, stamp):
+        from visualization_msgs.msg import Marker, MarkerArray
+
+        odom = self.state["odom"]
+        p, o = odom.pose.pose.position, odom.pose.pose.orientation
+        rot = frames.quat_to_matrix([o.w, o.x, o.y, o.z])
+        origin = np.array([p.x, p.y, p.z])
+        q_body = np.array([o.w, o.x, o.y, o.z])
+
+        def world(pt, frame):
+            return origin + rot @ np.asarray(pt) if frame == "body" else np.asarray(pt, dtype=float)
+
+        out = MarkerArray()
+        for k, s in enumerate(shapes):
+            m = Marker()
+            m.header.frame_id, m.header.stamp = self.frame_world, stamp
+            m.ns, m.id, m.action = s.key, k, Marker.ADD
+            m.color.r, m.color.g, m.color.b, m.color.a = (float(c) for c in s.color)
+            m.pose.orientation.w = 1.0
+            if s.kind in ("ellipsoid", "sphere"):
+                m.type = Marker.SPHERE
+                c = world(s.points[0], s.frame)
+                m.pose.position.x, m.pose.position.y, m.pose.position.z = c.tolist()
+                if s.frame == "body":
+                    m.pose.orientation.w, m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z = \
+                        q_body.tolist()
+                m.scale.x, m.scale.y, m.scale.z = (float(v) for v in s.size)
+            else:
+                m.type = Marker.LINE_STRIP if s.kind == "line" else Marker.ARROW
+                from geometry_msgs.msg import Point
+
+                m.points = [Point(x=float(a), y=float(b), z=float(c)) for a, b, c in
+                            (world(pt, s.frame) for pt in s.points)]
+                m.scale.x, m.scale.y, m.scale.z = (0.05, 0.0, 0.0) if s.kind == "line" else (0.15, 0.4, 0.6)
+            out.markers.append(m)
+        self.pub_markers.publish(out)
+
+    # --- the tick -----------------------------------------------------------------------------------------
+    def _on_tick(self):
+        odom = self.state.get("odom")
+        if odom is None:
+            return
+        th = self.state.get("thruster_state")
+        thrust = list(th.effort) if th is not None and len(th.effort) == 4 else [0.0] * 4
+        tilt = list(th.position) if th is not None and len(th.position) == 4 else [0.0] * 4
+        off = self.state.get("nacelle_offset")
+        offset = [off.vector.x, off.vector.y, off.vector.z] if off is not None else \
+            frames.frd_to_flu([0.0, 0.0, self.model_params.derived.suspension_point_m[2]
+                               + self.model_params.sling_length_m]).tolist()
+        self.state["nacelle_offset_flu"] = np.asarray(offset, dtype=float)
+        wind = self.state.get("wind")
+        target = self.state.get("target")
+        p = odom.pose.pose.position
+        values = thrust + tilt + offset + [p.x, p.y, p.z]
+        if not all(math.isfinite(v) for v in values):
+            return                                      # a held non-finite sample: draw nothing new
+        shapes = vehicle_shapes(self.model_params, thrust, tilt, offset,
+                                [wind.vector.x, wind.vector.y, wind.vector.z] if wind is not None else None,
+                                [p.x, p.y, p.z],
+                                [target.pose.position.x, target.pose.position.y, target.pose.position.z]
+                                if target is not None else None)
+        if self.server is not None:
+            self._foxglove(shapes, self._log_time())
+        if self.pub_markers is not None:
+            self._markers(shapes, odom.header.stamp)
+
+    def destroy_node(self):
+        if self.server is not None:
+            self.server.stop()
+        return super().destroy_node()
+
+
+def main(args=None):
+    return run_node("aerostat_viewer", ViewerNode, (OSError, ValueError, RuntimeError), args)
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

@@ -1,0 +1,139 @@
+"""aerostat_viewer: a WebSocket client speaking foxglove.sdk.v1 connects to the live server, subscribes, and
+decodes (protobuf, from the schemas the server advertises) SceneUpdate and FrameTransforms whose poses match the
+sim's odometry; the RViz MarkerArray in odom has the hull's real size at the odometry's position."""
+
+import asyncio
+import base64
+import json
+import re
+import struct
+import time
+
+import numpy as np
+import pytest
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
+from aerostat_ros import contract
+from aerostat_ros.model.params import preset
+from ros_helpers import NodeProcess, Probe
+
+SIM = contract.load("aerostat_sim")
+pytestmark = pytest.mark.usefixtures("ros")
+
+
+def decoder(schema_name, schema_b64):
+    """The protobuf message class of a channel, from the FileDescriptorSet the server advertised."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
+    fds = descriptor_pb2.FileDescriptorSet.FromString(base64.b64decode(schema_b64))
+    pool = descriptor_pool.DescriptorPool()
+    for f in fds.file:
+        pool.Add(f)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema_name))
+
+
+async def foxglove_messages(port, topics, want, timeout_s=20.0):
+    """{topic: [decoded message]} until each topic has ``want`` messages."""
+    import websockets
+
+    got = {t: [] for t in topics}
+    async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"]) as ws:
+        channels, subs, classes = {}, {}, {}
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and not all(len(v) >= want for v in got.values()):
+            raw = await asyncio.wait_for(ws.recv(), timeout=max(0.1, end - time.monotonic()))
+            if isinstance(raw, str):
+                msg = json.loads(raw)
+                if msg.get("op") == "advertise":
+                    for ch in msg["channels"]:
+                        channels[ch["topic"]] = ch
+                    new = [{"id": len(subs) + k + 1, "channelId": channels[t]["id"]}
+                           for k, t in enumerate(t for t in topics if t in channels and t not in subs.values())]
+                    for s in new:
+                        ch = next(c for c in channels.values() if c["id"] == s["channelId"])
+                        subs[s["id"]] = ch["topic"]
+                        classes[s["id"]] = decoder(ch["schemaName"], ch["schema"])
+                    if new:
+                        await ws.send(json.dumps({"op": "subscribe", "subscriptions": new}))
+                continue
+            opcode, sub_id, log_time = struct.unpack_from("<BIQ", raw)
+            if opcode == 1 and sub_id in subs:
+                got[subs[sub_id]].append((log_time, classes[sub_id].FromString(raw[13:])))
+    return got
+
+
+@pytest.fixture(scope="module")
+def view(ros, tmp_path_factory, request):
+    d = tmp_path_factory.mktemp("viewer")
+    sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "lockstep:=true", "-p", "lockstep_steps:=200", "-p",
+                                                      "start_armed:=true", "-p", "command_timeout_s:=1000.0"],
+                      d / "sim.log")
+    viewer = NodeProcess("aerostat_ros.nodes.viewer_node", ["-p", "foxglove_port:=0", "-p", "view_rate_hz:=20.0"],
+                         d / "viewer.log")
+    request.addfinalizer(sim.stop)
+    request.addfinalizer(viewer.stop)
+    probe = Probe("viewer_probe")
+    odom = SIM.topic("odom").resolved
+    probe.listen(Odometry, odom)
+    probe.listen(MarkerArray, "/aerostat/markers")
+    cmd = probe.node.create_publisher(JointState, SIM.topic("thruster_command").resolved, 10)
+    assert probe.wait_for(lambda: cmd.get_subscription_count() >= 1 and probe.node.count_subscribers(odom) >= 2, 30)
+    cmd.publish(JointState(name=list(SIM.topic("thruster_command").joints), position=[0.0, -1.5708, 0.0, 1.5708],
+                           effort=[0.0, 40.0, 0.0, 40.0]))
+    probe.spin_for(0.5)
+    for _ in range(30):                                   # 30 s of sim time: it has moved
+        assert probe.call(Trigger, SIM.service("step").resolved, Trigger.Request()).success
+    assert probe.wait_for(lambda: probe.last(odom) is not None and probe.last(odom).header.stamp.sec >= 30, 10)
+    found = None
+    end = time.monotonic() + 20
+    while found is None and time.monotonic() < end:
+        found = re.search(r"foxglove server on 127\.0\.0\.1:(\d+)", viewer.output())
+        probe.spin_for(0.2)
+    assert found, viewer.output()
+    yield int(found.group(1)), probe, probe.last(odom), viewer
+    probe.destroy()
+
+
+def test_foxglove_scene_and_transforms_match_the_odometry(view):
+    port, probe, odom, viewer = view
+    ns = "/aerostat"
+    got = asyncio.run(foxglove_messages(port, [f"{ns}/scene", f"{ns}/transforms", f"{ns}/location"], 2))
+    _, tfs = got[f"{ns}/transforms"][-1]
+    body = next(t for t in tfs.transforms if t.child_frame_id == "base_link")
+    p, o = odom.pose.pose.position, odom.pose.pose.orientation
+    assert body.parent_frame_id == "odom"
+    np.testing.assert_allclose([body.translation.x, body.translation.y, body.translation.z], [p.x, p.y, p.z],
+                               atol=1e-9)
+    np.testing.assert_allclose([body.rotation.w, body.rotation.x, body.rotation.y, body.rotation.z],
+                               [o.w, o.x, o.y, o.z], atol=1e-9)
+    assert p.y > 1.0                                      # it flew north (ENU y): the poses are not the rest pose
+    nacelle = next(t for t in tfs.transforms if t.child_frame_id == "nacelle")
+    assert nacelle.parent_frame_id == "base_link" and nacelle.translation.z < -3.0
+    _, scene = got[f"{ns}/scene"][-1]
+    by_id = {e.id: e for e in scene.entities}
+    params = preset("demo_15m")
+    hull = by_id["hull"].spheres[0].size
+    assert (hull.x, hull.y, hull.z) == pytest.approx((2 * params.hull_semi_axis_a_m, 2 * params.hull_semi_axis_a_m,
+                                                      2 * params.hull_semi_axis_c_m))
+    assert by_id["hull"].frame_id == "base_link" and len(by_id["thruster_2"].arrows) == 1
+    assert by_id["thruster_2"].arrows[0].shaft_length > 1.0          # 40 N along its tilt
+    _, fix = got[f"{ns}/location"][-1]
+    assert fix.latitude > 31.025 and abs(fix.altitude - 20000.0) < 10.0   # north of home: a larger latitude
+
+
+def test_rviz_markers_in_odom_have_the_hull_at_the_odometry(view):
+    port, probe, odom, viewer = view
+    assert probe.wait_for(lambda: probe.last("/aerostat/markers") is not None, 10)
+    markers = {m.ns: m for m in probe.last("/aerostat/markers").markers}
+    hull = markers["hull"]
+    assert hull.header.frame_id == "odom"
+    p = odom.pose.pose.position
+    np.testing.assert_allclose([hull.pose.position.x, hull.pose.position.y, hull.pose.position.z], [p.x, p.y, p.z],
+                               atol=1e-9)
+    assert (hull.scale.x, hull.scale.z) == pytest.approx((15.0, 6.0))
+    assert {"nacelle", "sling", "thruster_1", "thruster_4", "wind"} <= set(markers)
+    assert len(markers["sling"].points) == 2 and markers["sling"].points[1].z < p.z - 3.0
+    assert viewer.alive()
