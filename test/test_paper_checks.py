@@ -59,7 +59,7 @@ def test_the_model_shows_every_behaviour_the_paper_states(case, expected):
 def test_lateral_states_stay_exactly_zero_without_a_side_speed():
     for case in ("zero-input", "zero-state"):
         for run, _ in case_results(case):
-            res = responses.simulate_run((PARAMS, run, responses.LATERAL, 60.0))
+            res = responses.simulate_run((PARAMS, run, responses.LATERAL, 60.0, False))
             assert all(np.all(res[n] == 0.0) for n in responses.LATERAL), (case, run.label)
 
 

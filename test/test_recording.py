@@ -143,3 +143,24 @@ def test_aerostat_plot_draws_the_run_and_refuses_bad_files(recorded, tmp_path, c
         assert "aerostat-plot: error:" in err and "Traceback" not in err
     assert plot.main([str(path), "--namespace", "/other", "--out", str(tmp_path / "y")]) == 2
     assert "no odometry" in capsys.readouterr().err
+
+
+def test_a_study_writes_its_runs_as_mcap_that_reads_back_as_it_ran(tmp_path, capsys):
+    from aerostat_ros.cli import study
+    from aerostat_ros.model.integrate import simulate
+    from aerostat_ros.model.params import preset
+    from aerostat_ros.studies.responses import DT_S, OUTPUT_DT_S
+
+    assert study.main(["responses", "--case", "zero-state", "--duration", "20", "--mcap", "--executor", "serial",
+                       "--no-progress", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    path = tmp_path / "zero_state.mcap"
+    run = plot.read_run(path, "/run_2")                       # X_T = 100 N
+    t, u = run["u"]
+    expected = simulate(preset("demo_15m"), None, [100.0, 0, 0, 0, 0, 0], duration_s=20.0, dt=DT_S,
+                        output_dt=OUTPUT_DT_S)
+    assert len(t) == len(expected.t)
+    assert max(abs(a - b) for a, b in zip(u, expected["u"])) < 1e-12
+    assert "tension_n" in run and "swing_deg" in run
+    messages, _, profile = read_all(path)
+    assert profile == "ros2" and {"/run_1/odom", "/run_2/odom", "/run_1/wind"} <= set(messages)

@@ -169,3 +169,12 @@ def test_a_bad_parameter_file_is_named(tmp_path, capsys):
     assert run_cli("modes", "--params", str(bad), "--out", str(tmp_path)) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "nacelle_mass_kg" in err
+
+
+def test_a_run_shorter_than_the_checks_windows_is_not_judged_and_does_not_crash(tmp_path, capsys):
+    from aerostat_ros.cli import study
+
+    assert study.main(["responses", "--case", "zero-state", "--duration", "20", "--executor", "serial",
+                       "--no-progress", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "n/a: not judged" in out and "the run ends at 20 s" in out

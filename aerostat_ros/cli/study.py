@@ -87,6 +87,8 @@ def parser():
     r.add_argument("--slings", type=positive_floats, nargs="+", help="sling lengths (sling case), m")
     r.add_argument("--masses", type=positive_floats, nargs="+", help="nacelle masses (mass case), kg")
     r.add_argument("--duration", type=positive_floats, help="simulated time, s (default: the paper's)")
+    r.add_argument("--mcap", action="store_true",
+                   help="also write the runs as MCAP (ROS 2 profile), run k under /run_k: aerostat-plot, Foxglove")
 
     e = sub.add_parser("envelope", parents=[common], help="the stability envelope against the mass ratio")
     e.add_argument("--ratio-min", type=positive_floats, default=0.05, help="smallest mL/mB (default 0.05)")
@@ -137,7 +139,7 @@ def load_model_params(args):
 def cmd_responses(args, params, executor):
     case = responses.make_case(args.case, u0=args.u0, thrusts=args.thrusts, v0=args.v0, slings=args.slings,
                                masses=args.masses, duration_s=args.duration)
-    results = responses.run_case(params, case, executor, progress=not args.no_progress)
+    results = responses.run_case(params, case, executor, progress=not args.no_progress, full=args.mcap)
     for run, data in results:
         if "fault" in data:
             print(f"{run.group}, {run.label}: stopped by a model fault, left out: {data['fault']}", file=sys.stderr)
@@ -147,6 +149,21 @@ def cmd_responses(args, params, executor):
     csv_path = output.write_csv(args.out / f"{stem}.csv", *responses.rows(case, results))
     png = output.response_figure(args.out / f"{stem}.png", case, results)
     print(f"{case.title}: {len(case.runs)} runs of {case.duration_s:g} s -> {csv_path}, {png}")
+    if args.mcap:
+        from aerostat_ros.recording.study_mcap import write_run
+        from aerostat_ros.recording.writer import Ros2McapWriter
+
+        path = args.out / f"{stem}.mcap"
+        writer = Ros2McapWriter(path)
+        try:
+            for k, (run, data) in enumerate(results, start=1):
+                if "fault" not in data:
+                    write_run(writer, f"/run_{k}", params.replace(**run.changes), data["t"], data["states"],
+                              data["aux"], data["wind_ned"])
+                    print(f"  /run_{k}: {run.group}, {run.label}")
+        finally:
+            writer.close()
+        print(f"  -> {path} (aerostat-plot {path} --namespace /run_1)")
     for c in checks.evaluate(args.case, params, results):
         verdict = "pass" if c.passed else "FAIL"
         print(f"  {c.id} {verdict if c.judged else 'n/a'}: {c.detail}")

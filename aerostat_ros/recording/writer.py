@@ -36,6 +36,7 @@ class Ros2McapWriter:
         self._writer = Writer(self._file, compression=CompressionType.ZSTD)
         self._writer.start(profile=PROFILE, library="aerostat_ros")
         self._schemas = {}
+        self._encoders = {}
         self.channels = {}
         self.counts = {}
         self.sequence = 0
@@ -58,6 +59,21 @@ class Ros2McapWriter:
         self._writer.add_message(channel_id=self.channels[topic], log_time=int(log_time_ns), data=bytes(data),
                                  publish_time=int(publish_time_ns), sequence=self.sequence)
         self.counts[topic] += 1
+
+    def write_dict(self, topic: str, type_name: str, message: dict, log_time_ns: int,
+                   qos_profiles: str | None = None):
+        """A message given as plain data (nested dicts by field name), serialized to CDR here with
+        mcap-ros2-support's encoder for the full definition: no ROS needed (the studies write this way)."""
+        if topic not in self.channels:
+            self.add_channel(topic, type_name, qos_profiles or qos_yaml())
+        encoder = self._encoders.get(type_name)
+        if encoder is None:
+            from mcap_ros2._dynamic import serialize_dynamic
+
+            pkg, _, name = type_name.split("/")
+            encoder = serialize_dynamic(f"{pkg}/msg/{name}", full_definition(type_name))[f"{pkg}/msg/{name}"]
+            self._encoders[type_name] = encoder
+        self.write(topic, encoder(message), log_time_ns, log_time_ns)
 
     def close(self):
         if self._file is not None:

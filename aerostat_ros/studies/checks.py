@@ -47,9 +47,15 @@ class Check:
     judged: bool = True          # False: the paper states nothing for this set-up (reported, not a verdict)
 
 
+class WindowError(ValueError):
+    """A check reads a time window the run does not reach."""
+
+
 def peak(d, name, t0, t1):
     t = d["t"]
     sel = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+    if not np.any(sel) or t[-1] < t1 - 1e-9:
+        raise WindowError(f"the check reads {name} over [{t0:g}, {t1:g}] s; the run ends at {t[-1]:g} s")
     return float(np.max(np.abs(d[name][sel])))
 
 
@@ -309,4 +315,7 @@ EVALUATORS = {"zero-input": zero_input, "zero-state": zero_state, "coupling": co
 def evaluate(case_name, params, results):
     """The §15 checks of a case on its results [(run, data)] (runs that faulted are left out)."""
     ok = [(r, d) for r, d in results if "fault" not in d]
-    return EVALUATORS[case_name](params, ok)
+    try:
+        return EVALUATORS[case_name](params, ok)
+    except WindowError as exc:         # a run shorter than the paper's: nothing to judge (said so, not a crash)
+        return [Check(case_name, False, f"not judged: {exc} (the checks need the paper's durations)", judged=False)]

@@ -77,20 +77,24 @@ def make_case(name: str, u0=None, thrusts=None, v0=None, slings=None, masses=Non
 
 
 def simulate_run(task):
-    """One run (a picklable task): {"t": ..., channel: ...} or {"fault": message}."""
-    params, run, channels, duration_s = task
+    """One run (a picklable task): {"t": ..., channel: ...} or {"fault": message}; with ``full`` also the whole
+    states and outputs ("states", "aux": for writing the run as MCAP)."""
+    params, run, channels, duration_s, full = task
     model = Model(params.replace(**run.changes))
     try:
         res = simulate(model, make_state(u=run.u0_mps, v=run.v0_mps), [run.thrust_n, 0, 0, 0, 0, 0],
                        duration_s=duration_s, dt=DT_S, output_dt=OUTPUT_DT_S)
     except ModelFault as fault:
         return {"fault": str(fault)}
-    return {"t": res.t, **{c: res[c] for c in channels}}
+    out = {"t": res.t, **{c: res[c] for c in channels}}
+    if full:
+        out.update(states=res.states, aux=res.aux, wind_ned=res.wind_ned)
+    return out
 
 
-def run_case(params: AerostatParams, case: Case, executor=None, progress=False) -> list:
+def run_case(params: AerostatParams, case: Case, executor=None, progress=False, full=False) -> list:
     """[(run, data)] for every run of the case, data as simulate_run returns it."""
-    tasks = [(params, run, case.channels, case.duration_s) for run in case.runs]
+    tasks = [(params, run, case.channels, case.duration_s, full) for run in case.runs]
     data = run_all(executor or SerialExecutor(), simulate_run, tasks, progress, case.name)
     return list(zip(case.runs, data))
 
