@@ -102,7 +102,7 @@ class ViewerNode(Node):
         def take(msg):
             self.state[key] = msg
             ch = self.channels.get(key)
-            if ch is not None:
+            if ch is not None and ch.has_sinks():           # made only for a connected client
                 ch.log(message_dict(msg), log_time=self._log_time())
         return take
 
@@ -213,7 +213,9 @@ class ViewerNode(Node):
     # --- the tick -----------------------------------------------------------------------------------------
     def _on_tick(self):
         odom = self.state.get("odom")
-        if odom is None:
+        fox = self.server is not None and any(ch.has_sinks() for ch in (self.ch_scene, self.ch_tf, self.ch_fix))
+        rviz = self.pub_markers is not None and self.pub_markers.get_subscription_count() > 0
+        if odom is None or not (fox or rviz):          # nobody looking: nothing to draw
             return
         th = self.state.get("thruster_state")
         thrust = list(th.effort) if th is not None and len(th.effort) == 4 else [0.0] * 4
@@ -234,9 +236,9 @@ class ViewerNode(Node):
                                 [p.x, p.y, p.z],
                                 [target.pose.position.x, target.pose.position.y, target.pose.position.z]
                                 if target is not None else None)
-        if self.server is not None:
+        if fox:
             self._foxglove(shapes, self._log_time())
-        if self.pub_markers is not None:
+        if rviz:
             self._markers(shapes, odom.header.stamp)
 
     def destroy_node(self):
