@@ -168,3 +168,23 @@ def test_it_holds_station_in_a_steady_wind_in_the_sim_through_ros(tmp_path):
         probe.destroy()
         for p in reversed(procs):
             p.stop()
+
+
+def test_parameter_sets_are_checked_against_the_table(lone):
+    from rcl_interfaces.msg import Parameter
+    from rcl_interfaces.srv import SetParameters
+
+    from ros_helpers import parameter_value
+
+    node, probe, pubs = lone
+
+    def set_param(name, value):
+        req = SetParameters.Request(parameters=[Parameter(name=name, value=parameter_value(value))])
+        return probe.call(SetParameters, "/aerostat/aerostat_controller/set_parameters", req).results[0]
+
+    for name, value in (("max_speed_mps", math.nan), ("max_speed_mps", math.inf), ("leash_m", -1.0),
+                        ("position_gain_per_s", 1e9), ("max_speed_mps", "fast")):
+        res = set_param(name, value)
+        assert not res.successful, (name, value)
+    assert set_param("max_speed_mps", 1.0).successful
+    assert node.alive()

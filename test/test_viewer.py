@@ -137,3 +137,54 @@ def test_rviz_markers_in_odom_have_the_hull_at_the_odometry(view):
     assert {"nacelle", "sling", "thruster_1", "thruster_4", "wind"} <= set(markers)
     assert len(markers["sling"].points) == 2 and markers["sling"].points[1].z < p.z - 3.0
     assert viewer.alive()
+
+
+def test_bad_input_leaves_the_viewer_alive_and_its_markers_finite(ros, tmp_path):
+    """The viewer fed by this test in place of the sim: NaN, inf and huge odometry, wrong-sized thruster states, a
+    non-finite wind: nothing it publishes is non-finite, and it keeps running."""
+    import math
+
+    from geometry_msgs.msg import Vector3Stamped
+
+    viewer = NodeProcess("aerostat_ros.nodes.viewer_node", ["-p", "foxglove:=false"], tmp_path / "viewer.log")
+    probe = Probe("viewer_bad_probe")
+    try:
+        probe.listen(MarkerArray, "/aerostat/markers")
+        pubs = {"odom": probe.node.create_publisher(Odometry, SIM.topic("odom").resolved, 10),
+                "thrusters": probe.node.create_publisher(JointState, SIM.topic("thruster_state").resolved, 10),
+                "wind": probe.node.create_publisher(Vector3Stamped, SIM.topic("wind").resolved, 10)}
+        assert probe.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 30), viewer.output()
+
+        def odom(x):
+            m = Odometry()
+            m.header.frame_id = "odom"
+            m.pose.pose.position.x = x
+            m.pose.pose.orientation.w = 1.0
+            return m
+        pubs["odom"].publish(odom(5.0))
+        assert probe.wait_for(lambda: probe.last("/aerostat/markers") is not None, 10)
+        for bad in (math.nan, math.inf, -1e300):
+            pubs["odom"].publish(odom(bad))
+            probe.spin_for(0.2)
+        pubs["thrusters"].publish(JointState(effort=[1.0, 2.0], position=[0.0]))
+        pubs["thrusters"].publish(JointState(effort=[math.nan] * 4, position=[0.0] * 4))
+        probe.spin_for(0.3)
+        pubs["thrusters"].publish(JointState(effort=[10.0] * 4, position=[0.0] * 4))     # good again: it draws
+        w = Vector3Stamped()
+        w.vector.x = math.inf
+        pubs["wind"].publish(w)
+        pubs["odom"].publish(odom(7.0))
+        probe.messages["/aerostat/markers"].clear()
+        assert probe.wait_for(lambda: probe.last("/aerostat/markers") is not None, 5)
+        probe.spin_for(0.5)
+        last = {m.ns: m for m in probe.last("/aerostat/markers").markers}
+        assert last["hull"].pose.position.x == 7.0 and "wind" not in last      # drawn, without the bad wind
+        for _, arr in probe.messages["/aerostat/markers"]:
+            for m in arr.markers:
+                values = [m.pose.position.x, m.pose.position.y, m.pose.position.z, m.scale.x, m.scale.y, m.scale.z]
+                values += [v for p in m.points for v in (p.x, p.y, p.z)]
+                assert all(math.isfinite(v) for v in values), (m.ns, values)
+        assert viewer.alive() and "Traceback" not in viewer.output()
+    finally:
+        probe.destroy()
+        viewer.stop()

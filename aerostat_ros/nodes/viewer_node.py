@@ -225,17 +225,17 @@ class ViewerNode(Node):
             frames.frd_to_flu([0.0, 0.0, self.model_params.derived.suspension_point_m[2]
                                + self.model_params.sling_length_m]).tolist()
         self.state["nacelle_offset_flu"] = np.asarray(offset, dtype=float)
-        wind = self.state.get("wind")
-        target = self.state.get("target")
         p = odom.pose.pose.position
         values = thrust + tilt + offset + [p.x, p.y, p.z]
-        if not all(math.isfinite(v) for v in values):
+        if not all(math.isfinite(v) and abs(v) < 1e7 for v in values):
             return                                      # a held non-finite sample: draw nothing new
-        shapes = vehicle_shapes(self.model_params, thrust, tilt, offset,
-                                [wind.vector.x, wind.vector.y, wind.vector.z] if wind is not None else None,
-                                [p.x, p.y, p.z],
-                                [target.pose.position.x, target.pose.position.y, target.pose.position.z]
-                                if target is not None else None)
+        wind, target = self.state.get("wind"), self.state.get("target")
+        wind = [wind.vector.x, wind.vector.y, wind.vector.z] if wind is not None else None
+        target = [target.pose.position.x, target.pose.position.y, target.pose.position.z] if target is not None \
+            else None
+        wind = wind if wind is not None and all(math.isfinite(v) and abs(v) < 1e3 for v in wind) else None
+        target = target if target is not None and all(math.isfinite(v) and abs(v) < 1e7 for v in target) else None
+        shapes = vehicle_shapes(self.model_params, thrust, tilt, offset, wind, [p.x, p.y, p.z], target)
         if fox:
             self._foxglove(shapes, self._log_time())
         if rviz:
