@@ -139,7 +139,13 @@ def to_flow_frame(x, chi):
     return y
 
 
+def wrench_to_flow_frame(tau, chi):
+    """A body wrench's components in the flow frame (the body frame turned by chi about z)."""
+    return wrench_from_flow_frame(tau, -chi)
+
+
 def wrench_from_flow_frame(tau, chi):
+    """A flow-frame wrench's components in the body frame."""
     out = tau.copy()
     out[TAU_X], out[TAU_Y] = rotate_xy(tau[TAU_X], tau[TAU_Y], -chi)
     out[TAU_L], out[TAU_M] = rotate_xy(tau[TAU_L], tau[TAU_M], -chi)
@@ -160,7 +166,8 @@ class StationKeepingController:
         self.integral = np.zeros(len(INTEGRATED))   # integrals of the velocity errors (flow frame), m
         self.chi = 0.0
         self.t_s = None
-        self.last_request = np.zeros(WRENCH_SIZE)
+        self.last_request = np.zeros(WRENCH_SIZE)      # as sent (within the limits)
+        self.last_unclipped = np.zeros(WRENCH_SIZE)    # as computed
         self.path_index = -1
         self.carrot = None
         self.hold_heading = None
@@ -219,15 +226,17 @@ class StationKeepingController:
         err = np.array([xf[i] - ref[i] for i in REDUCED_STATES])
         vel_err = np.array([xf[i] - ref[i] for i in INTEGRATED])
 
-        # anti-windup: an integrator winds only while its axis is not saturated the way it would push
-        residual = np.zeros(WRENCH_SIZE)
-        if achieved_frd is not None:
-            residual = self.last_request - np.asarray(achieved_frd, dtype=float)
-        residual_f = wrench_from_flow_frame(residual, -self.chi)
+        # anti-windup: an integrator winds only while its axis is not saturated the way it would push, and unwinds
+        # at that rate while it is.  The shortfall is the last request as computed against what came of it:
+        # clipped by this controller's limits, then made by the allocator (its achieved wrench, when given).
+        made = self.last_request if achieved_frd is None else np.asarray(achieved_frd, dtype=float)
+        residual_f = wrench_to_flow_frame(self.last_unclipped - made, self.chi)
+        pushes = -np.diag(gain[:len(INTEGRATED), N_REDUCED:]) * vel_err   # d(request on axis k) / dt from winding
         for k in range(len(INTEGRATED)):
-            push = -gain[k, N_REDUCED + k] * vel_err[k]            # d(request on axis k) / dt from integrating
-            limited = abs(residual_f[k]) > p.saturation_tolerance_n and push * residual_f[k] > 0
-            if not limited:
+            limited = abs(residual_f[k]) > p.saturation_tolerance_n and pushes[k] * residual_f[k] > 0
+            if limited:                 # back-calculation: it unwinds at the rate it would have wound
+                self.integral[k] -= vel_err[k] * dt
+            else:
                 self.integral[k] += vel_err[k] * dt
             cap = p.integrator_limit_n / max(abs(gain[k, N_REDUCED + k]), 1e-9)
             self.integral[k] = min(max(self.integral[k], -cap), cap)
@@ -236,14 +245,9 @@ class StationKeepingController:
         request = wrench_from_flow_frame(tau_f, self.chi)
         limits = np.array([p.max_force_n] * 3 + [p.max_moment_nm] * 3)
         clipped = np.clip(request, -limits, limits)
-        saturated = bool(np.any(clipped != request)) or bool(np.any(np.abs(residual) > p.saturation_tolerance_n))
-        if np.any(clipped != request):           # the controller's own limit counts as saturation next time too
-            over = wrench_from_flow_frame(request - clipped, -self.chi)
-            for k in range(len(INTEGRATED)):
-                push = -gain[k, N_REDUCED + k] * vel_err[k]
-                if abs(over[k]) > p.saturation_tolerance_n and push * over[k] > 0:
-                    self.integral[k] -= vel_err[k] * dt        # undo this step's winding on that axis
-        self.last_request = clipped
+        saturated = bool(np.any(np.abs(request - clipped) > 0.0)) or bool(
+            np.any(np.abs(residual_f) > p.saturation_tolerance_n))
+        self.last_request, self.last_unclipped = clipped, request
         integ_force = np.array([-gain[k, N_REDUCED + k] * self.integral[k] for k in range(len(INTEGRATED))])
         ground_v = rot @ x[VELOCITY]
         return ControlOutput(clipped, self.mode, pos_err, float(np.linalg.norm(ground_v - target_v)), saturated,

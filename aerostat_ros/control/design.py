@@ -116,13 +116,12 @@ class GainSchedule:
     def at(self, speed_mps: float):
         """(K, trim state, trim wrench) at an airspeed (held beyond the grid)."""
         s = self.speeds_mps
-        v = min(max(speed_mps, s[0]), s[-1])
-        i = int(np.clip(np.searchsorted(s, v) - 1, 0, len(s) - 2)) if len(s) > 1 else 0
         if len(s) == 1:
             return self.gains[0], self.trim_states[0], self.trim_wrenches[0]
+        v = min(max(speed_mps, s[0]), s[-1])
+        i = int(np.clip(np.searchsorted(s, v) - 1, 0, len(s) - 2))
         f = (v - s[i]) / (s[i + 1] - s[i])
-        lerp = lambda arr: (1 - f) * arr[i] + f * arr[i + 1]   # noqa: E731
-        return lerp(self.gains), lerp(self.trim_states), lerp(self.trim_wrenches)
+        return tuple((1 - f) * a[i] + f * a[i + 1] for a in (self.gains, self.trim_states, self.trim_wrenches))
 
 
 def design(model: Model, speeds_mps, weights: Weights = Weights()) -> GainSchedule:

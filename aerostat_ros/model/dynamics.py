@@ -11,6 +11,7 @@ import numpy as np
 from . import kernel
 from .errors import FAULTS, NonFiniteInputError, NonFiniteStateError
 from .params import AerostatParams
+from .wind import WindProfile
 from .state import (AUX_LZ, AUX_NAMES, AUX_SIZE, AUX_TENSION, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_NAMES, STATE_SIZE,
                     THETA, U, V, W, WRENCH_NAMES, WRENCH_SIZE, Z_D)
 
@@ -45,11 +46,6 @@ def pack(params: AerostatParams) -> np.ndarray:
     return prm
 
 
-def steady_wind_profile(params: AerostatParams) -> np.ndarray:
-    """The kernel's profile table (one row: altitude_m, n, e, d) for the parameter file's constant wind."""
-    return np.array([[params.altitude_m, *params.wind_ned_mps]], dtype=float)
-
-
 def as_wrench(tau) -> np.ndarray:
     """A 6-element body wrench [X, Y, Z, L, M, N] (FRD) from None (zero) or any 6-sequence."""
     if tau is None:
@@ -73,7 +69,7 @@ class Model:
     def __init__(self, params: AerostatParams = None):
         self.params = params if params is not None else AerostatParams()
         self.packed = pack(self.params)
-        self.steady_profile = steady_wind_profile(self.params)
+        self.steady_profile = WindProfile.constant(self.params.wind_ned_mps).table   # the file's constant wind
         self.spline = self.params.derived.spline
         self._xd = np.empty(STATE_SIZE)
         self._aux = np.empty(AUX_SIZE)

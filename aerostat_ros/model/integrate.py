@@ -19,7 +19,7 @@ from .dynamics import Model, as_state, as_wrench
 from .errors import ModelFault
 from .params import AerostatParams
 from .state import AUX_NAMES, AUX_SIZE, STATE_NAMES, STATE_SIZE, WRENCH_SIZE, Z_D, zero_state
-from .wind import WindField
+from .wind import WindField, mean_wind_at
 
 
 @dataclass(frozen=True)
@@ -158,8 +158,7 @@ def simulate(model: Union[Model, AerostatParams, None] = None, x0=None, inputs: 
         if st != kernel.OK:
             model.raise_fault(st, done * dt, x, tau_steps[min(done, n_steps - 1)], aux)
         wrench = np.vstack([tau_steps[::stride], tau_steps[-1:]])[: len(t_out)]
-        altitude = model.params.altitude_m - out_x[:, Z_D]
-        mean = np.column_stack([np.interp(altitude, profile[:, 0], profile[:, k]) for k in (1, 2, 3)])
+        mean = mean_wind_at(profile, model.params.altitude_m - out_x[:, Z_D])
         return SimulationResult(t_out, out_x, out_aux, wrench, "rk4", wind_ned=mean + series[::stride])
     if method == "adaptive":
         if wind is not None and not wind.steady or len(profile) > 1:

@@ -71,8 +71,14 @@ class WindProfile:
         return self._table
 
     def at(self, altitude_m: float) -> np.ndarray:
-        t = self.table
-        return np.array([np.interp(altitude_m, t[:, 0], t[:, k]) for k in (1, 2, 3)])
+        return mean_wind_at(self.table, altitude_m)
+
+
+def mean_wind_at(table, altitude_m):
+    """The mean wind of profile rows (altitude_m, n, e, d) at an altitude, or (n, 3) at n altitudes: linear,
+    held beyond the ends (the kernel's ``mean_wind`` does the same per step)."""
+    out = np.stack([np.interp(altitude_m, table[:, 0], table[:, k]) for k in (1, 2, 3)], axis=-1)
+    return np.asarray(out, dtype=float)
 
 
 MAX_WIND_MPS = 100.0      # no component of any wind input beyond this (a stratospheric jet is ~60 m/s)
@@ -385,6 +391,7 @@ class WindField:
     gusts: Sequence[OneMinusCosineGust] = ()
     t_s: float = 0.0
     dt_s: float = 0.01
+    reference_speed_mps: float = REFERENCE_SPEED_FLOOR_MPS   # the frozen-field speed the pieces were made for
 
     def __post_init__(self):
         self.gusts = list(self.gusts)
@@ -552,7 +559,6 @@ def build_wind_field(config: WindConfig, altitude_m: float, dt_s: float, hull_di
     elif config.turbulence == "custom":
         turbulence = DrydenTurbulence(config.sigma_mps, config.scale_m, v_ref, dt_s, int(config.seed), length)
     gusts = [g if g.speed_mps > 0 else dataclasses.replace(g, speed_mps=v_ref) for g in config.gusts]
-    field_ = WindField(mean, turbulence, gusts, t_s=t_s, dt_s=dt_s)
+    field_ = WindField(mean, turbulence, gusts, t_s=t_s, dt_s=dt_s, reference_speed_mps=v_ref)
     field_.set_axes_from_mean(mean_here)
-    field_.reference_speed_mps = v_ref
     return field_

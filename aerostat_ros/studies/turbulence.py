@@ -16,7 +16,7 @@ from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.integrate import simulate
 from aerostat_ros.model.params import AerostatParams
 from aerostat_ros.model.linear import trim_forward
-from aerostat_ros.model.state import EULER, TAU_X, VELOCITY, WRENCH_SIZE, zero_state
+from aerostat_ros.model.state import EULER, VELOCITY, WRENCH_SIZE, zero_state
 from aerostat_ros.model.wind import WindConfig, build_wind_field
 
 from .parallel import SerialExecutor, run_all
@@ -51,7 +51,6 @@ def start_in_the_air(model, thrust_n: float, wind_ned_mps):
     if thrust_n > 0:
         trim = trim_forward(model, thrust_n)
         x0, tau = trim.state.copy(), trim.wrench
-    tau[TAU_X] = thrust_n
     x0[VELOCITY] += rotation_body_to_earth(*x0[EULER]).T @ np.asarray(wind_ned_mps, dtype=float)
     return x0, tau
 
