@@ -162,3 +162,13 @@ def meteorological_from_wind_ned(wind_ned):
     """(horizontal speed m/s, direction it blows from in degrees [0, 360), upward speed m/s) of a NED wind."""
     n, e, d = (float(v) for v in wind_ned)
     return math.hypot(n, e), math.degrees(math.atan2(-e, -n)) % 360.0, -d
+
+
+def geodetic_to_ned(lat_deg, lon_deg, alt_m, home_lat_deg, home_lon_deg, home_alt_m):
+    """The local NED position (m) of a geodetic point (WGS-84), in the frame whose origin is the home position;
+    the inverse of ned_to_geodetic."""
+    import pymap3d
+
+    n, e, d = pymap3d.geodetic2ned(float(lat_deg), float(lon_deg), float(alt_m), home_lat_deg, home_lon_deg,
+                                   home_alt_m)
+    return np.array([float(n), float(e), float(d)])

@@ -30,6 +30,15 @@ topics:
   wrench_request:
     ref: aerostat_allocator/wrench_request
     direction: publish
+  position_setpoint:
+    ref: aerostat_controller/position_setpoint
+    direction: publish
+  velocity_setpoint:
+    ref: aerostat_controller/velocity_setpoint
+    direction: publish
+  path:
+    ref: aerostat_controller/path
+    direction: publish
   diagnostics:
     name: /diagnostics
     type: diagnostic_msgs/msg/DiagnosticArray
@@ -40,7 +49,9 @@ topics:
       status: {meaning: "one status 'aerostat_mavlink_bridge': links, peers, messages, malformed datagrams, wrong targets, refused unsigned messages, rejected parameter sets, unsupported commands"}
 
 # Uses the sim's services (in the bridge's namespace): sim/arm (std_srvs/SetBool) for MAV_CMD_COMPONENT_ARM_DISARM,
-# sim/reset (std_srvs/Trigger) for MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN.
+# sim/reset (std_srvs/Trigger) for MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN; the controller's controller/idle (MANUAL and
+# LAND) and its path_speed_mps parameter (the speed of go-to, RTL and missions).  The flight modes' setpoints go to
+# the controller on the three topics above.
 
 # MAVLink parameter id (at most 16 characters) -> the ROS parameter it shows.  node: bridge = this node.
 # Every parameter goes over MAVLink as MAV_PARAM_TYPE_REAL32 holding its value (integers and booleans included:
@@ -81,3 +92,17 @@ mavlink_parameters:
   SR_CUR_MODE: {node: bridge, param: rate_current_mode_hz}
   SR_WIND_COV: {node: bridge, param: rate_wind_cov_hz}
   SR_WIND: {node: bridge, param: rate_wind_hz}
+  SR_MIS_CUR: {node: bridge, param: rate_mission_current_hz}
+  SR_POS_TARGET: {node: bridge, param: rate_position_target_hz}
+  SR_FENCE: {node: bridge, param: rate_fence_status_hz}
+  NAV_CRUISE_SPD: {node: bridge, param: nav_cruise_speed_mps}
+  NAV_WP_RADIUS: {node: bridge, param: nav_wp_radius_m}
+  NAV_VEL_MAX: {node: bridge, param: nav_velocity_max_mps}
+  NAV_CLIMB_MAX: {node: bridge, param: nav_climb_max_mps}
+  NAV_YAWRATE_MAX: {node: bridge, param: nav_yaw_rate_max_radps}
+  NAV_LOIT_SPD: {node: bridge, param: nav_loiter_speed_mps}
+  FENCE_ENABLE: {node: bridge, param: fence_enable}
+  FENCE_ACTION: {node: bridge, param: fence_action}
+  FENCE_RADIUS: {node: bridge, param: fence_radius_m}
+  FS_GCS_ENABLE: {node: bridge, param: fs_gcs_enable}
+  FS_GCS_TIMEOUT: {node: bridge, param: fs_gcs_timeout_s}

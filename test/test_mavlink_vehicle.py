@@ -13,6 +13,7 @@ import pytest
 
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import EndpointError, Links, parse_endpoint
+from aerostat_ros.control.navigator import NavMode
 from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
 
 
@@ -291,6 +292,12 @@ def test_every_stream_and_requestable_message_has_a_builder_and_packs():
     v, _, _ = make_vehicle()
     assert set(v.builders) == set(STREAM_OF_ID) | set(ON_REQUEST)
     packer = mav.MAVLink(None, 1, 1)
+    # the conditional ones say nothing without their subject: no target, no fence
+    assert v.build(mav.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT) is None
+    assert v.build(mav.MAVLINK_MSG_ID_FENCE_STATUS) is None
+    v.nav.config.fence_enable = True
+    v.nav.update(1.0, [0.0, 0.0, 0.0], 0.0)
+    assert v.nav.set_mode(NavMode.LOITER) == ""
     for msg_id in v.builders:
         msg = v.build(msg_id)
         assert msg.get_msgId() == msg_id
@@ -385,6 +392,8 @@ def test_every_message_packs_at_the_bounds_of_what_is_accepted():
     v.take_thrusters(tm.MAX_SIM_TIME_S, [tm.MAX_THRUST_N] * 4, [-2 * math.pi] * 4)
     v.take_swing(0.0, [math.pi, -math.pi])
     v.take_sling_force(0.0, [0.0, 0.0, tm.MAX_TENSION_N])
+    v.nav.config.fence_enable = True
+    assert v.nav.set_mode(NavMode.LOITER) == ""      # a target at the far corner
     packer = mav.MAVLink(None, 1, 1)
     for msg_id in v.builders:
         v.build(msg_id).pack(packer)

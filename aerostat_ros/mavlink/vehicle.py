@@ -4,8 +4,10 @@ arming and manual wrenches, a ParameterStore for the parameter protocol); it ans
 reply callable and says which streamed messages are due.
 
 Identity: MAV_TYPE_AIRSHIP, MAV_AUTOPILOT_GENERIC, component 1, MAVLink 2; modes in ArduPilot Blimp's
-numbering (which pymavlink and MAVProxy show by name for an airship).  Only MANUAL exists without a controller;
-asking for another mode is DENIED with a STATUSTEXT saying why.
+numbering (which pymavlink and MAVProxy show by name for an airship), each in the standard modes protocol.  The
+modes, go-to, missions, the fence and the failsafes are the navigator's (aerostat_ros.control.navigator); this
+module speaks MAVLink for it, and the node sends its Guidance to the controller.  A mode that cannot be entered is
+DENIED with a STATUSTEXT saying why.
 """
 
 from __future__ import annotations
@@ -18,7 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aerostat_ros import frames
+from aerostat_ros.control.navigator import MissionRejected, NavConfig, Navigator, NavMode
 from aerostat_ros.model.state import WRENCH_SIZE
+
+from .mission import FENCE, MISSION, RALLY, Geo, MissionProtocol
 
 from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, check_tension, check_thrusters,
                         check_time, check_wind, float_field, int_field)
@@ -27,26 +32,34 @@ from . import mavlink2 as mav
 
 @dataclass(frozen=True)
 class FlightMode:
-    """One flight mode: its custom_mode number (ArduPilot Blimp's), name and MAV_STANDARD_MODE."""
+    """One flight mode: its custom_mode number (ArduPilot Blimp's), name, MAV_STANDARD_MODE and navigator mode."""
     number: int
     name: str
     standard: int
+    nav: NavMode
 
 
 # the flight modes in Blimp's numbering, as MAVProxy and pymavlink name them, with the standard mode that fits
+# (this dialect has no RETURN_HOME: SAFE_RECOVERY is "return home or to a rally point")
 FLIGHT_MODES = (
-    FlightMode(0, "LAND", mav.MAV_STANDARD_MODE_LAND),
-    FlightMode(1, "MANUAL", mav.MAV_STANDARD_MODE_NON_STANDARD),
-    FlightMode(2, "VELOCITY", mav.MAV_STANDARD_MODE_NON_STANDARD),
-    FlightMode(3, "LOITER", mav.MAV_STANDARD_MODE_POSITION_HOLD),
-    FlightMode(4, "RTL", mav.MAV_STANDARD_MODE_SAFE_RECOVERY),
+    FlightMode(0, "LAND", mav.MAV_STANDARD_MODE_LAND, NavMode.LAND),
+    FlightMode(1, "MANUAL", mav.MAV_STANDARD_MODE_NON_STANDARD, NavMode.MANUAL),
+    FlightMode(2, "VELOCITY", mav.MAV_STANDARD_MODE_NON_STANDARD, NavMode.VELOCITY),
+    FlightMode(3, "LOITER", mav.MAV_STANDARD_MODE_POSITION_HOLD, NavMode.LOITER),
+    FlightMode(4, "RTL", mav.MAV_STANDARD_MODE_SAFE_RECOVERY, NavMode.RTL),
+    FlightMode(5, "AUTO", mav.MAV_STANDARD_MODE_MISSION, NavMode.AUTO),
+    FlightMode(6, "HOLD", mav.MAV_STANDARD_MODE_NON_STANDARD, NavMode.HOLD),
 )
 BLIMP_MODES = {m.number: m.name for m in FLIGHT_MODES}
 MODE_OF_NUMBER = {m.number: m for m in FLIGHT_MODES}
+NUMBER_OF_NAV = {m.nav: m.number for m in FLIGHT_MODES}
+STANDARD_MODES = {m.standard: m.number for m in FLIGHT_MODES if m.standard != mav.MAV_STANDARD_MODE_NON_STANDARD}
 MODE_MANUAL = 1
-AVAILABLE_MODES = (MODE_MANUAL,)          # the others need a controller, which does not exist yet
+AVAILABLE_MODES = tuple(m.number for m in FLIGHT_MODES)   # all user selectable; entry rules say when (DENIED)
 AVAILABLE_MODES_SEQ = 0                   # the set never changes while the vehicle runs
 PX4_MAIN_MODES = {1: "MANUAL", 2: "ALTCTL", 3: "POSCTL", 4: "AUTO", 5: "ACRO", 6: "OFFBOARD", 7: "STABILIZED"}
+# PX4's (main, sub) modes as MAVSDK sends them for a non-ArduPilot autopilot -> the Blimp mode that does that
+PX4_TO_BLIMP = {(1, 0): 1, (2, 0): 2, (3, 0): 3, (4, 3): 6, (4, 4): 5, (4, 5): 4, (4, 6): 0}
 FORCE_ARM_MAGIC = 21196
 
 # SYS_STATUS sensor bits (MAV_SYS_STATUS_SENSOR): what the simulated vehicle has, all healthy
@@ -54,12 +67,17 @@ SENSORS = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCE
            | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | mav.MAV_SYS_STATUS_SENSOR_GPS
            | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mav.MAV_SYS_STATUS_AHRS)
 PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
-GEOFENCE = mav.MAV_SYS_STATUS_GEOFENCE    # present and healthy, not enabled: no fence, so never breached (MAVProxy
+GEOFENCE = mav.MAV_SYS_STATUS_GEOFENCE    # present; enabled with FENCE_ENABLE; unhealthy while breached (MAVProxy
                                           # reads the health bit)
 SIMULATION_BITS = mav.MAV_SYS_STATUS_AHRS | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS    # unhealthy on a model fault
 
-# honest capabilities: MAVLink 2, COMMAND_INT; every parameter is REAL32, so neither integer encoding bit applies
-CAPABILITIES = mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+# honest capabilities: MAVLink 2, COMMAND_INT, the mission protocol with MISSION_ITEM_INT for missions, fences and
+# rally points, position targets; every parameter is REAL32, so neither integer encoding bit applies
+CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+                | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
 INTEGER_PARAM_TYPES = {mav.MAV_PARAM_TYPE_UINT8: ">xxxB", mav.MAV_PARAM_TYPE_INT8: ">xxxb",
                        mav.MAV_PARAM_TYPE_UINT16: ">xxH", mav.MAV_PARAM_TYPE_INT16: ">xxh",
                        mav.MAV_PARAM_TYPE_UINT32: ">I", mav.MAV_PARAM_TYPE_INT32: ">i"}
@@ -93,6 +111,9 @@ STREAMS = {
     "current_mode": (mav.MAVLINK_MSG_ID_CURRENT_MODE, 0.5),
     "wind_cov": (mav.MAVLINK_MSG_ID_WIND_COV, 1.0),
     "wind": (mav.MAVLINK_MSG_ID_WIND, 1.0),                 # ArduPilot's WIND (MAVProxy's console reads it)
+    "mission_current": (mav.MAVLINK_MSG_ID_MISSION_CURRENT, 1.0),
+    "position_target": (mav.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT, 2.0),   # while there is a target
+    "fence_status": (mav.MAVLINK_MSG_ID_FENCE_STATUS, 1.0),                    # while the fence is enabled
 }
 WIND_VARIANCE_TIME_S = 10.0      # the running mean and variance of the wind (WIND_COV) over about this sim time
 STREAM_OF_ID = {mid: name for name, (mid, _) in STREAMS.items()}
@@ -103,7 +124,15 @@ ON_REQUEST = (mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, mav.MAVLINK_MSG_ID_AVAILABLE
 UNSIGNED_ALLOWED = (mav.MAVLINK_MSG_ID_HEARTBEAT, mav.MAVLINK_MSG_ID_RADIO_STATUS)
 COMMAND_IDS = (mav.MAVLINK_MSG_ID_COMMAND_LONG, mav.MAVLINK_MSG_ID_COMMAND_INT, mav.MAVLINK_MSG_ID_SET_MODE,
                mav.MAVLINK_MSG_ID_PARAM_SET, mav.MAVLINK_MSG_ID_MANUAL_CONTROL, mav.MAVLINK_MSG_ID_MISSION_COUNT,
-               mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL)
+               mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mav.MAVLINK_MSG_ID_MISSION_ITEM_INT,
+               mav.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, mav.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT)
+REFUSAL_TEXT_PERIOD_S = 5.0      # a stream of refused targets gets one STATUSTEXT per this period
+SEVERITY = {"info": mav.MAV_SEVERITY_INFO, "notice": mav.MAV_SEVERITY_NOTICE, "warning": mav.MAV_SEVERITY_WARNING,
+            "critical": mav.MAV_SEVERITY_CRITICAL}
+# SET_POSITION_TARGET_* type_mask bits
+IGNORE_POSITION, IGNORE_VELOCITY, IGNORE_ACCEL = 0x7, 0x38, 0x1C0
+IGNORE_YAW, IGNORE_YAW_RATE, FORCE_SET = 0x400, 0x800, 0x200
+POSITION_TARGET_MASK = IGNORE_VELOCITY | IGNORE_ACCEL | IGNORE_YAW_RATE    # what POSITION_TARGET_GLOBAL_INT holds
 
 STALE_TELEMETRY_S = 2.0
 ACTUATOR_SLOTS = 32              # ACTUATOR_OUTPUT_STATUS.actuator has 32 floats
@@ -120,6 +149,7 @@ class VehicleConfig:
     manual_max_moment_nm: float = 300.0
     manual_timeout_s: float = 0.5
     manual_z_center: int = 500
+    nav: NavConfig = field(default_factory=NavConfig)
     rates_hz: dict = field(default_factory=lambda: {k: r for k, (_, r) in STREAMS.items()})
 
 
@@ -135,6 +165,7 @@ class Counters:
     param_sets_rejected: int = 0
     manual_inputs: int = 0
     mode_changes_denied: int = 0
+    targets_rejected: int = 0        # go-to, position and velocity targets refused (bad values, wrong mode)
     gcs_heartbeats: int = 0
     telemetry_rejected: int = 0      # simulator samples refused at the edge (non-finite, out of range, bad size)
     build_errors: int = 0            # messages that could not be built (never expected: values are checked)
@@ -201,8 +232,10 @@ class Vehicle:
         self.params = params or ParameterStore()
         self.clock = clock or time.monotonic
         self.telemetry = Telemetry()
-        self.mode = MODE_MANUAL
+        self.nav = Navigator(config.nav)
+        self.missions = MissionProtocol(config.system_id, self._load_mission, self._geo, self.clock)
         self.counters = Counters()
+        self._refusal_texts = {}     # kind -> when its last STATUSTEXT went out
         self.intervals_s = {}
         self.next_due = {}
         for name in STREAMS:
@@ -216,6 +249,16 @@ class Vehicle:
         self.builders = self._builders()
         self.handlers = self._handlers()
 
+    @property
+    def mode(self) -> int:
+        """The flight mode's custom_mode number (Blimp's)."""
+        return NUMBER_OF_NAV[self.nav.mode]
+
+    @property
+    def guidance(self):
+        """What the controller is to fly now (a new object for each change)."""
+        return self.nav.guidance
+
     # --- streams ------------------------------------------------------------------------------------------
     def set_rate(self, name: str, rate_hz: float):
         """rate_hz <= 0 stops the stream."""
@@ -226,6 +269,12 @@ class Vehicle:
         """The messages to broadcast now: streams that are due, queued status texts, a manual-control timeout."""
         now = self.clock() if now is None else now
         self._send_pending_params(now)
+        self.missions.tick()
+        if self.missions.last_refusal:
+            self.status_text(self.missions.last_refusal)
+            self.missions.last_refusal = ""
+        self.nav.check_gcs(now, self.telemetry.armed)
+        self._take_nav_events()
         out = list(self._queued)
         self._queued.clear()
         for name, interval in self.intervals_s.items():
@@ -236,13 +285,47 @@ class Vehicle:
             if name != "heartbeat" and not self.telemetry.received:
                 continue
             try:
-                out.append(self.build(STREAMS[name][0]))
+                m = self.build(STREAMS[name][0])
             except Exception:  # noqa: BLE001 - one message that cannot be built must not stop the others
                 self.counters.build_errors += 1
+                continue
+            if m is not None:            # None: nothing to say now (no target, no fence)
+                out.append(m)
         if self._manual_active and now - self._manual_last > self.config.manual_timeout_s:
             self._manual_active = False
-            self.actions.manual_wrench(np.zeros(WRENCH_SIZE))
+            if self.nav.mode == NavMode.MANUAL:
+                self.actions.manual_wrench(np.zeros(WRENCH_SIZE))
+            self.nav.set_sticks(None, None, None, None)
         return out
+
+    def _take_nav_events(self):
+        """The navigator's news to the ground stations: texts, items reached, its own mode changes, a disarm."""
+        for e in self.nav.drain_events():
+            if e.kind == "text":
+                self.status_text(e.value, SEVERITY.get(e.severity, mav.MAV_SEVERITY_INFO))
+            elif e.kind == "reached":
+                self._queued.append(mav.MAVLink_mission_item_reached_message(e.value))
+                self._queued.append(self._build_mission_current())
+            elif e.kind == "mode":
+                self._queued.append(self._build_current_mode())
+                self._queued.append(self._build_heartbeat())
+            elif e.kind == "disarm" and self.telemetry.armed:
+                self.actions.arm(False, self._disarm_done)
+
+    def _disarm_done(self, result, text=""):
+        if result == mav.MAV_RESULT_ACCEPTED:
+            self.telemetry.armed = False
+            self.status_text("LAND: thrust off, disarmed", mav.MAV_SEVERITY_NOTICE)
+        else:
+            self.status_text(f"LAND: disarm failed: {text}", mav.MAV_SEVERITY_CRITICAL)
+
+    def _refusal(self, kind, text):
+        """A refused target: counted always, told at most once per REFUSAL_TEXT_PERIOD_S per kind."""
+        self.counters.targets_rejected += 1
+        now = self.clock()
+        if now - self._refusal_texts.get(kind, -math.inf) >= REFUSAL_TEXT_PERIOD_S:
+            self._refusal_texts[kind] = now
+            self.status_text(text)
 
     def status_text(self, text: str, severity=mav.MAV_SEVERITY_WARNING):
         """Queue a STATUSTEXT for every ground station; a text over 50 characters goes as MAVLink 2 chunks with
@@ -275,6 +358,7 @@ class Vehicle:
                                          velocity_frd_mps, rates_frd_radps)
         t.received = True
         t.updated_monotonic = self.clock()
+        self.nav.update(t.sim_time_s, t.position_ned_m, t.euler()[2], t.armed)
 
     def take_thrusters(self, sim_time_s, thrust_n, tilt_rad):
         self._take(check_time, sim_time_s)
@@ -332,17 +416,44 @@ class Vehicle:
         t = self.telemetry
         if not t.received:
             return mav.MAV_STATE_BOOT
-        if t.sim_fault or not self.telemetry_fresh:
+        if t.sim_fault or not self.telemetry_fresh or self.nav.failsafe:
             return mav.MAV_STATE_CRITICAL
         return mav.MAV_STATE_ACTIVE if t.armed else mav.MAV_STATE_STANDBY
 
     def base_mode(self):
-        m = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mav.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        m = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        mode = self.nav.mode
+        if mode in (NavMode.MANUAL, NavMode.VELOCITY, NavMode.LOITER):
+            m |= mav.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        if mode in (NavMode.VELOCITY, NavMode.LOITER, NavMode.HOLD, NavMode.RTL, NavMode.AUTO):
+            m |= mav.MAV_MODE_FLAG_STABILIZE_ENABLED | mav.MAV_MODE_FLAG_GUIDED_ENABLED
+        if mode in (NavMode.AUTO, NavMode.RTL):
+            m |= mav.MAV_MODE_FLAG_AUTO_ENABLED
         return m | (mav.MAV_MODE_FLAG_SAFETY_ARMED if self.telemetry.armed else 0)
 
-    def geodetic(self):
+    def geodetic(self, ned_m=None):
+        """(lat, lon, alt AMSL) of a local NED point (default: the vehicle's)."""
         c = self.config
-        return frames.ned_to_geodetic(self.telemetry.position_ned_m, c.home_lat_deg, c.home_lon_deg, c.home_alt_m)
+        ned = self.telemetry.position_ned_m if ned_m is None else ned_m
+        return frames.ned_to_geodetic(ned, c.home_lat_deg, c.home_lon_deg, c.home_alt_m)
+
+    def local(self, lat_deg, lon_deg, alt_amsl_m):
+        """The local NED point of a geodetic one."""
+        c = self.config
+        return frames.geodetic_to_ned(lat_deg, lon_deg, alt_amsl_m, c.home_lat_deg, c.home_lon_deg, c.home_alt_m)
+
+    def _geo(self) -> Geo:
+        c = self.config
+        return Geo(c.home_lat_deg, c.home_lon_deg, c.home_alt_m, self.geodetic(self.nav.home_ned_m)[2])
+
+    def _load_mission(self, mission_type, assembled):
+        if mission_type == MISSION:
+            self.nav.load_mission(assembled)
+        elif mission_type == FENCE:
+            self.nav.load_fence(assembled)
+        elif mission_type == RALLY:
+            self.nav.rally = assembled
+        self._take_nav_events()
 
     # --- messages -------------------------------------------------------------------------------------------
     def _builders(self):
@@ -366,6 +477,9 @@ class Vehicle:
             mav.MAVLINK_MSG_ID_WIND_COV: self._build_wind_cov,
             mav.MAVLINK_MSG_ID_WIND: self._build_wind,
             mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR: self._build_available_modes_monitor,
+            mav.MAVLINK_MSG_ID_MISSION_CURRENT: self._build_mission_current,
+            mav.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: self._build_position_target,
+            mav.MAVLINK_MSG_ID_FENCE_STATUS: self._build_fence_status,
         }
 
     def build(self, msg_id: int):
@@ -386,8 +500,8 @@ class Vehicle:
         """Every health bit has its present bit; the battery is "unknown" as the message defines it (voltage
         UINT16_MAX, current -1, remaining -1): an aerostat on a simulated power bus."""
         present = SENSORS | PREARM | GEOFENCE
-        enabled = SENSORS | PREARM
-        health = SENSORS | GEOFENCE | (PREARM if not self.prearm_failure() else 0)
+        enabled = SENSORS | PREARM | (GEOFENCE if self.nav.config.fence_enable else 0)
+        health = SENSORS | (PREARM if not self.prearm_failure() else 0) | (0 if self.nav.fence_breached else GEOFENCE)
         if self.telemetry.sim_fault or not self.telemetry_fresh:
             health &= ~SIMULATION_BITS
         return mav.MAVLink_sys_status_message(present, enabled, health, 0, 0xFFFF, -1, -1, 0, 0, 0, 0, 0, 0)
@@ -435,11 +549,43 @@ class Vehicle:
                                            float_field(-t.velocity_ned_mps[2]))
 
     def _build_home_position(self):
-        c = self.config
-        return mav.MAVLink_home_position_message(int_field(c.home_lat_deg * 1e7, "int32"),
-                                                 int_field(c.home_lon_deg * 1e7, "int32"),
-                                                 int_field(c.home_alt_m * 1000, "int32"), 0.0, 0.0, 0.0,
+        home = self.nav.home_ned_m
+        lat, lon, alt = self.geodetic(home)
+        return mav.MAVLink_home_position_message(int_field(lat * 1e7, "int32"), int_field(lon * 1e7, "int32"),
+                                                 int_field(alt * 1000, "int32"), *(float_field(v) for v in home),
                                                  [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, self._usec())
+
+    def _build_mission_current(self):
+        p = self.nav.progress
+        state = {"no_mission": mav.MISSION_STATE_NO_MISSION, "not_started": mav.MISSION_STATE_NOT_STARTED,
+                 "active": mav.MISSION_STATE_ACTIVE, "paused": mav.MISSION_STATE_PAUSED,
+                 "complete": mav.MISSION_STATE_COMPLETE}[p.state]
+        return mav.MAVLink_mission_current_message(p.current, len(self.nav.mission), state,
+                                                   1 if self.nav.mode == NavMode.AUTO else 0)
+
+    def _build_position_target(self):
+        """The active target (loiter point, waypoint, home) as POSITION_TARGET_GLOBAL_INT; None without one."""
+        target = self.nav.target_ned_m()
+        if target is None:
+            return None
+        lat, lon, alt = self.geodetic(target)
+        heading = self.nav.guidance.heading_rad
+        mask = POSITION_TARGET_MASK | (IGNORE_YAW if heading is None else 0)
+        return mav.MAVLink_position_target_global_int_message(
+            self._boot_ms(), mav.MAV_FRAME_GLOBAL_INT, mask, int_field(lat * 1e7, "int32"),
+            int_field(lon * 1e7, "int32"), float_field(alt), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            float_field(heading or 0.0), 0.0)
+
+    def _build_fence_status(self):
+        """FENCE_STATUS while the fence is enabled (None otherwise)."""
+        nav = self.nav
+        if not nav.config.fence_enable:
+            return None
+        return mav.MAVLink_fence_status_message(1 if nav.fence_breached else 0, min(nav.fence_breaches, 65535),
+                                                mav.FENCE_BREACH_BOUNDARY if nav.fence_breached
+                                                else mav.FENCE_BREACH_NONE,
+                                                int_field(nav.fence_breach_time_s * 1000, "uint32"),
+                                                mav.FENCE_MITIGATE_UNKNOWN)
 
     def _build_extended_sys_state(self):
         return mav.MAVLink_extended_sys_state_message(mav.MAV_VTOL_STATE_UNDEFINED, mav.MAV_LANDED_STATE_IN_AIR)
@@ -541,9 +687,17 @@ class Vehicle:
             mav.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self._on_param_request_list,
             mav.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self._on_param_request_read,
             mav.MAVLINK_MSG_ID_PARAM_SET: self._on_param_set,
-            mav.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self._on_mission_request_list,
-            mav.MAVLINK_MSG_ID_MISSION_COUNT: self._on_mission_count,
-            mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self._on_mission_clear_all,
+            mav.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self._mission_handler(self.missions.on_request_list),
+            mav.MAVLINK_MSG_ID_MISSION_COUNT: self._mission_handler(self.missions.on_count),
+            mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self._mission_handler(self.missions.on_clear),
+            mav.MAVLINK_MSG_ID_MISSION_ITEM_INT: self._mission_handler(self.missions.on_item),
+            mav.MAVLINK_MSG_ID_MISSION_ITEM: self._mission_handler(self.missions.on_item),
+            mav.MAVLINK_MSG_ID_MISSION_REQUEST_INT: self._mission_handler(self.missions.on_request),
+            mav.MAVLINK_MSG_ID_MISSION_REQUEST: self._mission_handler(
+                lambda msg, reply: self.missions.on_request(msg, reply, as_int=False)),
+            mav.MAVLINK_MSG_ID_MISSION_SET_CURRENT: self._on_mission_set_current,
+            mav.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: self._on_set_position_target_local_ned,
+            mav.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: self._on_set_position_target_global_int,
             mav.MAVLINK_MSG_ID_MANUAL_CONTROL: self._on_manual_control,
             mav.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
             mav.MAVLINK_MSG_ID_PING: self._on_ping,
@@ -575,6 +729,7 @@ class Vehicle:
     def _on_heartbeat(self, msg, reply, broadcast):
         if msg.type == mav.MAV_TYPE_GCS:
             self.counters.gcs_heartbeats += 1
+            self.nav.gcs_heartbeat(self.clock())
 
     def _ack(self, reply, msg, command, result):
         reply(mav.MAVLink_command_ack_message(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
@@ -585,16 +740,19 @@ class Vehicle:
 
     def _on_command_int(self, msg, reply, broadcast):
         self._command(msg, reply, msg.command, [msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y,
-                                                msg.z])
+                                                msg.z], frame=msg.frame)
 
-    def _command(self, msg, reply, command, p):
+    def _command(self, msg, reply, command, p, frame=None):
         if not self._addressed(msg):
             return
         self.counters.commands += 1
+        nav_command = self._nav_commands().get(command)
         if command == mav.MAV_CMD_COMPONENT_ARM_DISARM:
             self._arm(msg, reply, p)
         elif command == mav.MAV_CMD_DO_SET_MODE:
             self._ack(reply, msg, command, self._set_mode_command(p))
+        elif nav_command is not None:
+            self._ack(reply, msg, command, nav_command(p, frame))
         elif command == mav.MAV_CMD_REQUEST_MESSAGE:
             msg_id = _int(p[0])
             if msg_id == mav.MAVLINK_MSG_ID_AVAILABLE_MODES:
@@ -603,8 +761,10 @@ class Vehicle:
                 for m in modes:
                     reply(m)
             elif self.can_build(msg_id):
-                self._ack(reply, msg, command, mav.MAV_RESULT_ACCEPTED)
-                reply(self.build(msg_id))
+                m = self.build(msg_id)
+                self._ack(reply, msg, command, mav.MAV_RESULT_ACCEPTED if m is not None else mav.MAV_RESULT_DENIED)
+                if m is not None:
+                    reply(m)
             else:
                 self.counters.commands_unsupported += 1
                 self._ack(reply, msg, command, mav.MAV_RESULT_UNSUPPORTED)
@@ -637,7 +797,9 @@ class Vehicle:
 
         def done(result, text=""):
             if result == mav.MAV_RESULT_ACCEPTED:
-                self.mode = MODE_MANUAL
+                before = self.mode
+                self.nav.set_mode(NavMode.MANUAL)
+                self._mode_entered(before)
                 self.status_text("Reboot: simulation reset to its initial state", mav.MAV_SEVERITY_NOTICE)
             elif text:
                 self.status_text(text, mav.MAV_SEVERITY_ERROR)
@@ -671,33 +833,220 @@ class Vehicle:
             self.status_text("Mode: only custom modes (Blimp numbering)")
             return mav.MAV_RESULT_DENIED
         if sub != 0 or custom not in BLIMP_MODES:
-            # PX4's encoding (MAVSDK): main mode in param2, sub mode in param3; none of them exists here
+            # PX4's encoding (MAVSDK for a non-ArduPilot autopilot): main mode in param2, sub mode in param3
+            blimp = PX4_TO_BLIMP.get((custom, sub))
+            if blimp is not None:
+                return self._set_mode(blimp)
             if custom not in PX4_MAIN_MODES:
-                return self._deny_mode(str(custom), unknown=True)
-            return self._deny_mode(PX4_MAIN_MODES[custom] + (f"/{sub}" if sub else ""))
+                return self._deny_mode(str(custom), "unknown")
+            return self._deny_mode(PX4_MAIN_MODES[custom] + (f"/{sub}" if sub else ""), "no such mode here")
         return self._set_mode(custom)
 
     def _set_mode(self, custom):
         if custom not in BLIMP_MODES:
-            return self._deny_mode(str(custom), unknown=True)
-        if custom not in AVAILABLE_MODES:
-            return self._deny_mode(BLIMP_MODES[custom])
-        changed = custom != self.mode
-        self.mode = custom
-        if changed:                       # CURRENT_MODE goes out on every change, not only at its stream rate
-            self._queued.append(self._build_current_mode())
+            return self._deny_mode(str(custom), "unknown")
+        before = self.mode
+        refusal = self.nav.set_mode(MODE_OF_NUMBER[custom].nav, self.telemetry.armed, self.telemetry_fresh)
+        if refusal:
+            return self._deny_mode(BLIMP_MODES[custom], refusal)
+        self._mode_entered(before)
         return mav.MAV_RESULT_ACCEPTED
 
-    def _deny_mode(self, name, unknown=False):
+    def _mode_entered(self, before):
+        if self.mode != before:           # CURRENT_MODE goes out on every change, not only at its stream rate
+            self._queued.append(self._build_current_mode())
+        self._take_nav_events()
+
+    def _deny_mode(self, name, why):
         self.counters.mode_changes_denied += 1
-        self.status_text(f"Mode {name}: {'unknown' if unknown else 'needs a controller; MANUAL only'}")
+        self.status_text(f"Mode {name}: {why}")
         return mav.MAV_RESULT_DENIED
+
+    # --- guided flight and mission commands: command -> handler(params, frame) -> MAV_RESULT -------------------
+    def _nav_commands(self):
+        return {
+            mav.MAV_CMD_NAV_RETURN_TO_LAUNCH: lambda p, f: self._set_mode(NUMBER_OF_NAV[NavMode.RTL]),
+            mav.MAV_CMD_NAV_LAND: lambda p, f: self._set_mode(NUMBER_OF_NAV[NavMode.LAND]),
+            mav.MAV_CMD_DO_SET_STANDARD_MODE: self._cmd_standard_mode,
+            mav.MAV_CMD_DO_REPOSITION: self._cmd_reposition,
+            mav.MAV_CMD_DO_SET_HOME: self._cmd_set_home,
+            mav.MAV_CMD_DO_CHANGE_SPEED: self._cmd_change_speed,
+            mav.MAV_CMD_MISSION_START: self._cmd_mission_start,
+            mav.MAV_CMD_DO_SET_MISSION_CURRENT: self._cmd_set_mission_current,
+            mav.MAV_CMD_DO_PAUSE_CONTINUE: self._cmd_pause_continue,
+        }
+
+    def _cmd_standard_mode(self, p, frame):
+        number = STANDARD_MODES.get(_int(p[0]))
+        if number is None:
+            return self._deny_mode(f"standard {_int(p[0])}", "no mode of this vehicle is that standard mode")
+        return self._set_mode(number)
+
+    def _command_position(self, p, frame):
+        """The (lat, lon, alt AMSL) in params 5-7 of a command: COMMAND_INT (frame given, degE7) or COMMAND_LONG
+        (degrees, altitude AMSL); ValueError naming what is wrong."""
+        if frame is None:
+            lat, lon, alt, relative = p[4], p[5], p[6], False
+        else:
+            if frame not in (mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_INT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                             mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
+                raise ValueError(f"frame {frame}: global frames only")
+            lat, lon, alt = p[4] * 1e-7, p[5] * 1e-7, p[6]
+            relative = frame in (mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+        if not (math.isfinite(lat) and -90 <= lat <= 90 and math.isfinite(lon) and -180 <= lon <= 180):
+            raise ValueError(f"position {lat!r}, {lon!r} is not a latitude and longitude")
+        if not (math.isfinite(alt) and abs(alt) <= 60_000.0):
+            raise ValueError(f"altitude {alt!r} m")
+        if relative:
+            alt += self.geodetic(self.nav.home_ned_m)[2]
+        return lat, lon, alt
+
+    def _cmd_reposition(self, p, frame):
+        """DO_REPOSITION as QGroundControl and MAVSDK send it: param1 ground speed (< 0: default), param2 flags
+        (CHANGE_MODE: switch to LOITER), param4 yaw in radians (NaN: keep), lat/lon/alt."""
+        try:
+            lat, lon, alt = self._command_position(p, frame)
+            yaw = p[3] if math.isfinite(p[3]) else None
+            speed = p[0] if math.isfinite(p[0]) and p[0] > 0 else None
+            refusal = self.nav.go_to(tuple(self.local(lat, lon, alt).tolist()), yaw, speed,
+                                     bool(_int(p[1]) & mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE),
+                                     self.telemetry.armed, self.telemetry_fresh)
+        except (ValueError, MissionRejected) as exc:
+            self._refusal("reposition", f"Go-to refused: {exc}")
+            return mav.MAV_RESULT_DENIED
+        if refusal:
+            self._refusal("reposition", f"Go-to refused: {refusal}")
+            return mav.MAV_RESULT_DENIED
+        self._mode_entered(-1)
+        return mav.MAV_RESULT_ACCEPTED
+
+    def _cmd_set_home(self, p, frame):
+        try:
+            if _int(p[0]) == 1:
+                if not self.telemetry_fresh:
+                    raise ValueError("no position to use")
+                home = tuple(self.telemetry.position_ned_m.tolist())
+            elif _int(p[0]) == 0:
+                home = tuple(self.local(*self._command_position(p, frame)).tolist())
+            else:
+                raise ValueError(f"param1 {p[0]!r}: 1 (here) or 0 (the position given)")
+            self.nav.set_home(home)
+        except (ValueError, MissionRejected) as exc:
+            self._refusal("set_home", f"Set home refused: {exc}")
+            return mav.MAV_RESULT_DENIED
+        lat, lon, alt = self.geodetic(home)
+        self.status_text(f"Home set: {lat:.6f}, {lon:.6f}, {alt:.1f} m", mav.MAV_SEVERITY_INFO)
+        self._queued.append(self._build_home_position())
+        return mav.MAV_RESULT_ACCEPTED
+
+    def _cmd_change_speed(self, p, frame):
+        speed = p[1]
+        if speed == -1.0:
+            return mav.MAV_RESULT_ACCEPTED             # "no change"
+        try:
+            self.nav.set_speed(None if speed == -2.0 else speed)
+        except (ValueError, MissionRejected) as exc:
+            self._refusal("speed", f"Speed refused: {exc}")
+            return mav.MAV_RESULT_DENIED
+        return mav.MAV_RESULT_ACCEPTED
+
+    def _cmd_mission_start(self, p, frame):
+        before = self.mode
+        refusal = self.nav.start_mission(_int(p[0]), self.telemetry.armed, self.telemetry_fresh)
+        if refusal:
+            self.counters.commands_denied += 1
+            self.status_text(f"Mission start refused: {refusal}")
+            return mav.MAV_RESULT_DENIED
+        self._mode_entered(before)
+        return mav.MAV_RESULT_ACCEPTED
+
+    def _cmd_set_mission_current(self, p, frame):
+        refusal = self.nav.set_current(_int(p[0]))
+        if refusal:
+            self.status_text(f"Set current item refused: {refusal}")
+            return mav.MAV_RESULT_DENIED
+        self._queued.append(self._build_mission_current())
+        return mav.MAV_RESULT_ACCEPTED
+
+    def _cmd_pause_continue(self, p, frame):
+        return self._set_mode(NUMBER_OF_NAV[NavMode.AUTO if _int(p[0]) == 1 else NavMode.HOLD])
 
     def _on_set_mode(self, msg, reply, broadcast):
         if msg.target_system != self.config.system_id:
             self.counters.wrong_target += 1
             return
         self._set_mode(int(msg.custom_mode))
+
+    # --- position and velocity targets --------------------------------------------------------------------------
+    def _target(self, mask, position_ned, velocity_ned, yaw, yaw_rate, what):
+        """A SET_POSITION_TARGET_*: a position (LOITER's target) or a velocity (VELOCITY mode), as the type mask
+        says; accelerations, forces and position with velocity together are refused."""
+        use_pos, use_vel = not mask & IGNORE_POSITION, not mask & IGNORE_VELOCITY
+        try:
+            if (mask & IGNORE_POSITION) not in (0, IGNORE_POSITION) or (mask & IGNORE_VELOCITY) not in (
+                    0, IGNORE_VELOCITY):
+                raise ValueError("only all three position or all three velocity components together")
+            if (mask & IGNORE_ACCEL) != IGNORE_ACCEL or mask & FORCE_SET:
+                raise ValueError("accelerations and forces are not followed")
+            if use_pos == use_vel:
+                raise ValueError("a position or a velocity, one of them")
+            if use_pos:
+                heading = None if mask & IGNORE_YAW else yaw
+                refusal = self.nav.go_to(tuple(position_ned().tolist()), heading, None, change_mode=False)
+            else:
+                rate = 0.0 if mask & IGNORE_YAW_RATE else yaw_rate
+                refusal = self.nav.velocity_target(velocity_ned(), rate, self.clock())
+        except (ValueError, MissionRejected) as exc:
+            self._refusal(what, f"{what} refused: {exc}")
+            return
+        if refusal:
+            self._refusal(what, f"{what} refused: {refusal}")
+
+    def _on_set_position_target_local_ned(self, msg, reply, broadcast):
+        if not self._addressed(msg):
+            return
+        frame, t = msg.coordinate_frame, self.telemetry
+        psi = t.euler()[2]
+        c, s = math.cos(psi), math.sin(psi)
+
+        def heading_to_ned(v):                     # BODY frames: x forward, y right about the heading, z down
+            return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+        def position():
+            xyz = np.array([msg.x, msg.y, msg.z], dtype=float)
+            if frame == mav.MAV_FRAME_LOCAL_NED:
+                return xyz
+            if frame == mav.MAV_FRAME_LOCAL_OFFSET_NED:
+                return t.position_ned_m + xyz
+            if frame == mav.MAV_FRAME_BODY_OFFSET_NED:
+                return t.position_ned_m + heading_to_ned(xyz)
+            raise ValueError(f"frame {frame} for a position (LOCAL_NED, LOCAL_OFFSET_NED, BODY_OFFSET_NED)")
+
+        def velocity():
+            v = np.array([msg.vx, msg.vy, msg.vz], dtype=float)
+            if frame in (mav.MAV_FRAME_LOCAL_NED, mav.MAV_FRAME_LOCAL_OFFSET_NED):
+                return v
+            if frame in (mav.MAV_FRAME_BODY_NED, mav.MAV_FRAME_BODY_OFFSET_NED):
+                return heading_to_ned(v)
+            raise ValueError(f"frame {frame} for a velocity (LOCAL_NED, BODY_NED)")
+
+        self._target(msg.type_mask, position, velocity, msg.yaw, msg.yaw_rate, "Position target")
+
+    def _on_set_position_target_global_int(self, msg, reply, broadcast):
+        if not self._addressed(msg):
+            return
+        frame = msg.coordinate_frame
+
+        def position():
+            if frame not in (mav.MAV_FRAME_GLOBAL_INT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mav.MAV_FRAME_GLOBAL,
+                             mav.MAV_FRAME_GLOBAL_RELATIVE_ALT):
+                raise ValueError(f"frame {frame}: GLOBAL_INT or GLOBAL_RELATIVE_ALT_INT")
+            return self.local(*self._command_position([0, 0, 0, 0, msg.lat_int, msg.lon_int, msg.alt], frame))
+
+        def velocity():
+            return np.array([msg.vx, msg.vy, msg.vz], dtype=float)
+
+        self._target(msg.type_mask, position, velocity, msg.yaw, msg.yaw_rate, "Global position target")
 
     def _set_interval(self, msg_id, interval_us):
         name = STREAM_OF_ID.get(msg_id)
@@ -788,30 +1137,30 @@ class Vehicle:
 
         self.params.set(pid, param_set_value(msg.param_value, msg.param_type), done)
 
-    # missions: none, and uploads refused
-    def _on_mission_request_list(self, msg, reply, broadcast):
+    # missions (mission.py): each message to the protocol, once it is addressed to this vehicle
+    def _mission_handler(self, handle):
+        def handler(msg, reply, broadcast):
+            if self._addressed(msg):
+                handle(msg, reply)
+                if self.missions.last_refusal:
+                    self.status_text(self.missions.last_refusal)
+                    self.missions.last_refusal = ""
+        return handler
+
+    def _on_mission_set_current(self, msg, reply, broadcast):
         if not self._addressed(msg):
             return
-        reply(mav.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type))
+        refusal = self.nav.set_current(int(msg.seq))
+        if refusal:
+            self.status_text(f"Set current item refused: {refusal}")
+        reply(self._build_mission_current())
 
-    def _on_mission_count(self, msg, reply, broadcast):
-        if not self._addressed(msg):
-            return
-        reply(mav.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
-                                              mav.MAV_MISSION_UNSUPPORTED, msg.mission_type))
-
-    def _on_mission_clear_all(self, msg, reply, broadcast):
-        if not self._addressed(msg):
-            return
-        reply(mav.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
-                                              mav.MAV_MISSION_ACCEPTED, msg.mission_type))
-
-    # manual control: a wrench request, in MANUAL mode
+    # manual control: a wrench request in MANUAL, the sticks of VELOCITY and LOITER
     def _on_manual_control(self, msg, reply, broadcast):
         if msg.target not in (0, self.config.system_id):      # 0: every vehicle
             self.counters.wrong_target += 1
             return
-        if self.mode != MODE_MANUAL:
+        if self.nav.mode not in (NavMode.MANUAL, NavMode.VELOCITY, NavMode.LOITER):
             return
         self.counters.manual_inputs += 1
         c = self.config
@@ -822,10 +1171,13 @@ class Vehicle:
         # MAVLink's axes are the body's FRD ones: x forward, y right, r yaw right; z is throttle, up
         surge, sway, yaw = axis(msg.x), axis(msg.y), axis(msg.r)
         heave_up = axis(msg.z, c.manual_z_center)
-        wrench_frd = np.array([surge * c.manual_max_force_n, sway * c.manual_max_force_n,
-                               -heave_up * c.manual_max_force_n, 0.0, 0.0, yaw * c.manual_max_moment_nm])
         self._manual_active = True
         self._manual_last = self.clock()
+        if self.nav.mode != NavMode.MANUAL:
+            self.nav.set_sticks(surge, sway, heave_up, yaw)
+            return
+        wrench_frd = np.array([surge * c.manual_max_force_n, sway * c.manual_max_force_n,
+                               -heave_up * c.manual_max_force_n, 0.0, 0.0, yaw * c.manual_max_moment_nm])
         self.actions.manual_wrench(wrench_frd)
 
     # time

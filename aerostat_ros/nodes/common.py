@@ -4,6 +4,7 @@ from the same preset or file the sim uses, throttled warnings."""
 from __future__ import annotations
 
 import math
+import signal
 import sys
 import time
 
@@ -171,6 +172,13 @@ def request_age_s(service) -> float:
 def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), args=None) -> int:
     """A node's main: build it (a startup error exits 2 with a one-line reason), spin until Ctrl-C or
     shutdown, clean up."""
+    interrupted = []
+
+    def on_sigint(signum, frame):       # rclpy's own handler runs first and chains to this one
+        interrupted.append(signum)
+        signal.default_int_handler(signum, frame)
+
+    signal.signal(signal.SIGINT, on_sigint)
     rclpy.init(args=args)
     try:
         node = make_node()
@@ -182,8 +190,9 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
         rclpy.spin(node, executor=RequestInfoExecutor())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception:  # noqa: BLE001 - a shutdown that lands mid-wait surfaces as an RCLError: not a failure
-        if rclpy.ok():
+    except Exception:  # noqa: BLE001 - a shutdown that lands mid-wait surfaces as an RCLError, a Ctrl-C that lands
+        # inside a message's conversion as pybind11's RuntimeError: neither is a failure
+        if rclpy.ok() and not interrupted:
             raise
     finally:
         node.destroy_node()

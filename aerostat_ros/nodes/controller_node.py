@@ -167,9 +167,10 @@ class ControllerNode(Node):
                 raise SetpointRejected(f"orientation {q} is not a rotation (all zero: keep the heading)")
             qn = frames.q_ned_frd_from_enu_flu(np.asarray(q) / np.linalg.norm(q))
             heading = float(frames.euler_zyx_from_quat(qn)[2])
-        sp = PositionSetpoint(tuple(frames.enu_to_ned([p.x, p.y, p.z])), heading)
+        sp = PositionSetpoint(tuple(frames.enu_to_ned([p.x, p.y, p.z]).tolist()), heading)
+        same = self.controller.mode == Mode.POSITION_HOLD and self.controller.setpoint == sp
         self.controller.set_position(sp, self.x)
-        self._accepted(f"holding position {sp.position_ned_m} (NED)")
+        self._accepted(None if same else "holding position ({:.2f}, {:.2f}, {:.2f}) m NED".format(*sp.position_ned_m))
 
     def _on_velocity(self, msg):
         self._check_frame(msg)

@@ -2,9 +2,10 @@
 
 A thin adapter: the protocol is aerostat_ros.mavlink.vehicle (no ROS), the sockets aerostat_ros.mavlink.links,
 the frame conversions aerostat_ros.frames.  This node feeds the vehicle the sim's topics, arms through the sim's
-arm service, turns manual control into wrench requests for the allocator, and serves the parameter protocol over
-its own parameters and the sim's (the table is in msg_schemas/aerostat_mavlink_bridge.yaml).  One timer polls the
-sockets and sends the streams that are due, so the heartbeat stops if the node's main loop does.
+arm service, turns manual control into wrench requests for the allocator, sends the flight modes' guidance (the
+vehicle's navigator: LOITER, RTL, AUTO, ...) to the controller as its setpoints, and serves the parameter protocol
+over its own parameters and the sim's (the table is in msg_schemas/aerostat_mavlink_bridge.yaml).  One timer polls
+the sockets and sends the streams that are due, so the heartbeat stops if the node's main loop does.
 """
 
 from __future__ import annotations
@@ -18,14 +19,17 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
+from geometry_msgs.msg import PoseStamped
 from rclpy.parameter_client import AsyncParameterClient
 
 from aerostat_ros import contract, frames
+from aerostat_ros.control.navigator import FENCE_ACTIONS, FS_GCS_ACTIONS, NavConfig
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import MAX_PEERS, EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.vehicle import STREAMS, Actions, ParameterStore, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, STRING_ARRAY, ThrottledLog, declare_parameters,
+from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, STRING_ARRAY, ThrottledLog,
+                                       declare_parameters,
                                        guarded, model_params_of, prefixed, qos_of, run_node, seconds_of,
                                        vehicle_name)
 
@@ -54,12 +58,38 @@ PARAMETERS = {
     "max_peers": (MAX_PEERS, I, "ground stations a udpin link streams to at once (valid senders only)", 1, 64,
                   True),
     "poll_rate_hz": (200.0, D, "socket polling and stream scheduling rate, Hz", 10.0, 2000.0, True),
+    "controller_node": ("aerostat_controller", S, "the controller node the flight modes drive (its path_speed_mps is "
+                                                  "set for go-to, RTL and missions)", None, None, True),
+    # the navigator (aerostat_ros.control.navigator.NavConfig): flight modes, the fence, the failsafes
+    "nav_cruise_speed_mps": (1.5, D, "speed of RTL, go-to and missions unless they say otherwise, m/s", 0.05, 20.0,
+                             False),
+    "nav_wp_radius_m": (5.0, D, "a mission waypoint is reached within this horizontal distance unless it says "
+                                "otherwise, m", 0.1, 1000.0, False),
+    "nav_velocity_max_mps": (1.0, D, "VELOCITY: the speed of a full stick forward or sideways, m/s", 0.01, 20.0, False),
+    "nav_climb_max_mps": (0.3, D, "VELOCITY: the climb rate of a full throttle stick, m/s", 0.0, 10.0, False),
+    "nav_yaw_rate_max_radps": (0.1, D, "VELOCITY: the yaw rate of a full yaw stick, rad/s", 0.0, 2.0, False),
+    "nav_loiter_speed_mps": (0.5, D, "LOITER: a full stick moves the target this fast, m/s", 0.0, 20.0, False),
+    "fence_enable": (False, B, "check the fence (uploaded polygons and circles, fence_radius_m)", None, None, False),
+    "fence_action": (1, I, "on a fence breach: 0 report only, 1 RTL, 2 LAND", 0, 2, False),
+    "fence_radius_m": (0.0, D, "largest distance from home, m (0 = none)", 0.0, 1.0e6, False),
+    "fs_gcs_enable": (0, I, "ground station lost in VELOCITY, LOITER, AUTO or HOLD while armed: 0 nothing, 1 RTL, "
+                            "2 LOITER", 0, 2, False),
+    "fs_gcs_timeout_s": (5.0, D, "ground-station heartbeat silence that triggers the GCS failsafe, s", 0.5, 120.0,
+                         False),
     **{f"rate_{name}_hz": (rate, D, f"{name} stream rate, Hz (0 = off)", 0.0, 100.0, False)
        for name, (_, rate) in STREAMS.items()},
     **FRAME_PARAMETERS,
     **MODEL_PARAMETERS,
 }
 
+
+# ROS parameter -> NavConfig field
+NAV_PARAMETERS = {"nav_cruise_speed_mps": "cruise_speed_mps", "nav_wp_radius_m": "wp_radius_m",
+                  "nav_velocity_max_mps": "velocity_max_mps", "nav_climb_max_mps": "climb_max_mps",
+                  "nav_yaw_rate_max_radps": "yaw_rate_max_radps", "nav_loiter_speed_mps": "loiter_speed_mps",
+                  "fence_enable": "fence_enable", "fence_action": "fence_action", "fence_radius_m": "fence_radius_m",
+                  "fs_gcs_enable": "fs_gcs_enable", "fs_gcs_timeout_s": "fs_gcs_timeout_s"}
+assert set(FENCE_ACTIONS) == set(range(3)) and set(FS_GCS_ACTIONS) | {0} == set(range(3))   # the ranges above
 
 # Every parameter goes over MAVLink as REAL32 holding its value: the one encoding QGroundControl, MAVProxy,
 # MAVSDK and pymavlink all read the same for a generic autopilot (C-cast integers are read bytewise by MAVSDK and
@@ -258,6 +288,82 @@ class BridgeActions(Actions):
         n.pub_wrench.publish(msg)
 
 
+class Guide:
+    """The navigator's Guidance to the controller node: each new one once, as the controller's setpoint topics
+    (position, velocity, path); 'none' and 'zero' as its idle service (and, for zero, a zero wrench request).  A
+    position or velocity is sent again every RESEND_S, so a controller started later still gets it (a path is
+    not: it would restart the leg)."""
+
+    RESEND_S = 1.0
+
+    def __init__(self, node: "MavlinkBridgeNode", controller_node: str):
+        self.node = node
+        t = node.contract.topics
+        self.topics = {k: t[k] for k in ("position_setpoint", "velocity_setpoint", "path")}
+        self.pubs = {k: node.create_publisher(v.msg_class, v.name, qos_of(v)) for k, v in self.topics.items()}
+        ctl = contract.load("aerostat_controller")
+        self.idle_client = node.create_client(ctl.service("idle").srv_class, ctl.service("idle").name)
+        self.params = AsyncParameterClient(node, controller_node)
+        self.frame = prefixed(node.frame_prefix, ctl.frames["world"])
+        self.last = None
+        self.last_sent_s = -math.inf
+        self.speed_set = None
+        self.sent = 0
+
+    def send(self, g):
+        now = time.monotonic()
+        if g is self.last and not (g.kind in ("position", "velocity") and now - self.last_sent_s > self.RESEND_S):
+            return
+        first = g is not self.last
+        self.last, self.last_sent_s = g, now
+        n = self.node
+        if g.kind in ("none", "zero"):
+            if first and g.kind == "zero" or first and self.sent:     # MANUAL at start: nothing to stop yet
+                if self.idle_client.service_is_ready():
+                    self.idle_client.call_async(self.idle_client.srv_type.Request())
+                if g.kind == "zero":
+                    n.actions.manual_wrench(np.zeros(6))
+            return
+        stamp = n.get_clock().now().to_msg()
+        if g.kind == "velocity":
+            m = self.topics["velocity_setpoint"].msg_class()
+            m.header.stamp, m.header.frame_id = stamp, self.frame
+            m.twist.linear.x, m.twist.linear.y, m.twist.linear.z = frames.ned_to_enu(g.velocity_ned_mps).tolist()
+            m.twist.angular.z = -float(g.yaw_rate_radps)          # NED yaw rate -> ENU
+            self.pubs["velocity_setpoint"].publish(m)
+        elif g.kind == "position":
+            m = self.topics["position_setpoint"].msg_class()
+            m.header.stamp, m.header.frame_id = stamp, self.frame
+            self._pose(m.pose, g.position_ned_m, g.heading_rad)
+            self.pubs["position_setpoint"].publish(m)
+        elif g.kind == "path":
+            self._speed(g.speed_mps)
+            m = self.topics["path"].msg_class()
+            m.header.stamp, m.header.frame_id = stamp, self.frame
+            for wp in g.waypoints_ned_m:
+                ps = PoseStamped()
+                ps.header = m.header
+                self._pose(ps.pose, wp, None)
+                m.poses.append(ps)
+            self.pubs["path"].publish(m)
+        self.sent += 1
+
+    def _pose(self, pose, position_ned, heading_rad):
+        pose.position.x, pose.position.y, pose.position.z = frames.ned_to_enu(position_ned).tolist()
+        if heading_rad is not None:            # else all zero: the controller keeps its heading
+            q = frames.q_enu_flu_from_ned_frd(frames.quat_from_euler_zyx(0.0, 0.0, heading_rad))
+            pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z = (float(v) for v in q)
+        else:
+            pose.orientation.w = 0.0
+
+    def _speed(self, speed_mps):
+        """The controller's path speed, set when it changes (an asynchronous parameter set)."""
+        if speed_mps == self.speed_set or not self.params.services_are_ready():
+            return
+        self.speed_set = speed_mps
+        self.params.set_parameters([Parameter("path_speed_mps", value=float(speed_mps))])
+
+
 class MavlinkBridgeNode(Node):
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_mavlink_bridge")
@@ -270,6 +376,7 @@ class MavlinkBridgeNode(Node):
             home_alt_m=p["home_alt_m"], thrust_max_n=model.thrust_max_n,
             manual_max_force_n=p["manual_max_force_n"], manual_max_moment_nm=p["manual_max_moment_nm"],
             manual_timeout_s=p["manual_timeout_s"], manual_z_center=p["manual_z_center"],
+            nav=NavConfig(**{f: p[name] for name, f in NAV_PARAMETERS.items()}),
             rates_hz={name: p[f"rate_{name}_hz"] for name in STREAMS})
         sim = contract.load("aerostat_sim")
         self.arm_client = self.create_client(sim.service("arm").srv_class, sim.service("arm").name)
@@ -291,6 +398,7 @@ class MavlinkBridgeNode(Node):
                                                 qos_of(self.wrench_topic))
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
+        self.guidance = Guide(self, p["controller_node"])
         self.throttled = ThrottledLog(self.get_logger())
         self.rejected = {}           # topic key -> messages refused
         for key_, handler in (("odom", self._on_odom), ("thruster_state", self._on_thrusters),
@@ -321,6 +429,8 @@ class MavlinkBridgeNode(Node):
                 self.vehicle.set_rate(name, prm.value)
             elif prm.name in ("manual_max_force_n", "manual_max_moment_nm", "manual_timeout_s", "manual_z_center"):
                 setattr(c, prm.name, prm.value)
+            elif prm.name in NAV_PARAMETERS:
+                setattr(c.nav, NAV_PARAMETERS[prm.name], prm.value)
         return SetParametersResult(successful=True)
 
     # --- ROS inputs: converted here, checked by the vehicle (aerostat_ros.mavlink.telemetry) ----------------
@@ -377,6 +487,7 @@ class MavlinkBridgeNode(Node):
         self.actions.expire(now)
         for m in self.vehicle.due(now):
             self.links.broadcast(m, now)
+        self.guidance.send(self.vehicle.guidance)
         self._log_refusals()
 
     def _log_refusals(self):
@@ -416,6 +527,13 @@ class MavlinkBridgeNode(Node):
                                                   else "not reported on this platform"),
                   "messages_sent": str(self.links.sent),
                   "mode": str(v.mode),
+                  "failsafe": v.nav.failsafe or "none",
+                  "mission_items": str(len(v.nav.mission)),
+                  "mission_state": v.nav.progress.state,
+                  "mission_current": str(v.nav.progress.current),
+                  "guidance": v.guidance.kind,
+                  "guidance_sent": str(self.guidance.sent),
+                  **{f"mission_{k}": str(n) for k, n in v.missions.counters.items()},
                   **{k: str(val) for k, val in vars(v.counters).items()},
                   **{f"rejected_{topic}": str(n) for topic, n in self.rejected.items()}}
         st.values = [KeyValue(key=k, value=val) for k, val in values.items()]

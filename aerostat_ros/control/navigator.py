@@ -1,0 +1,628 @@
+"""Flight modes, missions, the fence and the failsafes (docs/model.md §21), without ROS or MAVLink.
+
+The navigator sits above the controller (controller.py), as ArduPilot's mode logic sits above its position
+controller: from the operator's requests (a mode, sticks, a go-to point, a mission) and the vehicle's position it
+decides what the controller should fly, as a ``Guidance``: nothing (MANUAL: the sticks fly the wrench), a zero
+request (LAND), a velocity, a position to hold, or a path.  Each change is a new Guidance object; the adapter
+(the MAVLink bridge) sends it to the controller node.
+
+Positions are NED metres from the fixed local origin (the odometry's); times are sim seconds (holds, loiter
+times, the sticks' integration) except the ground-station watchdog, which runs on the caller's wall clock.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from aerostat_ros.validation import checked_vector
+
+MAX_POSITION_M = 1.0e6
+MAX_MISSION_ITEMS = 1000
+LOITER_MAX_LEAD_S = 10.0          # the sticks move the loiter target at most this many seconds of stick rate ahead
+VELOCITY_TARGET_TIMEOUT_S = 1.0   # an external velocity target older than this (wall) becomes zero velocity
+HOME_REACHED_M = 5.0              # RTL: within this of home it loiters there
+
+
+class NavMode(Enum):
+    LAND = "LAND"            # all thrust to zero, disarm: the aerostat floats (its safe state)
+    MANUAL = "MANUAL"        # sticks -> wrench; the controller is idle
+    VELOCITY = "VELOCITY"    # sticks (or a velocity target) -> body-frame velocity and yaw rate
+    LOITER = "LOITER"        # hold a position and heading; sticks and go-to move the target
+    RTL = "RTL"              # fly home at the cruise speed, then loiter there
+    AUTO = "AUTO"            # fly the mission
+    HOLD = "HOLD"            # loiter where it is (the mission paused)
+
+
+NEEDS_POSITION = (NavMode.VELOCITY, NavMode.LOITER, NavMode.RTL, NavMode.AUTO, NavMode.HOLD)
+GUIDED = (NavMode.VELOCITY, NavMode.LOITER, NavMode.AUTO, NavMode.HOLD)    # where the GCS failsafe acts
+
+
+class MissionRejected(ValueError):
+    """A mission item or a whole mission that cannot be flown; ``result`` names why (see mission.py)."""
+
+    def __init__(self, text, result="invalid"):
+        super().__init__(text)
+        self.result = result
+
+
+def _position(name, values):
+    return tuple(checked_vector(name, values, 3, MAX_POSITION_M, MissionRejected).tolist())
+
+
+def _yaw(value):
+    if value is None:
+        return None
+    v = float(value)
+    if not math.isfinite(v) or abs(v) > 100.0:
+        raise MissionRejected(f"yaw {value!r} rad", "param4")
+    return v
+
+
+# --- mission items (each seq of a MAVLink mission is one of these) ---------------------------------------------
+@dataclass(frozen=True)
+class Waypoint:
+    position_ned_m: tuple
+    hold_s: float = 0.0
+    acceptance_radius_m: float | None = None     # None: the navigator's wp_radius_m
+    yaw_rad: float | None = None                 # None: the heading of the leg
+
+    def __post_init__(self):
+        object.__setattr__(self, "position_ned_m", _position("waypoint", self.position_ned_m))
+        if not (math.isfinite(self.hold_s) and 0.0 <= self.hold_s <= 86_400.0):
+            raise MissionRejected(f"hold time {self.hold_s!r} s", "param1")
+        r = self.acceptance_radius_m
+        if r is not None and not (math.isfinite(r) and 0.0 < r <= 10_000.0):
+            raise MissionRejected(f"acceptance radius {r!r} m", "param2")
+        object.__setattr__(self, "yaw_rad", _yaw(self.yaw_rad))
+
+
+@dataclass(frozen=True)
+class LoiterUnlimited:
+    position_ned_m: tuple
+    yaw_rad: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "position_ned_m", _position("loiter point", self.position_ned_m))
+        object.__setattr__(self, "yaw_rad", _yaw(self.yaw_rad))
+
+
+@dataclass(frozen=True)
+class LoiterTime:
+    position_ned_m: tuple
+    time_s: float
+    yaw_rad: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "position_ned_m", _position("loiter point", self.position_ned_m))
+        if not (math.isfinite(self.time_s) and 0.0 <= self.time_s <= 86_400.0):
+            raise MissionRejected(f"loiter time {self.time_s!r} s", "param1")
+        object.__setattr__(self, "yaw_rad", _yaw(self.yaw_rad))
+
+
+@dataclass(frozen=True)
+class ReturnToLaunch:
+    pass
+
+
+@dataclass(frozen=True)
+class ChangeSpeed:
+    speed_mps: float | None          # None: back to the cruise speed
+
+    def __post_init__(self):
+        s = self.speed_mps
+        if s is not None and not (math.isfinite(s) and 0.0 < s <= 20.0):
+            raise MissionRejected(f"speed {s!r} m/s", "param2")
+
+
+@dataclass(frozen=True)
+class Jump:
+    target: int
+    repeat: int                      # -1: for ever
+
+    def __post_init__(self):
+        if self.repeat < -1:
+            raise MissionRejected(f"repeat {self.repeat}", "param2")
+
+
+NAV_ITEMS = (Waypoint, LoiterUnlimited, LoiterTime, ReturnToLaunch)
+
+
+def check_mission(items) -> tuple:
+    """The items as a mission, or MissionRejected: too many, a jump out of range, or a loop that flies nowhere
+    (a jump back over no navigation item would spin for ever)."""
+    items = tuple(items)
+    if len(items) > MAX_MISSION_ITEMS:
+        raise MissionRejected(f"{len(items)} items, at most {MAX_MISSION_ITEMS}", "no_space")
+    for seq, item in enumerate(items):
+        if not isinstance(item, Jump):
+            continue
+        if not 0 <= item.target < len(items) or item.target == seq:
+            raise MissionRejected(f"item {seq}: jump to {item.target} (items 0..{len(items) - 1}, not itself)",
+                                  "param1")
+        if item.target < seq and not any(isinstance(i, NAV_ITEMS) for i in items[item.target:seq]):
+            raise MissionRejected(f"item {seq}: jump back to {item.target} over no navigation item: a loop that "
+                                  f"flies nowhere", "param1")
+    return items
+
+
+# --- the fence ------------------------------------------------------------------------------------------------
+def inside_polygon(point_ne, polygon_ne) -> bool:
+    """Whether a point (north, east) is inside a polygon of (north, east) vertices (even-odd ray casting)."""
+    n, e = point_ne
+    inside = False
+    for (n1, e1), (n2, e2) in zip(polygon_ne, polygon_ne[1:] + polygon_ne[:1]):
+        if (e1 > e) != (e2 > e):
+            n_cross = n1 + (e - e1) * (n2 - n1) / (e2 - e1)
+            if n < n_cross:
+                inside = not inside
+    return inside
+
+
+@dataclass(frozen=True)
+class Fence:
+    """Inclusion zones (the vehicle must stay inside every one): polygons of (north, east) vertices and circles
+    ((north, east), radius); the maximum distance from home is the navigator's fence_radius_m."""
+    polygons: tuple = ()
+    circles: tuple = ()
+
+    def __post_init__(self):
+        for poly in self.polygons:
+            if len(poly) < 3:
+                raise MissionRejected(f"a fence polygon needs 3 vertices or more, got {len(poly)}", "param1")
+        for centre, radius in self.circles:
+            if not (math.isfinite(radius) and 0.0 < radius <= MAX_POSITION_M):
+                raise MissionRejected(f"fence circle radius {radius!r} m", "param1")
+
+    def breach(self, position_ne) -> str:
+        """'' inside, else what is breached."""
+        for i, poly in enumerate(self.polygons):
+            if not inside_polygon(position_ne, list(poly)):
+                return f"outside fence polygon {i + 1}"
+        for i, ((n, e), radius) in enumerate(self.circles):
+            if math.hypot(position_ne[0] - n, position_ne[1] - e) > radius:
+                return f"outside fence circle {i + 1}"
+        return ""
+
+
+# --- what the controller is to fly ----------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Guidance:
+    """kind: 'none' (the controller idle: MANUAL), 'zero' (idle and a zero request: LAND), 'velocity', 'position'
+    or 'path'.  A new object for each change, so the adapter sends each one once (compare with ``is``)."""
+    kind: str
+    velocity_ned_mps: tuple = (0.0, 0.0, 0.0)
+    yaw_rate_radps: float = 0.0
+    position_ned_m: tuple = (0.0, 0.0, 0.0)
+    heading_rad: float | None = None
+    waypoints_ned_m: tuple = ()
+    speed_mps: float = 0.0
+
+    @property
+    def target_ned_m(self):
+        """Where it is going (position, or a path's end), or None."""
+        if self.kind == "position":
+            return self.position_ned_m
+        if self.kind == "path":
+            return self.waypoints_ned_m[-1]
+        return None
+
+
+NO_GUIDANCE = Guidance("none")
+
+
+@dataclass
+class NavConfig:
+    """The navigator's settings (the bridge shows them as NAV_*, FENCE_* and FS_GCS_* parameters)."""
+    cruise_speed_mps: float = 1.5        # RTL, go-to and the mission unless it says otherwise
+    wp_radius_m: float = 5.0             # a waypoint is reached within this (horizontal) unless it says otherwise
+    velocity_max_mps: float = 1.0        # VELOCITY: a full stick forward / right
+    climb_max_mps: float = 0.3           # VELOCITY: a full stick up
+    yaw_rate_max_radps: float = 0.1      # VELOCITY: a full yaw stick
+    loiter_speed_mps: float = 0.5        # LOITER: a full stick moves the target this fast
+    fence_enable: bool = False
+    fence_action: int = 1                # 0 report only, 1 RTL, 2 LAND
+    fence_radius_m: float = 0.0          # maximum distance from home, 0 = none
+    fs_gcs_enable: int = 0               # 0 off, 1 RTL, 2 LOITER when the ground station is lost in a guided mode
+    fs_gcs_timeout_s: float = 5.0
+
+
+FENCE_ACTIONS = {0: None, 1: NavMode.RTL, 2: NavMode.LAND}
+FS_GCS_ACTIONS = {1: NavMode.RTL, 2: NavMode.LOITER}
+
+
+@dataclass
+class Event:
+    """Something the ground stations are told: kind 'text' (severity name, text), 'reached' (seq), 'mode'
+    (the new mode, changed by the navigator itself), 'disarm'."""
+    kind: str
+    value: object = None
+    severity: str = "info"
+
+
+@dataclass
+class MissionProgress:
+    current: int = 0
+    state: str = "no_mission"        # no_mission, not_started, active, paused, complete
+    phase: str = "go"                # go (flying to the item), hold (its hold or loiter time)
+    hold_until_s: float = math.inf
+    jumps_done: dict = field(default_factory=dict)
+
+
+class Navigator:
+    def __init__(self, config: NavConfig | None = None):
+        self.config = config or NavConfig()
+        self.mode = NavMode.MANUAL
+        self.guidance = NO_GUIDANCE
+        self.home_ned_m = (0.0, 0.0, 0.0)
+        self.mission = ()
+        self.progress = MissionProgress()
+        self.fence = Fence()
+        self.rally = ()
+        self.speed_mps = None                # a DO_CHANGE_SPEED in force (None: cruise)
+        self.events = []
+        self.position = None                 # the last known position (NED) and heading
+        self.heading = 0.0
+        self.t_s = None
+        self.sticks = None                   # (forward, right, up, yaw) in -1..1, or None
+        self.velocity_target_wall_s = None
+        self.fence_breached = ""
+        self.fence_breaches = 0
+        self.fence_breach_time_s = 0.0
+        self.gcs_last_s = None
+        self.gcs_failsafe = False
+        self.loiter_target = None
+        self.rtl_arrived = False
+
+    # --- what the adapter reads -----------------------------------------------------------------------------
+    def drain_events(self) -> list:
+        out, self.events = self.events, []
+        return out
+
+    def _text(self, text, severity="info"):
+        self.events.append(Event("text", text, severity))
+
+    def _guide(self, kind, **kw):
+        self.guidance = Guidance(kind, **kw)
+
+    @property
+    def cruise_speed_mps(self):
+        return self.speed_mps or self.config.cruise_speed_mps
+
+    # --- modes ----------------------------------------------------------------------------------------------
+    def entry_refusal(self, mode: NavMode, armed: bool, position_ok: bool) -> str:
+        """Why ``mode`` cannot be entered now ('' if it can)."""
+        if mode in NEEDS_POSITION and (not position_ok or self.position is None):
+            return "needs a position (no odometry)"
+        if mode == NavMode.RTL and not armed:
+            return "disarmed: arm first"
+        if mode == NavMode.AUTO and not any(isinstance(i, NAV_ITEMS) for i in self.mission):
+            return "no mission loaded"
+        return ""
+
+    def set_mode(self, mode: NavMode, armed: bool = True, position_ok: bool = True) -> str:
+        """Enter a mode; '' when done, else why not (the mode is kept)."""
+        refusal = self.entry_refusal(mode, armed, position_ok)
+        if refusal:
+            return refusal
+        self._enter(mode)
+        return ""
+
+    def _enter(self, mode: NavMode):
+        previous, self.mode = self.mode, mode
+        pos = self.position
+        if mode == NavMode.MANUAL:
+            self._guide("none")
+        elif mode == NavMode.LAND:
+            self._guide("zero")
+            self.events.append(Event("disarm"))
+        elif mode == NavMode.VELOCITY:
+            self.sticks = None
+            self._guide("velocity")
+        elif mode in (NavMode.LOITER, NavMode.HOLD):
+            self.loiter_target = np.array(pos, dtype=float)
+            self._guide("position", position_ned_m=tuple(pos), heading_rad=self.heading)
+        elif mode == NavMode.RTL:
+            self.rtl_arrived = False
+            self._guide("path", waypoints_ned_m=(self.home_ned_m,), speed_mps=self.cruise_speed_mps)
+        elif mode == NavMode.AUTO:
+            p = self.progress
+            if p.state in ("not_started", "complete"):
+                self._start_mission(0 if p.state == "complete" else p.current)
+            else:
+                p.state = "active"
+                self._begin_item()
+        if previous == NavMode.AUTO and mode != NavMode.AUTO and self.progress.state == "active":
+            self.progress.state = "paused"
+
+    def _force_mode(self, mode: NavMode, why: str):
+        """A mode change the navigator makes itself (failsafe, fence, a mission's RTL)."""
+        if mode == self.mode:
+            return
+        self._enter(mode)
+        self.events.append(Event("mode", mode))
+        if why:
+            self._text(why, "warning")
+
+    # --- operator inputs ------------------------------------------------------------------------------------
+    def set_sticks(self, forward, right, up, yaw):
+        """Sticks in -1..1 (None: released, after the manual-control timeout)."""
+        if forward is None:
+            self.sticks = None
+        else:
+            self.sticks = tuple(max(-1.0, min(1.0, float(v))) if math.isfinite(v) else 0.0
+                                for v in (forward, right, up, yaw))
+        if self.mode == NavMode.VELOCITY:
+            self._velocity_from_sticks()
+
+    def _velocity_from_sticks(self):
+        c = self.config
+        f, r, u, y = self.sticks or (0.0, 0.0, 0.0, 0.0)
+        ch, sh = math.cos(self.heading), math.sin(self.heading)
+        v = (c.velocity_max_mps * (f * ch - r * sh), c.velocity_max_mps * (f * sh + r * ch), -c.climb_max_mps * u)
+        self._guide("velocity", velocity_ned_mps=v, yaw_rate_radps=c.yaw_rate_max_radps * y)
+
+    def velocity_target(self, velocity_ned_mps, yaw_rate_radps, now_wall_s) -> str:
+        """An external velocity target (VELOCITY mode only); '' accepted, else why not."""
+        if self.mode != NavMode.VELOCITY:
+            return f"velocity targets are flown in VELOCITY, not {self.mode.value}"
+        v = checked_vector("velocity target", velocity_ned_mps, 3, 20.0, MissionRejected)
+        yr = float(yaw_rate_radps)
+        if not (math.isfinite(yr) and abs(yr) <= 2.0):
+            raise MissionRejected(f"yaw rate {yaw_rate_radps!r} rad/s")
+        self.velocity_target_wall_s = now_wall_s
+        self._guide("velocity", velocity_ned_mps=tuple(v.tolist()), yaw_rate_radps=yr)
+        return ""
+
+    def go_to(self, position_ned_m, heading_rad=None, speed_mps=None, change_mode=True, armed=True,
+              position_ok=True) -> str:
+        """Fly to a point and loiter there (DO_REPOSITION, a position target); '' accepted, else why not."""
+        target = _position("target", position_ned_m)
+        if heading_rad is not None:
+            heading_rad = _yaw(heading_rad)
+        if speed_mps is not None and not (math.isfinite(speed_mps) and 0.0 < speed_mps <= 20.0):
+            raise MissionRejected(f"speed {speed_mps!r} m/s")
+        if self.mode != NavMode.LOITER:
+            if not change_mode:
+                return f"a go-to moves the LOITER target; the mode is {self.mode.value} (ask for the mode change)"
+            refusal = self.set_mode(NavMode.LOITER, armed, position_ok)
+            if refusal:
+                return refusal
+        self.loiter_target = np.array(target)
+        heading = self.heading if heading_rad is None else heading_rad
+        self._guide("path", waypoints_ned_m=(target,), speed_mps=speed_mps or self.cruise_speed_mps,
+                    heading_rad=heading)
+        return ""
+
+    def set_home(self, position_ned_m):
+        self.home_ned_m = _position("home", position_ned_m)
+        if self.mode == NavMode.RTL:
+            self._enter(NavMode.RTL)
+
+    def set_speed(self, speed_mps):
+        """DO_CHANGE_SPEED: the speed of go-to, RTL and the mission (None: back to cruise)."""
+        ChangeSpeed(speed_mps)
+        self.speed_mps = speed_mps
+        g = self.guidance
+        if g.kind == "path":
+            self._guide("path", waypoints_ned_m=g.waypoints_ned_m, speed_mps=self.cruise_speed_mps,
+                        heading_rad=g.heading_rad)
+
+    # --- missions -------------------------------------------------------------------------------------------
+    def load_mission(self, items):
+        """A new mission (checked); it starts from item 0.  In AUTO it is flown at once."""
+        self.mission = check_mission(items)
+        self.progress = MissionProgress(state="not_started" if self.mission else "no_mission")
+        if self.mode == NavMode.AUTO:
+            if any(isinstance(i, NAV_ITEMS) for i in self.mission):
+                self._start_mission(0)
+            else:
+                self._force_mode(NavMode.HOLD, "Mission cleared: HOLD")
+
+    def load_fence(self, fence: Fence):
+        self.fence = fence
+
+    def start_mission(self, first=0, armed=True, position_ok=True) -> str:
+        if not armed:
+            return "disarmed: arm first"
+        if not 0 <= first < len(self.mission):
+            return f"item {first} is not in the mission (0..{len(self.mission) - 1})"
+        refusal = self.entry_refusal(NavMode.AUTO, armed, position_ok)
+        if refusal:
+            return refusal
+        self.mode = NavMode.AUTO
+        self.events.append(Event("mode", NavMode.AUTO))
+        self._start_mission(first)
+        return ""
+
+    def set_current(self, seq) -> str:
+        if not 0 <= seq < len(self.mission):
+            return f"item {seq} is not in the mission (0..{len(self.mission) - 1})"
+        p = self.progress
+        p.current, p.phase, p.hold_until_s = seq, "go", math.inf
+        if p.state == "complete":
+            p.state = "not_started"
+        if self.mode == NavMode.AUTO:
+            p.state = "active"
+            self._begin_item()
+        return ""
+
+    def _start_mission(self, first):
+        self.progress = MissionProgress(current=first, state="active")
+        self.speed_mps = None
+        self._begin_item()
+
+    def _begin_item(self):
+        """Guidance for the current item; DO items run at once (a bounded number per call)."""
+        p = self.progress
+        for _ in range(len(self.mission) + 1):
+            if p.current >= len(self.mission):
+                self._complete()
+                return
+            item = self.mission[p.current]
+            p.phase, p.hold_until_s = "go", math.inf
+            if isinstance(item, ChangeSpeed):
+                self.speed_mps = item.speed_mps
+                self._reached_and_next()
+                continue
+            if isinstance(item, Jump):
+                done = p.jumps_done.get(p.current, 0)
+                if item.repeat == -1 or done < item.repeat:
+                    p.jumps_done[p.current] = done + 1
+                    p.current = item.target
+                else:
+                    p.current += 1
+                continue
+            if isinstance(item, ReturnToLaunch):
+                self.events.append(Event("reached", p.current))
+                p.state = "complete"
+                self._force_mode(NavMode.RTL, "Mission: return to launch")
+                return
+            heading = item.yaw_rad if item.yaw_rad is not None else None
+            self._guide("path", waypoints_ned_m=(item.position_ned_m,), speed_mps=self.cruise_speed_mps,
+                        heading_rad=heading)
+            return
+        self._complete()          # only DO items left within the bound: nothing more to fly
+
+    def _reached_and_next(self):
+        self.events.append(Event("reached", self.progress.current))
+        self.progress.current += 1
+
+    def _complete(self):
+        p = self.progress
+        p.state = "complete"
+        p.current = max(0, len(self.mission) - 1)
+        self._text("Mission complete: holding at the last point")
+        target = self.guidance.target_ned_m or self.position
+        if target is not None:
+            self._guide("position", position_ned_m=tuple(target), heading_rad=self.heading)
+
+    def _fly_mission(self, t_s):
+        p = self.progress
+        if p.state != "active" or p.current >= len(self.mission):
+            return
+        item = self.mission[p.current]
+        if not isinstance(item, (Waypoint, LoiterUnlimited, LoiterTime)):
+            return
+        target = np.asarray(item.position_ned_m)
+        if p.phase == "go":
+            radius = getattr(item, "acceptance_radius_m", None) or self.config.wp_radius_m
+            if math.hypot(*(target - self.position)[:2]) >= radius:
+                return
+            self.events.append(Event("reached", p.current))
+            wait = item.hold_s if isinstance(item, Waypoint) else getattr(item, "time_s", math.inf)
+            if isinstance(item, LoiterUnlimited):
+                wait = math.inf
+            if wait > 0.0:
+                p.phase, p.hold_until_s = "hold", t_s + wait
+                self._guide("position", position_ned_m=tuple(target),
+                            heading_rad=item.yaw_rad if item.yaw_rad is not None else self.heading)
+                return
+            p.current += 1
+            self._begin_item()
+        elif t_s >= p.hold_until_s:
+            p.current += 1
+            self._begin_item()
+
+    # --- the periodic update ----------------------------------------------------------------------------------
+    def update(self, t_s, position_ned_m, heading_rad, armed=True):
+        """A new position (NED) and heading at sim time t_s: missions advance, the fence is checked, the sticks
+        move the loiter target."""
+        pos = np.asarray(position_ned_m, dtype=float)
+        if pos.shape != (3,) or not np.all(np.isfinite(pos)) or not math.isfinite(heading_rad):
+            return
+        dt = 0.0 if self.t_s is None else min(max(t_s - self.t_s, 0.0), 1.0)
+        self.t_s, self.position, self.heading = t_s, pos, float(heading_rad)
+        if self.mode == NavMode.AUTO:
+            self._fly_mission(t_s)
+        elif self.mode == NavMode.RTL and not self.rtl_arrived:
+            if math.hypot(*(pos - np.asarray(self.home_ned_m))[:2]) < HOME_REACHED_M:
+                self.rtl_arrived = True
+                self._text("RTL: home reached, loitering")
+        elif self.mode == NavMode.LOITER:
+            g = self.guidance
+            if self.sticks is not None and any(self.sticks[:3]) and dt > 0:
+                self._move_loiter_target(dt)
+            elif g.kind == "path" and math.hypot(*(pos - np.asarray(g.waypoints_ned_m[-1]))[:2]) < \
+                    self.config.wp_radius_m:        # a go-to arrived: hold there, at its heading
+                self._guide("position", position_ned_m=g.waypoints_ned_m[-1], heading_rad=g.heading_rad)
+        self._check_fence(t_s, pos, armed)
+
+    def _move_loiter_target(self, dt):
+        c = self.config
+        f, r, u, _ = self.sticks
+        ch, sh = math.cos(self.heading), math.sin(self.heading)
+        step = c.loiter_speed_mps * dt * np.array([f * ch - r * sh, f * sh + r * ch, -u])
+        target = self.loiter_target + step
+        lead = target - self.position
+        limit = c.loiter_speed_mps * LOITER_MAX_LEAD_S
+        if np.linalg.norm(lead) > limit:
+            target = self.position + lead * (limit / np.linalg.norm(lead))
+        self.loiter_target = target
+        heading = self.guidance.heading_rad if self.guidance.heading_rad is not None else self.heading
+        self._guide("position", position_ned_m=tuple(target.tolist()), heading_rad=heading)
+
+    def _check_fence(self, t_s, pos, armed):
+        c = self.config
+        what = ""
+        if c.fence_enable:
+            what = self.fence.breach(pos[:2])
+            if not what and c.fence_radius_m > 0:
+                d = math.hypot(*(pos - np.asarray(self.home_ned_m))[:2])
+                if d > c.fence_radius_m:
+                    what = f"{d:.0f} m from home, beyond FENCE_RADIUS {c.fence_radius_m:g} m"
+        if what and not self.fence_breached:
+            self.fence_breaches += 1
+            self.fence_breach_time_s = t_s
+            action = FENCE_ACTIONS.get(c.fence_action)
+            act = action is not None and armed and self.mode not in (NavMode.LAND, action)
+            self._text(f"Fence breach: {what}" + (f": {action.value}" if act else ""), "critical")
+            if act:
+                self._force_mode(action, "")
+        elif not what and self.fence_breached:
+            self._text("Fence: back inside")
+        self.fence_breached = what
+
+    # --- the ground-station watchdog (wall clock) ---------------------------------------------------------------
+    def gcs_heartbeat(self, now_wall_s):
+        self.gcs_last_s = now_wall_s
+        if self.gcs_failsafe:
+            self.gcs_failsafe = False
+            self._text("GCS failsafe cleared: ground station back", "notice")
+
+    def check_gcs(self, now_wall_s, armed):
+        """The GCS failsafe: armed, in a guided mode, a ground station heard once and then silent for
+        fs_gcs_timeout_s -> the configured action.  Also expires a stale velocity target."""
+        c = self.config
+        if (self.mode == NavMode.VELOCITY and self.velocity_target_wall_s is not None
+                and now_wall_s - self.velocity_target_wall_s > VELOCITY_TARGET_TIMEOUT_S):
+            self.velocity_target_wall_s = None
+            self._velocity_from_sticks()
+        action = FS_GCS_ACTIONS.get(c.fs_gcs_enable)
+        if (action is None or self.gcs_failsafe or self.gcs_last_s is None or not armed
+                or now_wall_s - self.gcs_last_s <= c.fs_gcs_timeout_s):
+            return
+        if self.mode not in GUIDED:
+            return
+        self.gcs_failsafe = True
+        self._text(f"GCS failsafe: no ground-station heartbeat for {now_wall_s - self.gcs_last_s:.1f} s: "
+                   f"{action.value}", "critical")
+        if action == NavMode.LOITER and self.mode == NavMode.LOITER:
+            return
+        self._force_mode(action, "")
+
+    @property
+    def failsafe(self) -> str:
+        """The failsafe in force ('' none)."""
+        if self.gcs_failsafe:
+            return "ground station lost"
+        if self.fence_breached:
+            return f"fence: {self.fence_breached}"
+        return ""
+
+    def target_ned_m(self):
+        """The active position target (loiter point, waypoint, home) or None."""
+        return self.guidance.target_ned_m
