@@ -86,22 +86,40 @@ def test_a_stall_does_not_burst_the_streams():
     assert [m.get_type() for m in v.due()].count("ATTITUDE") == 1
 
 
-@pytest.mark.parametrize("params, result", [
-    ((1, 1), mav.MAV_RESULT_ACCEPTED),                      # MAVProxy: Blimp MANUAL
-    ((1 | 128, 1, 0), mav.MAV_RESULT_ACCEPTED),             # MAVSDK: PX4 MANUAL, armed flag set
-    ((1, 6, 0), mav.MAV_RESULT_DENIED),                     # PX4 OFFBOARD
-    ((1, 4, 3), mav.MAV_RESULT_DENIED),                     # PX4 AUTO/LOITER
-    ((1, 2), mav.MAV_RESULT_DENIED),                        # Blimp VELOCITY
-    ((1, 99), mav.MAV_RESULT_DENIED),                       # nothing at all
-    ((0, 1), mav.MAV_RESULT_DENIED),                        # not a custom mode
+@pytest.mark.parametrize("params, result, mode", [
+    ((1, 1), mav.MAV_RESULT_ACCEPTED, 1),                   # MAVProxy: Blimp MANUAL
+    ((1 | 128, 1, 0), mav.MAV_RESULT_ACCEPTED, 1),          # MAVSDK: PX4 MANUAL, armed flag set
+    ((1, 4, 3), mav.MAV_RESULT_ACCEPTED, 6),                # MAVSDK's hold: PX4 AUTO/LOITER -> HOLD
+    ((1, 4, 5), mav.MAV_RESULT_ACCEPTED, 4),                # PX4 AUTO/RTL -> RTL
+    ((1, 3, 0), mav.MAV_RESULT_ACCEPTED, 3),                # Blimp LOITER (PX4 POSCTL alike)
+    ((1, 2), mav.MAV_RESULT_ACCEPTED, 2),                   # Blimp VELOCITY
+    ((1, 4, 4), mav.MAV_RESULT_DENIED, 1),                  # PX4 AUTO/MISSION -> AUTO: no mission loaded
+    ((1, 5), mav.MAV_RESULT_DENIED, 1),                     # Blimp AUTO: no mission loaded
+    ((1, 6, 1), mav.MAV_RESULT_DENIED, 1),                  # PX4 OFFBOARD/1: no such mode
+    ((1, 99), mav.MAV_RESULT_DENIED, 1),                    # nothing at all
+    ((0, 1), mav.MAV_RESULT_DENIED, 1),                     # not a custom mode
 ])
-def test_mode_encodings(params, result):
+def test_mode_encodings(params, result, mode):
     v, _, _ = make_vehicle()
+    v.telemetry.armed = True
+    v.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
     acks = [m for m in command(v, mav.MAV_CMD_DO_SET_MODE, *params) if m.get_type() == "COMMAND_ACK"]
     assert acks[0].result == result
-    assert v.mode == 1
+    assert v.mode == mode and v.build(mav.MAVLINK_MSG_ID_HEARTBEAT).custom_mode == mode
     if result == mav.MAV_RESULT_DENIED:
         assert any(m.get_type() == "STATUSTEXT" for m in v.due())
+
+
+def test_modes_that_need_a_position_or_arming_are_denied_with_the_reason():
+    v, _, _ = make_vehicle()
+    (ack,) = command(v, mav.MAV_CMD_DO_SET_MODE, 1, 3)
+    assert ack.result == mav.MAV_RESULT_DENIED
+    texts = [m.text for m in v.due() if m.get_type() == "STATUSTEXT"]
+    assert texts == ["Mode LOITER: needs a position (no odometry)"]
+    v.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
+    (ack,) = command(v, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+    assert ack.result == mav.MAV_RESULT_DENIED
+    assert [m.text for m in v.due() if m.get_type() == "STATUSTEXT"] == ["Mode RTL: disarmed: arm first"]
 
 
 def test_arming_needs_fresh_simulator_data_unless_forced():

@@ -352,9 +352,12 @@ class Navigator:
         """Sticks in -1..1 (None: released, after the manual-control timeout)."""
         if forward is None:
             self.sticks = None
+            if self.velocity_target_wall_s is not None:
+                return                   # released sticks leave an external velocity target flying
         else:
             self.sticks = tuple(max(-1.0, min(1.0, float(v))) if math.isfinite(v) else 0.0
                                 for v in (forward, right, up, yaw))
+            self.velocity_target_wall_s = None      # the sticks take over from an external target
         if self.mode == NavMode.VELOCITY:
             self._velocity_from_sticks()
 
@@ -608,7 +611,7 @@ class Navigator:
         if self.mode not in GUIDED:
             return
         self.gcs_failsafe = True
-        self._text(f"GCS failsafe: no ground-station heartbeat for {now_wall_s - self.gcs_last_s:.1f} s: "
+        self._text(f"GCS failsafe: no heartbeat for {now_wall_s - self.gcs_last_s:.1f} s: "
                    f"{action.value}", "critical")
         if action == NavMode.LOITER and self.mode == NavMode.LOITER:
             return

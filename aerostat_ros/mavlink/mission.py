@@ -263,6 +263,7 @@ class MissionProtocol:
         if up is None or up.partner != partner or msg.mission_type != up.mission_type:
             self.counters["items_rejected"] += 1     # not part of a transfer: ignored (the spec's answer)
             return
+        up.reply = reply                             # answer where the ground station speaks from now
         expected = len(up.items)
         if msg.seq != expected:                      # a duplicate or out of order: ask again for the one expected
             self.counters["items_rejected"] += 1

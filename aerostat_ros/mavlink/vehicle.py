@@ -131,7 +131,7 @@ SEVERITY = {"info": mav.MAV_SEVERITY_INFO, "notice": mav.MAV_SEVERITY_NOTICE, "w
             "critical": mav.MAV_SEVERITY_CRITICAL}
 # SET_POSITION_TARGET_* type_mask bits
 IGNORE_POSITION, IGNORE_VELOCITY, IGNORE_ACCEL = 0x7, 0x38, 0x1C0
-IGNORE_YAW, IGNORE_YAW_RATE, FORCE_SET = 0x400, 0x800, 0x200
+IGNORE_YAW, IGNORE_YAW_RATE = 0x400, 0x800
 POSITION_TARGET_MASK = IGNORE_VELOCITY | IGNORE_ACCEL | IGNORE_YAW_RATE    # what POSITION_TARGET_GLOBAL_INT holds
 
 STALE_TELEMETRY_S = 2.0
@@ -986,7 +986,7 @@ class Vehicle:
             if (mask & IGNORE_POSITION) not in (0, IGNORE_POSITION) or (mask & IGNORE_VELOCITY) not in (
                     0, IGNORE_VELOCITY):
                 raise ValueError("only all three position or all three velocity components together")
-            if (mask & IGNORE_ACCEL) != IGNORE_ACCEL or mask & FORCE_SET:
+            if (mask & IGNORE_ACCEL) != IGNORE_ACCEL:     # (FORCE_SET only qualifies them: QGC sets it, 0xFFF8)
                 raise ValueError("accelerations and forces are not followed")
             if use_pos == use_vel:
                 raise ValueError("a position or a velocity, one of them")
