@@ -65,20 +65,28 @@ def message_of(cls):
 
 # the messages a vehicle handles, and some it does not
 HANDLED = ["HEARTBEAT", "COMMAND_LONG", "COMMAND_INT", "SET_MODE", "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ",
-           "PARAM_SET", "MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_CLEAR_ALL", "MANUAL_CONTROL", "TIMESYNC",
-           "PING", "FILE_TRANSFER_PROTOCOL"]
-OTHERS = ["MISSION_ITEM_INT", "SET_POSITION_TARGET_LOCAL_NED", "RC_CHANNELS_OVERRIDE", "STATUSTEXT", "GPS_INPUT"]
+           "PARAM_SET", "MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ITEM_INT",
+           "MISSION_ITEM", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_SET_CURRENT", "MANUAL_CONTROL",
+           "SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT", "TIMESYNC", "PING",
+           "FILE_TRANSFER_PROTOCOL"]
+OTHERS = ["RC_CHANNELS_OVERRIDE", "STATUSTEXT", "GPS_INPUT"]
 CLASSES = {name: getattr(mav, f"MAVLink_{name.lower()}_message") for name in HANDLED + OTHERS}
 COMMANDS = [mav.MAV_CMD_COMPONENT_ARM_DISARM, mav.MAV_CMD_DO_SET_MODE, mav.MAV_CMD_REQUEST_MESSAGE,
             mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, mav.MAV_CMD_GET_HOME_POSITION,
-            mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, mav.MAV_CMD_DO_REPOSITION]
+            mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, mav.MAV_CMD_DO_REPOSITION,
+            mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, mav.MAV_CMD_NAV_LAND, mav.MAV_CMD_DO_SET_HOME,
+            mav.MAV_CMD_DO_CHANGE_SPEED, mav.MAV_CMD_MISSION_START, mav.MAV_CMD_DO_SET_MISSION_CURRENT,
+            mav.MAV_CMD_DO_PAUSE_CONTINUE, mav.MAV_CMD_DO_SET_STANDARD_MODE]
 
 
 mavlink_messages = st.one_of(
     *[message_of(cls) for cls in CLASSES.values()],
-    # commands the vehicle knows, with any parameters
+    # commands the vehicle knows, with any parameters, long and int
     st.tuples(st.sampled_from(COMMANDS), st.lists(float32s, min_size=7, max_size=7)).map(
         lambda c: mav.MAVLink_command_long_message(1, 1, c[0], 0, *c[1])),
+    st.tuples(st.sampled_from(COMMANDS), st.integers(0, 20), st.lists(float32s, min_size=4, max_size=4),
+              st.integers(-2 ** 31, 2 ** 31 - 1), st.integers(-2 ** 31, 2 ** 31 - 1), float32s).map(
+        lambda c: mav.MAVLink_command_int_message(1, 1, c[1], c[0], 0, 0, *c[2], c[3], c[4], c[5])),
     # parameter sets of the vehicle's own ids with any value and type
     st.tuples(st.sampled_from([b"SIM_RTF", b"MAN_Z_CENTER", b"SIM_LOCKSTEP", b"SR_ATTITUDE", b"NOPE"]), float32s,
               st.integers(0, 12)).map(lambda p: mav.MAVLink_param_set_message(1, 1, p[0], p[1], p[2])),
@@ -86,3 +94,22 @@ mavlink_messages = st.one_of(
 
 wrenches = st.lists(numbers, min_size=6, max_size=6)
 odd_sizes = st.lists(numbers, min_size=0, max_size=9)
+
+
+def _upload(items):
+    """MISSION_COUNT, then the items (any fields, in order), as one ground station uploading."""
+    count = mav.MAVLink_mission_count_message(1, 1, len(items), items[0].mission_type if items else 0)
+    for seq, m in enumerate(items):
+        m.seq, m.target_system, m.target_component = seq, 1, 1
+    return [count] + items
+
+
+mission_uploads = st.lists(st.one_of(
+    message_of(mav.MAVLink_mission_item_int_message),
+    # plausible ones: a supported command near home, with any parameters
+    st.tuples(st.sampled_from([16, 17, 19, 20, 177, 178, 5001, 5003, 5100]), st.sampled_from([0, 2, 3, 5, 6]),
+              st.lists(float32s, min_size=4, max_size=4), st.integers(310_000_000, 310_500_000),
+              st.integers(1_214_000_000, 1_214_500_000), float32s).map(
+        lambda c: mav.MAVLink_mission_item_int_message(1, 1, 0, c[1], c[0], 0, 1, *c[2], c[3], c[4], c[5],
+                                                       0 if c[0] < 5000 else (2 if c[0] == 5100 else 1)))),
+    min_size=0, max_size=6).map(_upload)

@@ -19,7 +19,8 @@ from aerostat_ros.model.params import ParameterError, from_mapping, preset
 from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
-from fuzz_strategies import TROUBLE, fuzz_settings, mavlink_messages, numbers, odd_sizes, wrenches
+from fuzz_strategies import (TROUBLE, fuzz_settings, mavlink_messages, mission_uploads, numbers, odd_sizes,
+                             wrenches)
 
 PARAMS = preset("demo_15m")
 JOINTS = ["thruster_1", "thruster_2", "thruster_3", "thruster_4"]
@@ -75,8 +76,19 @@ GCS = mav.MAVLink(None, 255, 190)
 
 
 def packs(msg):
-    msg.pack(PACKER)
+    """A message packs; None is a conditional stream with nothing to say (no target, no fence)."""
+    if msg is not None:
+        msg.pack(PACKER)
     return msg
+
+
+def assert_guidance_sane(v):
+    """Whatever came in, what the controller is told to fly is finite and within bounds."""
+    g = v.guidance
+    values = [*g.velocity_ned_mps, g.yaw_rate_radps, *g.position_ned_m, g.speed_mps,
+              *(c for w in g.waypoints_ned_m for c in w)] + ([g.heading_rad] if g.heading_rad is not None else [])
+    assert all(math.isfinite(x) for x in values), g
+    assert all(abs(x) <= 1e6 for x in values) and abs(g.speed_mps) <= 20.0 and abs(g.yaw_rate_radps) <= 2.0, g
 
 
 def counted(v):
@@ -112,6 +124,38 @@ def test_any_mavlink_message_is_handled_answered_packably_and_counted(messages):
     for m in v.due():
         packs(m)
     assert all(math.isfinite(x) and 0 <= x <= 1e4 for x in (Store.values["SIM_RTF"],))
+    assert_guidance_sane(v)
+
+
+@fuzz_settings(300)
+@given(mission_uploads, st.lists(mavlink_messages, max_size=3))
+def test_any_mission_upload_is_loaded_whole_or_refused_and_what_flies_stays_sane(upload, then):
+    v = fresh_vehicle()
+    v.telemetry.armed = True
+    parser = mav.MAVLink(None, 1, 1)
+    acks = []
+    for msg in upload + then:
+        (parsed,) = parser.parse_buffer(msg.pack(GCS))
+        out = []
+        v.handle(parsed, out.append, out.append)
+        acks += [m for m in out if m.get_type() == "MISSION_ACK"]
+        for m in out:
+            packs(m)
+    stored = v.missions.stored
+    if acks and acks[0].type == mav.MAV_MISSION_ACCEPTED and acks[0].mission_type == 0:
+        assert len(stored[0]) == len(upload) - 1 == len(v.nav.mission)
+    elif upload[0].mission_type == 0:
+        assert len(v.nav.mission) == len(stored[0])        # a refused upload leaves what was loaded
+    for mode in (5, 3, 4):
+        command_msg = mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_DO_SET_MODE, 0, 1, mode, 0, 0, 0, 0, 0)
+        (parsed,) = parser.parse_buffer(command_msg.pack(GCS))
+        v.handle(parsed, packs, packs)
+        for k in range(5):
+            v.clock.t += 1.0
+            v.take_pose(2.0 + k, [0.0, 0.0, -10.0], [1.0, 0, 0, 0], [0.5, 0, 0], [0.5, 0, 0], [0, 0, 0])
+            for m in v.due():
+                packs(m)
+            assert_guidance_sane(v)
 
 
 @fuzz_settings(300)

@@ -126,9 +126,14 @@ def test_every_command_long_gets_an_ack_known_or_not(stack):
     gcs = stack["gcs"]
     known = [
         (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1], mav.MAV_RESULT_ACCEPTED),
-        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3], mav.MAV_RESULT_DENIED),     # LOITER
-        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 6], mav.MAV_RESULT_DENIED),     # OFFBOARD
-        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, 3], mav.MAV_RESULT_DENIED),  # PX4 hold
+        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3], mav.MAV_RESULT_ACCEPTED),   # LOITER
+        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 6], mav.MAV_RESULT_ACCEPTED),   # HOLD
+        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, 3], mav.MAV_RESULT_ACCEPTED),  # PX4 hold
+        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 5], mav.MAV_RESULT_DENIED),     # no mission
+        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 6, 1], mav.MAV_RESULT_DENIED),  # OFFBOARD/1
+        (mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, [], mav.MAV_RESULT_DENIED),                                # disarmed
+        (mav.MAV_CMD_NAV_LAND, [], mav.MAV_RESULT_ACCEPTED),
+        (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1], mav.MAV_RESULT_ACCEPTED),
         (mav.MAV_CMD_REQUEST_MESSAGE, [mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION], mav.MAV_RESULT_ACCEPTED),
         (mav.MAV_CMD_REQUEST_MESSAGE, [397], mav.MAV_RESULT_UNSUPPORTED),          # COMPONENT_METADATA
         (mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, [1], mav.MAV_RESULT_ACCEPTED),
@@ -136,8 +141,7 @@ def test_every_command_long_gets_an_ack_known_or_not(stack):
         (mav.MAV_CMD_SET_MESSAGE_INTERVAL, [mav.MAVLINK_MSG_ID_VFR_HUD, 0], mav.MAV_RESULT_ACCEPTED),
         (mav.MAV_CMD_SET_MESSAGE_INTERVAL, [9999, 100_000], mav.MAV_RESULT_UNSUPPORTED),
         (mav.MAV_CMD_NAV_TAKEOFF, [], mav.MAV_RESULT_UNSUPPORTED),
-        (mav.MAV_CMD_NAV_LAND, [], mav.MAV_RESULT_UNSUPPORTED),
-        (mav.MAV_CMD_DO_REPOSITION, [], mav.MAV_RESULT_UNSUPPORTED),
+        (mav.MAV_CMD_DO_REPOSITION, [], mav.MAV_RESULT_DENIED),              # to 0 N 0 E: over 1000 km away
     ]
     rng = random.Random(4)
     unknown = [(c, [rng.uniform(-1e3, 1e3)], mav.MAV_RESULT_UNSUPPORTED) for c in (0, 1, 7777, 40000, 65535)]
@@ -154,18 +158,19 @@ def test_every_command_long_gets_an_ack_known_or_not(stack):
     assert ack is not None and ack.result == mav.MAV_RESULT_ACCEPTED
     av = gcs.wait("AUTOPILOT_VERSION")
     assert av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 and av.uid != 0
-    assert not av.capabilities & (mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
+    both = mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+    assert av.capabilities & both == both and av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT
     # a denied mode says why
-    gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3)
-    text = gcs.wait("STATUSTEXT", 3, lambda m: "LOITER" in m.text)
-    assert text is not None and "controller" in text.text
+    gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 5)
+    text = gcs.wait("STATUSTEXT", 3, lambda m: "AUTO" in m.text)
+    assert text is not None and text.text == "Mode AUTO: no mission loaded"
 
 
 def test_legacy_set_mode_message_is_honoured_and_refusals_explained(stack):
     gcs = stack["gcs"]
     gcs.drain()
-    gcs.mav.set_mode_send(1, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)               # RTL: needs a controller
-    assert gcs.wait("STATUSTEXT", 3, lambda m: "RTL" in m.text) is not None
+    gcs.mav.set_mode_send(1, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)               # RTL: disarmed
+    assert gcs.wait("STATUSTEXT", 3, lambda m: m.text == "Mode RTL: disarmed: arm first") is not None
     hb = gcs.wait("HEARTBEAT", 3)
     assert hb.custom_mode == 1                                                        # still MANUAL
     gcs.mav.set_mode_send(1, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1)
@@ -232,15 +237,16 @@ def test_parameters_list_read_and_set_with_validation(stack):
     assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "MAN_MAX_FORCE").param_value == 50.0
 
 
-def test_missions_none_and_uploads_refused_timesync_and_ping(stack):
+def test_no_mission_at_start_an_empty_upload_accepted_timesync_and_ping(stack):
     gcs = stack["gcs"]
     gcs.drain()
-    gcs.mav.mission_request_list_send(1, 1, mav.MAV_MISSION_TYPE_MISSION)
-    count = gcs.wait("MISSION_COUNT")
-    assert count is not None and count.count == 0
-    gcs.mav.mission_count_send(1, 1, 3, mav.MAV_MISSION_TYPE_MISSION)
+    for kind in (mav.MAV_MISSION_TYPE_MISSION, mav.MAV_MISSION_TYPE_FENCE, mav.MAV_MISSION_TYPE_RALLY):
+        gcs.mav.mission_request_list_send(1, 1, kind)
+        count = gcs.wait("MISSION_COUNT", 3, lambda m: m.mission_type == kind)
+        assert count is not None and count.count == 0
+    gcs.mav.mission_count_send(1, 1, 0, mav.MAV_MISSION_TYPE_MISSION)
     ack = gcs.wait("MISSION_ACK")
-    assert ack is not None and ack.type == mav.MAV_MISSION_UNSUPPORTED
+    assert ack is not None and ack.type == mav.MAV_MISSION_ACCEPTED
     gcs.mav.timesync_send(0, 123456789)
     ts = gcs.wait("TIMESYNC", 3, lambda m: m.ts1 == 123456789)
     assert ts is not None and ts.tc1 > 0
@@ -484,7 +490,7 @@ def test_mavproxy_headless_detects_the_vehicle_shows_blimp_modes_fetches_paramet
         count = len(contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"])
         assert wait_log(f"Received {count} parameters", 60), log.read_text()
         send("mode")
-        assert wait_log("Available modes:  LAND, MANUAL, VELOCITY, LOITER, RTL"), log.read_text()
+        assert wait_log("Available modes:  LAND, MANUAL, VELOCITY, LOITER, RTL, AUTO, HOLD"), log.read_text()
         send("arm throttle")
         assert wait_log("COMPONENT_ARM_DISARM: ACCEPTED"), log.read_text()
         assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "true", 5)

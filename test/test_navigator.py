@@ -181,7 +181,7 @@ def test_a_fence_breach_triggers_the_action_once_and_report_only_does_not():
     nav.set_mode(NavMode.VELOCITY)
     nav.velocity_target((0.0, 2.0, 0.0), 0.0, 0.0)
     v.step(30, armed=False)
-    assert nav.fence_breached == "30 m from home, beyond FENCE_RADIUS 20 m"
+    assert nav.fence_breached == "30 m from home, max 20"
     assert nav.mode == NavMode.VELOCITY and any("Fence breach" in t for t in v.texts())
 
 

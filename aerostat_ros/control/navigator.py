@@ -576,7 +576,7 @@ class Navigator:
             if not what and c.fence_radius_m > 0:
                 d = math.hypot(*(pos - np.asarray(self.home_ned_m))[:2])
                 if d > c.fence_radius_m:
-                    what = f"{d:.0f} m from home, beyond FENCE_RADIUS {c.fence_radius_m:g} m"
+                    what = f"{d:.0f} m from home, max {c.fence_radius_m:g}"
         if what and not self.fence_breached:
             self.fence_breaches += 1
             self.fence_breach_time_s = t_s

@@ -28,6 +28,7 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import MAX_PEERS, EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.vehicle import STREAMS, Actions, ParameterStore, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
+from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, STRING_ARRAY, ThrottledLog,
                                        declare_parameters,
                                        guarded, model_params_of, prefixed, qos_of, run_node, seconds_of,
@@ -322,7 +323,7 @@ class Guide:
                 if self.idle_client.service_is_ready():
                     self.idle_client.call_async(self.idle_client.srv_type.Request())
                 if g.kind == "zero":
-                    n.actions.manual_wrench(np.zeros(6))
+                    n.actions.manual_wrench(np.zeros(WRENCH_SIZE))
             return
         stamp = n.get_clock().now().to_msg()
         if g.kind == "velocity":
