@@ -14,6 +14,19 @@
     manual_timeout_s: 0.5
     manual_z_center: 500
     poll_rate_hz: 200.0
+    # flight modes, the fence and the failsafes (docs/model.md §21; MAVLink NAV_*, FENCE_*, FS_GCS_*)
+    controller_node: "aerostat_controller"
+    nav_cruise_speed_mps: 1.5
+    nav_wp_radius_m: 5.0
+    nav_velocity_max_mps: 1.0
+    nav_climb_max_mps: 0.3
+    nav_yaw_rate_max_radps: 0.1
+    nav_loiter_speed_mps: 0.5
+    fence_enable: false
+    fence_action: 1
+    fence_radius_m: 0.0
+    fs_gcs_enable: 0
+    fs_gcs_timeout_s: 5.0
     rate_heartbeat_hz: 1.0
     rate_sys_status_hz: 1.0
     rate_attitude_hz: 10.0

@@ -298,6 +298,10 @@ def test_mavproxy_loads_a_waypoint_file_lists_it_and_switches_auto_loiter_rtl(fl
         send("wp list")
         assert wait_log("Requesting 3 waypoints"), log.read_text()
         assert wait_log("Saved 3 waypoints") or wait_log("2 3 0 16"), log.read_text()
+        gcs.drain()                                       # a ground station that comes later gets the same
+        gcs.mav.mission_request_list_send(1, 1, mav.MAV_MISSION_TYPE_MISSION)
+        count = gcs.wait("MISSION_COUNT", 3)
+        assert count is not None and count.count == 3
         send("mode AUTO")
         assert mode_of(gcs, 10, lambda m: m == "AUTO") == "AUTO", log.read_text()
         send("mode LOITER")

@@ -158,7 +158,9 @@ PARAM_TARGETS = {"aerostat_sim": ["real_time_factor", "publish_rate_hz", "comman
                                   "wind_input_timeout_s"],
                  "aerostat_allocator": ["force_weight", "moment_weight", "max_rate_limit_interval_s"],
                  "aerostat_mavlink_bridge": ["manual_max_force_n", "manual_timeout_s", "manual_z_center",
-                                             "rate_attitude_hz"]}
+                                             "rate_attitude_hz", "nav_cruise_speed_mps", "nav_wp_radius_m",
+                                             "fence_enable", "fence_action", "fence_radius_m", "fs_gcs_enable",
+                                             "fs_gcs_timeout_s"]}
 
 
 @fuzz_settings(25)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import select
 import socket
 import struct
 import sys
@@ -191,6 +192,13 @@ class Links:
                     continue
                 out.append((link, addr, data))
         return out
+
+    def wait_readable(self, timeout_s: float) -> bool:
+        """Whether a datagram arrived on any link within timeout_s (select; no datagram is taken)."""
+        if not self.links:
+            return False
+        ready, _, _ = select.select([link.sock for link in self.links], [], [], max(timeout_s, 0.0))
+        return bool(ready)
 
     @staticmethod
     def parse(link: Link, data: bytes):

@@ -17,6 +17,7 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from geometry_msgs.msg import PoseStamped
@@ -37,6 +38,7 @@ from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETE
 SIM_PARAM_REFRESH_S = 2.0
 REQUEST_TIMEOUT_S = 3.0   # an arm or reset request the sim has not answered by then is FAILED
 ARMED_HOLD_S = 1.5        # after an arm answer, trust it over a sim/armed sample that may be older
+TRANSFER_WAIT_S = 0.004   # while a mission upload runs, a poll waits this long for the next item
 
 PARAMETERS = {
     "system_id": (1, I, "MAVLink system id of the vehicle (component 1)", 1, 255, True),
@@ -412,9 +414,11 @@ class MavlinkBridgeNode(Node):
 
         self._logged = {}
         self.datagrams = 0
-        self.create_timer(1.0 / p["poll_rate_hz"], self._poll)
-        self.create_timer(1.0, self._publish_diagnostics)
-        self.create_timer(SIM_PARAM_REFRESH_S, self.store.refresh)
+        # the links run on the wall clock: with use_sim_time a paused or lock-stepped sim must not stop the heartbeat
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0 / p["poll_rate_hz"], self._poll, clock=steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self.create_timer(SIM_PARAM_REFRESH_S, self.store.refresh, clock=steady)
         self.store.refresh()
         self.get_logger().info(
             f"aerostat_mavlink_bridge: system {p['system_id']} component 1, MAVLink 2"
@@ -472,6 +476,19 @@ class MavlinkBridgeNode(Node):
     # --- MAVLink loop -------------------------------------------------------------------------------------
     def _poll(self):
         now = time.monotonic()
+        self._receive(now)
+        # a mission upload in flight: its next item comes back within a millisecond or two, so wait for it here
+        # for up to TRANSFER_WAIT_S rather than a poll period per item (100 items in about 0.2 s, not 0.5)
+        deadline = now + TRANSFER_WAIT_S
+        while self.vehicle.missions.upload is not None and self.links.wait_readable(deadline - time.monotonic()):
+            self._receive(time.monotonic())
+        self.actions.expire(now)
+        for m in self.vehicle.due(now):
+            self.links.broadcast(m, now)
+        self.guidance.send(self.vehicle.guidance)
+        self._log_refusals()
+
+    def _receive(self, now):
         for link, addr, data in self.links.receive():
             self.datagrams += 1
 
@@ -485,11 +502,6 @@ class MavlinkBridgeNode(Node):
                 except Exception as exc:  # noqa: BLE001 - a message must never stop the vehicle
                     self.vehicle.counters.malformed += 1
                     self.throttled.warning("handle", f"MAVLink {msg.get_type()} could not be handled: {exc!r}")
-        self.actions.expire(now)
-        for m in self.vehicle.due(now):
-            self.links.broadcast(m, now)
-        self.guidance.send(self.vehicle.guidance)
-        self._log_refusals()
 
     def _log_refusals(self):
         """A throttled warning for each kind of input the vehicle refused since the last one (counts in
