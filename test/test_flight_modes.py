@@ -214,7 +214,7 @@ def test_mavsdk_flies_a_mission_to_the_end_then_returns_home_and_holds(flying):
     gcs = flying["gcs"]
     fresh_start(gcs)
     side = 20.0
-    corners = [(0.0, side), (side, side), (side, 0.0), (0.0, 0.0)]
+    corners = [(0.0, side), (side, side), (side, 0.0), (side / 2, 0.0)]      # it ends 10 m from home
 
     async def first(gen):
         async for x in gen:
@@ -254,6 +254,10 @@ def test_mavsdk_flies_a_mission_to_the_end_then_returns_home_and_holds(flying):
             assert '"custom_mode":5' in current.fields_json.replace(" ", "")
             await action.return_to_launch()
             assert mode_of(gcs, 5, lambda m: m == "RTL") == "RTL"
+            end = time.monotonic() + 60
+            while math.hypot(*(lambda m: (m.x, m.y))(position(gcs))) > 3.0:
+                assert time.monotonic() < end, "RTL did not bring it home"
+                await asyncio.sleep(0.2)
             await action.hold()
             assert mode_of(gcs, 5, lambda m: m == "HOLD") == "HOLD"
             return upload_s
