@@ -22,6 +22,7 @@ import numpy as np
 from aerostat_ros.control.closed_loop import fly
 from aerostat_ros.control.controller import Mode, PathSetpoint, PositionSetpoint, StationKeepingController
 from aerostat_ros.control.design import design, max_forward_speed
+from aerostat_ros.control.scores import cross_track_m
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
 from aerostat_ros.model.state import STATE_SIZE, X_N, Y_E
@@ -46,18 +47,6 @@ def station_keeping(params, schedule, wind):
             "update_us": f.update_s * 1e6}
 
 
-def cross_track(points):
-    corners = [np.zeros(2)] + [np.array(s[:2]) for s in SQUARE]
-    out = []
-    for pt in points:
-        best = math.inf
-        for a, b in zip(corners[:-1], corners[1:]):
-            u = np.clip(np.dot(pt - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
-            best = min(best, float(np.linalg.norm(pt - (a + u * (b - a)))))
-        out.append(best)
-    return np.array(out)
-
-
 def path(params, schedule):
     c = StationKeepingController(schedule)
     c.set_path(PathSetpoint(SQUARE, 1.5), np.zeros(STATE_SIZE))
@@ -68,7 +57,8 @@ def path(params, schedule):
             done["t"] = t
     f = fly(params, c, 800.0, on_sample=on_sample)
     reached = sorted({o.path_index for o in f.outputs if o.path_index >= 0})
-    xt = cross_track(f.states[:, [X_N, Y_E]][f.t <= done.get("t", f.t[-1])])
+    xt = cross_track_m(f.states[:, [X_N, Y_E]][f.t <= done.get("t", f.t[-1])],
+                       [(0.0, 0.0)] + [s[:2] for s in SQUARE])
     return {"cross_track_p95_m": float(np.percentile(xt, 95)), "cross_track_max_m": float(xt.max()),
             "waypoints_reached": len(reached) if "t" not in done else len(SQUARE), "time_s": done.get("t", math.nan)}
 

@@ -19,24 +19,13 @@ import pymap3d  # noqa: E402
 from mavlink_helpers import GroundStation, free_udp_ports  # noqa: E402
 from ros_helpers import NodeProcess  # noqa: E402
 
+from aerostat_ros.control.scores import cross_track_m  # noqa: E402
 from aerostat_ros.mavlink import mavlink2 as mav  # noqa: E402
 
 HOME = (31.025, 121.433, 20_000.0)
 SIDE_M = 40.0
 SQUARE = [(0.0, SIDE_M), (SIDE_M, SIDE_M), (SIDE_M, 0.0), (0.0, 0.0)]     # (north, east), from home
 MANY = 100
-
-
-def cross_track(points):
-    corners = [np.zeros(2)] + [np.array(c) for c in SQUARE]
-    out = []
-    for pt in points:
-        best = math.inf
-        for a, b in zip(corners[:-1], corners[1:]):
-            u = np.clip(np.dot(pt - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
-            best = min(best, float(np.linalg.norm(pt - (a + u * (b - a)))))
-        out.append(best)
-    return np.array(out)
 
 
 def raw_upload_s(gcs, count):
@@ -135,7 +124,7 @@ def main():
     moving = np.nonzero(np.linalg.norm(pts - pts[0], axis=1) > 0.5)[0]
     start = moving[0] if len(moving) else 0
     flown = pts[start:]
-    xt = cross_track(flown)
+    xt = cross_track_m(flown, [(0.0, 0.0)] + SQUARE)
     sim_s = t[-1] - t[start]
     print(f"upload of {MANY} waypoints: MAVSDK {many_s:.2f} s, pymavlink "
           + (f"{raw_s:.2f} s" if raw_s is not None else "FAILED") + " (goal < 1 s)")

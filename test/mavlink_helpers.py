@@ -73,3 +73,48 @@ class GroundStation:
 
     def close(self):
         self.conn.close()
+
+
+class MavProxy:
+    """MAVProxy headless, listening on 127.0.0.1:port, its output in workdir/mavproxy.log; stopped by its PID."""
+
+    def __init__(self, port, workdir):
+        import shutil
+        import subprocess
+        import sys
+        from pathlib import Path
+
+        exe = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
+        assert exe, "MAVProxy is not installed in the venv (requirements-nodeps.txt)"
+        self.log = Path(workdir) / "mavproxy.log"
+        self.proc = subprocess.Popen([sys.executable, exe, f"--master=udpin:127.0.0.1:{port}", "--source-system=255",
+                                      "--nowait", f"--state-basedir={workdir}"], stdin=subprocess.PIPE,
+                                     stdout=open(self.log, "w"), stderr=subprocess.STDOUT, text=True, cwd=workdir)
+
+    def text(self):
+        return self.log.read_text()
+
+    def wait_log(self, text, timeout=30.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if text in self.text():
+                return True
+            time.sleep(0.2)
+        return False
+
+    def send(self, cmd):
+        self.proc.stdin.write(cmd + "\n")
+        self.proc.stdin.flush()
+
+    def stop(self):
+        import os
+        import signal
+        import subprocess
+
+        if self.proc.poll() is None:
+            os.kill(self.proc.pid, signal.SIGINT)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                os.kill(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()

@@ -13,6 +13,18 @@ from rclpy.node import Node
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def ros_args(**params):
+    """-p name:=value arguments (booleans lower case, lists as ['a','b'])."""
+    args = []
+    for k, v in params.items():
+        if isinstance(v, bool):
+            v = str(v).lower()
+        elif isinstance(v, list):
+            v = "[" + ",".join(f"'{x}'" for x in v) + "]"
+        args += ["-p", f"{k}:={v}"]
+    return args
+
+
 class NodeProcess:
     """A node started as its own process; stopped by its PID (SIGINT, then SIGKILL)."""
 

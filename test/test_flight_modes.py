@@ -3,33 +3,20 @@ fast as the loop runs), the allocator, the controller and the bridge, flown from
 QGroundControl does it, MAVSDK's mission and action plugins, and MAVProxy headless."""
 
 import asyncio
+import contextlib
 import math
-import os
-import shutil
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pymap3d
 import pytest
 
 from aerostat_ros.mavlink import mavlink2 as mav
-from mavlink_helpers import GroundStation, free_udp_ports
-from ros_helpers import NodeProcess
+from mavlink_helpers import GroundStation, MavProxy, free_udp_ports
+from ros_helpers import NodeProcess, ros_args
 
 HOME = (31.025, 121.433, 20_000.0)
 BLIMP = {0: "LAND", 1: "MANUAL", 2: "VELOCITY", 3: "LOITER", 4: "RTL", 5: "AUTO", 6: "HOLD"}
 pytestmark = pytest.mark.usefixtures("ros")
-
-
-def ros_args(**params):
-    out = []
-    for k, v in params.items():
-        v = str(v).lower() if isinstance(v, bool) else ("[" + ",".join(f"'{x}'" for x in v) + "]"
-                                                         if isinstance(v, list) else v)
-        out += ["-p", f"{k}:={v}"]
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -88,6 +75,23 @@ def set_param(gcs, name, value):
     assert got is not None and got.param_value == value, (name, got)
 
 
+@contextlib.contextmanager
+def params_set(gcs, **values):
+    """Bridge parameters set for the block, back to what they were after it."""
+    before = {}
+    try:
+        for name, value in values.items():
+            gcs.mav.param_request_read_send(1, 1, name.encode(), -1)
+            got = gcs.wait("PARAM_VALUE", 5, lambda m: m.param_id == name)
+            assert got is not None, name
+            before[name] = got.param_value
+            set_param(gcs, name, value)
+        yield
+    finally:
+        for name in reversed(list(before)):
+            set_param(gcs, name, before[name])
+
+
 def mode_of(gcs, timeout=5.0, predicate=lambda mode: True):
     hb = gcs.wait("HEARTBEAT", timeout, lambda m: m.get_srcComponent() == 1 and predicate(BLIMP.get(m.custom_mode)))
     return None if hb is None else BLIMP.get(hb.custom_mode)
@@ -127,9 +131,7 @@ def test_reposition_as_qgroundcontrol_sends_it_flies_100_m_and_arrives(flying):
 def test_a_fence_breach_triggers_rtl_with_a_status_text(flying):
     gcs = flying["gcs"]
     fresh_start(gcs)
-    set_param(gcs, "FENCE_RADIUS", 25.0)
-    set_param(gcs, "FENCE_ENABLE", 1.0)
-    try:
+    with params_set(gcs, FENCE_RADIUS=25.0, FENCE_ENABLE=1.0):
         x, y = latlon_e7(0.0, 60.0)
         gcs.mav.command_int_send(1, 1, mav.MAV_FRAME_GLOBAL_INT, mav.MAV_CMD_DO_REPOSITION, 0, 0, -1, 1, 0,
                                  math.nan, x, y, HOME[2])
@@ -146,17 +148,12 @@ def test_a_fence_breach_triggers_rtl_with_a_status_text(flying):
         track = wait_near(gcs, 0.0, 0.0, 5.0, 120)
         assert math.hypot(track[-1].x, track[-1].y) < 5.0            # home again
         assert gcs.wait("FENCE_STATUS", 5, lambda m: m.breach_status == 0) is not None
-    finally:
-        set_param(gcs, "FENCE_ENABLE", 0.0)
-        set_param(gcs, "FENCE_RADIUS", 0.0)
 
 
 def test_losing_the_ground_station_triggers_the_gcs_failsafe(flying):
     gcs = flying["gcs"]
     fresh_start(gcs)
-    set_param(gcs, "FS_GCS_TIMEOUT", 2.0)
-    set_param(gcs, "FS_GCS_ENABLE", 1.0)
-    try:
+    with params_set(gcs, FS_GCS_TIMEOUT=2.0, FS_GCS_ENABLE=1.0):
         gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3)
         for _ in range(3):                                # heard, then silent
             gcs.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
@@ -168,8 +165,6 @@ def test_losing_the_ground_station_triggers_the_gcs_failsafe(flying):
         assert BLIMP[hb.custom_mode] == "RTL" and hb.system_status == mav.MAV_STATE_CRITICAL
         gcs.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
         assert gcs.wait("STATUSTEXT", 5, lambda m: "failsafe cleared" in m.text) is not None
-    finally:
-        set_param(gcs, "FS_GCS_ENABLE", 0.0)
 
 
 def test_a_bad_mission_over_the_wire_is_refused_and_the_loaded_one_kept(flying):
@@ -267,8 +262,6 @@ def test_mavsdk_flies_a_mission_to_the_end_then_returns_home_and_holds(flying):
 
 
 def test_mavproxy_loads_a_waypoint_file_lists_it_and_switches_auto_loiter_rtl(flying, tmp_path):
-    exe = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
-    assert exe, "MAVProxy is not installed in the venv (requirements-nodeps.txt)"
     gcs = flying["gcs"]
     fresh_start(gcs)
     lines = ["QGC WPL 110"]
@@ -277,45 +270,24 @@ def test_mavproxy_loads_a_waypoint_file_lists_it_and_switches_auto_loiter_rtl(fl
         lines.append(f"{seq}\t{int(seq == 0)}\t3\t16\t0\t0\t0\t0\t{lat:.8f}\t{lon:.8f}\t0.0\t1")
     wp_file = tmp_path / "square.txt"
     wp_file.write_text("\n".join(lines) + "\n")
-    log = tmp_path / "mavproxy.log"
-    proc = subprocess.Popen([sys.executable, exe, f"--master=udpin:127.0.0.1:{flying['ports']['mavproxy']}",
-                             "--source-system=255", "--nowait", f"--state-basedir={tmp_path}"],
-                            stdin=subprocess.PIPE, stdout=open(log, "w"), stderr=subprocess.STDOUT, text=True,
-                            cwd=tmp_path)
-
-    def wait_log(text, timeout=30.0):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if text in log.read_text():
-                return True
-            time.sleep(0.2)
-        return False
-
-    def send(cmd):
-        proc.stdin.write(cmd + "\n")
-        proc.stdin.flush()
-
+    proxy = MavProxy(flying["ports"]["mavproxy"], tmp_path)
+    wait_log, send = proxy.wait_log, proxy.send
     try:
-        assert wait_log("Detected vehicle 1:1"), log.read_text()
+        assert wait_log("Detected vehicle 1:1"), proxy.text()
         send(f"wp load {wp_file}")
-        assert wait_log("Sent all 3 waypoints") or wait_log("Loaded 3 waypoints"), log.read_text()
+        assert wait_log("Sent all 3 waypoints") or wait_log("Loaded 3 waypoints"), proxy.text()
         send("wp list")
-        assert wait_log("Requesting 3 waypoints"), log.read_text()
-        assert wait_log("Saved 3 waypoints") or wait_log("2 3 0 16"), log.read_text()
+        assert wait_log("Requesting 3 waypoints"), proxy.text()
+        assert wait_log("Saved 3 waypoints") or wait_log("2 3 0 16"), proxy.text()
         gcs.drain()                                       # a ground station that comes later gets the same
         gcs.mav.mission_request_list_send(1, 1, mav.MAV_MISSION_TYPE_MISSION)
         count = gcs.wait("MISSION_COUNT", 3)
         assert count is not None and count.count == 3
         send("mode AUTO")
-        assert mode_of(gcs, 10, lambda m: m == "AUTO") == "AUTO", log.read_text()
+        assert mode_of(gcs, 10, lambda m: m == "AUTO") == "AUTO", proxy.text()
         send("mode LOITER")
-        assert mode_of(gcs, 10, lambda m: m == "LOITER") == "LOITER", log.read_text()
+        assert mode_of(gcs, 10, lambda m: m == "LOITER") == "LOITER", proxy.text()
         send("rtl")
-        assert mode_of(gcs, 10, lambda m: m == "RTL") == "RTL", log.read_text()
+        assert mode_of(gcs, 10, lambda m: m == "RTL") == "RTL", proxy.text()
     finally:
-        os.kill(proc.pid, 2)
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            os.kill(proc.pid, 9)
-            proc.wait()
+        proxy.stop()

@@ -5,14 +5,10 @@ import asyncio
 import math
 import os
 import random
-import shutil
 import signal
 import socket
 import struct
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pymap3d
@@ -26,8 +22,8 @@ from aerostat_ros import contract, frames
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.vehicle import STREAMS
 from aerostat_ros.nodes.common import seconds_of
-from mavlink_helpers import GroundStation, free_udp_ports
-from ros_helpers import NodeProcess, Probe, diagnostic_status, diagnostic_values
+from mavlink_helpers import GroundStation, MavProxy, free_udp_ports
+from ros_helpers import NodeProcess, Probe, diagnostic_status, diagnostic_values, ros_args
 
 BRIDGE = "aerostat_ros.nodes.mavlink_bridge_node"
 SIM = contract.load("aerostat_sim")
@@ -48,17 +44,6 @@ def assert_streams_at_rates(gcs, expected_hz, seconds):
         assert 0.5 * expected_n <= len(arrivals) <= expected_n + max(1.5, 0.25 * expected_n), (kind, len(arrivals))
         assert float(np.median(np.diff(arrivals))) == pytest.approx(1.0 / rate, rel=0.2), (kind, np.diff(arrivals))
     return got
-
-
-def ros_args(**params):
-    args = []
-    for k, v in params.items():
-        if isinstance(v, bool):
-            v = str(v).lower()
-        elif isinstance(v, list):
-            v = "[" + ",".join(f"'{x}'" for x in v) + "]"
-        args += ["-p", f"{k}:={v}"]
-    return args
 
 
 @pytest.fixture(scope="module")
@@ -462,59 +447,36 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
 
 
 def test_mavproxy_headless_detects_the_vehicle_shows_blimp_modes_fetches_parameters_and_arms(stack, tmp_path):
-    exe = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
-    assert exe, "MAVProxy is not installed in the venv (requirements-nodeps.txt)"
     probe = stack["probe"]
     arm_sim(stack, False)
-    log = tmp_path / "mavproxy.log"
-    proc = subprocess.Popen([sys.executable, exe, f"--master=udpin:127.0.0.1:{stack['ports']['mavproxy']}",
-                             "--source-system=255", "--nowait", f"--state-basedir={tmp_path}"],
-                            stdin=subprocess.PIPE, stdout=open(log, "w"), stderr=subprocess.STDOUT, text=True,
-                            cwd=tmp_path)
-
-    def wait_log(text, timeout=30.0):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if text in log.read_text():
-                return True
-            time.sleep(0.2)
-        return False
-
-    def send(cmd):
-        proc.stdin.write(cmd + "\n")
-        proc.stdin.flush()
-
+    proxy = MavProxy(stack["ports"]["mavproxy"], tmp_path)
+    wait_log, send = proxy.wait_log, proxy.send
     try:
-        assert wait_log("Detected vehicle 1:1"), log.read_text()
-        assert wait_log("Mode MANUAL"), log.read_text()
+        assert wait_log("Detected vehicle 1:1"), proxy.text()
+        assert wait_log("Mode MANUAL"), proxy.text()
         count = len(contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"])
-        assert wait_log(f"Received {count} parameters", 60), log.read_text()
+        assert wait_log(f"Received {count} parameters", 60), proxy.text()
         send("mode")
-        assert wait_log("Available modes:  LAND, MANUAL, VELOCITY, LOITER, RTL, AUTO, HOLD"), log.read_text()
+        assert wait_log("Available modes:  LAND, MANUAL, VELOCITY, LOITER, RTL, AUTO, HOLD"), proxy.text()
         send("arm throttle")
-        assert wait_log("COMPONENT_ARM_DISARM: ACCEPTED"), log.read_text()
+        assert wait_log("COMPONENT_ARM_DISARM: ACCEPTED"), proxy.text()
         assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_sim").get("armed") == "true", 5)
         send("param show SIM_RTF")
-        assert wait_log("SIM_RTF          1.0"), log.read_text()
+        assert wait_log("SIM_RTF          1.0"), proxy.text()
         send("param show MAN_Z_CENTER")                      # an integer and a boolean, shown as pymavlink reads them
-        assert wait_log("MAN_Z_CENTER     500.0"), log.read_text()
+        assert wait_log("MAN_Z_CENTER     500.0"), proxy.text()
         send("param show SIM_LOCKSTEP")
-        assert wait_log("SIM_LOCKSTEP     0.0"), log.read_text()
+        assert wait_log("SIM_LOCKSTEP     0.0"), proxy.text()
         send("param set MAN_Z_CENTER 250")
 
         def shows_250():
             send("param show MAN_Z_CENTER")
             return wait_log("MAN_Z_CENTER     250.0", 1.0)
 
-        assert any(shows_250() for _ in range(10)), log.read_text()
+        assert any(shows_250() for _ in range(10)), proxy.text()
         send("param set MAN_Z_CENTER 500")
     finally:
-        os.kill(proc.pid, 2)
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            os.kill(proc.pid, 9)
-            proc.wait()
+        proxy.stop()
         arm_sim(stack, False)
 
 

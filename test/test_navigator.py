@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from aerostat_ros.control.scores import cross_track_m
 from aerostat_ros.control.navigator import (ChangeSpeed, Fence, Jump, LoiterTime, LoiterUnlimited,
                                             MissionRejected, NavConfig, Navigator, NavMode, ReturnToLaunch,
                                             Waypoint, check_mission, inside_polygon)
@@ -266,3 +267,11 @@ def test_mission_items_refuse_what_cannot_be_flown():
                  lambda: Fence(circles=(((0.0, 0.0), -1.0),))):
         with pytest.raises(MissionRejected):
             make()
+
+
+def test_cross_track_is_the_distance_to_the_nearest_leg():
+    corners = [(0.0, 0.0), (20.0, 0.0), (20.0, 20.0)]
+    assert cross_track_m([(10.0, 0.0), (20.0, 7.0)], corners) == pytest.approx([0.0, 0.0])
+    assert cross_track_m([(0.0, 5.0), (10.0, -3.0), (20.0, 25.0), (-4.0, -3.0)], corners) == \
+        pytest.approx([5.0, 3.0, 5.0, 5.0])          # beyond a leg's end: the distance to that corner
+    assert cross_track_m([(30.0, 10.0)], corners) != pytest.approx([0.0])
