@@ -34,7 +34,7 @@ def run(label, rtf, view, record, log_dir, out_dir):
                                       log_dir / f"viewer_{label}.log")
     if record:
         procs["recorder"] = NodeProcess("aerostat_ros.nodes.recorder_node",
-                                        ["-p", f"output:={out_dir / (label + '.mcap')}", "-p", "use_sim_time:=true"],
+                                        ["-p", f"output:={out_dir / (label + '.mcap')}"],
                                         log_dir / f"recorder_{label}.log")
     probe = Probe(f"bench_view_{label}")
     probe.listen(Clock, "/clock", qos=10)

@@ -38,7 +38,7 @@ def recorded(ros, tmp_path_factory, request):
     """A 60 s lock-step run of the sim with the recorder on; (path, what the probe got)."""
     d = tmp_path_factory.mktemp("record")
     path = d / "run.mcap"
-    recorder = NodeProcess("aerostat_ros.nodes.recorder_node", ["-p", f"output:={path}", "-p", "use_sim_time:=true"],
+    recorder = NodeProcess("aerostat_ros.nodes.recorder_node", ["-p", f"output:={path}"],
                            d / "recorder.log")
     sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "lockstep:=true", "-p", f"lockstep_steps:={STEPS}",
                                                       "-p", "start_armed:=true", "-p", "command_timeout_s:=1000.0"],
@@ -164,3 +164,25 @@ def test_a_study_writes_its_runs_as_mcap_that_reads_back_as_it_ran(tmp_path, cap
     assert "tension_n" in run and "swing_deg" in run
     messages, _, profile = read_all(path)
     assert profile == "ros2" and {"/run_1/odom", "/run_2/odom", "/run_1/wind"} <= set(messages)
+
+
+def test_a_message_s_own_stamp_is_read_from_its_cdr_and_nonsense_is_none():
+    from builtin_interfaces.msg import Time
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Bool
+
+    from aerostat_ros.nodes.recorder_node import leading_stamp, stamp_ns
+
+    odom = Odometry()
+    odom.header.stamp.sec, odom.header.stamp.nanosec = 12, 345
+    assert stamp_ns(serialize_message(odom)) == 12_000_000_345
+    assert stamp_ns(serialize_message(Clock(clock=Time(sec=3, nanosec=7)))) == 3_000_000_007
+    assert leading_stamp(Odometry) and leading_stamp(Clock) and not leading_stamp(Bool)
+    data = bytearray(serialize_message(odom))
+    assert stamp_ns(bytes(data[:10])) is None                      # too short
+    data[1] = 0                                                   # big-endian encapsulation
+    assert stamp_ns(bytes(data)) is None
+    odom.header.stamp.sec = -5
+    assert stamp_ns(serialize_message(odom)) is None

@@ -198,3 +198,41 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+class Taps:
+    """Subscriptions that no executor runs: their messages wait in the middleware's history (KEEP_LAST of the
+    QoS depth) until ``drain`` takes them, all at once, from a timer.  For a node that takes many messages and
+    needs them in batches, not one callback each (the recorder, the viewer): rclpy's executor rebuilds its wait
+    set around every callback, which costs far more than the take itself.  The subscriptions belong to a second
+    node in the owner's context, named ``<owner>_taps``; topic names are resolved by the owner (its namespace and
+    remappings)."""
+
+    def __init__(self, owner: "rclpy.node.Node"):
+        from rclpy.node import Node
+
+        self.owner = owner
+        self.node = Node(f"{owner.get_name()}_taps", namespace=owner.get_namespace(), context=owner.context,
+                         start_parameter_services=False, enable_rosout=False)
+        self.subs = []
+
+    def add(self, msg_class, topic: str, qos, raw: bool = False):
+        sub = self.node.create_subscription(msg_class, self.owner.resolve_topic_name(topic), lambda *_: None, qos,
+                                            raw=raw)
+        self.subs.append(sub)
+        return sub
+
+    @staticmethod
+    def drain(sub, limit: int = 100_000):
+        """[(message, info)] waiting on one subscription (serialized bytes for a raw one), oldest first."""
+        out = []
+        with sub.handle:
+            for _ in range(limit):
+                got = sub.handle.take_message(sub.msg_type, sub.raw)
+                if got is None:
+                    break
+                out.append(got)
+        return out
+
+    def destroy(self):
+        self.node.destroy_node()

@@ -1,8 +1,12 @@
 """aerostat-record: every topic of the contract (msg_schemas/, every node's, resolved in this node's namespace) to
 an MCAP file in the ROS 2 profile, as rosbag2 would write it (rosbag2 itself is not on PyPI).
 
-The messages are taken serialized (raw subscriptions: no decode, no re-encode) and written with the node clock's
-time (sim time in a stack) as log time.  Losses are counted, not guessed: on a topic with one publisher, a gap
+The messages are taken serialized (raw subscriptions: no decode, no re-encode), in batches: the subscriptions are
+Taps (nodes/common.py) that a steady timer drains drain_rate_hz times a second, so a message costs its take, about
+20 us, not an executor callback (about 280 us); the middleware holds up to RECEIVE_DEPTH per topic meanwhile.  The
+log time is the message's own stamp (sim time in a stack) where it starts with one (a header, or /clock's time),
+else the latest /clock time recorded when it was taken (the node clock's before any): so it needs no use_sim_time,
+and no /clock subscription of its own.  Losses are counted, not guessed: on a topic with one publisher, a gap
 in the messages' publication sequence numbers is a message dropped before it got here (rclpy does not say which
 publisher sent a message, so topics with several, such as /diagnostics, are not counted and are named as such);
 the count per topic is logged on exit and in /diagnostics.  Ctrl-C (SIGINT) or SIGTERM closes the file properly.
@@ -10,6 +14,7 @@ the count per topic is logged on exit and in /diagnostics.  Ctrl-C (SIGINT) or S
 
 from __future__ import annotations
 
+import struct
 import time
 from pathlib import Path
 
@@ -18,15 +23,36 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from aerostat_ros import contract
-from aerostat_ros.nodes.common import S, declare_parameters, run_node
+from rclpy.clock import Clock, ClockType
+
+from aerostat_ros.nodes.common import D, S, Taps, declare_parameters, run_node
 from aerostat_ros.recording.writer import Ros2McapWriter, qos_yaml
 
 RECEIVE_DEPTH = 10000         # the subscriptions' history: room for bursts (a lock-step call sends a /clock per step)
+PUBLISHER_REFRESH_S = 2.0     # how often the publishers of each topic are counted (loss counting needs one)
+CDR_STAMP = struct.Struct("<iI")   # after the 4-byte CDR encapsulation header: a leading Time's sec and nanosec
 
 PARAMETERS = {
     "output": ("", S, "the MCAP file to write (default runs/aerostat-<date>-<time>.mcap in the working directory)",
                None, None, True),
+    "drain_rate_hz": (20.0, D, "how often the waiting messages are taken and written (wall clock)", 1.0, 1000.0,
+                      True),
 }
+
+
+def leading_stamp(msg_class) -> bool:
+    """Whether a message type starts with a Time (a std_msgs/Header, or rosgraph_msgs/Clock's clock)."""
+    first = next(iter(msg_class.get_fields_and_field_types().values()), "")
+    return first in ("std_msgs/Header", "builtin_interfaces/Time")
+
+
+def stamp_ns(data: bytes):
+    """The leading Time of a little-endian CDR message, ns (None when the data is too short, big-endian or the
+    time negative)."""
+    if len(data) < 12 or data[1] != 1:
+        return None
+    sec, nanosec = CDR_STAMP.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec if sec >= 0 else None
 
 
 def contract_topics(namespace: str):
@@ -48,6 +74,8 @@ class RecorderNode(Node):
         self.lost = {}
         self._last_seq = {}
         self.single_publisher = {}           # topic -> True while it has exactly one publisher (graph, each second)
+        self.taps = Taps(self)
+        self.subs = {}                       # topic -> (tap, stamped)
         for name, topic in sorted(self.topics.items()):
             q = topic.qos
             reliable = q.get("reliability") != "best_effort"
@@ -57,27 +85,37 @@ class RecorderNode(Node):
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECEIVE_DEPTH,
                              reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
-            self.create_subscription(topic.msg_class, name, self._callback(name), qos, raw=True)
+            self.subs[name] = (self.taps.add(topic.msg_class, name, qos, raw=True), leading_stamp(topic.msg_class))
         self.pub_diag = self.create_publisher(contract.message_class("diagnostic_msgs/msg/DiagnosticArray"),
                                               "/diagnostics", 10)
-        self.create_timer(1.0, self._publish_diagnostics)
-        self.create_timer(1.0, self._refresh_publishers)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0 / p["drain_rate_hz"], self._drain, clock=steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self.create_timer(PUBLISHER_REFRESH_S, self._refresh_publishers, clock=steady)
+        self.clock_ns = None                 # the latest /clock time taken
         self._refresh_publishers()
         self.get_logger().info(f"aerostat-record: {len(self.topics)} topics -> {path}")
 
-    def _callback(self, name):
-        def on_message(data, info):
-            now = self.get_clock().now().nanoseconds
-            self.writer.write(name, data, now, now)
-            seq = info.get("publication_sequence_number") if isinstance(info, dict) else None
-            if seq and self.single_publisher.get(name):
-                last = self._last_seq.get(name)
-                if last is not None and seq > last + 1:
-                    self.lost[name] += seq - last - 1
-                self._last_seq[name] = seq
-            else:
-                self._last_seq.pop(name, None)
-        return on_message
+    def _drain(self):
+        """Every waiting message of every topic to the file, oldest first per topic; /clock first, so the time of
+        an unstamped message is the sim's latest."""
+        for name, (sub, stamped) in sorted(self.subs.items(), key=lambda kv: kv[0] != "/clock"):
+            single = self.single_publisher.get(name)
+            for data, info in Taps.drain(sub):
+                t = stamp_ns(data) if stamped else None
+                if name == "/clock" and t is not None:
+                    self.clock_ns = t
+                if t is None:
+                    t = self.clock_ns if self.clock_ns is not None else self.get_clock().now().nanoseconds
+                self.writer.write(name, data, t, t)
+                seq = info.get("publication_sequence_number") if isinstance(info, dict) else None
+                if seq and single:
+                    last = self._last_seq.get(name)
+                    if last is not None and seq > last + 1:
+                        self.lost[name] += seq - last - 1
+                    self._last_seq[name] = seq
+                else:
+                    self._last_seq.pop(name, None)
 
     def _refresh_publishers(self):
         for name in self.topics:
@@ -89,7 +127,9 @@ class RecorderNode(Node):
         busy = {k: v for k, v in counts.items() if v}
         text = ", ".join(f"{k} {v}" for k, v in sorted(busy.items()))
         uncounted = sorted(k for k, v in busy.items() if not self.single_publisher.get(k))
+        where = ", ".join(f"{k} {v}" for k, v in sorted(self.lost.items()) if v)
         return (f"{sum(counts.values())} messages on {len(busy)} topics ({text}); lost {lost}"
+                + (f" ({where})" if where else "")
                 + (f" (losses not countable on {', '.join(uncounted)}: several publishers)" if uncounted else ""))
 
     def _publish_diagnostics(self):
@@ -105,7 +145,12 @@ class RecorderNode(Node):
         self.pub_diag.publish(msg)
 
     def destroy_node(self):
+        try:
+            self._drain()                    # what arrived since the last drain
+        except Exception as exc:  # noqa: BLE001 - a context already shut down: what was written stays
+            print(f"aerostat-record: the last messages could not be taken: {exc}", flush=True)
         self.writer.close()
+        self.taps.destroy()
         print(f"aerostat-record: {self.writer.path}: {self.summary()}", flush=True)
         return super().destroy_node()
 

@@ -14,11 +14,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aerostat_ros import contract, frames
-from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, declare_parameters, guarded,
-                                       model_params_of, prefixed, qos_of, run_node, seconds_of)
+from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, Taps, declare_parameters,
+                                       guarded, model_params_of, prefixed, qos_of, run_node, seconds_of)
 from aerostat_ros.view.scene import vehicle_shapes
 
 PARAMETERS = {
@@ -33,6 +34,7 @@ PARAMETERS = {
     **FRAME_PARAMETERS,
     **MODEL_PARAMETERS,
 }
+TAP_DEPTH = 1000       # messages a topic may hold between two ticks
 FORWARDED = ("odom", "thrust_wrench", "aero_wrench", "sling_wrench", "thruster_state", "nacelle_joint_states",
              "nacelle_offset", "wind")
 
@@ -76,15 +78,15 @@ class ViewerNode(Node):
         self.frame_nacelle = prefixed(fp, "nacelle")
         self.state = {}
         t = self.sim.topics
-        for key in FORWARDED:
-            self.create_subscription(t[key].msg_class, t[key].name, guarded(self._taker(key), self._refused, key),
-                                     qos_of(t[key]))
-        self.create_subscription(t["diagnostics"].msg_class, t["diagnostics"].name,
-                                 guarded(self._taker("diagnostics"), self._refused, "diagnostics"),
-                                 qos_of(t["diagnostics"]))
+        # taken in batches at each tick (Taps: no executor callback per message), with room for a tick's worth
+        self.taps = Taps(self)
         ctl = contract.load("aerostat_controller").topic("position_setpoint")
-        self.create_subscription(ctl.msg_class, ctl.name, guarded(self._taker("target"), self._refused, "target"),
-                                 qos_of(ctl))
+        self.inputs = {}
+        for key, topic in [(k, t[k]) for k in FORWARDED + ("diagnostics",)] + [("target", ctl)]:
+            qos = qos_of(topic)
+            qos.depth = max(qos.depth, TAP_DEPTH)
+            self.inputs[key] = (self.taps.add(topic.msg_class, topic.name, qos), guarded(self._taker(key),
+                                                                                          self._refused, key))
         self.refused = 0
         self.server = None
         self.channels = {}
@@ -95,7 +97,7 @@ class ViewerNode(Node):
             from visualization_msgs.msg import MarkerArray
 
             self.pub_markers = self.create_publisher(MarkerArray, "markers", 10)
-        self.create_timer(1.0 / p["view_rate_hz"], self._on_tick)
+        self.create_timer(1.0 / p["view_rate_hz"], self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     # --- inputs -------------------------------------------------------------------------------------------
     def _taker(self, key):
@@ -103,8 +105,14 @@ class ViewerNode(Node):
             self.state[key] = msg
             ch = self.channels.get(key)
             if ch is not None and ch.has_sinks():           # made only for a connected client
-                ch.log(message_dict(msg), log_time=self._log_time())
+                stamp = getattr(getattr(msg, "header", None), "stamp", None)
+                ch.log(message_dict(msg), log_time=int(seconds_of(stamp) * 1e9) if stamp else self._log_time())
         return take
+
+    def _take_inputs(self):
+        for sub, handle in self.inputs.values():
+            for msg, _ in Taps.drain(sub):
+                handle(msg)
 
     def _refused(self, key, exc):
         self.refused += 1
@@ -212,6 +220,7 @@ class ViewerNode(Node):
 
     # --- the tick -----------------------------------------------------------------------------------------
     def _on_tick(self):
+        self._take_inputs()
         odom = self.state.get("odom")
         fox = self.server is not None and any(ch.has_sinks() for ch in (self.ch_scene, self.ch_tf, self.ch_fix))
         rviz = self.pub_markers is not None and self.pub_markers.get_subscription_count() > 0
@@ -244,6 +253,7 @@ class ViewerNode(Node):
     def destroy_node(self):
         if self.server is not None:
             self.server.stop()
+        self.taps.destroy()
         return super().destroy_node()
 
 
