@@ -18,7 +18,7 @@ topics:
     frame: odom
     child_frame: base_link
     rate: publish_rate_hz
-    qos: {reliability: reliable, depth: 100}   # a 60 ms stall at a real-time factor of 30: room for it
+    qos: {reliability: reliable, depth: 10}
     fields:
       pose.pose.position: {unit: m, meaning: hull centre in odom (ENU)}
       pose.pose.orientation: {unit: quaternion, meaning: base_link (FLU) to odom (ENU)}
@@ -31,7 +31,7 @@ topics:
     direction: publish
     frame: base_link
     rate: publish_rate_hz
-    qos: {reliability: reliable, depth: 100}   # a 60 ms stall at a real-time factor of 30: room for it
+    qos: {reliability: reliable, depth: 10}
     fields:
       vector: {unit: m, meaning: nacelle centre relative to the hull centre, in base_link (FLU)}
   nacelle_joint_states:
@@ -40,7 +40,7 @@ topics:
     direction: publish
     frame: base_link
     rate: publish_rate_hz
-    qos: {reliability: reliable, depth: 100}   # a 60 ms stall at a real-time factor of 30: room for it
+    qos: {reliability: reliable, depth: 10}
     joints: [nacelle_swing_pitch, nacelle_swing_roll]
     fields:
       position: {unit: rad, meaning: "swing angles g1, g2 of docs/model.md §10.5: l = l (sin g1 cos g2, -sin g2, cos g1 cos g2) in FRD; g1 > 0 nacelle forward, g2 > 0 nacelle to the left"}
@@ -51,7 +51,7 @@ topics:
     direction: publish
     frame: base_link
     rate: publish_rate_hz
-    qos: {reliability: reliable, depth: 100}   # a 60 ms stall at a real-time factor of 30: room for it
+    qos: {reliability: reliable, depth: 10}
     fields:
       wrench.force: {unit: N, meaning: thrust force applied by the four thrusters, FLU}
       wrench.torque: {unit: N m, meaning: its moment about the hull centre, FLU}
@@ -61,7 +61,7 @@ topics:
     direction: publish
     frame: base_link
     rate: publish_rate_hz
-    qos: {reliability: reliable, depth: 100}   # a 60 ms stall at a real-time factor of 30: room for it
+    qos: {reliability: reliable, depth: 10}
     fields:
       wrench.force: {unit: N, meaning: hull aerodynamic force, FLU}
       wrench.torque: {unit: N m, meaning: steady aerodynamic moment plus rotational damping about the hull centre, FLU (the Munk moment is in the added-mass terms)}
@@ -71,7 +71,7 @@ topics:
     direction: publish
     frame: base_link
     rate: publish_rate_hz
-    qos: {reliability: reliable, depth: 100}   # a 60 ms stall at a real-time factor of 30: room for it
+    qos: {reliability: reliable, depth: 10}
     fields:
       wrench.force: {unit: N, meaning: "the sling's pull on the hull, FLU; the cable tension is its magnitude"}
       wrench.torque: {unit: N m, meaning: its moment about the hull centre, FLU}
@@ -80,7 +80,7 @@ topics:
     type: sensor_msgs/msg/JointState
     direction: publish
     rate: publish_rate_hz
-    qos: {reliability: reliable, depth: 100}   # a 60 ms stall at a real-time factor of 30: room for it
+    qos: {reliability: reliable, depth: 10}
     joints: [thruster_1, thruster_2, thruster_3, thruster_4]
     fields:
       position: {unit: rad, meaning: "actual tilt delta_i (0 = thrust up, right-handed about the thruster's outward radial axis; T1 front, T2 right, T3 rear, T4 left)"}
@@ -117,7 +117,7 @@ topics:
     direction: publish
     frame: odom
     rate: publish_rate_hz
-    qos: {reliability: reliable, depth: 100}   # a 60 ms stall at a real-time factor of 30: room for it
+    qos: {reliability: reliable, depth: 10}
     fields:
       vector: {unit: m/s, meaning: "the wind acting on the hull now (mean + turbulence + gusts, or the fresh wind input), in odom (ENU): the velocity of the air, the direction it blows towards"}
   wind_input:
