@@ -152,7 +152,7 @@ def fly(v, clock, seconds, speed=2.0, dt=0.5):
     """Move the vehicle as the controller would (straight at the guidance's target), feeding poses."""
     t = v.telemetry.sim_time_s
     for _ in range(int(seconds / dt)):
-        target = v.nav.target_ned_m()
+        target = v.nav.guidance.target_ned_m
         p = v.telemetry.position_ned_m.copy()
         if target is not None:
             d = np.asarray(target) - p

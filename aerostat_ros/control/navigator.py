@@ -484,9 +484,8 @@ class Navigator:
                 p.state = "complete"
                 self._force_mode(NavMode.RTL, "Mission: return to launch")
                 return
-            heading = item.yaw_rad if item.yaw_rad is not None else None
             self._guide("path", waypoints_ned_m=(item.position_ned_m,), speed_mps=self.cruise_speed_mps,
-                        heading_rad=heading)
+                        heading_rad=item.yaw_rad)
             return
         self._complete()          # only DO items left within the bound: nothing more to fly
 
@@ -516,9 +515,8 @@ class Navigator:
             if math.hypot(*(target - self.position)[:2]) >= radius:
                 return
             self.events.append(Event("reached", p.current))
-            wait = item.hold_s if isinstance(item, Waypoint) else getattr(item, "time_s", math.inf)
-            if isinstance(item, LoiterUnlimited):
-                wait = math.inf
+            wait = {Waypoint: lambda: item.hold_s, LoiterTime: lambda: item.time_s,
+                    LoiterUnlimited: lambda: math.inf}[type(item)]()
             if wait > 0.0:
                 p.phase, p.hold_until_s = "hold", t_s + wait
                 self._guide("position", position_ned_m=tuple(target),
@@ -625,7 +623,3 @@ class Navigator:
         if self.fence_breached:
             return f"fence: {self.fence_breached}"
         return ""
-
-    def target_ned_m(self):
-        """The active position target (loiter point, waypoint, home) or None."""
-        return self.guidance.target_ned_m

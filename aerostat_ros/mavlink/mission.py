@@ -91,23 +91,28 @@ class Geo:
     home_alt_m: float
 
 
+def global_position(lat_deg, lon_deg, alt_m, relative: bool, geo: Geo, what="position"):
+    """NED (m) from the origin of a geodetic point (altitude AMSL, or above home when ``relative``): the one check
+    and conversion for mission items, commands and targets; MissionRejected naming the field at fault."""
+    if not (math.isfinite(lat_deg) and -90.0 <= lat_deg <= 90.0):
+        raise MissionRejected(f"{what}: latitude {lat_deg!r}", "x")
+    if not (math.isfinite(lon_deg) and -180.0 <= lon_deg <= 180.0):
+        raise MissionRejected(f"{what}: longitude {lon_deg!r}", "y")
+    if not (math.isfinite(alt_m) and abs(alt_m) <= MAX_ALTITUDE_M):
+        raise MissionRejected(f"{what}: altitude {alt_m!r} m", "z")
+    alt = alt_m + (geo.home_alt_m if relative else 0.0)
+    ned = frames.geodetic_to_ned(lat_deg, lon_deg, alt, geo.origin_lat_deg, geo.origin_lon_deg, geo.origin_alt_m)
+    if abs(ned[0]) > 1e6 or abs(ned[1]) > 1e6:
+        raise MissionRejected(f"{what}: {lat_deg:.5f}, {lon_deg:.5f} is over 1000 km from home", "x")
+    return tuple(ned.tolist())
+
+
 def _position_of(item: RawItem, geo: Geo):
     """NED (m) of a global item; MissionRejected naming the field at fault."""
     kind = GLOBAL_FRAMES.get(item.frame)
     if kind is None:
         raise MissionRejected(f"item {item.seq}: frame {item.frame} (global frames only: 0, 3, 5, 6)", "frame")
-    lat, lon = item.x * 1e-7, item.y * 1e-7
-    if not -90.0 <= lat <= 90.0:
-        raise MissionRejected(f"item {item.seq}: latitude {lat!r}", "x")
-    if not -180.0 <= lon <= 180.0:
-        raise MissionRejected(f"item {item.seq}: longitude {lon!r}", "y")
-    if not (math.isfinite(item.z) and abs(item.z) <= MAX_ALTITUDE_M):
-        raise MissionRejected(f"item {item.seq}: altitude {item.z!r} m", "z")
-    alt = item.z + (geo.home_alt_m if kind == "relative" else 0.0)
-    ned = frames.geodetic_to_ned(lat, lon, alt, geo.origin_lat_deg, geo.origin_lon_deg, geo.origin_alt_m)
-    if abs(ned[0]) > 1e6 or abs(ned[1]) > 1e6:
-        raise MissionRejected(f"item {item.seq}: {lat:.5f}, {lon:.5f} is over 1000 km from home", "x")
-    return tuple(ned.tolist())
+    return global_position(item.x * 1e-7, item.y * 1e-7, item.z, kind == "relative", geo, f"item {item.seq}")
 
 
 def _param(item, name, value, low, high, nan=None):
@@ -211,18 +216,18 @@ class Upload:
 
 class MissionProtocol:
     """One per vehicle.  ``load(mission_type, assembled)`` hands a finished upload over (it may raise
-    MissionRejected); ``geo()`` gives the frame for converting positions."""
+    MissionRejected); ``geo()`` gives the frame for converting positions; ``tell(text)`` tells the ground
+    stations why an upload was refused or cancelled."""
 
-    def __init__(self, system_id, load, geo, clock):
-        self.system_id = system_id
+    def __init__(self, load, geo, clock, tell):
         self.load = load
         self.geo = geo
         self.clock = clock
+        self.tell = tell
         self.stored = {t: [] for t in TYPES}       # mission type -> [RawItem] as loaded
         self.upload = None
         self.counters = {"uploads": 0, "uploads_refused": 0, "items_rejected": 0, "upload_timeouts": 0,
                          "downloads": 0}
-        self.last_refusal = ""
 
     def _ack(self, reply, partner, result, mission_type):
         reply(mav.MAVLink_mission_ack_message(partner[0], partner[1], result, mission_type))
@@ -233,7 +238,7 @@ class MissionProtocol:
 
     def _refuse(self, reply, partner, mission_type, exc):
         self.counters["uploads_refused"] += 1
-        self.last_refusal = f"{TYPES.get(mission_type, mission_type)} upload refused: {exc}"
+        self.tell(f"{TYPES.get(mission_type, mission_type)} upload refused: {exc}")
         self._ack(reply, partner, RESULTS.get(getattr(exc, "result", "invalid"), mav.MAV_MISSION_ERROR),
                   mission_type)
 
@@ -303,7 +308,7 @@ class MissionProtocol:
         if up.retries >= ITEM_RETRIES:
             self.upload = None
             self.counters["upload_timeouts"] += 1
-            self.last_refusal = f"{TYPES[up.mission_type]} upload timed out at item {len(up.items)}"
+            self.tell(f"{TYPES[up.mission_type]} upload timed out at item {len(up.items)}")
             self._ack(up.reply, up.partner, mav.MAV_MISSION_OPERATION_CANCELLED, up.mission_type)
             return
         up.retries += 1

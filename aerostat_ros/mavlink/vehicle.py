@@ -23,7 +23,7 @@ from aerostat_ros import frames
 from aerostat_ros.control.navigator import MissionRejected, NavConfig, Navigator, NavMode
 from aerostat_ros.model.state import WRENCH_SIZE
 
-from .mission import FENCE, MISSION, RALLY, Geo, MissionProtocol
+from .mission import FENCE, GLOBAL_FRAMES, MISSION, RALLY, Geo, MissionProtocol, global_position
 
 from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, check_tension, check_thrusters,
                         check_time, check_wind, float_field, int_field)
@@ -233,7 +233,7 @@ class Vehicle:
         self.clock = clock or time.monotonic
         self.telemetry = Telemetry()
         self.nav = Navigator(config.nav)
-        self.missions = MissionProtocol(config.system_id, self._load_mission, self._geo, self.clock)
+        self.missions = MissionProtocol(self._load_mission, self._geo, self.clock, self.status_text)
         self.counters = Counters()
         self._refusal_texts = {}     # kind -> when its last STATUSTEXT went out
         self.intervals_s = {}
@@ -270,9 +270,6 @@ class Vehicle:
         now = self.clock() if now is None else now
         self._send_pending_params(now)
         self.missions.tick()
-        if self.missions.last_refusal:
-            self.status_text(self.missions.last_refusal)
-            self.missions.last_refusal = ""
         self.nav.check_gcs(now, self.telemetry.armed)
         self._take_nav_events()
         out = list(self._queued)
@@ -437,11 +434,6 @@ class Vehicle:
         ned = self.telemetry.position_ned_m if ned_m is None else ned_m
         return frames.ned_to_geodetic(ned, c.home_lat_deg, c.home_lon_deg, c.home_alt_m)
 
-    def local(self, lat_deg, lon_deg, alt_amsl_m):
-        """The local NED point of a geodetic one."""
-        c = self.config
-        return frames.geodetic_to_ned(lat_deg, lon_deg, alt_amsl_m, c.home_lat_deg, c.home_lon_deg, c.home_alt_m)
-
     def _geo(self) -> Geo:
         c = self.config
         return Geo(c.home_lat_deg, c.home_lon_deg, c.home_alt_m, self.geodetic(self.nav.home_ned_m)[2])
@@ -565,7 +557,7 @@ class Vehicle:
 
     def _build_position_target(self):
         """The active target (loiter point, waypoint, home) as POSITION_TARGET_GLOBAL_INT; None without one."""
-        target = self.nav.target_ned_m()
+        target = self.nav.guidance.target_ned_m
         if target is None:
             return None
         lat, lon, alt = self.geodetic(target)
@@ -882,33 +874,23 @@ class Vehicle:
             return self._deny_mode(f"standard {_int(p[0])}", "no mode of this vehicle is that standard mode")
         return self._set_mode(number)
 
-    def _command_position(self, p, frame):
-        """The (lat, lon, alt AMSL) in params 5-7 of a command: COMMAND_INT (frame given, degE7) or COMMAND_LONG
-        (degrees, altitude AMSL); ValueError naming what is wrong."""
+    def _global_ned(self, x, y, z, frame):
+        """The local NED point of a position given as COMMAND_INT and the targets give it (frame, degE7) or as
+        COMMAND_LONG does (frame None: degrees, altitude AMSL); MissionRejected naming what is wrong."""
         if frame is None:
-            lat, lon, alt, relative = p[4], p[5], p[6], False
-        else:
-            if frame not in (mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_INT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                             mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
-                raise ValueError(f"frame {frame}: global frames only")
-            lat, lon, alt = p[4] * 1e-7, p[5] * 1e-7, p[6]
-            relative = frame in (mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-        if not (math.isfinite(lat) and -90 <= lat <= 90 and math.isfinite(lon) and -180 <= lon <= 180):
-            raise ValueError(f"position {lat!r}, {lon!r} is not a latitude and longitude")
-        if not (math.isfinite(alt) and abs(alt) <= 60_000.0):
-            raise ValueError(f"altitude {alt!r} m")
-        if relative:
-            alt += self.geodetic(self.nav.home_ned_m)[2]
-        return lat, lon, alt
+            return global_position(x, y, z, False, self._geo())
+        if frame not in GLOBAL_FRAMES:
+            raise ValueError(f"frame {frame}: global frames only")
+        return global_position(x * 1e-7, y * 1e-7, z, GLOBAL_FRAMES[frame] == "relative", self._geo())
 
     def _cmd_reposition(self, p, frame):
         """DO_REPOSITION as QGroundControl and MAVSDK send it: param1 ground speed (< 0: default), param2 flags
         (CHANGE_MODE: switch to LOITER), param4 yaw in radians (NaN: keep), lat/lon/alt."""
         try:
-            lat, lon, alt = self._command_position(p, frame)
+            target = self._global_ned(p[4], p[5], p[6], frame)
             yaw = p[3] if math.isfinite(p[3]) else None
             speed = p[0] if math.isfinite(p[0]) and p[0] > 0 else None
-            refusal = self.nav.go_to(tuple(self.local(lat, lon, alt).tolist()), yaw, speed,
+            refusal = self.nav.go_to(target, yaw, speed,
                                      bool(_int(p[1]) & mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE),
                                      self.telemetry.armed, self.telemetry_fresh)
         except (ValueError, MissionRejected) as exc:
@@ -927,7 +909,7 @@ class Vehicle:
                     raise ValueError("no position to use")
                 home = tuple(self.telemetry.position_ned_m.tolist())
             elif _int(p[0]) == 0:
-                home = tuple(self.local(*self._command_position(p, frame)).tolist())
+                home = self._global_ned(p[4], p[5], p[6], frame)
             else:
                 raise ValueError(f"param1 {p[0]!r}: 1 (here) or 0 (the position given)")
             self.nav.set_home(home)
@@ -1038,10 +1020,7 @@ class Vehicle:
         frame = msg.coordinate_frame
 
         def position():
-            if frame not in (mav.MAV_FRAME_GLOBAL_INT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mav.MAV_FRAME_GLOBAL,
-                             mav.MAV_FRAME_GLOBAL_RELATIVE_ALT):
-                raise ValueError(f"frame {frame}: GLOBAL_INT or GLOBAL_RELATIVE_ALT_INT")
-            return self.local(*self._command_position([0, 0, 0, 0, msg.lat_int, msg.lon_int, msg.alt], frame))
+            return np.array(self._global_ned(msg.lat_int, msg.lon_int, msg.alt, frame))
 
         def velocity():
             return np.array([msg.vx, msg.vy, msg.vz], dtype=float)
@@ -1142,9 +1121,6 @@ class Vehicle:
         def handler(msg, reply, broadcast):
             if self._addressed(msg):
                 handle(msg, reply)
-                if self.missions.last_refusal:
-                    self.status_text(self.missions.last_refusal)
-                    self.missions.last_refusal = ""
         return handler
 
     def _on_mission_set_current(self, msg, reply, broadcast):

@@ -321,7 +321,7 @@ class Guide:
         self.last, self.last_sent_s = g, now
         n = self.node
         if g.kind in ("none", "zero"):
-            if first and g.kind == "zero" or first and self.sent:     # MANUAL at start: nothing to stop yet
+            if first and (g.kind == "zero" or self.sent):            # MANUAL at start: nothing to stop yet
                 if self.idle_client.service_is_ready():
                     self.idle_client.call_async(self.idle_client.srv_type.Request())
                 if g.kind == "zero":
