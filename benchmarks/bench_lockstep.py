@@ -8,7 +8,7 @@ import subprocess
 import sys
 import time
 
-from ros_bench_env import ROOT  # noqa: E402  (first: the environment and the test helpers)
+from ros_bench_env import ROOT, cpu_seconds  # noqa: E402  (first: the environment and the test helpers)
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -41,9 +41,12 @@ def main():
     try:
         if not probe.wait_for(lambda: probe.messages[ODOM] and sim_time(probe.messages[ODOM][-1][1]) > 2.0, 60):
             raise SystemExit("the closed loop did not start: " + procs[0].output()[-2000:])
+        pids = {"sim": procs[0].proc.pid, "allocator": procs[1].proc.pid, "controller": ctl.pid}
+        c0 = {k: cpu_seconds(pid) for k, pid in pids.items()}
         t0, w0 = sim_time(probe.messages[ODOM][-1][1]), time.monotonic()
         probe.wait_for(lambda: sim_time(probe.messages[ODOM][-1][1]) >= t0 + SIM_SECONDS, 600)
         t1, w1 = sim_time(probe.messages[ODOM][-1][1]), time.monotonic()
+        cpu_ms = {k: 1000 * (cpu_seconds(pid) - c0[k]) / ((t1 - t0) * 50) for k, pid in pids.items()}
         probe.spin_for(1.2)
         values = diagnostic_values(probe, "aerostat_sim")
     finally:
@@ -58,8 +61,10 @@ def main():
     print(f"controller lock-step, 3 processes (sim, allocator, controller): {t1 - t0:.1f} s of sim time in "
           f"{w1 - w0:.2f} s: real-time factor {rtf:.1f} (goal >= 20), {frames / (w1 - w0):.0f} frames/s, "
           f"time-outs {values.get('controller_timeouts')}")
+    print("CPU per frame: " + ", ".join(f"{k} {v:.2f} ms" for k, v in cpu_ms.items()))
     print(json.dumps({"closed_loop_real_time_factor": round(rtf, 2), "frames_per_s": round(frames / (w1 - w0), 1),
-                      "sim_seconds": round(t1 - t0, 3), "controller_timeouts": values.get("controller_timeouts")}))
+                      "sim_seconds": round(t1 - t0, 3), "controller_timeouts": values.get("controller_timeouts"),
+                      "cpu_ms_per_frame": {k: round(v, 3) for k, v in cpu_ms.items()}}))
 
 
 if __name__ == "__main__":

@@ -141,8 +141,8 @@ topics:
     type: rosgraph_msgs/msg/Clock
     direction: publish
     when: publish_clock
-    rate: publish_rate_hz
-    qos: {reliability: reliable, depth: 1000}   # lock-step sends one per physics step, in bursts: room for them
+    rate: clock_rate_hz
+    qos: {reliability: reliable, depth: 1000}   # the step-service lock-step sends one per physics step, in bursts
     fields:
       clock: {unit: s, meaning: simulation time}
 

@@ -1,12 +1,14 @@
 """Controller lock-step: the sim waits, after each published frame, for a thruster command stamped at or after
 it (here from the example controller through the allocator), so a closed-loop run is deterministic and as fast
-as the round trip allows.  Two identical runs give bit-identical odometry."""
+as the round trip allows.  Two runs give bit-identical odometry, whatever their /clock rate: between frames the
+sim steps in chunks up to each /clock instant (clock_rate_hz), and that changes nothing of the physics."""
 
 import math
 import sys
 
 import pytest
 from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
 
 from aerostat_ros import contract
 from ros_helpers import ROOT, NodeProcess, Probe, diagnostic_values
@@ -18,14 +20,18 @@ SIM_SECONDS = 10.0
 pytestmark = pytest.mark.usefixtures("ros")
 
 
-def closed_loop_run(tmp_path, tag):
-    """Odometry (sim time -> pose and twist) over SIM_SECONDS of a lock-step closed loop, and the sim's log."""
+def closed_loop_run(tmp_path, tag, clock_rate_hz):
+    """Odometry (sim time -> pose and twist) over SIM_SECONDS of a lock-step closed loop, the sim's diagnostics
+    and the /clock stamps (ns)."""
     probe = Probe(f"lockstep_probe_{tag}")
     probe.listen(Odometry, ODOM, qos=1000)
+    probe.listen(Clock, "/clock", qos=1000)
     from diagnostic_msgs.msg import DiagnosticArray
     probe.listen(DiagnosticArray, "/diagnostics")
     procs = [NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "controller_lockstep:=true", "-p", "start_armed:=true",
-                                                         "-p", "controller_timeout_s:=30.0"], tmp_path / f"sim{tag}.log"),
+                                                         "-p", "controller_timeout_s:=30.0",
+                                                         "-p", f"clock_rate_hz:={clock_rate_hz}"],
+                         tmp_path / f"sim{tag}.log"),
              NodeProcess("aerostat_ros.nodes.allocator_node", ["-p", "use_sim_time:=true"],
                          tmp_path / f"alloc{tag}.log")]
     controller = None
@@ -56,12 +62,13 @@ def closed_loop_run(tmp_path, tag):
             p, tw = m.pose.pose, m.twist.twist
             frames[t] = (p.position.x, p.position.y, p.position.z, p.orientation.w, p.orientation.z,
                          tw.linear.x, tw.linear.z, tw.angular.y, tw.angular.z)
-    return frames, values
+    clocks = [m.clock.sec * 1_000_000_000 + m.clock.nanosec for _, m in probe.messages["/clock"]]
+    return frames, values, clocks
 
 
-def test_two_identical_closed_loop_runs_in_lockstep_give_bit_identical_odometry(tmp_path):
-    first, diag1 = closed_loop_run(tmp_path, "a")
-    second, diag2 = closed_loop_run(tmp_path, "b")
+def test_two_closed_loop_runs_in_lockstep_give_bit_identical_odometry_and_clock_at_its_rate(tmp_path):
+    first, diag1, clocks1 = closed_loop_run(tmp_path, "a", 100.0)
+    second, diag2, clocks2 = closed_loop_run(tmp_path, "b", 200.0)     # the physics rate: every step
     common = sorted(set(first) & set(second))
     assert len(common) >= 0.9 * SIM_SECONDS * 50          # nearly every 50 Hz frame seen in both runs
     assert all(first[t] == second[t] for t in common)      # bit for bit
@@ -69,4 +76,11 @@ def test_two_identical_closed_loop_runs_in_lockstep_give_bit_identical_odometry(
     late = first[common[-1]]
     assert late[5] > 0.3                                    # the controller did fly it forward
     assert all(math.isfinite(v) for v in late)
+    # /clock: never backwards; at clock_rate_hz (100 Hz: every 10 ms, a frame every 20 ms among them) ...
+    assert clocks1 == sorted(clocks1) and clocks2 == sorted(clocks2)
+    steps1, steps2 = ({c // 5_000_000 for c in clocks if c % 5_000_000 == 0} for clocks in (clocks1, clocks2))
+    assert steps1 and all(k % 2 == 0 for k in steps1)              # every /clock on the 100 Hz grid
+    assert {4 * round(t / 0.02) for t in common[:-5]} <= steps1     # each frame has its /clock (the last may be in flight)
+    # ... and at 200 Hz (the physics rate) every step, the odd 5 ms ones too
+    assert sum(1 for k in steps2 if k % 2) >= 0.9 * SIM_SECONDS * 100
 

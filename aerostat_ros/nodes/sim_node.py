@@ -53,8 +53,9 @@ PARAMETERS = {
                              "under about half a second of wall time)", 1, 10_000, False),
     "command_timeout_s": (0.5, D, "sim seconds without a command before thrust goes to zero", 0.01, 3600.0, False),
     "publish_clock": (True, B, "publish /clock with sim time", None, None, True),
-    "clock_rate_hz": (100.0, D, "/clock rate, Hz of sim time (at most physics_rate_hz; in lock-step modes /clock "
-                                "goes out every physics step)", 1.0, 5000.0, True),
+    "clock_rate_hz": (100.0, D, "/clock rate, Hz of sim time (at most physics_rate_hz), and with every published "
+                                "frame; in the step-service lock-step /clock goes out every physics step",
+                      1.0, 5000.0, True),
     "controller_lockstep": (False, B, "wait for the controller: after each published frame advance only once a "
                                       "thruster command stamped at or after it has arrived (or the timeout)",
                             None, None, False),
@@ -621,13 +622,13 @@ class AerostatSimNode(Node):
     def _controller_frame(self):
         """Advance one publishing period and publish the frame; then wait for each vehicle's command stamped at or
         after it."""
-        per = self._steps_per_publish()
+        per, per_clock = self._steps_per_publish(), self._steps_per_clock()
         target = self.steps + (per - self.steps % per)
-        while self.steps < target:
-            if not self._step_all(1):
+        while self.steps < target:                  # in chunks up to each /clock instant (clock_rate_hz) before it
+            if not self._step_all(min(target - self.steps, per_clock - self.steps % per_clock)):
                 break
-            if self.steps < target:
-                self._publish_clock()               # every physics step, in lock-step
+            if self.steps < target and self.steps % per_clock == 0:
+                self._publish_clock()
         self._publish_outputs()
         for v in self.vehicles:
             v.awaiting_s = v.engine.t_s
