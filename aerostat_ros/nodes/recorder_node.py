@@ -74,7 +74,7 @@ class RecorderNode(Node):
         self.lost = {}
         self._last_seq = {}
         self.single_publisher = {}           # topic -> True while it has exactly one publisher (graph, each second)
-        self.taps = Taps(self)
+        self.taps = Taps.of(self)
         self.subs = {}                       # topic -> (tap, stamped)
         for name, topic in sorted(self.topics.items()):
             q = topic.qos

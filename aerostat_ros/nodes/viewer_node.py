@@ -79,7 +79,7 @@ class ViewerNode(Node):
         self.state = {}
         t = self.sim.topics
         # taken in batches at each tick (Taps: no executor callback per message), with room for a tick's worth
-        self.taps = Taps(self)
+        self.taps = Taps.of(self)
         ctl = contract.load("aerostat_controller").topic("position_setpoint")
         self.inputs = {}
         for key, topic in [(k, t[k]) for k in FORWARDED + ("diagnostics",)] + [("target", ctl)]:
