@@ -61,6 +61,17 @@ def qos_of(topic: contract.Topic) -> QoSProfile:
                     else DurabilityPolicy.VOLATILE))
 
 
+def quiet_publisher(node, msg_class, name: str, qos):
+    """A publisher without rclpy's default QoS-event handlers (a warning, on the publisher's side, when a subscriber
+    with incompatible QoS or type appears).  Each handler is a waitable that the executor sets up again around every
+    callback: 13 publishers cost the sim about 45 us a wake-up, measured.  For the sim's high-rate outputs; the
+    subscriber still warns of an incompatible QoS on its side (rclpy's and rclcpp's default)."""
+    from rclpy.event_handler import PublisherEventCallbacks
+
+    return node.create_publisher(msg_class, name, qos,
+                                 event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+
 def stamp_of(t_s: float) -> TimeMsg:
     sec = int(math.floor(t_s))
     return TimeMsg(sec=sec, nanosec=int(round((t_s - sec) * 1e9)) % 1_000_000_000)

@@ -23,10 +23,10 @@ from rclpy.node import Node
 from aerostat_ros import contract, frames
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError, load_params, preset
+from aerostat_ros.nodes import cdr
 from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, STRING_ARRAY, ThrottledLog,
-                                       declare_parameters,
-                                       model_params_of, prefixed, qos_of, request_age_s, run_node, seconds_of, stamp_of,
-                                       vehicle_name)
+                                       declare_parameters, model_params_of, prefixed, qos_of, quiet_publisher,
+                                       request_age_s, run_node, seconds_of, stamp_of, vehicle_name)
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_TENSION, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
                                       LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY, WRENCH_FORCE,
                                       WRENCH_MOMENT, zero_state)
@@ -186,7 +186,7 @@ class VehicleSim:
         self.name = spec.namespace or vehicle_name(node)
         self.frame_prefix = spec.frame_prefix
         t = self.contract.topics
-        self.pubs = {key: node.create_publisher(topic.msg_class, self._name(topic.name), qos_of(topic))
+        self.pubs = {key: quiet_publisher(node, topic.msg_class, self._name(topic.name), qos_of(topic))
                      for key, topic in t.items()
                      if topic.direction == "publish" and key not in ("clock", "diagnostics")}
         cmd = t["thruster_command"]
@@ -353,87 +353,81 @@ class VehicleSim:
 
     # --- outputs ------------------------------------------------------------------------------------------
     def _make_messages(self):
+        """The high-rate outputs as prepared wire bytes (nodes/cdr.py: their numbers written in place each frame);
+        the latched status topics as messages."""
         t = self.contract.topics
-        self.m_odom = t["odom"].msg_class()
         fp = self.frame_prefix
-        self.m_odom.header.frame_id = prefixed(fp, t["odom"].frame)
-        self.m_odom.child_frame_id = prefixed(fp, t["odom"].child_frame)
-        cov = np.zeros(36)
-        cov[::7] = COVARIANCE
-        self.m_odom.pose.covariance = cov.tolist()
-        self.m_odom.twist.covariance = cov.tolist()
-        self.m_offset = t["nacelle_offset"].msg_class()
-        self.m_offset.header.frame_id = prefixed(fp, t["nacelle_offset"].frame)
-        self.m_swing = t["nacelle_joint_states"].msg_class()
-        self.m_swing.header.frame_id = prefixed(fp, t["nacelle_joint_states"].frame)
-        self.m_swing.name = list(t["nacelle_joint_states"].joints)
-        self.m_wrench = {k: t[k].msg_class() for k in ("thrust_wrench", "aero_wrench", "sling_wrench")}
-        for k, m in self.m_wrench.items():
-            m.header.frame_id = prefixed(fp, t[k].frame)
-        self.m_thrusters = t["thruster_state"].msg_class()
-        self.m_thrusters.name = list(t["thruster_state"].joints)
-        self.m_wind = t["wind"].msg_class()
-        self.m_wind.header.frame_id = prefixed(fp, t["wind"].frame)
+        self.w_odom = cdr.odometry(prefixed(fp, t["odom"].frame), prefixed(fp, t["odom"].child_frame))
+        self._covariance_flag = None
+        self._set_covariance(COVARIANCE)
+        self.w_offset = cdr.vector3_stamped(prefixed(fp, t["nacelle_offset"].frame))
+        swing = t["nacelle_joint_states"]
+        self.w_swing = cdr.joint_state(prefixed(fp, swing.frame), swing.joints, effort=False)
+        self.w_wrench = {k: cdr.wrench_stamped(prefixed(fp, t[k].frame))
+                         for k in ("thrust_wrench", "aero_wrench", "sling_wrench")}
+        self.w_thrusters = cdr.joint_state(prefixed(fp, t["thruster_state"].frame or ""), t["thruster_state"].joints)
+        self.w_wind = cdr.vector3_stamped(prefixed(fp, t["wind"].frame))
         self.m_armed = t["armed"].msg_class()
         self.m_fault = t["fault"].msg_class()
 
+    def _set_covariance(self, flag):
+        """Odometry covariance: a small diagonal (ground truth); a held state after a model fault is flagged as the
+        sensor messages flag invalid data, element 0 = -1."""
+        if flag != self._covariance_flag:
+            self._covariance_flag = flag
+            cov = np.zeros(36)
+            cov[::7] = COVARIANCE
+            cov[0] = flag
+            self.w_odom.set("pose_covariance", *cov)
+            self.w_odom.set("twist_covariance", *cov)
+
     def publish_outputs(self, stamp=None):
-        """Every output topic of the vehicle, stamped with its sim time (``stamp``: that time, made once)."""
+        """Every output topic of the vehicle, stamped with its sim time (``stamp``: that time as (sec, nanosec),
+        made once for all vehicles)."""
         e = self.engine
         x = e.x
         aux = e.outputs()
-        stamp = stamp if stamp is not None else stamp_of(e.t_s)
+        stamp = stamp if stamp is not None else cdr.stamp_parts(e.t_s)
+        pubs = self.pubs
 
-        o = self.m_odom
-        o.header.stamp = stamp
-        # a held state after a model fault is flagged as the sensor messages flag invalid data: covariance[0] = -1
-        flag = -1.0 if e.fault is not None else COVARIANCE
-        if o.pose.covariance[0] != flag:
-            o.pose.covariance[0] = o.twist.covariance[0] = flag
-        pos = frames.ned_to_enu(x[POSITION])
-        o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = pos.tolist()
-        q = frames.attitude_enu_flu(x[PHI], x[THETA], x[PSI])
-        ori = o.pose.pose.orientation
-        ori.w, ori.x, ori.y, ori.z = q.tolist()
-        lin = frames.frd_to_flu(x[VELOCITY])
-        ang = frames.frd_to_flu(x[RATES])
-        o.twist.twist.linear.x, o.twist.twist.linear.y, o.twist.twist.linear.z = lin.tolist()
-        o.twist.twist.angular.x, o.twist.twist.angular.y, o.twist.twist.angular.z = ang.tolist()
-        self.pubs["odom"].publish(o)
+        o = self.w_odom
+        o.set("stamp", *stamp)
+        self._set_covariance(-1.0 if e.fault is not None else COVARIANCE)
+        w, qx, qy, qz = frames.attitude_enu_flu(x[PHI], x[THETA], x[PSI]).tolist()
+        o.set("pose", *frames.ned_to_enu(x[POSITION]).tolist(), qx, qy, qz, w)
+        o.set("twist", *frames.frd_to_flu(x[VELOCITY]).tolist(), *frames.frd_to_flu(x[RATES]).tolist())
+        pubs["odom"].publish(o.data())
 
         lz = aux[AUX_LZ]
-        off = frames.frd_to_flu([x[LX], x[LY], e.params.derived.suspension_point_m[2] + lz])
-        self.m_offset.header.stamp = stamp
-        self.m_offset.vector.x, self.m_offset.vector.y, self.m_offset.vector.z = off.tolist()
-        self.pubs["nacelle_offset"].publish(self.m_offset)
+        self.w_offset.set("stamp", *stamp)
+        self.w_offset.set("vector", *frames.frd_to_flu([x[LX], x[LY], e.params.derived.suspension_point_m[2] + lz])
+                          .tolist())
+        pubs["nacelle_offset"].publish(self.w_offset.data())
 
         angles, rates = frames.nacelle_swing_angles(x[LX], x[LY], x[LX_DOT], x[LY_DOT], e.params.sling_length_m)
-        self.m_swing.header.stamp = stamp
-        self.m_swing.position = list(angles)
-        self.m_swing.velocity = list(rates)
-        self.pubs["nacelle_joint_states"].publish(self.m_swing)
+        self.w_swing.set("stamp", *stamp)
+        self.w_swing.set("position", *angles)
+        self.w_swing.set("velocity", *rates)
+        pubs["nacelle_joint_states"].publish(self.w_swing.data())
 
         for key, force_frd, torque_frd in (("thrust_wrench", e.wrench[WRENCH_FORCE], e.wrench[WRENCH_MOMENT]),
                                            ("aero_wrench", aux[AUX_AERO_FORCE], aux[AUX_AERO_MOMENT]),
                                            ("sling_wrench", aux[AUX_SLING_FORCE], aux[AUX_SLING_MOMENT])):
-            m = self.m_wrench[key]
-            m.header.stamp = stamp
-            force, torque = frames.frd_to_flu(force_frd), frames.frd_to_flu(torque_frd)
-            m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = force.tolist()
-            m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z = torque.tolist()
-            self.pubs[key].publish(m)
+            m = self.w_wrench[key]
+            m.set("stamp", *stamp)
+            m.set("wrench", *frames.frd_to_flu(force_frd).tolist(), *frames.frd_to_flu(torque_frd).tolist())
+            pubs[key].publish(m.data())
 
-        wind = frames.ned_to_enu(e.wind_ned_mps)
-        self.m_wind.header.stamp = stamp
-        self.m_wind.vector.x, self.m_wind.vector.y, self.m_wind.vector.z = wind.tolist()
-        self.pubs["wind"].publish(self.m_wind)
+        self.w_wind.set("stamp", *stamp)
+        self.w_wind.set("vector", *frames.ned_to_enu(e.wind_ned_mps).tolist())
+        pubs["wind"].publish(self.w_wind.data())
 
-        th = self.m_thrusters
-        th.header.stamp = stamp
-        th.position = e.actuators.tilt_rad.tolist()
-        th.velocity = e.actuators.tilt_rate_radps.tolist()
-        th.effort = e.actuators.thrust_n.tolist()
-        self.pubs["thruster_state"].publish(th)
+        th, a = self.w_thrusters, e.actuators
+        th.set("stamp", *stamp)
+        th.set("position", *a.tilt_rad.tolist())
+        th.set("velocity", *a.tilt_rate_radps.tolist())
+        th.set("effort", *a.thrust_n.tolist())
+        pubs["thruster_state"].publish(th.data())
 
     @property
     def stopped(self) -> bool:
@@ -472,9 +466,9 @@ class AerostatSimNode(Node):
         self.controller_timeouts = 0
         self._awaiting_since = 0.0
         t = self.contract.topics
-        self.pub_clock = (self.create_publisher(t["clock"].msg_class, t["clock"].name, qos_of(t["clock"]))
+        self.pub_clock = (quiet_publisher(self, t["clock"].msg_class, t["clock"].name, qos_of(t["clock"]))
                           if p["publish_clock"] else None)
-        self.m_clock = t["clock"].msg_class()
+        self.w_clock = cdr.clock()
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
         self.throttled = ThrottledLog(self.get_logger())
@@ -704,12 +698,13 @@ class AerostatSimNode(Node):
         self._publish_clock(stamp)
 
     def _clock_stamp(self):
-        return stamp_of(self.vehicles[0].engine.t_s if not self.fleet else self.t_s)
+        """The clock's time as (sec, nanosec)."""
+        return cdr.stamp_parts(self.vehicles[0].engine.t_s if not self.fleet else self.t_s)
 
     def _publish_clock(self, stamp=None):
         if self.pub_clock is not None:
-            self.m_clock.clock = stamp if stamp is not None else self._clock_stamp()
-            self.pub_clock.publish(self.m_clock)
+            self.w_clock.set("stamp", *(stamp if stamp is not None else self._clock_stamp()))
+            self.pub_clock.publish(self.w_clock.data())
 
     def _publish_diagnostics(self):
         msg = self.contract.topic("diagnostics").msg_class()
