@@ -22,8 +22,8 @@ from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, wrench_from_thrusters
 from aerostat_ros.nodes.common import (B, BOOL_ARRAY, D, FRAME_PARAMETERS, MODEL_PARAMETERS, S, ThrottledLog,
-                                       declare_parameters, guarded, model_params_of, prefixed, qos_of, run_node,
-                                       seconds_of, vehicle_name)
+                                       declare_parameters, guarded, model_params_of, prefixed, qos_of,
+                                       quiet_publisher, run_node, seconds_of, vehicle_name)
 
 MODES = ("constrained", "pseudo_inverse")
 
@@ -62,9 +62,9 @@ class AllocatorNode(Node):
         t = self.contract.topics
         self.frame_body = prefixed(p["frame_prefix"], self.contract.frames["body"])
         self.joints = list(t["thruster_command"].joints)
-        self.pub_command = self.create_publisher(t["thruster_command"].msg_class, t["thruster_command"].name,
-                                                 qos_of(t["thruster_command"]))
-        self.pub_achieved = self.create_publisher(t["achieved"].msg_class, t["achieved"].name, qos_of(t["achieved"]))
+        self.pub_command = quiet_publisher(self, t["thruster_command"].msg_class, t["thruster_command"].name,
+                                           qos_of(t["thruster_command"]))
+        self.pub_achieved = quiet_publisher(self, t["achieved"].msg_class, t["achieved"].name, qos_of(t["achieved"]))
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
         req = t["wrench_request"]

@@ -64,8 +64,8 @@ def qos_of(topic: contract.Topic) -> QoSProfile:
 def quiet_publisher(node, msg_class, name: str, qos):
     """A publisher without rclpy's default QoS-event handlers (a warning, on the publisher's side, when a subscriber
     with incompatible QoS or type appears).  Each handler is a waitable that the executor sets up again around every
-    callback: 13 publishers cost the sim about 45 us a wake-up, measured.  For the sim's high-rate outputs; the
-    subscriber still warns of an incompatible QoS on its side (rclpy's and rclcpp's default)."""
+    callback: 13 publishers cost the sim about 45 us a wake-up, measured.  For the high-rate outputs of the sim and
+    the allocator; the subscriber still warns of an incompatible QoS on its side (rclpy's and rclcpp's default)."""
     from rclpy.event_handler import PublisherEventCallbacks
 
     return node.create_publisher(msg_class, name, qos,

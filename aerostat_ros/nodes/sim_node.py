@@ -32,7 +32,7 @@ from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, A
                                       WRENCH_MOMENT, zero_state)
 from aerostat_ros.model.wind import SEVERITIES, WindConfig, dryden_intensity_and_scale
 from aerostat_ros.sim.engine import CommandRejected, SimEngine, WindRejected
-from aerostat_ros.sim.pacing import Pacer
+from aerostat_ros.sim.pacing import MAX_TICK_S, Pacer
 
 COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
 CONTROLLER_RESEND_S = 0.2    # controller lock-step: the awaited frame is sent again this often (wall time)
@@ -463,6 +463,7 @@ class AerostatSimNode(Node):
         self.lockstep_steps = p["lockstep_steps"]
         self.clock_rate_hz = min(p["clock_rate_hz"], 1.0 / self.dt)
         self.controller_lockstep = p["controller_lockstep"]
+        self.controller_timeout_s = p["controller_timeout_s"]
         self.controller_timeouts = 0
         self._awaiting_since = 0.0
         t = self.contract.topics
@@ -475,7 +476,7 @@ class AerostatSimNode(Node):
         self._held_published_s = -math.inf
         # the sim keeps its own pace on the wall clock whatever use_sim_time says: it is the source of /clock
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
+        self.timer = self.create_timer(self._tick_period_s(), self._on_tick, clock=self.steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
         self._publish_outputs()
         self.get_logger().info(
@@ -526,6 +527,10 @@ class AerostatSimNode(Node):
                 for v in self.vehicles:
                     v.awaiting_s = None
                 self.anchor()
+                self._reset_timer()
+            elif prm.name == "controller_timeout_s":
+                self.controller_timeout_s = prm.value
+                self._reset_timer()
             elif prm.name == "command_timeout_s":
                 for v in self.vehicles:
                     v.engine.command_timeout_s = prm.value
@@ -556,10 +561,18 @@ class AerostatSimNode(Node):
         return True
 
     # --- time (the pace itself is aerostat_ros.sim.pacing) -----------------------------------------------------
+    def _tick_period_s(self):
+        period = self.pacer.tick_period_s()
+        if self.controller_lockstep and not self.lockstep:
+            # the round trip sets the pace (command_arrived): the timer only starts, re-sends and times out, so it
+            # need not wake the node more often than half the time-out (nor less often than MAX_TICK_S)
+            period = max(period, min(MAX_TICK_S, 0.5 * self.controller_timeout_s))
+        return period
+
     def _reset_timer(self):
         self.timer.cancel()
         self.destroy_timer(self.timer)
-        self.timer = self.create_timer(self.pacer.tick_period_s(), self._on_tick, clock=self.steady)
+        self.timer = self.create_timer(self._tick_period_s(), self._on_tick, clock=self.steady)
 
     def anchor(self):
         self.pacer.anchor(self.steps)
@@ -642,7 +655,7 @@ class AerostatSimNode(Node):
             self._publish_outputs()
             return
         if self._awaiting():
-            if now - self._awaiting_since < self.get_parameter("controller_timeout_s").value:
+            if now - self._awaiting_since < self.controller_timeout_s:
                 if now - self._held_published_s >= CONTROLLER_RESEND_S:
                     self._held_published_s = now
                     self._publish_outputs()         # the same frame again: same stamp, same state
