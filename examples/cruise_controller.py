@@ -2,6 +2,7 @@
 
 It subscribes the sim's odometry and publishes a wrench request for the allocator, stamped with the odometry
 it answers: that stamp is what the sim's controller lock-step waits for (README "Write a lock-step controller").
+Its time is that stamp, so it needs no use_sim_time (with it, rclpy takes every /clock as a callback).
 
     .venv/bin/python examples/cruise_controller.py --ros-args -p speed_mps:=1.5
 """

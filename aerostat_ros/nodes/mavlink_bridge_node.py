@@ -30,15 +30,15 @@ from aerostat_ros.mavlink.links import MAX_PEERS, EndpointError, Links, load_sig
 from aerostat_ros.mavlink.vehicle import STREAMS, Actions, ParameterStore, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import WRENCH_SIZE
-from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, STRING_ARRAY, ThrottledLog,
-                                       declare_parameters,
-                                       guarded, model_params_of, prefixed, qos_of, run_node, seconds_of,
-                                       vehicle_name)
+from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, STRING_ARRAY, Taps,
+                                       ThrottledLog, declare_parameters, guarded, model_params_of, prefixed, qos_of,
+                                       run_node, seconds_of, vehicle_name)
 
 SIM_PARAM_REFRESH_S = 2.0
 REQUEST_TIMEOUT_S = 3.0   # an arm or reset request the sim has not answered by then is FAILED
 ARMED_HOLD_S = 1.5        # after an arm answer, trust it over a sim/armed sample that may be older
 TRANSFER_WAIT_S = 0.004   # while a mission upload runs, a poll waits this long for the next item
+TELEMETRY_DEPTH = 200     # messages each telemetry tap keeps between polls (a 100 ms stall at 20x is 100 frames)
 
 PARAMETERS = {
     "system_id": (1, I, "MAVLink system id of the vehicle (component 1)", 1, 255, True),
@@ -404,10 +404,19 @@ class MavlinkBridgeNode(Node):
         self.guidance = Guide(self, p["controller_node"])
         self.throttled = ThrottledLog(self.get_logger())
         self.rejected = {}           # topic key -> messages refused
+        # the sim's frames (50 Hz of sim time, thousands a wall second when it runs fast) wait in taps that each poll
+        # drains, every message handled in order, without an executor callback apiece (nodes/common.py Taps); the
+        # latched status topics are callbacks
+        self.telemetry = []
         for key_, handler in (("odom", self._on_odom), ("thruster_state", self._on_thrusters),
                               ("nacelle_joint_states", self._on_swing), ("sling_wrench", self._on_sling),
-                              ("sim_armed", self._on_sim_armed), ("sim_fault", self._on_sim_fault),
                               ("wind", self._on_wind)):
+            topic = t[key_]
+            qos = qos_of(topic)
+            qos.depth = max(qos.depth, TELEMETRY_DEPTH)
+            self.telemetry.append((Taps.of(self).add(topic.msg_class, topic.name, qos),
+                                   guarded(handler, self._refused, key_)))
+        for key_, handler in (("sim_armed", self._on_sim_armed), ("sim_fault", self._on_sim_fault)):
             topic = t[key_]
             self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key_),
                                      qos_of(topic))
@@ -474,8 +483,14 @@ class MavlinkBridgeNode(Node):
         self.vehicle.take_sim_fault(msg.data)
 
     # --- MAVLink loop -------------------------------------------------------------------------------------
+    def _take_telemetry(self):
+        for sub, handler in self.telemetry:
+            for msg, _ in Taps.drain(sub):
+                handler(msg)
+
     def _poll(self):
         now = time.monotonic()
+        self._take_telemetry()
         self._receive(now)
         # a mission upload in flight: its next item comes back within a millisecond or two, so wait for it here
         # for up to TRANSFER_WAIT_S rather than a poll period per item (100 items in about 0.2 s, not 0.5)
@@ -555,6 +570,7 @@ class MavlinkBridgeNode(Node):
 
     def destroy_node(self):
         self.links.close()
+        Taps.of(self).destroy()
         return super().destroy_node()
 
 
