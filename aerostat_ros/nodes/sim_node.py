@@ -19,6 +19,7 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
 
 from aerostat_ros import contract, frames
 from aerostat_ros.model.errors import ModelFault
@@ -36,6 +37,7 @@ from aerostat_ros.sim.pacing import MAX_TICK_S, Pacer
 
 COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
 CONTROLLER_RESEND_S = 0.2    # controller lock-step: the awaited frame is sent again this often (wall time)
+WRITER_HISTORY = 1000        # samples each output's writer keeps for reliable repair (resident memory: no change seen)
 MIN_REAL_TIME_FACTOR = 1e-3
 VEHICLE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")   # below it (other than 0, as fast as possible) sim time would all but stop
 WIND_PARAMETERS = ("wind_speed_mps", "wind_from_deg", "wind_up_mps", "wind_file", "wind_turbulence_level",
@@ -90,6 +92,16 @@ PARAMETERS = {
     **FRAME_PARAMETERS,
     **MODEL_PARAMETERS,
 }
+
+
+def writer_qos(topic):
+    """The contract's QoS, with a history of at least WRITER_HISTORY for a volatile topic: a reliable reader that
+    falls behind (the recorder while the sim runs as fast as it can) is repaired from it instead of left with a
+    gap.  Readers keep the contract's depth; a latched topic keeps its own (a late joiner gets only that)."""
+    q = qos_of(topic)
+    if q.durability == DurabilityPolicy.VOLATILE:
+        q.depth = max(q.depth, WRITER_HISTORY)
+    return q
 
 
 @dataclass(frozen=True)
@@ -186,7 +198,7 @@ class VehicleSim:
         self.name = spec.namespace or vehicle_name(node)
         self.frame_prefix = spec.frame_prefix
         t = self.contract.topics
-        self.pubs = {key: quiet_publisher(node, topic.msg_class, self._name(topic.name), qos_of(topic))
+        self.pubs = {key: quiet_publisher(node, topic.msg_class, self._name(topic.name), writer_qos(topic))
                      for key, topic in t.items()
                      if topic.direction == "publish" and key not in ("clock", "diagnostics")}
         cmd = t["thruster_command"]
