@@ -1,12 +1,14 @@
 """Benchmark of the controller lock-step (a benchmark, not a test): sim (controller_lockstep, 200 Hz physics,
 50 Hz frames, /clock at its default 100 Hz of sim time), allocator (use_sim_time) and the example controller
-(examples/cruise_controller.py), each its own process.  Prints the closed-loop real-time factor (sim seconds per
-wall second) over SIM_SECONDS, the frames per second, the time-outs and each process's CPU time per frame; goal >= 20.
+(examples/cruise_controller.py), each its own process, or the allocator in the sim's process
+(allocator_in_process: the controller's wrench then takes one hop to the physics, not two).  Prints the
+closed-loop real-time factor (sim seconds per wall second) over SIM_SECONDS, the frames per second, the time-outs
+and each process's CPU time per frame; goal >= 20.
 
-Two runs: the example controller with use_sim_time:=true (as bringup starts a node: rclpy then takes every /clock
-as a callback), and without (it needs none: it stamps each request with the odometry it answers).  The real-time
-factor comes from the sim's own /diagnostics (sim time in the stamp, about once a wall second), so the benchmark
-adds no subscriber to the loop's topics.  Ends with one JSON line."""
+Four runs: each layout with the example controller on use_sim_time:=true (as bringup starts a node: rclpy then
+takes every /clock as a callback) and without (it needs none: it stamps each request with the odometry it
+answers).  The real-time factor comes from the sim's own /diagnostics (sim time in the stamp, about once a wall
+second), so the benchmark adds no subscriber to the loop's topics.  Ends with one JSON line."""
 
 import json
 import subprocess
@@ -32,13 +34,17 @@ def sim_report(probe):
     return None
 
 
-def closed_loop(probe, log_dir, controller_sim_time: bool) -> dict:
-    tag = "sim_time" if controller_sim_time else "stamps"
+def closed_loop(probe, log_dir, controller_sim_time: bool, in_process: bool) -> dict:
+    tag = ("sim_time" if controller_sim_time else "stamps") + ("_in_process" if in_process else "")
     probe.messages[DIAG] = []
-    procs = [NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "controller_lockstep:=true", "-p", "start_armed:=true"],
-                         log_dir / f"sim_{tag}.log"),
-             NodeProcess("aerostat_ros.nodes.allocator_node", ["-p", "use_sim_time:=true"],
-                         log_dir / f"allocator_{tag}.log")]
+    sim_args = ["-p", "controller_lockstep:=true", "-p", "start_armed:=true"]
+    if in_process:
+        procs = [NodeProcess("aerostat_ros.nodes.sim_node", sim_args + ["-p", "allocator_in_process:=true"],
+                             log_dir / f"sim_{tag}.log")] * 2
+    else:
+        procs = [NodeProcess("aerostat_ros.nodes.sim_node", sim_args, log_dir / f"sim_{tag}.log"),
+                 NodeProcess("aerostat_ros.nodes.allocator_node", ["-p", "use_sim_time:=true"],
+                             log_dir / f"allocator_{tag}.log")]
     ctl = subprocess.Popen([sys.executable, str(ROOT / "examples" / "cruise_controller.py"), "--ros-args",
                             "-p", f"use_sim_time:={str(controller_sim_time).lower()}"],
                            stdout=open(log_dir / f"controller_{tag}.log", "w"), stderr=subprocess.STDOUT)
@@ -58,8 +64,10 @@ def closed_loop(probe, log_dir, controller_sim_time: bool) -> dict:
         ctl.wait(10)
         for p in reversed(procs):
             p.stop()
-    return {"controller_use_sim_time": controller_sim_time, "closed_loop_real_time_factor": round((t1 - t0) /
-                                                                                                   (w1 - w0), 2),
+    if in_process:
+        cpu_ms.pop("allocator")                 # the sim's process: counted there
+    return {"controller_use_sim_time": controller_sim_time, "allocator_in_process": in_process,
+            "closed_loop_real_time_factor": round((t1 - t0) / (w1 - w0), 2),
             "frames_per_s": round(frames / (w1 - w0), 1), "sim_seconds": round(t1 - t0, 3),
             "controller_timeouts": values.get("controller_timeouts"),
             "cpu_ms_per_frame": {k: round(v, 3) for k, v in cpu_ms.items()}}
@@ -73,10 +81,11 @@ def main():
     probe.listen(DiagnosticArray, DIAG)
     runs = []
     try:
-        for controller_sim_time in (True, False):
-            r = closed_loop(probe, log_dir, controller_sim_time)
+        for controller_sim_time, in_process in ((True, False), (False, False), (True, True), (False, True)):
+            r = closed_loop(probe, log_dir, controller_sim_time, in_process)
             runs.append(r)
-            print(f"controller lock-step, 3 processes, the controller {'with' if controller_sim_time else 'without'}"
+            print(f"controller lock-step, {'sim+allocator, controller: 2' if in_process else '3'} processes, the "
+                  f"controller {'with' if controller_sim_time else 'without'}"
                   f" use_sim_time: {r['sim_seconds']:.1f} s of sim time: real-time factor "
                   f"{r['closed_loop_real_time_factor']:.1f} (goal >= 20), {r['frames_per_s']:.0f} frames/s, "
                   f"time-outs {r['controller_timeouts']}; CPU per frame: "

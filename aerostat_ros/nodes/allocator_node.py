@@ -45,13 +45,19 @@ PARAMETERS = {
 
 
 class AllocatorNode(Node):
-    def __init__(self, **kwargs):
+    """The allocator as a node.  On its own it is a process; the sim can also host one per vehicle in its own
+    process (``allocator_in_process``), with the vehicle's model parameters (``model_params``) and its commands handed
+    to the vehicle directly (``deliver``, called with each command after it is published)."""
+
+    def __init__(self, model_params=None, deliver=None, **kwargs):
         self.contract = contract.load("aerostat_allocator")
-        super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
+        kwargs.setdefault("namespace", contract.DEFAULT_NAMESPACE)
+        super().__init__(self.contract.node, **kwargs)
         p = declare_parameters(self, PARAMETERS)
         if p["mode"] not in MODES:
             raise ParameterError("mode", f"must be one of {MODES}, got {p['mode']!r}")
-        self.model_params = model_params_of(p)
+        self.model_params = model_params if model_params is not None else model_params_of(p)
+        self.deliver = deliver
         self.mode = p["mode"]
         self.use_rate_limit = p["use_tilt_rate_limit"]
         self.max_interval_s = p["max_rate_limit_interval_s"]
@@ -174,6 +180,8 @@ class AllocatorNode(Node):
         w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = force.tolist()
         w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = torque.tolist()
         self.pub_achieved.publish(w)
+        if self.deliver is not None:           # last: in a lock-step the vehicle may step on at once
+            self.deliver(c)
 
     def _pseudo_inverse(self, tau_frd):
         """docs/model.md §9.2 with each thrust clipped at f_max (the sim refuses more), and the achieved wrench told as is."""

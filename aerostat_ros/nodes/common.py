@@ -199,9 +199,14 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
         print(f"{name}: cannot start: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    node.sim_time = SimTime(node)
+    nodes = [node, *getattr(node, "companions", ())]     # nodes it hosts in its process spin with it
+    for n in nodes:
+        n.sim_time = SimTime(n)
+    executor = RequestInfoExecutor()
+    for n in nodes[1:]:
+        executor.add_node(n)
     try:
-        rclpy.spin(node, executor=RequestInfoExecutor())
+        rclpy.spin(node, executor=executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:  # noqa: BLE001 - a shutdown that lands mid-wait surfaces as an RCLError, a Ctrl-C that lands
@@ -209,7 +214,8 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
         if rclpy.ok() and not interrupted:
             raise
     finally:
-        node.destroy_node()
+        for n in reversed(nodes):
+            n.destroy_node()
         rclpy.try_shutdown()
     return 0
 

@@ -10,6 +10,7 @@ it paces, steps every vehicle together and publishes /clock.  Every message is s
 from __future__ import annotations
 
 import math
+import os
 import re
 import sys
 from dataclasses import dataclass
@@ -86,6 +87,13 @@ PARAMETERS = {
     "wind_gust_from_deg": (0.0, D, "compass direction the gust blows from, deg", 0.0, 360.0, False),
     "wind_input_timeout_s": (1.0, D, "sim seconds a wind/input message replaces the wind field", 0.01, 3600.0,
                              False),
+    "allocator_in_process": (False, B, "host each vehicle's aerostat_allocator in this process and take its thruster "
+                                       "commands straight from it (no thrusters/command subscription; the allocator "
+                                       "still publishes the topic): one hop less for a controller's wrench",
+                             None, None, True),
+    "allocator_params_file": ("", S, "parameter file of the in-process allocators (their node name is "
+                                     "aerostat_allocator); they take no other ROS arguments of this process",
+                              None, None, True),
     "vehicles": ([], STRING_ARRAY, "a fleet in this one sim: entries NAMESPACE[:PRESET_OR_YAML][@EAST,NORTH[,UP]], "
                                    "each vehicle's topics and services under /NAMESPACE and its frames prefixed "
                                    "NAMESPACE/; empty = one vehicle in the node's own namespace", None, None, True),
@@ -201,8 +209,12 @@ class VehicleSim:
         self.pubs = {key: quiet_publisher(node, topic.msg_class, self._name(topic.name), writer_qos(topic))
                      for key, topic in t.items()
                      if topic.direction == "publish" and key not in ("clock", "diagnostics")}
-        cmd = t["thruster_command"]
-        node.create_subscription(cmd.msg_class, self._name(cmd.name), self._on_command, qos_of(cmd))
+        self.allocator = None
+        if node.allocator_in_process:
+            self.allocator = node.make_allocator(spec, self._on_command)
+        else:
+            cmd = t["thruster_command"]
+            node.create_subscription(cmd.msg_class, self._name(cmd.name), self._on_command, qos_of(cmd))
         wind_in = t["wind_input"]
         self.wind_frame = prefixed(spec.frame_prefix, wind_in.frame)
         node.create_subscription(wind_in.msg_class, self._name(wind_in.name), self._on_wind_input, qos_of(wind_in))
@@ -459,6 +471,9 @@ class AerostatSimNode(Node):
         specs = parse_vehicles(p["vehicles"], model_params, p["frame_prefix"])
         self.fleet = bool(p["vehicles"])
         self.wind_values = {k: p[k] for k in WIND_PARAMETERS + ("wind_input_timeout_s",)}
+        self.allocator_in_process, self.allocator_params_file = p["allocator_in_process"], p["allocator_params_file"]
+        if self.allocator_params_file and not os.access(self.allocator_params_file, os.R_OK):
+            raise ParameterError("allocator_params_file", f"{self.allocator_params_file!r} cannot be read")
         try:
             self.vehicles = [VehicleSim(self, spec, p["physics_rate_hz"], p["command_timeout_s"], p["start_armed"],
                                         self.fleet, k, self.wind_values) for k, spec in enumerate(specs)]
@@ -499,6 +514,26 @@ class AerostatSimNode(Node):
     @property
     def t_s(self):
         return self.steps * self.dt
+
+    # --- in-process allocators (allocator_in_process) ----------------------------------------------------
+    def make_allocator(self, spec: VehicleSpec, deliver):
+        """An aerostat_allocator node for one vehicle, in this process: the vehicle's namespace, frame prefix and
+        model, on sim time, its own parameter file; its commands go to ``deliver``."""
+        from rclpy.parameter import Parameter
+
+        from aerostat_ros.nodes.allocator_node import AllocatorNode
+
+        args = ["--ros-args", "--params-file", self.allocator_params_file] if self.allocator_params_file else None
+        return AllocatorNode(model_params=spec.params, deliver=deliver, context=self.context,
+                             namespace=self.get_namespace() if spec.namespace is None else "/" + spec.namespace,
+                             cli_args=args, use_global_arguments=False,
+                             parameter_overrides=[Parameter("use_sim_time", value=True),
+                                                  Parameter("frame_prefix", value=spec.frame_prefix)])
+
+    @property
+    def companions(self) -> list:
+        """The nodes this one hosts in its process (run_node spins and destroys them with it)."""
+        return [v.allocator for v in self.vehicles if v.allocator is not None]
 
     @property
     def stopped(self) -> bool:
