@@ -3,7 +3,7 @@ aerostat-bringup (processes from the venv) and by launch/aerostat.launch.py (ros
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from aerostat_ros.contract import DEFAULT_NAMESPACE
 
@@ -30,34 +30,47 @@ FOXGLOVE_PORT = 8765           # vehicle k of a fleet: 8765 + (k - 1)
 
 @dataclass(frozen=True)
 class PlannedNode:
-    """One process of a stack: which node, its label in logs, its namespace and its parameters beyond its file."""
+    """One process of a stack: which node, its label in logs, its namespace and its parameters beyond its file;
+    ``file_parameters`` name a parameter file of the config folder (the folder is the runner's to add)."""
     label: str
     node: StackNode
     namespace: str
     parameters: dict
+    file_parameters: dict = field(default_factory=dict)
 
 
 def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bool = True,
-         preset: str | None = None, view: bool = True) -> list:
+         preset: str | None = None, view: bool = True, allocator_in_sim: bool = False) -> list:
     """The processes of the stack.  One vehicle: sim, allocator, bridge and controller in ``namespace``.  A fleet of
     n: one sim (namespace /) hosting aerostat1..n (each under /aerostatK, frames aerostatK/...), and per vehicle an
     allocator, a MAVLink bridge and a controller in /aerostatK, the bridge as MAVLink system K sending to
     127.0.0.1:14550+10(K-1) and 14540+10(K-1), the viewer serving Foxglove on 127.0.0.1:8765+(K-1).  Every node but
-    the sim runs on the sim's /clock when ``use_sim_time``.  ``view`` False leaves the viewers out."""
+    the sim runs on the sim's /clock when ``use_sim_time``.  ``view`` False leaves the viewers out.
+    ``allocator_in_sim``: no allocator processes; the sim hosts each vehicle's allocator (allocator_in_process,
+    with the allocator's parameter file)."""
+    sim, allocator, bridge, controller, viewer = STACK
+
     def params(node, **extra):
         out = {"use_sim_time": bool(use_sim_time and not node.owns_clock)}
         if preset:
             out["model_preset"] = preset
+        if node is sim and allocator_in_sim:
+            out["allocator_in_process"] = True
         return {**out, **extra}
 
-    sim, allocator, bridge, controller, viewer = STACK
+    def planned_sim(ns, **extra):
+        files = {"allocator_params_file": allocator.params_file} if allocator_in_sim else {}
+        return PlannedNode(sim.name, sim, ns, params(sim, **extra), files)
+
     if vehicles == 1:
-        return [PlannedNode(n.name, n, namespace, params(n)) for n in STACK if view or n is not viewer]
+        return [planned_sim(namespace) if n is sim else PlannedNode(n.name, n, namespace, params(n)) for n in STACK
+                if (view or n is not viewer) and not (allocator_in_sim and n is allocator)]
     names = [f"aerostat{k}" for k in range(1, vehicles + 1)]
-    out = [PlannedNode(sim.name, sim, "/", params(sim, vehicles=names))]
+    out = [planned_sim("/", vehicles=names)]
     for k, name in enumerate(names, start=1):
-        out.append(PlannedNode(f"{allocator.name}[{name}]", allocator, f"/{name}",
-                               params(allocator, frame_prefix=f"{name}/")))
+        if not allocator_in_sim:
+            out.append(PlannedNode(f"{allocator.name}[{name}]", allocator, f"/{name}",
+                                   params(allocator, frame_prefix=f"{name}/")))
         endpoints = [f"udpout:127.0.0.1:{fleet_port(14550, k)}", f"udpout:127.0.0.1:{fleet_port(14540, k)}"]
         out.append(PlannedNode(f"{bridge.name}[{name}]", bridge, f"/{name}",
                                params(bridge, frame_prefix=f"{name}/", system_id=k, endpoints=endpoints,
@@ -84,6 +97,8 @@ def ros_arguments(planned: PlannedNode, params_dir) -> list:
             f"__ns:={planned.namespace}"]
     for key, value in planned.parameters.items():
         args += ["-p", f"{key}:={_ros_value(value)}"]
+    for key, name in planned.file_parameters.items():
+        args += ["-p", f"{key}:={params_dir / name}"]
     return args
 
 

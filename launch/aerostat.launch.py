@@ -1,6 +1,7 @@
 """Launch the aerostat stack on a ROS 2 install: ros2 launch aerostat_ros aerostat.launch.py [namespace:=/aerostat]
-[use_sim_time:=true] [preset:=demo_15m] [vehicles:=1] [view:=true].  The stack is aerostat_ros.stack.plan, as for
-aerostat-bringup: vehicles:=N > 1 is a fleet in one sim with an allocator and a MAVLink bridge per vehicle."""
+[use_sim_time:=true] [preset:=demo_15m] [vehicles:=1] [view:=true] [allocator_in_sim:=false].  The stack is
+aerostat_ros.stack.plan, as for aerostat-bringup: vehicles:=N > 1 is a fleet in one sim with an allocator and a
+MAVLink bridge per vehicle (allocator_in_sim:=true: the allocators in the sim's process)."""
 
 import os
 
@@ -18,9 +19,11 @@ def nodes(context):
     get = context.launch_configurations.get
     planned = plan(int(get("vehicles", "1")), get("namespace", DEFAULT_NAMESPACE),
                    get("use_sim_time", "true").lower() == "true", get("preset") or None,
-                   get("view", "true").lower() == "true")
+                   get("view", "true").lower() == "true", get("allocator_in_sim", "false").lower() == "true")
     return [Node(package="aerostat_ros", executable=p.node.name, name=p.node.name, namespace=p.namespace,
-                 output="screen", parameters=[os.path.join(config, p.node.params_file), p.parameters])
+                 output="screen", parameters=[os.path.join(config, p.node.params_file),
+                                              {**p.parameters, **{k: os.path.join(config, f)
+                                                                  for k, f in p.file_parameters.items()}}])
             for p in planned]
 
 
@@ -34,5 +37,7 @@ def generate_launch_description():
         DeclareLaunchArgument("vehicles", default_value="1", description="a fleet of N vehicles in one sim"),
         DeclareLaunchArgument("view", default_value="true",
                               description="the live view (Foxglove on 127.0.0.1:8765, RViz markers)"),
+        DeclareLaunchArgument("allocator_in_sim", default_value="false",
+                              description="each vehicle's allocator in the sim's process (one hop less)"),
         OpaqueFunction(function=nodes),
     ])

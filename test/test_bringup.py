@@ -149,3 +149,10 @@ def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
     assert args[:2] == ["--ros-args", "--params-file"] and "__ns:=/aerostat2" in args
     assert "frame_prefix:=aerostat2/" in args
     assert "endpoints:=['udpout:127.0.0.1:14560','udpout:127.0.0.1:14550']" in args
+    hosted = plan(2, allocator_in_sim=True)              # the allocators in the sim's process: no process of theirs
+    assert "aerostat_allocator" not in [p.node.name for p in hosted] and len(hosted) == 1 + 3 * 2
+    assert hosted[0].parameters["allocator_in_process"] is True
+    assert f"allocator_params_file:={ROOT / 'config' / 'aerostat_allocator.yaml'}" in ros_arguments(hosted[0],
+                                                                                                  ROOT / "config")
+    assert [p.node.name for p in plan(1, allocator_in_sim=True)] == [n.name for n in STACK
+                                                                     if n.name != "aerostat_allocator"]

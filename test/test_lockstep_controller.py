@@ -8,6 +8,7 @@ import sys
 
 import pytest
 from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
 from rosgraph_msgs.msg import Clock
 
 from aerostat_ros import contract
@@ -20,20 +21,27 @@ SIM_SECONDS = 10.0
 pytestmark = pytest.mark.usefixtures("ros")
 
 
-def closed_loop_run(tmp_path, tag, clock_rate_hz):
+def closed_loop_run(tmp_path, tag, clock_rate_hz, in_process=False, allocator_file=None):
     """Odometry (sim time -> pose and twist) over SIM_SECONDS of a lock-step closed loop, the sim's diagnostics
-    and the /clock stamps (ns)."""
+    and the /clock stamps (ns).  ``in_process``: the allocator in the sim's process (allocator_in_process), with
+    ``allocator_file`` its parameter file; the probe also keeps the thruster commands and diagnostics."""
     probe = Probe(f"lockstep_probe_{tag}")
     probe.listen(Odometry, ODOM, qos=1000)
     probe.listen(Clock, "/clock", qos=1000)
+    probe.listen(JointState, SIM.topic("thruster_command").resolved, qos=1000)
     from diagnostic_msgs.msg import DiagnosticArray
     probe.listen(DiagnosticArray, "/diagnostics")
-    procs = [NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "controller_lockstep:=true", "-p", "start_armed:=true",
-                                                         "-p", "controller_timeout_s:=30.0",
-                                                         "-p", f"clock_rate_hz:={clock_rate_hz}"],
-                         tmp_path / f"sim{tag}.log"),
-             NodeProcess("aerostat_ros.nodes.allocator_node", ["-p", "use_sim_time:=true"],
-                         tmp_path / f"alloc{tag}.log")]
+    sim_args = ["-p", "controller_lockstep:=true", "-p", "start_armed:=true", "-p", "controller_timeout_s:=30.0",
+                "-p", f"clock_rate_hz:={clock_rate_hz}"]
+    if in_process:
+        sim_args += ["-p", "allocator_in_process:=true"]
+        sim_args += ["-p", f"allocator_params_file:={allocator_file}"] if allocator_file else []
+        sim_args += ["-p", "mode:=pseudo_inverse"]     # the sim's own arguments do not reach its allocator
+        procs = [NodeProcess("aerostat_ros.nodes.sim_node", sim_args, tmp_path / f"sim{tag}.log")]
+    else:
+        procs = [NodeProcess("aerostat_ros.nodes.sim_node", sim_args, tmp_path / f"sim{tag}.log"),
+                 NodeProcess("aerostat_ros.nodes.allocator_node", ["-p", "use_sim_time:=true"],
+                             tmp_path / f"alloc{tag}.log")]
     controller = None
     try:
         # the loop starts once everyone is there: the sim's first frame waits for the first command
@@ -47,7 +55,16 @@ def closed_loop_run(tmp_path, tag, clock_rate_hz):
             return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
 
         assert probe.wait_for(lambda: sim_t(probe.messages[ODOM][-1][1]) >= SIM_SECONDS, 90), procs[0].output()
+        probe.spin_for(1.1)                                  # a diagnostics period: the allocator's too
         values = diagnostic_values(probe, "aerostat_sim")
+        values["allocator"] = diagnostic_values(probe, "aerostat_allocator")
+        if in_process:                                       # its parameters, through its own services
+            from rcl_interfaces.srv import GetParameters
+            names = ["max_rate_limit_interval_s", "mode", "use_sim_time"]
+            got = probe.call(GetParameters, "/aerostat/aerostat_allocator/get_parameters",
+                             GetParameters.Request(names=names))
+            values["allocator_parameters"] = {n: [v.double_value, v.string_value, v.bool_value][k]
+                                              for k, (n, v) in enumerate(zip(names, got.values))}
     finally:
         if controller is not None:
             controller.terminate()
@@ -63,6 +80,7 @@ def closed_loop_run(tmp_path, tag, clock_rate_hz):
             frames[t] = (p.position.x, p.position.y, p.position.z, p.orientation.w, p.orientation.z,
                          tw.linear.x, tw.linear.z, tw.angular.y, tw.angular.z)
     clocks = [m.clock.sec * 1_000_000_000 + m.clock.nanosec for _, m in probe.messages["/clock"]]
+    values["commands"] = len(probe.messages[SIM.topic("thruster_command").resolved])
     return frames, values, clocks
 
 
@@ -84,3 +102,32 @@ def test_two_closed_loop_runs_in_lockstep_give_bit_identical_odometry_and_clock_
     # ... and at 200 Hz (the physics rate) every step, the odd 5 ms ones too
     assert sum(1 for k in steps2 if k % 2) >= 0.9 * SIM_SECONDS * 100
 
+
+
+def test_the_allocator_in_the_sims_process_flies_the_same_loop_bit_for_bit(tmp_path):
+    """allocator_in_process: the same closed loop, the command handed to the vehicle in-process; still published
+    for observers, the allocator's own parameter file applied and the sim's arguments kept from it."""
+    separate, _, _ = closed_loop_run(tmp_path, "s", 100.0)
+    params = tmp_path / "allocator.yaml"
+    params.write_text("/**/aerostat_allocator:\n  ros__parameters:\n    max_rate_limit_interval_s: 2.5\n")
+    hosted, diag, _ = closed_loop_run(tmp_path, "h", 100.0, in_process=True, allocator_file=params)
+    common = sorted(set(separate) & set(hosted))
+    assert len(common) >= 0.9 * SIM_SECONDS * 50
+    assert all(separate[t] == hosted[t] for t in common)       # the same physics, bit for bit
+    assert diag["controller_timeouts"] == "0"
+    assert diag["allocator"]["mode"] == "constrained"            # not the sim's mode:=pseudo_inverse
+    assert diag["allocator_parameters"] == {"max_rate_limit_interval_s": 2.5, "mode": "constrained",
+                                            "use_sim_time": True}
+    assert int(diag["allocator"]["requests_accepted"]) >= 0.9 * SIM_SECONDS * 50
+    assert diag["commands"] >= 0.9 * SIM_SECONDS * 50            # observers still see every command
+
+
+def test_an_unreadable_allocator_parameter_file_stops_the_sim_with_a_reason(tmp_path):
+    sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "allocator_in_process:=true",
+                                                     "-p", f"allocator_params_file:={tmp_path / 'nope.yaml'}"],
+                      tmp_path / "sim_bad.log")
+    try:
+        assert sim.proc.wait(timeout=30) == 2
+    finally:
+        sim.stop()
+    assert "allocator_params_file" in sim.output() and "cannot be read" in sim.output()

@@ -75,6 +75,9 @@ def main(argv=None):
                     help="the live view: Foxglove on 127.0.0.1:8765 and RViz markers (default on; --no-view)")
     ap.add_argument("--vehicles", type=int, default=1,
                     help="a fleet of N vehicles in one sim (aerostat1..N), an allocator and a bridge each")
+    ap.add_argument("--allocator-in-sim", action=argparse.BooleanOptionalAction, default=False,
+                    help="host each vehicle's allocator in the sim's process (allocator_in_process: one hop less "
+                         "from a controller's wrench to the physics)")
     args = ap.parse_args(argv)
     cfg = args.config_dir or config_dir()
     lock = threading.Lock()
@@ -88,7 +91,8 @@ def main(argv=None):
     signal.signal(signal.SIGTERM, on_signal)
     if not 1 <= args.vehicles <= 64:
         ap.error("--vehicles must be 1..64")
-    for planned in plan(args.vehicles, args.namespace, args.use_sim_time, args.preset, args.view):
+    for planned in plan(args.vehicles, args.namespace, args.use_sim_time, args.preset, args.view,
+                        args.allocator_in_sim):
         name = planned.label
         cmd = [sys.executable, "-u", "-m", planned.node.module, *ros_arguments(planned, cfg)]
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
