@@ -202,3 +202,11 @@ def test_pseudo_inverse_mode_clips_thrust_at_the_limit_and_says_so(probe, start_
     assert np.allclose(probe.last(T["thruster_command"]).effort, F_MAX_N)
     assert probe.last(T["achieved"]).wrench.torque.z == pytest.approx(4 * F_MAX_N * ARM_M)
     assert probe.wait_for(lambda: allocator_diag(probe)[1].get("feasible") == "false", 5)
+
+
+@pytest.mark.parametrize("name, value", [("force_weight", -1.0), ("force_weight", 1e300),
+                                         ("max_rate_limit_interval_s", "soon")])
+def test_a_start_value_out_of_range_or_of_the_wrong_type_stops_it_with_a_reason(start_node, name, value):
+    node = start_node(ALLOCATOR, **{name: value})
+    assert node.proc.wait(timeout=30) == 2, node.output()
+    assert f"cannot start: parameter '{name}'" in node.output()

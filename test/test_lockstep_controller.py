@@ -4,6 +4,7 @@ as the round trip allows.  Two runs give bit-identical odometry, whatever their 
 sim steps in chunks up to each /clock instant (clock_rate_hz), and that changes nothing of the physics."""
 
 import math
+import re
 import sys
 
 import pytest
@@ -122,12 +123,20 @@ def test_the_allocator_in_the_sims_process_flies_the_same_loop_bit_for_bit(tmp_p
     assert diag["commands"] >= 0.9 * SIM_SECONDS * 50            # observers still see every command
 
 
-def test_an_unreadable_allocator_parameter_file_stops_the_sim_with_a_reason(tmp_path):
+@pytest.mark.parametrize("content, reason", [
+    (None, "'allocator_params_file': .* cannot be read"),
+    ("a: [\n", "'allocator_params_file': .*Couldn't parse params file"),
+    ("/**/aerostat_allocator:\n  ros__parameters:\n    mode: bogus\n", "'mode': must be one of"),
+    ("/**/aerostat_allocator:\n  ros__parameters:\n    force_weight: .nan\n", "'force_weight': .*out of range"),
+])
+def test_a_bad_allocator_parameter_file_stops_the_sim_with_a_reason(tmp_path, content, reason):
+    path = tmp_path / "allocator.yaml"
+    if content is not None:
+        path.write_text(content)
     sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "allocator_in_process:=true",
-                                                     "-p", f"allocator_params_file:={tmp_path / 'nope.yaml'}"],
-                      tmp_path / "sim_bad.log")
+                                                     "-p", f"allocator_params_file:={path}"], tmp_path / "sim_bad.log")
     try:
-        assert sim.proc.wait(timeout=30) == 2
+        assert sim.proc.wait(timeout=30) == 2, sim.output()
     finally:
         sim.stop()
-    assert "allocator_params_file" in sim.output() and "cannot be read" in sim.output()
+    assert re.search("cannot start: parameter " + reason, sim.output()), sim.output()

@@ -16,7 +16,8 @@ from rclpy.time import Time
 from builtin_interfaces.msg import Time as TimeMsg
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, await_or_execute
-from rclpy.exceptions import InvalidHandle, ParameterUninitializedException
+from rclpy.exceptions import (InvalidHandle, InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterUninitializedException)
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from aerostat_ros import contract
@@ -91,20 +92,27 @@ def descriptor(description, kind, low=None, high=None, read_only=False, step=0.0
 
 
 def declare_parameters(node, table: dict) -> dict:
-    """Declare {name: (default, type, description, low, high, read_only)}; return their values."""
+    """Declare {name: (default, type, description, low, high, read_only)}; return their values.  A value given at
+    start (a parameter file, -p) out of its range or of another type is a ParameterError naming it."""
     values = {}
-    for name, (default, kind, desc, low, high, ro) in table.items():
-        if isinstance(default, list) and not default:
-            # rclpy takes [] for a byte array: declare the type itself, and read "not set" as the empty default
-            node.declare_parameter(name, Parameter.Type(kind), descriptor(desc, kind, low, high, ro))
-            try:
-                values[name] = list(node.get_parameter(name).value or [])
-            except ParameterUninitializedException:
-                values[name] = []
-        else:
-            node.declare_parameter(name, default, descriptor(desc, kind, low, high, ro))
-            values[name] = node.get_parameter(name).value
+    for name, entry in table.items():
+        try:
+            values[name] = _declare(node, name, *entry)
+        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+            raise ParameterError(name, str(exc)) from None
     return values
+
+
+def _declare(node, name, default, kind, desc, low, high, ro):
+    if isinstance(default, list) and not default:
+        # rclpy takes [] for a byte array: declare the type itself, and read "not set" as the empty default
+        node.declare_parameter(name, Parameter.Type(kind), descriptor(desc, kind, low, high, ro))
+        try:
+            return list(node.get_parameter(name).value or [])
+        except ParameterUninitializedException:
+            return []
+    node.declare_parameter(name, default, descriptor(desc, kind, low, high, ro))
+    return node.get_parameter(name).value
 
 
 def model_params_of(values: dict) -> AerostatParams:

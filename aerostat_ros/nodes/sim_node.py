@@ -19,6 +19,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 
@@ -36,6 +37,7 @@ from aerostat_ros.model.wind import SEVERITIES, WindConfig, dryden_intensity_and
 from aerostat_ros.sim.engine import CommandRejected, SimEngine, WindRejected
 from aerostat_ros.sim.pacing import MAX_TICK_S, Pacer
 
+RCLError = _rclpy.RCLError
 COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
 CONTROLLER_RESEND_S = 0.2    # controller lock-step: the awaited frame is sent again this often (wall time)
 WRITER_HISTORY = 1000        # samples each output's writer keeps for reliable repair (resident memory: no change seen)
@@ -477,6 +479,8 @@ class AerostatSimNode(Node):
         try:
             self.vehicles = [VehicleSim(self, spec, p["physics_rate_hz"], p["command_timeout_s"], p["start_armed"],
                                         self.fleet, k, self.wind_values) for k, spec in enumerate(specs)]
+        except ParameterError:
+            raise                                  # a vehicle's own (its allocator's) parameter, named as it is
         except ValueError as exc:
             raise ParameterError("wind", str(exc)) from None
         for name in ("publish_rate_hz", "real_time_factor"):
@@ -524,11 +528,15 @@ class AerostatSimNode(Node):
         from aerostat_ros.nodes.allocator_node import AllocatorNode
 
         args = ["--ros-args", "--params-file", self.allocator_params_file] if self.allocator_params_file else None
-        return AllocatorNode(model_params=spec.params, deliver=deliver, context=self.context,
-                             namespace=self.get_namespace() if spec.namespace is None else "/" + spec.namespace,
-                             cli_args=args, use_global_arguments=False,
-                             parameter_overrides=[Parameter("use_sim_time", value=True),
-                                                  Parameter("frame_prefix", value=spec.frame_prefix)])
+        try:
+            return AllocatorNode(model_params=spec.params, deliver=deliver, context=self.context,
+                                 namespace=self.get_namespace() if spec.namespace is None else "/" + spec.namespace,
+                                 cli_args=args, use_global_arguments=False,
+                                 parameter_overrides=[Parameter("use_sim_time", value=True),
+                                                      Parameter("frame_prefix", value=spec.frame_prefix)])
+        except RCLError as exc:                   # the file is no parameter file
+            raise ParameterError("allocator_params_file",
+                                 f"{self.allocator_params_file!r}: {str(exc).splitlines()[0]}") from None
 
     @property
     def companions(self) -> list:
