@@ -35,8 +35,8 @@ flu_to_frd = frd_to_flu
 
 
 def quat_multiply(a, b):
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
+    aw, ax, ay, az = np.asarray(a, dtype=float).tolist()      # Python floats: numpy scalars cost ~10x the arithmetic
+    bw, bx, by, bz = np.asarray(b, dtype=float).tolist()
     return np.array([
         aw * bw - ax * bx - ay * by - az * bz,
         aw * bx + ax * bw + ay * bz - az * by,

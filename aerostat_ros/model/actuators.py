@@ -56,9 +56,11 @@ class ThrusterActuators:
 
     def settled(self, thrust_cmd_n, tilt_cmd_rad) -> bool:
         """True when a step would change nothing: actual values equal the (clipped) commands exactly."""
-        # the clip as minimum(maximum()), and == then all(): the same test at a third of np.clip/array_equal's cost
-        return bool((self.tilt_rad == tilt_cmd_rad).all()
-                    and (self.thrust_n == np.minimum(np.maximum(thrust_cmd_n, 0.0), self.thrust_max_n)).all())
+        # in floats, as step: a fraction of np.clip and np.array_equal's cost for four values
+        if self.tilt_rad.tolist() != [float(c) for c in tilt_cmd_rad]:
+            return False
+        f_max = self.thrust_max_n
+        return self.thrust_n.tolist() == [min(max(float(c), 0.0), f_max) for c in thrust_cmd_n]
 
     def wrench(self) -> np.ndarray:
         """Body wrench (FRD) of the actual thrusts at the actual tilts."""
