@@ -686,12 +686,15 @@ class AerostatSimNode(Node):
         after it."""
         per, per_clock = self._steps_per_publish(), self._steps_per_clock()
         target = self.steps + (per - self.steps % per)
-        while self.steps < target:                  # in chunks up to each /clock instant (clock_rate_hz) before it
+        passed = []                                 # the /clock instants (clock_rate_hz) the frame steps through
+        while self.steps < target:
             if not self._step_all(min(target - self.steps, per_clock - self.steps % per_clock)):
                 break
             if self.steps < target and self.steps % per_clock == 0:
-                self._publish_clock()
-        self._publish_outputs()
+                passed.append(self._clock_stamp())
+        # the outputs first, then those instants' /clock and the frame's: the controller has its odometry at once
+        # and takes its /clock while the sim waits (the clock still never goes back)
+        self._publish_outputs(passed)
         for v in self.vehicles:
             v.awaiting_s = v.engine.t_s
         self._awaiting_since = self.steady.now().nanoseconds * 1e-9
@@ -759,10 +762,13 @@ class AerostatSimNode(Node):
         return response
 
     # --- outputs ------------------------------------------------------------------------------------------
-    def _publish_outputs(self):
+    def _publish_outputs(self, clocks_before=()):
+        """Every vehicle's outputs, then /clock: at ``clocks_before`` (earlier instants not yet sent), and now."""
         stamp = self._clock_stamp()
         for v in self.vehicles:
             v.publish_outputs(stamp if not self.fleet else None)
+        for earlier in clocks_before:
+            self._publish_clock(earlier)
         self._publish_clock(stamp)
 
     def _clock_stamp(self):
