@@ -5,7 +5,6 @@ callback each, use_sim_time can be switched off and on again, and a negative /cl
 import time
 
 import pytest
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
