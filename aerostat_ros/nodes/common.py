@@ -21,6 +21,7 @@ from rclpy.exceptions import (InvalidHandle, InvalidParameterTypeException, Inva
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from aerostat_ros import contract
+from aerostat_ros.nodes.cdr import stamp_parts
 from aerostat_ros.model.params import AerostatParams, ParameterError, load_params, preset
 
 D, I, B, S = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_BOOL,
@@ -74,8 +75,8 @@ def quiet_publisher(node, msg_class, name: str, qos):
 
 
 def stamp_of(t_s: float) -> TimeMsg:
-    sec = int(math.floor(t_s))
-    return TimeMsg(sec=sec, nanosec=int(round((t_s - sec) * 1e9)) % 1_000_000_000)
+    sec, nanosec = stamp_parts(t_s)
+    return TimeMsg(sec=sec, nanosec=nanosec)
 
 
 def seconds_of(stamp: TimeMsg) -> float:
