@@ -136,34 +136,36 @@ def test_duplicate_vehicle_names_are_refused(tmp_path):
 
 def test_a_fleet_with_its_allocators_in_the_sims_process_flies_each_vehicle_on_its_own(tmp_path):
     """allocator_in_process in a fleet: each vehicle's allocator under its namespace and frame prefix; a wrench
-    request to one moves only that one, and its thruster commands go out on its own topic."""
+    request to one moves only that one, and its thruster commands go out on its own topic.  Names of its own: the
+    module's fleet (aerostat1, aerostat2) still runs."""
     from geometry_msgs.msg import WrenchStamped
 
-    sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", "__ns:=/", "-p", "vehicles:=['aerostat1','aerostat2']",
+    sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", "__ns:=/", "-p", "vehicles:=['hosted1','hosted2']",
                                                      "-p", "allocator_in_process:=true", "-p", "start_armed:=true",
                                                      "-p", "real_time_factor:=4.0", "-p", "command_timeout_s:=1000.0"],
                       tmp_path / "sim.log")
     probe = Probe("fleet_in_process_probe")
     try:
-        for v in FLEET:
+        hosted = ("hosted1", "hosted2")
+        for v in hosted:
             probe.listen(Odometry, name(v, "odom"))
             probe.listen(JointState, name(v, "thruster_command"))
-        request = probe.node.create_publisher(WrenchStamped, "/aerostat2/wrench_request", 10)
-        assert probe.wait_for(lambda: all(probe.last(name(v, "odom")) for v in FLEET)
+        request = probe.node.create_publisher(WrenchStamped, "/hosted2/wrench_request", 10)
+        assert probe.wait_for(lambda: all(probe.last(name(v, "odom")) for v in hosted)
                               and request.get_subscription_count() >= 1, 30), sim.output()
         for _ in range(20):
             msg = WrenchStamped()
-            msg.header.frame_id = "aerostat2/base_link"
+            msg.header.frame_id = "hosted2/base_link"
             msg.wrench.force.x = 60.0
             request.publish(msg)
             probe.spin_for(0.1)
         probe.spin_for(1.0)
-        speed = {v: probe.last(name(v, "odom")).twist.twist.linear.x for v in FLEET}
-        assert speed["aerostat2"] > 0.05 and abs(speed["aerostat1"]) < 1e-9, speed
-        assert probe.messages[name("aerostat2", "thruster_command")] and not probe.messages[name("aerostat1",
-                                                                                               "thruster_command")]
+        speed = {v: probe.last(name(v, "odom")).twist.twist.linear.x for v in hosted}
+        assert speed["hosted2"] > 0.05 and abs(speed["hosted1"]) < 1e-9, speed
+        assert probe.messages[name("hosted2", "thruster_command")] and not probe.messages[name("hosted1",
+                                                                                             "thruster_command")]
         nodes = probe.node.get_node_names_and_namespaces()
-        assert {("aerostat_allocator", "/aerostat1"), ("aerostat_allocator", "/aerostat2")} <= set(nodes)
+        assert {("aerostat_allocator", "/hosted1"), ("aerostat_allocator", "/hosted2")} <= set(nodes)
     finally:
         probe.destroy()
         sim.stop()
