@@ -118,6 +118,31 @@ def test_bad_setpoints_and_odometry_are_rejected_counted_and_the_last_good_kept(
     assert diag(probe)["mode"] == "position_hold" and node.alive()
 
 
+def test_a_path_again_with_its_stamp_is_a_resend_and_with_a_new_one_a_new_leg(lone):
+    """The bridge resends its go-to and mission legs every second with their first stamp: the controller flies on
+    (path_resends counted); the same waypoints with another stamp are a new path, flown from the start."""
+    node, probe, pubs = lone
+    pubs["odom"].publish(odometry(20.0))
+    probe.spin_for(0.2)
+    before = diag(probe)
+    accepted, resends = int(before.get("setpoints_accepted", 0)), int(before.get("path_resends", 0))
+
+    def path(sec):
+        m = Path()
+        m.header.frame_id, m.header.stamp = "odom", Time(sec=sec, nanosec=5)
+        m.poses = [pose(0.0, 20.0), pose(20.0, 20.0)]
+        return m
+
+    for _ in range(3):
+        pubs["path"].publish(path(20))
+        probe.spin_for(0.3)
+    assert probe.wait_for(lambda: int(diag(probe).get("path_resends", 0)) == resends + 2, 5), diag(probe)
+    assert int(diag(probe)["setpoints_accepted"]) == accepted + 1 and diag(probe)["mode"] == "path"
+    pubs["path"].publish(path(21))                             # a new stamp: a new path
+    assert probe.wait_for(lambda: int(diag(probe).get("setpoints_accepted", 0)) == accepted + 2, 5), diag(probe)
+    assert int(diag(probe)["path_resends"]) == resends + 2
+
+
 def test_stale_odometry_gives_zero_requests_and_an_error(lone):
     node, probe, pubs = lone
     pubs["odom"].publish(odometry(13.0))

@@ -97,14 +97,16 @@ def mode_of(gcs, timeout=5.0, predicate=lambda mode: True):
     return None if hb is None else BLIMP.get(hb.custom_mode)
 
 
-def wait_near(gcs, n, e, radius, sim_seconds):
-    """The LOCAL_POSITION_NED samples until within radius (horizontal) of (n, e) or sim_seconds passed."""
+def wait_near(gcs, n, e, radius, sim_seconds, wall_seconds=240.0):
+    """The LOCAL_POSITION_NED samples until within radius (horizontal) of (n, e), sim_seconds passed, or (a sim that
+    stands still must fail the test, not hang it) wall_seconds."""
     start = position(gcs).time_boot_ms
-    track = []
+    track, wall_end = [], time.monotonic() + wall_seconds
     while True:
         m = position(gcs)
         track.append(m)
-        if math.hypot(m.x - n, m.y - e) < radius or m.time_boot_ms - start > sim_seconds * 1000:
+        if (math.hypot(m.x - n, m.y - e) < radius or m.time_boot_ms - start > sim_seconds * 1000
+                or time.monotonic() > wall_end):
             return track
 
 

@@ -87,7 +87,8 @@ class ControllerNode(Node):
         self.achieved = None
         self.last = None                     # the last ControlOutput
         self.counts = {"setpoints_accepted": 0, "setpoints_rejected": 0, "odometry_rejected": 0,
-                       "stale_zero_requests": 0, "requests": 0}
+                       "stale_zero_requests": 0, "requests": 0, "path_resends": 0}
+        self.last_path = None                # (stamp sec, nanosec, PathSetpoint) of the path last taken
         self.stale = False
         self.create_timer(1.0 / p["stale_check_rate_hz"], self._check_stale)
         self.create_timer(1.0, self._publish_diagnostics)
@@ -185,6 +186,11 @@ class ControllerNode(Node):
             raise SetpointRejected("a path needs odometry first (it starts from where the vehicle is)")
         sp = PathSetpoint(tuple(tuple(frames.enu_to_ned([ps.pose.position.x, ps.pose.position.y,
                                                           ps.pose.position.z])) for ps in msg.poses))
+        key = (msg.header.stamp.sec, msg.header.stamp.nanosec, sp)
+        if key == self.last_path:                # the same path again, same stamp: a resend, not a new leg
+            self.counts["path_resends"] += 1
+            return
+        self.last_path = key
         self.controller.set_path(sp, self.x)
         self._accepted(f"flying a path of {len(sp.waypoints_ned_m)} waypoints")
 

@@ -292,10 +292,10 @@ class BridgeActions(Actions):
 
 
 class Guide:
-    """The navigator's Guidance to the controller node: each new one once, as the controller's setpoint topics
+    """The navigator's Guidance to the controller node: each new one as the controller's setpoint topics
     (position, velocity, path); 'none' and 'zero' as its idle service (and, for zero, a zero wrench request).  A
-    position or velocity is sent again every RESEND_S, so a controller started later still gets it (a path is
-    not: it would restart the leg)."""
+    position, velocity or path is sent again every RESEND_S, so a controller that missed it or started later still
+    gets it; a path again with its first stamp, which the controller takes as the same path, not a new leg."""
 
     RESEND_S = 1.0
 
@@ -310,12 +310,14 @@ class Guide:
         self.frame = prefixed(node.frame_prefix, ctl.frames["world"])
         self.last = None
         self.last_sent_s = -math.inf
+        self.first_stamp = None              # the stamp the current guidance was first sent with
         self.speed_set = None
         self.sent = 0
 
     def send(self, g):
         now = time.monotonic()
-        if g is self.last and not (g.kind in ("position", "velocity") and now - self.last_sent_s > self.RESEND_S):
+        resend_due = g.kind in ("position", "velocity", "path") and now - self.last_sent_s > self.RESEND_S
+        if g is self.last and not resend_due:
             return
         first = g is not self.last
         self.last, self.last_sent_s = g, now
@@ -328,6 +330,8 @@ class Guide:
                     n.actions.manual_wrench(np.zeros(WRENCH_SIZE))
             return
         stamp = n.get_clock().now().to_msg()
+        if first:
+            self.first_stamp = stamp
         if g.kind == "velocity":
             m = self.topics["velocity_setpoint"].msg_class()
             m.header.stamp, m.header.frame_id = stamp, self.frame
@@ -342,7 +346,7 @@ class Guide:
         elif g.kind == "path":
             self._speed(g.speed_mps)
             m = self.topics["path"].msg_class()
-            m.header.stamp, m.header.frame_id = stamp, self.frame
+            m.header.stamp, m.header.frame_id = self.first_stamp, self.frame     # a resend: the same stamp
             for wp in g.waypoints_ned_m:
                 ps = PoseStamped()
                 ps.header = m.header
