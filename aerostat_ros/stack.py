@@ -54,13 +54,13 @@ def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bo
         out = {"use_sim_time": bool(use_sim_time and not node.owns_clock)}
         if preset:
             out["model_preset"] = preset
-        if node is sim and allocator_in_sim:
-            out["allocator_in_process"] = True
         return {**out, **extra}
 
     def planned_sim(ns, **extra):
-        files = {"allocator_params_file": allocator.params_file} if allocator_in_sim else {}
-        return PlannedNode(sim.name, sim, ns, params(sim, **extra), files)
+        if not allocator_in_sim:
+            return PlannedNode(sim.name, sim, ns, params(sim, **extra))
+        return PlannedNode(sim.name, sim, ns, params(sim, allocator_in_process=True, **extra),
+                           {"allocator_params_file": allocator.params_file})
 
     if vehicles == 1:
         return [planned_sim(namespace) if n is sim else PlannedNode(n.name, n, namespace, params(n)) for n in STACK

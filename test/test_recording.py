@@ -173,7 +173,8 @@ def test_a_message_s_own_stamp_is_read_from_its_cdr_and_nonsense_is_none():
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Bool
 
-    from aerostat_ros.nodes.recorder_node import leading_stamp, stamp_ns
+    from aerostat_ros.nodes.cdr import stamp_ns
+    from aerostat_ros.nodes.recorder_node import leading_stamp
 
     odom = Odometry()
     odom.header.stamp.sec, odom.header.stamp.nanosec = 12, 345

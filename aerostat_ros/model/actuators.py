@@ -37,8 +37,7 @@ class ThrusterActuators:
     def step(self, thrust_cmd_n, tilt_cmd_rad, dt: float):
         # element by element in floats: for four thrusters a quarter of the cost of the numpy array operations
         # (the sim steps this every physics step while a command changes), with the same arithmetic
-        f_max = self.thrust_max_n
-        target = [min(max(float(c), 0.0), f_max) for c in thrust_cmd_n]
+        target = self._thrust_target(thrust_cmd_n)
         if self.time_constant_s > 0.0:
             decay = math.exp(-dt / self.time_constant_s)
             self.thrust_n = np.array([t + (f - t) * decay for t, f in zip(target, self.thrust_n.tolist())])
@@ -59,8 +58,12 @@ class ThrusterActuators:
         # in floats, as step: a fraction of np.clip and np.array_equal's cost for four values
         if self.tilt_rad.tolist() != [float(c) for c in tilt_cmd_rad]:
             return False
+        return self.thrust_n.tolist() == self._thrust_target(thrust_cmd_n)
+
+    def _thrust_target(self, thrust_cmd_n) -> list:
+        """The commanded thrusts clipped to [0, thrust_max_n], as floats."""
         f_max = self.thrust_max_n
-        return self.thrust_n.tolist() == [min(max(float(c), 0.0), f_max) for c in thrust_cmd_n]
+        return [min(max(float(c), 0.0), f_max) for c in thrust_cmd_n]
 
     def wrench(self) -> np.ndarray:
         """Body wrench (FRD) of the actual thrusts at the actual tilts."""

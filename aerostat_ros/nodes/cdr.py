@@ -10,7 +10,8 @@ alignment padding, which rclpy leaves unset and this writes as zeros).
 
 CDR in brief: primitives are aligned to their size, counted from the end of the encapsulation header; a string is a
 uint32 length (with its terminating NUL) and its bytes; a sequence a uint32 count and its elements; a fixed array
-just its elements.  No ROS import here.
+just its elements.  ``stamp_ns`` reads the leading stamp back (the recorder's time for a message).  No ROS import
+here.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import struct
 
 ENCAPSULATION_CDR_LE = b"\x00\x01\x00\x00"
 _U32 = struct.Struct("<I")
+STAMP = struct.Struct("<iI")          # builtin_interfaces/Time: int32 sec, uint32 nanosec
 
 
 def stamp_parts(t_s: float) -> tuple:
@@ -28,6 +30,16 @@ def stamp_parts(t_s: float) -> tuple:
     if nanosec >= 1_000_000_000:
         sec, nanosec = sec + 1, nanosec - 1_000_000_000
     return sec, nanosec
+
+
+def stamp_ns(data: bytes):
+    """The leading Time of a serialized message (a std_msgs/Header's stamp, rosgraph_msgs/Clock's clock), ns; None
+    when the data is too short, big-endian or the time negative."""
+    start = len(ENCAPSULATION_CDR_LE)
+    if len(data) < start + STAMP.size or data[1] != ENCAPSULATION_CDR_LE[1]:
+        return None
+    sec, nanosec = STAMP.unpack_from(data, start)
+    return sec * 1_000_000_000 + nanosec if sec >= 0 else None
 
 
 class Layout:
@@ -53,7 +65,7 @@ class Layout:
         return self
 
     def stamp(self, name: str = "stamp") -> "Layout":
-        return self.field(name, "iI", 4)                        # builtin_interfaces/Time: int32 sec, uint32 nanosec
+        return self.field(name, STAMP.format[1:], 4)
 
     def string(self, text: str) -> "Layout":
         data = text.encode()

@@ -14,7 +14,6 @@ the count per topic is logged on exit and in /diagnostics.  Ctrl-C (SIGINT) or S
 
 from __future__ import annotations
 
-import struct
 import time
 from pathlib import Path
 
@@ -25,12 +24,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from aerostat_ros import contract
 from rclpy.clock import Clock, ClockType
 
+from aerostat_ros.nodes.cdr import stamp_ns
 from aerostat_ros.nodes.common import D, S, Taps, declare_parameters, run_node
 from aerostat_ros.recording.writer import Ros2McapWriter, qos_yaml
 
 RECEIVE_DEPTH = 10000         # the subscriptions' history: room for bursts (a lock-step call sends a /clock per step)
 PUBLISHER_REFRESH_S = 2.0     # how often the publishers of each topic are counted (loss counting needs one)
-CDR_STAMP = struct.Struct("<iI")   # after the 4-byte CDR encapsulation header: a leading Time's sec and nanosec
 
 PARAMETERS = {
     "output": ("", S, "the MCAP file to write (default runs/aerostat-<date>-<time>.mcap in the working directory)",
@@ -44,15 +43,6 @@ def leading_stamp(msg_class) -> bool:
     """Whether a message type starts with a Time (a std_msgs/Header, or rosgraph_msgs/Clock's clock)."""
     first = next(iter(msg_class.get_fields_and_field_types().values()), "")
     return first in ("std_msgs/Header", "builtin_interfaces/Time")
-
-
-def stamp_ns(data: bytes):
-    """The leading Time of a little-endian CDR message, ns (None when the data is too short, big-endian or the
-    time negative)."""
-    if len(data) < 12 or data[1] != 1:
-        return None
-    sec, nanosec = CDR_STAMP.unpack_from(data, 4)
-    return sec * 1_000_000_000 + nanosec if sec >= 0 else None
 
 
 def contract_topics(namespace: str):
