@@ -7,14 +7,14 @@ from __future__ import annotations
 
 import importlib
 import math
-import sys
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
 import yaml
 
-PACKAGE = "aerostat_ros"
+from aerostat_ros.share import share_path
+
 DEFAULT_NAMESPACE = "/aerostat"     # the nodes' namespace unless remapped (-r __ns:=/other)
 
 
@@ -25,21 +25,8 @@ def resolve(name: str, namespace: str = DEFAULT_NAMESPACE) -> str:
 
 
 def schema_dir() -> Path:
-    """msg_schemas/ beside the package (source or editable install), else the installed share/ copy."""
-    here = Path(__file__).resolve().parent.parent / "msg_schemas"
-    if here.is_dir():
-        return here
-    candidates = [Path(sys.prefix) / "share" / PACKAGE / "msg_schemas"]
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        candidates.insert(0, Path(get_package_share_directory(PACKAGE)) / "msg_schemas")
-    except Exception:  # noqa: BLE001 - no ament index: fall back to the prefix
-        pass
-    for c in candidates:
-        if c.is_dir():
-            return c
-    raise FileNotFoundError(f"msg_schemas not found (looked in {here} and {candidates})")
+    """msg_schemas/ of the package (aerostat_ros.share)."""
+    return share_path("msg_schemas")
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+MAX_POSITION_M = 1.0e6        # no position, waypoint or fence from outside lies farther from the origin (1000 km)
+
 
 def checked_vector(name: str, values, size: int, bound: float, error=ValueError) -> np.ndarray:
     """``values`` as a float vector of ``size`` finite elements within +-bound, or ``error`` naming the fault."""

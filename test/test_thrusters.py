@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aerostat_ros.model.thrusters import (extended_thrust_matrix, join_components, split_components,
-                                          thrust_matrix, wrap_angle_rad, wrench_from_thrusters)
+                                          thrust_matrix, wrench_from_thrusters)
 
 ARM = 7.5
 
@@ -66,11 +66,3 @@ def test_wrong_sizes_are_rejected():
        st.lists(st.floats(-np.pi, np.pi), min_size=4, max_size=4))
 def test_fast_wrench_equals_h_delta_f(f, delta):
     assert np.allclose(wrench_from_thrusters(f, delta, ARM), thrust_matrix(delta, ARM) @ np.array(f), atol=1e-9)
-
-
-def test_the_actuators_float_wrap_is_wrap_angle_rad_bit_for_bit():
-    from aerostat_ros.model.actuators import _wrap
-
-    angles = np.concatenate([np.linspace(-20.0, 20.0, 4001), [np.pi, -np.pi, 3 * np.pi, 0.0, -0.0, 1e-300]])
-    assert [_wrap(float(a)) for a in angles] == wrap_angle_rad(angles).tolist()
-    assert _wrap(3.5) != 3.5 and -np.pi <= _wrap(3.5) < np.pi          # it does wrap

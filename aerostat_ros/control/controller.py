@@ -20,16 +20,16 @@ from enum import Enum
 import numpy as np
 
 from aerostat_ros.model.dynamics import rotation_body_to_earth
+from aerostat_ros.model.geometry import rz_transpose, wrap_pi
 from aerostat_ros.model.state import (EULER, LX, LX_DOT, LY, LY_DOT, P, PHI, POSITION, PSI, Q, R, STATE_SIZE,
                                       TAU_L, TAU_M, TAU_X, TAU_Y, THETA, U, V, VELOCITY, W, WRENCH_SIZE)
 
 from aerostat_ros.model.linear import REDUCED_STATES
-from aerostat_ros.validation import checked_vector
+from aerostat_ros.validation import MAX_POSITION_M, checked_vector
 
 from .design import INTEGRATED, N_REDUCED, GainSchedule
 from .params import ControllerParams
 
-MAX_POSITION_M = 1.0e6
 MAX_SPEED_SETPOINT_MPS = 100.0
 FLOW_FRAME_MIN_SPEED_MPS = 0.05     # below this commanded speed the flow frame keeps its last direction
 MAX_STEP_S = 0.5                    # a longer gap between updates integrates as this long
@@ -118,24 +118,14 @@ class ControlOutput:
         return cls(np.zeros(WRENCH_SIZE), mode)
 
 
-def rotate_xy(a, b, angle):
-    """The 2-D vector (a, b) seen in a frame turned by ``angle`` about z (its components there)."""
-    c, s = math.cos(angle), math.sin(angle)
-    return c * a + s * b, -s * a + c * b
-
-
-def wrap_pi(angle):
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def to_flow_frame(x, chi):
     """The reduced quantities of a state seen in the body frame turned by chi about z (small roll and pitch)."""
     y = x.copy()
-    y[U], y[V] = rotate_xy(x[U], x[V], chi)
-    y[P], y[Q] = rotate_xy(x[P], x[Q], chi)
-    y[PHI], y[THETA] = rotate_xy(x[PHI], x[THETA], chi)
-    y[LX], y[LY] = rotate_xy(x[LX], x[LY], chi)
-    y[LX_DOT], y[LY_DOT] = rotate_xy(x[LX_DOT], x[LY_DOT], chi)
+    y[U], y[V] = rz_transpose(x[U], x[V], chi)
+    y[P], y[Q] = rz_transpose(x[P], x[Q], chi)
+    y[PHI], y[THETA] = rz_transpose(x[PHI], x[THETA], chi)
+    y[LX], y[LY] = rz_transpose(x[LX], x[LY], chi)
+    y[LX_DOT], y[LY_DOT] = rz_transpose(x[LX_DOT], x[LY_DOT], chi)
     return y
 
 
@@ -147,8 +137,8 @@ def wrench_to_flow_frame(tau, chi):
 def wrench_from_flow_frame(tau, chi):
     """A flow-frame wrench's components in the body frame."""
     out = tau.copy()
-    out[TAU_X], out[TAU_Y] = rotate_xy(tau[TAU_X], tau[TAU_Y], -chi)
-    out[TAU_L], out[TAU_M] = rotate_xy(tau[TAU_L], tau[TAU_M], -chi)
+    out[TAU_X], out[TAU_Y] = rz_transpose(tau[TAU_X], tau[TAU_Y], -chi)
+    out[TAU_L], out[TAU_M] = rz_transpose(tau[TAU_L], tau[TAU_M], -chi)
     return out
 
 

@@ -18,9 +18,9 @@ from enum import Enum
 
 import numpy as np
 
-from aerostat_ros.validation import checked_vector
+from aerostat_ros.model.geometry import rz
+from aerostat_ros.validation import MAX_POSITION_M, checked_vector
 
-MAX_POSITION_M = 1.0e6
 MAX_MISSION_ITEMS = 1000
 LOITER_MAX_LEAD_S = 10.0          # the sticks move the loiter target at most this many seconds of stick rate ahead
 VELOCITY_TARGET_TIMEOUT_S = 1.0   # an external velocity target older than this (wall) becomes zero velocity
@@ -364,8 +364,8 @@ class Navigator:
     def _velocity_from_sticks(self):
         c = self.config
         f, r, u, y = self.sticks or (0.0, 0.0, 0.0, 0.0)
-        ch, sh = math.cos(self.heading), math.sin(self.heading)
-        v = (c.velocity_max_mps * (f * ch - r * sh), c.velocity_max_mps * (f * sh + r * ch), -c.climb_max_mps * u)
+        north, east = rz(c.velocity_max_mps * f, c.velocity_max_mps * r, self.heading)
+        v = (north, east, -c.climb_max_mps * u)
         self._guide("velocity", velocity_ned_mps=v, yaw_rate_radps=c.yaw_rate_max_radps * y)
 
     def velocity_target(self, velocity_ned_mps, yaw_rate_radps, now_wall_s) -> str:
@@ -555,8 +555,7 @@ class Navigator:
     def _move_loiter_target(self, dt):
         c = self.config
         f, r, u, _ = self.sticks
-        ch, sh = math.cos(self.heading), math.sin(self.heading)
-        step = c.loiter_speed_mps * dt * np.array([f * ch - r * sh, f * sh + r * ch, -u])
+        step = c.loiter_speed_mps * dt * np.array([*rz(f, r, self.heading), -u])
         target = self.loiter_target + step
         lead = target - self.position
         limit = c.loiter_speed_mps * LOITER_MAX_LEAD_S

@@ -21,6 +21,7 @@ import numpy as np
 
 from aerostat_ros import frames
 from aerostat_ros.control.navigator import MissionRejected, NavConfig, Navigator, NavMode
+from aerostat_ros.model.geometry import rz
 from aerostat_ros.model.state import WRENCH_SIZE
 
 from .mission import FENCE, GLOBAL_FRAMES, MISSION, RALLY, Geo, MissionProtocol, global_position
@@ -989,10 +990,9 @@ class Vehicle:
             return
         frame, t = msg.coordinate_frame, self.telemetry
         psi = t.euler()[2]
-        c, s = math.cos(psi), math.sin(psi)
 
         def heading_to_ned(v):                     # BODY frames: x forward, y right about the heading, z down
-            return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+            return np.array([*rz(v[0], v[1], psi), v[2]])
 
         def position():
             xyz = np.array([msg.x, msg.y, msg.z], dtype=float)

@@ -4,13 +4,9 @@ import math
 
 import numpy as np
 
+from .geometry import wrap_pi
 from .params import AerostatParams
 from .thrusters import THRUSTER_COUNT, wrench_from_thrusters
-
-
-def _wrap(angle_rad: float) -> float:
-    """thrusters.wrap_angle_rad for one float: into [-pi, pi)."""
-    return (angle_rad + math.pi) % (2 * math.pi) - math.pi
 
 
 class ThrusterActuators:
@@ -46,9 +42,9 @@ class ThrusterActuators:
         max_move = self.tilt_rate_limit_radps * dt
         tilt, rate = [], []
         for cmd, now in zip([float(c) for c in tilt_cmd_rad], self.tilt_rad.tolist()):
-            error = _wrap(cmd - now)                                   # the shortest way round
+            error = wrap_pi(cmd - now)                                   # the shortest way round
             move = min(max(error, -max_move), max_move)
-            tilt.append(cmd if abs(error) <= max_move else _wrap(now + move))
+            tilt.append(cmd if abs(error) <= max_move else wrap_pi(now + move))
             rate.append(move / dt)
         self.tilt_rad = np.array(tilt)
         self.tilt_rate_radps = np.array(rate)

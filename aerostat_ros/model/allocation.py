@@ -42,7 +42,8 @@ import numpy as np
 from numba import njit
 
 from .params import AerostatParams
-from .thrusters import THRUSTER_COUNT, extended_thrust_matrix, join_components, wrap_angle_rad, wrench_from_thrusters
+from .geometry import wrap_pi_array
+from .thrusters import THRUSTER_COUNT, extended_thrust_matrix, join_components, wrench_from_thrusters
 
 NULL_SIGN = np.array([1.0, -1.0, 1.0, -1.0])     # u_i = u_p,i + s_i z  (null space of B, §9.2)
 ZERO_THRUST_N = 1e-10                              # below this f_i, delta_i keeps its previous value
@@ -197,8 +198,8 @@ class ConstrainedAllocator:
                                                             self.zero_thrust_n)
                 tilt = np.where(idle & (f_free > self.zero_thrust_n), tilt_free, tilt)
             # clip to the sector (the steering above, and rounding, may leave a tilt outside it)
-            step = wrap_angle_rad(tilt - self.tilt_rad)
-            tilt = np.where(np.abs(step) > half, wrap_angle_rad(self.tilt_rad + np.clip(step, -half, half)), tilt)
+            step = wrap_pi_array(tilt - self.tilt_rad)
+            tilt = np.where(np.abs(step) > half, wrap_pi_array(self.tilt_rad + np.clip(step, -half, half)), tilt)
             rate_limited = (np.abs(step) >= half * (1 - 1e-9)) & (thrust > self.zero_thrust_n)
         else:
             rate_limited = np.zeros(THRUSTER_COUNT, dtype=bool)

@@ -23,11 +23,6 @@ E_RADIAL, E_TANGENTIAL = _unit_vectors()
 E_Z = np.array([0.0, 0.0, 1.0])
 
 
-def wrap_angle_rad(angle_rad):
-    """Angles into [-pi, pi): a thruster turns freely about its radial axis, so tilts are equal modulo 2 pi."""
-    return np.remainder(np.asarray(angle_rad, dtype=float) + np.pi, 2 * np.pi) - np.pi
-
-
 def thrust_matrix(tilt_rad, arm_m):
     """h(delta), 6x4: tau_T = h(delta) f (docs/model.md §9.1, paper Eqs. (14)-(15))."""
     delta = np.asarray(tilt_rad, dtype=float)

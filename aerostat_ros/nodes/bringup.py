@@ -14,19 +14,13 @@ import time
 from pathlib import Path
 
 from aerostat_ros.contract import DEFAULT_NAMESPACE
+from aerostat_ros.share import share_path
 from aerostat_ros.stack import plan, ros_arguments
 
 
 def config_dir() -> Path:
-    here = Path(__file__).resolve().parents[2] / "config"
-    if here.is_dir():
-        return here
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory("aerostat_ros")) / "config"
-    except Exception:  # noqa: BLE001
-        return Path(sys.prefix) / "share" / "aerostat_ros" / "config"
+    """The parameter files of the stack (config/ of the package)."""
+    return share_path("config")
 
 
 PR_SET_PDEATHSIG = 1        # prctl(2)
