@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_LOG_DIR ?= $(CURDIR)/log/ros
 
-.PHONY: venv run test fuzz bench figures clean
+.PHONY: venv run test test-unit test-integration fuzz bench figures clean
 
 venv: $(STAMP)
 
@@ -26,6 +26,13 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q test
+
+# the edit loop: in-process tests only (no nodes, no clients)
+test-unit: $(STAMP)
+	$(BIN)/python -m pytest -q -m unit test
+
+test-integration: $(STAMP)
+	$(BIN)/python -m pytest -q -m integration test
 
 # The fuzz harness with ten times the examples of `make test` (and a fresh random seed each run).
 fuzz: $(STAMP)

@@ -1,8 +1,8 @@
 """Benchmark of the aerostat_sim node across processes (not a test): prints figures, ends with one JSON line.
 
   physics rate and CPU share of the node process in real time at 200 Hz and 1 kHz physics;
-  the largest real-time factor in as-fast-as-possible mode (real_time_factor 0, 200 Hz physics, 50 Hz
-  publishing in sim time), from the odometry stamps against wall time;
+  the factor achieved when paced at real_time_factor 2, and the largest in as-fast-as-possible mode
+  (real_time_factor 0), 200 Hz physics, 50 Hz publishing in sim time, from the odometry stamps against wall time;
   the latency from a thrust command to the first odometry that reflects it (median, p95), in real time.
 """
 
@@ -60,8 +60,9 @@ def real_time_rate(probe, physics_hz, seconds=6.0):
         sim.stop()
 
 
-def fastest_factor(probe, seconds=6.0):
-    sim = start(real_time_factor=0.0, publish_rate_hz=50.0)
+def achieved_factor(probe, real_time_factor=0.0, seconds=6.0):
+    """Sim seconds per wall second from the odometry stamps (real_time_factor 0: as fast as possible)."""
+    sim = start(real_time_factor=real_time_factor, publish_rate_hz=50.0)
     try:
         probe.messages[ODOM] = []
         assert probe.wait_for(lambda: len(probe.messages[ODOM]) >= 50, 30)
@@ -116,7 +117,9 @@ def main():
         r1k, cpu1k, over1k = real_time_rate(probe, 1000)
         print(f"real time, 1 kHz physics:  achieved {r1k:.1f} Hz, CPU {100 * cpu1k:.1f} % of a core, "
               f"{over1k} overruns")
-        rtf, odom_hz = fastest_factor(probe)
+        paced, _ = achieved_factor(probe, 2.0)
+        print(f"paced at real_time_factor 2 (200 Hz physics): achieved {paced:.2f}")
+        rtf, odom_hz = achieved_factor(probe)
         print(f"as fast as possible (200 Hz physics, 50 Hz sim-time publishing): real-time factor {rtf:.1f} "
               f"(odometry received at {odom_hz:.0f} msg/s wall)")
         med, p95, n = command_latency(probe)
@@ -128,7 +131,7 @@ def main():
     print(json.dumps({
         "physics_rate_hz_at_200": round(r200, 1), "cpu_share_at_200": round(cpu200, 3),
         "physics_rate_hz_at_1000": round(r1k, 1), "cpu_share_at_1000": round(cpu1k, 3),
-        "max_real_time_factor": round(rtf, 1),
+        "paced_factor_at_2": round(paced, 2), "max_real_time_factor": round(rtf, 1),
         "command_to_odom_latency_ms_median": round(1000 * med, 2),
         "command_to_odom_latency_ms_p95": round(1000 * p95, 2),
     }))

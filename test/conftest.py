@@ -14,6 +14,26 @@ os.environ.setdefault("ROS_PYTHON_CHECK_FIELDS", "1")
 
 import pytest  # noqa: E402
 
+# the time-out of each tier, s (pytest-timeout): a hang fails with the test's name instead of stalling CI
+TIMEOUT_S = {"unit": 60, "integration": 300, "slow": 600}
+PROCESS_FIXTURES = {"ros", "start_node"}     # what only an integration test may use
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every test is unit or integration: a test module that starts nodes or clients says so with
+    ``pytestmark = pytest.mark.integration``; the rest are unit, and a unit test that asks for rclpy or a node
+    process is a collection error.  Each tier gets its time-out unless the test sets its own."""
+    for item in items:
+        if item.get_closest_marker("integration") is None:
+            wrong = PROCESS_FIXTURES & set(getattr(item, "fixturenames", ()))
+            if wrong:
+                raise pytest.UsageError(f"{item.nodeid} uses {sorted(wrong)} but is not marked integration")
+            item.add_marker(pytest.mark.unit)
+        if item.get_closest_marker("timeout") is None:
+            tier = ("slow" if item.get_closest_marker("slow") else
+                    "integration" if item.get_closest_marker("integration") else "unit")
+            item.add_marker(pytest.mark.timeout(TIMEOUT_S[tier]))
+
 
 @pytest.fixture
 def start_node(tmp_path):

@@ -31,7 +31,7 @@ ARM_M = DEMO.derived.thruster_arm_m
 F_MAX_N = DEMO.thrust_max_n
 
 
-pytestmark = pytest.mark.usefixtures("ros")     # rclpy for this module (conftest)
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]     # rclpy for this module (conftest)
 
 
 @pytest.fixture

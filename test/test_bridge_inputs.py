@@ -22,7 +22,7 @@ BRIDGE = contract.load("aerostat_mavlink_bridge")
 TOPIC = {k: t.resolved for k, t in BRIDGE.topics.items()}
 GOOD_UP_M = 100.0
 
-pytestmark = pytest.mark.usefixtures("ros")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
 
 @pytest.fixture(scope="module")

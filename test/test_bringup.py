@@ -8,11 +8,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 
 from aerostat_ros.stack import STACK
 from mavlink_helpers import GroundStation, free_udp_ports
 from ros_helpers import ROOT
+
+pytestmark = pytest.mark.integration
 
 
 def node_pids(log_text):

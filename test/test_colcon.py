@@ -16,6 +16,8 @@ from nav_msgs.msg import Odometry
 from aerostat_ros.nodes.common import seconds_of
 from ros_helpers import ROOT, Probe
 
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
 RUN_LIKE_ROS2 = """
 import os, sys
 from ament_index_python.packages import get_package_prefix

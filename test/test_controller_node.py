@@ -21,7 +21,7 @@ T = {k: t.resolved for k, t in C.topics.items()}
 S = {k: s.resolved for k, s in C.services.items()}
 SIM = contract.load("aerostat_sim")
 
-pytestmark = pytest.mark.usefixtures("ros")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
 
 def stamp(t_s):

@@ -20,7 +20,7 @@ SIM = contract.load("aerostat_sim")
 FLEET = ("aerostat1", "aerostat2")
 FORWARD = dict(position=[0.0, -math.pi / 2, 0.0, math.pi / 2], effort=[0.0, 25.0, 0.0, 25.0])
 
-pytestmark = pytest.mark.usefixtures("ros")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
 
 def name(vehicle, key):

@@ -16,7 +16,7 @@ from ros_helpers import NodeProcess, ros_args
 
 HOME = (31.025, 121.433, 20_000.0)
 BLIMP = {0: "LAND", 1: "MANUAL", 2: "VELOCITY", 3: "LOITER", 4: "RTL", 5: "AUTO", 6: "HOLD"}
-pytestmark = pytest.mark.usefixtures("ros")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
 
 @pytest.fixture(scope="module")
@@ -229,10 +229,8 @@ def test_mavsdk_flies_a_mission_to_the_end_then_returns_home_and_holds(flying):
                 lat, lon, _ = pymap3d.ned2geodetic(n, e, 0.0, *HOME)
                 items.append(MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=0.0,
                                          speed_m_s=1.5, is_fly_through=False, acceptance_radius_m=3.0))
-            t0 = time.monotonic()
             await mission.set_return_to_launch_after_mission(False)
             await mission.upload_mission(MissionPlan(items))
-            upload_s = time.monotonic() - t0
             downloaded = await mission.download_mission()
             assert len(downloaded.mission_items) == 4
             assert downloaded.mission_items[1].latitude_deg == pytest.approx(items[1].latitude_deg, abs=1e-7)
@@ -257,10 +255,8 @@ def test_mavsdk_flies_a_mission_to_the_end_then_returns_home_and_holds(flying):
                 await asyncio.sleep(0.2)
             await action.hold()
             assert mode_of(gcs, 5, lambda m: m == "HOLD") == "HOLD"
-            return upload_s
 
-    upload_s = asyncio.run(asyncio.wait_for(scenario(), 240))
-    assert upload_s < 5.0
+    asyncio.run(asyncio.wait_for(scenario(), 240))          # the upload's time: bench_mission
 
 
 def test_mavproxy_loads_a_waypoint_file_lists_it_and_switches_auto_loiter_rtl(flying, tmp_path):

@@ -30,7 +30,7 @@ SIM, ALLOC, BRIDGE = (contract.load(n) for n in ("aerostat_sim", "aerostat_alloc
 F_MAX = 100.0
 GCS_SENDER = mav.MAVLink(None, 255, 190)
 
-pytestmark = pytest.mark.usefixtures("ros")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
 
 @pytest.fixture(scope="module")

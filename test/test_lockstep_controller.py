@@ -19,7 +19,7 @@ SIM = contract.load("aerostat_sim")
 ODOM = SIM.topic("odom").resolved
 SIM_SECONDS = 10.0
 
-pytestmark = pytest.mark.usefixtures("ros")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
 
 def closed_loop_run(tmp_path, tag, clock_rate_hz, in_process=False, allocator_file=None):

@@ -19,7 +19,7 @@ SIM = contract.load("aerostat_sim")
 STEPS = 200                                 # physics steps per step call: 1 s of sim time, one published frame
 CALLS = 60
 
-pytestmark = pytest.mark.usefixtures("ros")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
 
 def test_message_definitions_carry_every_dependency_once():

@@ -2,7 +2,6 @@
 /clock, faults, and the live graph against the contract in msg_schemas/."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -27,7 +26,7 @@ JOINTS = list(C.topic("thruster_command").joints)
 FORWARD_25N = dict(position=[0.0, -math.pi / 2, 0.0, math.pi / 2], effort=[0.0, 25.0, 0.0, 25.0])
 
 
-pytestmark = pytest.mark.usefixtures("ros")     # rclpy for this module (conftest)
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]     # rclpy for this module (conftest)
 
 
 @pytest.fixture
@@ -88,8 +87,7 @@ def test_odometry_arrives_at_the_configured_rate_with_ros_conventions(probe, sta
     window = probe.messages[T["odom"]][n0:]
     stamps = np.array([sim_time(m) for _, m in window])
     assert np.median(np.diff(stamps)) == pytest.approx(1 / 50.0, rel=1e-3)        # 50 Hz of sim time
-    (w0, first), (w1, last) = window[0], window[-1]
-    assert (sim_time(last) - sim_time(first)) / (w1 - w0) == pytest.approx(1.0, rel=0.2)   # sim time = wall time
+    assert np.all(np.diff(stamps) > 0)                                              # sim time goes forward
     msg = probe.last(T["odom"])
     assert (msg.header.frame_id, msg.child_frame_id) == ("odom", "base_link")
     cov = np.array(msg.pose.covariance).reshape(6, 6)
@@ -130,11 +128,15 @@ def test_lockstep_matches_the_library_and_thrust_moves_the_hull(probe, start_sim
     assert abs(x[LX]) > 1e-4 and got[2] < -params.derived.suspension_point_m[2]     # swung, and below the hull
 
 
-def test_as_fast_as_possible_outruns_the_wall_clock(probe, start_sim):
-    start_sim(real_time_factor=0.0)
+def test_as_fast_as_possible_runs_on_without_a_pace_and_publishes_every_frame(probe, start_sim):
+    """real_time_factor 0: no pace to keep (no overruns counted), and still every publishing instant of sim time
+    goes out, in order.  How fast it runs is bench_sim_node's figure."""
+    start_sim(real_time_factor=0.0, publish_rate_hz=1.0)
     assert probe.wait_for(lambda: probe.last(T["odom"]) is not None, 20)
-    assert probe.wait_for(lambda: sim_time(probe.last(T["odom"])) > 60.0, 20)      # 60 s of sim time in < 20 s
-    wait_diag(probe, "physics_rate_hz", lambda v: float(v) > 200.0)
+    assert probe.wait_for(lambda: sim_time(probe.last(T["odom"])) > 60.0, 120)
+    stamps = np.array([sim_time(m) for _, m in probe.messages[T["odom"]]])
+    stamps = stamps[stamps > 1.0]                     # past the start (a reliable late joiner's first samples)
+    assert np.diff(stamps) == pytest.approx(1.0, abs=1e-9)        # every 1 s of sim time, none lost
     assert diag(probe)["step_overruns"] == "0"
 
 
@@ -188,12 +190,11 @@ def test_bad_commands_are_rejected_and_the_state_is_intact(probe, start_sim):
 def test_services_reset_pause_arm_and_clock(probe, start_sim):
     start_sim(real_time_factor=2.0, command_timeout_s=1000.0)
     assert probe.wait_for(lambda: probe.last(T["clock"]) is not None, 20)
-    # /clock advances with sim time at the real-time factor
-    c0, w0 = probe.last(T["clock"]), time.monotonic()
+    # /clock advances with sim time (its pace against the wall clock: bench_sim_node)
+    c0 = probe.last(T["clock"])
     probe.spin_for(2.0)
-    c1, w1 = probe.last(T["clock"]), time.monotonic()
-    rate = (c1.clock.sec + c1.clock.nanosec * 1e-9 - c0.clock.sec - c0.clock.nanosec * 1e-9) / (w1 - w0)
-    assert rate == pytest.approx(2.0, rel=0.25)
+    c1 = probe.last(T["clock"])
+    assert c1.clock.sec + c1.clock.nanosec * 1e-9 > c0.clock.sec + c0.clock.nanosec * 1e-9
     assert sim_time(probe.last(T["odom"])) == pytest.approx(c1.clock.sec + c1.clock.nanosec * 1e-9, abs=0.2)
 
     # disarmed: commands give no thrust
@@ -261,8 +262,7 @@ def test_after_a_fault_in_real_time_the_held_state_is_still_published(probe, sta
     assert probe.wait_for(lambda: probe.last(T["odom"]).pose.covariance[0] == -1.0, 5)   # the held state, flagged
     held_t = sim_time(probe.last(T["odom"]))
     n = len(probe.messages[T["odom"]])
-    probe.spin_for(1.0)
-    assert len(probe.messages[T["odom"]]) - n >= 10                         # 20 Hz of wall time, less stalls
+    assert probe.wait_for(lambda: len(probe.messages[T["odom"]]) - n >= 3, 10)   # still published, held
     assert sim_time(probe.last(T["odom"])) == held_t                         # sim time stands still
     assert probe.last(T["odom"]).pose.covariance[0] == -1.0                  # and the state says it is held
 

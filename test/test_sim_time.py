@@ -12,7 +12,7 @@ from rosgraph_msgs.msg import Clock
 
 from aerostat_ros.nodes.common import SIM_TIME_POLL_HZ, SimTime, Taps, stamp_of
 
-pytestmark = pytest.mark.usefixtures("ros")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
 
 @pytest.fixture

@@ -21,7 +21,7 @@ from aerostat_ros.model.params import preset
 from ros_helpers import NodeProcess, Probe
 
 SIM = contract.load("aerostat_sim")
-pytestmark = pytest.mark.usefixtures("ros")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
 
 def decoder(schema_name, schema_b64):

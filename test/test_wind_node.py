@@ -21,7 +21,7 @@ S = {k: s.resolved for k, s in C.services.items()}
 SET = "/aerostat/aerostat_sim/set_parameters"
 STEPS = 200                      # physics steps per step-service call: 1 s of sim time
 
-pytestmark = pytest.mark.usefixtures("ros")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
 
 @pytest.fixture
