@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_LOG_DIR ?= $(CURDIR)/log/ros
 
-.PHONY: venv run test test-unit test-integration fuzz bench figures clean
+.PHONY: venv run test test-unit test-integration fuzz bench docs figures clean
 
 venv: $(STAMP)
 
@@ -50,6 +50,10 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_lockstep.py
 	$(BIN)/python benchmarks/bench_fleet.py
 	$(BIN)/python benchmarks/bench_view.py
+
+# docs/ros_interface.md from the contract and the parameter tables (test_parameters checks it is current)
+docs: $(STAMP)
+	$(BIN)/python -m aerostat_ros.cli.interface_docs
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info

@@ -129,19 +129,3 @@ def load(node: str) -> Contract:
 
 def all_contracts():
     return [load(p.stem) for p in sorted(schema_dir().glob("*.yaml"))]
-
-
-def markdown_table() -> str:
-    """README's interface table, made from the contract (test_contract checks README holds it)."""
-    rows = ["| node | kind | name | type | frame | rate |", "|---|---|---|---|---|---|"]
-    for c in all_contracts():
-        for t in c.topics.values():
-            rate = f"{t.rate} Hz" if isinstance(t.rate, (int, float)) else (t.rate or "on arrival")
-            rows.append(f"| {c.node} | {t.direction} | `{t.name}` | `{t.type}` | {t.frame or '-'} | {rate} |")
-        for s in c.services.values():
-            rows.append(f"| {c.node} | service | `{s.name}` | `{s.type}` | - | - |")
-    return "\n".join(rows)
-
-
-if __name__ == "__main__":
-    print(markdown_table())

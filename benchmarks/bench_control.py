@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from aerostat_ros.control.closed_loop import fly
+from aerostat_ros.sim.closed_loop import fly
 from aerostat_ros.control.controller import Mode, PathSetpoint, PositionSetpoint, StationKeepingController
 from aerostat_ros.control.design import design, max_forward_speed
 from aerostat_ros.control.scores import cross_track_m

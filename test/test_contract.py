@@ -1,7 +1,6 @@
 """The contract in msg_schemas/: well formed, its types exist, and README's interface table is made from it."""
 
 from aerostat_ros import contract
-from ros_helpers import ROOT
 
 
 def test_every_type_in_the_contract_imports():
@@ -25,8 +24,21 @@ def test_command_ranges_resolve_against_the_model_parameters():
     assert low < 0 < high
 
 
-def test_readme_interface_table_is_the_contract():
-    assert contract.markdown_table() in (ROOT / "README.md").read_text()
+def test_the_contract_states_the_engines_own_thruster_names_and_limits(tmp_path):
+    """The engine checks commands against the model (no contract below the nodes); the contract must say the same,
+    for every model file (a bound written param:NAME follows it)."""
+    from aerostat_ros.model.params import load_params, preset
+    from aerostat_ros.sim.engine import SimEngine
+
+    strong = tmp_path / "strong.yaml"
+    strong.write_text("preset: demo_15m\nthrust_max_n: 250.0\n")
+    t = contract.load("aerostat_sim").topic("thruster_command")
+    for params in (preset("demo_15m"), preset("stratospheric"), load_params(strong)):
+        engine = SimEngine(params)
+        assert tuple(t.joints) == tuple(engine.joint_names)
+        assert t.field_range("position", params) == tuple(engine.tilt_range)
+        assert t.field_range("effort", params) == tuple(engine.thrust_range)
+    assert SimEngine(load_params(strong)).thrust_range != SimEngine(preset("demo_15m")).thrust_range
 
 
 def test_names_resolve_in_the_default_namespace_and_move_with_it():

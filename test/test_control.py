@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from aerostat_ros.control.closed_loop import fly
+from aerostat_ros.sim.closed_loop import fly
 from aerostat_ros.control.controller import (Mode, PathSetpoint, PositionSetpoint, SetpointRejected,
                                              StationKeepingController, VelocitySetpoint)
 from aerostat_ros.control.design import (N_AUG, closed_loop_matrix, design, max_forward_speed, trim_at_speed)
-from aerostat_ros.control.params import TABLE, ControllerParams, markdown_table
+from aerostat_ros.control.params import TABLE, ControllerParams
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
 from aerostat_ros.model.state import STATE_SIZE, WRENCH_SIZE, X_N, Y_E
@@ -140,14 +140,13 @@ def test_idle_is_a_zero_request_and_every_request_is_within_the_limits(schedule)
 
 
 def test_the_parameter_table_checks_every_value_and_names_it():
-    for name, (default, unit, low, high, doc) in TABLE.items():
-        assert low <= default <= high and unit and doc
-        for bad in (math.nan, math.inf, low - 1.0, high * 2 + 1.0, "1", True):
+    for name, p in TABLE.items():
+        assert p.low <= p.default <= p.high and p.unit and p.description
+        for bad in (math.nan, math.inf, p.low - 1.0, p.high * 2 + 1.0, "1", True):
             with pytest.raises(ValueError, match=name):
                 ControllerParams(**{name: bad})
     with pytest.raises(ValueError, match="unknown controller parameter"):
         ControllerParams.from_dict({"gain": 1.0})
-    assert markdown_table().count("\n") == len(TABLE) + 2
 
 
 def test_the_closed_loop_study_cli_writes_its_files_and_refuses_bad_arguments(tmp_path, capsys):

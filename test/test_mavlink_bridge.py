@@ -23,6 +23,7 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.vehicle import STREAMS
 from aerostat_ros.nodes.common import seconds_of
 from mavlink_helpers import GroundStation, MavProxy, free_udp_ports
+from aerostat_ros.parameters.bridge import mavlink_table
 from ros_helpers import NodeProcess, Probe, diagnostic_status, diagnostic_values, ros_args
 
 pytestmark = pytest.mark.integration
@@ -182,7 +183,7 @@ def test_parameters_list_read_and_set_with_validation(stack):
         if seen and len(seen) == next(iter(seen.values())).param_count:
             break
     count = next(iter(seen.values())).param_count
-    assert len(seen) == count == len(contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"])
+    assert len(seen) == count == len(mavlink_table())
     by_name = {m.param_id: m for m in seen.values()}
     assert by_name["SIM_RTF"].param_value == 1.0 and by_name["SIM_RTF"].param_type == mav.MAV_PARAM_TYPE_REAL32
     assert all(m.param_type == mav.MAV_PARAM_TYPE_REAL32 for m in seen.values())      # one encoding for all
@@ -419,8 +420,7 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
             # every parameter, with its true value: integers and booleans as REAL32, read the same as pymavlink
             every = await param.get_all_params()
             got = {p.name: p.value for p in every.float_params}
-            table = contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"]
-            assert set(got) == set(table) and not every.int_params
+            assert set(got) == set(mavlink_table()) and not every.int_params
             assert (got["MAN_Z_CENTER"], got["MAV_SYSID"], got["SIM_LOCKSTEP"], got["SIM_START_ARMED"],
                     got["SIM_LOCK_STEPS"]) == (500.0, 1.0, 0.0, 0.0, 1.0)
             await param.set_param_float("MAN_Z_CENTER", 400.0)
@@ -455,7 +455,7 @@ def test_mavproxy_headless_detects_the_vehicle_shows_blimp_modes_fetches_paramet
     try:
         assert wait_log("Detected vehicle 1:1"), proxy.text()
         assert wait_log("Mode MANUAL"), proxy.text()
-        count = len(contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"])
+        count = len(mavlink_table())
         assert wait_log(f"Received {count} parameters", 60), proxy.text()
         send("mode")
         assert wait_log("Available modes:  LAND, MANUAL, VELOCITY, LOITER, RTL, AUTO, HOLD"), proxy.text()
@@ -532,17 +532,6 @@ def test_bad_endpoints_stop_the_bridge_with_a_reason(tmp_path):
     assert bad.proc.returncode == 2
     assert "expected udpout:HOST:PORT or udpin:HOST:PORT" in bad.output()
     bad.stop()
-
-
-def test_every_stream_has_a_rate_parameter_shown_over_mavlink():
-    """Every stream has a rate parameter in the node and a MAVLink parameter in the contract."""
-    from aerostat_ros.nodes.mavlink_bridge_node import PARAMETERS
-
-    table = contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"]
-    shown = {v["param"] for v in table.values() if v["node"] == "bridge"}
-    for name in STREAMS:
-        assert f"rate_{name}_hz" in PARAMETERS and f"rate_{name}_hz" in shown
-    assert all(len(pid) <= 16 for pid in table)
 
 
 def test_standard_modes_protocol_names_the_modes_for_any_ground_station(stack):

@@ -21,9 +21,10 @@ def test_make_bench_runs_every_benchmark_and_readme_names_them_all():
 
 
 def test_the_sim_starts_disarmed_in_the_node_the_config_and_readme():
-    from aerostat_ros.nodes.sim_node import PARAMETERS
+    from aerostat_ros.param import by_name
+    from aerostat_ros.parameters.sim import PARAMS
 
-    assert PARAMETERS["start_armed"][0] is False
+    assert by_name(PARAMS)["start_armed"].default is False
     config = yaml.safe_load((ROOT / "config" / "aerostat_sim.yaml").read_text())
     assert config["/**/aerostat_sim"]["ros__parameters"]["start_armed"] is False
     assert "The stack starts **disarmed**" in README and "the node starts disarmed" in README

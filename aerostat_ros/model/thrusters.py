@@ -4,11 +4,15 @@ Thruster i sits at r_i = rT e_ri (azimuth 0, 90, 180, 270 deg for i = 1..4: fron
 turns about its outward radial axis e_ri; delta_i = 0 points the thrust along -z_B (up).
 """
 
+import math
+
 import numpy as np
 
 from .state import WRENCH_SIZE
 
 THRUSTER_COUNT = 4
+THRUSTER_NAMES = tuple(f"thruster_{i}" for i in range(1, THRUSTER_COUNT + 1))   # T1..T4, as joints are named
+TILT_RANGE_RAD = (-math.pi, math.pi)      # a tilt command: the angle about the radial axis, one turn
 AZIMUTHS_RAD = np.radians([0.0, 90.0, 180.0, 270.0])
 
 

@@ -21,27 +21,11 @@ from aerostat_ros.model.allocation import Allocation, ConstrainedAllocator, Pseu
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, wrench_from_thrusters
-from aerostat_ros.nodes.common import (B, BOOL_ARRAY, D, FRAME_PARAMETERS, MODEL_PARAMETERS, S, ThrottledLog,
-                                       declare_parameters, guarded, model_params_of, prefixed, qos_of,
+from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, guarded, model_params_of, prefixed, qos_of,
                                        quiet_publisher, run_node, seconds_of, vehicle_name)
+from aerostat_ros.parameters.allocator import PARAMS
 
 MODES = ("constrained", "pseudo_inverse")
-
-# name: (default, type, description, low, high, read_only)
-PARAMETERS = {
-    "mode": ("constrained", S, "constrained (limits, failures, rate limit) or pseudo_inverse (docs/model.md §9.2, no "
-                               "limits)", None, None, True),
-    "force_weight": (1.0, D, "weight of the residual force, 1/N^2", 1e-9, 1e9, False),
-    "moment_weight": (0.0, D, "weight of the residual moment, 1/(N m)^2; 0 = 1/arm^2", 0.0, 1e9, False),
-    "thruster_failed": ([False] * THRUSTER_COUNT, BOOL_ARRAY, "per thruster T1..T4: true = out, held at zero",
-                        None, None, False),
-    "use_tilt_rate_limit": (True, B, "limit each tilt change to tilt_rate_limit_radps times the time between "
-                                     "requests", None, None, False),
-    "max_rate_limit_interval_s": (1.0, D, "a longer gap between requests lifts the rate limit for the next one",
-                                  0.001, 3600.0, False),
-    **FRAME_PARAMETERS,
-    **MODEL_PARAMETERS,
-}
 
 
 class AllocatorNode(Node):
@@ -53,7 +37,7 @@ class AllocatorNode(Node):
         self.contract = contract.load("aerostat_allocator")
         kwargs.setdefault("namespace", contract.DEFAULT_NAMESPACE)
         super().__init__(self.contract.node, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, PARAMS)
         if p["mode"] not in MODES:
             raise ParameterError("mode", f"must be one of {MODES}, got {p['mode']!r}")
         self.model_params = model_params if model_params is not None else model_params_of(p)

@@ -15,25 +15,21 @@ from rclpy.time import Time
 
 from builtin_interfaces.msg import Time as TimeMsg
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, await_or_execute
-from rclpy.exceptions import (InvalidHandle, InvalidParameterTypeException, InvalidParameterValueException,
+from rclpy.executors import ExternalShutdownException
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterUninitializedException)
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from aerostat_ros import contract
 from aerostat_ros.nodes.cdr import stamp_parts
+from aerostat_ros.nodes.rclpy_internals import RequestInfoExecutor, detach_time_source, take_messages
 from aerostat_ros.model.params import AerostatParams, ParameterError, load_params, preset
+from aerostat_ros.param import Param
 
-D, I, B, S = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_BOOL,
-              ParameterType.PARAMETER_STRING)
-BOOL_ARRAY = ParameterType.PARAMETER_BOOL_ARRAY
-STRING_ARRAY = ParameterType.PARAMETER_STRING_ARRAY
-
-# frame ids: every node of one vehicle prefixes its frames the same way (multi-robot stacks: 'aerostat1/')
-FRAME_PARAMETERS = {
-    "frame_prefix": ("", S, "prefix of every frame id this node writes or expects, e.g. 'aerostat1/' (default: "
-                            "none, frames odom and base_link)", None, None, True),
-}
+# a Param's kind -> the ROS parameter type it is declared as
+ROS_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "integer": ParameterType.PARAMETER_INTEGER,
+             "double": ParameterType.PARAMETER_DOUBLE, "string": ParameterType.PARAMETER_STRING,
+             "bool_array": ParameterType.PARAMETER_BOOL_ARRAY, "string_array": ParameterType.PARAMETER_STRING_ARRAY}
 
 
 def prefixed(prefix: str, frame):
@@ -44,13 +40,6 @@ def prefixed(prefix: str, frame):
 def vehicle_name(node) -> str:
     """The vehicle a node serves: its namespace without the slash (the diagnostics' hardware_id)."""
     return node.get_namespace().strip("/") or node.get_name()
-
-
-# the model parameter source: every node that needs the model declares these, so all use one parameter set
-MODEL_PARAMETERS = {
-    "model_preset": ("demo_15m", S, "model parameter preset (demo_15m, stratospheric)", None, None, True),
-    "model_params_file": ("", S, "model parameter YAML (overrides model_preset when set)", None, None, True),
-}
 
 
 def qos_of(topic: contract.Topic) -> QoSProfile:
@@ -83,37 +72,40 @@ def seconds_of(stamp: TimeMsg) -> float:
     return stamp.sec + 1e-9 * stamp.nanosec
 
 
-def descriptor(description, kind, low=None, high=None, read_only=False, step=0.0):
-    d = ParameterDescriptor(description=description, type=kind, read_only=read_only)
-    if kind == ParameterType.PARAMETER_DOUBLE and low is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high), step=step)]
-    if kind == ParameterType.PARAMETER_INTEGER and low is not None:
-        d.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+def descriptor(p: Param) -> ParameterDescriptor:
+    """The ROS descriptor of a Param: its type, range and read-only flag; the unit after the description."""
+    kind = ROS_TYPES[p.kind]
+    d = ParameterDescriptor(description=p.description + (f" [{p.unit}]" if p.unit else ""), type=kind,
+                            read_only=p.read_only)
+    if kind == ParameterType.PARAMETER_DOUBLE and p.low is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(p.low), to_value=float(p.high), step=0.0)]
+    if kind == ParameterType.PARAMETER_INTEGER and p.low is not None:
+        d.integer_range = [IntegerRange(from_value=int(p.low), to_value=int(p.high), step=1)]
     return d
 
 
-def declare_parameters(node, table: dict) -> dict:
-    """Declare {name: (default, type, description, low, high, read_only)}; return their values.  A value given at
-    start (a parameter file, -p) out of its range or of another type is a ParameterError naming it."""
+def declare_parameters(node, table) -> dict:
+    """Declare a table of Params; return their values.  A value given at start (a parameter file, -p) out of its
+    range or of another type is a ParameterError naming it."""
     values = {}
-    for name, entry in table.items():
+    for p in table:
         try:
-            values[name] = _declare(node, name, *entry)
+            values[p.name] = _declare(node, p)
         except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
-            raise ParameterError(name, str(exc)) from None
+            raise ParameterError(p.name, str(exc)) from None
     return values
 
 
-def _declare(node, name, default, kind, desc, low, high, ro):
-    if isinstance(default, list) and not default:
+def _declare(node, p: Param):
+    if isinstance(p.default, list) and not p.default:
         # rclpy takes [] for a byte array: declare the type itself, and read "not set" as the empty default
-        node.declare_parameter(name, Parameter.Type(kind), descriptor(desc, kind, low, high, ro))
+        node.declare_parameter(p.name, Parameter.Type(ROS_TYPES[p.kind]), descriptor(p))
         try:
-            return list(node.get_parameter(name).value or [])
+            return list(node.get_parameter(p.name).value or [])
         except ParameterUninitializedException:
             return []
-    node.declare_parameter(name, default, descriptor(desc, kind, low, high, ro))
-    return node.get_parameter(name).value
+    node.declare_parameter(p.name, p.default, descriptor(p))
+    return node.get_parameter(p.name).value
 
 
 def model_params_of(values: dict) -> AerostatParams:
@@ -156,32 +148,6 @@ def guarded(handler, refused, key):
             refused(key, exc)
     callback.__name__ = getattr(handler, "__name__", "callback")
     return callback
-
-
-class RequestInfoExecutor(SingleThreadedExecutor):
-    """The single-threaded executor, also keeping each service request's rmw_service_info (its DDS source and
-    received timestamps) on the Service as ``last_request_info`` while the callback runs, so that a node can
-    refuse a request that waited too long to be served (rclpy's callbacks see only the request).  The method it
-    overrides is rclpy 7's (pinned); the rest of the executor is rclpy's own."""
-
-    def _take_service(self, srv):
-        try:
-            with srv.handle:
-                request_and_header = srv.handle.service_take_request(srv.srv_type.Request)
-        except InvalidHandle:
-            return None
-
-        async def _execute():
-            request, header = request_and_header
-            if header is None:
-                return
-            srv.last_request_info = header
-            try:
-                response = await await_or_execute(srv.callback, request, srv.srv_type.Response())
-            finally:
-                srv.last_request_info = None
-            srv.send_response(response, header)
-        return _execute
 
 
 def request_age_s(service) -> float:
@@ -261,14 +227,7 @@ class Taps:
     @staticmethod
     def drain(sub, limit: int = 100_000):
         """[(message, info)] waiting on one subscription (serialized bytes for a raw one), oldest first."""
-        out = []
-        with sub.handle:
-            for _ in range(limit):
-                got = sub.handle.take_message(sub.msg_type, sub.raw)
-                if got is None:
-                    break
-                out.append(got)
-        return out
+        return take_messages(sub, limit)
 
     def remove(self, sub):
         self.subs.remove(sub)
@@ -291,14 +250,14 @@ class SimTime:
     use_sim_time is true, /clock waits in a tap that keeps only the newest message, and a steady timer sets the
     node's clock from it SIM_TIME_POLL_HZ times a wall second: the clock follows /clock to within one poll, and
     ROS-time timers fire as it passes them.  rclpy's TimeSource still turns ROS time on and off as use_sim_time
-    changes; only its subscription is dropped (rclpy 7, pinned: ``Node._time_source``).  ``run_node`` gives every
+    changes; only its subscription is dropped (nodes/rclpy_internals.py).  ``run_node`` gives every
     node one."""
 
     def __init__(self, node: "rclpy.node.Node"):
         from rosgraph_msgs.msg import Clock as ClockMsg
 
         self.node, self.msg_class = node, ClockMsg
-        node._time_source.detach_node()           # its /clock subscription goes; its use_sim_time switch stays
+        detach_time_source(node)                  # its /clock subscription goes; its use_sim_time switch stays
         self.sub = self.timer = None
         self.polls = self.rejected = 0
         self.throttled = ThrottledLog(node.get_logger())

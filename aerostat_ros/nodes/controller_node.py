@@ -28,28 +28,16 @@ from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import (EULER, LX, LX_DOT, LY, LY_DOT, POSITION, PSI, RATES, STATE_SIZE, VELOCITY,
                                       WRENCH_FORCE, WRENCH_MOMENT, WRENCH_SIZE)
-from aerostat_ros.nodes.common import (D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, ThrottledLog, declare_parameters,
-                                       guarded, model_params_of, prefixed, qos_of, run_node, seconds_of,
-                                       vehicle_name)
-
-# name: (default, type, description, low, high, read_only): the controller's table, then the node's own
-PARAMETERS = {
-    **{name: (default, D, f"{doc} ({unit})", low, high, False)
-       for name, (default, unit, low, high, doc) in TABLE.items()},
-    "max_forward_force_n": (200.0, D, "largest forward force of the thrusters: the gain schedule spans the trims "
-                                      "up to it, N", 1.0, 1e5, True),
-    "schedule_points": (9, I, "airspeeds of the gain schedule", 2, 100, True),
-    "stale_check_rate_hz": (10.0, D, "how often the odometry's age is checked (node clock)", 0.1, 1000.0, True),
-    **FRAME_PARAMETERS,
-    **MODEL_PARAMETERS,
-}
+from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, guarded, model_params_of, prefixed, qos_of,
+                                       run_node, seconds_of, vehicle_name)
+from aerostat_ros.parameters.controller import PARAMS
 
 
 class ControllerNode(Node):
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_controller")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, PARAMS)
         self.model_params = model_params_of(p)
         try:
             self.params = ControllerParams.from_dict({k: p[k] for k in TABLE})

@@ -24,15 +24,15 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.parameter_client import AsyncParameterClient
 
 from aerostat_ros import contract, frames
-from aerostat_ros.control.navigator import FENCE_ACTIONS, FS_GCS_ACTIONS, NavConfig
+from aerostat_ros.control.navigator import NavConfig
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import MAX_PEERS, EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.vehicle import STREAMS, Actions, ParameterStore, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import WRENCH_SIZE
-from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, STRING_ARRAY, Taps,
-                                       ThrottledLog, declare_parameters, guarded, model_params_of, prefixed, qos_of,
-                                       run_node, seconds_of, vehicle_name)
+from aerostat_ros.nodes.common import (Taps, ThrottledLog, declare_parameters, guarded, model_params_of, prefixed,
+                                       qos_of, run_node, seconds_of, vehicle_name)
+from aerostat_ros.parameters.bridge import NAV_FIELDS, PARAMS, mavlink_table
 
 SIM_PARAM_REFRESH_S = 2.0
 REQUEST_TIMEOUT_S = 3.0   # an arm or reset request the sim has not answered by then is FAILED
@@ -40,59 +40,6 @@ ARMED_HOLD_S = 1.5        # after an arm answer, trust it over a sim/armed sampl
 TRANSFER_WAIT_S = 0.004   # while a mission upload runs, a poll waits this long for the next item
 TELEMETRY_DEPTH = 200     # messages each telemetry tap keeps between polls (a 100 ms stall at 20x is 100 frames)
 
-PARAMETERS = {
-    "system_id": (1, I, "MAVLink system id of the vehicle (component 1)", 1, 255, True),
-    "sim_node": ("aerostat_sim", S, "the sim node whose parameters the SIM_* ids show: relative (beside the bridge) "
-                                    "or absolute (/aerostat_sim, a fleet's one sim)", None, None, True),
-    "endpoints": (["udpout:127.0.0.1:14550", "udpout:127.0.0.1:14540"], STRING_ARRAY,
-                  "MAVLink links: udpout:HOST:PORT (send to a ground station there) or udpin:HOST:PORT (listen)",
-                  None, None, True),
-    "bind_address": ("127.0.0.1", S, "local address the udpout sockets bind", None, None, True),
-    "signing_key_file": ("", S, "MAVLink 2 signing key file (64 hex digits or a passphrase); empty = off",
-                         None, None, True),
-    "home_lat_deg": (31.025, D, "home latitude, deg (WGS-84); the NED origin", -90.0, 90.0, True),
-    "home_lon_deg": (121.433, D, "home longitude, deg", -180.0, 180.0, True),
-    "home_alt_m": (20_000.0, D, "home altitude above mean sea level, m", -500.0, 60_000.0, True),
-    "manual_max_force_n": (50.0, D, "force of a full manual-control stick, N", 0.0, 10_000.0, False),
-    "manual_max_moment_nm": (300.0, D, "yaw moment of a full manual-control stick, N m", 0.0, 100_000.0, False),
-    "manual_timeout_s": (0.5, D, "manual control older than this becomes a zero wrench, s", 0.05, 10.0, False),
-    "manual_z_center": (500, I, "MANUAL_CONTROL z that means no heave (500: 0..1000 throttle; 0: -1000..1000)",
-                        0, 500, False),
-    "max_peers": (MAX_PEERS, I, "ground stations a udpin link streams to at once (valid senders only)", 1, 64,
-                  True),
-    "poll_rate_hz": (200.0, D, "socket polling and stream scheduling rate, Hz", 10.0, 2000.0, True),
-    "controller_node": ("aerostat_controller", S, "the controller node the flight modes drive (its path_speed_mps is "
-                                                  "set for go-to, RTL and missions)", None, None, True),
-    # the navigator (aerostat_ros.control.navigator.NavConfig): flight modes, the fence, the failsafes
-    "nav_cruise_speed_mps": (1.5, D, "speed of RTL, go-to and missions unless they say otherwise, m/s", 0.05, 20.0,
-                             False),
-    "nav_wp_radius_m": (5.0, D, "a mission waypoint is reached within this horizontal distance unless it says "
-                                "otherwise, m", 0.1, 1000.0, False),
-    "nav_velocity_max_mps": (1.0, D, "VELOCITY: the speed of a full stick forward or sideways, m/s", 0.01, 20.0, False),
-    "nav_climb_max_mps": (0.3, D, "VELOCITY: the climb rate of a full throttle stick, m/s", 0.0, 10.0, False),
-    "nav_yaw_rate_max_radps": (0.1, D, "VELOCITY: the yaw rate of a full yaw stick, rad/s", 0.0, 2.0, False),
-    "nav_loiter_speed_mps": (0.5, D, "LOITER: a full stick moves the target this fast, m/s", 0.0, 20.0, False),
-    "fence_enable": (False, B, "check the fence (uploaded polygons and circles, fence_radius_m)", None, None, False),
-    "fence_action": (1, I, "on a fence breach: 0 report only, 1 RTL, 2 LAND", 0, 2, False),
-    "fence_radius_m": (0.0, D, "largest distance from home, m (0 = none)", 0.0, 1.0e6, False),
-    "fs_gcs_enable": (0, I, "ground station lost in VELOCITY, LOITER, AUTO or HOLD while armed: 0 nothing, 1 RTL, "
-                            "2 LOITER", 0, 2, False),
-    "fs_gcs_timeout_s": (5.0, D, "ground-station heartbeat silence that triggers the GCS failsafe, s", 0.5, 120.0,
-                         False),
-    **{f"rate_{name}_hz": (rate, D, f"{name} stream rate, Hz (0 = off)", 0.0, 100.0, False)
-       for name, (_, rate) in STREAMS.items()},
-    **FRAME_PARAMETERS,
-    **MODEL_PARAMETERS,
-}
-
-
-# ROS parameter -> NavConfig field
-NAV_PARAMETERS = {"nav_cruise_speed_mps": "cruise_speed_mps", "nav_wp_radius_m": "wp_radius_m",
-                  "nav_velocity_max_mps": "velocity_max_mps", "nav_climb_max_mps": "climb_max_mps",
-                  "nav_yaw_rate_max_radps": "yaw_rate_max_radps", "nav_loiter_speed_mps": "loiter_speed_mps",
-                  "fence_enable": "fence_enable", "fence_action": "fence_action", "fence_radius_m": "fence_radius_m",
-                  "fs_gcs_enable": "fs_gcs_enable", "fs_gcs_timeout_s": "fs_gcs_timeout_s"}
-assert set(FENCE_ACTIONS) == set(range(3)) and set(FS_GCS_ACTIONS) | {0} == set(range(3))   # the ranges above
 
 # Every parameter goes over MAVLink as REAL32 holding its value: the one encoding QGroundControl, MAVProxy,
 # MAVSDK and pymavlink all read the same for a generic autopilot (C-cast integers are read bytewise by MAVSDK and
@@ -123,37 +70,25 @@ def _from_float(current, value: float, low=None, high=None):
 
 
 class BridgeParameters(ParameterStore):
-    """The MAVLink parameter table over this node's parameters and the sim's (cached, refreshed)."""
+    """The MAVLink parameter table (parameters/bridge.py ``mavlink_table``) over this node's parameters and the
+    sim's (cached, refreshed from the sim node)."""
 
-    def __init__(self, node: "MavlinkBridgeNode", table: dict, ranges: dict):
+    def __init__(self, node: "MavlinkBridgeNode", table: dict):
         self.node = node
-        self.table = table
-        self.ranges = ranges             # MAVLink id -> (low, high) of the ROS parameter, or (None, None)
+        self.table = table               # MAVLink id -> (owner "sim" or "bridge", Param)
         self._ids = list(table)
         self.sim_values = {}
-        self.table_node = self.sim_node = None
-        self.sim_client = None
-        sim_nodes = {v["node"] for v in table.values() if v["node"] != "bridge"}
-        if len(sim_nodes) > 1:
-            raise ParameterError("mavlink_parameters", f"one remote node only, got {sorted(sim_nodes)}")
-        if sim_nodes:
-            self.table_node = sim_nodes.pop()
-            # where that node runs: beside the bridge (relative), or the fleet's one sim (/aerostat_sim)
-            self.sim_node = node.get_parameter("sim_node").value or self.table_node
-            self.sim_client = AsyncParameterClient(node, self.sim_node)
+        self.sim_node = node.get_parameter("sim_node").value   # beside the bridge, or a fleet's one /aerostat_sim
+        self.sim_client = AsyncParameterClient(node, self.sim_node)
 
     def ids(self):
         return self._ids
 
-    def _entry(self, pid):
-        e = self.table[pid]
-        return e["node"], e["param"]
-
     def value(self, pid):
-        where, name = self._entry(pid)
-        if where == "bridge":
-            return self.node.get_parameter(name).value
-        return self.sim_values.get(name)
+        owner, p = self.table[pid]
+        if owner == "bridge":
+            return self.node.get_parameter(p.name).value
+        return self.sim_values.get(p.name)
 
     def get(self, pid):
         v = self.value(pid)
@@ -162,19 +97,19 @@ class BridgeParameters(ParameterStore):
         return float(v), PARAM_TYPE
 
     def set(self, pid, value, done):
-        where, name = self._entry(pid)
+        owner, p = self.table[pid]
         current = self.value(pid)
         if current is None:
             done(False, "value not known yet")
             return
         try:
-            new = _from_float(current, value, *self.ranges.get(pid, (None, None)))
+            new = _from_float(current, value, p.low, p.high)
         except ValueError as exc:
             done(False, str(exc))
             return
-        if where == "bridge":
+        if owner == "bridge":
             try:
-                result = self.node.set_parameters([Parameter(name, value=new)])[0]
+                result = self.node.set_parameters([Parameter(p.name, value=new)])[0]
             except Exception as exc:  # noqa: BLE001 - read-only, wrong type: all refusals
                 done(False, str(exc) or type(exc).__name__)
                 return
@@ -183,7 +118,7 @@ class BridgeParameters(ParameterStore):
         if not self.sim_client.services_are_ready():
             done(False, f"{self.sim_node} not reachable")
             return
-        future = self.sim_client.set_parameters([Parameter(name, value=new)])
+        future = self.sim_client.set_parameters([Parameter(p.name, value=new)])
 
         def finished(f):
             try:
@@ -192,15 +127,15 @@ class BridgeParameters(ParameterStore):
                 done(False, f"{self.sim_node}: {exc}")
                 return
             if r.successful:
-                self.sim_values[name] = new
+                self.sim_values[p.name] = new
             done(r.successful, r.reason)
 
         future.add_done_callback(finished)
 
     def refresh(self):
-        if self.sim_client is None or not self.sim_client.services_are_ready():
+        if not self.sim_client.services_are_ready():
             return
-        names = [e["param"] for e in self.table.values() if e["node"] == self.table_node]
+        names = [p.name for owner, p in self.table.values() if owner == "sim"]
         future = self.sim_client.get_parameters(names)
 
         def finished(f):
@@ -214,18 +149,6 @@ class BridgeParameters(ParameterStore):
                     self.sim_values[n] = value
 
         future.add_done_callback(finished)
-
-
-def parameter_ranges(table: dict) -> dict:
-    """MAVLink id -> (low, high) of the ROS parameter it shows, from the owning node's parameter table."""
-    from aerostat_ros.nodes.sim_node import PARAMETERS as SIM_PARAMETERS
-
-    owners = {"bridge": PARAMETERS, "aerostat_sim": SIM_PARAMETERS}
-    out = {}
-    for pid, entry in table.items():
-        spec = owners.get(entry["node"], {}).get(entry["param"])
-        out[pid] = (spec[3], spec[4]) if spec is not None else (None, None)
-    return out
 
 
 class BridgeActions(Actions):
@@ -375,7 +298,7 @@ class MavlinkBridgeNode(Node):
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_mavlink_bridge")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, PARAMS)
         model = model_params_of(p)
         self.frame_prefix = p["frame_prefix"]
         config = VehicleConfig(
@@ -383,15 +306,14 @@ class MavlinkBridgeNode(Node):
             home_alt_m=p["home_alt_m"], thrust_max_n=model.thrust_max_n,
             manual_max_force_n=p["manual_max_force_n"], manual_max_moment_nm=p["manual_max_moment_nm"],
             manual_timeout_s=p["manual_timeout_s"], manual_z_center=p["manual_z_center"],
-            nav=NavConfig(**{f: p[name] for name, f in NAV_PARAMETERS.items()}),
+            nav=NavConfig(**{f: p[name] for name, f in NAV_FIELDS.items()}),
             rates_hz={name: p[f"rate_{name}_hz"] for name in STREAMS})
         sim = contract.load("aerostat_sim")
         self.arm_client = self.create_client(sim.service("arm").srv_class, sim.service("arm").name)
         self.reset_client = self.create_client(sim.service("reset").srv_class, sim.service("reset").name)
         self.armed_hold_until = -math.inf
         self.actions = BridgeActions(self)
-        table = contract.raw(self.contract.node)["mavlink_parameters"]
-        self.store = BridgeParameters(self, table, parameter_ranges(table))
+        self.store = BridgeParameters(self, mavlink_table())
         self.vehicle = Vehicle(config, self.actions, self.store)
         key = load_signing_key(p["signing_key_file"]) if p["signing_key_file"] else None
         self.signing = key is not None
@@ -447,8 +369,8 @@ class MavlinkBridgeNode(Node):
                 self.vehicle.set_rate(name, prm.value)
             elif prm.name in ("manual_max_force_n", "manual_max_moment_nm", "manual_timeout_s", "manual_z_center"):
                 setattr(c, prm.name, prm.value)
-            elif prm.name in NAV_PARAMETERS:
-                setattr(c.nav, NAV_PARAMETERS[prm.name], prm.value)
+            elif prm.name in NAV_FIELDS:
+                setattr(c.nav, NAV_FIELDS[prm.name], prm.value)
         return SetParametersResult(successful=True)
 
     # --- ROS inputs: converted here, checked by the vehicle (aerostat_ros.mavlink.telemetry) ----------------

@@ -25,18 +25,12 @@ from aerostat_ros import contract
 from rclpy.clock import Clock, ClockType
 
 from aerostat_ros.nodes.cdr import stamp_ns
-from aerostat_ros.nodes.common import D, S, Taps, declare_parameters, run_node
+from aerostat_ros.nodes.common import (Taps, declare_parameters, run_node)
+from aerostat_ros.parameters.recorder import PARAMS
 from aerostat_ros.recording.writer import Ros2McapWriter, qos_yaml
 
 RECEIVE_DEPTH = 10000         # the subscriptions' history: room for bursts (a lock-step call sends a /clock per step)
 PUBLISHER_REFRESH_S = 2.0     # how often the publishers of each topic are counted (loss counting needs one)
-
-PARAMETERS = {
-    "output": ("", S, "the MCAP file to write (default runs/aerostat-<date>-<time>.mcap in the working directory)",
-               None, None, True),
-    "drain_rate_hz": (20.0, D, "how often the waiting messages are taken and written (wall clock)", 1.0, 1000.0,
-                      True),
-}
 
 
 def leading_stamp(msg_class) -> bool:
@@ -57,7 +51,7 @@ def contract_topics(namespace: str):
 class RecorderNode(Node):
     def __init__(self, **kwargs):
         super().__init__("aerostat_recorder", namespace=contract.DEFAULT_NAMESPACE, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, PARAMS)
         path = Path(p["output"] or f"runs/aerostat-{time.strftime('%Y%m%d-%H%M%S')}.mcap")
         self.writer = Ros2McapWriter(path)
         self.topics = contract_topics(self.get_namespace())

@@ -19,7 +19,6 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 
@@ -27,9 +26,10 @@ from aerostat_ros import contract, frames
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError, load_params, preset
 from aerostat_ros.nodes import cdr
-from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, STRING_ARRAY, ThrottledLog,
-                                       declare_parameters, model_params_of, prefixed, qos_of, quiet_publisher,
-                                       request_age_s, run_node, seconds_of, stamp_of, vehicle_name)
+from aerostat_ros.nodes.rclpy_internals import RCLError
+from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, model_params_of, prefixed, qos_of,
+                                       quiet_publisher, request_age_s, run_node, seconds_of, stamp_of, vehicle_name)
+from aerostat_ros.parameters.sim import PARAMS, WIND as WIND_PARAMS
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_TENSION, AUX_SLING_FORCE, AUX_SLING_MOMENT, LX,
                                       LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA, VELOCITY, WRENCH_FORCE,
                                       WRENCH_MOMENT, zero_state)
@@ -37,71 +37,12 @@ from aerostat_ros.model.wind import SEVERITIES, WindConfig, dryden_intensity_and
 from aerostat_ros.sim.engine import CommandRejected, SimEngine, WindRejected
 from aerostat_ros.sim.pacing import MAX_TICK_S, Pacer
 
-RCLError = _rclpy.RCLError
 COVARIANCE = 1e-9     # small non-zero diagonal: this is ground truth
 CONTROLLER_RESEND_S = 0.2    # controller lock-step: the awaited frame is sent again this often (wall time)
 WRITER_HISTORY = 1000        # samples each output's writer keeps for reliable repair (resident memory: no change seen)
 MIN_REAL_TIME_FACTOR = 1e-3
 VEHICLE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")   # below it (other than 0, as fast as possible) sim time would all but stop
-WIND_PARAMETERS = ("wind_speed_mps", "wind_from_deg", "wind_up_mps", "wind_file", "wind_turbulence_level",
-                   "wind_turbulence_intensity_mps", "wind_seed", "wind_reference_speed_floor_mps")
 TURBULENCE_BY_LEVEL = ("none",) + SEVERITIES
-
-
-# name: (default, type, description, low, high, read_only)
-PARAMETERS = {
-    "physics_rate_hz": (200.0, D, "RK4 step rate, Hz (sim time)", 10.0, 5000.0, True),
-    "publish_rate_hz": (50.0, D, "output publishing rate, Hz (sim time)", 0.1, 1000.0, False),
-    "real_time_factor": (1.0, D, "sim seconds per wall second; 0 = as fast as possible", 0.0, 10000.0, False),
-    "lockstep": (False, B, "advance only on the step service", None, None, False),
-    "lockstep_steps": (1, I, "physics steps per step-service call (at most MAX_LOCKSTEP_STEPS: one call stays "
-                             "under about half a second of wall time)", 1, 10_000, False),
-    "command_timeout_s": (0.5, D, "sim seconds without a command before thrust goes to zero", 0.01, 3600.0, False),
-    "publish_clock": (True, B, "publish /clock with sim time", None, None, True),
-    "clock_rate_hz": (100.0, D, "/clock rate, Hz of sim time (at most physics_rate_hz), and with every published "
-                                "frame; in the step-service lock-step /clock goes out every physics step",
-                      1.0, 5000.0, True),
-    "controller_lockstep": (False, B, "wait for the controller: after each published frame advance only once a "
-                                      "thruster command stamped at or after it has arrived (or the timeout)",
-                            None, None, False),
-    "controller_timeout_s": (1.0, D, "wall seconds a controller lock-step frame waits for its command before it "
-                                     "goes on with the last one (counted)", 0.001, 60.0, False),
-    "max_request_age_s": (2.0, D, "arm and reset requests older than this (sent, then not served in time: the sender has "
-                                  "given up on them) are refused", 0.1, 60.0, False),
-    "start_armed": (False, B, "armed at start and after reset (disarmed: zero thrust)", None, None, True),
-    # the wind (docs/model.md §19), settable while running; it adds to the model file's constant wind_ned_mps
-    "wind_speed_mps": (0.0, D, "mean horizontal wind speed, m/s (MAVLink SIM_WIND_SPD)", 0.0, 100.0, False),
-    "wind_from_deg": (0.0, D, "compass direction the mean wind blows from, deg (0 = from the north; SIM_WIND_DIR)",
-                      0.0, 360.0, False),
-    "wind_up_mps": (0.0, D, "mean vertical wind, m/s, up positive", -20.0, 20.0, False),
-    "wind_file": ("", S, "a YAML file with a wind: mapping (profile_rows over altitude, gusts, custom turbulence; "
-                         "docs/model.md §19.6); its profile replaces the speed and direction above", None, None,
-                  False),
-    "wind_turbulence_level": (0, I, "Dryden turbulence of MIL-F-8785C at the vehicle's altitude: 0 none, 1 light, "
-                                    "2 moderate, 3 severe (SIM_TURB_LVL)", 0, 3, False),
-    "wind_turbulence_intensity_mps": (0.0, D, "0: the level's intensities; > 0: this sigma on every axis with the "
-                                              "level's scale lengths (SIM_WIND_TURB)", 0.0, 20.0, False),
-    "wind_seed": (0, I, "turbulence seed (vehicle k of a fleet uses seed + k)", 0, 16_777_215, False),
-    "wind_reference_speed_floor_mps": (1.0, D, "the frozen-field reference speed is max(|mean wind|, this), m/s",
-                                       0.01, 100.0, False),
-    "wind_gust_amplitude_mps": (2.0, D, "amplitude of the gust wind/trigger_gust starts, m/s", 0.0, 50.0, False),
-    "wind_gust_length_m": (50.0, D, "gust length d_m (rise distance), m", 0.1, 10000.0, False),
-    "wind_gust_from_deg": (0.0, D, "compass direction the gust blows from, deg", 0.0, 360.0, False),
-    "wind_input_timeout_s": (1.0, D, "sim seconds a wind/input message replaces the wind field", 0.01, 3600.0,
-                             False),
-    "allocator_in_process": (False, B, "host each vehicle's aerostat_allocator in this process and take its thruster "
-                                       "commands straight from it (no thrusters/command subscription; the allocator "
-                                       "still publishes the topic): one hop less for a controller's wrench",
-                             None, None, True),
-    "allocator_params_file": ("", S, "parameter file of the in-process allocators (their node name is "
-                                     "aerostat_allocator); they take no other ROS arguments of this process",
-                              None, None, True),
-    "vehicles": ([], STRING_ARRAY, "a fleet in this one sim: entries NAMESPACE[:PRESET_OR_YAML][@EAST,NORTH[,UP]], "
-                                   "each vehicle's topics and services under /NAMESPACE and its frames prefixed "
-                                   "NAMESPACE/; empty = one vehicle in the node's own namespace", None, None, True),
-    **FRAME_PARAMETERS,
-    **MODEL_PARAMETERS,
-}
 
 
 def writer_qos(topic):
@@ -466,13 +407,13 @@ class AerostatSimNode(Node):
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_sim")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, PARAMS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         model_params = model_params_of(p)
         self.dt = 1.0 / p["physics_rate_hz"]
         specs = parse_vehicles(p["vehicles"], model_params, p["frame_prefix"])
         self.fleet = bool(p["vehicles"])
-        self.wind_values = {k: p[k] for k in WIND_PARAMETERS + ("wind_input_timeout_s",)}
+        self.wind_values = {k: p[k] for k in WIND_PARAMS + ("wind_input_timeout_s",)}
         self.allocator_in_process, self.allocator_params_file = p["allocator_in_process"], p["allocator_params_file"]
         if self.allocator_params_file and not os.access(self.allocator_params_file, os.R_OK):
             raise ParameterError("allocator_params_file", f"{self.allocator_params_file!r} cannot be read")
@@ -554,7 +495,7 @@ class AerostatSimNode(Node):
             reason = self._refusal(prm.name, prm.value)
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
-        wind = {prm.name: prm.value for prm in changes if prm.name in WIND_PARAMETERS}
+        wind = {prm.name: prm.value for prm in changes if prm.name in WIND_PARAMS}
         if wind:
             values = {**self.wind_values, **wind}
             try:                                  # every vehicle's new wind is made before any is changed

@@ -18,22 +18,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aerostat_ros import contract, frames
-from aerostat_ros.nodes.common import (B, D, FRAME_PARAMETERS, I, MODEL_PARAMETERS, S, Taps, declare_parameters,
-                                       guarded, model_params_of, prefixed, qos_of, run_node, seconds_of)
+from aerostat_ros.nodes.common import (Taps, declare_parameters, guarded, model_params_of, prefixed, qos_of,
+                                       run_node, seconds_of)
+from aerostat_ros.parameters.viewer import PARAMS
 from aerostat_ros.view.scene import vehicle_shapes
 
-PARAMETERS = {
-    "foxglove": (True, B, "serve the Foxglove live view", None, None, True),
-    "foxglove_host": ("127.0.0.1", S, "address the Foxglove WebSocket server binds", None, None, True),
-    "foxglove_port": (8765, I, "its port (0: a free one, logged)", 0, 65535, True),
-    "markers": (True, B, "publish visualization_msgs/MarkerArray on markers", None, None, True),
-    "view_rate_hz": (10.0, D, "scene, transforms and markers per second (wall time)", 0.1, 100.0, True),
-    "home_lat_deg": (31.025, D, "home latitude for the map's LocationFix, deg", -90.0, 90.0, True),
-    "home_lon_deg": (121.433, D, "home longitude, deg", -180.0, 180.0, True),
-    "home_alt_m": (20000.0, D, "home altitude, m", -1000.0, 100000.0, True),
-    **FRAME_PARAMETERS,
-    **MODEL_PARAMETERS,
-}
 TAP_DEPTH = 1000       # messages a topic may hold between two ticks
 FORWARDED = ("odom", "thrust_wrench", "aero_wrench", "sling_wrench", "thruster_state", "nacelle_joint_states",
              "nacelle_offset", "wind")
@@ -68,7 +57,7 @@ def quat_x_to(v):
 class ViewerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("aerostat_viewer", namespace=contract.DEFAULT_NAMESPACE, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, PARAMS)
         self.p = p
         self.model_params = model_params_of(p)
         self.sim = contract.load("aerostat_sim")

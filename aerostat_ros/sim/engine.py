@@ -9,19 +9,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerostat_ros import contract
 from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import AerostatParams
 from aerostat_ros.model.state import AUX_SIZE, AUX_TENSION, WRENCH_SIZE, Z_D, zero_state
-from aerostat_ros.model.thrusters import THRUSTER_COUNT
+from aerostat_ros.model.thrusters import THRUSTER_COUNT, THRUSTER_NAMES, TILT_RANGE_RAD
 from aerostat_ros.model.wind import MAX_WIND_MPS, OneMinusCosineGust, WindConfig, WindField, build_wind_field
 from aerostat_ros.validation import checked_vector
 
 
 class CommandRejected(ValueError):
-    """A thruster command that breaks the contract; the message names the fault."""
+    """A thruster command out of the model's names, sizes or limits; the message names the fault."""
 
 
 class WindRejected(ValueError):
@@ -51,10 +50,9 @@ class SimEngine:
         self.command_timeout_s = command_timeout_s
         self.initial_state = zero_state() if initial_state is None else np.asarray(initial_state, float).copy()
         self.start_armed = start_armed
-        topic = contract.load("aerostat_sim").topic("thruster_command")
-        self.joint_names = topic.joints
-        self.tilt_range = topic.field_range("position", params)
-        self.thrust_range = topic.field_range("effort", params)
+        self.joint_names = THRUSTER_NAMES
+        self.tilt_range = TILT_RANGE_RAD
+        self.thrust_range = (0.0, params.thrust_max_n)
         self.actuators = ThrusterActuators(params)
         self.counters = Counters()
         self.wind_config = wind if wind is not None else WindConfig(mean_ned_mps=params.wind_ned_mps)

@@ -13,7 +13,7 @@ from aerostat_ros.model.params import AerostatParams
 from aerostat_ros.model.wind import WindConfig
 from aerostat_ros.sim.engine import SimEngine
 
-from .controller import ControlOutput, StationKeepingController
+from aerostat_ros.control.controller import ControlOutput, StationKeepingController
 
 
 @dataclass
