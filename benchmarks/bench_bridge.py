@@ -21,7 +21,7 @@ from mavlink_helpers import GroundStation, free_udp_ports  # noqa: E402
 from ros_helpers import NodeProcess  # noqa: E402
 
 from aerostat_ros.mavlink import mavlink2 as mav  # noqa: E402
-from aerostat_ros.mavlink.vehicle import STREAMS  # noqa: E402
+from aerostat_ros.mavlink.streams import STREAMS  # noqa: E402
 
 NAMES = {mid: name for name, (mid, _) in STREAMS.items()}
 MEASURE_S = 10.0

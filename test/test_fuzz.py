@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import Links
 from aerostat_ros.mavlink.telemetry import TelemetryRejected
-from aerostat_ros.mavlink.vehicle import Actions, ParameterStore, Vehicle, VehicleConfig
+from aerostat_ros.mavlink.param_protocol import ParameterStore
+from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
 from aerostat_ros.model.allocation import ConstrainedAllocator, PseudoInverseAllocator
 from aerostat_ros.model.params import ParameterError, from_mapping, preset
 from aerostat_ros.model.state import WRENCH_SIZE

@@ -20,7 +20,7 @@ from nav_msgs.msg import Odometry
 
 from aerostat_ros import contract, frames
 from aerostat_ros.mavlink import mavlink2 as mav
-from aerostat_ros.mavlink.vehicle import STREAMS
+from aerostat_ros.mavlink.streams import STREAMS
 from aerostat_ros.nodes.common import seconds_of
 from mavlink_helpers import GroundStation, MavProxy, free_udp_ports
 from aerostat_ros.parameters.bridge import mavlink_table
@@ -536,7 +536,7 @@ def test_bad_endpoints_stop_the_bridge_with_a_reason(tmp_path):
 
 def test_standard_modes_protocol_names_the_modes_for_any_ground_station(stack):
     """What QGroundControl asks a generic autopilot for (pymavlink here, with the `all` dialect)."""
-    from aerostat_ros.mavlink.vehicle import FLIGHT_MODES
+    from aerostat_ros.mavlink.modes import FLIGHT_MODES
 
     gcs = stack["gcs"]
     gcs.drain()

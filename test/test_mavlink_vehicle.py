@@ -305,7 +305,8 @@ def test_datagrams_the_kernel_drops_are_counted():
 
 
 def test_every_stream_and_requestable_message_has_a_builder_and_packs():
-    from aerostat_ros.mavlink.vehicle import ON_REQUEST, STREAM_OF_ID
+    from aerostat_ros.mavlink.streams import STREAM_OF_ID
+    from aerostat_ros.mavlink.vehicle import ON_REQUEST
 
     v, _, _ = make_vehicle()
     assert set(v.builders) == set(STREAM_OF_ID) | set(ON_REQUEST)
@@ -446,7 +447,7 @@ def test_float_fields_stay_packable():
 # --- ground-station conveniences: FTP NAK, long status texts, parameter encodings -----------------------------
 
 def ftp_request(opcode, seq=7, target=1):
-    from aerostat_ros.mavlink.vehicle import FTP_HEADER, FTP_PAYLOAD
+    from aerostat_ros.mavlink.ftp import FTP_HEADER, FTP_PAYLOAD
 
     body = FTP_HEADER.pack(seq, 0, opcode, 0, 0, 0, 0, 0) + b"@PARAM/param.pck"
     return mav.MAVLink_file_transfer_protocol_message(0, target, 1, list(body) + [0] * (FTP_PAYLOAD - len(body)))
@@ -455,7 +456,7 @@ def ftp_request(opcode, seq=7, target=1):
 @pytest.mark.parametrize("opcode, reply_op, error", [(4, 129, 10), (3, 129, 10), (5, 129, 7), (15, 129, 7),
                                                      (1, 128, None), (2, 128, None)])
 def test_ftp_requests_are_answered_at_once_so_clients_fall_back(opcode, reply_op, error):
-    from aerostat_ros.mavlink.vehicle import FTP_HEADER
+    from aerostat_ros.mavlink.ftp import FTP_HEADER
 
     v, _, _ = make_vehicle()
     (ans,) = send(v, ftp_request(opcode))
@@ -494,7 +495,7 @@ def test_long_status_texts_go_in_chunks_a_ground_station_can_join():
     (0.75, mav.MAV_PARAM_TYPE_REAL32, 0.75), (1e20, mav.MAV_PARAM_TYPE_INT32, 1e20),
 ])
 def test_param_set_values_are_read_in_either_integer_encoding(value, ptype, expected):
-    from aerostat_ros.mavlink.vehicle import param_set_value
+    from aerostat_ros.mavlink.param_protocol import param_set_value
 
     assert param_set_value(value, ptype) == expected
 
@@ -520,7 +521,7 @@ def test_a_param_set_always_gets_a_param_value_even_for_absurd_values():
 # --- the standard modes protocol -------------------------------------------------------------------------------
 
 def test_available_modes_on_request_name_every_mode_and_mark_what_cannot_be_entered():
-    from aerostat_ros.mavlink.vehicle import AVAILABLE_MODES, FLIGHT_MODES
+    from aerostat_ros.mavlink.modes import AVAILABLE_MODES, FLIGHT_MODES
 
     v, _, _ = make_vehicle()
     out = command(v, mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0)
@@ -603,3 +604,42 @@ def test_manual_control_to_every_vehicle_is_taken_and_a_plain_mode_denial_counte
     assert len(actions.wrenches) == 1 and v.counters.wrong_target == 0
     (ack,) = command(v, mav.MAV_CMD_DO_SET_MODE, 0, 1)             # no custom-mode flag
     assert ack.result == mav.MAV_RESULT_DENIED and v.counters.mode_changes_denied == 1
+
+
+ADDRESSED = [
+    lambda s, c: mav.MAVLink_command_long_message(s, c, mav.MAV_CMD_REQUEST_MESSAGE, 0,
+                                                  mav.MAVLINK_MSG_ID_HEARTBEAT, 0, 0, 0, 0, 0, 0),
+    lambda s, c: mav.MAVLink_param_request_list_message(s, c),
+    lambda s, c: mav.MAVLink_mission_request_list_message(s, c, 0),
+    lambda s, c: mav.MAVLink_file_transfer_protocol_message(0, s, c, [0] * 251),
+    lambda s, c: mav.MAVLink_set_mode_message(s, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3),
+]
+
+
+@pytest.mark.parametrize("make", ADDRESSED)
+def test_one_addressing_rule_for_every_handler(make):
+    """System 0 is every vehicle, component 0 every component; another system or component is counted and left
+    alone, whatever the message."""
+    v, clock, _ = make_vehicle()
+    v.take_pose(1.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0])
+    for system, component in ((7, 0), (1, 99)):
+        if system == 1 and not hasattr(make(1, 1), "target_component"):
+            continue                                  # SET_MODE has no component to get wrong
+        assert send(v, make(system, component)) == [] and v.counters.wrong_target >= 1
+    before = v.counters.wrong_target
+    for system in (0, 1):
+        send(v, make(system, 0))
+        send(v, make(system, mav.MAV_COMP_ID_AUTOPILOT1))
+    assert v.counters.wrong_target == before
+    if isinstance(make(1, 1), mav.MAVLink_set_mode_message):
+        assert v.mode == 3                            # a SET_MODE to every vehicle is taken
+
+
+def test_timesync_answers_on_the_vehicles_clock():
+    v, clock, _ = make_vehicle()
+    clock.t = 12.5
+    (reply,) = send(v, mav.MAVLink_timesync_message(0, 777))
+    assert (reply.tc1, reply.ts1) == (12_500_000_000, 777)
+    clock.t = 13.0
+    assert send(v, mav.MAVLink_timesync_message(0, 778))[0].tc1 == 13_000_000_000
+    assert send(v, mav.MAVLink_timesync_message(5, 779)) == []      # an answer to someone's request: none

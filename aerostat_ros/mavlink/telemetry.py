@@ -24,6 +24,7 @@ MAX_TENSION_N = 1.0e7
 MAX_SIM_TIME_S = 4.0e6          # ATTITUDE.time_boot_ms is uint32 ms: 49.7 days
 QUATERNION_NORM = (0.5, 2.0)    # a quaternion whose norm is outside this is not a rotation (normalised otherwise)
 SWING_ANGLES = 2
+WIND_VARIANCE_TIME_S = 10.0      # the running mean and variance of the wind (WIND_COV) over about this sim time
 
 
 class TelemetryRejected(ValueError):
@@ -48,6 +49,7 @@ class Telemetry:
     wind_ned_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
     wind_var_horiz_m2ps2: float = 0.0      # variance of the wind about its running mean (WIND_COV)
     wind_var_vert_m2ps2: float = 0.0
+    wind_mean_ned_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
     wind_time_s: float = -math.inf
     armed: bool = False
     sim_fault: str = ""
@@ -56,6 +58,20 @@ class Telemetry:
         from aerostat_ros import frames
 
         return frames.euler_zyx_from_quat(self.q_ned_frd)
+
+    def fold_wind(self, t_s: float, wind_ned_mps: np.ndarray):
+        """A checked wind sample: kept, and folded into the running mean and variance (an exponential window of
+        WIND_VARIANCE_TIME_S); a sample that is not later than the last one starts them again."""
+        if not math.isfinite(self.wind_time_s) or t_s <= self.wind_time_s:
+            self.wind_mean_ned_mps = wind_ned_mps.copy()
+            self.wind_var_horiz_m2ps2 = self.wind_var_vert_m2ps2 = 0.0
+        else:
+            a = 1.0 - math.exp(-(t_s - self.wind_time_s) / WIND_VARIANCE_TIME_S)
+            dev = wind_ned_mps - self.wind_mean_ned_mps
+            self.wind_mean_ned_mps = self.wind_mean_ned_mps + a * dev
+            self.wind_var_horiz_m2ps2 = (1 - a) * (self.wind_var_horiz_m2ps2 + a * float(dev[0] ** 2 + dev[1] ** 2))
+            self.wind_var_vert_m2ps2 = (1 - a) * (self.wind_var_vert_m2ps2 + a * float(dev[2] ** 2))
+        self.wind_ned_mps, self.wind_time_s = wind_ned_mps, t_s
 
 
 def _vector(name, values, size, bound):

@@ -27,7 +27,9 @@ from aerostat_ros import contract, frames
 from aerostat_ros.control.navigator import NavConfig
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import MAX_PEERS, EndpointError, Links, load_signing_key
-from aerostat_ros.mavlink.vehicle import STREAMS, Actions, ParameterStore, Vehicle, VehicleConfig
+from aerostat_ros.mavlink.param_protocol import ParameterStore
+from aerostat_ros.mavlink.streams import STREAMS
+from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.nodes.common import (Taps, ThrottledLog, declare_parameters, guarded, model_params_of, prefixed,

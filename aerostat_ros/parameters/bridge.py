@@ -2,7 +2,7 @@
 are the vehicle's MAVLink parameter table: every ground station sees them by that id."""
 
 from aerostat_ros.mavlink.links import MAX_PEERS
-from aerostat_ros.mavlink.vehicle import STREAMS
+from aerostat_ros.mavlink.streams import STREAMS
 from aerostat_ros.param import Param
 
 from .common import FRAME, MODEL
