@@ -151,19 +151,6 @@ def odometry_to_ned(position_enu, orientation_wxyz_enu_flu, linear_flu, angular_
     return pos_ned, q_ned_frd, vel_ned, vel_frd, rates_frd
 
 
-def wind_ned_from_meteorological(speed_mps, from_deg, up_mps=0.0):
-    """A wind given as a speed, the compass direction it blows from (0 = from the north, 90 = from the east: the
-    meteorological and ArduPilot SIM_WIND_DIR convention) and an upward component, as the air's velocity in NED."""
-    a = math.radians(from_deg)
-    return np.array([-speed_mps * math.cos(a), -speed_mps * math.sin(a), -up_mps])
-
-
-def meteorological_from_wind_ned(wind_ned):
-    """(horizontal speed m/s, direction it blows from in degrees [0, 360), upward speed m/s) of a NED wind."""
-    n, e, d = (float(v) for v in wind_ned)
-    return math.hypot(n, e), math.degrees(math.atan2(-e, -n)) % 360.0, -d
-
-
 def geodetic_to_ned(lat_deg, lon_deg, alt_m, home_lat_deg, home_lon_deg, home_alt_m):
     """The local NED position (m) of a geodetic point (WGS-84), in the frame whose origin is the home position;
     the inverse of ned_to_geodetic."""

@@ -18,7 +18,8 @@ import numpy as np
 from aerostat_ros.model import kernel
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.integrate import simulate
-from aerostat_ros.model.wind import DrydenTurbulence, WindField, WindProfile
+from aerostat_ros.model.turbulence import DrydenTurbulence
+from aerostat_ros.model.wind import WindField, WindProfile
 from aerostat_ros.model.state import STATE_NAMES, STATE_SIZE, TAU_X, U, WRENCH_SIZE, zero_state
 
 

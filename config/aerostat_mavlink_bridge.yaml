@@ -15,7 +15,6 @@
     manual_z_center: 500
     poll_rate_hz: 200.0
     # flight modes, the fence and the failsafes (docs/model.md §21; MAVLink NAV_*, FENCE_*, FS_GCS_*)
-    controller_node: "aerostat_controller"
     nav_cruise_speed_mps: 1.5
     nav_wp_radius_m: 5.0
     nav_velocity_max_mps: 1.0

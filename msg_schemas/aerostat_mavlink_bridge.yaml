@@ -50,8 +50,8 @@ topics:
 
 # Uses the sim's services (in the bridge's namespace): sim/arm (std_srvs/SetBool) for MAV_CMD_COMPONENT_ARM_DISARM,
 # sim/reset (std_srvs/Trigger) for MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN; the controller's controller/idle (MANUAL and
-# LAND) and its path_speed_mps parameter (the speed of go-to, RTL and missions).  The flight modes' setpoints go to
-# the controller on the three topics above.
+# LAND).  The flight modes' setpoints go to the controller on the three topics above; a path carries its speed in
+# its poses' stamps (aerostat_controller's path).
 
 # The MAVLink parameters (id -> the ROS parameter it shows, the sim's or the bridge's) are the Params with a
 # mavlink_id in aerostat_ros/parameters/ (docs/ros_interface.md lists them).  Every parameter goes over MAVLink as

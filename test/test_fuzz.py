@@ -86,10 +86,12 @@ def packs(msg):
 def assert_guidance_sane(v):
     """Whatever came in, what the controller is told to fly is finite and within bounds."""
     g = v.guidance
-    values = [*g.velocity_ned_mps, g.yaw_rate_radps, *g.position_ned_m, g.speed_mps,
-              *(c for w in g.waypoints_ned_m for c in w)] + ([g.heading_rad] if g.heading_rad is not None else [])
+    numbers = {k: x for k, x in vars(g).items() if x is not None and not isinstance(x, bool)}
+    values = [c for x in numbers.values() for c in (
+        (c for w in x for c in (w if isinstance(w, tuple) else (w,))) if isinstance(x, tuple) else (x,))]
     assert all(math.isfinite(x) for x in values), g
-    assert all(abs(x) <= 1e6 for x in values) and abs(g.speed_mps) <= 20.0 and abs(g.yaw_rate_radps) <= 2.0, g
+    assert all(abs(x) <= 1e6 for x in values), g
+    assert abs(getattr(g, "speed_mps", 0.0) or 0.0) <= 20.0 and abs(getattr(g, "yaw_rate_radps", 0.0)) <= 2.0, g
 
 
 def counted(v):

@@ -20,7 +20,6 @@ from nav_msgs.msg import Odometry
 
 from aerostat_ros import contract, frames
 from aerostat_ros.mavlink import mavlink2 as mav
-from aerostat_ros.mavlink.streams import STREAMS
 from aerostat_ros.nodes.common import seconds_of
 from mavlink_helpers import GroundStation, MavProxy, free_udp_ports
 from aerostat_ros.parameters.bridge import mavlink_table

@@ -7,7 +7,8 @@ import numpy as np
 import pymap3d
 import pytest
 
-from aerostat_ros.control.navigator import NavMode
+from aerostat_ros.control.controller import IdleSetpoint, PositionSetpoint
+from aerostat_ros.control.navigator import NavMode, target_of
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.mission import ITEM_RETRIES, ITEM_TIMEOUT_S
 from test_mavlink_vehicle import command, incoming, make_vehicle, send
@@ -152,7 +153,7 @@ def fly(v, clock, seconds, speed=2.0, dt=0.5):
     """Move the vehicle as the controller would (straight at the guidance's target), feeding poses."""
     t = v.telemetry.sim_time_s
     for _ in range(int(seconds / dt)):
-        target = v.nav.guidance.target_ned_m
+        target = target_of(v.nav.guidance)
         p = v.telemetry.position_ned_m.copy()
         if target is not None:
             d = np.asarray(target) - p
@@ -229,7 +230,7 @@ def test_reposition_as_qgroundcontrol_and_mavsdk_send_it_and_bad_ones_refused():
     for _ in fly(v, clock, 80):
         pass
     assert np.linalg.norm(v.telemetry.position_ned_m - (100.0, 0.0, 0.0)) < 1.0
-    assert v.nav.guidance.kind == "position" and v.nav.guidance.heading_rad == 0.5
+    assert isinstance(v.nav.guidance, PositionSetpoint) and v.nav.guidance.heading_rad == 0.5
     before = v.nav.guidance
     for frame, x_, y_, z in ((mav.MAV_FRAME_LOCAL_NED, x, y, 0.0), (mav.MAV_FRAME_GLOBAL, 950_000_000, y, 0.0),
                              (mav.MAV_FRAME_GLOBAL_INT, x, y, math.nan), (mav.MAV_FRAME_GLOBAL_INT, x, y, 1e9)):
@@ -263,11 +264,11 @@ def test_position_and_velocity_targets_follow_the_type_mask_and_the_mode():
     assert v.counters.targets_rejected == 7 and v.nav.guidance.velocity_ned_mps == pytest.approx((1.0, 0.0, 0.0))
     command(v, mav.MAV_CMD_DO_SET_MODE, 1, 3)
     local(mav.MAV_FRAME_LOCAL_OFFSET_NED, 0xFFF8, xyz=(0.0, 0.0, -5.0))    # QGC's altitude change
-    assert v.nav.guidance.target_ned_m == pytest.approx((0.0, 0.0, -5.0))
+    assert target_of(v.nav.guidance) == pytest.approx((0.0, 0.0, -5.0))
     lat, lon = latlon(20.0, 30.0)
     send(v, mav.MAVLink_set_position_target_global_int_message(0, 1, 1, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
                                                                pos_only, lat, lon, 3.0, 0, 0, 0, 0, 0, 0, 0, 0))
-    assert v.nav.guidance.target_ned_m == pytest.approx((20.0, 30.0, -3.0), abs=0.01)
+    assert target_of(v.nav.guidance) == pytest.approx((20.0, 30.0, -3.0), abs=0.01)
 
 
 def test_the_gcs_failsafe_shows_in_heartbeat_and_status_text_and_the_fence_in_sys_status():
@@ -302,7 +303,7 @@ def test_land_zeroes_thrust_and_disarms():
     pose(v, 0.0)
     v.telemetry.armed = True
     (ack,) = command(v, mav.MAV_CMD_NAV_LAND)
-    assert ack.result == mav.MAV_RESULT_ACCEPTED and v.mode == 0 and v.nav.guidance.kind == "zero"
+    assert ack.result == mav.MAV_RESULT_ACCEPTED and v.mode == 0 and v.nav.guidance == IdleSetpoint(stop=True)
     texts = [m.text for m in v.due() if m.get_type() == "STATUSTEXT"]
     assert actions.armed == [False] and not v.telemetry.armed and "LAND: thrust off, disarmed" in texts
     assert v.nav.mode == NavMode.LAND

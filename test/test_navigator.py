@@ -6,10 +6,13 @@ import math
 import numpy as np
 import pytest
 
+from aerostat_ros.control.controller import IdleSetpoint, PathSetpoint, PositionSetpoint, VelocitySetpoint
+from aerostat_ros.control.fence import Fence, inside_polygon
+from aerostat_ros.control.link_watch import LinkWatch
+from aerostat_ros.control.mission_items import (ChangeSpeed, Jump, LoiterTime, LoiterUnlimited, MissionRejected,
+                                                ReturnToLaunch, Waypoint, check_mission)
+from aerostat_ros.control.navigator import NavConfig, Navigator, NavMode
 from aerostat_ros.control.scores import cross_track_m
-from aerostat_ros.control.navigator import (ChangeSpeed, Fence, Jump, LoiterTime, LoiterUnlimited,
-                                            MissionRejected, NavConfig, Navigator, NavMode, ReturnToLaunch,
-                                            Waypoint, check_mission, inside_polygon)
 
 
 class PointVehicle:
@@ -23,11 +26,11 @@ class PointVehicle:
     def step(self, n=1, armed=True):
         for _ in range(n):
             g = self.nav.guidance
-            if g.kind == "path":
+            if isinstance(g, PathSetpoint):
                 self._toward(np.array(g.waypoints_ned_m[-1]), g.speed_mps)
-            elif g.kind == "position":
+            elif isinstance(g, PositionSetpoint):
                 self._toward(np.array(g.position_ned_m), 1.5)
-            elif g.kind == "velocity":
+            elif isinstance(g, VelocitySetpoint):
                 self.p = self.p + np.array(g.velocity_ned_mps) * self.dt
                 self.heading += g.yaw_rate_radps * self.dt
             self.t += self.dt
@@ -50,15 +53,15 @@ class PointVehicle:
 def test_modes_are_entered_only_when_they_can_be_flown():
     nav = Navigator()
     assert nav.set_mode(NavMode.LOITER) == "needs a position (no odometry)"
-    assert nav.mode == NavMode.MANUAL and nav.guidance.kind == "none"
+    assert nav.mode == NavMode.MANUAL and nav.guidance == IdleSetpoint()
     PointVehicle(nav)
     assert nav.set_mode(NavMode.LOITER, position_ok=False) == "needs a position (no odometry)"
     assert nav.set_mode(NavMode.RTL, armed=False) == "disarmed: arm first"
     assert nav.set_mode(NavMode.AUTO) == "no mission loaded"
     assert nav.mode == NavMode.MANUAL
-    assert nav.set_mode(NavMode.LOITER) == "" and nav.guidance.kind == "position"
+    assert nav.set_mode(NavMode.LOITER) == "" and isinstance(nav.guidance, PositionSetpoint)
     assert nav.set_mode(NavMode.LAND, armed=False) == ""
-    assert nav.guidance.kind == "zero" and [e.kind for e in nav.drain_events()] == ["disarm"]
+    assert nav.guidance == IdleSetpoint(stop=True) and [e.kind for e in nav.drain_events()] == ["disarm"]
 
 
 def square(side=40.0, hold_s=0.0):
@@ -79,9 +82,9 @@ def test_a_mission_is_flown_item_by_item_with_its_hold_and_speed_then_it_holds_a
         if nav.progress.state == "complete":
             break
     assert v.reached() == [0, 1, 2, 3, 4]
-    assert nav.progress.state == "complete" and nav.guidance.kind == "position"
+    assert nav.progress.state == "complete" and isinstance(nav.guidance, PositionSetpoint)
     assert np.linalg.norm(v.p) < 2.0
-    assert nav.guidance.speed_mps == 0.0 and nav.speed_mps == 2.0
+    assert nav.speed_mps == 2.0
     # the hold at item 2 (the second waypoint) lasts its 10 s before the next leg; each leg is flown at 2 m/s
     leg_s = 40.0 / 2.0
     assert arrivals[3] - arrivals[2] == pytest.approx(10.0 + leg_s, abs=2.0)
@@ -170,7 +173,7 @@ def test_a_fence_breach_triggers_the_action_once_and_report_only_does_not():
         nav.load_fence(Fence(polygons=(poly,)))
         v = PointVehicle(nav)
         nav.set_mode(NavMode.VELOCITY)
-        nav.velocity_target((2.0, 0.0, 0.0), 0.0, 0.0)
+        nav.velocity_target((2.0, 0.0, 0.0), 0.0)
         v.step(30)                         # 30 m north: inside
         assert nav.fence_breached == "" and nav.mode == NavMode.VELOCITY
         v.step(20) if action else v.step(40)
@@ -180,7 +183,7 @@ def test_a_fence_breach_triggers_the_action_once_and_report_only_does_not():
     nav = Navigator(NavConfig(fence_enable=True, fence_radius_m=20.0))
     v = PointVehicle(nav)
     nav.set_mode(NavMode.VELOCITY)
-    nav.velocity_target((0.0, 2.0, 0.0), 0.0, 0.0)
+    nav.velocity_target((0.0, 2.0, 0.0), 0.0)
     v.step(30, armed=False)
     assert nav.fence_breached == "30 m from home, max 20"
     assert nav.mode == NavMode.VELOCITY and any("Fence breach" in t for t in v.texts())
@@ -188,45 +191,49 @@ def test_a_fence_breach_triggers_the_action_once_and_report_only_does_not():
 
 def test_the_gcs_failsafe_acts_in_guided_modes_after_the_timeout_and_clears():
     nav = Navigator(NavConfig(fs_gcs_enable=1, fs_gcs_timeout_s=5.0))
+    watch = LinkWatch(nav)
     PointVehicle(nav)
     nav.set_mode(NavMode.LOITER)
-    nav.check_gcs(100.0, armed=True)
+    watch.check(100.0, armed=True)
     assert not nav.gcs_failsafe                       # no ground station heard yet: nothing to lose
-    nav.gcs_heartbeat(100.0)
-    nav.check_gcs(104.9, armed=True)
+    watch.heartbeat(100.0)
+    watch.check(104.9, armed=True)
     assert not nav.gcs_failsafe and nav.mode == NavMode.LOITER
-    nav.check_gcs(105.1, armed=True)
+    watch.check(105.1, armed=True)
     assert nav.gcs_failsafe and nav.mode == NavMode.RTL and nav.failsafe == "ground station lost"
-    nav.gcs_heartbeat(106.0)
+    watch.heartbeat(106.0)
     assert not nav.gcs_failsafe and nav.mode == NavMode.RTL
     assert any("cleared" in e.value for e in nav.drain_events() if e.kind == "text")
     for mode, enable, armed in ((NavMode.MANUAL, 1, True), (NavMode.LOITER, 0, True), (NavMode.LOITER, 1, False)):
         nav = Navigator(NavConfig(fs_gcs_enable=enable))
+        watch = LinkWatch(nav)
         PointVehicle(nav)
         nav.set_mode(mode)
-        nav.gcs_heartbeat(0.0)
-        nav.check_gcs(60.0, armed=armed)
+        watch.heartbeat(0.0)
+        watch.check(60.0, armed=armed)
         assert nav.mode == mode and not nav.gcs_failsafe, (mode, enable, armed)
 
 
 def test_velocity_sticks_are_body_axes_and_an_external_target_times_out():
     nav = Navigator(NavConfig(velocity_max_mps=1.0, climb_max_mps=0.3, yaw_rate_max_radps=0.1))
+    watch = LinkWatch(nav)
     PointVehicle(nav, heading=math.pi / 2)            # facing east
     nav.set_mode(NavMode.VELOCITY)
     nav.set_sticks(1.0, 0.5, 1.0, -1.0)
     assert nav.guidance.velocity_ned_mps == pytest.approx((-0.5, 1.0, -0.3))
     assert nav.guidance.yaw_rate_radps == -0.1
-    nav.velocity_target((0.0, 0.0, 0.5), 0.0, now_wall_s=10.0)
+    assert nav.velocity_target((0.0, 0.0, 0.5), 0.0) == ""
+    watch.velocity_target(10.0)
     nav.set_sticks(None, None, None, None)
-    nav.check_gcs(10.5, armed=True)
+    watch.check(10.5, armed=True)
     assert nav.guidance.velocity_ned_mps == (0.0, 0.0, 0.5)
-    nav.check_gcs(11.5, armed=True)
+    watch.check(11.5, armed=True)
     assert nav.guidance.velocity_ned_mps == (0.0, 0.0, 0.0)
     nav.set_mode(NavMode.LOITER)
-    assert "VELOCITY" in nav.velocity_target((1.0, 0.0, 0.0), 0.0, 12.0)
+    assert "VELOCITY" in nav.velocity_target((1.0, 0.0, 0.0), 0.0)
     with pytest.raises(MissionRejected):
         nav.set_mode(NavMode.VELOCITY)
-        nav.velocity_target((math.nan, 0.0, 0.0), 0.0, 12.0)
+        nav.velocity_target((math.nan, 0.0, 0.0), 0.0)
 
 
 def test_loiter_sticks_move_the_target_at_the_loiter_speed_on_a_bounded_lead():
@@ -250,7 +257,7 @@ def test_go_to_flies_there_and_holds_its_heading_and_bad_targets_are_refused():
     assert nav.mode == NavMode.LOITER and nav.guidance.speed_mps == 2.5
     v.step(60)
     assert np.linalg.norm(v.p - (50.0, 30.0, 0.0)) < 1.0
-    assert nav.guidance.kind == "position" and nav.guidance.heading_rad == 1.0
+    assert isinstance(nav.guidance, PositionSetpoint) and nav.guidance.heading_rad == 1.0
     for bad in ((math.nan, 0.0, 0.0), (1e7, 0.0, 0.0), (1.0, 2.0)):
         with pytest.raises(MissionRejected):
             nav.go_to(bad)

@@ -303,7 +303,7 @@ def test_use_sim_time_does_not_stop_the_sim_that_owns_the_clock(probe, start_sim
     start_sim(use_sim_time=True, real_time_factor=5.0)
     assert probe.wait_for(lambda: probe.last(T["odom"]) is not None
                           and sim_time(probe.last(T["odom"])) > 3.0, 20)
-    assert probe.last(T["clock"]) is not None
+    assert probe.wait_for(lambda: probe.last(T["clock"]) is not None, 10)    # (its reader may match later)
     wait_diag(probe, "sim_time_s", lambda v: float(v) > 3.0)
 
 

@@ -14,9 +14,9 @@ from aerostat_ros.model.integrate import simulate
 from aerostat_ros.model.linear import trim_forward
 from aerostat_ros.model.state import (EULER, STATE_SIZE, TAU_X, U, V, WRENCH_SIZE, X_N, make_state,
                                       zero_state)
-from aerostat_ros.model.wind import (FT_M, DrydenTurbulence, OneMinusCosineGust, WindConfig, WindField,
-                                     WindProfile, build_wind_field, dryden_intensity_and_scale, dryden_psd,
-                                     shaping_filter, stationary_covariance)
+from aerostat_ros.model.turbulence import (FT_M, DrydenTurbulence, dryden_intensity_and_scale, dryden_psd,
+                                           shaping_filter, stationary_covariance)
+from aerostat_ros.model.wind import OneMinusCosineGust, WindConfig, WindField, WindProfile, build_wind_field
 
 DT = 0.01
 SPEED = 5.0

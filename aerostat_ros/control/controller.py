@@ -60,6 +60,13 @@ def _finite(name, value, low, high):
 
 
 @dataclass(frozen=True)
+class IdleSetpoint:
+    """Fly nothing: the controller idle.  ``stop`` also asks for a zero wrench at once (LAND: thrust off), where
+    plain idle leaves the wrench to another source (MANUAL: the sticks)."""
+    stop: bool = False
+
+
+@dataclass(frozen=True)
 class PositionSetpoint:
     """Hold a position (NED, m) and a heading (rad from north; None: the heading when it was set)."""
     position_ned_m: tuple

@@ -1,13 +1,14 @@
-"""Flight modes, missions, the fence and the failsafes (docs/model.md §21), without ROS or MAVLink.
+"""The flight modes' state machine (docs/model.md §21), without ROS or MAVLink.
 
 The navigator sits above the controller (controller.py), as ArduPilot's mode logic sits above its position
 controller: from the operator's requests (a mode, sticks, a go-to point, a mission) and the vehicle's position it
-decides what the controller should fly, as a ``Guidance``: nothing (MANUAL: the sticks fly the wrench), a zero
-request (LAND), a velocity, a position to hold, or a path.  Each change is a new Guidance object; the adapter
-(the MAVLink bridge) sends it to the controller node.
+decides what the controller should fly, as one of the controller's own setpoints (its ``guidance``): idle (MANUAL:
+the sticks fly the wrench), idle with a stop (LAND), a velocity, a position to hold, or a path with its speed.
+Each change is a new object; the adapter (the MAVLink bridge) sends it to the controller node.  The mission items
+are mission_items.py's, the fence fence.py's; the ground-station link's time-outs are link_watch.py's.
 
-Positions are NED metres from the fixed local origin (the odometry's); times are sim seconds (holds, loiter
-times, the sticks' integration) except the ground-station watchdog, which runs on the caller's wall clock.
+Positions are NED metres from the fixed local origin (the odometry's); its one time base is sim time (holds, loiter
+times, the sticks' integration), from ``update``.
 """
 
 from __future__ import annotations
@@ -19,11 +20,14 @@ from enum import Enum
 import numpy as np
 
 from aerostat_ros.model.geometry import rz
-from aerostat_ros.validation import MAX_POSITION_M, checked_vector
+from aerostat_ros.validation import checked_vector
 
-MAX_MISSION_ITEMS = 1000
+from .controller import IdleSetpoint, PathSetpoint, PositionSetpoint, VelocitySetpoint
+from .fence import Fence
+from .mission_items import (NAV_ITEMS, ChangeSpeed, Jump, LoiterTime, LoiterUnlimited, MissionRejected,
+                            ReturnToLaunch, Waypoint, check_mission, checked_position, checked_yaw)
+
 LOITER_MAX_LEAD_S = 10.0          # the sticks move the loiter target at most this many seconds of stick rate ahead
-VELOCITY_TARGET_TIMEOUT_S = 1.0   # an external velocity target older than this (wall) becomes zero velocity
 HOME_REACHED_M = 5.0              # RTL: within this of home it loiters there
 
 
@@ -40,178 +44,18 @@ class NavMode(Enum):
 NEEDS_POSITION = (NavMode.VELOCITY, NavMode.LOITER, NavMode.RTL, NavMode.AUTO, NavMode.HOLD)
 GUIDED = (NavMode.VELOCITY, NavMode.LOITER, NavMode.AUTO, NavMode.HOLD)    # where the GCS failsafe acts
 
-
-class MissionRejected(ValueError):
-    """A mission item or a whole mission that cannot be flown; ``result`` names why (see mission.py)."""
-
-    def __init__(self, text, result="invalid"):
-        super().__init__(text)
-        self.result = result
+# --- what the controller is to fly: the controller's own setpoints ----------------------------------------------
+Guidance = IdleSetpoint | VelocitySetpoint | PositionSetpoint | PathSetpoint
+NO_GUIDANCE = IdleSetpoint()
 
 
-def _position(name, values):
-    return tuple(checked_vector(name, values, 3, MAX_POSITION_M, MissionRejected).tolist())
-
-
-def _yaw(value):
-    if value is None:
-        return None
-    v = float(value)
-    if not math.isfinite(v) or abs(v) > 100.0:
-        raise MissionRejected(f"yaw {value!r} rad", "param4")
-    return v
-
-
-# --- mission items (each seq of a MAVLink mission is one of these) ---------------------------------------------
-@dataclass(frozen=True)
-class Waypoint:
-    position_ned_m: tuple
-    hold_s: float = 0.0
-    acceptance_radius_m: float | None = None     # None: the navigator's wp_radius_m
-    yaw_rad: float | None = None                 # None: the heading of the leg
-
-    def __post_init__(self):
-        object.__setattr__(self, "position_ned_m", _position("waypoint", self.position_ned_m))
-        if not (math.isfinite(self.hold_s) and 0.0 <= self.hold_s <= 86_400.0):
-            raise MissionRejected(f"hold time {self.hold_s!r} s", "param1")
-        r = self.acceptance_radius_m
-        if r is not None and not (math.isfinite(r) and 0.0 < r <= 10_000.0):
-            raise MissionRejected(f"acceptance radius {r!r} m", "param2")
-        object.__setattr__(self, "yaw_rad", _yaw(self.yaw_rad))
-
-
-@dataclass(frozen=True)
-class LoiterUnlimited:
-    position_ned_m: tuple
-    yaw_rad: float | None = None
-
-    def __post_init__(self):
-        object.__setattr__(self, "position_ned_m", _position("loiter point", self.position_ned_m))
-        object.__setattr__(self, "yaw_rad", _yaw(self.yaw_rad))
-
-
-@dataclass(frozen=True)
-class LoiterTime:
-    position_ned_m: tuple
-    time_s: float
-    yaw_rad: float | None = None
-
-    def __post_init__(self):
-        object.__setattr__(self, "position_ned_m", _position("loiter point", self.position_ned_m))
-        if not (math.isfinite(self.time_s) and 0.0 <= self.time_s <= 86_400.0):
-            raise MissionRejected(f"loiter time {self.time_s!r} s", "param1")
-        object.__setattr__(self, "yaw_rad", _yaw(self.yaw_rad))
-
-
-@dataclass(frozen=True)
-class ReturnToLaunch:
-    pass
-
-
-@dataclass(frozen=True)
-class ChangeSpeed:
-    speed_mps: float | None          # None: back to the cruise speed
-
-    def __post_init__(self):
-        s = self.speed_mps
-        if s is not None and not (math.isfinite(s) and 0.0 < s <= 20.0):
-            raise MissionRejected(f"speed {s!r} m/s", "param2")
-
-
-@dataclass(frozen=True)
-class Jump:
-    target: int
-    repeat: int                      # -1: for ever
-
-    def __post_init__(self):
-        if self.repeat < -1:
-            raise MissionRejected(f"repeat {self.repeat}", "param2")
-
-
-NAV_ITEMS = (Waypoint, LoiterUnlimited, LoiterTime, ReturnToLaunch)
-
-
-def check_mission(items) -> tuple:
-    """The items as a mission, or MissionRejected: too many, a jump out of range, or a loop that flies nowhere
-    (a jump back over no navigation item would spin for ever)."""
-    items = tuple(items)
-    if len(items) > MAX_MISSION_ITEMS:
-        raise MissionRejected(f"{len(items)} items, at most {MAX_MISSION_ITEMS}", "no_space")
-    for seq, item in enumerate(items):
-        if not isinstance(item, Jump):
-            continue
-        if not 0 <= item.target < len(items) or item.target == seq:
-            raise MissionRejected(f"item {seq}: jump to {item.target} (items 0..{len(items) - 1}, not itself)",
-                                  "param1")
-        if item.target < seq and not any(isinstance(i, NAV_ITEMS) for i in items[item.target:seq]):
-            raise MissionRejected(f"item {seq}: jump back to {item.target} over no navigation item: a loop that "
-                                  f"flies nowhere", "param1")
-    return items
-
-
-# --- the fence ------------------------------------------------------------------------------------------------
-def inside_polygon(point_ne, polygon_ne) -> bool:
-    """Whether a point (north, east) is inside a polygon of (north, east) vertices (even-odd ray casting)."""
-    n, e = point_ne
-    inside = False
-    for (n1, e1), (n2, e2) in zip(polygon_ne, polygon_ne[1:] + polygon_ne[:1]):
-        if (e1 > e) != (e2 > e):
-            n_cross = n1 + (e - e1) * (n2 - n1) / (e2 - e1)
-            if n < n_cross:
-                inside = not inside
-    return inside
-
-
-@dataclass(frozen=True)
-class Fence:
-    """Inclusion zones (the vehicle must stay inside every one): polygons of (north, east) vertices and circles
-    ((north, east), radius); the maximum distance from home is the navigator's fence_radius_m."""
-    polygons: tuple = ()
-    circles: tuple = ()
-
-    def __post_init__(self):
-        for poly in self.polygons:
-            if len(poly) < 3:
-                raise MissionRejected(f"a fence polygon needs 3 vertices or more, got {len(poly)}", "param1")
-        for centre, radius in self.circles:
-            if not (math.isfinite(radius) and 0.0 < radius <= MAX_POSITION_M):
-                raise MissionRejected(f"fence circle radius {radius!r} m", "param1")
-
-    def breach(self, position_ne) -> str:
-        """'' inside, else what is breached."""
-        for i, poly in enumerate(self.polygons):
-            if not inside_polygon(position_ne, list(poly)):
-                return f"outside fence polygon {i + 1}"
-        for i, ((n, e), radius) in enumerate(self.circles):
-            if math.hypot(position_ne[0] - n, position_ne[1] - e) > radius:
-                return f"outside fence circle {i + 1}"
-        return ""
-
-
-# --- what the controller is to fly ----------------------------------------------------------------------------
-@dataclass(frozen=True, eq=False)
-class Guidance:
-    """kind: 'none' (the controller idle: MANUAL), 'zero' (idle and a zero request: LAND), 'velocity', 'position'
-    or 'path'.  A new object for each change, so the adapter sends each one once (compare with ``is``)."""
-    kind: str
-    velocity_ned_mps: tuple = (0.0, 0.0, 0.0)
-    yaw_rate_radps: float = 0.0
-    position_ned_m: tuple = (0.0, 0.0, 0.0)
-    heading_rad: float | None = None
-    waypoints_ned_m: tuple = ()
-    speed_mps: float = 0.0
-
-    @property
-    def target_ned_m(self):
-        """Where it is going (position, or a path's end), or None."""
-        if self.kind == "position":
-            return self.position_ned_m
-        if self.kind == "path":
-            return self.waypoints_ned_m[-1]
-        return None
-
-
-NO_GUIDANCE = Guidance("none")
+def target_of(guidance) -> tuple | None:
+    """Where a guidance is going (a position, or a path's end), or None."""
+    if isinstance(guidance, PositionSetpoint):
+        return guidance.position_ned_m
+    if isinstance(guidance, PathSetpoint):
+        return guidance.waypoints_ned_m[-1]
+    return None
 
 
 @dataclass
@@ -253,6 +97,9 @@ class MissionProgress:
 
 
 class Navigator:
+    """The modes, the mission in flight, the fence and the failsafes of one vehicle; ``guidance`` is what its
+    controller is to fly, ``drain_events`` what its ground stations are to be told."""
+
     def __init__(self, config: NavConfig | None = None):
         self.config = config or NavConfig()
         self.mode = NavMode.MANUAL
@@ -268,12 +115,12 @@ class Navigator:
         self.heading = 0.0
         self.t_s = None
         self.sticks = None                   # (forward, right, up, yaw) in -1..1, or None
-        self.velocity_target_wall_s = None
+        self.external_velocity = False       # VELOCITY flies an external target (not the sticks)
+        self.path_heading = None             # the heading to hold at the current path's end (None: the leg's)
         self.fence_breached = ""
         self.fence_breaches = 0
         self.fence_breach_time_s = 0.0
-        self.gcs_last_s = None
-        self.gcs_failsafe = False
+        self.gcs_failsafe = False            # set and cleared by the link watch (link_watch.py)
         self.loiter_target = None
         self.rtl_arrived = False
 
@@ -285,8 +132,19 @@ class Navigator:
     def _text(self, text, severity="info"):
         self.events.append(Event("text", text, severity))
 
-    def _guide(self, kind, **kw):
-        self.guidance = Guidance(kind, **kw)
+    def _guide(self, setpoint):
+        self.guidance = setpoint
+
+    def _path(self, waypoints, speed_mps, heading_rad=None):
+        self.path_heading = heading_rad
+        self._guide(PathSetpoint(tuple(waypoints), speed_mps))
+
+    @property
+    def target_heading_rad(self):
+        """The heading at the current target (a position's, or the path's end), or None."""
+        g = self.guidance
+        return g.heading_rad if isinstance(g, PositionSetpoint) else self.path_heading if isinstance(
+            g, PathSetpoint) else None
 
     @property
     def cruise_speed_mps(self):
@@ -315,19 +173,19 @@ class Navigator:
         previous, self.mode = self.mode, mode
         pos = self.position
         if mode == NavMode.MANUAL:
-            self._guide("none")
+            self._guide(IdleSetpoint())
         elif mode == NavMode.LAND:
-            self._guide("zero")
+            self._guide(IdleSetpoint(stop=True))
             self.events.append(Event("disarm"))
         elif mode == NavMode.VELOCITY:
             self.sticks = None
-            self._guide("velocity")
+            self._guide(VelocitySetpoint((0.0, 0.0, 0.0)))
         elif mode in (NavMode.LOITER, NavMode.HOLD):
             self.loiter_target = np.array(pos, dtype=float)
-            self._guide("position", position_ned_m=tuple(pos), heading_rad=self.heading)
+            self._guide(PositionSetpoint(tuple(pos), self.heading))
         elif mode == NavMode.RTL:
             self.rtl_arrived = False
-            self._guide("path", waypoints_ned_m=(self.home_ned_m,), speed_mps=self.cruise_speed_mps)
+            self._path((self.home_ned_m,), self.cruise_speed_mps)
         elif mode == NavMode.AUTO:
             p = self.progress
             if p.state in ("not_started", "complete"):
@@ -352,12 +210,12 @@ class Navigator:
         """Sticks in -1..1 (None: released, after the manual-control timeout)."""
         if forward is None:
             self.sticks = None
-            if self.velocity_target_wall_s is not None:
+            if self.external_velocity:
                 return                   # released sticks leave an external velocity target flying
         else:
             self.sticks = tuple(max(-1.0, min(1.0, float(v))) if math.isfinite(v) else 0.0
                                 for v in (forward, right, up, yaw))
-            self.velocity_target_wall_s = None      # the sticks take over from an external target
+            self.external_velocity = False      # the sticks take over from an external target
         if self.mode == NavMode.VELOCITY:
             self._velocity_from_sticks()
 
@@ -366,26 +224,34 @@ class Navigator:
         f, r, u, y = self.sticks or (0.0, 0.0, 0.0, 0.0)
         north, east = rz(c.velocity_max_mps * f, c.velocity_max_mps * r, self.heading)
         v = (north, east, -c.climb_max_mps * u)
-        self._guide("velocity", velocity_ned_mps=v, yaw_rate_radps=c.yaw_rate_max_radps * y)
+        self._guide(VelocitySetpoint(v, c.yaw_rate_max_radps * y))
 
-    def velocity_target(self, velocity_ned_mps, yaw_rate_radps, now_wall_s) -> str:
-        """An external velocity target (VELOCITY mode only); '' accepted, else why not."""
+    def velocity_target(self, velocity_ned_mps, yaw_rate_radps) -> str:
+        """An external velocity target (VELOCITY mode only); '' accepted, else why not.  Its age is the link
+        watch's to check (``expire_velocity_target``)."""
         if self.mode != NavMode.VELOCITY:
             return f"velocity targets are flown in VELOCITY, not {self.mode.value}"
         v = checked_vector("velocity target", velocity_ned_mps, 3, 20.0, MissionRejected)
         yr = float(yaw_rate_radps)
         if not (math.isfinite(yr) and abs(yr) <= 2.0):
             raise MissionRejected(f"yaw rate {yaw_rate_radps!r} rad/s")
-        self.velocity_target_wall_s = now_wall_s
-        self._guide("velocity", velocity_ned_mps=tuple(v.tolist()), yaw_rate_radps=yr)
+        self.external_velocity = True
+        self._guide(VelocitySetpoint(tuple(v.tolist()), yr))
         return ""
+
+    def expire_velocity_target(self):
+        """The external velocity target has grown too old: back to the sticks (zero when released)."""
+        if self.external_velocity:
+            self.external_velocity = False
+            if self.mode == NavMode.VELOCITY:
+                self._velocity_from_sticks()
 
     def go_to(self, position_ned_m, heading_rad=None, speed_mps=None, change_mode=True, armed=True,
               position_ok=True) -> str:
         """Fly to a point and loiter there (DO_REPOSITION, a position target); '' accepted, else why not."""
-        target = _position("target", position_ned_m)
+        target = checked_position("target", position_ned_m)
         if heading_rad is not None:
-            heading_rad = _yaw(heading_rad)
+            heading_rad = checked_yaw(heading_rad)
         if speed_mps is not None and not (math.isfinite(speed_mps) and 0.0 < speed_mps <= 20.0):
             raise MissionRejected(f"speed {speed_mps!r} m/s")
         if self.mode != NavMode.LOITER:
@@ -396,12 +262,11 @@ class Navigator:
                 return refusal
         self.loiter_target = np.array(target)
         heading = self.heading if heading_rad is None else heading_rad
-        self._guide("path", waypoints_ned_m=(target,), speed_mps=speed_mps or self.cruise_speed_mps,
-                    heading_rad=heading)
+        self._path((target,), speed_mps or self.cruise_speed_mps, heading)
         return ""
 
     def set_home(self, position_ned_m):
-        self.home_ned_m = _position("home", position_ned_m)
+        self.home_ned_m = checked_position("home", position_ned_m)
         if self.mode == NavMode.RTL:
             self._enter(NavMode.RTL)
 
@@ -410,9 +275,8 @@ class Navigator:
         ChangeSpeed(speed_mps)
         self.speed_mps = speed_mps
         g = self.guidance
-        if g.kind == "path":
-            self._guide("path", waypoints_ned_m=g.waypoints_ned_m, speed_mps=self.cruise_speed_mps,
-                        heading_rad=g.heading_rad)
+        if isinstance(g, PathSetpoint):
+            self._path(g.waypoints_ned_m, self.cruise_speed_mps, self.path_heading)
 
     # --- missions -------------------------------------------------------------------------------------------
     def load_mission(self, items):
@@ -484,8 +348,7 @@ class Navigator:
                 p.state = "complete"
                 self._force_mode(NavMode.RTL, "Mission: return to launch")
                 return
-            self._guide("path", waypoints_ned_m=(item.position_ned_m,), speed_mps=self.cruise_speed_mps,
-                        heading_rad=item.yaw_rad)
+            self._path((item.position_ned_m,), self.cruise_speed_mps, item.yaw_rad)
             return
         self._complete()          # only DO items left within the bound: nothing more to fly
 
@@ -498,9 +361,9 @@ class Navigator:
         p.state = "complete"
         p.current = max(0, len(self.mission) - 1)
         self._text("Mission complete: holding at the last point")
-        target = self.guidance.target_ned_m or self.position
+        target = target_of(self.guidance) or self.position
         if target is not None:
-            self._guide("position", position_ned_m=tuple(target), heading_rad=self.heading)
+            self._guide(PositionSetpoint(tuple(target), self.heading))
 
     def _fly_mission(self, t_s):
         p = self.progress
@@ -519,8 +382,7 @@ class Navigator:
                     LoiterUnlimited: lambda: math.inf}[type(item)]()
             if wait > 0.0:
                 p.phase, p.hold_until_s = "hold", t_s + wait
-                self._guide("position", position_ned_m=tuple(target),
-                            heading_rad=item.yaw_rad if item.yaw_rad is not None else self.heading)
+                self._guide(PositionSetpoint(tuple(target), item.yaw_rad if item.yaw_rad is not None else self.heading))
                 return
             p.current += 1
             self._begin_item()
@@ -547,9 +409,9 @@ class Navigator:
             g = self.guidance
             if self.sticks is not None and any(self.sticks[:3]) and dt > 0:
                 self._move_loiter_target(dt)
-            elif g.kind == "path" and math.hypot(*(pos - np.asarray(g.waypoints_ned_m[-1]))[:2]) < \
+            elif isinstance(g, PathSetpoint) and math.hypot(*(pos - np.asarray(g.waypoints_ned_m[-1]))[:2]) < \
                     self.config.wp_radius_m:        # a go-to arrived: hold there, at its heading
-                self._guide("position", position_ned_m=g.waypoints_ned_m[-1], heading_rad=g.heading_rad)
+                self._guide(PositionSetpoint(g.waypoints_ned_m[-1], self.path_heading))
         self._check_fence(t_s, pos, armed)
 
     def _move_loiter_target(self, dt):
@@ -562,8 +424,8 @@ class Navigator:
         if np.linalg.norm(lead) > limit:
             target = self.position + lead * (limit / np.linalg.norm(lead))
         self.loiter_target = target
-        heading = self.guidance.heading_rad if self.guidance.heading_rad is not None else self.heading
-        self._guide("position", position_ned_m=tuple(target.tolist()), heading_rad=heading)
+        heading = self.target_heading_rad
+        self._guide(PositionSetpoint(tuple(target.tolist()), heading if heading is not None else self.heading))
 
     def _check_fence(self, t_s, pos, armed):
         c = self.config
@@ -586,33 +448,18 @@ class Navigator:
             self._text("Fence: back inside")
         self.fence_breached = what
 
-    # --- the ground-station watchdog (wall clock) ---------------------------------------------------------------
-    def gcs_heartbeat(self, now_wall_s):
-        self.gcs_last_s = now_wall_s
-        if self.gcs_failsafe:
-            self.gcs_failsafe = False
-            self._text("GCS failsafe cleared: ground station back", "notice")
-
-    def check_gcs(self, now_wall_s, armed):
-        """The GCS failsafe: armed, in a guided mode, a ground station heard once and then silent for
-        fs_gcs_timeout_s -> the configured action.  Also expires a stale velocity target."""
-        c = self.config
-        if (self.mode == NavMode.VELOCITY and self.velocity_target_wall_s is not None
-                and now_wall_s - self.velocity_target_wall_s > VELOCITY_TARGET_TIMEOUT_S):
-            self.velocity_target_wall_s = None
-            self._velocity_from_sticks()
-        action = FS_GCS_ACTIONS.get(c.fs_gcs_enable)
-        if (action is None or self.gcs_failsafe or self.gcs_last_s is None or not armed
-                or now_wall_s - self.gcs_last_s <= c.fs_gcs_timeout_s):
-            return
-        if self.mode not in GUIDED:
-            return
+    # --- the ground-station link (its time-outs: link_watch.py) ----------------------------------------------
+    def gcs_lost(self, action: NavMode, silent_s: float, act: bool = True):
+        """The GCS failsafe: the ground station silent for ``silent_s``; ``action`` unless ``act`` is False (a
+        LOITER failsafe while loitering)."""
         self.gcs_failsafe = True
-        self._text(f"GCS failsafe: no heartbeat for {now_wall_s - self.gcs_last_s:.1f} s: "
-                   f"{action.value}", "critical")
-        if action == NavMode.LOITER and self.mode == NavMode.LOITER:
-            return
-        self._force_mode(action, "")
+        self._text(f"GCS failsafe: no heartbeat for {silent_s:.1f} s: {action.value}", "critical")
+        if act:
+            self._force_mode(action, "")
+
+    def gcs_back(self):
+        self.gcs_failsafe = False
+        self._text("GCS failsafe cleared: ground station back", "notice")
 
     @property
     def failsafe(self) -> str:

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import math
 
-from aerostat_ros.control.navigator import MissionRejected, NavMode
+from aerostat_ros.control.mission_items import MissionRejected
+from aerostat_ros.control.navigator import NavMode
 
 from . import mavlink2 as mav
 from .mission import GLOBAL_FRAMES, global_position

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from aerostat_ros.control.navigator import MissionRejected, NavMode
+from aerostat_ros.control.mission_items import MissionRejected
+from aerostat_ros.control.navigator import NavMode
 from aerostat_ros.model.geometry import rz
 
 from . import mavlink2 as mav
@@ -34,7 +35,9 @@ def target(v, mask, position_ned, velocity_ned, yaw, yaw_rate, what):
             refusal = v.nav.go_to(tuple(position_ned().tolist()), heading, None, change_mode=False)
         else:
             rate = 0.0 if mask & IGNORE_YAW_RATE else yaw_rate
-            refusal = v.nav.velocity_target(velocity_ned(), rate, v.clock())
+            refusal = v.nav.velocity_target(velocity_ned(), rate)
+            if not refusal:
+                v.link.velocity_target(v.clock())
     except (ValueError, MissionRejected) as exc:
         v.refusal(what, f"{what} refused: {exc}")
         return

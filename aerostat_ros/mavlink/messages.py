@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from aerostat_ros import frames
+from aerostat_ros.model.wind import meteorological_from_wind_ned
 
 from . import mavlink2 as mav
 from .telemetry import Telemetry, float_field, int_field
@@ -138,13 +139,13 @@ def mission_item_reached(seq: int):
     return mav.MAVLink_mission_item_reached_message(seq)
 
 
-def position_target(t: Telemetry, guidance, config):
-    """The active target (loiter point, waypoint, home) as POSITION_TARGET_GLOBAL_INT; None without one."""
-    target = guidance.target_ned_m
-    if target is None:
+def position_target(t: Telemetry, target_ned_m, heading_rad, config):
+    """The active target (loiter point, waypoint, home) and its heading (None: free) as
+    POSITION_TARGET_GLOBAL_INT; None without one."""
+    if target_ned_m is None:
         return None
-    lat, lon, alt = geodetic(target, config)
-    heading = guidance.heading_rad
+    lat, lon, alt = geodetic(target_ned_m, config)
+    heading = heading_rad
     mask = POSITION_TARGET_MASK | (IGNORE_YAW if heading is None else 0)
     return mav.MAVLink_position_target_global_int_message(
         boot_ms(t), mav.MAV_FRAME_GLOBAL_INT, mask, int_field(lat * 1e7, "int32"),
@@ -195,7 +196,7 @@ def wind_cov(t: Telemetry, config):
 def wind(t: Telemetry):
     """ArduPilot's WIND: the direction the wind blows from (deg), its horizontal speed, and its down component,
     as ArduPilot fills it."""
-    speed, from_deg, up = frames.meteorological_from_wind_ned(t.wind_ned_mps)
+    speed, from_deg, up = meteorological_from_wind_ned(t.wind_ned_mps)
     return mav.MAVLink_wind_message(float_field(from_deg), float_field(speed), float_field(-up))
 
 

@@ -15,8 +15,9 @@ import math
 from dataclasses import dataclass
 
 from aerostat_ros import frames
-from aerostat_ros.control.navigator import (MAX_MISSION_ITEMS, ChangeSpeed, Fence, Jump, LoiterTime,
-                                            LoiterUnlimited, MissionRejected, ReturnToLaunch, Waypoint, check_mission)
+from aerostat_ros.control.fence import Fence
+from aerostat_ros.control.mission_items import (MAX_MISSION_ITEMS, ChangeSpeed, Jump, LoiterTime, LoiterUnlimited,
+                                                MissionRejected, ReturnToLaunch, Waypoint, check_mission)
 
 from . import mavlink2 as mav
 

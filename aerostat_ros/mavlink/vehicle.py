@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerostat_ros.control.navigator import NavConfig, Navigator, NavMode
+from aerostat_ros.control.link_watch import LinkWatch
+from aerostat_ros.control.navigator import NavConfig, Navigator, NavMode, target_of
 from aerostat_ros.model.state import WRENCH_SIZE
 
 from . import ftp, guided
@@ -118,6 +119,7 @@ class Vehicle:
         self.unix_clock = unix_clock or time.time        # SYSTEM_TIME's Unix time only
         self.telemetry = Telemetry()
         self.nav = Navigator(config.nav)
+        self.link = LinkWatch(self.nav)           # the ground-station link's time-outs, on this clock
         self.counters = Counters()
         self.missions = MissionProtocol(self._load_mission, self.geo, self.clock, self.status_text)
         self.params = ParamProtocol(params or ParameterStore(), self.clock, self._param_refused)
@@ -153,7 +155,7 @@ class Vehicle:
         now = self.clock() if now is None else now
         self.params.send_pending(now)
         self.missions.tick()
-        self.nav.check_gcs(now, self.telemetry.armed)
+        self.link.check(now, self.telemetry.armed)
         self._take_nav_events()
         self._check_manual_timeout(now)
         out = list(self._queued)
@@ -360,7 +362,7 @@ class Vehicle:
             mav.MAVLINK_MSG_ID_WIND: lambda: build.wind(t),
             mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR: available_modes_monitor,
             mav.MAVLINK_MSG_ID_MISSION_CURRENT: lambda: build.mission_current(nav, nav.mode == NavMode.AUTO),
-            mav.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: lambda: build.position_target(t, nav.guidance, c),
+            mav.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: lambda: build.position_target(t, target_of(nav.guidance), nav.target_heading_rad, c),
             mav.MAVLINK_MSG_ID_FENCE_STATUS: lambda: build.fence_status(nav),
         }
 
@@ -428,7 +430,7 @@ class Vehicle:
     def _on_heartbeat(self, msg, reply, broadcast):
         if msg.type == mav.MAV_TYPE_GCS:
             self.counters.gcs_heartbeats += 1
-            self.nav.gcs_heartbeat(self.clock())
+            self.link.heartbeat(self.clock())
 
     def _on_command_long(self, msg, reply, broadcast):
         self.commands.handle(msg, reply, msg.command, [msg.param1, msg.param2, msg.param3, msg.param4, msg.param5,

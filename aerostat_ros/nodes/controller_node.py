@@ -33,6 +33,16 @@ from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, guarded
 from aerostat_ros.parameters.controller import PARAMS
 
 
+def path_speed_mps(start_ned_m, waypoints_ned_m, duration_s: float):
+    """A path's speed from its stamps: its length, from where the vehicle is through every waypoint, over the last
+    pose's stamp less the path's; None (path_speed_mps) when the poses are not stamped later than the path."""
+    if not (math.isfinite(duration_s) and duration_s > 0.0) or not waypoints_ned_m:
+        return None
+    points = np.vstack([np.asarray(start_ned_m, dtype=float), np.asarray(waypoints_ned_m, dtype=float)])
+    length = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+    return length / duration_s if length > 0.0 else None
+
+
 class ControllerNode(Node):
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_controller")
@@ -172,15 +182,19 @@ class ControllerNode(Node):
         self._check_frame(msg)
         if self.x is None:
             raise SetpointRejected("a path needs odometry first (it starts from where the vehicle is)")
-        sp = PathSetpoint(tuple(tuple(frames.enu_to_ned([ps.pose.position.x, ps.pose.position.y,
-                                                          ps.pose.position.z])) for ps in msg.poses))
-        key = (msg.header.stamp.sec, msg.header.stamp.nanosec, sp)
-        if key == self.last_path:                # the same path again, same stamp: a resend, not a new leg
+        waypoints = tuple(tuple(frames.enu_to_ned([ps.pose.position.x, ps.pose.position.y, ps.pose.position.z]))
+                          for ps in msg.poses)
+        start_s = seconds_of(msg.header.stamp)
+        end_s = seconds_of(msg.poses[-1].header.stamp) if msg.poses else start_s
+        key = (msg.header.stamp.sec, msg.header.stamp.nanosec, end_s, waypoints)
+        if key == self.last_path:                # the same path again, same stamps: a resend, not a new leg
             self.counts["path_resends"] += 1
             return
+        sp = PathSetpoint(waypoints, path_speed_mps(self.x[POSITION], waypoints, end_s - start_s))
         self.last_path = key
         self.controller.set_path(sp, self.x)
-        self._accepted(f"flying a path of {len(sp.waypoints_ned_m)} waypoints")
+        speed = f"{sp.speed_mps:.2f} m/s" if sp.speed_mps is not None else "path_speed_mps"
+        self._accepted(f"flying a path of {len(sp.waypoints_ned_m)} waypoints at {speed}")
 
     def _accepted(self, text):
         self.counts["setpoints_accepted"] += 1

@@ -19,21 +19,18 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter, parameter_value_to_python
-from geometry_msgs.msg import PoseStamped
-from rclpy.parameter_client import AsyncParameterClient
 
 from aerostat_ros import contract, frames
 from aerostat_ros.control.navigator import NavConfig
 from aerostat_ros.mavlink import mavlink2 as mav
-from aerostat_ros.mavlink.links import MAX_PEERS, EndpointError, Links, load_signing_key
-from aerostat_ros.mavlink.param_protocol import ParameterStore
+from aerostat_ros.mavlink.links import EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.streams import STREAMS
 from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.nodes.common import (Taps, ThrottledLog, declare_parameters, guarded, model_params_of, prefixed,
                                        qos_of, run_node, seconds_of, vehicle_name)
+from aerostat_ros.nodes.bridge_guidance import GuidanceSender
+from aerostat_ros.nodes.bridge_parameters import BridgeParameters
 from aerostat_ros.parameters.bridge import NAV_FIELDS, PARAMS, mavlink_table
 
 SIM_PARAM_REFRESH_S = 2.0
@@ -43,120 +40,20 @@ TRANSFER_WAIT_S = 0.004   # while a mission upload runs, a poll waits this long 
 TELEMETRY_DEPTH = 200     # messages each telemetry tap keeps between polls (a 100 ms stall at 20x is 100 frames)
 
 
-# Every parameter goes over MAVLink as REAL32 holding its value: the one encoding QGroundControl, MAVProxy,
-# MAVSDK and pymavlink all read the same for a generic autopilot (C-cast integers are read bytewise by MAVSDK and
-# QGroundControl, bytewise integers as floats by MAVProxy).  Integers and booleans are exact in a float32 up to
-# 2^24; the table's integer parameters stay far below it (tested).
-PARAM_TYPE = mav.MAV_PARAM_TYPE_REAL32
-FLOAT32_EXACT_INT = 2 ** 24
-
-
-def _from_float(current, value: float, low=None, high=None):
-    """The MAVLink float as the ROS parameter's type within [low, high], or ValueError naming the valid range."""
-    span = f"{low:g}..{high:g}" if low is not None and high is not None else None
-    if not math.isfinite(value):
-        raise ValueError(f"{span + ', ' if span else ''}got {value}")
-    if isinstance(current, bool):
-        if value not in (0.0, 1.0):
-            raise ValueError(f"0 or 1, got {value:g}")
-        return bool(value)
-    if isinstance(current, int):
-        if value != math.floor(value) or abs(value) > FLOAT32_EXACT_INT:
-            raise ValueError(f"{'an integer ' + span if span else 'an integer'}, got {value:g}")
-        new = int(value)
-    else:
-        new = float(value)
-    if span is not None and not low <= new <= high:
-        raise ValueError(f"{span}, got {value:g}")
-    return new
-
-
-class BridgeParameters(ParameterStore):
-    """The MAVLink parameter table (parameters/bridge.py ``mavlink_table``) over this node's parameters and the
-    sim's (cached, refreshed from the sim node)."""
-
-    def __init__(self, node: "MavlinkBridgeNode", table: dict):
-        self.node = node
-        self.table = table               # MAVLink id -> (owner "sim" or "bridge", Param)
-        self._ids = list(table)
-        self.sim_values = {}
-        self.sim_node = node.get_parameter("sim_node").value   # beside the bridge, or a fleet's one /aerostat_sim
-        self.sim_client = AsyncParameterClient(node, self.sim_node)
-
-    def ids(self):
-        return self._ids
-
-    def value(self, pid):
-        owner, p = self.table[pid]
-        if owner == "bridge":
-            return self.node.get_parameter(p.name).value
-        return self.sim_values.get(p.name)
-
-    def get(self, pid):
-        v = self.value(pid)
-        if v is None:
-            return None
-        return float(v), PARAM_TYPE
-
-    def set(self, pid, value, done):
-        owner, p = self.table[pid]
-        current = self.value(pid)
-        if current is None:
-            done(False, "value not known yet")
-            return
-        try:
-            new = _from_float(current, value, p.low, p.high)
-        except ValueError as exc:
-            done(False, str(exc))
-            return
-        if owner == "bridge":
-            try:
-                result = self.node.set_parameters([Parameter(p.name, value=new)])[0]
-            except Exception as exc:  # noqa: BLE001 - read-only, wrong type: all refusals
-                done(False, str(exc) or type(exc).__name__)
-                return
-            done(result.successful, result.reason)
-            return
-        if not self.sim_client.services_are_ready():
-            done(False, f"{self.sim_node} not reachable")
-            return
-        future = self.sim_client.set_parameters([Parameter(p.name, value=new)])
-
-        def finished(f):
-            try:
-                r = f.result().results[0]
-            except Exception as exc:  # noqa: BLE001
-                done(False, f"{self.sim_node}: {exc}")
-                return
-            if r.successful:
-                self.sim_values[p.name] = new
-            done(r.successful, r.reason)
-
-        future.add_done_callback(finished)
-
-    def refresh(self):
-        if not self.sim_client.services_are_ready():
-            return
-        names = [p.name for owner, p in self.table.values() if owner == "sim"]
-        future = self.sim_client.get_parameters(names)
-
-        def finished(f):
-            try:
-                values = f.result().values
-            except Exception:  # noqa: BLE001 - try again at the next refresh
-                return
-            for n, v in zip(names, values):
-                value = parameter_value_to_python(v)
-                if value is not None:
-                    self.sim_values[n] = value
-
-        future.add_done_callback(finished)
-
-
 class BridgeActions(Actions):
+    """What the vehicle asks of the sim, through its services: arming and a reset, each FAILED when not answered
+    in time; and manual wrenches, published as wrench requests.  After an arm answer the sim's latched armed
+    sample may still be the older one for a while: ``take_sim_armed`` trusts the answer for ARMED_HOLD_S."""
+
     def __init__(self, node: "MavlinkBridgeNode"):
         self.node = node
         self.pending = []        # [deadline, future, done, what] of requests not answered yet
+        self.armed_hold_until = -math.inf
+
+    def take_sim_armed(self, armed: bool):
+        """The sim's armed topic: the vehicle's armed state, unless an arm answer just in is newer."""
+        if time.monotonic() > self.armed_hold_until:
+            self.node.vehicle.telemetry.armed = bool(armed)
 
     def arm(self, armed, done):
         self._call(self.node.arm_client, self.node.arm_client.srv_type.Request(data=bool(armed)), done, "Arm",
@@ -193,7 +90,7 @@ class BridgeActions(Actions):
                 done(mav.MAV_RESULT_FAILED, f"{what}: no answer")
                 return
             if r.success and hold_armed:
-                n.armed_hold_until = time.monotonic() + ARMED_HOLD_S
+                self.armed_hold_until = time.monotonic() + ARMED_HOLD_S
             done(mav.MAV_RESULT_ACCEPTED if r.success else mav.MAV_RESULT_FAILED, r.message)
 
         future.add_done_callback(finished)
@@ -216,87 +113,10 @@ class BridgeActions(Actions):
         n.pub_wrench.publish(msg)
 
 
-class Guide:
-    """The navigator's Guidance to the controller node: each new one as the controller's setpoint topics
-    (position, velocity, path); 'none' and 'zero' as its idle service (and, for zero, a zero wrench request).  A
-    position, velocity or path is sent again every RESEND_S, so a controller that missed it or started later still
-    gets it; a path again with its first stamp, which the controller takes as the same path, not a new leg."""
-
-    RESEND_S = 1.0
-
-    def __init__(self, node: "MavlinkBridgeNode", controller_node: str):
-        self.node = node
-        t = node.contract.topics
-        self.topics = {k: t[k] for k in ("position_setpoint", "velocity_setpoint", "path")}
-        self.pubs = {k: node.create_publisher(v.msg_class, v.name, qos_of(v)) for k, v in self.topics.items()}
-        ctl = contract.load("aerostat_controller")
-        self.idle_client = node.create_client(ctl.service("idle").srv_class, ctl.service("idle").name)
-        self.params = AsyncParameterClient(node, controller_node)
-        self.frame = prefixed(node.frame_prefix, ctl.frames["world"])
-        self.last = None
-        self.last_sent_s = -math.inf
-        self.first_stamp = None              # the stamp the current guidance was first sent with
-        self.speed_set = None
-        self.sent = 0
-
-    def send(self, g):
-        now = time.monotonic()
-        resend_due = g.kind in ("position", "velocity", "path") and now - self.last_sent_s > self.RESEND_S
-        if g is self.last and not resend_due:
-            return
-        first = g is not self.last
-        self.last, self.last_sent_s = g, now
-        n = self.node
-        if g.kind in ("none", "zero"):
-            if first and (g.kind == "zero" or self.sent):            # MANUAL at start: nothing to stop yet
-                if self.idle_client.service_is_ready():
-                    self.idle_client.call_async(self.idle_client.srv_type.Request())
-                if g.kind == "zero":
-                    n.actions.manual_wrench(np.zeros(WRENCH_SIZE))
-            return
-        stamp = n.get_clock().now().to_msg()
-        if first:
-            self.first_stamp = stamp
-        if g.kind == "velocity":
-            m = self.topics["velocity_setpoint"].msg_class()
-            m.header.stamp, m.header.frame_id = stamp, self.frame
-            m.twist.linear.x, m.twist.linear.y, m.twist.linear.z = frames.ned_to_enu(g.velocity_ned_mps).tolist()
-            m.twist.angular.z = -float(g.yaw_rate_radps)          # NED yaw rate -> ENU
-            self.pubs["velocity_setpoint"].publish(m)
-        elif g.kind == "position":
-            m = self.topics["position_setpoint"].msg_class()
-            m.header.stamp, m.header.frame_id = stamp, self.frame
-            self._pose(m.pose, g.position_ned_m, g.heading_rad)
-            self.pubs["position_setpoint"].publish(m)
-        elif g.kind == "path":
-            self._speed(g.speed_mps)
-            m = self.topics["path"].msg_class()
-            m.header.stamp, m.header.frame_id = self.first_stamp, self.frame     # a resend: the same stamp
-            for wp in g.waypoints_ned_m:
-                ps = PoseStamped()
-                ps.header = m.header
-                self._pose(ps.pose, wp, None)
-                m.poses.append(ps)
-            self.pubs["path"].publish(m)
-        self.sent += 1
-
-    def _pose(self, pose, position_ned, heading_rad):
-        pose.position.x, pose.position.y, pose.position.z = frames.ned_to_enu(position_ned).tolist()
-        if heading_rad is not None:            # else all zero: the controller keeps its heading
-            q = frames.q_enu_flu_from_ned_frd(frames.quat_from_euler_zyx(0.0, 0.0, heading_rad))
-            pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z = (float(v) for v in q)
-        else:
-            pose.orientation.w = 0.0
-
-    def _speed(self, speed_mps):
-        """The controller's path speed, set when it changes (an asynchronous parameter set)."""
-        if speed_mps == self.speed_set or not self.params.services_are_ready():
-            return
-        self.speed_set = speed_mps
-        self.params.set_parameters([Parameter("path_speed_mps", value=float(speed_mps))])
-
-
 class MavlinkBridgeNode(Node):
+    """The adapter: the sim's topics into the vehicle, the vehicle's messages onto the links, its guidance to the
+    controller, its parameter table over ROS parameters, its counters on /diagnostics."""
+
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_mavlink_bridge")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
@@ -313,7 +133,6 @@ class MavlinkBridgeNode(Node):
         sim = contract.load("aerostat_sim")
         self.arm_client = self.create_client(sim.service("arm").srv_class, sim.service("arm").name)
         self.reset_client = self.create_client(sim.service("reset").srv_class, sim.service("reset").name)
-        self.armed_hold_until = -math.inf
         self.actions = BridgeActions(self)
         self.store = BridgeParameters(self, mavlink_table())
         self.vehicle = Vehicle(config, self.actions, self.store)
@@ -329,7 +148,7 @@ class MavlinkBridgeNode(Node):
                                                 qos_of(self.wrench_topic))
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
-        self.guidance = Guide(self, p["controller_node"])
+        self.guidance = GuidanceSender(self, self.actions.manual_wrench)
         self.throttled = ThrottledLog(self.get_logger())
         self.rejected = {}           # topic key -> messages refused
         # the sim's frames (50 Hz of sim time, thousands a wall second when it runs fast) wait in taps that each poll
@@ -404,8 +223,7 @@ class MavlinkBridgeNode(Node):
         self.vehicle.take_wind(seconds_of(msg.header.stamp), frames.enu_to_ned([v.x, v.y, v.z]))
 
     def _on_sim_armed(self, msg):
-        if time.monotonic() > self.armed_hold_until:     # an arm answer just in is newer than a latched sample
-            self.vehicle.telemetry.armed = bool(msg.data)
+        self.actions.take_sim_armed(msg.data)
 
     def _on_sim_fault(self, msg):
         self.vehicle.take_sim_fault(msg.data)
@@ -428,7 +246,7 @@ class MavlinkBridgeNode(Node):
         self.actions.expire(now)
         for m in self.vehicle.due(now):
             self.links.broadcast(m, now)
-        self.guidance.send(self.vehicle.guidance)
+        self.guidance.send(self.vehicle.guidance, self.vehicle.telemetry.position_ned_m)
         self._log_refusals()
 
     def _receive(self, now):
@@ -487,7 +305,7 @@ class MavlinkBridgeNode(Node):
                   "mission_items": str(len(v.nav.mission)),
                   "mission_state": v.nav.progress.state,
                   "mission_current": str(v.nav.progress.current),
-                  "guidance": v.guidance.kind,
+                  "guidance": type(v.guidance).__name__,
                   "guidance_sent": str(self.guidance.sent),
                   **{f"mission_{k}": str(n) for k, n in v.missions.counters.items()},
                   **{k: str(val) for k, val in vars(v.counters).items()},

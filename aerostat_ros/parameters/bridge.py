@@ -60,8 +60,6 @@ PARAMS = (
           low=1, high=MAX_PEERS_LIMIT, read_only=True),
     Param("poll_rate_hz", 200.0, "socket polling and stream scheduling rate",
           unit="Hz", low=10.0, high=2000.0, read_only=True),
-    Param("controller_node", "aerostat_controller", "the controller node the flight modes drive (its "
-          "path_speed_mps is set for go-to, RTL and missions)", read_only=True),
     Param("nav_cruise_speed_mps", 1.5, "speed of RTL, go-to and missions unless they say otherwise",
           unit="m/s", low=0.05, high=20.0, mavlink_id="NAV_CRUISE_SPD"),
     Param("nav_wp_radius_m", 5.0, "a mission waypoint is reached within this horizontal distance unless it says "

@@ -1,0 +1,120 @@
+"""The items of a mission (each seq of a MAVLink mission is one), checked as they are made, and the check of a
+whole mission (its size, its jumps), without ROS or MAVLink.  Positions are NED metres from the local origin."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from aerostat_ros.validation import MAX_POSITION_M, checked_vector
+
+MAX_MISSION_ITEMS = 1000
+
+
+class MissionRejected(ValueError):
+    """A mission item or a whole mission that cannot be flown; ``result`` names why (see mission.py)."""
+
+    def __init__(self, text, result="invalid"):
+        super().__init__(text)
+        self.result = result
+
+
+def checked_position(name, values) -> tuple:
+    """A position (NED, m) from outside, within MAX_POSITION_M; MissionRejected naming it."""
+    return tuple(checked_vector(name, values, 3, MAX_POSITION_M, MissionRejected).tolist())
+
+
+def checked_yaw(value):
+    """A yaw (rad) from outside, or None; MissionRejected (param4) beyond +-100 rad."""
+    if value is None:
+        return None
+    v = float(value)
+    if not math.isfinite(v) or abs(v) > 100.0:
+        raise MissionRejected(f"yaw {value!r} rad", "param4")
+    return v
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    position_ned_m: tuple
+    hold_s: float = 0.0
+    acceptance_radius_m: float | None = None     # None: the navigator's wp_radius_m
+    yaw_rad: float | None = None                 # None: the heading of the leg
+
+    def __post_init__(self):
+        object.__setattr__(self, "position_ned_m", checked_position("waypoint", self.position_ned_m))
+        if not (math.isfinite(self.hold_s) and 0.0 <= self.hold_s <= 86_400.0):
+            raise MissionRejected(f"hold time {self.hold_s!r} s", "param1")
+        r = self.acceptance_radius_m
+        if r is not None and not (math.isfinite(r) and 0.0 < r <= 10_000.0):
+            raise MissionRejected(f"acceptance radius {r!r} m", "param2")
+        object.__setattr__(self, "yaw_rad", checked_yaw(self.yaw_rad))
+
+
+@dataclass(frozen=True)
+class LoiterUnlimited:
+    position_ned_m: tuple
+    yaw_rad: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "position_ned_m", checked_position("loiter point", self.position_ned_m))
+        object.__setattr__(self, "yaw_rad", checked_yaw(self.yaw_rad))
+
+
+@dataclass(frozen=True)
+class LoiterTime:
+    position_ned_m: tuple
+    time_s: float
+    yaw_rad: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "position_ned_m", checked_position("loiter point", self.position_ned_m))
+        if not (math.isfinite(self.time_s) and 0.0 <= self.time_s <= 86_400.0):
+            raise MissionRejected(f"loiter time {self.time_s!r} s", "param1")
+        object.__setattr__(self, "yaw_rad", checked_yaw(self.yaw_rad))
+
+
+@dataclass(frozen=True)
+class ReturnToLaunch:
+    pass
+
+
+@dataclass(frozen=True)
+class ChangeSpeed:
+    speed_mps: float | None          # None: back to the cruise speed
+
+    def __post_init__(self):
+        s = self.speed_mps
+        if s is not None and not (math.isfinite(s) and 0.0 < s <= 20.0):
+            raise MissionRejected(f"speed {s!r} m/s", "param2")
+
+
+@dataclass(frozen=True)
+class Jump:
+    target: int
+    repeat: int                      # -1: for ever
+
+    def __post_init__(self):
+        if self.repeat < -1:
+            raise MissionRejected(f"repeat {self.repeat}", "param2")
+
+
+NAV_ITEMS = (Waypoint, LoiterUnlimited, LoiterTime, ReturnToLaunch)
+
+
+def check_mission(items) -> tuple:
+    """The items as a mission, or MissionRejected: too many, a jump out of range, or a loop that flies nowhere
+    (a jump back over no navigation item would spin for ever)."""
+    items = tuple(items)
+    if len(items) > MAX_MISSION_ITEMS:
+        raise MissionRejected(f"{len(items)} items, at most {MAX_MISSION_ITEMS}", "no_space")
+    for seq, item in enumerate(items):
+        if not isinstance(item, Jump):
+            continue
+        if not 0 <= item.target < len(items) or item.target == seq:
+            raise MissionRejected(f"item {seq}: jump to {item.target} (items 0..{len(items) - 1}, not itself)",
+                                  "param1")
+        if item.target < seq and not any(isinstance(i, NAV_ITEMS) for i in items[item.target:seq]):
+            raise MissionRejected(f"item {seq}: jump back to {item.target} over no navigation item: a loop that "
+                                  f"flies nowhere", "param1")
+    return items

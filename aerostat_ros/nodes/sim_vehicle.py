@@ -1,0 +1,300 @@
+"""One vehicle of aerostat_sim (nodes/sim_node.py): its engine (aerostat_ros.sim.engine), its topics and services
+under its namespace, and its outputs as prepared wire bytes (nodes/cdr.py), stamped with sim time.  An adapter:
+names, types, frames and QoS come from msg_schemas/aerostat_sim.yaml, frame conversions from aerostat_ros.frames."""
+
+from __future__ import annotations
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rclpy.qos import DurabilityPolicy
+
+from aerostat_ros import contract, frames
+from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_SLING_FORCE, AUX_SLING_MOMENT,
+                                      AUX_TENSION, LX, LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA,
+                                      VELOCITY, WRENCH_FORCE, WRENCH_MOMENT)
+from aerostat_ros.model.wind import WindConfig, wind_ned_from_meteorological
+from aerostat_ros.nodes import cdr
+from aerostat_ros.nodes.common import ThrottledLog, prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
+from aerostat_ros.sim.engine import CommandRejected, SimEngine, WindRejected
+from aerostat_ros.sim.fleet import VehicleSpec
+
+COVARIANCE = 1e-9            # small non-zero diagonal: this is ground truth
+WRITER_HISTORY = 1000        # samples each output's writer keeps for reliable repair (resident memory: no change seen)
+
+
+def writer_qos(topic):
+    """The contract's QoS, with a history of at least WRITER_HISTORY for a volatile topic: a reliable reader that
+    falls behind (the recorder while the sim runs as fast as it can) is repaired from it instead of left with a
+    gap.  Readers keep the contract's depth; a latched topic keeps its own (a late joiner gets only that)."""
+    q = qos_of(topic)
+    if q.durability == DurabilityPolicy.VOLATILE:
+        q.depth = max(q.depth, WRITER_HISTORY)
+    return q
+
+
+class VehicleSim:
+    """One vehicle of the sim node: its engine, and its topics, services, messages and status on the node (under
+    the node's namespace, or its own in a fleet)."""
+
+    def __init__(self, node, spec: VehicleSpec, physics_rate_hz, command_timeout_s, start_armed,
+                 fleet: bool, index: int = 0, wind_values: dict = None):
+        self.node = node
+        self.spec = spec
+        self.fleet = fleet
+        self.index = index
+        self.contract = node.contract
+        self.engine = SimEngine(spec.params, physics_rate_hz, command_timeout_s, initial_state=spec.initial_state,
+                                start_armed=start_armed, wind_input_timeout_s=wind_values["wind_input_timeout_s"])
+        self.set_wind(wind_values)
+        self.name = spec.namespace or vehicle_name(node)
+        self.frame_prefix = spec.frame_prefix
+        t = self.contract.topics
+        self.pubs = {key: quiet_publisher(node, topic.msg_class, self._name(topic.name), writer_qos(topic))
+                     for key, topic in t.items()
+                     if topic.direction == "publish" and key not in ("clock", "diagnostics")}
+        self.allocator = None
+        if node.allocator_in_process:
+            self.allocator = node.make_allocator(spec, self._on_command)
+        else:
+            cmd = t["thruster_command"]
+            node.create_subscription(cmd.msg_class, self._name(cmd.name), self._on_command, qos_of(cmd))
+        wind_in = t["wind_input"]
+        self.wind_frame = prefixed(spec.frame_prefix, wind_in.frame)
+        node.create_subscription(wind_in.msg_class, self._name(wind_in.name), self._on_wind_input, qos_of(wind_in))
+        s = self.contract.services
+        node.create_service(s["trigger_gust"].srv_class, self._name(s["trigger_gust"].name), self._on_trigger_gust)
+        self.reset_service = node.create_service(s["reset"].srv_class, self._name(s["reset"].name), self._on_reset)
+        node.create_service(s["pause"].srv_class, self._name(s["pause"].name), self._on_pause)
+        self.arm_service = node.create_service(s["arm"].srv_class, self._name(s["arm"].name), self._on_arm)
+        node.create_service(s["step"].srv_class, self._name(s["step"].name), node.on_step)
+        self._make_messages()
+        self.throttled = ThrottledLog(node.get_logger())
+        self.reported_fault = None
+        self._status_sent = {}
+
+    def _name(self, name):
+        return name if self.spec.namespace is None else contract.resolve(name, "/" + self.spec.namespace)
+
+    @property
+    def log(self):
+        return self.node.get_logger()
+
+    # --- commands and services ----------------------------------------------------------------------------
+    def _on_command(self, msg):
+        try:
+            self.engine.command(msg.name, msg.position, msg.effort)
+            self.node.stepper.command_arrived(self.name, seconds_of(msg.header.stamp))
+        except CommandRejected as exc:
+            self.throttled.warning("command", f"{self.name}: thruster command rejected "
+                                              f"({self.engine.counters.commands_rejected} so far), keeping the last "
+                                              f"good one: {exc}")
+        except Exception as exc:  # noqa: BLE001 - the node never dies from input it receives
+            self.throttled.warning("command", f"{self.name}: thruster command could not be read: {exc!r}")
+
+    def set_wind(self, values: dict):
+        """The wind of the node's parameters (values: name -> value) for this vehicle; ValueError if it can't be."""
+        config = WindConfig.from_parameters(values, self.spec.params.wind_ned_mps, self.engine.altitude_m, self.index)
+        try:
+            self.engine.set_wind_config(config)
+        except WindRejected as exc:
+            raise ValueError(str(exc)) from None
+
+    def _on_wind_input(self, msg):
+        try:
+            if msg.header.frame_id not in ("", self.wind_frame):
+                self.engine.counters.wind_inputs_rejected += 1
+                raise WindRejected(f"frame_id {msg.header.frame_id!r}: a wind input is in {self.wind_frame!r} (ENU)")
+            self.engine.wind_input(frames.enu_to_ned([msg.vector.x, msg.vector.y, msg.vector.z]))
+        except WindRejected as exc:
+            self.throttled.warning("wind", f"{self.name}: wind input rejected "
+                                           f"({self.engine.counters.wind_inputs_rejected} so far), keeping the "
+                                           f"wind as it was: {exc}")
+        except Exception as exc:  # noqa: BLE001 - the node never dies from input it receives
+            self.engine.counters.wind_inputs_rejected += 1
+            self.throttled.warning("wind", f"{self.name}: wind input could not be read: {exc!r}")
+
+    def _on_trigger_gust(self, request, response):
+        n = self.node
+        amplitude = n.get_parameter("wind_gust_amplitude_mps").value
+        direction = wind_ned_from_meteorological(1.0, n.get_parameter("wind_gust_from_deg").value)
+        try:
+            gust = self.engine.trigger_gust(amplitude, n.get_parameter("wind_gust_length_m").value, direction)
+        except WindRejected as exc:
+            response.success, response.message = False, f"gust refused: {exc}"
+            return response
+        response.success = True
+        response.message = (f"gust of {gust.amplitude_mps:g} m/s from {n.get_parameter('wind_gust_from_deg').value:g}"
+                            f" deg, rising over {gust.rise_time_s:.3g} s from t = {gust.start_time_s:.3f} s")
+        self.log.info(f"{self.name}: {response.message}")
+        return response
+
+    def _on_reset(self, request, response):
+        if self.node.too_old(self.reset_service, "reset", response):
+            return response
+        self.engine.reset(keep_time=self.fleet)
+        self.reported_fault = None
+        self.publish_status()
+        self.node.vehicle_reset()
+        self.publish_outputs()
+        response.success, response.message = True, "reset to the initial state"
+        self.log.info(f"{self.name}: reset to the initial state")
+        return response
+
+    def _on_pause(self, request, response):
+        self.engine.paused = bool(request.data)
+        self.node.anchor()
+        response.success = True
+        response.message = "paused" if self.engine.paused else "running"
+        return response
+
+    def _on_arm(self, request, response):
+        if self.node.too_old(self.arm_service, "arm" if request.data else "disarm", response):
+            return response
+        self.engine.armed = bool(request.data)
+        self.publish_status()
+        response.success = True
+        response.message = "armed" if self.engine.armed else "disarmed: thrust held at zero"
+        self.log.info(f"{self.name}: {response.message}")
+        return response
+
+    # --- status -------------------------------------------------------------------------------------------
+    def publish_status(self):
+        """The typed, latched status topics (armed, fault), each published when it changes."""
+        e = self.engine
+        fault = str(e.fault) if e.fault is not None else ""
+        if e.armed != self._status_sent.get("armed"):
+            self._status_sent["armed"] = e.armed
+            self.m_armed.data = bool(e.armed)
+            self.pubs["armed"].publish(self.m_armed)
+        if fault != self._status_sent.get("fault"):
+            self._status_sent["fault"] = fault
+            self.m_fault.data = fault
+            self.pubs["fault"].publish(self.m_fault)
+
+    def check_fault(self) -> bool:
+        """Publish the status; True when a new fault appeared (logged)."""
+        self.publish_status()
+        fault = self.engine.fault
+        if fault is not None and fault is not self.reported_fault:
+            self.reported_fault = fault
+            self.log.error(f"{self.name}: model fault, holding the last good state until reset: {fault}")
+            return True
+        return False
+
+    def diagnostic_status(self, pacer, controller_timeouts: int, controller_lockstep: bool) -> DiagnosticStatus:
+        e = self.engine
+        st = DiagnosticStatus(name="aerostat_sim", hardware_id=self.name)
+        stale = e.command_stale
+        if e.fault is not None:
+            st.level, st.message = DiagnosticStatus.ERROR, f"model fault: {e.fault}"
+        elif stale:
+            st.level, st.message = DiagnosticStatus.WARN, "thruster command stale: thrust zero, tilt held"
+        else:
+            st.level, st.message = DiagnosticStatus.OK, "running"
+        values = {
+            "sim_time_s": f"{e.t_s:.6f}",
+            "physics_rate_hz": f"{pacer.meter.rate_hz:.1f}",
+            "physics_rate_setting_hz": f"{1.0 / e.dt:g}",
+            "step_overruns": str(pacer.overruns),
+            "controller_lockstep": str(controller_lockstep).lower(),
+            "controller_timeouts": str(controller_timeouts),
+            "command_stale": str(stale).lower(),
+            "commands_accepted": str(e.counters.commands_accepted),
+            "commands_rejected": str(e.counters.commands_rejected),
+            "wind_n_e_d_mps": ", ".join(f"{v:.3f}" for v in e.wind_ned_mps),
+            "wind_input_fresh": str(e.wind_input_fresh).lower(),
+            "wind_inputs_accepted": str(e.counters.wind_inputs_accepted),
+            "wind_inputs_rejected": str(e.counters.wind_inputs_rejected),
+            "wind_turbulence": e.wind_config.turbulence,
+            "gusts": str(e.counters.gusts),
+            "tension_n": f"{e.aux[AUX_TENSION]:.3f}",
+            "tension_margin_n": f"{e.tension_margin_n:.3f}",
+            "armed": str(e.armed).lower(),
+            "paused": str(e.paused).lower(),
+            "fault": str(e.fault) if e.fault is not None else "",
+            "faults": str(e.counters.faults),
+        }
+        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        return st
+
+    # --- outputs ------------------------------------------------------------------------------------------
+    def _make_messages(self):
+        """The high-rate outputs as prepared wire bytes (nodes/cdr.py: their numbers written in place each frame);
+        the latched status topics as messages."""
+        t = self.contract.topics
+        fp = self.frame_prefix
+        self.w_odom = cdr.odometry(prefixed(fp, t["odom"].frame), prefixed(fp, t["odom"].child_frame))
+        self._covariance_flag = None
+        self._set_covariance(COVARIANCE)
+        self.w_offset = cdr.vector3_stamped(prefixed(fp, t["nacelle_offset"].frame))
+        swing = t["nacelle_joint_states"]
+        self.w_swing = cdr.joint_state(prefixed(fp, swing.frame), swing.joints, effort=False)
+        self.w_wrench = {k: cdr.wrench_stamped(prefixed(fp, t[k].frame))
+                         for k in ("thrust_wrench", "aero_wrench", "sling_wrench")}
+        self.w_thrusters = cdr.joint_state(prefixed(fp, t["thruster_state"].frame or ""), t["thruster_state"].joints)
+        self.w_wind = cdr.vector3_stamped(prefixed(fp, t["wind"].frame))
+        self.m_armed = t["armed"].msg_class()
+        self.m_fault = t["fault"].msg_class()
+
+    def _set_covariance(self, flag):
+        """Odometry covariance: a small diagonal (ground truth); a held state after a model fault is flagged as the
+        sensor messages flag invalid data, element 0 = -1."""
+        if flag != self._covariance_flag:
+            self._covariance_flag = flag
+            cov = np.zeros(36)
+            cov[::7] = COVARIANCE
+            cov[0] = flag
+            self.w_odom.set("pose_covariance", *cov)
+            self.w_odom.set("twist_covariance", *cov)
+
+    def publish_outputs(self, stamp=None):
+        """Every output topic of the vehicle, stamped with its sim time (``stamp``: that time as (sec, nanosec),
+        made once for all vehicles)."""
+        e = self.engine
+        x = e.x
+        aux = e.outputs()
+        stamp = stamp if stamp is not None else cdr.stamp_parts(e.t_s)
+        pubs = self.pubs
+
+        o = self.w_odom
+        o.set("stamp", *stamp)
+        self._set_covariance(-1.0 if e.fault is not None else COVARIANCE)
+        w, qx, qy, qz = frames.attitude_enu_flu(x[PHI], x[THETA], x[PSI]).tolist()
+        o.set("pose", *frames.ned_to_enu(x[POSITION]).tolist(), qx, qy, qz, w)
+        o.set("twist", *frames.frd_to_flu(x[VELOCITY]).tolist(), *frames.frd_to_flu(x[RATES]).tolist())
+        pubs["odom"].publish(o.data())
+
+        lz = aux[AUX_LZ]
+        self.w_offset.set("stamp", *stamp)
+        self.w_offset.set("vector", *frames.frd_to_flu([x[LX], x[LY], e.params.derived.suspension_point_m[2] + lz])
+                          .tolist())
+        pubs["nacelle_offset"].publish(self.w_offset.data())
+
+        angles, rates = frames.nacelle_swing_angles(x[LX], x[LY], x[LX_DOT], x[LY_DOT], e.params.sling_length_m)
+        self.w_swing.set("stamp", *stamp)
+        self.w_swing.set("position", *angles)
+        self.w_swing.set("velocity", *rates)
+        pubs["nacelle_joint_states"].publish(self.w_swing.data())
+
+        for key, force_frd, torque_frd in (("thrust_wrench", e.wrench[WRENCH_FORCE], e.wrench[WRENCH_MOMENT]),
+                                           ("aero_wrench", aux[AUX_AERO_FORCE], aux[AUX_AERO_MOMENT]),
+                                           ("sling_wrench", aux[AUX_SLING_FORCE], aux[AUX_SLING_MOMENT])):
+            m = self.w_wrench[key]
+            m.set("stamp", *stamp)
+            m.set("wrench", *frames.frd_to_flu(force_frd).tolist(), *frames.frd_to_flu(torque_frd).tolist())
+            pubs[key].publish(m.data())
+
+        self.w_wind.set("stamp", *stamp)
+        self.w_wind.set("vector", *frames.ned_to_enu(e.wind_ned_mps).tolist())
+        pubs["wind"].publish(self.w_wind.data())
+
+        th, a = self.w_thrusters, e.actuators
+        th.set("stamp", *stamp)
+        th.set("position", *a.tilt_rad.tolist())
+        th.set("velocity", *a.tilt_rate_radps.tolist())
+        th.set("effort", *a.thrust_n.tolist())
+        pubs["thruster_state"].publish(th.data())
+
+    @property
+    def stopped(self) -> bool:
+        return self.engine.paused or self.engine.fault is not None
