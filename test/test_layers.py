@@ -1,0 +1,157 @@
+"""The layers a reader can see, kept by a test: every import of the package, read with ast, against the rules of
+docs/architecture.md.  The scanner has failing cases of its own, on small trees made here."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+from ros_helpers import ROOT
+
+PACKAGE = "aerostat_ros"
+ROS = ("rclpy", "rcl_interfaces", "builtin_interfaces", "std_msgs", "std_srvs", "geometry_msgs", "nav_msgs",
+       "sensor_msgs", "diagnostic_msgs", "rosgraph_msgs", "visualization_msgs", "ament_index_python", "rosidl",
+       "tf2_msgs", "simulation_interfaces")
+MAVLINK = ("pymavlink",)
+CORE = ("model", "control", "sim")           # ROS-free and MAVLink-free
+# rclpy below its public API: only in this module
+RCLPY_INTERNALS = ("_take_service", "_time_source", "take_message")     # and any import of rclpy.impl
+INTERNALS_MODULE = "aerostat_ros/nodes/rclpy_internals.py"
+
+
+def imports_of(path: Path, root: Path):
+    """(line, module) of every import in a file, relative imports resolved against its package."""
+    tree = ast.parse(path.read_text(), str(path))
+    package = path.relative_to(root).with_suffix("").parts[:-1]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield node.lineno, alias.name
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[:len(package) - node.level + 1]
+                module = ".".join(base + ((node.module,) if node.module else ()))
+            else:
+                module = node.module or ""
+            if node.module is not None:
+                yield node.lineno, module
+            for alias in node.names:             # `from aerostat_ros import contract` imports a module
+                yield node.lineno, f"{module}.{alias.name}"
+
+
+def layer_of(module: str) -> str:
+    """The package's part a module belongs to: 'model', 'nodes', 'frames', ... ('' outside the package)."""
+    parts = module.split(".")
+    return parts[1] if parts[0] == PACKAGE and len(parts) > 1 else ""
+
+
+def _top(module):
+    return module.split(".")[0]
+
+
+def violations(root: Path) -> list:
+    """Every import that breaks a rule, as 'path:line: what', each (line, rule) once."""
+    seen, out = set(), []
+    for v in _violations(root):
+        key = (v.split(": ", 1)[0], v.rsplit(" (", 1)[-1])
+        if key not in seen:
+            seen.add(key)
+            out.append(v)
+    return out
+
+
+def _violations(root: Path) -> list:
+    out = []
+    for path in sorted((root / PACKAGE).rglob("*.py")):
+        rel = path.relative_to(root).as_posix()
+        here = layer_of(".".join(path.relative_to(root).with_suffix("").parts))
+        node_module = here == "nodes" and path.stem.endswith("_node")
+        for line, module in imports_of(path, root):
+            there = layer_of(module)
+            where = f"{rel}:{line}: imports {module}"
+            if here == "model" and (there not in ("", "model") or _top(module) in ROS + MAVLINK):
+                out.append(f"{where} (model/ imports nothing of the package above it, nor ROS or MAVLink)")
+            if here in CORE and _top(module) in ROS + MAVLINK:
+                out.append(f"{where} ({here}/ knows nothing of ROS or MAVLink)")
+            if here == "control" and there in ("sim", "mavlink", "nodes", "contract"):
+                out.append(f"{where} (control/ does not import sim/, mavlink/, nodes/ or the contract)")
+            if here == "sim" and there in ("contract", "nodes", "mavlink"):
+                out.append(f"{where} (sim/ does not import the contract, nodes/ or mavlink/)")
+            if here == "mavlink" and (_top(module) in ROS or there in ("nodes", "contract")):
+                out.append(f"{where} (mavlink/ knows nothing of ROS)")
+            other = [p for p in module.split(".")[2:3] if p.endswith("_node")]
+            if node_module and there == "nodes" and other and other[0] != path.stem:
+                out.append(f"{where} (a node module does not import another)")
+            if here not in ("nodes", "") and there == "nodes":
+                out.append(f"{where} (only nodes/ imports nodes/)")
+        if rel != INTERNALS_MODULE:
+            out += [f"{rel}:{line}: uses {name} (rclpy internals live in {INTERNALS_MODULE})"
+                    for line, name in internals_used(path)]
+    return out
+
+
+def internals_used(path: Path):
+    """(line, name) of each use of rclpy below its public API: an attribute or method of those names, an import
+    of rclpy.impl."""
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        name = (node.attr if isinstance(node, ast.Attribute) else node.name if isinstance(node, ast.FunctionDef)
+                else None)
+        if name in RCLPY_INTERNALS:
+            yield node.lineno, name
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            modules = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
+            yield from ((node.lineno, m) for m in modules if m.startswith("rclpy.impl"))
+
+
+def test_the_package_keeps_its_layers():
+    assert violations(ROOT) == []
+
+
+def write(root, files: dict):
+    for rel, text in files.items():
+        p = root / PACKAGE / rel
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(text)
+
+
+@pytest.mark.parametrize("files, expected", [
+    ({"model/a.py": "from aerostat_ros.frames import x\n"}, "model/ imports nothing"),
+    ({"model/a.py": "from ..sim import engine\n"}, "model/ imports nothing"),
+    ({"model/a.py": "import rclpy\n"}, "model/ imports nothing"),
+    ({"control/a.py": "from aerostat_ros.sim.engine import SimEngine\n"}, "control/ does not import"),
+    ({"control/a.py": "from pymavlink import mavutil\n"}, "knows nothing of ROS or MAVLink"),
+    ({"sim/a.py": "from aerostat_ros import contract\n"}, "sim/ does not import"),
+    ({"sim/a.py": "from geometry_msgs.msg import Twist\n"}, "knows nothing of ROS"),
+    ({"mavlink/a.py": "from rclpy.node import Node\n"}, "mavlink/ knows nothing of ROS"),
+    ({"nodes/a_node.py": "from aerostat_ros.nodes.b_node import B\n"}, "a node module does not import another"),
+    ({"nodes/a_node.py": "from .b_node import B\n"}, "a node module does not import another"),
+    ({"studies/a.py": "from aerostat_ros.nodes.common import qos_of\n"}, "only nodes/ imports nodes/"),
+    ({"nodes/common.py": "x = node._time_source\n"}, "rclpy internals live in"),
+    ({"nodes/common.py": "from rclpy.impl.implementation_singleton import rclpy_implementation\n"},
+     "rclpy internals live in"),
+    ({"nodes/common.py": "class E:\n    def _take_service(self, srv):\n        pass\n"}, "rclpy internals live in"),
+])
+def test_the_scanner_finds_each_kind_of_violation(tmp_path, files, expected):
+    write(tmp_path, files)
+    found = violations(tmp_path)
+    assert any(expected in v for v in found), found
+
+
+def test_the_scanner_lets_the_allowed_arrows_through(tmp_path):
+    write(tmp_path, {
+        "model/a.py": "import numpy as np\nfrom .b import c\nfrom aerostat_ros.model.state import X\n",
+        "control/a.py": "from aerostat_ros.model.state import X\nfrom aerostat_ros.validation import v\n",
+        "sim/a.py": "from aerostat_ros.control.controller import C\nfrom aerostat_ros.model import wind\n",
+        "mavlink/a.py": "from pymavlink import mavutil\nfrom aerostat_ros.control.navigator import N\n",
+        "nodes/a_node.py": "import rclpy\nfrom aerostat_ros.nodes.common import q\nfrom .a_node import X\n",
+        "nodes/rclpy_internals.py": "x = node._time_source\n",
+    })
+    assert violations(tmp_path) == []
+
+
+def test_the_rclpy_internals_module_refuses_another_rclpy_with_both_versions_named():
+    from aerostat_ros.nodes.rclpy_internals import RCLPY_SERIES, check_rclpy_version
+
+    assert check_rclpy_version().startswith(RCLPY_SERIES)
+    with pytest.raises(RuntimeError, match=r"rclpy 7\.1\.x .*found rclpy 8\.0\.1"):
+        check_rclpy_version("8.0.1")
