@@ -31,6 +31,7 @@ def schema_dir() -> Path:
 
 @dataclass(frozen=True)
 class Topic:
+    """One topic of a node's contract: name, type, direction, frames, rate, QoS, joints and fields."""
     key: str
     name: str
     type: str
@@ -60,6 +61,7 @@ class Topic:
 
 @dataclass(frozen=True)
 class Service:
+    """One service of a node's contract: name, type and what it does."""
     key: str
     name: str
     type: str
@@ -76,6 +78,7 @@ class Service:
 
 @dataclass(frozen=True)
 class Contract:
+    """One node's contract (msg_schemas/<node>.yaml): its frames, topics and services."""
     node: str
     frames: dict
     topics: dict

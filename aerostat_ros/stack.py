@@ -10,6 +10,7 @@ from aerostat_ros.contract import DEFAULT_NAMESPACE
 
 @dataclass(frozen=True)
 class StackNode:
+    """One node of the stack: its name, module, parameter file and whether it owns the clock."""
     name: str            # the node's name (and its executable's)
     module: str          # python -m MODULE runs it
     params_file: str     # under config/

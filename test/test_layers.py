@@ -155,3 +155,23 @@ def test_the_rclpy_internals_module_refuses_another_rclpy_with_both_versions_nam
     assert check_rclpy_version().startswith(RCLPY_SERIES)
     with pytest.raises(RuntimeError, match=r"rclpy 7\.1\.x .*found rclpy 8\.0\.1"):
         check_rclpy_version("8.0.1")
+
+
+def undocumented(root: Path) -> list:
+    """Modules and public classes of the package without a docstring saying what they are for."""
+    out = []
+    for path in sorted((root / PACKAGE).rglob("*.py")):
+        tree = ast.parse(path.read_text(), str(path))
+        rel = path.relative_to(root).as_posix()
+        if path.name != "__init__.py" and not ast.get_docstring(tree):
+            out.append(rel)
+        out += [f"{rel}: {n.name}" for n in tree.body
+                if isinstance(n, ast.ClassDef) and not n.name.startswith("_") and not ast.get_docstring(n)]
+    return out
+
+
+def test_every_module_and_public_class_says_what_it_is_for(tmp_path):
+    assert undocumented(ROOT) == []
+    write(tmp_path, {"model/a.py": '"""A room."""\n\nclass Told:\n    """Yes."""\n\nclass Untold:\n    pass\n',
+                     "model/b.py": "x = 1\n"})
+    assert undocumented(tmp_path) == ["aerostat_ros/model/a.py: Untold", "aerostat_ros/model/b.py"]

@@ -32,7 +32,7 @@ PROG = "aerostat-study"
 
 
 class UsageError(Exception):
-    pass
+    """A command line that cannot be run; its message says why."""
 
 
 class Parser(argparse.ArgumentParser):

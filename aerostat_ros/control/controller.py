@@ -36,6 +36,7 @@ MAX_STEP_S = 0.5                    # a longer gap between updates integrates as
 
 
 class Mode(Enum):
+    """What the controller flies: nothing, a velocity, a position hold or a path."""
     IDLE = "idle"
     VELOCITY = "velocity"
     POSITION_HOLD = "position_hold"

@@ -36,6 +36,7 @@ def checked_yaw(value):
 
 @dataclass(frozen=True)
 class Waypoint:
+    """NAV_WAYPOINT: fly to a position, hold there ``hold_s``, within an acceptance radius, at a yaw."""
     position_ned_m: tuple
     hold_s: float = 0.0
     acceptance_radius_m: float | None = None     # None: the navigator's wp_radius_m
@@ -53,6 +54,7 @@ class Waypoint:
 
 @dataclass(frozen=True)
 class LoiterUnlimited:
+    """NAV_LOITER_UNLIM: fly to a position and hold it until the mission is moved on."""
     position_ned_m: tuple
     yaw_rad: float | None = None
 
@@ -63,6 +65,7 @@ class LoiterUnlimited:
 
 @dataclass(frozen=True)
 class LoiterTime:
+    """NAV_LOITER_TIME: fly to a position and hold it ``time_s``."""
     position_ned_m: tuple
     time_s: float
     yaw_rad: float | None = None
@@ -76,11 +79,12 @@ class LoiterTime:
 
 @dataclass(frozen=True)
 class ReturnToLaunch:
-    pass
+    """NAV_RETURN_TO_LAUNCH: the mission ends in RTL."""
 
 
 @dataclass(frozen=True)
 class ChangeSpeed:
+    """DO_CHANGE_SPEED: the speed of the legs that follow (None: back to the cruise speed)."""
     speed_mps: float | None          # None: back to the cruise speed
 
     def __post_init__(self):
@@ -91,6 +95,7 @@ class ChangeSpeed:
 
 @dataclass(frozen=True)
 class Jump:
+    """DO_JUMP: go on at item ``target``, ``repeat`` times (-1: for ever)."""
     target: int
     repeat: int                      # -1: for ever
 

@@ -32,6 +32,7 @@ HOME_REACHED_M = 5.0              # RTL: within this of home it loiters there
 
 
 class NavMode(Enum):
+    """The flight modes the navigator flies (the MAVLink vehicle numbers them as ArduPilot Blimp does)."""
     LAND = "LAND"            # all thrust to zero, disarm: the aerostat floats (its safe state)
     MANUAL = "MANUAL"        # sticks -> wrench; the controller is idle
     VELOCITY = "VELOCITY"    # sticks (or a velocity target) -> body-frame velocity and yaw rate
@@ -89,6 +90,7 @@ class Event:
 
 @dataclass
 class MissionProgress:
+    """Where the mission in flight stands: the current item, its state and phase, the jumps done."""
     current: int = 0
     state: str = "no_mission"        # no_mission, not_started, active, paused, complete
     phase: str = "go"                # go (flying to the item), hold (its hold or loiter time)

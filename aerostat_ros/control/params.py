@@ -38,6 +38,7 @@ TABLE = by_name(PARAMS)
 
 @dataclass(frozen=True)
 class ControllerParams:
+    """The controller's parameters, typed and checked against their table (``PARAMS``)."""
     position_gain_per_s: float = TABLE["position_gain_per_s"].default
     max_speed_mps: float = TABLE["max_speed_mps"].default
     max_climb_mps: float = TABLE["max_climb_mps"].default

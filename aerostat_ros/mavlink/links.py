@@ -36,7 +36,7 @@ SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40 if sys.platform.startswith("linu
 
 
 class EndpointError(ValueError):
-    pass
+    """An endpoint string that names no link this bridge can open; the message says which and why."""
 
 
 class SigningMAVLink(mavlink2.MAVLink):
@@ -96,6 +96,7 @@ def load_signing_key(path: str) -> bytes:
 
 @dataclass
 class Link:
+    """One UDP link: its socket and parser, its fixed destinations (udpout) and the peers heard (udpin)."""
     name: str
     kind: str
     sock: socket.socket

@@ -205,6 +205,7 @@ def assemble(mission_type: int, converted: list):
 
 @dataclass
 class Upload:
+    """A mission upload in progress: who sends it, what it is, the items so far, when the next is due."""
     partner: tuple          # (system, component) of the ground station uploading
     mission_type: int
     count: int

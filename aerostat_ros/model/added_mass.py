@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class LambFactors:
+    """Lamb's inertia coefficients of an oblate spheroid (docs/model.md §7)."""
     k1: float       # translation in the equatorial plane (x or y)
     k3: float       # translation along the symmetry axis (z)
     k_rot: float    # k', rotation about an equatorial axis (x or y)
@@ -36,6 +37,7 @@ def lamb_factors_oblate(a_m: float, c_m: float) -> LambFactors:
 
 @dataclass(frozen=True)
 class AddedMasses:
+    """The hull's added masses and inertia, from Lamb's factors and the air's density."""
     m11_kg: float     # = m22
     m33_kg: float
     m44_kgm2: float   # = m55; m66 = 0 (rotation about the symmetry axis moves no fluid)

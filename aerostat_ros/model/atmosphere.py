@@ -8,6 +8,7 @@ ISA_MIN_ALTITUDE_M = -5_004.0
 
 @dataclass(frozen=True)
 class AirState:
+    """The ISA air at an altitude: density, temperature, pressure."""
     altitude_m: float
     density_kgpm3: float
     temperature_k: float

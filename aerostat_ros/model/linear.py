@@ -21,6 +21,7 @@ REDUCED_STATES = tuple(i for i in range(STATE_SIZE) if i not in IGNORABLE_STATES
 
 @dataclass(frozen=True)
 class Trim:
+    """A forward-flight trim: the thrust held, the state and wrench, its speed, pitch and climb rate."""
     thrust_x_n: float
     state: np.ndarray        # 16-element trim state
     wrench: np.ndarray       # the body wrench held
@@ -76,6 +77,7 @@ def jacobian(model: Model, x, tau=None, states=REDUCED_STATES, step=1e-6) -> np.
 
 @dataclass(frozen=True)
 class Mode:
+    """One eigenmode of the linearization, named, with its period, damping and time constant."""
     eigenvalue: complex
     name: str
     plane: str                  # "longitudinal" or "lateral"

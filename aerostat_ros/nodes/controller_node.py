@@ -44,6 +44,7 @@ def path_speed_mps(start_ned_m, waypoints_ned_m, duration_s: float):
 
 
 class ControllerNode(Node):
+    """aerostat_controller: odometry and setpoints in, a wrench request stamped like the odometry out."""
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_controller")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)

@@ -49,6 +49,7 @@ def contract_topics(namespace: str):
 
 
 class RecorderNode(Node):
+    """aerostat-record: every topic of the contract, taken serialized, into one MCAP file."""
     def __init__(self, **kwargs):
         super().__init__("aerostat_recorder", namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p = declare_parameters(self, PARAMS)

@@ -55,6 +55,7 @@ def quat_x_to(v):
 
 
 class ViewerNode(Node):
+    """aerostat_viewer: the Foxglove live view and the RViz markers of each vehicle."""
     def __init__(self, **kwargs):
         super().__init__("aerostat_viewer", namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p = declare_parameters(self, PARAMS)

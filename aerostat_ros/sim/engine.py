@@ -29,6 +29,7 @@ class WindRejected(ValueError):
 
 @dataclass
 class Counters:
+    """What the engine did and refused, for /diagnostics."""
     steps: int = 0
     commands_accepted: int = 0
     commands_rejected: int = 0

@@ -41,6 +41,7 @@ SWING_BAND_HZ = (0.1, 2.0)      # the short-period nacelle swing (0.5-10 s)
 
 @dataclass(frozen=True)
 class Check:
+    """One verdict of docs/model.md §15 on a run's data (``judged`` False: the paper says nothing here)."""
     id: str
     passed: bool
     detail: str

@@ -27,6 +27,7 @@ CHECK_POINTS = 25
 
 @dataclass(frozen=True)
 class ClosedLoopPoint:
+    """One mass ratio of the closed-loop envelope: the speeds open and closed loop hold."""
     mass_ratio: float
     nacelle_mass_kg: float
     reachable_speed_mps: float         # the trim airspeed at the largest forward force

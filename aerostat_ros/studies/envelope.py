@@ -30,6 +30,7 @@ NUDGE_MPS = 0.01
 
 @dataclass(frozen=True)
 class EnvelopePoint:
+    """One mass ratio of the envelope: the largest stable forward thrust and its trim speed."""
     mass_ratio: float
     nacelle_mass_kg: float
     max_thrust_n: float

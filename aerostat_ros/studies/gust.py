@@ -33,6 +33,7 @@ COLUMNS = ("axis", "amplitude_mps", "t") + CHANNELS + ("wind_n", "wind_e", "wind
 
 @dataclass(frozen=True)
 class GustRun:
+    """One gust run: the axis it comes from, its amplitude, length and timing, the thrust held."""
     axis: str
     amplitude_mps: float
     length_m: float

@@ -20,6 +20,7 @@ CSV_COLUMNS = ("sweep", "value", "thrust_n", "mode", "plane", "period_s", "dampi
 
 @dataclass(frozen=True)
 class ModeRow:
+    """One mode of one point of a sweep (sling length or nacelle mass)."""
     sweep: str              # "sling_length_m" or "nacelle_mass_kg"
     value: float
     thrust_n: float

@@ -34,6 +34,7 @@ class Run:
 
 @dataclass(frozen=True)
 class Case:
+    """One response case of the paper: its figures, the checks it reproduces, its runs."""
     name: str
     title: str
     checks: str                    # the §15 checks it reproduces

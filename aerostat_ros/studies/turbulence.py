@@ -31,6 +31,7 @@ COLUMNS = ("seed",) + STATS
 
 @dataclass(frozen=True)
 class TurbulenceRun:
+    """What each seed of the turbulence study flies: the wind, the duration, the thrust held."""
     config: WindConfig            # the wind; its seed is replaced by each run's
     duration_s: float = 600.0
     thrust_n: float = 0.0         # forward thrust held (0: drifting)
