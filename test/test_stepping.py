@@ -4,16 +4,9 @@ what is published at which instant, the controller lock-step's wait, re-send and
 import pytest
 
 from aerostat_ros.sim.stepping import CONTROLLER_RESEND_S, SteppingConfig, Stepper
+from test_pacing import FakeClock
 
 DT = 0.005           # 200 Hz physics
-
-
-class FakeClock:
-    def __init__(self):
-        self.t = 10.0
-
-    def __call__(self):
-        return self.t
 
 
 class FakeFleet:
@@ -79,12 +72,12 @@ def test_free_run_at_real_time_publishes_every_publishing_instant_and_clocks_bet
 
 
 def test_paused_or_faulted_the_clock_stands_and_the_held_state_goes_out_at_the_publishing_rate():
-    s, fleet, clock = make(publish_rate_hz=10.0)
+    s, fleet, clock = make(publish_rate_hz=4.0)
     fleet.stopped_names.add("a")
     for _ in range(10):
-        clock.t += 0.05
+        clock.t += 0.125                                  # (binary fractions: no rounding in the comparisons)
         s.tick()
-    assert s.steps == 0 and len(fleet.outputs_at()) == 5        # 0.5 s of wall time at 10 Hz
+    assert s.steps == 0 and len(fleet.outputs_at()) == 5        # 1.25 s of wall time at 4 Hz
     fleet.stopped_names.clear()
     clock.t += 0.01
     s.tick()
