@@ -17,13 +17,11 @@ class LinkWatch:
         self.nav = nav
         self.last_heartbeat_s = None
         self.velocity_target_s = None
-        self.failsafe = False
 
     def heartbeat(self, now_s: float):
         """A ground station's HEARTBEAT, now."""
         self.last_heartbeat_s = now_s
-        if self.failsafe:
-            self.failsafe = False
+        if self.nav.gcs_failsafe:
             self.nav.gcs_back()
 
     def velocity_target(self, now_s: float):
@@ -37,9 +35,8 @@ class LinkWatch:
             self.velocity_target_s = None
             nav.expire_velocity_target()
         action = FS_GCS_ACTIONS.get(nav.config.fs_gcs_enable)
-        if (action is None or self.failsafe or self.last_heartbeat_s is None or not armed
+        if (action is None or nav.gcs_failsafe or self.last_heartbeat_s is None or not armed
                 or now_s - self.last_heartbeat_s <= nav.config.fs_gcs_timeout_s or nav.mode not in GUIDED):
             return
-        self.failsafe = True
         nav.gcs_lost(action, now_s - self.last_heartbeat_s, act=not (action == NavMode.LOITER
                                                                       and nav.mode == NavMode.LOITER))
