@@ -137,7 +137,7 @@ def test_as_fast_as_possible_runs_on_without_a_pace_and_publishes_every_frame(pr
     stamps = np.array([sim_time(m) for _, m in probe.messages[T["odom"]]])
     stamps = stamps[stamps > 1.0]                     # past the start (a reliable late joiner's first samples)
     assert np.diff(stamps) == pytest.approx(1.0, abs=1e-9)        # every 1 s of sim time, none lost
-    assert diag(probe)["step_overruns"] == "0"
+    wait_diag(probe, "step_overruns", lambda v: v == "0")
 
 
 def test_watchdog_zeroes_thrust_and_holds_tilt(probe, start_sim):
