@@ -27,9 +27,9 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q test
 
-# the edit loop: in-process tests only (no nodes, no clients)
+# the edit loop: the quick in-process tests (no nodes, no clients, none of the slow ones)
 test-unit: $(STAMP)
-	$(BIN)/python -m pytest -q -m unit test
+	$(BIN)/python -m pytest -q -m "unit and not slow" test
 
 test-integration: $(STAMP)
 	$(BIN)/python -m pytest -q -m integration test

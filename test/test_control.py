@@ -55,6 +55,7 @@ def test_a_position_step_settles_without_overshoot(schedule):
     assert abs(north[-1] - 20.0) < 0.2 and np.max(np.abs(f.states[:, Y_E])) < 0.5
 
 
+@pytest.mark.slow
 def test_it_holds_station_in_a_steady_wind(schedule):
     c = StationKeepingController(schedule)
     c.set_position(PositionSetpoint((0.0, 0.0, 0.0), 0.0))
@@ -67,6 +68,7 @@ def test_it_holds_station_in_a_steady_wind(schedule):
     assert np.hypot(drift.states[-1, X_N], drift.states[-1, Y_E]) > 100.0
 
 
+@pytest.mark.slow
 def test_a_square_path_reaches_every_waypoint_then_holds(schedule):
     square = ((200.0, 0.0, 0.0), (200.0, 200.0, 0.0), (0.0, 200.0, 0.0), (0.0, 0.0, 0.0))
     c = StationKeepingController(schedule)
@@ -88,6 +90,7 @@ def test_a_square_path_reaches_every_waypoint_then_holds(schedule):
     assert np.percentile(xt, 95) < 2.0 and xt.max() < 3.0          # measured 0.96 and 1.7 m
 
 
+@pytest.mark.slow
 def test_saturation_does_not_wind_the_integrators_up(schedule):
     """A large step with little force, reversed half way: with the anti-windup the reversal overshoots less, and
     the integrators end near empty; with it off (a tolerance no residual reaches) the check fails."""

@@ -130,6 +130,7 @@ def test_any_mavlink_message_is_handled_answered_packably_and_counted(messages):
     assert_guidance_sane(v)
 
 
+@pytest.mark.slow
 @fuzz_settings(300)
 @given(mission_uploads, st.lists(mavlink_messages, max_size=3))
 def test_any_mission_upload_is_loaded_whole_or_refused_and_what_flies_stays_sane(upload, then):

@@ -117,6 +117,7 @@ def test_envelope_point_at_the_demo_mass_ratio():
     assert 50.0 < point.max_thrust_n < 100.0 and point.confirmed
 
 
+@pytest.mark.slow
 def test_process_executor_gives_the_serial_results():
     ratios = [0.2, 1.0]
     serial = envelope.envelope(PARAMS, ratios, confirm=False)

@@ -50,6 +50,7 @@ def test_turbulence_statistics_are_seeded_and_grow_with_the_severity():
     assert still["pitch_rms_deg"][0] < 1e-3 * pitch[0]          # a steady wind alone does not rock it
 
 
+@pytest.mark.slow
 def test_a_sweep_on_a_dask_cluster_of_two_processes_equals_the_serial_run_exactly():
     seeds = range(4)
     serial = turbulence.sweep(PARAMS, SHORT, seeds, SerialExecutor())
