@@ -97,8 +97,8 @@ def main():
             ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_VFR_HUD, 0, timeout=2.0)
             if ack is not None:
                 latencies.append(1000 * (time.perf_counter() - t0))
-        from aerostat_ros import contract
-        count = len(contract.raw("aerostat_mavlink_bridge")["mavlink_parameters"])
+        from aerostat_ros.parameters.bridge import mavlink_table
+        count = len(mavlink_table())
         fetch_s = mavproxy_param_fetch_s(proxy_port, count)
     finally:
         for s in stations:

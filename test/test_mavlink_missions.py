@@ -8,7 +8,7 @@ import pymap3d
 import pytest
 
 from aerostat_ros.control.controller import IdleSetpoint, PositionSetpoint
-from aerostat_ros.control.navigator import NavMode, target_of
+from aerostat_ros.control.navigator import MissionState, NavMode, target_of
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.mission import ITEM_RETRIES, ITEM_TIMEOUT_S
 from test_mavlink_vehicle import command, incoming, make_vehicle, send
@@ -209,7 +209,7 @@ def test_mission_start_and_auto_need_what_they_need():
     (ack,) = command(v, mav.MAV_CMD_DO_SET_MODE, 1, 5)
     assert ack.result == mav.MAV_RESULT_ACCEPTED and v.nav.guidance.waypoints_ned_m[0][0] == pytest.approx(40.0, abs=0.01)
     (ack,) = command(v, mav.MAV_CMD_DO_PAUSE_CONTINUE, 0)
-    assert ack.result == mav.MAV_RESULT_ACCEPTED and v.mode == 6 and v.nav.progress.state == "paused"
+    assert ack.result == mav.MAV_RESULT_ACCEPTED and v.mode == 6 and v.nav.progress.state == MissionState.PAUSED
 
 
 def test_reposition_as_qgroundcontrol_and_mavsdk_send_it_and_bad_ones_refused():

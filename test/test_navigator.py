@@ -11,7 +11,7 @@ from aerostat_ros.control.fence import Fence, inside_polygon
 from aerostat_ros.control.link_watch import LinkWatch
 from aerostat_ros.control.mission_items import (ChangeSpeed, Jump, LoiterTime, LoiterUnlimited, MissionRejected,
                                                 ReturnToLaunch, Waypoint, check_mission)
-from aerostat_ros.control.navigator import NavConfig, Navigator, NavMode
+from aerostat_ros.control.navigator import EventKind, MissionState, NavConfig, NavMode, Navigator
 from aerostat_ros.control.scores import cross_track_m
 
 
@@ -44,10 +44,10 @@ class PointVehicle:
             self.p = self.p + d / dist * min(dist, speed * self.dt)
 
     def reached(self):
-        return [e.value for e in self.events if e.kind == "reached"]
+        return [e.value for e in self.events if e.kind == EventKind.REACHED]
 
     def texts(self):
-        return [e.value for e in self.events if e.kind == "text"]
+        return [e.value for e in self.events if e.kind == EventKind.TEXT]
 
 
 def test_modes_are_entered_only_when_they_can_be_flown():
@@ -61,7 +61,7 @@ def test_modes_are_entered_only_when_they_can_be_flown():
     assert nav.mode == NavMode.MANUAL
     assert nav.set_mode(NavMode.LOITER) == "" and isinstance(nav.guidance, PositionSetpoint)
     assert nav.set_mode(NavMode.LAND, armed=False) == ""
-    assert nav.guidance == IdleSetpoint(stop=True) and [e.kind for e in nav.drain_events()] == ["disarm"]
+    assert nav.guidance == IdleSetpoint(stop=True) and [e.kind for e in nav.drain_events()] == [EventKind.DISARM]
 
 
 def square(side=40.0, hold_s=0.0):
@@ -79,10 +79,10 @@ def test_a_mission_is_flown_item_by_item_with_its_hold_and_speed_then_it_holds_a
         v.step()
         for seq in v.reached():
             arrivals.setdefault(seq, v.t)
-        if nav.progress.state == "complete":
+        if nav.progress.state == MissionState.COMPLETE:
             break
     assert v.reached() == [0, 1, 2, 3, 4]
-    assert nav.progress.state == "complete" and isinstance(nav.guidance, PositionSetpoint)
+    assert nav.progress.state == MissionState.COMPLETE and isinstance(nav.guidance, PositionSetpoint)
     assert np.linalg.norm(v.p) < 2.0
     assert nav.speed_mps == 2.0
     # the hold at item 2 (the second waypoint) lasts its 10 s before the next leg; each leg is flown at 2 m/s
@@ -98,8 +98,8 @@ def test_a_vehicle_that_cannot_move_reaches_nothing():
     assert nav.start_mission(0) == ""
     for _ in range(100):
         nav.update(v.t + 1, v.p, 0.0)        # the position never changes
-    assert [e.value for e in nav.drain_events() if e.kind == "reached"] == []
-    assert nav.progress.state == "active" and nav.progress.current == 0
+    assert [e.value for e in nav.drain_events() if e.kind == EventKind.REACHED] == []
+    assert nav.progress.state == MissionState.ACTIVE and nav.progress.current == 0
 
 
 def test_hold_pauses_the_mission_and_auto_resumes_the_same_item():
@@ -111,8 +111,8 @@ def test_hold_pauses_the_mission_and_auto_resumes_the_same_item():
     assert nav.set_mode(NavMode.HOLD) == ""
     held = v.p.copy()
     v.step(20)
-    assert nav.progress.state == "paused" and np.linalg.norm(v.p - held) < 1e-9
-    assert nav.set_mode(NavMode.AUTO) == "" and nav.progress.state == "active" and nav.progress.current == 0
+    assert nav.progress.state == MissionState.PAUSED and np.linalg.norm(v.p - held) < 1e-9
+    assert nav.set_mode(NavMode.AUTO) == "" and nav.progress.state == MissionState.ACTIVE and nav.progress.current == 0
     assert nav.guidance.waypoints_ned_m == ((0.0, 100.0, 0.0),)
 
 
@@ -123,7 +123,7 @@ def test_jumps_repeat_a_loop_the_given_number_of_times_and_loops_that_fly_nowher
     nav.start_mission(0)
     for _ in range(300):
         v.step()
-        if nav.progress.state == "complete":
+        if nav.progress.state == MissionState.COMPLETE:
             break
     assert v.reached() == [0, 1, 0, 1, 0, 1, 3]          # the loop three times: once, then repeated twice
     for bad in ([Jump(0, 1)], [Waypoint((1.0, 0.0, 0.0)), ChangeSpeed(1.0), Jump(1, -1)], [Jump(5, 1)]):
@@ -139,7 +139,7 @@ def test_an_endless_jump_keeps_flying_and_each_update_stays_bounded():
     nav.load_mission([Waypoint((3.0, 0.0, 0.0)), Waypoint((0.0, 0.0, 0.0)), Jump(0, -1)])
     nav.start_mission(0)
     v.step(200)
-    assert len(v.reached()) > 20 and nav.progress.state == "active"
+    assert len(v.reached()) > 20 and nav.progress.state == MissionState.ACTIVE
 
 
 def test_a_return_to_launch_item_flies_home_and_loiters_there():
@@ -162,7 +162,7 @@ def test_loiter_items_wait_their_time_or_for_ever():
     v.step(40)
     assert v.reached() == [0] and nav.progress.current == 0     # 20 s in: still loitering at item 0
     v.step(200)
-    assert v.reached() == [0, 1] and nav.progress.current == 1 and nav.progress.state == "active"
+    assert v.reached() == [0, 1] and nav.progress.current == 1 and nav.progress.state == MissionState.ACTIVE
 
 
 def test_a_fence_breach_triggers_the_action_once_and_report_only_does_not():
@@ -203,7 +203,7 @@ def test_the_gcs_failsafe_acts_in_guided_modes_after_the_timeout_and_clears():
     assert nav.gcs_failsafe and nav.mode == NavMode.RTL and nav.failsafe == "ground station lost"
     watch.heartbeat(106.0)
     assert not nav.gcs_failsafe and nav.mode == NavMode.RTL
-    assert any("cleared" in e.value for e in nav.drain_events() if e.kind == "text")
+    assert any("cleared" in e.value for e in nav.drain_events() if e.kind == EventKind.TEXT)
     for mode, enable, armed in ((NavMode.MANUAL, 1, True), (NavMode.LOITER, 0, True), (NavMode.LOITER, 1, False)):
         nav = Navigator(NavConfig(fs_gcs_enable=enable))
         watch = LinkWatch(nav)

@@ -79,21 +79,43 @@ FENCE_ACTIONS = {0: None, 1: NavMode.RTL, 2: NavMode.LAND}
 FS_GCS_ACTIONS = {1: NavMode.RTL, 2: NavMode.LOITER}
 
 
+class EventKind(Enum):
+    """What an Event tells the ground stations."""
+    TEXT = "text"            # value: the text (with a severity name)
+    REACHED = "reached"      # value: the item's seq
+    MODE = "mode"            # value: the new mode, changed by the navigator itself
+    DISARM = "disarm"        # LAND: thrust off, disarm
+
+
 @dataclass
 class Event:
-    """Something the ground stations are told: kind 'text' (severity name, text), 'reached' (seq), 'mode'
-    (the new mode, changed by the navigator itself), 'disarm'."""
-    kind: str
+    """Something the ground stations are told (``EventKind`` says what ``value`` is)."""
+    kind: EventKind
     value: object = None
     severity: str = "info"
+
+
+class MissionState(Enum):
+    """Where the mission stands, as MISSION_CURRENT reports it."""
+    NO_MISSION = "no_mission"
+    NOT_STARTED = "not_started"
+    ACTIVE = "active"
+    PAUSED = "paused"
+    COMPLETE = "complete"
+
+
+class Phase(Enum):
+    """Of the current item: flying to it, or its hold (or loiter) time."""
+    GO = "go"
+    HOLD = "hold"
 
 
 @dataclass
 class MissionProgress:
     """Where the mission in flight stands: the current item, its state and phase, the jumps done."""
     current: int = 0
-    state: str = "no_mission"        # no_mission, not_started, active, paused, complete
-    phase: str = "go"                # go (flying to the item), hold (its hold or loiter time)
+    state: MissionState = MissionState.NO_MISSION
+    phase: Phase = Phase.GO
     hold_until_s: float = math.inf
     jumps_done: dict = field(default_factory=dict)
 
@@ -132,7 +154,7 @@ class Navigator:
         return out
 
     def _text(self, text, severity="info"):
-        self.events.append(Event("text", text, severity))
+        self.events.append(Event(EventKind.TEXT, text, severity))
 
     def _guide(self, setpoint):
         self.guidance = setpoint
@@ -178,7 +200,7 @@ class Navigator:
             self._guide(IdleSetpoint())
         elif mode == NavMode.LAND:
             self._guide(IdleSetpoint(stop=True))
-            self.events.append(Event("disarm"))
+            self.events.append(Event(EventKind.DISARM))
         elif mode == NavMode.VELOCITY:
             self.sticks = None
             self._guide(VelocitySetpoint((0.0, 0.0, 0.0)))
@@ -190,20 +212,20 @@ class Navigator:
             self._path((self.home_ned_m,), self.cruise_speed_mps)
         elif mode == NavMode.AUTO:
             p = self.progress
-            if p.state in ("not_started", "complete"):
-                self._start_mission(0 if p.state == "complete" else p.current)
+            if p.state in (MissionState.NOT_STARTED, MissionState.COMPLETE):
+                self._start_mission(0 if p.state == MissionState.COMPLETE else p.current)
             else:
-                p.state = "active"
+                p.state = MissionState.ACTIVE
                 self._begin_item()
-        if previous == NavMode.AUTO and mode != NavMode.AUTO and self.progress.state == "active":
-            self.progress.state = "paused"
+        if previous == NavMode.AUTO and mode != NavMode.AUTO and self.progress.state == MissionState.ACTIVE:
+            self.progress.state = MissionState.PAUSED
 
     def _force_mode(self, mode: NavMode, why: str):
         """A mode change the navigator makes itself (failsafe, fence, a mission's RTL)."""
         if mode == self.mode:
             return
         self._enter(mode)
-        self.events.append(Event("mode", mode))
+        self.events.append(Event(EventKind.MODE, mode))
         if why:
             self._text(why, "warning")
 
@@ -284,7 +306,7 @@ class Navigator:
     def load_mission(self, items):
         """A new mission (checked); it starts from item 0.  In AUTO it is flown at once."""
         self.mission = check_mission(items)
-        self.progress = MissionProgress(state="not_started" if self.mission else "no_mission")
+        self.progress = MissionProgress(state=MissionState.NOT_STARTED if self.mission else MissionState.NO_MISSION)
         if self.mode == NavMode.AUTO:
             if any(isinstance(i, NAV_ITEMS) for i in self.mission):
                 self._start_mission(0)
@@ -303,7 +325,7 @@ class Navigator:
         if refusal:
             return refusal
         self.mode = NavMode.AUTO
-        self.events.append(Event("mode", NavMode.AUTO))
+        self.events.append(Event(EventKind.MODE, NavMode.AUTO))
         self._start_mission(first)
         return ""
 
@@ -311,16 +333,16 @@ class Navigator:
         if not 0 <= seq < len(self.mission):
             return f"item {seq} is not in the mission (0..{len(self.mission) - 1})"
         p = self.progress
-        p.current, p.phase, p.hold_until_s = seq, "go", math.inf
-        if p.state == "complete":
-            p.state = "not_started"
+        p.current, p.phase, p.hold_until_s = seq, Phase.GO, math.inf
+        if p.state == MissionState.COMPLETE:
+            p.state = MissionState.NOT_STARTED
         if self.mode == NavMode.AUTO:
-            p.state = "active"
+            p.state = MissionState.ACTIVE
             self._begin_item()
         return ""
 
     def _start_mission(self, first):
-        self.progress = MissionProgress(current=first, state="active")
+        self.progress = MissionProgress(current=first, state=MissionState.ACTIVE)
         self.speed_mps = None
         self._begin_item()
 
@@ -332,7 +354,7 @@ class Navigator:
                 self._complete()
                 return
             item = self.mission[p.current]
-            p.phase, p.hold_until_s = "go", math.inf
+            p.phase, p.hold_until_s = Phase.GO, math.inf
             if isinstance(item, ChangeSpeed):
                 self.speed_mps = item.speed_mps
                 self._reached_and_next()
@@ -346,8 +368,8 @@ class Navigator:
                     p.current += 1
                 continue
             if isinstance(item, ReturnToLaunch):
-                self.events.append(Event("reached", p.current))
-                p.state = "complete"
+                self.events.append(Event(EventKind.REACHED, p.current))
+                p.state = MissionState.COMPLETE
                 self._force_mode(NavMode.RTL, "Mission: return to launch")
                 return
             self._path((item.position_ned_m,), self.cruise_speed_mps, item.yaw_rad)
@@ -355,12 +377,12 @@ class Navigator:
         self._complete()          # only DO items left within the bound: nothing more to fly
 
     def _reached_and_next(self):
-        self.events.append(Event("reached", self.progress.current))
+        self.events.append(Event(EventKind.REACHED, self.progress.current))
         self.progress.current += 1
 
     def _complete(self):
         p = self.progress
-        p.state = "complete"
+        p.state = MissionState.COMPLETE
         p.current = max(0, len(self.mission) - 1)
         self._text("Mission complete: holding at the last point")
         target = target_of(self.guidance) or self.position
@@ -369,21 +391,21 @@ class Navigator:
 
     def _fly_mission(self, t_s):
         p = self.progress
-        if p.state != "active" or p.current >= len(self.mission):
+        if p.state != MissionState.ACTIVE or p.current >= len(self.mission):
             return
         item = self.mission[p.current]
         if not isinstance(item, (Waypoint, LoiterUnlimited, LoiterTime)):
             return
         target = np.asarray(item.position_ned_m)
-        if p.phase == "go":
+        if p.phase == Phase.GO:
             radius = getattr(item, "acceptance_radius_m", None) or self.config.wp_radius_m
             if math.hypot(*(target - self.position)[:2]) >= radius:
                 return
-            self.events.append(Event("reached", p.current))
+            self.events.append(Event(EventKind.REACHED, p.current))
             wait = {Waypoint: lambda: item.hold_s, LoiterTime: lambda: item.time_s,
                     LoiterUnlimited: lambda: math.inf}[type(item)]()
             if wait > 0.0:
-                p.phase, p.hold_until_s = "hold", t_s + wait
+                p.phase, p.hold_until_s = Phase.HOLD, t_s + wait
                 self._guide(PositionSetpoint(tuple(target), item.yaw_rad if item.yaw_rad is not None else self.heading))
                 return
             p.current += 1

@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from aerostat_ros import frames
+from aerostat_ros.control.navigator import MissionState
 from aerostat_ros.model.wind import meteorological_from_wind_ned
 
 from . import mavlink2 as mav
@@ -33,9 +34,9 @@ CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILI
 VERSION = (0, 1, 0)
 STATUSTEXT_CHUNK = 50
 ACTUATOR_SLOTS = 32              # ACTUATOR_OUTPUT_STATUS.actuator has 32 floats
-MISSION_STATES = {"no_mission": mav.MISSION_STATE_NO_MISSION, "not_started": mav.MISSION_STATE_NOT_STARTED,
-                  "active": mav.MISSION_STATE_ACTIVE, "paused": mav.MISSION_STATE_PAUSED,
-                  "complete": mav.MISSION_STATE_COMPLETE}
+MISSION_STATES = {MissionState.NO_MISSION: mav.MISSION_STATE_NO_MISSION,
+                  MissionState.NOT_STARTED: mav.MISSION_STATE_NOT_STARTED, MissionState.ACTIVE: mav.MISSION_STATE_ACTIVE,
+                  MissionState.PAUSED: mav.MISSION_STATE_PAUSED, MissionState.COMPLETE: mav.MISSION_STATE_COMPLETE}
 # SET_POSITION_TARGET_* type_mask bits
 IGNORE_POSITION, IGNORE_VELOCITY, IGNORE_ACCEL = 0x7, 0x38, 0x1C0
 IGNORE_YAW, IGNORE_YAW_RATE = 0x400, 0x800

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aerostat_ros.control.link_watch import LinkWatch
-from aerostat_ros.control.navigator import NavConfig, Navigator, NavMode, target_of
+from aerostat_ros.control.navigator import EventKind, NavConfig, Navigator, NavMode, target_of
 from aerostat_ros.model.state import WRENCH_SIZE
 
 from . import ftp, guided
@@ -198,15 +198,15 @@ class Vehicle:
     def _take_nav_events(self):
         """The navigator's news to the ground stations: texts, items reached, its own mode changes, a disarm."""
         for e in self.nav.drain_events():
-            if e.kind == "text":
+            if e.kind == EventKind.TEXT:
                 self.status_text(e.value, SEVERITY.get(e.severity, mav.MAV_SEVERITY_INFO))
-            elif e.kind == "reached":
+            elif e.kind == EventKind.REACHED:
                 self.queue(build.mission_item_reached(e.value))
                 self.queue(self.build(mav.MAVLINK_MSG_ID_MISSION_CURRENT))
-            elif e.kind == "mode":
+            elif e.kind == EventKind.MODE:
                 self.queue(self.build(mav.MAVLINK_MSG_ID_CURRENT_MODE))
                 self.queue(self.build(mav.MAVLINK_MSG_ID_HEARTBEAT))
-            elif e.kind == "disarm" and self.telemetry.armed:
+            elif e.kind == EventKind.DISARM and self.telemetry.armed:
                 self.actions.arm(False, self._disarm_done)
 
     def _disarm_done(self, result, text=""):

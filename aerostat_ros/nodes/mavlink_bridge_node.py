@@ -303,7 +303,7 @@ class MavlinkBridgeNode(Node):
                   "mode": str(v.mode),
                   "failsafe": v.nav.failsafe or "none",
                   "mission_items": str(len(v.nav.mission)),
-                  "mission_state": v.nav.progress.state,
+                  "mission_state": v.nav.progress.state.value,
                   "mission_current": str(v.nav.progress.current),
                   "guidance": type(v.guidance).__name__,
                   "guidance_sent": str(self.guidance.sent),
