@@ -3,9 +3,10 @@
 A thin adapter: the protocol is aerostat_ros.mavlink.vehicle (no ROS), the sockets aerostat_ros.mavlink.links,
 the frame conversions aerostat_ros.frames.  This node feeds the vehicle the sim's topics, arms through the sim's
 arm service, turns manual control into wrench requests for the allocator, sends the flight modes' guidance (the
-vehicle's navigator: LOITER, RTL, AUTO, ...) to the controller as its setpoints, and serves the parameter protocol
-over its own parameters and the sim's (the table is in msg_schemas/aerostat_mavlink_bridge.yaml).  One timer polls
-the sockets and sends the streams that are due, so the heartbeat stops if the node's main loop does.
+vehicle's navigator: LOITER, RTL, AUTO, ...) to the controller as its setpoints (nodes/bridge_guidance.py), and
+serves the parameter protocol over its own parameters and the sim's (nodes/bridge_parameters.py, the table made in
+parameters/bridge.py).  One timer polls the sockets and sends the streams that are due, so the heartbeat stops if
+the node's main loop does.
 """
 
 from __future__ import annotations
