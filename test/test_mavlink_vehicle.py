@@ -643,3 +643,45 @@ def test_timesync_answers_on_the_vehicles_clock():
     clock.t = 13.0
     assert send(v, mav.MAVLink_timesync_message(0, 778))[0].tc1 == 13_000_000_000
     assert send(v, mav.MAVLink_timesync_message(5, 779)) == []      # an answer to someone's request: none
+
+
+@pytest.mark.parametrize("cmd, params", [
+    (mav.MAV_CMD_DO_SET_MODE, (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, math.nan)),     # was mode 0: LAND
+    (mav.MAV_CMD_DO_SET_MODE, (math.inf, 3)),
+    (mav.MAV_CMD_COMPONENT_ARM_DISARM, (math.nan,)),                                  # was a disarm
+    (mav.MAV_CMD_DO_PAUSE_CONTINUE, (math.nan,)),                                     # was a pause (HOLD)
+    (mav.MAV_CMD_SET_MESSAGE_INTERVAL, (mav.MAVLINK_MSG_ID_ATTITUDE, math.nan)),
+    (mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, (math.nan,)),
+])
+def test_a_nan_in_a_required_command_parameter_is_denied_and_changes_nothing(cmd, params):
+    v, clock, actions = make_vehicle()
+    v.take_pose(1.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0])
+    v.telemetry.armed = True
+    assert v.set_mode(3) == mav.MAV_RESULT_ACCEPTED               # LOITER, armed
+    rates = dict(v.schedule.intervals_s)
+    (ack,) = [m for m in command(v, cmd, *params) if m.get_type() == "COMMAND_ACK"]
+    assert ack.result == mav.MAV_RESULT_DENIED and v.counters.commands_denied == 1
+    assert v.mode == 3 and v.telemetry.armed and actions.armed == [] and v.schedule.intervals_s == rates
+    assert any("must be a number" in m.text for m in v.due() if m.get_type() == "STATUSTEXT")
+
+
+def test_a_message_interval_is_held_to_the_stream_rate_limit():
+    v, clock, _ = make_vehicle()
+    attitude = mav.MAVLINK_MSG_ID_ATTITUDE
+    (ack,) = command(v, mav.MAV_CMD_SET_MESSAGE_INTERVAL, attitude, 1)              # 1 us: 1 MHz
+    assert ack.result == mav.MAV_RESULT_DENIED and v.schedule.intervals_s["attitude"] == pytest.approx(0.1)
+    (ack,) = command(v, mav.MAV_CMD_SET_MESSAGE_INTERVAL, attitude, 9_999)          # just over 100 Hz
+    assert ack.result == mav.MAV_RESULT_DENIED
+    (ack,) = command(v, mav.MAV_CMD_SET_MESSAGE_INTERVAL, attitude, 10_000)         # 100 Hz: the limit
+    assert ack.result == mav.MAV_RESULT_ACCEPTED and v.schedule.intervals_s["attitude"] == pytest.approx(0.01)
+
+
+def test_health_is_an_error_while_the_simulator_is_faulted_or_stale():
+    v, clock, _ = make_vehicle()
+    v.take_pose(1.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0])
+    assert v.health() == ("ok", "streaming")
+    v.take_sim_fault("SlackCableError at t = 1 s")
+    assert v.health() == ("error", "simulator fault: SlackCableError at t = 1 s")
+    v.take_sim_fault("")
+    clock.t += 10.0
+    assert v.health() == ("error", "simulator data stale")

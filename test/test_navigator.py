@@ -282,3 +282,28 @@ def test_cross_track_is_the_distance_to_the_nearest_leg():
     assert cross_track_m([(0.0, 5.0), (10.0, -3.0), (20.0, 25.0), (-4.0, -3.0)], corners) == \
         pytest.approx([5.0, 3.0, 5.0, 5.0])          # beyond a leg's end: the distance to that corner
     assert cross_track_m([(30.0, 10.0)], corners) != pytest.approx([0.0])
+
+
+def test_a_loop_of_endless_jumps_that_flies_nowhere_is_refused_wherever_it_sits():
+    wp = Waypoint((10.0, 0.0, 0.0))
+    with pytest.raises(MissionRejected, match="items 1, 3: jumps for ever"):
+        check_mission([wp, Jump(3, -1), Waypoint((0.0, 5.0, 0.0)), Jump(1, -1)])   # WP2 never flown
+    with pytest.raises(MissionRejected, match="flies nowhere"):
+        check_mission([wp, ChangeSpeed(2.0), Jump(3, -1), Jump(1, -1)])
+    with pytest.raises(MissionRejected, match="items 2, 4: jumps for ever"):
+        check_mission([wp, wp, Jump(4, -1), wp, Jump(2, -1)])        # forward then back over a waypoint it skips
+    check_mission([wp, Jump(0, -1)])                                  # an endless loop over a waypoint flies
+    check_mission([wp, Jump(3, 2), wp, Jump(1, -1)])                  # a counted jump ends its loop
+    check_mission([Jump(2, -1), ChangeSpeed(1.0), wp])                # a forward jump to a waypoint
+
+
+def test_a_fence_that_encloses_nothing_is_refused():
+    with pytest.raises(MissionRejected, match="encloses nothing"):
+        Fence(polygons=(((1.0, 1.0), (1.0, 1.0), (1.0, 1.0)),))
+    with pytest.raises(MissionRejected, match="encloses nothing"):
+        Fence(polygons=(((0.0, 0.0), (10.0, 0.0), (20.0, 0.0)),))    # collinear
+    with pytest.raises(MissionRejected, match="radius"):
+        Fence(circles=(((0.0, 0.0), 1e-30),))
+    with pytest.raises(MissionRejected, match="encloses nothing"):
+        Fence(polygons=(((0.0, 0.0), (math.nan, 0.0), (0.0, 1.0)),))
+    Fence(polygons=(((0.0, 0.0), (0.0, 10.0), (10.0, 0.0)),), circles=(((0.0, 0.0), 1.0),))

@@ -106,3 +106,18 @@ def test_the_engine_starts_disarmed_and_a_disarmed_engine_gives_no_thrust():
     assert eng.actuators.thrust_n[1] > 0.0
     eng.reset()
     assert not eng.armed                          # reset goes back to the start's disarmed state
+
+
+def test_a_faulted_model_is_not_armed_until_reset_and_disarming_is_always_taken():
+    """One rule with the MAVLink vehicle's pre-arm check: no arming while the model is faulted."""
+    eng = SimEngine(preset("demo_15m").replace(thrust_max_n=1e5, tilt_rate_limit_radps=1e3,
+                                               thrust_time_constant_s=0.0), command_timeout_s=100.0, start_armed=False)
+    assert eng.arm(True) == "" and eng.armed
+    eng.command(NAMES, [math.pi] * 4, [1e5] * 4)
+    eng.step(100)
+    assert eng.fault is not None
+    assert eng.arm(False) == "" and not eng.armed
+    refusal = eng.arm(True)
+    assert "model fault, reset first" in refusal and not eng.armed
+    eng.reset()
+    assert eng.arm(True) == "" and eng.armed

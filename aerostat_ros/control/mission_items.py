@@ -122,4 +122,33 @@ def check_mission(items) -> tuple:
         if item.target < seq and not any(isinstance(i, NAV_ITEMS) for i in items[item.target:seq]):
             raise MissionRejected(f"item {seq}: jump back to {item.target} over no navigation item: a loop that "
                                   f"flies nowhere", "param1")
+    loop = endless_do_loop(items)
+    if loop:
+        raise MissionRejected(f"items {', '.join(map(str, loop))}: jumps for ever between them without a "
+                              "navigation item: a loop that flies nowhere", "param1")
     return items
+
+
+def endless_do_loop(items) -> list:
+    """The items of a loop the mission would run for ever without flying (or [] when there is none).
+
+    Seen from the items that fly nothing, the mission's flow is a graph in which each has one next item: a DO item
+    the one after it, an endless jump (repeat -1) its target, a counted jump the one after it (its loop ends after
+    ``repeat`` turns); a navigation item, RTL and the end stop the flow.  A cycle in that graph is a loop that
+    never reaches a navigation item, however it is entered (in order, by a jump, or by a set-current)."""
+    def after(seq):
+        item = items[seq]
+        if isinstance(item, Jump) and item.repeat == -1:
+            return item.target
+        return seq + 1
+
+    done = set()
+    for start in range(len(items)):
+        path, seq = [], start
+        while 0 <= seq < len(items) and seq not in done and not isinstance(items[seq], NAV_ITEMS):
+            if seq in path:
+                return sorted(path[path.index(seq):])
+            path.append(seq)
+            seq = after(seq)
+        done.update(path)
+    return []

@@ -406,7 +406,8 @@ class Navigator:
                     LoiterUnlimited: lambda: math.inf}[type(item)]()
             if wait > 0.0:
                 p.phase, p.hold_until_s = Phase.HOLD, t_s + wait
-                self._guide(PositionSetpoint(tuple(target), item.yaw_rad if item.yaw_rad is not None else self.heading))
+                heading = item.yaw_rad if item.yaw_rad is not None else self.heading
+                self._guide(PositionSetpoint(tuple(target), heading))
                 return
             p.current += 1
             self._begin_item()

@@ -12,9 +12,21 @@ from aerostat_ros.control.navigator import NavMode
 from . import mavlink2 as mav
 from .mission import GLOBAL_FRAMES, global_position
 from .modes import NUMBER_OF_NAV, STANDARD_MODES, ModeDenied, available_modes, mode_of_set_mode
-from .streams import STREAM_OF_ID, STREAMS
+from .streams import MAX_STREAM_RATE_HZ, STREAM_OF_ID, STREAMS
 
 FORCE_ARM_MAGIC = 21196
+# the parameters a command cannot do without (indices from 0): NaN or inf there is DENIED, never read as 0
+REQUIRED = {
+    mav.MAV_CMD_COMPONENT_ARM_DISARM: (0,),
+    mav.MAV_CMD_DO_SET_MODE: (0, 1),
+    mav.MAV_CMD_DO_SET_STANDARD_MODE: (0,),
+    mav.MAV_CMD_DO_SET_MISSION_CURRENT: (0,),
+    mav.MAV_CMD_DO_PAUSE_CONTINUE: (0,),
+    mav.MAV_CMD_REQUEST_MESSAGE: (0,),
+    mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: (0,),
+    mav.MAV_CMD_SET_MESSAGE_INTERVAL: (0, 1),
+    mav.MAV_CMD_DO_SET_HOME: (0,),
+}
 
 
 def int_param(value) -> int:
@@ -53,9 +65,14 @@ class Commands:
         v = self.v
         v.counters.commands += 1
         handler = self.table.get(command)
+        missing = [i + 1 for i in REQUIRED.get(command, ()) if not math.isfinite(params[i])]
         if handler is None:
             v.counters.commands_unsupported += 1
             result = mav.MAV_RESULT_UNSUPPORTED
+        elif missing:
+            v.refusal(f"command_{command}", f"Command {command}: param{'s' if len(missing) > 1 else ''} "
+                                            f"{', '.join(map(str, missing))} must be a number", "commands_denied")
+            result = mav.MAV_RESULT_DENIED
         else:
             result = handler(msg, reply, params, frame)
         if result is not None:
@@ -134,7 +151,8 @@ class Commands:
             v.counters.commands_unsupported += 1
             return mav.MAV_RESULT_UNSUPPORTED
         m = v.build(msg_id)
-        ack(reply, msg, mav.MAV_CMD_REQUEST_MESSAGE, mav.MAV_RESULT_ACCEPTED if m is not None else mav.MAV_RESULT_DENIED)
+        ack(reply, msg, mav.MAV_CMD_REQUEST_MESSAGE,
+            mav.MAV_RESULT_ACCEPTED if m is not None else mav.MAV_RESULT_DENIED)
         if m is not None:
             reply(m)
         return None
@@ -158,6 +176,10 @@ class Commands:
         elif interval_us == 0:
             v.set_rate(name, v.config.rates_hz.get(name, STREAMS[name][1]))
         elif interval_us > 0:
+            if 1e6 / interval_us > MAX_STREAM_RATE_HZ:
+                v.refusal("interval", f"Message interval {interval_us} us: at most {MAX_STREAM_RATE_HZ:g} Hz "
+                                      f"({1e6 / MAX_STREAM_RATE_HZ:g} us)", "commands_denied")
+                return mav.MAV_RESULT_DENIED
             v.set_rate(name, 1e6 / interval_us)
         else:
             return mav.MAV_RESULT_DENIED

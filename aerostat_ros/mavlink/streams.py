@@ -30,6 +30,7 @@ STREAMS = {
     "fence_status": (mav.MAVLINK_MSG_ID_FENCE_STATUS, 1.0),                    # while the fence is enabled
 }
 STREAM_OF_ID = {mid: name for name, (mid, _) in STREAMS.items()}
+MAX_STREAM_RATE_HZ = 100.0       # no stream faster: its SR_* parameter's range, and a message interval's limit
 
 
 class StreamSchedule:

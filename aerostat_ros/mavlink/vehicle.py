@@ -182,9 +182,10 @@ class Vehicle:
             self._text_id = self._text_id % 0xFFFF + 1      # one id for the chunks of one text
         self._queued.extend(build.status_texts(text, severity, self._text_id))
 
-    def refusal(self, kind, text):
-        """A refused target: counted always, told at most once per REFUSAL_TEXT_PERIOD_S per kind."""
-        self.counters.targets_rejected += 1
+    def refusal(self, kind, text, counter="targets_rejected"):
+        """A refusal (of a target, unless ``counter`` names another of the Counters): counted always, told at most
+        once per REFUSAL_TEXT_PERIOD_S per kind."""
+        setattr(self.counters, counter, getattr(self.counters, counter) + 1)
         now = self.clock()
         if now - self._refusal_texts.get(kind, -math.inf) >= REFUSAL_TEXT_PERIOD_S:
             self._refusal_texts[kind] = now
@@ -276,6 +277,20 @@ class Vehicle:
             return f"simulator fault: {self.telemetry.sim_fault}"
         return ""
 
+    def health(self) -> tuple:
+        """(level, text) for /diagnostics: level 'ok', 'warn' or 'error'.  The simulator's fault and stale data are
+        errors, as the HEARTBEAT's MAV_STATE_CRITICAL is; a failsafe in force is a warning."""
+        t = self.telemetry
+        if not t.received:
+            return "warn", "no simulator data yet"
+        if not self.telemetry_fresh:
+            return "error", "simulator data stale"
+        if t.sim_fault:
+            return "error", f"simulator fault: {t.sim_fault}"
+        if self.nav.failsafe:
+            return "warn", f"failsafe: {self.nav.failsafe}"
+        return "ok", "streaming"
+
     def system_status(self):
         t = self.telemetry
         if not t.received:
@@ -362,7 +377,8 @@ class Vehicle:
             mav.MAVLINK_MSG_ID_WIND: lambda: build.wind(t),
             mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR: available_modes_monitor,
             mav.MAVLINK_MSG_ID_MISSION_CURRENT: lambda: build.mission_current(nav, nav.mode == NavMode.AUTO),
-            mav.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: lambda: build.position_target(t, target_of(nav.guidance), nav.target_heading_rad, c),
+            mav.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT:
+                lambda: build.position_target(t, target_of(nav.guidance), nav.target_heading_rad, c),
             mav.MAVLINK_MSG_ID_FENCE_STATUS: lambda: build.fence_status(nav),
         }
 

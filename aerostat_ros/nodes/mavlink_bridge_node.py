@@ -286,12 +286,8 @@ class MavlinkBridgeNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         st = DiagnosticStatus(name="aerostat_mavlink_bridge", hardware_id=vehicle_name(self))
         v = self.vehicle
-        if not v.telemetry.received:
-            st.level, st.message = DiagnosticStatus.WARN, "no simulator data yet"
-        elif not v.telemetry_fresh:
-            st.level, st.message = DiagnosticStatus.ERROR, "simulator data stale"
-        else:
-            st.level, st.message = DiagnosticStatus.OK, "streaming"
+        level, st.message = v.health()
+        st.level = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}[level]
         now = time.monotonic()
         values = {"links": ", ".join(link.name for link in self.links.links),
                   "peers": str(self.links.peer_count(now)),

@@ -150,7 +150,11 @@ class VehicleSim:
     def _on_arm(self, request, response):
         if self.node.too_old(self.arm_service, "arm" if request.data else "disarm", response):
             return response
-        self.engine.armed = bool(request.data)
+        refusal = self.engine.arm(bool(request.data))
+        if refusal:
+            response.success, response.message = False, f"arm refused: {refusal}"
+            self.log.warning(f"{self.name}: {response.message}")
+            return response
         self.publish_status()
         response.success = True
         response.message = "armed" if self.engine.armed else "disarmed: thrust held at zero"

@@ -2,7 +2,7 @@
 are the vehicle's MAVLink parameter table: every ground station sees them by that id."""
 
 from aerostat_ros.mavlink.links import MAX_PEERS
-from aerostat_ros.mavlink.streams import STREAMS
+from aerostat_ros.mavlink.streams import MAX_STREAM_RATE_HZ, STREAMS
 from aerostat_ros.param import Param
 
 from .common import FRAME, MODEL
@@ -82,8 +82,9 @@ PARAMS = (
           "RTL, 2 LOITER", low=0, high=2, mavlink_id="FS_GCS_ENABLE"),
     Param("fs_gcs_timeout_s", 5.0, "ground-station heartbeat silence that triggers the GCS failsafe",
           unit="s", low=0.5, high=120.0, mavlink_id="FS_GCS_TIMEOUT"),
-) + tuple(Param(f"rate_{name}_hz", rate, f"{name} stream rate (0 = off)", unit="Hz", low=0.0, high=100.0,
-                mavlink_id=STREAM_RATE_IDS[name]) for name, (_, rate) in STREAMS.items()) + FRAME + MODEL
+) + tuple(Param(f"rate_{name}_hz", rate, f"{name} stream rate (0 = off)", unit="Hz", low=0.0,
+                high=MAX_STREAM_RATE_HZ, mavlink_id=STREAM_RATE_IDS[name])
+          for name, (_, rate) in STREAMS.items()) + FRAME + MODEL
 
 # ROS parameter -> NavConfig field (aerostat_ros.control.navigator)
 NAV_FIELDS = {"nav_cruise_speed_mps": "cruise_speed_mps", "nav_wp_radius_m": "wp_radius_m",

@@ -83,6 +83,14 @@ class SimEngine:
         self._build_wind()
         self._refresh_outputs()
 
+    def arm(self, armed: bool) -> str:
+        """Arm (True) or disarm; '' when done, else why not: a faulted model is not armed (reset it first), the
+        same rule the MAVLink vehicle's pre-arm check applies.  Disarming is always taken."""
+        if armed and self.fault is not None:
+            return f"model fault, reset first: {self.fault}"
+        self.armed = bool(armed)
+        return ""
+
     # --- wind (docs/model.md §19) ---------------------------------------------------------------------------
     @property
     def altitude_m(self) -> float:
