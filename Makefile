@@ -5,13 +5,16 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# ROS interface packages built here (interfaces/), rebuilt when a definition, the toolchain or the venv changes
+INTERFACES := $(shell find interfaces -type f -not -name '*.pyc' 2>/dev/null)
+INTERFACES_STAMP := $(VENV)/.interfaces
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_LOG_DIR ?= $(CURDIR)/log/ros
 
 .PHONY: venv run test test-unit test-integration fuzz bench docs figures clean
 
-venv: $(STAMP)
+venv: $(INTERFACES_STAMP)
 
 $(STAMP): requirements.txt requirements-dev.txt requirements-nodeps.txt setup.py setup.cfg package.xml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,25 +23,30 @@ $(STAMP): requirements.txt requirements-dev.txt requirements-nodeps.txt setup.py
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
-run: $(STAMP)
+$(INTERFACES_STAMP): $(STAMP) requirements-interfaces.txt $(INTERFACES)
+	$(BIN)/python -m pip install --quiet -r requirements-interfaces.txt
+	bash interfaces/build.sh $(VENV)
+	touch $(INTERFACES_STAMP)
+
+run: $(INTERFACES_STAMP)
 	$(BIN)/aerostat_baseline
 	$(BIN)/aerostat-bringup
 
-test: $(STAMP)
+test: $(INTERFACES_STAMP)
 	$(BIN)/python -m pytest -q test
 
 # the edit loop: the quick in-process tests (no nodes, no clients, none of the slow ones)
-test-unit: $(STAMP)
+test-unit: $(INTERFACES_STAMP)
 	$(BIN)/python -m pytest -q -m "unit and not slow" test
 
-test-integration: $(STAMP)
+test-integration: $(INTERFACES_STAMP)
 	$(BIN)/python -m pytest -q -m integration test
 
 # The fuzz harness with ten times the examples of `make test` (and a fresh random seed each run).
-fuzz: $(STAMP)
+fuzz: $(INTERFACES_STAMP)
 	FUZZ_SCALE=10 $(BIN)/python -m pytest -q test/test_fuzz.py test/test_fuzz_nodes.py
 
-bench: $(STAMP)
+bench: $(INTERFACES_STAMP)
 	$(BIN)/python benchmarks/bench_model.py
 	$(BIN)/python benchmarks/bench_sim_node.py
 	$(BIN)/python benchmarks/bench_allocation.py
@@ -52,7 +60,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_view.py
 
 # docs/ros_interface.md from the contract and the parameter tables (test_parameters checks it is current)
-docs: $(STAMP)
+docs: $(INTERFACES_STAMP)
 	$(BIN)/python -m aerostat_ros.cli.interface_docs
 
 clean:
@@ -60,7 +68,7 @@ clean:
 
 # The paper's figures, regenerated into docs/figures (README "Reproducing the paper" shows them).
 FIGURES := docs/figures
-figures: $(STAMP)
+figures: $(INTERFACES_STAMP)
 	for c in zero-input zero-state coupling sling mass; do $(BIN)/aerostat-study responses --case $$c --out $(FIGURES) --no-progress || exit 1; done
 	$(BIN)/aerostat-study envelope --points 50 --out $(FIGURES) --no-progress
 	$(BIN)/aerostat-study modes --out $(FIGURES) --no-progress

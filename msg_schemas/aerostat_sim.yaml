@@ -4,11 +4,12 @@
 # Frames: ROS side ENU (odom) / FLU (base_link), REP-103/105, each with the node's frame_prefix
 # (e.g. aerostat1/base_link).  Units SI.
 # Names: relative to the node's namespace (default /aerostat, so `odom` is /aerostat/odom; `-r __ns:=/other`
-# moves them all), except the global /diagnostics and /clock.
+# moves them all), except the global /diagnostics, /clock, /tf and /tf_static.
 node: aerostat_sim
 frames:
   world: odom            # ENU, identity to map for this ground-truth sim
   body: base_link        # FLU, origin at the hull centre (centre of buoyancy = main-body CG)
+  nacelle: nacelle       # at the nacelle's centre, axes as base_link (/tf)
 
 topics:
   odom:
@@ -136,6 +137,24 @@ topics:
     qos: {reliability: reliable, depth: 10}
     fields:
       status: {meaning: "one status 'aerostat_sim': physics_rate_hz, step_overruns, command_stale, tension_margin_n, fault"}
+  tf:
+    name: /tf
+    type: tf2_msgs/msg/TFMessage
+    direction: publish
+    frame: odom
+    rate: publish_rate_hz
+    qos: {reliability: reliable, depth: 100}
+    fields:
+      transforms: {unit: "m, quaternion", meaning: "per vehicle, stamped as its odometry: odom -> base_link (the odometry's pose) and base_link -> nacelle (the nacelle's offset, axes as base_link); frames with the frame prefix, so a fleet shares one tree"}
+  tf_static:
+    name: /tf_static
+    type: tf2_msgs/msg/TFMessage
+    direction: publish
+    frame: base_link
+    rate: once (latched)
+    qos: {reliability: reliable, depth: 1, durability: transient_local}
+    fields:
+      transforms: {unit: "m, quaternion", meaning: "base_link -> thruster_1..4, each at its mount on the hull's equator (axes as base_link; the tilt is the thrusters/state joint)"}
   clock:
     name: /clock
     type: rosgraph_msgs/msg/Clock

@@ -138,3 +138,31 @@ def test_a_wrong_value_or_layout_is_caught():
     m3 = stamped(Vector3Stamped(), 1, 0, "od")
     m3.vector.x, m3.vector.y, m3.vector.z = 1.0, 2.0, 3.0
     assert not same_bytes(u, m3)
+
+
+@pytest.mark.parametrize("frame_id", FRAME_IDS)
+@pytest.mark.parametrize("count", [0, 1, 2, 5])
+def test_tf_message_bytes_are_rclpys(frame_id, count):
+    from geometry_msgs.msg import TransformStamped
+    from tf2_msgs.msg import TFMessage
+
+    rng = random.Random(len(frame_id) + count)
+    frames = [(f"{frame_id}{i}", f"child_{i}" * (i + 1)) for i in range(count)]
+    w = cdr.tf_message(frames)
+    m = TFMessage()
+    for i, (parent, child) in enumerate(frames):
+        tr = values(rng, 7)
+        w.set(f"stamp{i}", i, 1000 * i)
+        w.set(f"transform{i}", *tr)
+        t = stamped(TransformStamped(), i, 1000 * i, parent)
+        t.child_frame_id = child
+        t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = tr[:3]
+        r = t.transform.rotation
+        r.x, r.y, r.z, r.w = tr[3:]
+        m.transforms.append(t)
+    assert same_bytes(w, m)
+    back = deserialize_message(w.data(), TFMessage)
+    assert [(t.header.frame_id, t.child_frame_id) for t in back.transforms] == frames
+    if count:
+        w.set("transform0", *([0.0] * 7))
+        assert not same_bytes(w, m)                     # one value off: caught

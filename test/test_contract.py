@@ -1,4 +1,4 @@
-"""The contract in msg_schemas/: well formed, its types exist, and README's interface table is made from it."""
+"""The contract in msg_schemas/: well formed, its types exist, its limits are the model's."""
 
 from aerostat_ros import contract
 
@@ -8,8 +8,8 @@ def test_every_type_in_the_contract_imports():
         for t in c.topics.values():
             assert t.msg_class.__name__ == t.type.split("/")[-1]
             assert t.direction in ("publish", "subscribe")
-            # relative to the node's namespace, but for the two global topics
-            assert t.name.startswith("/") == (t.name in ("/diagnostics", "/clock")), t.name
+            # relative to the node's namespace, but for the global topics
+            assert t.name.startswith("/") == (t.name in ("/diagnostics", "/clock", "/tf", "/tf_static")), t.name
             assert t.resolved.startswith("/")
         for s in c.services.values():
             assert hasattr(s.srv_class, "Request")

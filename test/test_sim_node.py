@@ -344,8 +344,11 @@ def test_parameter_sets_are_checked(probe, start_sim):
 def test_a_namespace_remap_moves_every_name_and_the_frame_prefix_every_frame(probe, tmp_path):
     from ros_helpers import NodeProcess
 
+    from tf2_msgs.msg import TFMessage
+
     other = "/aerostat2"
     probe.listen(Odometry, contract.resolve(C.topic("odom").name, other))
+    probe.listen(TFMessage, "/tf")
     sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", f"__ns:={other}", "-p", "frame_prefix:=aerostat2/"],
                       tmp_path / "sim2.log")
     try:
@@ -354,6 +357,9 @@ def test_a_namespace_remap_moves_every_name_and_the_frame_prefix_every_frame(pro
         odom = probe.last(topic)
         assert (odom.header.frame_id, odom.child_frame_id) == ("aerostat2/odom", "aerostat2/base_link")
         assert probe.last(T["odom"]) is None                     # nothing on the default namespace's names
+        assert probe.wait_for(lambda: probe.last("/tf") is not None, 10)
+        assert [(t.header.frame_id, t.child_frame_id) for t in probe.last("/tf").transforms] == [
+            ("aerostat2/odom", "aerostat2/base_link"), ("aerostat2/base_link", "aerostat2/nacelle")]   # one tree
         def services():
             try:
                 return dict(probe.node.get_service_names_and_types_by_node("aerostat_sim", other))
@@ -397,3 +403,65 @@ def test_the_bridge_reads_the_sims_state_from_typed_topics_not_diagnostics():
     subscribed = {t.resolved for t in bridge.topics.values() if t.direction == "subscribe"}
     assert C.topic("armed").resolved in subscribed and C.topic("fault").resolved in subscribed
     assert "/diagnostics" not in subscribed
+
+
+def compose(a, b):
+    """Transform a then b (each (translation, quaternion w x y z), parent <- child): the parent <- grandchild one."""
+    (ta, qa), (tb, qb) = a, b
+    return np.asarray(ta) + frames.quat_to_matrix(qa) @ np.asarray(tb), frames.quat_multiply(qa, qb)
+
+
+def transform_of(t):
+    tr, r = t.transform.translation, t.transform.rotation
+    return (tr.x, tr.y, tr.z), (r.w, r.x, r.y, r.z)
+
+
+def test_tf_carries_the_odometry_and_the_sling_and_tf_static_the_thruster_mounts(probe, start_sim):
+    """The chain odom -> base_link -> nacelle composed from what a subscriber receives equals the odometry's pose
+    and the nacelle's offset of the same stamp; /tf_static reaches a late subscriber with the four mounts."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from tf2_msgs.msg import TFMessage
+
+    probe.listen(TFMessage, "/tf")
+    n = 100
+    start_sim(lockstep=True, lockstep_steps=n, command_timeout_s=1000.0)
+    assert probe.wait_for(lambda: probe.last(T["diagnostics"]) is not None, 20)
+    command(probe, **FORWARD_25N)
+    wait_diag(probe, "commands_accepted", lambda v: int(v) >= 1)
+    for _ in range(3):
+        step(probe)                                   # 1.5 s: moving, and swinging
+    at = 3 * n / 200.0
+
+    def stamped_at(topic):
+        return next((m for _, m in reversed(probe.messages[topic]) if sim_time(m) == pytest.approx(at)), None)
+
+    def tf_at():
+        return next((m for _, m in reversed(probe.messages["/tf"])
+                     if sim_time(m.transforms[0]) == pytest.approx(at)), None)
+
+    assert probe.wait_for(lambda: tf_at() is not None and stamped_at(T["odom"]) is not None
+                          and stamped_at(T["nacelle_offset"]) is not None, 10)
+    tf, odom, offset = tf_at(), stamped_at(T["odom"]), stamped_at(T["nacelle_offset"])
+    (to_body, to_nacelle) = tf.transforms
+    assert (to_body.header.frame_id, to_body.child_frame_id) == ("odom", "base_link")
+    assert (to_nacelle.header.frame_id, to_nacelle.child_frame_id) == ("base_link", "nacelle")
+    p, q = odom.pose.pose.position, odom.pose.pose.orientation
+    assert np.allclose(transform_of(to_body)[0], (p.x, p.y, p.z), atol=1e-12)
+    assert np.allclose(transform_of(to_body)[1], (q.w, q.x, q.y, q.z), atol=1e-12)
+    assert np.allclose(transform_of(to_nacelle)[0], (offset.vector.x, offset.vector.y, offset.vector.z), atol=1e-12)
+    # the nacelle in odom: the hull's position plus its offset turned by the attitude
+    nacelle_odom, _ = compose(transform_of(to_body), transform_of(to_nacelle))
+    v = offset.vector
+    expected = np.array([p.x, p.y, p.z]) + frames.quat_to_matrix([q.w, q.x, q.y, q.z]) @ [v.x, v.y, v.z]
+    assert np.allclose(nacelle_odom, expected, atol=1e-9) and p.y > 0.0     # flying forward (north)
+    assert not np.allclose(nacelle_odom, (p.x, p.y, p.z), atol=0.5)            # the nacelle is not the hull
+
+    late = []
+    probe.node.create_subscription(TFMessage, "/tf_static", late.append,
+                                   QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    assert probe.wait_for(lambda: late, 10)
+    mounts = {t.child_frame_id: transform_of(t)[0] for t in late[-1].transforms}
+    arm = preset("demo_15m").derived.thruster_arm_m
+    assert set(mounts) == set(JOINTS) and all(t.header.frame_id == "base_link" for t in late[-1].transforms)
+    assert mounts["thruster_1"] == pytest.approx((arm, 0.0, 0.0), abs=1e-12)          # front
+    assert mounts["thruster_2"] == pytest.approx((0.0, -arm, 0.0), abs=1e-12)         # right: -y in FLU

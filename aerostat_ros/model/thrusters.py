@@ -27,6 +27,11 @@ E_RADIAL, E_TANGENTIAL = _unit_vectors()
 E_Z = np.array([0.0, 0.0, 1.0])
 
 
+def thruster_positions_m(arm_m: float) -> np.ndarray:
+    """r_i = rT e_ri, 4x3: each thruster's place on the hull's equator in the body frame (FRD), m (§9)."""
+    return arm_m * E_RADIAL
+
+
 def thrust_matrix(tilt_rad, arm_m):
     """h(delta), 6x4: tau_T = h(delta) f (docs/model.md §9.1, paper Eqs. (14)-(15))."""
     delta = np.asarray(tilt_rad, dtype=float)

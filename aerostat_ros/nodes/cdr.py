@@ -73,10 +73,15 @@ class Layout:
         self.buf += _U32.pack(len(data) + 1) + data + b"\x00"
         return self
 
+    def count(self, n: int) -> "Layout":
+        """A sequence's element count (constant): its elements follow."""
+        self._align(4)
+        self.buf += _U32.pack(n)
+        return self
+
     def strings(self, texts) -> "Layout":
         """A sequence of strings (constant)."""
-        self._align(4)
-        self.buf += _U32.pack(len(texts))
+        self.count(len(texts))
         for text in texts:
             self.string(text)
         return self
@@ -140,6 +145,15 @@ def joint_state(frame_id: str, names, position: bool = True, velocity: bool = Tr
     lay = header(Layout(), frame_id).strings(list(names))
     for name, used in (("position", position), ("velocity", velocity), ("effort", effort)):
         lay.doubles(name, n if used else 0)
+    return lay.wire()
+
+
+def tf_message(frames) -> Wire:
+    """tf2_msgs/TFMessage of fixed (parent, child) frame pairs: slots stamp0, transform0 (translation x y z,
+    rotation x y z w), stamp1, transform1, ..."""
+    lay = Layout().count(len(frames))
+    for i, (parent, child) in enumerate(frames):
+        lay.stamp(f"stamp{i}").string(parent).string(child).field(f"transform{i}", "7d", 8)
     return lay.wire()
 
 

@@ -12,6 +12,7 @@ from aerostat_ros import contract, frames
 from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, AUX_SLING_FORCE, AUX_SLING_MOMENT,
                                       AUX_TENSION, LX, LX_DOT, LY, LY_DOT, PHI, POSITION, PSI, RATES, THETA,
                                       VELOCITY, WRENCH_FORCE, WRENCH_MOMENT)
+from aerostat_ros.model.thrusters import THRUSTER_NAMES, thruster_positions_m
 from aerostat_ros.model.wind import WindConfig, wind_ned_from_meteorological
 from aerostat_ros.nodes import cdr
 from aerostat_ros.nodes.common import ThrottledLog, prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
@@ -68,6 +69,7 @@ class VehicleSim:
         self.arm_service = node.create_service(s["arm"].srv_class, self._name(s["arm"].name), self._on_arm)
         node.create_service(s["step"].srv_class, self._name(s["step"].name), node.on_step)
         self._make_messages()
+        self.publish_static_transforms()
         self.throttled = ThrottledLog(node.get_logger())
         self.reported_fault = None
         self._status_sent = {}
@@ -239,6 +241,17 @@ class VehicleSim:
         self.w_wind = cdr.vector3_stamped(prefixed(fp, t["wind"].frame))
         self.m_armed = t["armed"].msg_class()
         self.m_fault = t["fault"].msg_class()
+        odom_frame, body = prefixed(fp, t["odom"].frame), prefixed(fp, t["odom"].child_frame)
+        self.w_tf = cdr.tf_message([(odom_frame, body), (body, prefixed(fp, self.contract.frames["nacelle"]))])
+        self.w_tf_static = cdr.tf_message([(body, prefixed(fp, name)) for name in THRUSTER_NAMES])
+
+    def publish_static_transforms(self):
+        """/tf_static: base_link -> each thruster's mount (FLU, axes as base_link), latched."""
+        w = self.w_tf_static
+        for i, r_frd in enumerate(thruster_positions_m(self.engine.params.derived.thruster_arm_m)):
+            w.set(f"stamp{i}", 0, 0)
+            w.set(f"transform{i}", *frames.frd_to_flu(r_frd).tolist(), 0.0, 0.0, 0.0, 1.0)
+        self.pubs["tf_static"].publish(w.data())
 
     def _set_covariance(self, flag):
         """Odometry covariance: a small diagonal (ground truth); a held state after a model fault is flagged as the
@@ -264,15 +277,22 @@ class VehicleSim:
         o.set("stamp", *stamp)
         self._set_covariance(-1.0 if e.fault is not None else COVARIANCE)
         w, qx, qy, qz = frames.attitude_enu_flu(x[PHI], x[THETA], x[PSI]).tolist()
-        o.set("pose", *frames.ned_to_enu(x[POSITION]).tolist(), qx, qy, qz, w)
+        position_enu = frames.ned_to_enu(x[POSITION]).tolist()
+        o.set("pose", *position_enu, qx, qy, qz, w)
         o.set("twist", *frames.frd_to_flu(x[VELOCITY]).tolist(), *frames.frd_to_flu(x[RATES]).tolist())
         pubs["odom"].publish(o.data())
 
-        lz = aux[AUX_LZ]
+        offset_flu = frames.frd_to_flu([x[LX], x[LY], e.params.derived.suspension_point_m[2] + aux[AUX_LZ]]).tolist()
         self.w_offset.set("stamp", *stamp)
-        self.w_offset.set("vector", *frames.frd_to_flu([x[LX], x[LY], e.params.derived.suspension_point_m[2] + lz])
-                          .tolist())
+        self.w_offset.set("vector", *offset_flu)
         pubs["nacelle_offset"].publish(self.w_offset.data())
+
+        tf = self.w_tf                       # the same pose and offset as the odometry and nacelle/offset
+        tf.set("stamp0", *stamp)
+        tf.set("transform0", *position_enu, qx, qy, qz, w)
+        tf.set("stamp1", *stamp)
+        tf.set("transform1", *offset_flu, 0.0, 0.0, 0.0, 1.0)
+        pubs["tf"].publish(tf.data())
 
         angles, rates = frames.nacelle_swing_angles(x[LX], x[LY], x[LX_DOT], x[LY_DOT], e.params.sling_length_m)
         self.w_swing.set("stamp", *stamp)
