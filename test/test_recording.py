@@ -86,7 +86,9 @@ def read_all(path):
 
 
 def stamp_s(m):
-    return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+    """A message's stamp, s (a TFMessage's: its first transform's)."""
+    header = m.transforms[0].header if hasattr(m, "transforms") else m.header
+    return header.stamp.sec + 1e-9 * header.stamp.nanosec
 
 
 def test_every_sim_topic_is_recorded_with_its_count_in_order_and_equal_to_what_was_published(recorded):
@@ -104,6 +106,9 @@ def test_every_sim_topic_is_recorded_with_its_count_in_order_and_equal_to_what_w
             times = [m.clock.sec + 1e-9 * m.clock.nanosec for _, m in messages[name]]
             assert sum(1 for s in times if s > 0) == CALLS * STEPS          # every physics step in lock-step
             assert all(b > a for a, b in zip(times, times[1:]))
+            continue
+        if key == "tf_static":                               # latched, once: a replay has it
+            assert [len(m.transforms) for _, m in messages[name]] == [4]
             continue
         times = [stamp_s(m) for _, m in messages[name]]
         assert sum(1 for s in times if s > 0) == frames, (name, len(times))
