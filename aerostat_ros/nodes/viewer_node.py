@@ -6,7 +6,7 @@ RViz (visualization_msgs/MarkerArray on `markers`, in the odom frame).  An adapt
   (`/<ns>/transforms`), a LocationFix from the home position (`/<ns>/location`), and the contract's topics as JSON
   channels (odometry, wrenches, thruster state, swing, wind, diagnostics) for the plot panel.  Log times are the
   odometry's stamps (sim time).
-* RViz: the same shapes as markers in odom (no TF here: tf2 is not on PyPI), so a fixed frame of `odom` shows them.
+* RViz: the same shapes as markers in odom, so a fixed frame of `odom` shows them (the sim's /tf gives it the frames).
 """
 
 from __future__ import annotations
