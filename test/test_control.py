@@ -164,3 +164,21 @@ def test_the_closed_loop_study_cli_writes_its_files_and_refuses_bad_arguments(tm
     assert (tmp_path / "closed_loop_speeds.csv").read_text().count("\n") == 1 + 2 * 25
     assert study.main(["closed-loop", "--ratio-min", "2", "--ratio-max", "1", "--out", str(tmp_path)]) == 2
     assert "above --ratio-max" in capsys.readouterr().err
+
+
+def test_a_path_is_bounded_in_length_and_its_waypoints_converted_once(schedule):
+    """A path of more waypoints than a mission may have is refused (a 100 000-pose path stalled the controller);
+    the waypoints are converted when the path is set, not at every update."""
+    from aerostat_ros.control.controller import MAX_PATH_WAYPOINTS
+
+    with pytest.raises(SetpointRejected, match=f"at most {MAX_PATH_WAYPOINTS} waypoints, got 100000"):
+        PathSetpoint(tuple((float(i), 0.0, 0.0) for i in range(100_000)))
+    sp = PathSetpoint(tuple((float(i), 0.0, 0.0) for i in range(MAX_PATH_WAYPOINTS)))
+    c = StationKeepingController(schedule)
+    x = np.zeros(STATE_SIZE)
+    c.set_path(sp, x)
+    converted = c.path_waypoints
+    assert converted.shape == (MAX_PATH_WAYPOINTS, 3)
+    for k in range(5):
+        c.update(0.1 * k, x)
+    assert c.path_waypoints is converted and c.mode == Mode.PATH

@@ -192,3 +192,19 @@ def test_a_message_s_own_stamp_is_read_from_its_cdr_and_nonsense_is_none():
     assert stamp_ns(bytes(data)) is None
     odom.header.stamp.sec = -5
     assert stamp_ns(serialize_message(odom)) is None
+
+
+def test_help_prints_the_parameters_and_records_nothing_and_an_existing_file_is_kept(tmp_path):
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-m", "aerostat_ros.nodes.recorder_node", "--help"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0 and "usage: aerostat-record" in run.stdout and "overwrite" in run.stdout
+    assert not (tmp_path / "runs").exists()                      # --help started no recording
+    existing = tmp_path / "flight.mcap"
+    existing.write_bytes(b"an earlier recording")
+    run = subprocess.run([sys.executable, "-m", "aerostat_ros.nodes.recorder_node", "--ros-args", "-p",
+                          f"output:={existing}"], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and "exists" in run.stderr and "overwrite:=true" in run.stderr, run.stderr
+    assert existing.read_bytes() == b"an earlier recording"

@@ -31,6 +31,7 @@ from .design import INTEGRATED, N_REDUCED, GainSchedule
 from .params import ControllerParams
 
 MAX_SPEED_SETPOINT_MPS = 100.0
+MAX_PATH_WAYPOINTS = 1000           # a path has no more (as a mission has no more items)
 FLOW_FRAME_MIN_SPEED_MPS = 0.05     # below this commanded speed the flow frame keeps its last direction
 MAX_STEP_S = 0.5                    # a longer gap between updates integrates as this long
 
@@ -99,6 +100,9 @@ class PathSetpoint:
     acceptance_radius_m: float | None = None  # None: acceptance_radius_m
 
     def __post_init__(self):
+        if len(self.waypoints_ned_m) > MAX_PATH_WAYPOINTS:
+            raise SetpointRejected(f"a path has at most {MAX_PATH_WAYPOINTS} waypoints, got "
+                                   f"{len(self.waypoints_ned_m)}")
         wps = tuple(tuple(_finite_vector(f"waypoint {i}", w, 3, MAX_POSITION_M))
                     for i, w in enumerate(self.waypoints_ned_m))
         if not wps:
@@ -185,6 +189,7 @@ class StationKeepingController:
     def set_path(self, sp: PathSetpoint, x):
         """Fly a path from where the vehicle is (x: its state)."""
         self.setpoint = sp
+        self.path_waypoints = np.asarray(sp.waypoints_ned_m, dtype=float)     # converted once, not every update
         self.path_index = 0
         self.path_start = np.asarray(x[POSITION], dtype=float).copy()
         self.carrot = self.path_start.copy()
@@ -289,7 +294,7 @@ class StationKeepingController:
         sp, p = self.setpoint, self.params
         speed = min(sp.speed_mps or p.path_speed_mps, p.max_speed_mps)
         radius = sp.acceptance_radius_m or p.acceptance_radius_m
-        wps = [np.asarray(w, dtype=float) for w in sp.waypoints_ned_m]
+        wps = self.path_waypoints
         while self.path_index < len(wps) and np.linalg.norm((wps[self.path_index] - pos)[:2]) < radius:
             self.path_index += 1
         if self.path_index >= len(wps):            # the last one reached: hold there

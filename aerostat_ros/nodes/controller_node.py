@@ -20,8 +20,8 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
 from aerostat_ros import contract, frames
-from aerostat_ros.control.controller import (Mode, PathSetpoint, PositionSetpoint, SetpointRejected,
-                                             StationKeepingController, VelocitySetpoint)
+from aerostat_ros.control.controller import (MAX_PATH_WAYPOINTS, Mode, PathSetpoint, PositionSetpoint,
+                                             SetpointRejected, StationKeepingController, VelocitySetpoint)
 from aerostat_ros.control.design import design, max_forward_speed
 from aerostat_ros.control.params import TABLE, ControllerParams
 from aerostat_ros.model.dynamics import Model
@@ -183,6 +183,8 @@ class ControllerNode(Node):
         self._check_frame(msg)
         if self.x is None:
             raise SetpointRejected("a path needs odometry first (it starts from where the vehicle is)")
+        if len(msg.poses) > MAX_PATH_WAYPOINTS:       # before converting them: a huge path costs nothing
+            raise SetpointRejected(f"a path has at most {MAX_PATH_WAYPOINTS} poses, got {len(msg.poses)}")
         waypoints = tuple(tuple(frames.enu_to_ned([ps.pose.position.x, ps.pose.position.y, ps.pose.position.z]))
                           for ps in msg.poses)
         start_s = seconds_of(msg.header.stamp)

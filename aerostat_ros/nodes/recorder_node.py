@@ -50,10 +50,13 @@ def contract_topics(namespace: str):
 
 class RecorderNode(Node):
     """aerostat-record: every topic of the contract, taken serialized, into one MCAP file."""
+
     def __init__(self, **kwargs):
         super().__init__("aerostat_recorder", namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p = declare_parameters(self, PARAMS)
         path = Path(p["output"] or f"runs/aerostat-{time.strftime('%Y%m%d-%H%M%S')}.mcap")
+        if path.exists() and not p["overwrite"]:
+            raise FileExistsError(f"{path} exists: give another output, or -p overwrite:=true to replace it")
         self.writer = Ros2McapWriter(path)
         self.topics = contract_topics(self.get_namespace())
         self.lost = {}
@@ -140,9 +143,30 @@ class RecorderNode(Node):
         return super().destroy_node()
 
 
+USAGE = """usage: aerostat-record [--ros-args -p NAME:=VALUE ...]
+
+Records every topic of the contract to an MCAP file (ROS 2 profile) until Ctrl-C or SIGTERM.
+
+parameters:
+"""
+
+
+def usage() -> str:
+    """The --help text: what it does and its parameters (from its Param table)."""
+    rows = [f"  {p.name:<16} {repr(p.default) if isinstance(p.default, str) else p.default!s:<10} {p.description}"
+            for p in PARAMS]
+    return USAGE + "\n".join(rows) + "\n"
+
+
 def main(args=None):
     import signal
+    import sys
 
+    argv = sys.argv[1:] if args is None else list(args)
+    own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "-h" in own or "--help" in own:
+        print(usage(), end="")
+        return 0
     signal.signal(signal.SIGTERM, signal.default_int_handler)      # SIGTERM closes the file like Ctrl-C
     return run_node("aerostat-record", RecorderNode, (OSError, ValueError), args)
 
