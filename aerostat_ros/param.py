@@ -29,23 +29,41 @@ class Param:
         if self.mavlink_id is not None and not (0 < len(self.mavlink_id) <= 16 and self.mavlink_id.isascii()):
             raise ValueError(f"{self.name}: a MAVLink parameter id has 1..16 ASCII characters, got "
                              f"{self.mavlink_id!r}")
-        if (self.low is None) != (self.high is None) or (self.low is not None and kind not in ("integer", "double")):
+        if (self.low is None) != (self.high is None) or (self.low is not None and kind not in ("integer", "double",
+                                                                                               "double_array")):
             raise ValueError(f"{self.name}: a range is low and high together, for a number")
-        if self.low is not None and not self.low <= self.default <= self.high:
+        values = self.default if isinstance(self.default, list) else [self.default]
+        if self.low is not None and not all(self.low <= v <= self.high for v in values):
             raise ValueError(f"{self.name}: default {self.default!r} outside {self.low}..{self.high}")
 
     @property
     def kind(self) -> str:
-        """bool, integer, double, string, bool_array or string_array (from the default's type)."""
+        """bool, integer, double, string, bool_array, double_array or string_array (from the default's type; a
+        double array's range bounds each element)."""
         d = self.default
         if isinstance(d, list):
             if d and all(isinstance(v, bool) for v in d):
                 return "bool_array"
+            if d and all(type(v) is float for v in d):
+                return "double_array"
             if all(isinstance(v, str) for v in d):
                 return "string_array"
         elif type(d) in KINDS:
             return KINDS[type(d)]
         raise ValueError(f"{self.name}: no parameter type for a default of {d!r}")
+
+    def array_refusal(self, value) -> str:
+        """Why a value of a double-array parameter is refused ('' when it is fine): ROS checks neither its size nor
+        its elements' range, so a node asks this."""
+        if self.kind != "double_array":
+            return ""
+        values = list(value) if hasattr(value, "__len__") and not isinstance(value, (str, bytes)) else None
+        if values is None or len(values) != len(self.default):
+            return f"{self.name} takes {len(self.default)} numbers, got {value!r}"
+        if not all(isinstance(v, float) and (self.low is None or self.low <= v <= self.high) and v == v
+                   and abs(v) != float("inf") for v in values):
+            return f"{self.name}: every element finite{' and within ' + self.range_text if self.low is not None else ''}, got {values}"
+        return ""
 
     @property
     def range_text(self) -> str:

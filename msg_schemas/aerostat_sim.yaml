@@ -10,6 +10,10 @@ frames:
   world: odom            # ENU, identity to map for this ground-truth sim
   body: base_link        # FLU, origin at the hull centre (centre of buoyancy = main-body CG)
   nacelle: nacelle       # at the nacelle's centre, axes as base_link (/tf)
+  imu: imu_link          # the sensors' mounts (/tf_static), axes as base_link; the magnetometer sits with the IMU
+  gnss: gnss_link
+  baro: baro_link
+  mag: mag_link
 
 topics:
   odom:
@@ -129,6 +133,77 @@ topics:
     qos: {reliability: reliable, depth: 10}
     fields:
       vector: {unit: m/s, meaning: "a wind that replaces the sim's wind field while it is fresh (wind_input_timeout_s of sim time since it arrived), odom (ENU); frame_id must be the odom frame (with the frame prefix) or empty", range: [-100.0, 100.0]}
+  imu:
+    name: imu/data
+    type: sensor_msgs/msg/Imu
+    direction: publish
+    frame: imu_link
+    rate: imu_rate_hz
+    when: imu_enabled
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      angular_velocity: {unit: rad/s, meaning: "the gyro: angular rate in imu_link (FLU) with noise, bias, scale and misalignment (REP-145)"}
+      linear_acceleration: {unit: m/s^2, meaning: "the accelerometer: specific force at the mount (lever arm included), +9.81 up when still and level"}
+      orientation_covariance: {meaning: "element 0 is -1: no orientation (an IMU without a filter)"}
+      angular_velocity_covariance: {unit: "(rad/s)^2", meaning: "diagonal: white noise plus the bias's spread"}
+      linear_acceleration_covariance: {unit: "(m/s^2)^2", meaning: "diagonal: white noise plus the bias's spread"}
+  gnss_fix:
+    name: gnss/fix
+    type: sensor_msgs/msg/NavSatFix
+    direction: publish
+    frame: gnss_link
+    rate: gnss_rate_hz
+    when: gnss_enabled
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      latitude: {unit: deg, meaning: "the antenna's noisy fix (WGS-84), stamped with the instant it is for and sent gnss_latency_s later"}
+      altitude: {unit: m, meaning: "above the ellipsoid (taken as the geoid): the model's altitude_m at the NED origin, so it agrees with the air the model flies in"}
+      position_covariance: {unit: m^2, meaning: "diagonal, ENU, from the receiver's error figures (type DIAGONAL_KNOWN)"}
+      status: {meaning: "STATUS_FIX, service GPS | GLONASS | GALILEO"}
+  gnss_velocity:
+    name: gnss/velocity
+    type: geometry_msgs/msg/TwistWithCovarianceStamped
+    direction: publish
+    frame: odom
+    rate: gnss_rate_hz
+    when: gnss_enabled
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      twist.twist.linear: {unit: m/s, meaning: "the antenna's noisy velocity over the ground, ENU"}
+      twist.covariance: {unit: "(m/s)^2", meaning: "linear part diagonal; the angular part unknown (-1 on its diagonal)"}
+  baro_pressure:
+    name: baro/pressure
+    type: sensor_msgs/msg/FluidPressure
+    direction: publish
+    frame: baro_link
+    rate: baro_rate_hz
+    when: baro_enabled
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      fluid_pressure: {unit: Pa, meaning: "ISA static pressure at the barometer's altitude, with noise and drift"}
+      variance: {unit: Pa^2, meaning: "noise plus drift"}
+  baro_temperature:
+    name: baro/temperature
+    type: sensor_msgs/msg/Temperature
+    direction: publish
+    frame: baro_link
+    rate: baro_rate_hz
+    when: baro_enabled
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      temperature: {unit: degC, meaning: "ISA air temperature at the barometer, with noise"}
+      variance: {unit: K^2, meaning: "its noise"}
+  mag_field:
+    name: mag/field
+    type: sensor_msgs/msg/MagneticField
+    direction: publish
+    frame: mag_link
+    rate: mag_rate_hz
+    when: mag_enabled
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      magnetic_field: {unit: T, meaning: "the Earth field at home (a dipole for its latitude) in mag_link (FLU), with hard iron and noise"}
+      magnetic_field_covariance: {unit: T^2, meaning: "diagonal: its noise"}
   diagnostics:
     name: /diagnostics
     type: diagnostic_msgs/msg/DiagnosticArray
@@ -154,7 +229,7 @@ topics:
     rate: once (latched)
     qos: {reliability: reliable, depth: 1, durability: transient_local}
     fields:
-      transforms: {unit: "m, quaternion", meaning: "base_link -> thruster_1..4, each at its mount on the hull's equator (axes as base_link; the tilt is the thrusters/state joint)"}
+      transforms: {unit: "m, quaternion", meaning: "base_link -> thruster_1..4, each at its mount on the hull's equator (axes as base_link; the tilt is the thrusters/state joint), and base_link -> imu_link, gnss_link, baro_link, mag_link at the sensors' mounts (the *_position_m parameters)"}
   clock:
     name: /clock
     type: rosgraph_msgs/msg/Clock

@@ -166,3 +166,72 @@ def test_tf_message_bytes_are_rclpys(frame_id, count):
     if count:
         w.set("transform0", *([0.0] * 7))
         assert not same_bytes(w, m)                     # one value off: caught
+
+
+@pytest.mark.parametrize("frame_id", FRAME_IDS)
+def test_sensor_message_bytes_are_rclpys(frame_id):
+    from geometry_msgs.msg import TwistWithCovarianceStamped
+    from sensor_msgs.msg import FluidPressure, Imu, MagneticField, NavSatFix, Temperature
+
+    rng = random.Random(7 + len(frame_id))
+    q, qc, w, wc, a, ac = values(rng, 4), values(rng, 9), values(rng, 3), values(rng, 9), values(rng, 3), values(rng, 9)
+    wire = cdr.imu(frame_id)
+    wire.set("stamp", 3, 4)
+    for name, v in (("orientation", q), ("orientation_covariance", qc), ("angular_velocity", w),
+                    ("angular_velocity_covariance", wc), ("linear_acceleration", a),
+                    ("linear_acceleration_covariance", ac)):
+        wire.set(name, *v)
+    m = stamped(Imu(), 3, 4, frame_id)
+    m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = q
+    m.orientation_covariance, m.angular_velocity_covariance, m.linear_acceleration_covariance = qc, wc, ac
+    m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = w
+    m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z = a
+    assert same_bytes(wire, m)
+
+    fix, cov = values(rng, 3), values(rng, 9)
+    wire = cdr.nav_sat_fix(frame_id)
+    wire.set("stamp", 5, 6)
+    wire.set("status", -1)
+    wire.set("service", 13)
+    wire.set("fix", *fix)
+    wire.set("position_covariance", *cov)
+    wire.set("position_covariance_type", 2)
+    m = stamped(NavSatFix(), 5, 6, frame_id)
+    m.status.status, m.status.service = -1, 13
+    m.latitude, m.longitude, m.altitude = fix
+    m.position_covariance, m.position_covariance_type = cov, 2
+    assert same_bytes(wire, m)
+    assert deserialize_message(wire.data(), NavSatFix).position_covariance_type == 2
+
+    twist, tcov = values(rng, 6), values(rng, 36)
+    wire = cdr.twist_with_covariance_stamped(frame_id)
+    wire.set("stamp", 1, 2)
+    wire.set("twist", *twist)
+    wire.set("covariance", *tcov)
+    m = stamped(TwistWithCovarianceStamped(), 1, 2, frame_id)
+    t = m.twist.twist
+    t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z = twist
+    m.twist.covariance = tcov
+    assert same_bytes(wire, m)
+
+    for cls, field in ((FluidPressure, "fluid_pressure"), (Temperature, "temperature")):
+        v = values(rng, 2)
+        wire = cdr.scalar_stamped(frame_id)
+        wire.set("stamp", 8, 9)
+        wire.set("value", *v)
+        m = stamped(cls(), 8, 9, frame_id)
+        setattr(m, field, v[0])
+        m.variance = v[1]
+        assert same_bytes(wire, m)
+
+    f, fc = values(rng, 3), values(rng, 9)
+    wire = cdr.magnetic_field(frame_id)
+    wire.set("stamp", 8, 9)
+    wire.set("field", *f)
+    wire.set("covariance", *fc)
+    m = stamped(MagneticField(), 8, 9, frame_id)
+    m.magnetic_field.x, m.magnetic_field.y, m.magnetic_field.z = f
+    m.magnetic_field_covariance = fc
+    assert same_bytes(wire, m)
+    m.magnetic_field_covariance[4] += 1.0          # and a value that differs is caught
+    assert not same_bytes(wire, m)

@@ -20,7 +20,7 @@ def test_every_table_names_each_parameter_once_with_a_meaning_and_its_default_in
         for p in params.values():
             assert p.description, (node, p.name)
             if p.low is not None:
-                assert p.low <= p.default <= p.high
+                assert all(p.low <= v <= p.high for v in (p.default if isinstance(p.default, list) else [p.default]))
     with pytest.raises(ValueError, match="twice"):
         by_name((Param("a", 1.0, "x"), Param("a", 2.0, "y")))
 
@@ -38,8 +38,8 @@ def test_a_param_that_contradicts_itself_is_refused(bad, match):
 
 
 def test_kinds_follow_the_default():
-    assert [Param("p", d, "d").kind for d in (True, 1, 1.0, "s", [False], [], ["a"])] == [
-        "bool", "integer", "double", "string", "bool_array", "string_array", "string_array"]
+    assert [Param("p", d, "d").kind for d in (True, 1, 1.0, "s", [False], [], ["a"], [1.0, 2.0])] == [
+        "bool", "integer", "double", "string", "bool_array", "string_array", "string_array", "double_array"]
 
 
 def test_the_mavlink_table_has_every_stream_rate_unique_short_ids_and_the_navigators_ranges():

@@ -157,6 +157,37 @@ def tf_message(frames) -> Wire:
     return lay.wire()
 
 
+def imu(frame_id: str) -> Wire:
+    """sensor_msgs/Imu: slots stamp, orientation (x y z w), orientation_covariance (9), angular_velocity,
+    angular_velocity_covariance (9), linear_acceleration, linear_acceleration_covariance (9)."""
+    return (header(Layout(), frame_id).field("orientation", "4d", 8).field("orientation_covariance", "9d", 8)
+            .field("angular_velocity", "3d", 8).field("angular_velocity_covariance", "9d", 8)
+            .field("linear_acceleration", "3d", 8).field("linear_acceleration_covariance", "9d", 8).wire())
+
+
+def nav_sat_fix(frame_id: str) -> Wire:
+    """sensor_msgs/NavSatFix: slots stamp, status (int8), service (uint16), fix (latitude, longitude, altitude),
+    position_covariance (9), position_covariance_type (uint8)."""
+    return (header(Layout(), frame_id).field("status", "b", 1).field("service", "H", 2).field("fix", "3d", 8)
+            .field("position_covariance", "9d", 8).field("position_covariance_type", "B", 1).wire())
+
+
+def twist_with_covariance_stamped(frame_id: str) -> Wire:
+    """geometry_msgs/TwistWithCovarianceStamped: slots stamp, twist (linear, angular), covariance (36)."""
+    return header(Layout(), frame_id).field("twist", "6d", 8).field("covariance", "36d", 8).wire()
+
+
+def scalar_stamped(frame_id: str) -> Wire:
+    """sensor_msgs/FluidPressure or sensor_msgs/Temperature (the same layout): slots stamp, value (the pressure or
+    the temperature, then its variance)."""
+    return header(Layout(), frame_id).field("value", "2d", 8).wire()
+
+
+def magnetic_field(frame_id: str) -> Wire:
+    """sensor_msgs/MagneticField: slots stamp, field (x y z), covariance (9)."""
+    return header(Layout(), frame_id).field("field", "3d", 8).field("covariance", "9d", 8).wire()
+
+
 def clock() -> Wire:
     """rosgraph_msgs/Clock: slot stamp."""
     return Layout().stamp().wire()

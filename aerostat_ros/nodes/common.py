@@ -29,7 +29,8 @@ from aerostat_ros.param import Param
 # a Param's kind -> the ROS parameter type it is declared as
 ROS_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "integer": ParameterType.PARAMETER_INTEGER,
              "double": ParameterType.PARAMETER_DOUBLE, "string": ParameterType.PARAMETER_STRING,
-             "bool_array": ParameterType.PARAMETER_BOOL_ARRAY, "string_array": ParameterType.PARAMETER_STRING_ARRAY}
+             "bool_array": ParameterType.PARAMETER_BOOL_ARRAY,
+             "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY, "string_array": ParameterType.PARAMETER_STRING_ARRAY}
 
 
 def prefixed(prefix: str, frame):

@@ -29,11 +29,17 @@ from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, model_p
 from aerostat_ros.nodes.components import component_class
 from aerostat_ros.nodes.rclpy_internals import RCLError
 from aerostat_ros.nodes.sim_vehicle import VehicleSim
+from aerostat_ros.nodes.sim_sensors import fault_over
+from aerostat_ros.param import by_name
+from aerostat_ros.parameters import sensors as sensor_params
 from aerostat_ros.parameters.sim import PARAMS, WIND as WIND_PARAMS
+from aerostat_ros.sensors.config import offset_frd
+from aerostat_ros.sensors.faults import FaultRejected, SensorFault
 from aerostat_ros.sim.engine import WindRejected
 from aerostat_ros.sim.fleet import VehicleSpec, parse_vehicles
 from aerostat_ros.sim.stepping import SteppingConfig, Stepper
 
+SENSOR_TABLE = by_name(sensor_params.PARAMS)
 MIN_REAL_TIME_FACTOR = 1e-3   # below it (other than 0, as fast as possible) sim time would all but stop
 STEPPING = ("publish_rate_hz", "real_time_factor", "lockstep", "lockstep_steps", "controller_lockstep",
             "controller_timeout_s")          # parameters the stepper takes as they are
@@ -53,6 +59,11 @@ class AerostatSimNode(Node):
         specs = parse_vehicles(p["vehicles"], model_params, p["frame_prefix"])
         self.fleet = bool(p["vehicles"])
         self.wind_values = {k: p[k] for k in WIND_PARAMS + ("wind_input_timeout_s",)}
+        self.sensor_values = {k: p[k] for k in sensor_params.NAMES}
+        for name in sensor_params.NAMES:
+            reason = self._refusal(name, p[name])
+            if reason:
+                raise ParameterError(name, reason)
         self.allocator_in_process, self.allocator_params_file = p["allocator_in_process"], p["allocator_params_file"]
         if self.allocator_params_file and not os.access(self.allocator_params_file, os.R_OK):
             raise ParameterError("allocator_params_file", f"{self.allocator_params_file!r} cannot be read")
@@ -64,7 +75,8 @@ class AerostatSimNode(Node):
                                                        **{k: p[k] for k in STEPPING}), self, time.monotonic)
         try:
             self.vehicles = [VehicleSim(self, spec, p["physics_rate_hz"], p["command_timeout_s"], p["start_armed"],
-                                        self.fleet, k, self.wind_values) for k, spec in enumerate(specs)]
+                                        self.fleet, k, self.wind_values, self.sensor_values)
+                             for k, spec in enumerate(specs)]
         except ParameterError:
             raise                                  # a vehicle's own (its allocator's) parameter, named as it is
         except ValueError as exc:
@@ -80,6 +92,9 @@ class AerostatSimNode(Node):
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.timer = self.create_timer(self.stepper.tick_period_s(), self._on_tick, clock=self.steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
+        for name in sensor_params.FAULTS:
+            if p[name]:
+                self._inject_fault(name, p[name], self.sensor_values)
         self.publish_outputs()
         c = self.stepper.config
         self.get_logger().info(
@@ -126,6 +141,20 @@ class AerostatSimNode(Node):
             for v in self.vehicles:
                 v.set_wind(values)
             self.get_logger().info(f"wind set: {', '.join(f'{k} = {x}' for k, x in wind.items())}")
+        sensors = {prm.name: prm.value for prm in changes if prm.name in SENSOR_TABLE}
+        if sensors:
+            values = {**self.sensor_values, **sensors}
+            faults = [(n, v) for n, v in sensors.items() if n in sensor_params.FAULTS]
+            try:
+                made = [(n, self._fault(n, v, values)) for n, v in faults]
+            except FaultRejected as exc:
+                return SetParametersResult(successful=False, reason=f"fault refused: {exc}")
+            self.sensor_values = values
+            if set(sensors) - set(sensor_params.FAULTS):
+                for v in self.vehicles:
+                    v.configure_sensors(values)
+            for name, fault in made:
+                self._apply_fault(name, fault)
         stepping = {prm.name: prm.value for prm in changes if prm.name in STEPPING}
         if stepping:
             period = self.stepper.tick_period_s()
@@ -144,6 +173,10 @@ class AerostatSimNode(Node):
 
     def _refusal(self, name, value):
         """Why a value the descriptor's range lets through is still refused ('' when it is fine)."""
+        if name in SENSOR_TABLE:
+            if name.endswith("_rate_hz") and value > 1.0 / self.dt:
+                return f"{name} must not exceed physics_rate_hz ({1.0 / self.dt:g})"
+            return SENSOR_TABLE[name].array_refusal(value)
         if name == "publish_rate_hz" and value > 1.0 / self.dt:
             return f"publish_rate_hz must not exceed physics_rate_hz ({1.0 / self.dt:g})"
         if name == "real_time_factor" and 0.0 < value < MIN_REAL_TIME_FACTOR:
@@ -161,6 +194,39 @@ class AerostatSimNode(Node):
                             "ignored, its sender has given up on it")
         self.get_logger().warning(response.message)
         return True
+
+    # --- sensor faults -------------------------------------------------------------------------------------
+    def _fault(self, name, kind, values):
+        """The fault a *_fault parameter asks for, from now (None: clear), or FaultRejected."""
+        if not kind:
+            return None
+        sensor = name[:-len("_fault")]
+        return SensorFault.make(sensor, kind, self.stepper.t_s if self.fleet else self.vehicles[0].engine.t_s,
+                                values[f"{sensor}_fault_duration_s"],
+                                offset_frd(sensor, values[f"{sensor}_fault_offset"]))
+
+    def _apply_fault(self, name, fault):
+        sensor = name[:-len("_fault")]
+        for v in self.vehicles:
+            if fault is None:
+                v.sensors.clear(sensor)
+            else:
+                v.sensors.inject(fault)
+        self.get_logger().info(f"{sensor}: fault cleared" if fault is None else f"{sensor}: {fault.describe()}")
+
+    def _inject_fault(self, name, kind, values):
+        try:
+            self._apply_fault(name, self._fault(name, kind, values))
+        except FaultRejected as exc:
+            raise ParameterError(name, str(exc)) from None
+
+    def _end_faults(self):
+        """A timed fault that has ended sets its parameter back to ''."""
+        for name in sensor_params.FAULTS:
+            sensor = name[:-len("_fault")]
+            if self.sensor_values[name] and all(fault_over(v.sensors.channels[sensor].fault, v.engine.t_s)
+                                                for v in self.vehicles):
+                self.set_parameters([Parameter(name, value="")])
 
     # --- time: the stepper moves the clock ----------------------------------------------------------------------
     def _reset_timer(self):
@@ -226,11 +292,13 @@ class AerostatSimNode(Node):
             self.pub_clock.publish(self.w_clock.data())
 
     def _publish_diagnostics(self):
+        self._end_faults()
         msg = self.contract.topic("diagnostics").msg_class()
         msg.header.stamp = stamp_of(self.vehicles[0].engine.t_s if not self.fleet else self.stepper.t_s)
         s = self.stepper
         msg.status = [v.diagnostic_status(s.pacer, s.controller_timeouts, s.config.controller_lockstep)
                       for v in self.vehicles]
+        msg.status += [v.sensor_outputs.diagnostic_status(v.name, v.engine.t_s) for v in self.vehicles]
         self.pub_diag.publish(msg)
 
 

@@ -16,6 +16,9 @@ from aerostat_ros.model.thrusters import THRUSTER_NAMES, thruster_positions_m
 from aerostat_ros.model.wind import WindConfig, wind_ned_from_meteorological
 from aerostat_ros.nodes import cdr
 from aerostat_ros.nodes.common import ThrottledLog, prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
+from aerostat_ros.nodes.sim_sensors import SensorOutputs
+from aerostat_ros.sensors.config import config_from_parameters
+from aerostat_ros.sensors.suite import SensorSuite
 from aerostat_ros.sim.engine import CommandRejected, SimEngine, WindRejected
 from aerostat_ros.sim.fleet import VehicleSpec
 
@@ -38,7 +41,7 @@ class VehicleSim:
     the node's namespace, or its own in a fleet)."""
 
     def __init__(self, node, spec: VehicleSpec, physics_rate_hz, command_timeout_s, start_armed,
-                 fleet: bool, index: int = 0, wind_values: dict = None):
+                 fleet: bool, index: int = 0, wind_values: dict = None, sensor_values: dict = None):
         self.node = node
         self.spec = spec
         self.fleet = fleet
@@ -47,6 +50,9 @@ class VehicleSim:
         self.engine = SimEngine(spec.params, physics_rate_hz, command_timeout_s, initial_state=spec.initial_state,
                                 start_armed=start_armed, wind_input_timeout_s=wind_values["wind_input_timeout_s"])
         self.set_wind(wind_values)
+        self.sensors = SensorSuite(config_from_parameters(sensor_values, index), spec.params.altitude_m,
+                                   spec.params.gravity_mps2)
+        self.engine.attach_sensors(self.sensors)
         self.name = spec.namespace or vehicle_name(node)
         self.frame_prefix = spec.frame_prefix
         t = self.contract.topics
@@ -243,15 +249,26 @@ class VehicleSim:
         self.m_fault = t["fault"].msg_class()
         odom_frame, body = prefixed(fp, t["odom"].frame), prefixed(fp, t["odom"].child_frame)
         self.w_tf = cdr.tf_message([(odom_frame, body), (body, prefixed(fp, self.contract.frames["nacelle"]))])
-        self.w_tf_static = cdr.tf_message([(body, prefixed(fp, name)) for name in THRUSTER_NAMES])
+        self.sensor_outputs = SensorOutputs(self.sensors, self.contract, fp, self.pubs)
+        self.w_tf_static = cdr.tf_message([(body, prefixed(fp, name)) for name in THRUSTER_NAMES]
+                                          + [(body, frame) for frame, _ in self.sensor_outputs.static_transforms()])
 
     def publish_static_transforms(self):
-        """/tf_static: base_link -> each thruster's mount (FLU, axes as base_link), latched."""
+        """/tf_static: base_link -> each thruster's and each sensor's mount (FLU, axes as base_link), latched."""
         w = self.w_tf_static
-        for i, r_frd in enumerate(thruster_positions_m(self.engine.params.derived.thruster_arm_m)):
+        mounts = [frames.frd_to_flu(r_frd).tolist()
+                  for r_frd in thruster_positions_m(self.engine.params.derived.thruster_arm_m)]
+        mounts += [translation for _, translation in self.sensor_outputs.static_transforms()]
+        for i, translation in enumerate(mounts):
             w.set(f"stamp{i}", 0, 0)
-            w.set(f"transform{i}", *frames.frd_to_flu(r_frd).tolist(), 0.0, 0.0, 0.0, 1.0)
+            w.set(f"transform{i}", *translation, 0.0, 0.0, 0.0, 1.0)
         self.pubs["tf_static"].publish(w.data())
+
+    def configure_sensors(self, values: dict):
+        """The sensor parameters' values by name, from now; the mounts move on /tf_static."""
+        self.sensors.configure(config_from_parameters(values, self.index), self.engine.t_s)
+        self.sensor_outputs.covariances()
+        self.publish_static_transforms()
 
     def _set_covariance(self, flag):
         """Odometry covariance: a small diagonal (ground truth); a held state after a model fault is flagged as the
@@ -272,6 +289,7 @@ class VehicleSim:
         aux = e.outputs()
         stamp = stamp if stamp is not None else cdr.stamp_parts(e.t_s)
         pubs = self.pubs
+        self.sensor_outputs.publish(e.t_s)
 
         o = self.w_odom
         o.set("stamp", *stamp)

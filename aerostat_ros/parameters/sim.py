@@ -4,6 +4,7 @@ parameters a ground station sees through the bridge)."""
 from aerostat_ros.param import Param
 
 from .common import FRAME, MODEL
+from .sensors import PARAMS as SENSORS
 
 PARAMS = (
     Param("physics_rate_hz", 200.0, "RK4 step rate (sim time)",
@@ -57,7 +58,7 @@ PARAMS = (
     Param("vehicles", [], "a fleet in this one sim: entries NAMESPACE[:PRESET_OR_YAML][@EAST,NORTH[,UP]], each "
           "vehicle's topics and services under /NAMESPACE and its frames prefixed NAMESPACE/; empty = one vehicle "
           "in the node's own namespace", read_only=True),
-) + FRAME + MODEL
+) + SENSORS + FRAME + MODEL
 
 # the parameters that make the wind (docs/simulator.md), settable while the sim runs
 WIND = ("wind_speed_mps", "wind_from_deg", "wind_up_mps", "wind_file", "wind_turbulence_level",

@@ -58,7 +58,14 @@ class SimEngine:
         self.counters = Counters()
         self.wind_config = wind if wind is not None else WindConfig(mean_ned_mps=params.wind_ned_mps)
         self.wind_input_timeout_s = wind_input_timeout_s
+        self.sensors = None
         self.reset()
+
+    def attach_sensors(self, suite):
+        """Sensors (aerostat_ros.sensors.suite.SensorSuite) sampled on this engine's clock: each physics chunk ends
+        at the next sample due, so every reading is of the state at its own instant."""
+        self.sensors = suite
+        suite.reset(self.t_s)
 
     # --- lifecycle ---------------------------------------------------------------------------------------
     def reset(self, keep_time: bool = False):
@@ -82,6 +89,8 @@ class SimEngine:
         self._triggered_gusts = []
         self._build_wind()
         self._refresh_outputs()
+        if self.sensors is not None:
+            self.sensors.reset(self.t_s)
 
     def arm(self, armed: bool) -> str:
         """Arm (True) or disarm; '' when done, else why not: a faulted model is not armed (reset it first), the
@@ -199,6 +208,7 @@ class SimEngine:
         """Advance up to n physics steps (none while paused or faulted); returns the steps done."""
         done = 0
         while done < n and not self.paused and self.fault is None:
+            self._sample_sensors()
             stale = self.command_stale
             thrust = self.thrust_cmd_n if (self.armed and not stale) else np.zeros(THRUSTER_COUNT)
             chunk = 1
@@ -212,6 +222,8 @@ class SimEngine:
             else:
                 self.actuators.step(thrust, self.tilt_cmd_rad, self.dt)      # stale: thrust to zero, tilt held
                 self.wrench = self.actuators.wrench()
+            if self.sensors is not None:           # the chunk ends at the next sample due
+                chunk = max(1, min(chunk, math.ceil((self.sensors.next_due_s - self.t_s) / self.dt - 1e-6)))
             fresh = self.wind_input_fresh
             if fresh:                              # an external wind holds until it goes stale
                 to_expiry = math.floor((self.last_wind_input_t_s + self.wind_input_timeout_s - self.t_s) / self.dt)
@@ -234,8 +246,13 @@ class SimEngine:
             self.steps += steps
             self.t_s = self.steps * self.dt
             done += steps
+        self._sample_sensors()
         self.counters.steps += done
         return done
+
+    def _sample_sensors(self):
+        if self.sensors is not None and self.fault is None and self.sensors.next_due_s <= self.t_s + 1e-9:
+            self.sensors.sample(self.t_s, self.x, lambda: self.model.derivative(self.x, self.wrench, self.t_s))
 
     def _refresh_outputs(self):
         try:

@@ -1,0 +1,112 @@
+"""The IMU (docs/sensors.md §3): specific force and angular rate at its mount, lever arm included, with per axis
+white noise, a bias (bias instability as a Gauss-Markov process, and a random walk), optional scale errors and
+misalignment, and saturation at its range.  Defaults: a TDK ICM-42688-P."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .noise import GaussMarkov, RandomWalk, sigma_for_bias_instability, white_sigma
+from .truth import Truth, specific_force_frd
+
+G0 = 9.80665
+DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class ImuParams:
+    """An IMU's error figures, SI.  Noise densities from the ICM-42688-P datasheet (DS-000347: gyro 2.8 mdps/sqrt(Hz),
+    accelerometer 70 ug/sqrt(Hz)); bias instability, random walk and correlation time are assumptions typical of
+    a consumer MEMS part's Allan deviation (docs/sensors.md §3)."""
+    rate_hz: float = 50.0
+    position_frd_m: tuple = (0.3, 0.0, 2.5)                         # its mount, in the body frame
+    gyro_noise_density_radps_rthz: float = 2.8e-3 * DEG             # 4.9e-5 rad/s/sqrt(Hz)
+    accel_noise_density_mps2_rthz: float = 70e-6 * G0               # 6.9e-4 m/s^2/sqrt(Hz)
+    gyro_bias_instability_radps: float = 5.0 * DEG / 3600.0         # 5 deg/h
+    accel_bias_instability_mps2: float = 40e-6 * G0                 # 40 ug
+    bias_correlation_time_s: float = 300.0
+    gyro_random_walk_radps2_rthz: float = 2e-6                      # rate random walk
+    accel_random_walk_mps3_rthz: float = 1e-5
+    gyro_range_radps: float = 2000.0 * DEG                          # +-2000 dps
+    accel_range_mps2: float = 16.0 * G0                             # +-16 g
+    scale_error: tuple = (0.0, 0.0, 0.0)                            # per axis, fraction
+    misalignment_rad: tuple = (0.0, 0.0, 0.0)                       # small rotation of the sensor axes
+
+
+@dataclass
+class ImuReading:
+    """One IMU sample in the body frame (FRD)."""
+    t_s: float
+    accel_frd_mps2: np.ndarray
+    gyro_frd_radps: np.ndarray
+    saturated: bool = False
+
+
+def axes_matrix(scale_error, misalignment_rad) -> np.ndarray:
+    """C = diag(1 + s) (I - [m]x): the sensor's axes as it reads a body vector (small angles)."""
+    mx, my, mz = misalignment_rad
+    skew = np.array([[0.0, -mz, my], [mz, 0.0, -mx], [-my, mx, 0.0]])
+    return np.diag(1.0 + np.asarray(scale_error, float)) @ (np.eye(3) - skew)
+
+
+class Imu:
+    """An IMU at its mount: ``sample(truth)`` for the sim, ``measure`` for blocks of true values (a test's still
+    IMU)."""
+
+    def __init__(self, params: ImuParams, rng: np.random.Generator):
+        self.rng = rng
+        self.saturations = 0
+        self.params = None
+        self.configure(params)
+
+    def configure(self, params: ImuParams):
+        """New figures; the biases carry on from where they are."""
+        dt = 1.0 / params.rate_hz
+        g_sigma = sigma_for_bias_instability(params.gyro_bias_instability_radps)
+        a_sigma = sigma_for_bias_instability(params.accel_bias_instability_mps2)
+        if self.params is None:
+            self.gyro_bias = GaussMarkov(g_sigma, params.bias_correlation_time_s, dt, self.rng)
+            self.accel_bias = GaussMarkov(a_sigma, params.bias_correlation_time_s, dt, self.rng)
+            self.gyro_walk = RandomWalk(params.gyro_random_walk_radps2_rthz, dt, self.rng)
+            self.accel_walk = RandomWalk(params.accel_random_walk_mps3_rthz, dt, self.rng)
+        else:
+            self.gyro_bias.retune(g_sigma, params.bias_correlation_time_s, dt)
+            self.accel_bias.retune(a_sigma, params.bias_correlation_time_s, dt)
+            self.gyro_walk.retune(params.gyro_random_walk_radps2_rthz, dt)
+            self.accel_walk.retune(params.accel_random_walk_mps3_rthz, dt)
+        self.params = params
+        self.axes = axes_matrix(params.scale_error, params.misalignment_rad)
+        self.gyro_sigma = white_sigma(params.gyro_noise_density_radps_rthz, params.rate_hz)
+        self.accel_sigma = white_sigma(params.accel_noise_density_mps2_rthz, params.rate_hz)
+
+    def measure(self, specific_force_frd_mps2, rate_frd_radps):
+        """(accel, gyro, saturated) for blocks of true values, shape (n, 3) each: C v + bias + white noise, clipped
+        to the range."""
+        f = np.atleast_2d(specific_force_frd_mps2) @ self.axes.T
+        w = np.atleast_2d(rate_frd_radps) @ self.axes.T
+        n = f.shape[0]
+        d = self.rng.standard_normal((6, n, 3))        # one draw for every process of the block
+        accel = f + self.accel_bias.step(n, d[0]) + self.accel_walk.step(n, d[1]) + self.accel_sigma * d[2]
+        gyro = w + self.gyro_bias.step(n, d[3]) + self.gyro_walk.step(n, d[4]) + self.gyro_sigma * d[5]
+        p = self.params
+        saturated = (np.abs(accel) > p.accel_range_mps2).any(axis=1) | (np.abs(gyro) > p.gyro_range_radps).any(axis=1)
+        self.saturations += int(saturated.sum())
+        return (np.clip(accel, -p.accel_range_mps2, p.accel_range_mps2),
+                np.clip(gyro, -p.gyro_range_radps, p.gyro_range_radps), saturated)
+
+    def sample(self, truth: Truth) -> ImuReading:
+        r = self.params.position_frd_m
+        accel, gyro, saturated = self.measure(specific_force_frd(truth, r), truth.rates_frd_radps)
+        return ImuReading(truth.t_s, accel[0], gyro[0], bool(saturated[0]))
+
+    @property
+    def gyro_variance(self) -> float:
+        """Per-axis variance of a reading's error: white noise and the bias's spread (radps^2)."""
+        return self.gyro_sigma ** 2 + float(self.gyro_bias.sigma[0]) ** 2
+
+    @property
+    def accel_variance(self) -> float:
+        return self.accel_sigma ** 2 + float(self.accel_bias.sigma[0]) ** 2
