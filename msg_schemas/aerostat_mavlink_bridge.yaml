@@ -27,6 +27,31 @@ topics:
   wind:
     ref: aerostat_sim/wind
     direction: subscribe
+  imu:
+    ref: aerostat_sim/imu
+    direction: subscribe
+  gnss_fix:
+    ref: aerostat_sim/gnss_fix
+    direction: subscribe
+  gnss_velocity:
+    ref: aerostat_sim/gnss_velocity
+    direction: subscribe
+  baro_pressure:
+    ref: aerostat_sim/baro_pressure
+    direction: subscribe
+  baro_temperature:
+    ref: aerostat_sim/baro_temperature
+    direction: subscribe
+  mag_field:
+    ref: aerostat_sim/mag_field
+    direction: subscribe
+  sim_diagnostics:
+    name: /diagnostics
+    type: diagnostic_msgs/msg/DiagnosticArray
+    direction: subscribe
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      status: {meaning: "the sim's 'aerostat_sim/sensors' status of this vehicle: faults injected, GNSS satellites and DOPs"}
   wrench_request:
     ref: aerostat_allocator/wrench_request
     direction: publish

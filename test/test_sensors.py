@@ -10,7 +10,7 @@ import pytest
 
 from aerostat_ros.model.atmosphere import isa, isa_temperature_pressure
 from aerostat_ros.model.params import AerostatParams
-from aerostat_ros.model.state import make_state
+from aerostat_ros.model.state import R, STATE_SIZE, make_state
 from aerostat_ros.sensors.baro import Baro, BaroParams
 from aerostat_ros.sensors.faults import FaultRejected, SensorFault
 from aerostat_ros.sensors.gnss import Gnss, GnssParams
@@ -89,8 +89,8 @@ def test_the_accelerometer_reads_gravity_up_with_its_density():
     accel, _, _ = imu.measure(specific_force_frd(still_truth(), p.position_frd_m)[None, :].repeat(n, 0),
                               np.zeros((n, 3)))
     assert abs(np.mean(accel[:, 2]) + G0) < 0.01                   # -g along FRD z: up
-    tau, adev = allan_deviation(accel, p.rate_hz, [1, 2, 5, 10])
-    assert within(float(np.median(adev[2] * math.sqrt(tau[2]))), p.accel_noise_density_mps2_rthz)
+    (short_s,), (adev,) = allan_deviation(accel, p.rate_hz, [5])
+    assert within(float(np.median(adev * math.sqrt(short_s))), p.accel_noise_density_mps2_rthz)
 
 
 def test_saturation_clips_and_counts():
@@ -103,8 +103,8 @@ def test_saturation_clips_and_counts():
 def test_the_lever_arm_adds_the_centripetal_and_tangential_terms():
     omega, alpha = 0.5, 0.2
     x = make_state(r=omega)
-    x_dot = np.zeros(16)
-    x_dot[11] = alpha
+    x_dot = np.zeros(STATE_SIZE)
+    x_dot[R] = alpha
     truth = Truth.of_state(0.0, x, x_dot, 0.0, G0)
     a = point_acceleration_frd(truth, [2.0, 0.0, 0.0])
     assert np.allclose(a, [-omega ** 2 * 2.0, alpha * 2.0, 0.0])
@@ -303,14 +303,14 @@ def test_a_fault_that_cannot_be_is_refused_by_name(bad):
 
 def test_a_non_finite_state_publishes_nothing_and_is_counted():
     suite = SensorSuite(SensorConfig(), 0.0, G0)
-    suite.sample(0.0, np.full(16, math.nan), lambda: np.full(16, math.nan))
+    suite.sample(0.0, np.full(STATE_SIZE, math.nan), lambda: np.full(STATE_SIZE, math.nan))
     assert suite.take_ready(10.0) == []
     assert all(suite.counters(n).invalid == 1 for n in SENSORS)
-    suite.sample(0.2, make_state(), lambda: np.zeros(16))           # and a good state is read again
+    suite.sample(0.2, make_state(), lambda: np.zeros(STATE_SIZE))           # and a good state is read again
     assert {n for n, _ in suite.take_ready(10.0)} == set(SENSORS)
 
 
 def test_an_altitude_outside_the_atmosphere_is_withheld():
     suite = SensorSuite(with_sensor(SensorConfig(), "baro", rate_hz=10.0), 1.0e6, G0)
-    suite.sample(0.0, make_state(), lambda: np.zeros(16))
+    suite.sample(0.0, make_state(), lambda: np.zeros(STATE_SIZE))
     assert "baro" not in {n for n, _ in suite.take_ready(1.0)} and suite.counters("baro").invalid == 1

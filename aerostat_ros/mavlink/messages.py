@@ -15,10 +15,8 @@ from aerostat_ros.model.wind import meteorological_from_wind_ned
 from . import mavlink2 as mav
 from .telemetry import Telemetry, float_field, int_field
 
-# SYS_STATUS sensor bits (MAV_SYS_STATUS_SENSOR): what the simulated vehicle has, all healthy
-SENSORS = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL | mav.MAV_SYS_STATUS_SENSOR_3D_MAG
-           | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | mav.MAV_SYS_STATUS_SENSOR_GPS
-           | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mav.MAV_SYS_STATUS_AHRS)
+# SYS_STATUS bits of the simulation itself, always present (the sensors' come from mavlink/sensors.py)
+SENSORS = mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mav.MAV_SYS_STATUS_AHRS
 PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
 GEOFENCE = mav.MAV_SYS_STATUS_GEOFENCE    # present; enabled with FENCE_ENABLE; unhealthy while breached (MAVProxy
                                           # reads the health bit)
@@ -67,12 +65,14 @@ def heartbeat(base_mode: int, custom_mode: int, system_status: int):
                                          system_status, 3)
 
 
-def sys_status(fence_enabled: bool, prearm_ok: bool, fence_breached: bool, simulation_healthy: bool):
-    """Every health bit has its present bit; the battery is "unknown" as the message defines it (voltage
-    UINT16_MAX, current -1, remaining -1): an aerostat on a simulated power bus."""
-    present = SENSORS | PREARM | GEOFENCE
-    enabled = SENSORS | PREARM | (GEOFENCE if fence_enabled else 0)
-    health = SENSORS | (PREARM if prearm_ok else 0) | (0 if fence_breached else GEOFENCE)
+def sys_status(fence_enabled: bool, prearm_ok: bool, fence_breached: bool, simulation_healthy: bool,
+               sensor_bits=(0, 0, 0)):
+    """Every health bit has its present bit; sensor_bits: the sensors' (present, enabled, healthy); the battery is
+    "unknown" as the message defines it (voltage UINT16_MAX, current -1, remaining -1): an aerostat on a simulated
+    power bus."""
+    present = SENSORS | PREARM | GEOFENCE | sensor_bits[0]
+    enabled = SENSORS | PREARM | (GEOFENCE if fence_enabled else 0) | sensor_bits[1]
+    health = SENSORS | (PREARM if prearm_ok else 0) | (0 if fence_breached else GEOFENCE) | sensor_bits[2]
     if not simulation_healthy:
         health &= ~SIMULATION_BITS
     return mav.MAVLink_sys_status_message(present, enabled, health, 0, 0xFFFF, -1, -1, 0, 0, 0, 0, 0, 0)
@@ -102,17 +102,6 @@ def global_position_int(t: Telemetry, config):
 def local_position_ned(t: Telemetry):
     (x, y, z), (vx, vy, vz) = t.position_ned_m, t.velocity_ned_mps
     return mav.MAVLink_local_position_ned_message(boot_ms(t), *(float_field(v) for v in (x, y, z, vx, vy, vz)))
-
-
-def gps_raw_int(t: Telemetry, config):
-    v = t.velocity_ned_mps
-    lat, lon, alt = geodetic(t.position_ned_m, config)
-    ground = math.hypot(v[0], v[1])
-    cog = int_field(math.degrees(math.atan2(v[1], v[0])) % 360 * 100, "uint16") % 36000
-    return mav.MAVLink_gps_raw_int_message(usec(t), mav.GPS_FIX_TYPE_3D_FIX, int_field(lat * 1e7, "int32"),
-                                           int_field(lon * 1e7, "int32"), int_field(alt * 1000, "int32"), 100, 100,
-                                           int_field(ground * 100, "uint16", 65535),
-                                           cog if ground > 0.05 else 65535, 12)
 
 
 def vfr_hud(t: Telemetry, config):

@@ -16,6 +16,8 @@ STREAMS = {
     "global_position_int": (mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 5.0),
     "local_position_ned": (mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 5.0),
     "gps_raw_int": (mav.MAVLINK_MSG_ID_GPS_RAW_INT, 2.0),
+    "highres_imu": (mav.MAVLINK_MSG_ID_HIGHRES_IMU, 10.0),
+    "scaled_pressure": (mav.MAVLINK_MSG_ID_SCALED_PRESSURE, 2.0),
     "vfr_hud": (mav.MAVLINK_MSG_ID_VFR_HUD, 4.0),
     "home_position": (mav.MAVLINK_MSG_ID_HOME_POSITION, 0.5),
     "extended_sys_state": (mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, 1.0),

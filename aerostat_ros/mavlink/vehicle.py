@@ -34,6 +34,7 @@ from .mission import FENCE, MISSION, RALLY, Geo, MissionProtocol
 from .modes import (BLIMP_MODES, MODE_OF_NUMBER, NUMBER_OF_NAV, ModeDenied, available_modes_monitor, base_mode,
                     current_mode)
 from .param_protocol import ParameterStore, ParamProtocol
+from .sensors import SensorTelemetry
 from .streams import STREAMS, StreamSchedule
 from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, check_tension, check_thrusters,
                         check_time, check_wind)
@@ -118,6 +119,7 @@ class Vehicle:
         self.clock = clock or time.monotonic             # every interval and time-out here
         self.unix_clock = unix_clock or time.time        # SYSTEM_TIME's Unix time only
         self.telemetry = Telemetry()
+        self.sensors = SensorTelemetry(self.clock)
         self.nav = Navigator(config.nav)
         self.link = LinkWatch(self.nav)           # the ground-station link's time-outs, on this clock
         self.counters = Counters()
@@ -224,6 +226,11 @@ class Vehicle:
         except (TelemetryRejected, TypeError, ValueError) as exc:
             self.counters.telemetry_rejected += 1
             raise TelemetryRejected(str(exc)) from None
+
+    def take_sensor(self, what: str, *values):
+        """A sensor reading or status: ``what`` names the SensorTelemetry method (take_imu, take_gnss, ...);
+        TelemetryRejected, counted, if it breaks a bound."""
+        self._take(getattr(self.sensors, what), *values)
 
     def take_pose(self, sim_time_s, position_ned_m, q_ned_frd, velocity_ned_mps, velocity_frd_mps,
                   rates_frd_radps):
@@ -359,12 +366,14 @@ class Vehicle:
                 lambda: build.heartbeat(base_mode(nav.mode, t.armed), self.mode, self.system_status()),
             mav.MAVLINK_MSG_ID_SYS_STATUS:
                 lambda: build.sys_status(nav.config.fence_enable, not self.prearm_failure(), nav.fence_breached,
-                                         not (t.sim_fault or not self.telemetry_fresh)),
+                                         not (t.sim_fault or not self.telemetry_fresh), self.sensors.status_bits()),
             mav.MAVLINK_MSG_ID_ATTITUDE: lambda: build.attitude(t),
             mav.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: lambda: build.attitude_quaternion(t),
             mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: lambda: build.global_position_int(t, c),
             mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED: lambda: build.local_position_ned(t),
-            mav.MAVLINK_MSG_ID_GPS_RAW_INT: lambda: build.gps_raw_int(t, c),
+            mav.MAVLINK_MSG_ID_GPS_RAW_INT: lambda: self.sensors.gps_raw_int(build.usec(t)),
+            mav.MAVLINK_MSG_ID_HIGHRES_IMU: lambda: self.sensors.highres_imu(build.usec(t)),
+            mav.MAVLINK_MSG_ID_SCALED_PRESSURE: lambda: self.sensors.scaled_pressure(build.boot_ms(t)),
             mav.MAVLINK_MSG_ID_VFR_HUD: lambda: build.vfr_hud(t, c),
             mav.MAVLINK_MSG_ID_HOME_POSITION: lambda: build.home_position(t, nav.home_ned_m, c),
             mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: build.extended_sys_state,

@@ -38,6 +38,7 @@ SIM_PARAM_REFRESH_S = 2.0
 REQUEST_TIMEOUT_S = 3.0   # an arm or reset request the sim has not answered by then is FAILED
 ARMED_HOLD_S = 1.5        # after an arm answer, trust it over a sim/armed sample that may be older
 TRANSFER_WAIT_S = 0.004   # while a mission upload runs, a poll waits this long for the next item
+SIM_SENSOR_STATUS = "aerostat_sim/sensors"   # the sim's status of a vehicle's sensors (nodes/sim_sensors.py)
 TELEMETRY_DEPTH = 200     # messages each telemetry tap keeps between polls (a 100 ms stall at 20x is 100 frames)
 
 
@@ -156,15 +157,19 @@ class MavlinkBridgeNode(Node):
         # drains, every message handled in order, without an executor callback apiece (nodes/common.py Taps); the
         # latched status topics are callbacks
         self.telemetry = []
+        self.vehicle_name = vehicle_name(self)
         for key_, handler in (("odom", self._on_odom), ("thruster_state", self._on_thrusters),
                               ("nacelle_joint_states", self._on_swing), ("sling_wrench", self._on_sling),
-                              ("wind", self._on_wind)):
+                              ("wind", self._on_wind), ("imu", self._on_imu), ("gnss_fix", self._on_gnss_fix),
+                              ("gnss_velocity", self._on_gnss_velocity), ("baro_pressure", self._on_pressure),
+                              ("baro_temperature", self._on_temperature), ("mag_field", self._on_mag)):
             topic = t[key_]
             qos = qos_of(topic)
             qos.depth = max(qos.depth, TELEMETRY_DEPTH)
             self.telemetry.append((Taps.of(self).add(topic.msg_class, topic.name, qos),
                                    guarded(handler, self._refused, key_)))
-        for key_, handler in (("sim_armed", self._on_sim_armed), ("sim_fault", self._on_sim_fault)):
+        for key_, handler in (("sim_armed", self._on_sim_armed), ("sim_fault", self._on_sim_fault),
+                              ("sim_diagnostics", self._on_sim_diagnostics)):
             topic = t[key_]
             self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key_),
                                      qos_of(topic))
@@ -222,6 +227,36 @@ class MavlinkBridgeNode(Node):
     def _on_wind(self, msg):
         v = msg.vector
         self.vehicle.take_wind(seconds_of(msg.header.stamp), frames.enu_to_ned([v.x, v.y, v.z]))
+
+    def _on_imu(self, msg):
+        a, w = msg.linear_acceleration, msg.angular_velocity
+        self.vehicle.take_sensor("take_imu", seconds_of(msg.header.stamp), frames.flu_to_frd([a.x, a.y, a.z]),
+                                 frames.flu_to_frd([w.x, w.y, w.z]))
+
+    def _on_gnss_fix(self, msg):
+        c = msg.position_covariance
+        self.vehicle.take_sensor("take_gnss", seconds_of(msg.header.stamp), msg.latitude, msg.longitude,
+                                 msg.altitude, [c[0], c[4], c[8]])
+
+    def _on_gnss_velocity(self, msg):
+        v = msg.twist.twist.linear
+        self.vehicle.take_sensor("take_gnss_velocity", seconds_of(msg.header.stamp), frames.enu_to_ned([v.x, v.y, v.z]),
+                                 msg.twist.covariance[0])
+
+    def _on_pressure(self, msg):
+        self.vehicle.take_sensor("take_pressure", seconds_of(msg.header.stamp), msg.fluid_pressure)
+
+    def _on_temperature(self, msg):
+        self.vehicle.take_sensor("take_temperature", seconds_of(msg.header.stamp), msg.temperature)
+
+    def _on_mag(self, msg):
+        f = msg.magnetic_field
+        self.vehicle.take_sensor("take_mag", seconds_of(msg.header.stamp), frames.flu_to_frd([f.x, f.y, f.z]))
+
+    def _on_sim_diagnostics(self, msg):
+        for st in msg.status:
+            if st.name == SIM_SENSOR_STATUS and st.hardware_id == self.vehicle_name:
+                self.vehicle.take_sensor("take_status", {kv.key: kv.value for kv in st.values})
 
     def _on_sim_armed(self, msg):
         self.actions.take_sim_armed(msg.data)

@@ -127,6 +127,8 @@ class SensorOutputs:
                            t_s < fault.start_s + fault.duration_s else ""})
             if values[f"{name}_fault"]:
                 acting.append(f"{name} {values[f'{name}_fault']}")
+        values.update({"gnss_satellites": str(c.gnss.satellites), "gnss_hdop": f"{c.gnss.hdop:g}",
+                       "gnss_vdop": f"{c.gnss.vdop:g}"})
         off = [name for name in SENSORS if name not in c.enabled]
         if acting:
             st.level, st.message = DiagnosticStatus.WARN, "fault injected: " + "; ".join(acting)

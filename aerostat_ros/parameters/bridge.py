@@ -18,6 +18,8 @@ STREAM_RATE_IDS = {
     "global_position_int": "SR_GLOBAL_POS",
     "local_position_ned": "SR_LOCAL_POS",
     "gps_raw_int": "SR_GPS_RAW",
+    "highres_imu": "SR_HIGHRES_IMU",
+    "scaled_pressure": "SR_SCALED_PRESS",
     "vfr_hud": "SR_VFR_HUD",
     "home_position": "SR_HOME",
     "extended_sys_state": "SR_EXT_STATE",
