@@ -133,7 +133,7 @@ def wait_diagnostic(probe, name, key, predicate, timeout=10.0, topic=DIAGNOSTICS
 
 
 def parameter_value(value):
-    """An rcl_interfaces ParameterValue of the value's own type (bool, int, float or str)."""
+    """An rcl_interfaces ParameterValue of the value's own type (bool, int, float, a list of floats or str)."""
     from rcl_interfaces.msg import ParameterType, ParameterValue
 
     if isinstance(value, bool):
@@ -142,4 +142,6 @@ def parameter_value(value):
         return ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
     if isinstance(value, float):
         return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+    if isinstance(value, list):
+        return ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=value)
     return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)

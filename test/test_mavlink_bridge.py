@@ -80,6 +80,31 @@ def stack(ros, tmp_path_factory, request):
         p.stop()
 
 
+def set_sim_parameter(stack, name, value):
+    from rcl_interfaces.msg import Parameter
+    from rcl_interfaces.srv import SetParameters
+
+    from ros_helpers import parameter_value
+    req = SetParameters.Request(parameters=[Parameter(name=name, value=parameter_value(value))])
+    result = stack["probe"].call(SetParameters, "/aerostat/aerostat_sim/set_parameters", req).results[0]
+    assert result.successful, result.reason
+
+
+def test_a_gnss_outage_reaches_the_ground_station_and_the_fix_comes_back(stack):
+    gcs = stack["gcs"]
+    set_sim_parameter(stack, "gnss_fault", "dropout")
+    try:
+        lost = gcs.wait("GPS_RAW_INT", 10, lambda m: m.fix_type == mav.GPS_FIX_TYPE_NO_FIX)
+        assert lost.satellites_visible == 0
+        status = gcs.wait("SYS_STATUS", 10, lambda m: not m.onboard_control_sensors_health
+                          & mav.MAV_SYS_STATUS_SENSOR_GPS)
+        assert status.onboard_control_sensors_present & mav.MAV_SYS_STATUS_SENSOR_GPS
+        assert status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_3D_GYRO      # the others stay
+    finally:
+        set_sim_parameter(stack, "gnss_fault", "")
+    assert gcs.wait("GPS_RAW_INT", 10, lambda m: m.fix_type == 3).satellites_visible == 20
+
+
 def arm_sim(stack, armed):
     from std_srvs.srv import SetBool
     res = stack["probe"].call(SetBool, SIM.service("arm").resolved, SetBool.Request(data=armed))
@@ -96,12 +121,21 @@ def test_heartbeat_identity_and_stream_rates(stack):
     assert hb.custom_mode == 1 and hb.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
     expected = {"HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0,
                 "GLOBAL_POSITION_INT": 5.0, "LOCAL_POSITION_NED": 5.0, "GPS_RAW_INT": 2.0, "VFR_HUD": 4.0,
-                "EXTENDED_SYS_STATE": 1.0, "SYSTEM_TIME": 1.0, "DEBUG_VECT": 5.0, "ACTUATOR_OUTPUT_STATUS": 5.0}
+                "EXTENDED_SYS_STATE": 1.0, "SYSTEM_TIME": 1.0, "DEBUG_VECT": 5.0, "ACTUATOR_OUTPUT_STATUS": 5.0,
+                "HIGHRES_IMU": 10.0, "SCALED_PRESSURE": 2.0}
     got = assert_streams_at_rates(gcs, expected, 6.0)
     ss = got["SYS_STATUS"][-1]
     assert ss.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK       # armable
+    sensors = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL | mav.MAV_SYS_STATUS_SENSOR_3D_MAG
+               | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | mav.MAV_SYS_STATUS_SENSOR_GPS)
+    assert ss.onboard_control_sensors_present & sensors == sensors and ss.onboard_control_sensors_health & sensors == sensors
     assert got["EXTENDED_SYS_STATE"][-1].landed_state == mav.MAV_LANDED_STATE_IN_AIR
-    assert got["GPS_RAW_INT"][-1].fix_type == 3
+    gps = got["GPS_RAW_INT"][-1]
+    assert (gps.fix_type, gps.satellites_visible, gps.eph, gps.epv) == (3, 20, 90, 140)       # the sim's receiver
+    assert 1000 < gps.h_acc < 3000                                   # mm: its 1.6 m Gauss-Markov and 0.3 m white
+    imu = got["HIGHRES_IMU"][-1]
+    assert imu.zacc == pytest.approx(-9.81, abs=0.1) and imu.fields_updated & 0x1FF == 0x1FF    # FRD: -g when still
+    assert got["SCALED_PRESSURE"][-1].press_abs == pytest.approx(1013.6, abs=1.0)              # hPa, sea-level air
     home = gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION)
     assert home.result == mav.MAV_RESULT_ACCEPTED
     hp = gcs.wait("HOME_POSITION")
