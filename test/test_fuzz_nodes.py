@@ -9,14 +9,14 @@ import socket
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import TwistWithCovarianceStamped, Vector3Stamped, WrenchStamped
 from hypothesis import given
 from hypothesis import strategies as st
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import Parameter
 from rcl_interfaces.srv import SetParameters
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import FluidPressure, Imu, JointState, MagneticField, NavSatFix, Temperature
 from std_msgs.msg import Bool, String
 
 from aerostat_ros import contract
@@ -59,7 +59,11 @@ def stack(ros, tmp_path_factory, request):
             "armed": probe.node.create_publisher(Bool, SIM.topic("armed").resolved, qos_of(SIM.topic("armed"))),
             "fault": probe.node.create_publisher(String, SIM.topic("fault").resolved, qos_of(SIM.topic("fault"))),
             "wind_input": probe.node.create_publisher(Vector3Stamped, SIM.topic("wind_input").resolved, 10),
-            "wind": probe.node.create_publisher(Vector3Stamped, SIM.topic("wind").resolved, 10)}
+            "wind": probe.node.create_publisher(Vector3Stamped, SIM.topic("wind").resolved, 10),
+            "diagnostics": probe.node.create_publisher(DiagnosticArray, "/diagnostics", 10)}
+    for key, cls in SENSOR_TYPES.items():
+        pubs[key] = probe.node.create_publisher(cls, SIM.topic(key).resolved, 10)
+        probe.listen(cls, SIM.topic(key).resolved)
     gcs = GroundStation(gcs_port)
     assert gcs.wait_heartbeat(30) is not None, procs[2].output()
     assert probe.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 20)
@@ -109,6 +113,37 @@ def joint_msg(names, position, effort, t):
     return m
 
 
+SENSOR_TYPES = {"imu": Imu, "gnss_fix": NavSatFix, "gnss_velocity": TwistWithCovarianceStamped,
+                "baro_pressure": FluidPressure, "baro_temperature": Temperature, "mag_field": MagneticField}
+
+
+def sensor_msgs(values, t):
+    """One message of each sensor topic, its numbers from ``values`` (13 of them), as if from the sim."""
+    v = [float(x) for x in values]
+    imu = Imu()
+    imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z = v[0:3]
+    imu.angular_velocity.x, imu.angular_velocity.y, imu.angular_velocity.z = v[3:6]
+    fix = NavSatFix(latitude=v[6], longitude=v[7], altitude=v[8])
+    fix.position_covariance[0], fix.position_covariance[4], fix.position_covariance[8] = v[9:12]
+    vel = TwistWithCovarianceStamped()
+    vel.twist.twist.linear.x, vel.twist.twist.linear.y, vel.twist.twist.linear.z = v[0:3]
+    vel.twist.covariance[0] = v[12]
+    mag = MagneticField()
+    mag.magnetic_field.x, mag.magnetic_field.y, mag.magnetic_field.z = v[3:6]
+    out = {"imu": imu, "gnss_fix": fix, "gnss_velocity": vel, "baro_pressure": FluidPressure(fluid_pressure=v[12]),
+           "baro_temperature": Temperature(temperature=v[11]), "mag_field": mag}
+    for m in out.values():
+        m.header.stamp, m.header.frame_id = stamp(t), FUZZ_FRAME
+    return out
+
+
+def sensor_status_msg(texts):
+    """A /diagnostics 'aerostat_sim/sensors' status for the bridge's vehicle, its values any text."""
+    keys = ("gnss_satellites", "gnss_hdop", "gnss_vdop", "gnss_fault", "imu_fault")
+    return DiagnosticArray(status=[DiagnosticStatus(name="aerostat_sim/sensors", hardware_id="aerostat",
+                                                    values=[KeyValue(key=k, value=v) for k, v in zip(keys, texts)])])
+
+
 def odom_msg(values, t):
     m = Odometry()
     m.header.stamp, m.header.frame_id = stamp(t), FUZZ_FRAME
@@ -131,9 +166,11 @@ frames_ = st.sampled_from(["base_link", "base_link", "odom", ""])
        sling=st.tuples(st.lists(numbers, min_size=6, max_size=6), numbers),
        status=st.tuples(st.booleans(), st.text(max_size=80)),
        wind=st.tuples(st.lists(numbers, min_size=3, max_size=3), frames_, numbers),
+       sensors=st.tuples(st.lists(numbers, min_size=13, max_size=13), numbers),
+       sensor_status=st.lists(st.one_of(st.text(max_size=6), numbers.map(str)), min_size=5, max_size=5),
        frames=st.lists(mavlink_messages, max_size=4))
 def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, command, odom, thrusters, swing, sling,
-                                                                status, wind, frames):
+                                                                status, wind, sensors, sensor_status, frames):
     pubs, probe = stack["pubs"], stack["probe"]
     pubs["wrench"].publish(wrench_msg(*wrench))
     stack["sent"]["wrench"] += 1
@@ -146,6 +183,9 @@ def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, c
     pubs["fault"].publish(String(data=status[1]))
     pubs["wind_input"].publish(vector_msg(*wind))              # to the sim
     pubs["wind"].publish(vector_msg(wind[0], FUZZ_FRAME, wind[2]))   # to the bridge, as if from the sim
+    for key, msg in sensor_msgs(*sensors).items():                     # to the bridge, as if from the sim
+        pubs[key].publish(msg)
+    pubs["diagnostics"].publish(sensor_status_msg(sensor_status))
     for msg in frames:
         stack["udp"].sendto(msg.pack(GCS_SENDER), ("127.0.0.1", stack["port"]))
     probe.spin_for(0.05)
@@ -155,7 +195,10 @@ def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, c
 PARAM_TARGETS = {"aerostat_sim": ["real_time_factor", "publish_rate_hz", "command_timeout_s", "lockstep_steps",
                                   "max_request_age_s", "wind_speed_mps", "wind_from_deg", "wind_turbulence_level",
                                   "wind_turbulence_intensity_mps", "wind_seed", "wind_file", "wind_gust_length_m",
-                                  "wind_input_timeout_s"],
+                                  "wind_input_timeout_s", "sensor_seed", "home_lat_deg", "imu_rate_hz",
+                                  "imu_gyro_noise_density", "imu_position_m", "gnss_rate_hz", "gnss_latency_s",
+                                  "gnss_satellites", "gnss_fault", "gnss_fault_duration_s", "gnss_fault_offset",
+                                  "baro_noise_sigma_pa", "baro_fault", "mag_enabled", "mag_hard_iron_t"],
                  "aerostat_allocator": ["force_weight", "moment_weight", "max_rate_limit_interval_s"],
                  "aerostat_mavlink_bridge": ["manual_max_force_n", "manual_timeout_s", "manual_z_center",
                                              "rate_attitude_hz", "nav_cruise_speed_mps", "nav_wp_radius_m",
@@ -188,6 +231,16 @@ def test_after_the_fuzz_outputs_are_finite_and_counters_add_up(stack):
     for odom in sim_odom[-20:]:
         p = odom.pose.pose.position
         assert all(math.isfinite(v) for v in (p.x, p.y, p.z))
+    for key in SENSOR_TYPES:                                      # the sim's sensors: never a non-finite value
+        readings = [m for _, m in probe.messages[SIM.topic(key).resolved] if m.header.frame_id != FUZZ_FRAME]
+        for m in readings:
+            numbers_of = [getattr(m, f) for f in ("latitude", "longitude", "altitude", "fluid_pressure", "temperature")
+                          if hasattr(m, f)]
+            for part in ("linear_acceleration", "angular_velocity", "magnetic_field"):
+                if hasattr(m, part):
+                    vec = getattr(m, part)
+                    numbers_of += [vec.x, vec.y, vec.z]
+            assert all(math.isfinite(x) for x in numbers_of), (key, m)
     sim_wind = [m for _, m in probe.messages[SIM.topic("wind").resolved] if m.header.frame_id != FUZZ_FRAME]
     assert sim_wind
     for w in sim_wind:
