@@ -265,6 +265,11 @@ def test_a_sensor_switched_off_stops_and_the_others_go_on():
     assert {n for n, r in later if r.t_s > t_off} == {"imu"}
 
 
+def test_with_every_sensor_off_the_engine_steps_on_in_one_chunk():
+    e = engine_with_sensors(SensorConfig(enabled=()))
+    assert e.step(1000) == 1000 and e.sensors.take_ready(e.t_s) == []
+
+
 def test_a_dropout_withholds_and_counts_then_ends():
     e = engine_with_sensors()
     e.sensors.inject(SensorFault.make("gnss", "dropout", 0.0, 2.0))

@@ -222,8 +222,9 @@ class SimEngine:
             else:
                 self.actuators.step(thrust, self.tilt_cmd_rad, self.dt)      # stale: thrust to zero, tilt held
                 self.wrench = self.actuators.wrench()
-            if self.sensors is not None:           # the chunk ends at the next sample due
-                chunk = max(1, min(chunk, math.ceil((self.sensors.next_due_s - self.t_s) / self.dt - 1e-6)))
+            due_s = self.sensors.next_due_s if self.sensors is not None else math.inf
+            if due_s < math.inf:                   # the chunk ends at the next sample due
+                chunk = max(1, min(chunk, math.ceil((due_s - self.t_s) / self.dt - 1e-6)))
             fresh = self.wind_input_fresh
             if fresh:                              # an external wind holds until it goes stale
                 to_expiry = math.floor((self.last_wind_input_t_s + self.wind_input_timeout_s - self.t_s) / self.dt)
