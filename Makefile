@@ -58,6 +58,7 @@ bench: $(INTERFACES_STAMP)
 	$(BIN)/python benchmarks/bench_lockstep.py
 	$(BIN)/python benchmarks/bench_fleet.py
 	$(BIN)/python benchmarks/bench_view.py
+	$(BIN)/python benchmarks/bench_sensors.py
 
 # docs/ros_interface.md from the contract and the parameter tables (test_parameters checks it is current)
 docs: $(INTERFACES_STAMP)
