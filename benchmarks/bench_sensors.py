@@ -61,7 +61,7 @@ def model_costs(samples=2000):
     """Microseconds per sample of each sensor model (the engine's hook: state in, reading queued)."""
     import numpy as np
 
-    from aerostat_ros.model.state import make_state
+    from aerostat_ros.model.state import STATE_SIZE, make_state
     from aerostat_ros.sensors.suite import SENSORS, SensorConfig, SensorSuite
 
     out = {}
@@ -70,7 +70,7 @@ def model_costs(samples=2000):
         x = make_state(u=1.0, r=0.01)
         t0 = time.perf_counter()
         for k in range(samples):
-            suite.sample(suite.next_due_s, x, lambda: np.zeros(16))
+            suite.sample(suite.next_due_s, x, lambda: np.zeros(STATE_SIZE))
         out[name] = 1e6 * (time.perf_counter() - t0) / samples
     return out
 

@@ -137,19 +137,25 @@ def test_any_mission_upload_is_loaded_whole_or_refused_and_what_flies_stays_sane
     v = fresh_vehicle()
     v.telemetry.armed = True
     parser = mav.MAVLink(None, 1, 1)
-    acks = []
-    for msg in upload + then:
-        (parsed,) = parser.parse_buffer(msg.pack(GCS))
-        out = []
-        v.handle(parsed, out.append, out.append)
-        acks += [m for m in out if m.get_type() == "MISSION_ACK"]
-        for m in out:
-            packs(m)
+    def send(messages):
+        acks = []
+        for msg in messages:
+            (parsed,) = parser.parse_buffer(msg.pack(GCS))
+            out = []
+            v.handle(parsed, out.append, out.append)
+            acks += [m for m in out if m.get_type() == "MISSION_ACK"]
+            for m in out:
+                packs(m)
+        return acks
+
+    acks = send(upload)                  # what the upload loaded, before the messages after it (a clear, say)
     stored = v.missions.stored
     if acks and acks[0].type == mav.MAV_MISSION_ACCEPTED and acks[0].mission_type == 0:
         assert len(stored[0]) == len(upload) - 1 == len(v.nav.mission)
     elif upload[0].mission_type == 0:
         assert len(v.nav.mission) == len(stored[0])        # a refused upload leaves what was loaded
+    send(then)
+    assert len(v.nav.mission) == len(v.missions.stored[0])
     for mode in (5, 3, 4):
         command_msg = mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_DO_SET_MODE, 0, 1, mode, 0, 0, 0, 0, 0)
         (parsed,) = parser.parse_buffer(command_msg.pack(GCS))

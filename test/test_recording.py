@@ -5,6 +5,7 @@ errors."""
 
 import signal
 
+import numpy as np
 import pytest
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
@@ -13,9 +14,11 @@ from std_srvs.srv import Trigger
 from aerostat_ros import contract
 from aerostat_ros.cli import plot
 from aerostat_ros.recording.msgdefs import field_types, full_definition
+from aerostat_ros.parameters.sensors import PARAMS as SENSOR_PARAMS
 from ros_helpers import NodeProcess, Probe
 
 SIM = contract.load("aerostat_sim")
+SENSOR_RATES = {p.name: p.default for p in SENSOR_PARAMS if p.name.endswith("_rate_hz")}
 STEPS = 200                                 # physics steps per step call: 1 s of sim time, one published frame
 CALLS = 60
 
@@ -108,9 +111,15 @@ def test_every_sim_topic_is_recorded_with_its_count_in_order_and_equal_to_what_w
             assert all(b > a for a, b in zip(times, times[1:]))
             continue
         if key == "tf_static":                               # latched, once: a replay has it
-            assert [len(m.transforms) for _, m in messages[name]] == [4]
+            assert [len(m.transforms) for _, m in messages[name]] == [8]        # 4 thrusters, 4 sensors
             continue
         times = [stamp_s(m) for _, m in messages[name]]
+        if t.rate in SENSOR_RATES:                           # a sensor: every sample, at its own rate
+            rate = SENSOR_RATES[t.rate]
+            assert np.allclose(np.diff(times), 1.0 / rate), name
+            assert sum(1 for s in times if s > 0) == pytest.approx(CALLS * STEPS / 200.0 * rate, abs=1), name
+            assert "reliability" in qos[name]
+            continue
         assert sum(1 for s in times if s > 0) == frames, (name, len(times))
         assert all(b >= a for a, b in zip(times, times[1:]))
         assert "reliability" in qos[name]

@@ -17,6 +17,7 @@ from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
 from aerostat_ros.model.state import LX, LY, POSITION, VELOCITY, zero_state
+from aerostat_ros.parameters.sensors import PARAMS as SENSOR_PARAMS
 from ros_helpers import Probe, diagnostic_status, diagnostic_values, wait_diagnostic
 
 C = contract.load("aerostat_sim")
@@ -399,10 +400,13 @@ def test_armed_and_fault_are_typed_latched_topics_a_late_subscriber_gets(probe, 
 
 
 def test_the_bridge_reads_the_sims_state_from_typed_topics_not_diagnostics():
+    """Armed, fault and every reading come on typed topics; /diagnostics only for the sensors' status (satellites,
+    dilutions, injected faults), which no typed message of the sim carries."""
     bridge = contract.load("aerostat_mavlink_bridge")
-    subscribed = {t.resolved for t in bridge.topics.values() if t.direction == "subscribe"}
-    assert C.topic("armed").resolved in subscribed and C.topic("fault").resolved in subscribed
-    assert "/diagnostics" not in subscribed
+    subscribed = {key: t.resolved for key, t in bridge.topics.items() if t.direction == "subscribe"}
+    assert C.topic("armed").resolved in subscribed.values() and C.topic("fault").resolved in subscribed.values()
+    assert [key for key, name in subscribed.items() if name == "/diagnostics"] == ["sim_diagnostics"]
+    assert "aerostat_sim/sensors" in bridge.topics["sim_diagnostics"].fields["status"]["meaning"]
 
 
 def compose(a, b):
@@ -462,6 +466,11 @@ def test_tf_carries_the_odometry_and_the_sling_and_tf_static_the_thruster_mounts
     assert probe.wait_for(lambda: late, 10)
     mounts = {t.child_frame_id: transform_of(t)[0] for t in late[-1].transforms}
     arm = preset("demo_15m").derived.thruster_arm_m
-    assert set(mounts) == set(JOINTS) and all(t.header.frame_id == "base_link" for t in late[-1].transforms)
+    sensors = ("imu_link", "gnss_link", "baro_link", "mag_link")
+    assert set(mounts) == set(JOINTS) | set(sensors)
+    assert all(t.header.frame_id == "base_link" for t in late[-1].transforms)
+    defaults = {p.name: p.default for p in SENSOR_PARAMS}
+    assert mounts["gnss_link"] == pytest.approx(tuple(defaults["gnss_position_m"]), abs=1e-12)   # the parameters
+    assert mounts["mag_link"] == mounts["imu_link"] == pytest.approx(tuple(defaults["imu_position_m"]), abs=1e-12)
     assert mounts["thruster_1"] == pytest.approx((arm, 0.0, 0.0), abs=1e-12)          # front
     assert mounts["thruster_2"] == pytest.approx((0.0, -arm, 0.0), abs=1e-12)         # right: -y in FLU
