@@ -130,14 +130,44 @@ def sling_from_swing_angles(g1, g2, g1_dot, g2_dot, sling_length_m):
     return lx, ly, lx_dot, ly_dot
 
 
+WGS84_A_M = 6_378_137.0                       # semi-major axis
+WGS84_F = 1.0 / 298.257223563                 # flattening
+WGS84_E2 = WGS84_F * (2.0 - WGS84_F)          # first eccentricity squared
+
+
+def geodetic_to_ecef(lat_deg, lon_deg, alt_m):
+    """WGS-84: X = (N + h) cos(lat) cos(lon), Y = (N + h) cos(lat) sin(lon), Z = (N (1 - e^2) + h) sin(lat),
+    N = a / sqrt(1 - e^2 sin^2(lat))."""
+    lat, lon = math.radians(lat_deg), math.radians(lon_deg)
+    n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * math.sin(lat) ** 2)
+    return ((n + alt_m) * math.cos(lat) * math.cos(lon), (n + alt_m) * math.cos(lat) * math.sin(lon),
+            (n * (1.0 - WGS84_E2) + alt_m) * math.sin(lat))
+
+
+def ecef_to_geodetic(x, y, z):
+    """(lat deg, lon deg, h m) of an ECEF point, WGS-84, by fixed-point iteration on the latitude
+    (tan(lat) = z / (p (1 - e^2 N / (N + h)))), h = p cos(lat) + z sin(lat) - a^2 / N (stable at the poles)."""
+    p = math.hypot(x, y)
+    lat = math.atan2(z, p * (1.0 - WGS84_E2))
+    for _ in range(6):                        # converges to well under a millimetre near the Earth
+        n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * math.sin(lat) ** 2)
+        h = p * math.cos(lat) + z * math.sin(lat) - WGS84_A_M ** 2 / n
+        lat = math.atan2(z, p * (1.0 - WGS84_E2 * n / (n + h)))
+    n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * math.sin(lat) ** 2)
+    h = p * math.cos(lat) + z * math.sin(lat) - WGS84_A_M ** 2 / n
+    return math.degrees(lat), math.degrees(math.atan2(y, x)), h
+
+
 def ned_to_geodetic(ned_m, home_lat_deg, home_lon_deg, home_alt_m):
     """(lat deg, lon deg, alt m) of a point given in the local NED frame whose origin is the home position
-    (WGS-84, through pymap3d)."""
-    import pymap3d
-
+    (WGS-84): the NED offset turned into ECEF at home, added to home's ECEF position, back to geodetic."""
     n, e, d = (float(c) for c in ned_m)
-    lat, lon, alt = pymap3d.ned2geodetic(n, e, d, home_lat_deg, home_lon_deg, home_alt_m)
-    return float(lat), float(lon), float(alt)
+    lat, lon = math.radians(home_lat_deg), math.radians(home_lon_deg)
+    sl, cl, so, co = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
+    x0, y0, z0 = geodetic_to_ecef(home_lat_deg, home_lon_deg, home_alt_m)
+    return ecef_to_geodetic(x0 - sl * co * n - so * e - cl * co * d,
+                            y0 - sl * so * n + co * e - cl * so * d,
+                            z0 + cl * n - sl * d)
 
 
 def odometry_to_ned(position_enu, orientation_wxyz_enu_flu, linear_flu, angular_flu):

@@ -68,6 +68,8 @@ def model_costs(samples=2000):
     for name in SENSORS:
         suite = SensorSuite(SensorConfig(enabled=(name,)), 0.0, 9.80665)
         x = make_state(u=1.0, r=0.01)
+        for k in range(200):                  # warm: numba's cached kernels load on the first call
+            suite.sample(suite.next_due_s, x, lambda: np.zeros(STATE_SIZE))
         t0 = time.perf_counter()
         for k in range(samples):
             suite.sample(suite.next_due_s, x, lambda: np.zeros(STATE_SIZE))

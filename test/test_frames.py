@@ -62,3 +62,20 @@ def test_swing_angles_rebuild_the_sling_vector():
     (a1, a2), _ = frames.nacelle_swing_angles(lx + h * lxd, ly + h * lyd, lxd, lyd, l)
     assert (a1 - g1) / h == pytest.approx(g1d, rel=1e-4)
     assert (a2 - g2) / h == pytest.approx(g2d, rel=1e-4)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-89.9, 89.9), st.floats(-180.0, 180.0), st.floats(-500.0, 60_000.0),
+       st.lists(st.floats(-1e5, 1e5), min_size=3, max_size=3))
+@example(90.0, 0.0, 0.0, [0.0, 0.0, -10.0])                  # the pole
+def test_the_closed_form_geodetic_conversion_is_pymap3ds(lat, lon, alt, ned):
+    import pymap3d
+
+    got = frames.ned_to_geodetic(ned, lat, lon, alt)
+    ref = pymap3d.ned2geodetic(*ned, lat, lon, alt)
+    assert got[0] == pytest.approx(float(ref[0]), abs=1e-9) and got[2] == pytest.approx(float(ref[2]), abs=1e-3)
+    assert abs((got[1] - float(ref[1]) + 180.0) % 360.0 - 180.0) < 1e-9 or abs(lat) > 89.99
+    back = frames.geodetic_to_ned(*got, lat, lon, alt)       # and pymap3d's inverse takes it back
+    assert np.allclose(back, ned, atol=1e-3)
+    assert not np.allclose(frames.ned_to_geodetic(np.add(ned, [1.0, 0.0, 0.0]), lat, lon, alt)[:1], got[:1],
+                           atol=1e-9, rtol=0)              # a metre north moves the latitude

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .kernels import imu_block
 from .noise import GaussMarkov, RandomWalk, sigma_for_bias_instability, white_sigma
 from .truth import Truth, specific_force_frd
 
@@ -85,17 +86,16 @@ class Imu:
     def measure(self, specific_force_frd_mps2, rate_frd_radps):
         """(accel, gyro, saturated) for blocks of true values, shape (n, 3) each: C v + bias + white noise, clipped
         to the range."""
-        f = np.atleast_2d(specific_force_frd_mps2) @ self.axes.T
-        w = np.atleast_2d(rate_frd_radps) @ self.axes.T
+        f = np.atleast_2d(np.asarray(specific_force_frd_mps2, float))
+        w = np.atleast_2d(np.asarray(rate_frd_radps, float))
         n = f.shape[0]
-        d = self.rng.standard_normal((6, n, 3))        # one draw for every process of the block
-        accel = f + self.accel_bias.step(n, d[0]) + self.accel_walk.step(n, d[1]) + self.accel_sigma * d[2]
-        gyro = w + self.gyro_bias.step(n, d[3]) + self.gyro_walk.step(n, d[4]) + self.gyro_sigma * d[5]
-        p = self.params
-        saturated = (np.abs(accel) > p.accel_range_mps2).any(axis=1) | (np.abs(gyro) > p.gyro_range_radps).any(axis=1)
-        self.saturations += int(saturated.sum())
-        return (np.clip(accel, -p.accel_range_mps2, p.accel_range_mps2),
-                np.clip(gyro, -p.gyro_range_radps, p.gyro_range_radps), saturated)
+        accel, gyro, saturated = np.empty((n, 3)), np.empty((n, 3)), np.empty(n, bool)
+        p, ab, gb, aw, gw = self.params, self.accel_bias, self.gyro_bias, self.accel_walk, self.gyro_walk
+        self.saturations += imu_block(f, w, self.axes, self.rng.standard_normal((6, n, 3)), ab.value, ab.phi, ab.gain,
+                                      gb.value, gb.phi, gb.gain, aw.value, aw.gain, gw.value, gw.gain,
+                                      self.accel_sigma, self.gyro_sigma, p.accel_range_mps2, p.gyro_range_radps,
+                                      accel, gyro, saturated)
+        return accel, gyro, saturated
 
     def sample(self, truth: Truth) -> ImuReading:
         r = self.params.position_frd_m

@@ -52,9 +52,10 @@ class Mag:
     def configure(self, params: MagParams):
         self.params = params
         self.earth_field_ned_t = dipole_field_ned_t(self.home[0], self.home[1], params.declination_deg)
+        self.hard_iron_frd_t = np.asarray(params.hard_iron_frd_t, float)
 
     def sample(self, truth: Truth) -> MagReading:
         p = self.params
-        field = (truth.rotation.T @ self.earth_field_ned_t + np.asarray(p.hard_iron_frd_t)
+        field = (truth.rotation.T @ self.earth_field_ned_t + self.hard_iron_frd_t
                  + p.noise_sigma_t * self.rng.standard_normal(3))
         return MagReading(truth.t_s, field)

@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 
+from .kernels import gauss_markov_block, random_walk_block
+
 # The flat part of the Allan deviation of flicker (bias instability B) is sqrt(2 ln 2 / pi) B (IEEE Std 952).
 FLICKER_ALLAN_FACTOR = math.sqrt(2.0 * math.log(2.0) / math.pi)      # 0.664
 
@@ -59,13 +61,9 @@ class GaussMarkov:
 
     def step(self, n: int = 1, draws=None) -> np.ndarray:
         """The next n values, shape (n, size); draws: the (n, size) standard normal draws to use (default: new)."""
-        w = (self.rng.standard_normal((n, self.size)) if draws is None else draws) * self.gain
-        if n == 1:
-            self.value = self.phi * self.value + w[0]
-            return self.value[None, :]
-        from scipy.signal import lfilter
-        out = lfilter([1.0], [1.0, -self.phi], w, axis=0, zi=(self.phi * self.value)[None, :])[0]
-        self.value = out[-1].copy()
+        out = np.empty((n, self.size))
+        gauss_markov_block(self.value, self.phi, self.gain,
+                           self.rng.standard_normal((n, self.size)) if draws is None else draws, out)
         return out
 
 
@@ -83,12 +81,9 @@ class RandomWalk:
         self.gain = self.density * math.sqrt(dt_s)
 
     def step(self, n: int = 1, draws=None) -> np.ndarray:
-        w = (self.rng.standard_normal((n, self.size)) if draws is None else draws) * self.gain
-        if n == 1:
-            self.value = self.value + w[0]
-            return self.value[None, :]
-        out = self.value + np.cumsum(w, axis=0)
-        self.value = out[-1].copy()
+        out = np.empty((n, self.size))
+        random_walk_block(self.value, self.gain, self.rng.standard_normal((n, self.size)) if draws is None else draws,
+                          out)
         return out
 
 

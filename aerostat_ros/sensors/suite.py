@@ -54,7 +54,7 @@ def finite(reading) -> bool:
     for name in _field_names(type(reading)):
         v = getattr(reading, name)
         if isinstance(v, np.ndarray):
-            if not np.isfinite(v).all():
+            if not math.isfinite(v.sum()):         # a NaN or an infinity anywhere makes the sum one
                 return False
         elif isinstance(v, float) and not math.isfinite(v):
             return False
@@ -134,7 +134,13 @@ class SensorSuite:
         due = [n for n in self.config.enabled if self.channels[n].next_due_s <= t_s + 1e-9]
         if not due:
             return 0
-        x_dot = np.zeros_like(x)
+        if not math.isfinite(x.sum()):                # a state the models cannot read: every reading withheld
+            for name in due:
+                self._advance(self.channels[name], t_s)
+                self.channels[name].counters.samples += 1
+                self.channels[name].counters.invalid += 1
+            return 0
+        x_dot = x * 0.0
         if "imu" in due:
             try:
                 x_dot = derivative()
@@ -144,18 +150,21 @@ class SensorSuite:
         queued = 0
         for name in due:
             ch = self.channels[name]
-            ch.next_due_s += ch.period_s
-            if ch.next_due_s <= t_s:                   # a slower rate than the clock has kept: start from now
-                ch.next_due_s = t_s + ch.period_s
+            self._advance(ch, t_s)
             queued += self._read(name, ch, truth)
         return queued
 
+    @staticmethod
+    def _advance(ch: _Channel, t_s: float):
+        ch.next_due_s += ch.period_s
+        if ch.next_due_s <= t_s:                       # a slower rate than the clock has kept: start from now
+            ch.next_due_s = t_s + ch.period_s
+
     def _read(self, name, ch: _Channel, truth: Truth) -> int:
-        with np.errstate(invalid="ignore", over="ignore"):
-            try:
-                reading = ch.model.sample(truth)
-            except (ValueError, FloatingPointError):   # e.g. an altitude outside the atmosphere
-                reading = None
+        try:
+            reading = ch.model.sample(truth)
+        except (ValueError, FloatingPointError):       # e.g. an altitude outside the atmosphere
+            reading = None
         ch.counters.samples += 1
         if reading is None or not finite(reading):
             ch.counters.invalid += 1

@@ -11,6 +11,8 @@ import numpy as np
 from aerostat_ros.model.dynamics import rotation_body_to_earth
 from aerostat_ros.model.state import PHI, POSITION, PSI, RATES, THETA, VELOCITY
 
+from .kernels import point_acceleration
+
 
 @dataclass(frozen=True)
 class Truth:
@@ -27,8 +29,9 @@ class Truth:
 
     @classmethod
     def of_state(cls, t_s, x, x_dot, altitude_origin_m: float, gravity_mps2: float) -> "Truth":
-        return cls(t_s, x[POSITION].copy(), rotation_body_to_earth(x[PHI], x[THETA], x[PSI]), x[VELOCITY].copy(),
-                   x[RATES].copy(), x_dot[VELOCITY].copy(), x_dot[RATES].copy(), altitude_origin_m, gravity_mps2)
+        """The truth of a state and its derivative (views into them: read it before they change)."""
+        return cls(t_s, x[POSITION], rotation_body_to_earth(x[PHI], x[THETA], x[PSI]), x[VELOCITY], x[RATES],
+                   x_dot[VELOCITY], x_dot[RATES], altitude_origin_m, gravity_mps2)
 
 
 def cross(a, b) -> np.ndarray:
@@ -50,10 +53,12 @@ def point_velocity_ned(truth: Truth, r_frd) -> np.ndarray:
 
 def point_acceleration_frd(truth: Truth, r_frd) -> np.ndarray:
     """a_P in B: dv/dt + omega x v (the hull centre's inertial acceleration) + omega_dot x r + omega x (omega x r)
-    (the lever arm's tangential and centripetal terms)."""
-    w, r = truth.rates_frd_radps, np.asarray(r_frd, float)
-    return (truth.accel_frd_mps2 + cross(w, truth.velocity_frd_mps) + cross(truth.angular_accel_frd_radps2, r)
-            + cross(w, cross(w, r)))
+    (the lever arm's tangential and centripetal terms); compiled (sensors/kernels.py), as the IMU calls it every
+    sample."""
+    out = np.empty(3)
+    point_acceleration(truth.velocity_frd_mps, truth.rates_frd_radps, truth.accel_frd_mps2,
+                       truth.angular_accel_frd_radps2, np.asarray(r_frd, float), out)
+    return out
 
 
 def specific_force_frd(truth: Truth, r_frd) -> np.ndarray:
