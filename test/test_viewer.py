@@ -1,6 +1,7 @@
 """aerostat_viewer: a WebSocket client speaking foxglove.sdk.v1 connects to the live server, subscribes, and
 decodes (protobuf, from the schemas the server advertises) SceneUpdate and FrameTransforms whose poses match the
-sim's odometry; the RViz MarkerArray in odom has the hull's real size at the odometry's position."""
+sim's odometry (the viewer reads them from /tf) and which carry the mounts of /tf_static; the RViz MarkerArray in
+odom has the hull's real size at the odometry's position."""
 
 import asyncio
 import base64
@@ -112,6 +113,9 @@ def test_foxglove_scene_and_transforms_match_the_odometry(view):
     assert p.y > 1.0                                      # it flew north (ENU y): the poses are not the rest pose
     nacelle = next(t for t in tfs.transforms if t.child_frame_id == "nacelle")
     assert nacelle.parent_frame_id == "base_link" and nacelle.translation.z < -3.0
+    mounts = {t.child_frame_id: t for t in tfs.transforms if t.parent_frame_id == "base_link"}
+    assert {"thruster_1", "thruster_4", "imu_link", "gnss_link"} <= set(mounts)          # /tf_static, forwarded
+    assert mounts["thruster_1"].translation.x == pytest.approx(preset("demo_15m").derived.thruster_arm_m)
     _, scene = got[f"{ns}/scene"][-1]
     by_id = {e.id: e for e in scene.entities}
     params = preset("demo_15m")
@@ -140,8 +144,9 @@ def test_rviz_markers_in_odom_have_the_hull_at_the_odometry(view):
 
 
 def test_bad_input_leaves_the_viewer_alive_and_its_markers_finite(ros, tmp_path):
-    """The viewer fed by this test in place of the sim: NaN, inf and huge odometry, wrong-sized thruster states, a
-    non-finite wind: nothing it publishes is non-finite, and it keeps running."""
+    """The viewer fed by this test in place of the sim: NaN, inf and huge transforms on /tf (pose, sling,
+    rotation), wrong-sized thruster states, a non-finite wind: nothing it publishes is non-finite, and it keeps
+    running."""
     import math
 
     from geometry_msgs.msg import Vector3Stamped
@@ -150,21 +155,27 @@ def test_bad_input_leaves_the_viewer_alive_and_its_markers_finite(ros, tmp_path)
     probe = Probe("viewer_bad_probe")
     try:
         probe.listen(MarkerArray, "/aerostat/markers")
-        pubs = {"odom": probe.node.create_publisher(Odometry, SIM.topic("odom").resolved, 10),
+        from tf2_msgs.msg import TFMessage
+        pubs = {"tf": probe.node.create_publisher(TFMessage, SIM.topic("tf").resolved, 10),
                 "thrusters": probe.node.create_publisher(JointState, SIM.topic("thruster_state").resolved, 10),
                 "wind": probe.node.create_publisher(Vector3Stamped, SIM.topic("wind").resolved, 10)}
         assert probe.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 30), viewer.output()
 
-        def odom(x):
-            m = Odometry()
-            m.header.frame_id = "odom"
-            m.pose.pose.position.x = x
-            m.pose.pose.orientation.w = 1.0
-            return m
-        pubs["odom"].publish(odom(5.0))
+        def tf(x, nacelle_z=-4.0, qw=1.0):
+            """/tf as the sim sends it: odom -> base_link at (x, 0, 0), base_link -> nacelle below."""
+            from geometry_msgs.msg import TransformStamped
+            body, nacelle = TransformStamped(), TransformStamped()
+            body.header.frame_id, body.child_frame_id = "odom", "base_link"
+            body.transform.translation.x, body.transform.rotation.w = x, qw
+            nacelle.header.frame_id, nacelle.child_frame_id = "base_link", "nacelle"
+            nacelle.transform.translation.z, nacelle.transform.rotation.w = nacelle_z, 1.0
+            return TFMessage(transforms=[body, nacelle])
+        pubs["tf"].publish(tf(5.0))
         assert probe.wait_for(lambda: probe.last("/aerostat/markers") is not None, 10)
         for bad in (math.nan, math.inf, -1e300):
-            pubs["odom"].publish(odom(bad))
+            pubs["tf"].publish(tf(bad))
+            pubs["tf"].publish(tf(1.0, nacelle_z=bad))
+            pubs["tf"].publish(tf(1.0, qw=bad))
             probe.spin_for(0.2)
         pubs["thrusters"].publish(JointState(effort=[1.0, 2.0], position=[0.0]))
         pubs["thrusters"].publish(JointState(effort=[math.nan] * 4, position=[0.0] * 4))
@@ -173,7 +184,7 @@ def test_bad_input_leaves_the_viewer_alive_and_its_markers_finite(ros, tmp_path)
         w = Vector3Stamped()
         w.vector.x = math.inf
         pubs["wind"].publish(w)
-        pubs["odom"].publish(odom(7.0))
+        pubs["tf"].publish(tf(7.0))
         probe.messages["/aerostat/markers"].clear()
         assert probe.wait_for(lambda: probe.last("/aerostat/markers") is not None, 5)
         probe.spin_for(0.5)

@@ -2,11 +2,16 @@
 RViz (visualization_msgs/MarkerArray on `markers`, in the odom frame).  An adapter over aerostat_ros.view.scene:
 
 * Foxglove: a SceneUpdate (`/<ns>/scene`: the hull as its spheroid, the nacelle, the sling, the thrust arrows in
-  base_link; the wind and the controller's target in odom), FrameTransforms odom -> base_link -> nacelle
-  (`/<ns>/transforms`), a LocationFix from the home position (`/<ns>/location`), and the contract's topics as JSON
+  base_link; the wind and the controller's target in odom), the sim's own /tf and /tf_static transforms of this
+  vehicle as FrameTransforms (`/<ns>/transforms`: odom -> base_link -> nacelle, base_link -> each thruster and
+  sensor mount), a LocationFix from the home position (`/<ns>/location`), and the contract's topics as JSON
   channels (odometry, wrenches, thruster state, swing, wind, diagnostics) for the plot panel.  Log times are the
-  odometry's stamps (sim time).
-* RViz: the same shapes as markers in odom, so a fixed frame of `odom` shows them (the sim's /tf gives it the frames).
+  transforms' stamps (sim time).
+* RViz: the same shapes as markers in odom, placed by the same /tf transforms, so a fixed frame of `odom` shows
+  them over the sim's frames.
+
+The pose and the sling come from /tf alone (the transforms every ROS tool uses), so what is drawn is what RViz and
+the recorder see.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ from aerostat_ros.view.scene import vehicle_shapes
 
 TAP_DEPTH = 1000       # messages a topic may hold between two ticks
 FORWARDED = ("odom", "thrust_wrench", "aero_wrench", "sling_wrench", "thruster_state", "nacelle_joint_states",
-             "nacelle_offset", "wind")
+             "nacelle_offset", "wind")            # as JSON channels for Foxglove's plots
 
 
 def message_dict(msg):
@@ -65,18 +70,19 @@ class ViewerNode(Node):
         fp = p["frame_prefix"]
         self.frame_world = prefixed(fp, self.sim.frames["world"])
         self.frame_body = prefixed(fp, self.sim.frames["body"])
-        self.frame_nacelle = prefixed(fp, "nacelle")
+        self.frame_nacelle = prefixed(fp, self.sim.frames["nacelle"])
         self.state = {}
+        self.static = {}                               # child frame -> its /tf_static transform from base_link
         t = self.sim.topics
         # taken in batches at each tick (Taps: no executor callback per message), with room for a tick's worth
         self.taps = Taps.of(self)
         ctl = contract.load("aerostat_controller").topic("position_setpoint")
         self.inputs = {}
-        for key, topic in [(k, t[k]) for k in FORWARDED + ("diagnostics",)] + [("target", ctl)]:
+        for key, topic in [(k, t[k]) for k in FORWARDED + ("diagnostics", "tf", "tf_static")] + [("target", ctl)]:
             qos = qos_of(topic)
             qos.depth = max(qos.depth, TAP_DEPTH)
-            self.inputs[key] = (self.taps.add(topic.msg_class, topic.name, qos), guarded(self._taker(key),
-                                                                                          self._refused, key))
+            take = self._take_tf if key in ("tf", "tf_static") else self._taker(key)
+            self.inputs[key] = (self.taps.add(topic.msg_class, topic.name, qos), guarded(take, self._refused, key))
         self.refused = 0
         self.server = None
         self.channels = {}
@@ -99,6 +105,17 @@ class ViewerNode(Node):
                 ch.log(message_dict(msg), log_time=int(seconds_of(stamp) * 1e9) if stamp else self._log_time())
         return take
 
+    def _take_tf(self, msg):
+        """This vehicle's transforms from /tf and /tf_static (a fleet shares the tree: the frame prefix tells)."""
+        for t in msg.transforms:
+            pair = (t.header.frame_id, t.child_frame_id)
+            if pair == (self.frame_world, self.frame_body):
+                self.state["tf_body"] = t
+            elif pair == (self.frame_body, self.frame_nacelle):
+                self.state["tf_nacelle"] = t
+            elif t.header.frame_id == self.frame_body:
+                self.static[t.child_frame_id] = t
+
     def _take_inputs(self):
         for sub, handle in self.inputs.values():
             for msg, _ in Taps.drain(sub):
@@ -109,8 +126,8 @@ class ViewerNode(Node):
         self.get_logger().warning(f"{key} refused ({self.refused} so far): {exc}")
 
     def _log_time(self) -> int:
-        odom = self.state.get("odom")
-        return int(seconds_of(odom.header.stamp) * 1e9) if odom is not None else 0
+        body = self.state.get("tf_body")
+        return int(seconds_of(body.header.stamp) * 1e9) if body is not None else 0
 
     # --- Foxglove -----------------------------------------------------------------------------------------
     def _start_foxglove(self, host, port):
@@ -155,15 +172,16 @@ class ViewerNode(Node):
                                                   color=color)]
             entities.append(fm.SceneEntity(timestamp=ts, frame_id=frame, id=s.key, **kw))
         self.ch_scene.log(fm.SceneUpdate(entities=entities), log_time=stamp_ns)
-        odom = self.state["odom"]
-        p, o = odom.pose.pose.position, odom.pose.pose.orientation
-        off = self.state.get("nacelle_offset_flu", np.zeros(3))
-        tfs = [fm.FrameTransform(timestamp=ts, parent_frame_id=self.frame_world, child_frame_id=self.frame_body,
-                                 translation=fm.Vector3(x=p.x, y=p.y, z=p.z),
-                                 rotation=fm.Quaternion(w=o.w, x=o.x, y=o.y, z=o.z)),
-               fm.FrameTransform(timestamp=ts, parent_frame_id=self.frame_body, child_frame_id=self.frame_nacelle,
-                                 translation=fm.Vector3(x=off[0], y=off[1], z=off[2]),
-                                 rotation=fm.Quaternion(w=1.0, x=0.0, y=0.0, z=0.0))]
+        def frame_transform(t):
+            tr, q = t.transform.translation, t.transform.rotation
+            return fm.FrameTransform(timestamp=fm.Timestamp(t.header.stamp.sec, t.header.stamp.nanosec),
+                                     parent_frame_id=t.header.frame_id, child_frame_id=t.child_frame_id,
+                                     translation=fm.Vector3(x=tr.x, y=tr.y, z=tr.z),
+                                     rotation=fm.Quaternion(w=q.w, x=q.x, y=q.y, z=q.z))
+
+        tfs = [frame_transform(self.state["tf_body"]), frame_transform(self.state["tf_nacelle"])]
+        tfs += [frame_transform(t) for t in self.static.values()]
+        p = self.state["tf_body"].transform.translation
         self.ch_tf.log(fm.FrameTransforms(transforms=tfs), log_time=stamp_ns)
         lat, lon, alt = frames.ned_to_geodetic(frames.enu_to_ned([p.x, p.y, p.z]), self.p["home_lat_deg"],
                                                self.p["home_lon_deg"], self.p["home_alt_m"])
@@ -174,8 +192,8 @@ class ViewerNode(Node):
     def _markers(self, shapes, stamp):
         from visualization_msgs.msg import Marker, MarkerArray
 
-        odom = self.state["odom"]
-        p, o = odom.pose.pose.position, odom.pose.pose.orientation
+        body = self.state["tf_body"].transform
+        p, o = body.translation, body.rotation
         rot = frames.quat_to_matrix([o.w, o.x, o.y, o.z])
         origin = np.array([p.x, p.y, p.z])
         q_body = np.array([o.w, o.x, o.y, o.z])
@@ -211,21 +229,18 @@ class ViewerNode(Node):
     # --- the tick -----------------------------------------------------------------------------------------
     def _on_tick(self):
         self._take_inputs()
-        odom = self.state.get("odom")
+        body, nacelle = self.state.get("tf_body"), self.state.get("tf_nacelle")
         fox = self.server is not None and any(ch.has_sinks() for ch in (self.ch_scene, self.ch_tf, self.ch_fix))
         rviz = self.pub_markers is not None and self.pub_markers.get_subscription_count() > 0
-        if odom is None or not (fox or rviz):          # nobody looking: nothing to draw
+        if body is None or nacelle is None or not (fox or rviz):      # no transforms yet, or nobody looking
             return
         th = self.state.get("thruster_state")
         thrust = list(th.effort) if th is not None and len(th.effort) == 4 else [0.0] * 4
         tilt = list(th.position) if th is not None and len(th.position) == 4 else [0.0] * 4
-        off = self.state.get("nacelle_offset")
-        offset = [off.vector.x, off.vector.y, off.vector.z] if off is not None else \
-            frames.frd_to_flu([0.0, 0.0, self.model_params.derived.suspension_point_m[2]
-                               + self.model_params.sling_length_m]).tolist()
-        self.state["nacelle_offset_flu"] = np.asarray(offset, dtype=float)
-        p = odom.pose.pose.position
-        values = thrust + tilt + offset + [p.x, p.y, p.z]
+        n = nacelle.transform.translation
+        offset = [n.x, n.y, n.z]
+        p, q = body.transform.translation, body.transform.rotation
+        values = thrust + tilt + offset + [p.x, p.y, p.z, q.w, q.x, q.y, q.z]
         if not all(math.isfinite(v) and abs(v) < 1e7 for v in values):
             return                                      # a held non-finite sample: draw nothing new
         wind, target = self.state.get("wind"), self.state.get("target")
@@ -238,7 +253,7 @@ class ViewerNode(Node):
         if fox:
             self._foxglove(shapes, self._log_time())
         if rviz:
-            self._markers(shapes, odom.header.stamp)
+            self._markers(shapes, body.header.stamp)
 
     def destroy_node(self):
         if self.server is not None:
