@@ -359,7 +359,7 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.param import ParamAsync
     from mavsdk.plugins.param import ParamError, ParamResult
-    from mavsdk.plugins.telemetry import FlightMode
+    from mavsdk.plugins.telemetry import FixType, FlightMode
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
     probe = stack["probe"]
@@ -397,6 +397,8 @@ def test_mavsdk_connects_reads_health_attitude_position_arms_and_sets_a_paramete
                     break
             assert health.is_home_position_ok and health.is_global_position_ok and health.is_local_position_ok
             assert health.is_armable and await asyncio.wait_for(first(tel.subscribe_health_all_ok()), 5)
+            gps = await asyncio.wait_for(first(tel.subscribe_gps_info()), 10)        # from the sim's receiver
+            assert (gps.num_satellites, gps.fix_type) == (20, FixType.FIX_3D)
             home = await asyncio.wait_for(first(tel.subscribe_home()), 10)
             assert (home.latitude_deg, home.longitude_deg) == pytest.approx(HOME[:2], abs=1e-7)
             assert home.absolute_altitude_m == pytest.approx(HOME[2], abs=0.01)
@@ -488,6 +490,7 @@ def test_mavproxy_headless_detects_the_vehicle_shows_blimp_modes_fetches_paramet
     try:
         assert wait_log("Detected vehicle 1:1"), proxy.text()
         assert wait_log("Mode MANUAL"), proxy.text()
+        assert wait_log("GPS lock at"), proxy.text()                 # its first 3D fix, from GPS_RAW_INT
         count = len(mavlink_table())
         assert wait_log(f"Received {count} parameters", 60), proxy.text()
         send("mode")
