@@ -62,7 +62,8 @@ class Param:
             return f"{self.name} takes {len(self.default)} numbers, got {value!r}"
         if not all(isinstance(v, float) and (self.low is None or self.low <= v <= self.high) and v == v
                    and abs(v) != float("inf") for v in values):
-            return f"{self.name}: every element finite{' and within ' + self.range_text if self.low is not None else ''}, got {values}"
+            within = f" and within {self.range_text}" if self.low is not None else ""
+            return f"{self.name}: every element finite{within}, got {values}"
         return ""
 
     @property

@@ -46,11 +46,10 @@ class SensorTelemetry:
         self.gnss_quality = {"satellites": 0, "hdop": math.nan, "vdop": math.nan}
 
     def _take(self, name, t_s, values: dict):
-        same = self.readings.get(name, {}).get("values") == tuple(x for v in values.values()
-                                                                   for x in (v if isinstance(v, tuple) else (v,)))
+        flat = tuple(x for v in values.values() for x in (v if isinstance(v, tuple) else (v,)))
+        same = self.readings.get(name, {}).get("values") == flat
         self.repeats[name] = self.repeats.get(name, 0) + 1 if same else 0
-        self.readings[name] = {"t_s": t_s, **values,
-                               "values": tuple(x for v in values.values() for x in (v if isinstance(v, tuple) else (v,)))}
+        self.readings[name] = {"t_s": t_s, **values, "values": flat}
         self.arrived[name] = self.clock()
 
     def take_imu(self, t_s, accel_frd_mps2, gyro_frd_radps):
@@ -62,7 +61,8 @@ class SensorTelemetry:
     def take_gnss(self, t_s, lat_deg, lon_deg, alt_m, position_variance_m2, velocity_ned_mps=None):
         """A fix (and, when it comes with one, the velocity: gnss/velocity arrives as its own message)."""
         t = check_time(t_s)
-        values = {"lat": _scalar("latitude", lat_deg, -90.0, 90.0), "lon": _scalar("longitude", lon_deg, -180.0, 180.0),
+        values = {"lat": _scalar("latitude", lat_deg, -90.0, 90.0),
+                  "lon": _scalar("longitude", lon_deg, -180.0, 180.0),
                   "alt": _scalar("altitude", alt_m, -MAX_ALTITUDE_M, MAX_ALTITUDE_M),
                   "variance": tuple(_scalar("position variance", v, 0.0, MAX_VARIANCE) for v in position_variance_m2)}
         if len(values["variance"]) != 3:

@@ -240,8 +240,8 @@ class MavlinkBridgeNode(Node):
 
     def _on_gnss_velocity(self, msg):
         v = msg.twist.twist.linear
-        self.vehicle.take_sensor("take_gnss_velocity", seconds_of(msg.header.stamp), frames.enu_to_ned([v.x, v.y, v.z]),
-                                 msg.twist.covariance[0])
+        self.vehicle.take_sensor("take_gnss_velocity", seconds_of(msg.header.stamp),
+                                 frames.enu_to_ned([v.x, v.y, v.z]), msg.twist.covariance[0])
 
     def _on_pressure(self, msg):
         self.vehicle.take_sensor("take_pressure", seconds_of(msg.header.stamp), msg.fluid_pressure)

@@ -83,7 +83,8 @@ def with_offset(sensor: str, reading, offset, home=None):
     """A reading with a bias (or, for the GNSS, a position jump) added."""
     o = np.asarray(offset, float)
     if sensor == "imu":
-        return replace(reading, accel_frd_mps2=reading.accel_frd_mps2 + o[:3], gyro_frd_radps=reading.gyro_frd_radps + o[3:])
+        return replace(reading, accel_frd_mps2=reading.accel_frd_mps2 + o[:3],
+                       gyro_frd_radps=reading.gyro_frd_radps + o[3:])
     if sensor == "baro":
         return replace(reading, pressure_pa=reading.pressure_pa + o[0])
     if sensor == "mag":

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kernels import imu_block
+from .kernels import IMU_DRAWS, imu_block
 from .noise import GaussMarkov, RandomWalk, sigma_for_bias_instability, white_sigma
 from .truth import Truth, specific_force_frd
 
@@ -91,10 +91,10 @@ class Imu:
         n = f.shape[0]
         accel, gyro, saturated = np.empty((n, 3)), np.empty((n, 3)), np.empty(n, bool)
         p, ab, gb, aw, gw = self.params, self.accel_bias, self.gyro_bias, self.accel_walk, self.gyro_walk
-        self.saturations += imu_block(f, w, self.axes, self.rng.standard_normal((6, n, 3)), ab.value, ab.phi, ab.gain,
-                                      gb.value, gb.phi, gb.gain, aw.value, aw.gain, gw.value, gw.gain,
-                                      self.accel_sigma, self.gyro_sigma, p.accel_range_mps2, p.gyro_range_radps,
-                                      accel, gyro, saturated)
+        draws = self.rng.standard_normal((IMU_DRAWS, n, 3))
+        self.saturations += imu_block(f, w, self.axes, draws, ab.value, ab.phi, ab.gain, gb.value, gb.phi, gb.gain,
+                                      aw.value, aw.gain, gw.value, gw.gain, self.accel_sigma, self.gyro_sigma,
+                                      p.accel_range_mps2, p.gyro_range_radps, accel, gyro, saturated)
         return accel, gyro, saturated
 
     def sample(self, truth: Truth) -> ImuReading:

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from numba import njit
 
+IMU_DRAWS = 6         # the IMU's draw streams per sample and axis: accel bias, walk, white; gyro bias, walk, white
+
 
 @njit(cache=True)
 def gauss_markov_block(value, phi, gain, draws, out):
@@ -29,8 +31,8 @@ def random_walk_block(value, gain, draws, out):
 def imu_block(true_force, true_rate, axes, draws, a_bias, a_phi, a_gain, g_bias, g_phi, g_gain, a_walk, a_walk_gain,
               g_walk, g_walk_gain, a_sigma, g_sigma, a_range, g_range, accel, gyro, saturated):
     """For each sample i: accel = sat(C f + b_a + walk_a + sigma_a w), gyro likewise (§3), the biases advanced in
-    place; draws (6, n, 3): the bias, walk and white draws of the accelerometer, then the gyro's.  Returns the count
-    of saturated samples."""
+    place; draws (IMU_DRAWS, n, 3): the bias, walk and white draws of the accelerometer, then the gyro's.  Returns
+    the count of saturated samples."""
     count = 0
     for i in range(true_force.shape[0]):
         hit = False
@@ -65,3 +67,23 @@ def point_acceleration(v, w, v_dot, w_dot, r, out):
     out[0] = v_dot[0] + (w[1] * v[2] - w[2] * v[1]) + (w_dot[1] * r[2] - w_dot[2] * r[1]) + (w[1] * wr2 - w[2] * wr1)
     out[1] = v_dot[1] + (w[2] * v[0] - w[0] * v[2]) + (w_dot[2] * r[0] - w_dot[0] * r[2]) + (w[2] * wr0 - w[0] * wr2)
     out[2] = v_dot[2] + (w[0] * v[1] - w[1] * v[0]) + (w_dot[0] * r[1] - w_dot[1] * r[0]) + (w[0] * wr1 - w[1] * wr0)
+
+
+_warm = False
+
+
+def warm():
+    """Compile (or load from numba's cache) every kernel here once, so the first sample does not wait for it: a
+    node calls this at start, before it serves a step."""
+    global _warm
+    if _warm:
+        return
+    import numpy as np
+
+    v, g, o = np.zeros(3), np.ones(3), np.zeros((1, 3))
+    gauss_markov_block(v.copy(), 0.5, g, o, o.copy())
+    random_walk_block(v.copy(), g, o, o.copy())
+    imu_block(o, o, np.eye(3), np.zeros((IMU_DRAWS, 1, 3)), v.copy(), 0.5, g, v.copy(), 0.5, g, v.copy(), g,
+              v.copy(), g, 1.0, 1.0, 10.0, 10.0, o.copy(), o.copy(), np.zeros(1, bool))
+    point_acceleration(v, v, v, v, v, v.copy())
+    _warm = True

@@ -15,6 +15,7 @@ from .baro import Baro, BaroParams
 from .faults import FaultKind, SensorFault, stuck_at, with_offset
 from .gnss import Gnss, GnssParams
 from .imu import Imu, ImuParams
+from .kernels import warm
 from .mag import Mag, MagParams
 from .truth import Truth
 
@@ -77,6 +78,7 @@ class SensorSuite:
     def __init__(self, config: SensorConfig, altitude_origin_m: float, gravity_mps2: float, t_s: float = 0.0):
         self.altitude_origin_m, self.gravity_mps2 = altitude_origin_m, gravity_mps2
         self.config = config
+        warm()                                 # the compiled kernels ready before the first sample
         self.reset(t_s)
 
     def reset(self, t_s: float = 0.0):
