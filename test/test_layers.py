@@ -13,7 +13,7 @@ ROS = ("rclpy", "rcl_interfaces", "builtin_interfaces", "std_msgs", "std_srvs", 
        "sensor_msgs", "diagnostic_msgs", "rosgraph_msgs", "visualization_msgs", "ament_index_python", "rosidl",
        "tf2_msgs", "simulation_interfaces")
 MAVLINK = ("pymavlink",)
-CORE = ("model", "control", "sim", "sensors")           # ROS-free and MAVLink-free
+CORE = ("model", "control", "sim", "sensors", "estimation")           # ROS-free and MAVLink-free
 # rclpy below its public API: only in this module
 RCLPY_INTERNALS = ("_take_service", "_time_source", "take_message")     # and any import of rclpy.impl
 INTERNALS_MODULE = "aerostat_ros/nodes/rclpy_internals.py"
@@ -78,6 +78,9 @@ def _violations(root: Path) -> list:
             if here == "sensors" and there in ("control", "sim", "mavlink", "nodes", "contract", "parameters"):
                 out.append(f"{where} (sensors/ reads the model alone: no control/, sim/, mavlink/, nodes/, contract "
                            "or parameters)")
+            if here == "estimation" and there in ("control", "sim", "mavlink", "nodes", "contract", "parameters"):
+                out.append(f"{where} (estimation/ is a library: no control/, sim/, mavlink/, nodes/, contract or "
+                           "parameters)")
             if here == "sim" and there in ("contract", "nodes", "mavlink"):
                 out.append(f"{where} (sim/ does not import the contract, nodes/ or mavlink/)")
             if here == "mavlink" and (_top(module) in ROS or there in ("nodes", "contract")):

@@ -1,0 +1,266 @@
+"""The navigation filter (docs/estimation.md): an error-state Kalman filter in NED/FRD.
+
+Nominal state: position p, velocity v (NED), attitude q (FRD -> NED), gyro bias b_g and accelerometer bias b_a
+(FRD), the GNSS's slowly varying position error b_n (NED) and the barometer's drift b_p (Pa), both Gauss-Markov
+processes as the sensors' are: without them the filter would average correlated readings as if they were
+independent and claim a position it does not have.  Error state (19): dp, dv, dtheta (a small rotation in the body
+frame: q_true = q (x) dq(dtheta)), db_g, db_a, db_n, db_p.  The IMU drives the prediction (strapdown); GNSS position and velocity, barometric pressure and the
+magnetometer's heading correct it, each gated on its innovation (the test ratio: the normalised innovation
+squared over the gate; above 1 the measurement is refused and counted)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aerostat_ros import frames
+from aerostat_ros.model.atmosphere import R_AIR, isa_temperature_pressure
+
+P_, V_, TH, BG, BA, BN, BP = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15), slice(15, 18),
+                              slice(18, 19))
+ERROR_SIZE = 19
+GNSS_ROWS = 6                  # a GNSS update: position (3), then velocity (3)
+
+
+def skew(v) -> np.ndarray:
+    """[v]x: skew(v) @ u = v x u."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def quat_of_rotation_vector(theta) -> np.ndarray:
+    """q = (cos |theta|/2, sin |theta|/2 theta / |theta|)."""
+    angle = float(np.linalg.norm(theta))
+    if angle < 1e-12:
+        return np.array([1.0, 0.5 * theta[0], 0.5 * theta[1], 0.5 * theta[2]])
+    s = math.sin(0.5 * angle) / angle
+    return np.array([math.cos(0.5 * angle), s * theta[0], s * theta[1], s * theta[2]])
+
+
+@dataclass(frozen=True)
+class FilterConfig:
+    """The filter's noise model (it matches the sensors' figures by default, docs/sensors.md) and gates."""
+    gyro_noise_density: float = 4.9e-5          # rad/s/sqrt(Hz)
+    accel_noise_density: float = 6.9e-4         # m/s^2/sqrt(Hz)
+    gyro_bias_walk: float = 5e-6                # rad/s^2/sqrt(Hz): the bias's drift, walk and instability together
+    accel_bias_walk: float = 5e-5               # m/s^3/sqrt(Hz)
+    gnss_antenna_frd_m: tuple = (0.0, 0.0, -3.0)
+    gnss_error_sigma_m: tuple = (1.6, 1.6, 3.0)   # the receiver's Gauss-Markov error (north, east, down)
+    gnss_error_time_s: float = 60.0
+    gnss_white_sigma_m: float = 0.3
+    imu_frd_m: tuple = (0.3, 0.0, 2.5)
+    baro_frd_m: tuple = (0.3, 0.0, 2.5)
+    baro_noise_sigma_pa: float = 1.2
+    baro_drift_sigma_pa: float = 5.0
+    baro_drift_time_s: float = 600.0
+    heading_sigma_rad: float = math.radians(3.0)
+    declination_deg: float = 0.0
+    gate: float = 25.0                          # on the normalised innovation squared, per update
+    initial_sigma: tuple = (3.0, 0.5, 0.05, 1e-3, 0.05)   # p m, v m/s, attitude rad, b_g rad/s, b_a m/s^2 (per axis)
+    gravity_mps2: float = 9.80665
+    altitude_origin_m: float = 0.0
+
+
+@dataclass
+class Innovation:
+    """One update's outcome: the innovation, its covariance's diagonal, the test ratio, taken or refused."""
+    kind: str
+    innovation: np.ndarray
+    variance: np.ndarray
+    test_ratio: float
+    accepted: bool
+
+
+@dataclass
+class FilterCounters:
+    """What the filter did and refused: predictions, updates taken and refused by kind, inputs refused."""
+    predictions: int = 0
+    accepted: dict = field(default_factory=dict)
+    rejected: dict = field(default_factory=dict)
+    refused_inputs: int = 0                     # non-finite or out-of-order samples
+
+
+class NavFilter:
+    """The filter of one vehicle: ``predict`` with each IMU sample, ``update_*`` with the others.  It aligns on the
+    first GNSS fix (position and velocity) with the attitude levelled from the accelerometer and the heading from the
+    magnetometer."""
+
+    def __init__(self, config: FilterConfig = FilterConfig()):
+        self.config = config
+        self.counters = FilterCounters()
+        self.reset()
+
+    def reset(self):
+        self.p, self.v = np.zeros(3), np.zeros(3)
+        self.q = np.array([1.0, 0.0, 0.0, 0.0])
+        self.bg, self.ba, self.bn, self.bp = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(1)
+        c = self.config
+        self.P = np.diag(np.concatenate([np.repeat(np.square(c.initial_sigma), 3), np.square(c.gnss_error_sigma_m),
+                                         [c.baro_drift_sigma_pa ** 2]]))
+        self.t_s = None
+        self.aligned = False
+        self.last_accel = None
+        self.last_field = None
+        self.last_innovations = {}
+
+    # --- alignment --------------------------------------------------------------------------------------------
+    def _level(self, accel_frd, field_frd=None):
+        """Roll and pitch from the specific force (-g up: f = -R^T g), the heading from the field."""
+        f = np.asarray(accel_frd, float)
+        roll = math.atan2(-f[1], -f[2])
+        pitch = math.atan2(f[0], math.hypot(f[1], f[2]))
+        yaw = 0.0
+        if field_frd is not None:
+            yaw = self._heading_of(field_frd, roll, pitch)
+        self.q = frames.quat_from_euler_zyx(roll, pitch, yaw)
+
+    def _heading_of(self, field_frd, roll, pitch) -> float:
+        """The heading of a field read in the body frame, levelled by roll and pitch (tilt compensation)."""
+        r_level = frames.quat_to_matrix(frames.quat_from_euler_zyx(roll, pitch, 0.0))
+        m = r_level @ np.asarray(field_frd, float)
+        return math.atan2(-m[1], m[0]) + math.radians(self.config.declination_deg)
+
+    # --- prediction -------------------------------------------------------------------------------------------
+    def predict(self, t_s: float, accel_frd, gyro_frd) -> bool:
+        """One IMU sample: the strapdown step over the time since the last one; False (counted) if refused."""
+        a, w = np.asarray(accel_frd, float), np.asarray(gyro_frd, float)
+        if not (math.isfinite(t_s) and np.isfinite(a).all() and np.isfinite(w).all()
+                and (self.t_s is None or t_s > self.t_s)):
+            self.counters.refused_inputs += 1
+            return False
+        self.last_accel = a
+        if self.t_s is None or not self.aligned:
+            self.t_s = t_s
+            return True
+        dt = min(t_s - self.t_s, 1.0)
+        self.t_s = t_s
+        c = self.config
+        R = frames.quat_to_matrix(self.q)
+        f, omega = a - self.ba, w - self.bg
+        acc = R @ f + np.array([0.0, 0.0, c.gravity_mps2])
+        self.p = self.p + self.v * dt + 0.5 * acc * dt * dt
+        self.v = self.v + acc * dt
+        q = frames.quat_multiply(self.q, quat_of_rotation_vector(omega * dt))
+        self.q = q / np.linalg.norm(q)
+        F = np.eye(ERROR_SIZE)
+        F[P_, V_] = np.eye(3) * dt
+        F[V_, TH] = -R @ skew(f) * dt
+        F[V_, BA] = -R * dt
+        F[TH, TH] = np.eye(3) - skew(omega) * dt
+        F[TH, BG] = -np.eye(3) * dt
+        phi = math.exp(-dt / c.gnss_error_time_s)
+        phi_p = math.exp(-dt / c.baro_drift_time_s)
+        F[BN, BN] = np.eye(3) * phi
+        F[BP, BP] = phi_p
+        self.bn, self.bp = self.bn * phi, self.bp * phi_p
+        q_diag = np.concatenate([np.repeat([0.0, c.accel_noise_density ** 2, c.gyro_noise_density ** 2,
+                                            c.gyro_bias_walk ** 2, c.accel_bias_walk ** 2], 3) * dt,
+                                 np.square(c.gnss_error_sigma_m) * (1.0 - phi * phi),
+                                 [c.baro_drift_sigma_pa ** 2 * (1.0 - phi_p * phi_p)]])
+        self.P = F @ self.P @ F.T + np.diag(q_diag)
+        self.counters.predictions += 1
+        return True
+
+    # --- updates ------------------------------------------------------------------------------------------------
+    def _update(self, kind, y, H, R_meas) -> Innovation:
+        S = H @ self.P @ H.T + R_meas
+        S_inv = np.linalg.inv(S)
+        ratio = float(y @ S_inv @ y) / self.config.gate
+        ok = bool(math.isfinite(ratio) and ratio <= 1.0)
+        result = Innovation(kind, y, np.diag(S).copy(), ratio, ok)
+        self.last_innovations[kind] = result
+        counts = self.counters.accepted if ok else self.counters.rejected
+        counts[kind] = counts.get(kind, 0) + 1
+        if not ok:
+            return result
+        K = self.P @ H.T @ S_inv
+        dx = K @ y
+        I_KH = np.eye(ERROR_SIZE) - K @ H
+        self.P = I_KH @ self.P @ I_KH.T + K @ R_meas @ K.T       # Joseph form: stays symmetric, positive
+        self.p = self.p + dx[P_]
+        self.v = self.v + dx[V_]
+        q = frames.quat_multiply(self.q, quat_of_rotation_vector(dx[TH]))
+        self.q = q / np.linalg.norm(q)
+        self.bg = self.bg + dx[BG]
+        self.ba = self.ba + dx[BA]
+        self.bn = self.bn + dx[BN]
+        self.bp = self.bp + dx[BP]
+        return result
+
+    def update_gnss(self, position_ned_m, velocity_ned_mps, position_sigma_m, velocity_sigma_mps):
+        """A fix (the antenna's position, NED about home) and its velocity; position_sigma_m: (h, h, v).  The first
+        fix aligns the filter.  None when refused as input (counted)."""
+        z_p, z_v = np.asarray(position_ned_m, float), np.asarray(velocity_ned_mps, float)
+        sig = np.broadcast_to(np.asarray(position_sigma_m, float), (3,))
+        if not (np.isfinite(z_p).all() and np.isfinite(z_v).all() and np.isfinite(sig).all() and (sig > 0).all()):
+            self.counters.refused_inputs += 1
+            return None
+        r = np.asarray(self.config.gnss_antenna_frd_m, float)
+        if not self.aligned:
+            if self.last_accel is None:
+                return None
+            self._level(self.last_accel, self.last_field)
+            self.p = z_p - frames.quat_to_matrix(self.q) @ r
+            self.v = z_v.copy()
+            self.aligned = True
+            return None
+        R = frames.quat_to_matrix(self.q)
+        H = np.zeros((GNSS_ROWS, ERROR_SIZE))       # position rows, then velocity rows
+        H[:3, P_] = np.eye(3)
+        H[:3, TH] = -R @ skew(r)
+        H[:3, BN] = np.eye(3)
+        H[3:, V_] = np.eye(3)
+        y = np.concatenate([z_p - (self.p + R @ r + self.bn), z_v - self.v])
+        white = min(float(sig.min()), self.config.gnss_white_sigma_m)   # the correlated part is the b_n state's
+        R_meas = np.diag(np.concatenate([np.full(3, white ** 2), np.full(3, velocity_sigma_mps ** 2)]))
+        return self._update("gnss", y, H, R_meas)
+
+    def update_pressure(self, pressure_pa):
+        """A barometer reading: the ISA pressure at the barometer's altitude is the prediction; dp/dh = -p g / (R T)."""
+        if not (math.isfinite(pressure_pa) and pressure_pa > 0) or not self.aligned:
+            if not math.isfinite(pressure_pa) or pressure_pa <= 0:
+                self.counters.refused_inputs += 1
+            return None
+        c = self.config
+        R = frames.quat_to_matrix(self.q)
+        altitude = c.altitude_origin_m - float((self.p + R @ np.asarray(c.baro_frd_m, float))[2])
+        try:
+            temperature, predicted = isa_temperature_pressure(altitude)
+        except ValueError:
+            return None
+        dp_dh = -predicted * c.gravity_mps2 / (R_AIR * temperature)
+        H = np.zeros((1, ERROR_SIZE))
+        H[0, 2] = -dp_dh                         # altitude = h0 - z: dp/dz = -dp/dh
+        H[0, BP] = 1.0
+        return self._update("baro", np.array([pressure_pa - predicted - self.bp[0]]), H,
+                            np.array([[c.baro_noise_sigma_pa ** 2]]))
+
+    def update_heading(self, field_frd_t):
+        """A magnetometer reading, used for the heading alone (a hard iron must not tilt the attitude)."""
+        m = np.asarray(field_frd_t, float)
+        if not (np.isfinite(m).all() and np.linalg.norm(m) > 0):
+            self.counters.refused_inputs += 1
+            return None
+        self.last_field = m
+        if not self.aligned:
+            return None
+        roll, pitch, yaw = frames.euler_zyx_from_quat(self.q)
+        y = (self._heading_of(m, roll, pitch) - yaw + math.pi) % (2 * math.pi) - math.pi
+        R = frames.quat_to_matrix(self.q)
+        H = np.zeros((1, ERROR_SIZE))
+        H[0, TH] = R[2, :]                       # a body-frame rotation dtheta turns the heading by (R dtheta)_z
+        return self._update("heading", np.array([y]), H, np.array([[self.config.heading_sigma_rad ** 2]]))
+
+    # --- what it knows ----------------------------------------------------------------------------------------
+    @property
+    def position_sigma_m(self) -> np.ndarray:
+        return np.sqrt(np.diag(self.P)[P_])
+
+    @property
+    def velocity_sigma_mps(self) -> np.ndarray:
+        return np.sqrt(np.diag(self.P)[V_])
+
+    @property
+    def attitude_sigma_rad(self) -> np.ndarray:
+        return np.sqrt(np.diag(self.P)[TH])
