@@ -60,6 +60,16 @@ class SimEngine:
         self.wind_input_timeout_s = wind_input_timeout_s
         self.sensors = None
         self.reset()
+        self._compile_kernel()
+
+    def _compile_kernel(self):
+        """One RK4 step of a scratch state, so numba compiles (or loads) the stepping kernel now: the first step a
+        client asks for (a lock-step call with its time-out) does not wait for the compiler."""
+        try:
+            self.model.step_in_place(self.x.copy(), self.wrench.copy(), self.dt, 1, 0.0, np.zeros((2, 3)),
+                                     self.wind.profile)
+        except ModelFault:
+            pass                                 # the initial state faults: the first real step says so
 
     def attach_sensors(self, suite):
         """Sensors (aerostat_ros.sensors.suite.SensorSuite) sampled on this engine's clock: each physics chunk ends
