@@ -8,13 +8,16 @@ STAMP := $(VENV)/.installed
 # ROS interface packages built here (interfaces/), rebuilt when a definition, the toolchain or the venv changes
 INTERFACES := $(shell find interfaces -type f -not -name '*.pyc' 2>/dev/null)
 INTERFACES_STAMP := $(VENV)/.interfaces
+# numba's kernels compiled into their caches once, so the first node to start does not wait for the compiler
+KERNELS := $(wildcard aerostat_ros/model/*.py aerostat_ros/sensors/*.py aerostat_ros/sim/*.py)
+KERNELS_STAMP := $(VENV)/.kernels
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_LOG_DIR ?= $(CURDIR)/log/ros
 
 .PHONY: venv run test test-unit test-integration fuzz bench docs figures clean
 
-venv: $(INTERFACES_STAMP)
+venv: $(KERNELS_STAMP)
 
 $(STAMP): requirements.txt requirements-dev.txt requirements-nodeps.txt setup.py setup.cfg package.xml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,25 +31,29 @@ $(INTERFACES_STAMP): $(STAMP) requirements-interfaces.txt $(INTERFACES)
 	bash interfaces/build.sh $(VENV)
 	touch $(INTERFACES_STAMP)
 
-run: $(INTERFACES_STAMP)
+$(KERNELS_STAMP): $(INTERFACES_STAMP) $(KERNELS)
+	$(BIN)/python -m aerostat_ros.cli.compile_kernels
+	touch $(KERNELS_STAMP)
+
+run: $(KERNELS_STAMP)
 	$(BIN)/aerostat_baseline
 	$(BIN)/aerostat-bringup
 
-test: $(INTERFACES_STAMP)
+test: $(KERNELS_STAMP)
 	$(BIN)/python -m pytest -q test
 
 # the edit loop: the quick in-process tests (no nodes, no clients, none of the slow ones)
-test-unit: $(INTERFACES_STAMP)
+test-unit: $(KERNELS_STAMP)
 	$(BIN)/python -m pytest -q -m "unit and not slow" test
 
-test-integration: $(INTERFACES_STAMP)
+test-integration: $(KERNELS_STAMP)
 	$(BIN)/python -m pytest -q -m integration test
 
 # The fuzz harness with ten times the examples of `make test` (and a fresh random seed each run).
-fuzz: $(INTERFACES_STAMP)
+fuzz: $(KERNELS_STAMP)
 	FUZZ_SCALE=10 $(BIN)/python -m pytest -q test/test_fuzz.py test/test_fuzz_nodes.py
 
-bench: $(INTERFACES_STAMP)
+bench: $(KERNELS_STAMP)
 	$(BIN)/python benchmarks/bench_model.py
 	$(BIN)/python benchmarks/bench_sim_node.py
 	$(BIN)/python benchmarks/bench_allocation.py
@@ -61,7 +68,7 @@ bench: $(INTERFACES_STAMP)
 	$(BIN)/python benchmarks/bench_sensors.py
 
 # docs/ros_interface.md from the contract and the parameter tables (test_parameters checks it is current)
-docs: $(INTERFACES_STAMP)
+docs: $(KERNELS_STAMP)
 	$(BIN)/python -m aerostat_ros.cli.interface_docs
 
 clean:
