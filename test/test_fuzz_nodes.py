@@ -188,7 +188,7 @@ def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, c
     pubs["diagnostics"].publish(sensor_status_msg(sensor_status))
     for msg in frames:
         stack["udp"].sendto(msg.pack(GCS_SENDER), ("127.0.0.1", stack["port"]))
-    probe.spin_for(0.05)
+    probe.spin_for(0.1)         # each example sends 17 messages: the nodes take them before the next burst
     assert not all_alive(stack)
 
 
