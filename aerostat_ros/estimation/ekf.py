@@ -18,24 +18,17 @@ import numpy as np
 from aerostat_ros import frames
 from aerostat_ros.model.atmosphere import R_AIR, isa_temperature_pressure
 
+from . import kernels
+
 P_, V_, TH, BG, BA, BN, BP = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15), slice(15, 18),
                               slice(18, 19))
-ERROR_SIZE = 19
+ERROR_SIZE = kernels.ERROR_SIZE
 GNSS_ROWS = 6                  # a GNSS update: position (3), then velocity (3)
 
 
 def skew(v) -> np.ndarray:
     """[v]x: skew(v) @ u = v x u."""
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
-def quat_of_rotation_vector(theta) -> np.ndarray:
-    """q = (cos |theta|/2, sin |theta|/2 theta / |theta|)."""
-    angle = float(np.linalg.norm(theta))
-    if angle < 1e-12:
-        return np.array([1.0, 0.5 * theta[0], 0.5 * theta[1], 0.5 * theta[2]])
-    s = math.sin(0.5 * angle) / angle
-    return np.array([math.cos(0.5 * angle), s * theta[0], s * theta[1], s * theta[2]])
 
 
 @dataclass(frozen=True)
@@ -59,6 +52,7 @@ class FilterConfig:
     gate: float = 25.0                          # on the normalised innovation squared, per update
     initial_sigma: tuple = (3.0, 0.5, 0.05, 1e-3, 0.05)   # p m, v m/s, attitude rad, b_g rad/s, b_a m/s^2 (per axis)
     gravity_mps2: float = 9.80665
+    imu_rate_hz: float = 50.0                   # the white noise's bandwidth in the rates' covariance
     altitude_origin_m: float = 0.0
 
 
@@ -70,6 +64,7 @@ class Innovation:
     variance: np.ndarray
     test_ratio: float
     accepted: bool
+    gate: float
 
 
 @dataclass
@@ -88,6 +83,13 @@ class NavFilter:
 
     def __init__(self, config: FilterConfig = FilterConfig()):
         self.config = config
+        c = config
+        self._white_q = np.array([c.accel_noise_density, c.gyro_noise_density, c.gyro_bias_walk,
+                                  c.accel_bias_walk]) ** 2
+        self._gnss_q = np.square(np.asarray(c.gnss_error_sigma_m, float))
+        self._baro_q = c.baro_drift_sigma_pa ** 2
+        self._F, self._scratch = np.empty((ERROR_SIZE, ERROR_SIZE)), np.empty((ERROR_SIZE, ERROR_SIZE))
+        kernels.warm()
         self.counters = FilterCounters()
         self.reset()
 
@@ -100,6 +102,7 @@ class NavFilter:
                                          [c.baro_drift_sigma_pa ** 2]]))
         self.t_s = None
         self.aligned = False
+        self.heading_aligned = False         # the heading set from the field (at alignment or the first reading after)
         self.last_accel = None
         self.last_field = None
         self.last_innovations = {}
@@ -113,6 +116,7 @@ class NavFilter:
         yaw = 0.0
         if field_frd is not None:
             yaw = self._heading_of(field_frd, roll, pitch)
+            self.heading_aligned = True
         self.q = frames.quat_from_euler_zyx(roll, pitch, yaw)
 
     def _heading_of(self, field_frd, roll, pitch) -> float:
@@ -125,7 +129,7 @@ class NavFilter:
     def predict(self, t_s: float, accel_frd, gyro_frd) -> bool:
         """One IMU sample: the strapdown step over the time since the last one; False (counted) if refused."""
         a, w = np.asarray(accel_frd, float), np.asarray(gyro_frd, float)
-        if not (math.isfinite(t_s) and np.isfinite(a).all() and np.isfinite(w).all()
+        if not (math.isfinite(t_s) and a.shape == w.shape == (3,) and math.isfinite(float(a @ a + w @ w))
                 and (self.t_s is None or t_s > self.t_s)):
             self.counters.refused_inputs += 1
             return False
@@ -136,52 +140,28 @@ class NavFilter:
         dt = min(t_s - self.t_s, 1.0)
         self.t_s = t_s
         c = self.config
-        R = frames.quat_to_matrix(self.q)
-        f, omega = a - self.ba, w - self.bg
-        acc = R @ f + np.array([0.0, 0.0, c.gravity_mps2])
-        self.p = self.p + self.v * dt + 0.5 * acc * dt * dt
-        self.v = self.v + acc * dt
-        q = frames.quat_multiply(self.q, quat_of_rotation_vector(omega * dt))
-        self.q = q / np.linalg.norm(q)
-        F = np.eye(ERROR_SIZE)
-        F[P_, V_] = np.eye(3) * dt
-        F[V_, TH] = -R @ skew(f) * dt
-        F[V_, BA] = -R * dt
-        F[TH, TH] = np.eye(3) - skew(omega) * dt
-        F[TH, BG] = -np.eye(3) * dt
-        phi = math.exp(-dt / c.gnss_error_time_s)
+        phi_n = math.exp(-dt / c.gnss_error_time_s)
         phi_p = math.exp(-dt / c.baro_drift_time_s)
-        F[BN, BN] = np.eye(3) * phi
-        F[BP, BP] = phi_p
-        self.bn, self.bp = self.bn * phi, self.bp * phi_p
-        q_diag = np.concatenate([np.repeat([0.0, c.accel_noise_density ** 2, c.gyro_noise_density ** 2,
-                                            c.gyro_bias_walk ** 2, c.accel_bias_walk ** 2], 3) * dt,
-                                 np.square(c.gnss_error_sigma_m) * (1.0 - phi * phi),
-                                 [c.baro_drift_sigma_pa ** 2 * (1.0 - phi_p * phi_p)]])
-        self.P = F @ self.P @ F.T + np.diag(q_diag)
+        kernels.predict(self.p, self.v, self.q, self.bg, self.ba, self.bn, self.bp, self.P, a, w, dt,
+                        c.gravity_mps2, self._white_q, phi_n, self._gnss_q * (1.0 - phi_n * phi_n), phi_p,
+                        self._baro_q * (1.0 - phi_p * phi_p), self._F, self._scratch)
         self.counters.predictions += 1
         return True
 
     # --- updates ------------------------------------------------------------------------------------------------
     def _update(self, kind, y, H, R_meas) -> Innovation:
-        S = H @ self.P @ H.T + R_meas
-        S_inv = np.linalg.inv(S)
-        ratio = float(y @ S_inv @ y) / self.config.gate
+        dx, s_diag = np.empty(ERROR_SIZE), np.empty(len(y))
+        ratio = float(kernels.kalman_update(self.P, H, y, R_meas, self.config.gate, dx, s_diag))
         ok = bool(math.isfinite(ratio) and ratio <= 1.0)
-        result = Innovation(kind, y, np.diag(S).copy(), ratio, ok)
+        result = Innovation(kind, y, s_diag, ratio, ok, self.config.gate)
         self.last_innovations[kind] = result
         counts = self.counters.accepted if ok else self.counters.rejected
         counts[kind] = counts.get(kind, 0) + 1
         if not ok:
             return result
-        K = self.P @ H.T @ S_inv
-        dx = K @ y
-        I_KH = np.eye(ERROR_SIZE) - K @ H
-        self.P = I_KH @ self.P @ I_KH.T + K @ R_meas @ K.T       # Joseph form: stays symmetric, positive
         self.p = self.p + dx[P_]
         self.v = self.v + dx[V_]
-        q = frames.quat_multiply(self.q, quat_of_rotation_vector(dx[TH]))
-        self.q = q / np.linalg.norm(q)
+        kernels.rotate_by(self.q, dx[TH])
         self.bg = self.bg + dx[BG]
         self.ba = self.ba + dx[BA]
         self.bn = self.bn + dx[BN]
@@ -246,6 +226,10 @@ class NavFilter:
         if not self.aligned:
             return None
         roll, pitch, yaw = frames.euler_zyx_from_quat(self.q)
+        if not self.heading_aligned:              # aligned before the first field: the heading from this one
+            self.q = frames.quat_from_euler_zyx(roll, pitch, self._heading_of(m, roll, pitch))
+            self.heading_aligned = True
+            return None
         y = (self._heading_of(m, roll, pitch) - yaw + math.pi) % (2 * math.pi) - math.pi
         R = frames.quat_to_matrix(self.q)
         H = np.zeros((1, ERROR_SIZE))

@@ -1,9 +1,102 @@
-"""The sensor suite's readings (aerostat_ros.sensors) into the navigation filter: which update each sensor makes.
-The one routing rule the estimator node, the closed loop and the tests share."""
+"""What the estimator takes: one reading type per sensor (the sensor suite's readings have the same fields, so
+they go in as they are), the bounds a reading must keep, the order readings of one instant are fused in, and which
+update each sensor makes.  The one routing rule the estimator node, the closed loop and the tests share."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 from .ekf import NavFilter
+
+RANK = {"imu": 0, "gnss": 1, "baro": 2, "mag": 3}     # readings of the same instant: the IMU's first
+
+MAX_SPECIFIC_FORCE_MPS2 = 2000.0     # beyond any MEMS accelerometer's range
+MAX_RATE_RADPS = 100.0
+MAX_POSITION_M = 1.0e7               # NED about home: beyond the Earth
+MAX_VELOCITY_MPS = 1000.0
+MAX_SIGMA = 1.0e4
+MAX_PRESSURE_PA = 2.0e5
+MAX_FIELD_T = 1.0e-2                 # the Earth's field is ~5e-5 T
+
+
+@dataclass(frozen=True)
+class ImuSample:
+    t_s: float
+    accel_frd_mps2: tuple
+    gyro_frd_radps: tuple
+
+
+@dataclass(frozen=True)
+class GnssFix:
+    t_s: float
+    position_ned_m: tuple              # the antenna, NED about home
+    velocity_ned_mps: tuple
+    horizontal_sigma_m: float
+    vertical_sigma_m: float
+    velocity_sigma_mps: float
+
+
+@dataclass(frozen=True)
+class PressureSample:
+    t_s: float
+    pressure_pa: float
+
+
+@dataclass(frozen=True)
+class FieldSample:
+    t_s: float
+    field_frd_t: tuple
+
+
+def _vector_bad(values, bound, n=3) -> bool:
+    """Not n finite numbers within +-bound."""
+    try:
+        if len(values) != n:
+            return True
+        return not all(math.isfinite(v) and abs(v) <= bound for v in map(float, values))
+    except (TypeError, ValueError):
+        return True
+
+
+def _scalar_bad(value, low, high) -> bool:
+    """Not a finite number in (low, high]."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return True
+    return not (math.isfinite(v) and low < v <= high)
+
+
+def check_reading(sensor: str, r) -> str:
+    """Why a reading cannot be used ('' if it can): an unknown sensor, a stamp not finite or negative, a value not
+    finite, of the wrong size or beyond what the sensor could read."""
+    if sensor not in RANK:
+        return f"unknown sensor {sensor!r}"
+    try:
+        t = float(r.t_s)
+    except (AttributeError, TypeError, ValueError):
+        return "no stamp"
+    if not (math.isfinite(t) and t >= 0.0):
+        return f"stamp {t} s not finite or negative"
+    try:
+        if sensor == "imu":
+            if _vector_bad(r.accel_frd_mps2, MAX_SPECIFIC_FORCE_MPS2) or _vector_bad(r.gyro_frd_radps, MAX_RATE_RADPS):
+                return "IMU sample not finite, not 3 axes, or beyond range"
+        elif sensor == "gnss":
+            if _vector_bad(r.position_ned_m, MAX_POSITION_M) or _vector_bad(r.velocity_ned_mps, MAX_VELOCITY_MPS):
+                return "GNSS fix not finite, not 3 axes, or beyond range"
+            if any(_scalar_bad(s, 0.0, MAX_SIGMA) for s in (r.horizontal_sigma_m, r.vertical_sigma_m,
+                                                              r.velocity_sigma_mps)):
+                return "GNSS accuracy not finite or not positive"
+        elif sensor == "baro":
+            if _scalar_bad(r.pressure_pa, 0.0, MAX_PRESSURE_PA):
+                return "pressure not finite, not positive, or beyond range"
+        elif _vector_bad(r.field_frd_t, MAX_FIELD_T) or not any(float(v) for v in r.field_frd_t):
+            return "magnetic field not finite, not 3 axes, zero, or beyond range"
+    except AttributeError as exc:
+        return f"not a {sensor} reading: {exc}"
+    return ""
 
 
 def feed(nav: NavFilter, sensor: str, reading):

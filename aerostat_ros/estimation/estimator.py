@@ -1,0 +1,243 @@
+"""The estimator of one vehicle (docs/estimation.md §4): the navigation filter (ekf.py) run on a delayed fusion
+horizon, as ArduPilot's EKF3 runs, with an output predictor to the newest IMU sample.
+
+Readings come in any order, each stamped with the instant it is for (a GNSS fix arrives its latency later).  They
+wait in a queue; each IMU sample moves the horizon to its stamp less ``fusion_delay_s`` and the filter takes, in
+stamp order, every reading up to there.  The estimate is the horizon's state carried forward through the IMU samples
+since (strapdown alone).  So the estimate is a function of the readings, not of the order they arrived in: a
+lock-stepped run stays bit-for-bit repeatable.  A reading older than the horizon is late: refused and counted.
+
+Every refusal has its reason, counted; the status says what the estimate is good for (the flags a ground station's
+EKF indicator shows and the navigator's failsafe acts on)."""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernels
+from .ekf import BG, P_, TH, V_, FilterConfig, NavFilter
+from .feed import RANK, check_reading, feed
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """The estimator's own settings, beside the filter's (FilterConfig)."""
+    fusion_delay_s: float = 0.15             # the horizon lags the newest IMU sample: the GNSS latency and a frame
+    max_future_s: float = 0.5                # a reading stamped further ahead of the clock is refused
+    gnss_timeout_s: float = 1.0              # no fix fused for this long: coasting (dead reckoning)
+    horizontal_sigma_limit_m: float = 5.0    # beyond it the position is not good enough for position modes
+    vertical_sigma_limit_m: float = 5.0
+    velocity_sigma_limit_mps: float = 1.0
+    attitude_sigma_limit_rad: float = math.radians(5.0)
+
+    def __post_init__(self):
+        for name, value in vars(self).items():
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be finite and positive, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The vehicle's state at the newest IMU sample (NED/FRD), with the filter's covariance at the horizon."""
+    t_s: float
+    position_ned_m: np.ndarray
+    velocity_ned_mps: np.ndarray
+    q_ned_frd: np.ndarray
+    rates_frd_radps: np.ndarray
+    position_cov: np.ndarray          # (3, 3) NED
+    velocity_cov: np.ndarray          # (3, 3) NED
+    attitude_cov: np.ndarray          # (3, 3) of the body-frame small rotation
+    rates_cov: np.ndarray             # (3, 3) FRD: the gyro's bias uncertainty and white noise
+
+
+@dataclass(frozen=True)
+class EstimatorStatus:
+    """What the estimate is good for, and why not.  Test ratios: sqrt(innovation^2 / (gate variance)), the largest
+    over the group's axes, as ArduPilot reports them (1 = at the gate; NaN before the first update)."""
+    aligned: bool
+    attitude_ok: bool
+    velocity_ok: bool
+    horizontal_position_ok: bool
+    vertical_position_ok: bool
+    gnss_fresh: bool                  # a fix fused within gnss_timeout_s
+    gnss_glitching: bool              # the last fix was refused at the gate
+    horizontal_sigma_m: float
+    vertical_sigma_m: float
+    velocity_sigma_mps: float
+    attitude_sigma_rad: float
+    velocity_test_ratio: float
+    horizontal_position_test_ratio: float
+    vertical_position_test_ratio: float
+    heading_test_ratio: float
+
+    @property
+    def position_ok(self) -> bool:
+        """Good enough for the position modes: aligned, horizontal and vertical within their limits."""
+        return self.aligned and self.horizontal_position_ok and self.vertical_position_ok
+
+    @property
+    def level_and_message(self) -> tuple:
+        """('ok' | 'warn' | 'error', a sentence) for /diagnostics."""
+        if not self.aligned:
+            return "error", "aligning: waiting for the first GNSS fix"
+        if not self.position_ok:
+            return "error", (f"position not good enough: horizontal sigma {self.horizontal_sigma_m:.1f} m, "
+                             f"vertical {self.vertical_sigma_m:.1f} m")
+        if self.gnss_glitching:
+            return "warn", "GNSS glitching: fixes refused at the gate"
+        if not self.gnss_fresh:
+            return "warn", f"coasting: no GNSS fix (horizontal sigma {self.horizontal_sigma_m:.1f} m)"
+        return "ok", "aligned, GNSS fused"
+
+
+def _ratio(innovation, groups) -> float:
+    if innovation is None:
+        return math.nan
+    y, s, gate = innovation.innovation, innovation.variance, innovation.gate
+    return math.sqrt(max(float(y[i]) ** 2 / (gate * float(s[i])) for i in groups))
+
+
+class Estimator:
+    """``add`` each reading as it comes; ``estimate()`` after an IMU sample; ``status()``; ``reset()``."""
+
+    def __init__(self, filter_config: FilterConfig = FilterConfig(), config: EstimatorConfig = EstimatorConfig()):
+        self.config = config
+        self.nav = NavFilter(filter_config)
+        self.refused = Counter()          # reason -> count, for every reading refused here
+        self.late = 0
+        self.resets = 0
+        self._clear()
+
+    def _clear(self):
+        self.nav.reset()
+        self.queue = []                    # heap of (t_s, rank, seq, sensor, reading) not yet fused
+        self.recent_imu = []               # IMU samples after the horizon: (t_s, accel, gyro)
+        self.seq = 0
+        self.horizon_s = -math.inf
+        self.newest_imu_s = None
+        self.last_gnss_fused_s = None
+        self.gnss_glitching = False
+        self._output = None                # (p, v, q, t_s) at the newest IMU sample
+        self._R = np.empty((3, 3))
+
+    def reset(self):
+        """Start again from nothing: the next fix aligns it (the counters are kept, the resets counted)."""
+        self._clear()
+        self.resets += 1
+
+    # --- in ---------------------------------------------------------------------------------------------------
+    def refuse(self, reason: str) -> str:
+        self.refused[reason] += 1
+        return reason
+
+    def add(self, sensor: str, reading, now_s: float | None = None) -> str:
+        """Take one reading ('' when taken, else why not: counted).  ``now_s``: the clock, for the future check
+        (None: no clock yet)."""
+        reason = check_reading(sensor, reading)
+        if reason:
+            return self.refuse(reason)
+        t = float(reading.t_s)
+        if now_s is not None and t > now_s + self.config.max_future_s:
+            return self.refuse(f"stamp {t:.3f} s is ahead of the clock ({now_s:.3f} s)")
+        if sensor == "imu" and self.newest_imu_s is not None and t <= self.newest_imu_s:
+            return self.refuse("IMU stamp not after the last sample's")
+        if t <= self.horizon_s:
+            self.late += 1
+            return self.refuse("late: stamped before the fusion horizon")
+        heapq.heappush(self.queue, (t, RANK[sensor], self.seq, sensor, reading))
+        self.seq += 1
+        if sensor == "imu":
+            self.newest_imu_s = t
+            self.recent_imu.append((t, np.asarray(reading.accel_frd_mps2, float),
+                                    np.asarray(reading.gyro_frd_radps, float)))
+            self._advance()
+        return ""
+
+    def _advance(self):
+        """Fuse everything up to the new horizon, in stamp order; then carry the state to the newest sample."""
+        self.horizon_s = self.newest_imu_s - self.config.fusion_delay_s
+        nav = self.nav
+        corrected = False                      # the horizon's state changed by more than a prediction
+        while self.queue and self.queue[0][0] <= self.horizon_s:
+            t, _, _, sensor, reading = heapq.heappop(self.queue)
+            was_aligned = nav.aligned
+            result = feed(nav, sensor, reading)
+            if sensor == "imu":
+                continue
+            corrected = corrected or nav.aligned != was_aligned or bool(result is not None and result.accepted)
+            if sensor == "gnss" and result is not None:
+                self.gnss_glitching = not result.accepted
+                if result.accepted:
+                    self.last_gnss_fused_s = t
+            elif sensor == "gnss" and nav.aligned and not was_aligned:
+                self.last_gnss_fused_s = t                 # the fix that aligned it
+        while self.recent_imu and self.recent_imu[0][0] <= self.horizon_s:
+            self.recent_imu.pop(0)
+        if not nav.aligned:
+            self._output = None
+        elif corrected or self._output is None:
+            self._output = self._predict_output()
+        else:                                  # the same chain of steps as a full pass, one step on
+            p, v, q, t_prev = self._output
+            _, accel, gyro = self.recent_imu[-1]
+            kernels.strapdown(p, v, q, accel, gyro, nav.ba, nav.bg, min(self.newest_imu_s - t_prev, 1.0),
+                              nav.config.gravity_mps2, self._R)
+            self._output = (p, v, q, self.newest_imu_s)
+
+    def _predict_output(self):
+        """The horizon's state through every IMU sample since: (p, v, q, t_s)."""
+        nav = self.nav
+        p, v, q = nav.p.copy(), nav.v.copy(), nav.q.copy()
+        recent = [s for s in self.recent_imu if s[0] > nav.t_s]
+        if recent:
+            kernels.propagate(p, v, q, nav.ba, nav.bg, np.array([s[0] for s in recent]),
+                              np.array([s[1] for s in recent]), np.array([s[2] for s in recent]), nav.t_s,
+                              nav.config.gravity_mps2)
+        return p, v, q, self.newest_imu_s
+
+    # --- out --------------------------------------------------------------------------------------------------
+    def estimate(self) -> Estimate | None:
+        """The state at the newest IMU sample, or None until aligned."""
+        if self._output is None:
+            return None
+        nav = self.nav
+        p, v, q, t_s = self._output
+        P = nav.P
+        gyro_var = nav.config.gyro_noise_density ** 2 * 0.5 * nav.config.imu_rate_hz    # white, per sample
+        return Estimate(t_s, p.copy(), v.copy(), q.copy(), self.recent_imu[-1][2] - nav.bg, P[P_, P_].copy(),
+                        P[V_, V_].copy(), P[TH, TH].copy(), P[BG, BG] + np.eye(3) * gyro_var)
+
+    def status(self) -> EstimatorStatus:
+        nav, c = self.nav, self.config
+        sig_p, sig_v, sig_th = nav.position_sigma_m, nav.velocity_sigma_mps, nav.attitude_sigma_rad
+        h, vert = float(max(sig_p[0], sig_p[1])), float(sig_p[2])
+        gnss_fresh = (self.last_gnss_fused_s is not None
+                      and self.horizon_s - self.last_gnss_fused_s <= c.gnss_timeout_s)
+        last = nav.last_innovations
+        gnss, baro, heading = last.get("gnss"), last.get("baro"), last.get("heading")
+        vertical_ratio = _ratio(baro, (0,)) if baro is not None else _ratio(gnss, (2,))
+        return EstimatorStatus(
+            aligned=nav.aligned, attitude_ok=nav.aligned and float(sig_th.max()) <= c.attitude_sigma_limit_rad,
+            velocity_ok=nav.aligned and float(sig_v.max()) <= c.velocity_sigma_limit_mps,
+            horizontal_position_ok=nav.aligned and h <= c.horizontal_sigma_limit_m,
+            vertical_position_ok=nav.aligned and vert <= c.vertical_sigma_limit_m,
+            gnss_fresh=gnss_fresh, gnss_glitching=self.gnss_glitching,
+            horizontal_sigma_m=h, vertical_sigma_m=vert, velocity_sigma_mps=float(sig_v.max()),
+            attitude_sigma_rad=float(sig_th.max()),
+            velocity_test_ratio=_ratio(gnss, (3, 4, 5)), horizontal_position_test_ratio=_ratio(gnss, (0, 1)),
+            vertical_position_test_ratio=vertical_ratio, heading_test_ratio=_ratio(heading, (0,)))
+
+    def counters(self) -> dict:
+        """Every count, by name: predictions, updates taken and refused by kind, readings refused, late, resets."""
+        n = self.nav.counters
+        out = {"predictions": n.predictions, "refused_readings": sum(self.refused.values()),
+               "late_readings": self.late, "resets": self.resets, "filter_refused_inputs": n.refused_inputs}
+        for kind in ("gnss", "baro", "heading"):
+            out[f"{kind}_accepted"] = n.accepted.get(kind, 0)
+            out[f"{kind}_rejected"] = n.rejected.get(kind, 0)
+        return out
