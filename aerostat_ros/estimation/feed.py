@@ -22,6 +22,7 @@ MAX_FIELD_T = 1.0e-2                 # the Earth's field is ~5e-5 T
 
 @dataclass(frozen=True)
 class ImuSample:
+    """An IMU sample: specific force and rates in the IMU's axes (FRD, as base_link's)."""
     t_s: float
     accel_frd_mps2: tuple
     gyro_frd_radps: tuple
@@ -29,6 +30,7 @@ class ImuSample:
 
 @dataclass(frozen=True)
 class GnssFix:
+    """A fix for the instant t_s (it arrives a latency later), with its accuracy."""
     t_s: float
     position_ned_m: tuple              # the antenna, NED about home
     velocity_ned_mps: tuple
@@ -39,12 +41,14 @@ class GnssFix:
 
 @dataclass(frozen=True)
 class PressureSample:
+    """A barometer's static pressure."""
     t_s: float
     pressure_pa: float
 
 
 @dataclass(frozen=True)
 class FieldSample:
+    """A magnetometer's field in its axes (FRD)."""
     t_s: float
     field_frd_t: tuple
 
