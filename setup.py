@@ -33,6 +33,7 @@ setup(
             "aerostat_allocator = aerostat_ros.nodes.allocator_node:main",
             "aerostat_mavlink_bridge = aerostat_ros.nodes.mavlink_bridge_node:main",
             "aerostat_controller = aerostat_ros.nodes.controller_node:main",
+            "aerostat_estimator = aerostat_ros.nodes.estimator_node:main",
             "aerostat-record = aerostat_ros.nodes.recorder_node:main",
             "aerostat_viewer = aerostat_ros.nodes.viewer_node:main",
             "aerostat-plot = aerostat_ros.cli.plot:main",

@@ -183,9 +183,26 @@ def odometry_to_ned(position_enu, orientation_wxyz_enu_flu, linear_flu, angular_
 
 def geodetic_to_ned(lat_deg, lon_deg, alt_m, home_lat_deg, home_lon_deg, home_alt_m):
     """The local NED position (m) of a geodetic point (WGS-84), in the frame whose origin is the home position;
-    the inverse of ned_to_geodetic."""
-    import pymap3d
+    the inverse of ned_to_geodetic: the ECEF offset from home rotated into home's NED axes."""
+    lat, lon = math.radians(home_lat_deg), math.radians(home_lon_deg)
+    sl, cl, so, co = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
+    x, y, z = geodetic_to_ecef(lat_deg, lon_deg, alt_m)
+    x0, y0, z0 = geodetic_to_ecef(home_lat_deg, home_lon_deg, home_alt_m)
+    dx, dy, dz = x - x0, y - y0, z - z0
+    return np.array([-sl * co * dx - sl * so * dy + cl * dz,
+                     -so * dx + co * dy,
+                     -cl * co * dx - cl * so * dy - sl * dz])
 
-    n, e, d = pymap3d.geodetic2ned(float(lat_deg), float(lon_deg), float(alt_m), home_lat_deg, home_lon_deg,
-                                   home_alt_m)
-    return np.array([float(n), float(e), float(d)])
+
+_NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+_FRD_TO_FLU = np.diag([1.0, -1.0, -1.0])
+
+
+def covariance_ned_to_enu(c):
+    """A 3x3 covariance of an earth-frame vector, NED -> ENU: T C T^T."""
+    return _NED_TO_ENU @ np.asarray(c, dtype=float) @ _NED_TO_ENU.T
+
+
+def covariance_frd_to_flu(c):
+    """A 3x3 covariance of a body-frame vector, FRD -> FLU."""
+    return _FRD_TO_FLU @ np.asarray(c, dtype=float) @ _FRD_TO_FLU

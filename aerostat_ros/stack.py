@@ -20,6 +20,7 @@ class StackNode:
 STACK = (
     StackNode("aerostat_sim", "aerostat_ros.nodes.sim_node", "aerostat_sim.yaml", owns_clock=True),
     StackNode("aerostat_allocator", "aerostat_ros.nodes.allocator_node", "aerostat_allocator.yaml", owns_clock=False),
+    StackNode("aerostat_estimator", "aerostat_ros.nodes.estimator_node", "aerostat_estimator.yaml", owns_clock=False),
     StackNode("aerostat_mavlink_bridge", "aerostat_ros.nodes.mavlink_bridge_node", "aerostat_mavlink_bridge.yaml",
               owns_clock=False),
     StackNode("aerostat_controller", "aerostat_ros.nodes.controller_node", "aerostat_controller.yaml",
@@ -42,14 +43,14 @@ class PlannedNode:
 
 def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bool = True,
          preset: str | None = None, view: bool = True, allocator_in_sim: bool = False) -> list:
-    """The processes of the stack.  One vehicle: sim, allocator, bridge and controller in ``namespace``.  A fleet of
-    n: one sim (namespace /) hosting aerostat1..n (each under /aerostatK, frames aerostatK/...), and per vehicle an
-    allocator, a MAVLink bridge and a controller in /aerostatK, the bridge as MAVLink system K sending to
+    """The processes of the stack.  One vehicle: sim, allocator, estimator, bridge and controller in ``namespace``.
+    A fleet of n: one sim (namespace /) hosting aerostat1..n (each under /aerostatK, frames aerostatK/...), and per
+    vehicle an allocator, an estimator, a MAVLink bridge and a controller in /aerostatK, the bridge as MAVLink system K sending to
     127.0.0.1:14550+10(K-1) and 14540+10(K-1), the viewer serving Foxglove on 127.0.0.1:8765+(K-1).  Every node but
     the sim runs on the sim's /clock when ``use_sim_time``.  ``view`` False leaves the viewers out.
     ``allocator_in_sim``: no allocator processes; the sim hosts each vehicle's allocator (allocator_in_process,
     with the allocator's parameter file)."""
-    sim, allocator, bridge, controller, viewer = STACK
+    sim, allocator, estimator, bridge, controller, viewer = STACK
 
     def params(node, **extra):
         out = {"use_sim_time": bool(use_sim_time and not node.owns_clock)}
@@ -72,6 +73,8 @@ def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bo
         if not allocator_in_sim:
             out.append(PlannedNode(f"{allocator.name}[{name}]", allocator, f"/{name}",
                                    params(allocator, frame_prefix=f"{name}/")))
+        out.append(PlannedNode(f"{estimator.name}[{name}]", estimator, f"/{name}",
+                               params(estimator, frame_prefix=f"{name}/")))
         endpoints = [f"udpout:127.0.0.1:{fleet_port(14550, k)}", f"udpout:127.0.0.1:{fleet_port(14540, k)}"]
         out.append(PlannedNode(f"{bridge.name}[{name}]", bridge, f"/{name}",
                                params(bridge, frame_prefix=f"{name}/", system_id=k, endpoints=endpoints,

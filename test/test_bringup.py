@@ -139,21 +139,24 @@ def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
 
     one = plan(1)
     assert [p.node.name for p in one] == [n.name for n in STACK] and {p.namespace for p in one} == {"/aerostat"}
-    assert [p.parameters["use_sim_time"] for p in one] == [False, True, True, True, True]  # the sim owns the clock
+    assert [p.parameters["use_sim_time"] for p in one] == [False] + [True] * 5      # the sim owns the clock
     assert [p.node.name for p in plan(1, view=False)] == [n.name for n in STACK if n.name != "aerostat_viewer"]
     fleet = plan(3, preset="stratospheric")
-    assert len(fleet) == 1 + 4 * 3 and fleet[0].parameters["vehicles"] == ["aerostat1", "aerostat2", "aerostat3"]
+    assert len(fleet) == 1 + 5 * 3 and fleet[0].parameters["vehicles"] == ["aerostat1", "aerostat2", "aerostat3"]
     bridges = [p for p in fleet if p.node.name == "aerostat_mavlink_bridge"]
     assert [b.parameters["system_id"] for b in bridges] == [1, 2, 3]
     assert bridges[2].parameters["endpoints"] == ["udpout:127.0.0.1:14570", "udpout:127.0.0.1:14560"]
     assert all(p.parameters["model_preset"] == "stratospheric" for p in fleet)
     assert [p.parameters["foxglove_port"] for p in fleet if p.node.name == "aerostat_viewer"] == [8765, 8766, 8767]
+    estimators = [p for p in fleet if p.node.name == "aerostat_estimator"]
+    assert [(e.namespace, e.parameters["frame_prefix"]) for e in estimators] == [
+        (f"/aerostat{k}", f"aerostat{k}/") for k in (1, 2, 3)]
     args = ros_arguments(bridges[1], ROOT / "config")
     assert args[:2] == ["--ros-args", "--params-file"] and "__ns:=/aerostat2" in args
     assert "frame_prefix:=aerostat2/" in args
     assert "endpoints:=['udpout:127.0.0.1:14560','udpout:127.0.0.1:14550']" in args
     hosted = plan(2, allocator_in_sim=True)              # the allocators in the sim's process: no process of theirs
-    assert "aerostat_allocator" not in [p.node.name for p in hosted] and len(hosted) == 1 + 3 * 2
+    assert "aerostat_allocator" not in [p.node.name for p in hosted] and len(hosted) == 1 + 4 * 2
     assert hosted[0].parameters["allocator_in_process"] is True
     assert f"allocator_params_file:={ROOT / 'config' / 'aerostat_allocator.yaml'}" in ros_arguments(hosted[0],
                                                                                                   ROOT / "config")

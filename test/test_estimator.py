@@ -145,7 +145,7 @@ def fix(t, pos=(0.0, 0.0, -3.0)):
 
 
 @pytest.mark.parametrize("sensor, reading, reason", [
-    ("imu", imu(math.nan), "stamp nan"),
+    ("imu", imu(math.nan), "stamp not finite"),
     ("imu", imu(-1.0), "negative"),
     ("imu", imu(1.0, accel=(math.nan, 0.0, 0.0)), "IMU sample"),
     ("imu", imu(1.0, gyro=(math.inf, 0.0, 0.0)), "IMU sample"),
@@ -201,3 +201,24 @@ def test_it_aligns_on_the_first_fix_and_a_reset_starts_it_again():
 def test_a_bad_setting_is_refused(field, value):
     with pytest.raises(ValueError, match=field):
         EstimatorConfig(**{field: value})
+
+
+def glitch_run(reset_s):
+    """A GNSS that jumps 60 m north at 20 s and stays there (the vehicle reset elsewhere, a new datum)."""
+    jump = SensorFault.make("gnss", "jump", 0.0, 0.0, (60.0, 0.0, 0.0))
+    frames = readings(45.0, faults=[(20.0, jump)])
+    est = Estimator(config=EstimatorConfig(gnss_glitch_reset_s=reset_s))
+    run(frames, est)
+    return est, est.estimate().position_ned_m[0] - frames[-1][0][0]
+
+
+def test_fixes_refused_for_the_glitch_time_reset_the_position_to_them():
+    est, north_error = glitch_run(10.0)
+    assert est.position_resets == 1 and est.nav.counters.rejected["gnss"] >= 45
+    assert abs(north_error - 60.0) < 5.0                              # it follows the fixes again
+    assert est.status().gnss_fresh and not est.status().gnss_glitching
+
+
+def test_without_the_glitch_reset_it_refuses_them_for_ever():
+    est, north_error = glitch_run(1e6)
+    assert est.position_resets == 0 and abs(north_error) < 5.0 and est.status().gnss_glitching

@@ -13,12 +13,13 @@ from pathlib import Path
 
 from aerostat_ros import contract
 from aerostat_ros.param import markdown_table
-from aerostat_ros.parameters import allocator, bridge, controller, recorder, sim, viewer
+from aerostat_ros.parameters import allocator, bridge, controller, estimator, recorder, sim, viewer
 
 # node -> (its executable, its parameter table), in the order the page shows them
 NODES = {
     "aerostat_sim": ("aerostat_sim", sim.PARAMS),
     "aerostat_allocator": ("aerostat_allocator", allocator.PARAMS),
+    "aerostat_estimator": ("aerostat_estimator", estimator.PARAMS),
     "aerostat_controller": ("aerostat_controller", controller.PARAMS),
     "aerostat_mavlink_bridge": ("aerostat_mavlink_bridge", bridge.PARAMS),
     "aerostat_viewer": ("aerostat_viewer", viewer.PARAMS),

@@ -196,6 +196,22 @@ class NavFilter:
         R_meas = np.diag(np.concatenate([np.full(3, white ** 2), np.full(3, velocity_sigma_mps ** 2)]))
         return self._update("gnss", y, H, R_meas)
 
+    def reset_to_fix(self, position_ned_m, velocity_ned_mps):
+        """Position and velocity set to a fix (the antenna's, as update_gnss takes it), the GNSS error state to zero,
+        their covariance to the initial one and uncorrelated: after a jump the gate would refuse for ever."""
+        R = frames.quat_to_matrix(self.q)
+        self.p = np.asarray(position_ned_m, float) - R @ np.asarray(self.config.gnss_antenna_frd_m, float)
+        self.v = np.asarray(velocity_ned_mps, float).copy()
+        self.bn = np.zeros(3)
+        c = self.config
+        for block, sigma in ((P_, c.initial_sigma[0]), (V_, c.initial_sigma[1])):
+            self.P[block, :] = 0.0
+            self.P[:, block] = 0.0
+            self.P[block, block] = np.eye(3) * sigma ** 2
+        self.P[BN, :] = 0.0
+        self.P[:, BN] = 0.0
+        self.P[BN, BN] = np.diag(np.square(c.gnss_error_sigma_m))
+
     def update_pressure(self, pressure_pa):
         """A barometer reading: the ISA pressure at the barometer's altitude is the prediction; dp/dh = -p g / (R T)."""
         if not (math.isfinite(pressure_pa) and pressure_pa > 0) or not self.aligned:

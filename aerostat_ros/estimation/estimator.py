@@ -30,6 +30,7 @@ class EstimatorConfig:
     fusion_delay_s: float = 0.15             # the horizon lags the newest IMU sample: the GNSS latency and a frame
     max_future_s: float = 0.5                # a reading stamped further ahead of the clock is refused
     gnss_timeout_s: float = 1.0              # no fix fused for this long: coasting (dead reckoning)
+    gnss_glitch_reset_s: float = 10.0        # fixes refused for this long: position and velocity reset to the fix
     horizontal_sigma_limit_m: float = 5.0    # beyond it the position is not good enough for position modes
     vertical_sigma_limit_m: float = 5.0
     velocity_sigma_limit_mps: float = 1.0
@@ -111,6 +112,8 @@ class Estimator:
         self.refused = Counter()          # reason -> count, for every reading refused here
         self.late = 0
         self.resets = 0
+        self.position_resets = 0
+        self.imu_gaps = 0
         self._clear()
 
     def _clear(self):
@@ -122,6 +125,7 @@ class Estimator:
         self.newest_imu_s = None
         self.last_gnss_fused_s = None
         self.gnss_glitching = False
+        self.glitch_since_s = None         # the first of the fixes refused in a row
         self._output = None                # (p, v, q, t_s) at the newest IMU sample
         self._R = np.empty((3, 3))
 
@@ -132,6 +136,7 @@ class Estimator:
 
     # --- in ---------------------------------------------------------------------------------------------------
     def refuse(self, reason: str) -> str:
+        """Count a refusal under its reason (a fixed sentence, so the counts stay few) and return it."""
         self.refused[reason] += 1
         return reason
 
@@ -143,7 +148,7 @@ class Estimator:
             return self.refuse(reason)
         t = float(reading.t_s)
         if now_s is not None and t > now_s + self.config.max_future_s:
-            return self.refuse(f"stamp {t:.3f} s is ahead of the clock ({now_s:.3f} s)")
+            return self.refuse("stamp ahead of the clock")
         if sensor == "imu" and self.newest_imu_s is not None and t <= self.newest_imu_s:
             return self.refuse("IMU stamp not after the last sample's")
         if t <= self.horizon_s:
@@ -152,6 +157,9 @@ class Estimator:
         heapq.heappush(self.queue, (t, RANK[sensor], self.seq, sensor, reading))
         self.seq += 1
         if sensor == "imu":
+            period = 1.0 / self.nav.config.imu_rate_hz
+            if self.newest_imu_s is not None and t - self.newest_imu_s > 1.5 * period:
+                self.imu_gaps += 1                 # samples missing upstream (a dropout, a full queue)
             self.newest_imu_s = t
             self.recent_imu.append((t, np.asarray(reading.accel_frd_mps2, float),
                                     np.asarray(reading.gyro_frd_radps, float)))
@@ -171,9 +179,7 @@ class Estimator:
                 continue
             corrected = corrected or nav.aligned != was_aligned or bool(result is not None and result.accepted)
             if sensor == "gnss" and result is not None:
-                self.gnss_glitching = not result.accepted
-                if result.accepted:
-                    self.last_gnss_fused_s = t
+                self._gnss_outcome(t, reading, result.accepted)
             elif sensor == "gnss" and nav.aligned and not was_aligned:
                 self.last_gnss_fused_s = t                 # the fix that aligned it
         while self.recent_imu and self.recent_imu[0][0] <= self.horizon_s:
@@ -188,6 +194,19 @@ class Estimator:
             kernels.strapdown(p, v, q, accel, gyro, nav.ba, nav.bg, min(self.newest_imu_s - t_prev, 1.0),
                               nav.config.gravity_mps2, self._R)
             self._output = (p, v, q, self.newest_imu_s)
+
+    def _gnss_outcome(self, t, reading, accepted):
+        """A fix fused or refused; refused for gnss_glitch_reset_s on end, the filter is reset to the fix."""
+        self.gnss_glitching = not accepted
+        if accepted:
+            self.last_gnss_fused_s, self.glitch_since_s = t, None
+            return
+        if self.glitch_since_s is None:
+            self.glitch_since_s = t
+        elif t - self.glitch_since_s >= self.config.gnss_glitch_reset_s:
+            self.nav.reset_to_fix(reading.position_ned_m, reading.velocity_ned_mps)
+            self.position_resets += 1
+            self.last_gnss_fused_s, self.glitch_since_s, self.gnss_glitching = t, None, False
 
     def _predict_output(self):
         """The horizon's state through every IMU sample since: (p, v, q, t_s)."""
@@ -233,10 +252,12 @@ class Estimator:
             vertical_position_test_ratio=vertical_ratio, heading_test_ratio=_ratio(heading, (0,)))
 
     def counters(self) -> dict:
-        """Every count, by name: predictions, updates taken and refused by kind, readings refused, late, resets."""
+        """Every count, by name: predictions, updates taken and refused by kind, readings refused and late, resets
+        (asked, and to a fix after a glitch), gaps in the IMU's samples."""
         n = self.nav.counters
         out = {"predictions": n.predictions, "refused_readings": sum(self.refused.values()),
-               "late_readings": self.late, "resets": self.resets, "filter_refused_inputs": n.refused_inputs}
+               "late_readings": self.late, "resets": self.resets, "position_resets": self.position_resets,
+               "imu_gaps": self.imu_gaps, "filter_refused_inputs": n.refused_inputs}
         for kind in ("gnss", "baro", "heading"):
             out[f"{kind}_accepted"] = n.accepted.get(kind, 0)
             out[f"{kind}_rejected"] = n.rejected.get(kind, 0)

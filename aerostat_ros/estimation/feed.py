@@ -76,13 +76,13 @@ def check_reading(sensor: str, r) -> str:
     """Why a reading cannot be used ('' if it can): an unknown sensor, a stamp not finite or negative, a value not
     finite, of the wrong size or beyond what the sensor could read."""
     if sensor not in RANK:
-        return f"unknown sensor {sensor!r}"
+        return "unknown sensor"
     try:
         t = float(r.t_s)
     except (AttributeError, TypeError, ValueError):
         return "no stamp"
     if not (math.isfinite(t) and t >= 0.0):
-        return f"stamp {t} s not finite or negative"
+        return "stamp not finite or negative"
     try:
         if sensor == "imu":
             if _vector_bad(r.accel_frd_mps2, MAX_SPECIFIC_FORCE_MPS2) or _vector_bad(r.gyro_frd_radps, MAX_RATE_RADPS):
@@ -98,8 +98,8 @@ def check_reading(sensor: str, r) -> str:
                 return "pressure not finite, not positive, or beyond range"
         elif _vector_bad(r.field_frd_t, MAX_FIELD_T) or not any(float(v) for v in r.field_frd_t):
             return "magnetic field not finite, not 3 axes, zero, or beyond range"
-    except AttributeError as exc:
-        return f"not a {sensor} reading: {exc}"
+    except AttributeError:
+        return f"not a {sensor} reading"
     return ""
 
 

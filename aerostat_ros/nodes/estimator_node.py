@@ -1,0 +1,300 @@
+"""aerostat_estimator: the navigation filter of one vehicle (aerostat_ros.estimation) as a ROS 2 node.
+
+An adapter: it turns the sensor topics into the estimator's readings (frames from aerostat_ros.frames, fixes read
+about home), and the estimate into odom/estimate (nav_msgs/Odometry with the filter's covariance), the transform
+odom -> base_link_estimate on /tf, and its status on /diagnostics.  It publishes once per IMU sample, stamped with
+that sample's sim time, so in the controller lock-step the controller answers each frame from the estimate.
+
+Every reading the estimator refuses is counted by reason and logged (throttled); the node keeps its last good
+estimate and never publishes a non-finite one.  estimator/reset starts it again; so does sim time going back (the
+sim was reset).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+
+from aerostat_ros import contract, frames
+from aerostat_ros.estimation.ekf import FilterConfig
+from aerostat_ros.estimation.estimator import Estimator, EstimatorConfig
+from aerostat_ros.estimation.feed import FieldSample, GnssFix, ImuSample, PressureSample
+from aerostat_ros.model.params import ParameterError
+from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, guarded, model_params_of, prefixed, qos_of,
+                                       run_node, seconds_of, stamp_of, vehicle_name)
+from aerostat_ros.parameters.estimator import PARAMS, RUNTIME
+
+NAVSAT_STATUS_NO_FIX = -1
+COVARIANCE_TYPE_UNKNOWN = 0
+TIME_JUMP_BACK_S = 1.0             # sim time this far behind the last IMU sample: the sim was reset
+ESTIMATOR_KEYS = ("max_future_s", "gnss_timeout_s", "gnss_glitch_reset_s", "horizontal_sigma_limit_m",
+                  "vertical_sigma_limit_m", "velocity_sigma_limit_mps")
+
+
+def filter_config_of(p: dict, model) -> FilterConfig:
+    """The filter's settings from the node's parameters and the model (its altitude is the NED origin's)."""
+    return FilterConfig(
+        gyro_noise_density=p["gyro_noise_density"], accel_noise_density=p["accel_noise_density"],
+        gyro_bias_walk=p["gyro_bias_walk"], accel_bias_walk=p["accel_bias_walk"],
+        gnss_antenna_frd_m=tuple(frames.flu_to_frd(p["gnss_position_m"]).tolist()),
+        gnss_error_sigma_m=tuple(p["gnss_error_sigma_m"]), gnss_error_time_s=p["gnss_error_time_s"],
+        imu_frd_m=tuple(frames.flu_to_frd(p["imu_position_m"]).tolist()),
+        baro_frd_m=tuple(frames.flu_to_frd(p["baro_position_m"]).tolist()),
+        baro_noise_sigma_pa=p["baro_noise_sigma_pa"], heading_sigma_rad=math.radians(p["heading_sigma_deg"]),
+        declination_deg=p["mag_declination_deg"], gate=p["innovation_gate"], gravity_mps2=model.gravity_mps2,
+        altitude_origin_m=model.altitude_m, imu_rate_hz=p["imu_rate_hz"])
+
+
+def _vec(v) -> tuple:
+    return (float(v.x), float(v.y), float(v.z))
+
+
+def _sigma(*variances) -> float:
+    """The largest of the axes' sigmas; NaN (refused by the estimator) when a variance is negative (unknown)."""
+    return math.sqrt(max(variances)) if min(variances) >= 0 else math.nan
+
+
+def _block(c, rows, cols, n=6) -> list:
+    """A 3x3 block into an n x n row-major covariance."""
+    out = [0.0] * (n * n)
+    for i in range(3):
+        for j in range(3):
+            out[(rows + i) * n + cols + j] = float(c[i, j])
+    return out
+
+
+class EstimatorNode(Node):
+    """aerostat_estimator: sensor topics in; odom/estimate, /tf and /diagnostics out."""
+
+    def __init__(self, **kwargs):
+        self.contract = contract.load("aerostat_estimator")
+        super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
+        p = declare_parameters(self, PARAMS)
+        for prm in PARAMS:
+            refusal = prm.array_refusal(p[prm.name])
+            if refusal:
+                raise ParameterError(prm.name, refusal)
+        self.params = p
+        self.model_params = model_params_of(p)
+        try:
+            self.estimator = Estimator(filter_config_of(p, self.model_params),
+                                       EstimatorConfig(fusion_delay_s=p["fusion_delay_s"],
+                                                       **{k: p[k] for k in ESTIMATOR_KEYS}))
+        except ValueError as exc:
+            raise ParameterError("estimator", str(exc)) from None
+        self.home = (p["home_lat_deg"], p["home_lon_deg"], self.model_params.altitude_m)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        t = self.contract.topics
+        self.frame_world = prefixed(p["frame_prefix"], self.contract.frames["world"])
+        self.frame_estimate = prefixed(p["frame_prefix"], p["child_frame_id"])
+        self.pub_odom = self.create_publisher(t["odom_estimate"].msg_class, t["odom_estimate"].name,
+                                              qos_of(t["odom_estimate"]))
+        self.pub_tf = (self.create_publisher(t["tf"].msg_class, t["tf"].name, qos_of(t["tf"]))
+                       if p["publish_tf"] else None)
+        self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
+                                              qos_of(t["diagnostics"]))
+        for key, handler in (("imu", self._on_imu), ("gnss_fix", self._on_fix), ("gnss_velocity", self._on_velocity),
+                             ("baro_pressure", self._on_pressure), ("mag_field", self._on_field)):
+            topic = t[key]
+            self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key), qos_of(topic))
+        s = self.contract.services["reset"]
+        self.create_service(s.srv_class, s.name, self._on_reset)
+
+        self.m_odom = t["odom_estimate"].msg_class()
+        self.m_odom.header.frame_id = self.frame_world
+        self.m_odom.child_frame_id = self.frame_estimate
+        if self.pub_tf is not None:
+            from geometry_msgs.msg import TransformStamped
+            self.m_tf = t["tf"].msg_class(transforms=[TransformStamped()])
+            self.m_tf.transforms[0].header.frame_id = self.frame_world
+            self.m_tf.transforms[0].child_frame_id = self.frame_estimate
+        self.throttled = ThrottledLog(self.get_logger())
+        self.fix = None                     # (stamp s, position NED, horizontal sigma, vertical sigma) awaiting its velocity
+        self.velocity = None                # (stamp s, velocity NED, sigma)
+        self.counts = {"refused_messages": 0, "unpaired_fixes": 0, "published": 0, "not_published_not_finite": 0,
+                       "parameters_rejected": 0, "time_jump_resets": 0}
+        self.create_timer(1.0 / p["diagnostics_rate_hz"], self._publish_diagnostics)
+        self.get_logger().info(f"aerostat_estimator: fusion horizon {p['fusion_delay_s']:g} s behind the IMU, "
+                               f"publishing {self.frame_world} -> {self.frame_estimate}; aligning on the first fix")
+
+    # --- parameters ---------------------------------------------------------------------------------------
+    def _on_set_parameters(self, changes):
+        values = {prm.name: prm.value for prm in changes if prm.name in RUNTIME}
+        if not values:
+            return SetParametersResult(successful=True)
+        est = self.estimator
+        try:
+            config = replace(est.config, **{k: v for k, v in values.items() if k in ESTIMATOR_KEYS})
+            gate = float(values.get("innovation_gate", est.nav.config.gate))
+            if not (math.isfinite(gate) and gate >= 1.0):
+                raise ValueError(f"innovation_gate must be finite and at least 1, got {gate}")
+        except (TypeError, ValueError) as exc:
+            self.counts["parameters_rejected"] += 1
+            return SetParametersResult(successful=False, reason=str(exc))
+        est.config = config
+        est.nav.config = replace(est.nav.config, gate=gate)
+        return SetParametersResult(successful=True)
+
+    # --- inputs -------------------------------------------------------------------------------------------
+    def _refused(self, key, exc):
+        self.counts["refused_messages"] += 1
+        self.throttled.warning(key, f"{key} refused ({self.counts['refused_messages']} messages refused so far), "
+                                    f"keeping the last good estimate: {exc}")
+
+    def _now_s(self):
+        ns = self.get_clock().now().nanoseconds
+        return ns * 1e-9 if ns > 0 else None          # no clock yet: no future check
+
+    def _add(self, sensor, reading):
+        reason = self.estimator.add(sensor, reading, self._now_s())
+        if reason:
+            raise ValueError(reason)
+
+    def _on_imu(self, msg):
+        stamp = seconds_of(msg.header.stamp)
+        newest, now = self.estimator.newest_imu_s, self._now_s()
+        if newest is not None and now is not None and max(stamp, now) < newest - TIME_JUMP_BACK_S:
+            self.counts["time_jump_resets"] += 1
+            self.estimator.reset()
+            self.get_logger().warning(f"sim time went back ({newest:.2f} s -> {now:.2f} s): estimator reset, "
+                                      "aligning on the next fix")
+        a, w = msg.linear_acceleration, msg.angular_velocity
+        self._add("imu", ImuSample(stamp, tuple(frames.flu_to_frd(_vec(a)).tolist()),
+                                   tuple(frames.flu_to_frd(_vec(w)).tolist())))
+        self._publish(self.estimator.estimate())
+
+    def _on_fix(self, msg):
+        if msg.status.status <= NAVSAT_STATUS_NO_FIX:
+            raise ValueError(f"no fix (status {msg.status.status})")
+        values = [msg.latitude, msg.longitude, msg.altitude]
+        if not (all(math.isfinite(v) for v in values) and abs(msg.latitude) <= 90.0 and abs(msg.longitude) <= 180.0
+                and abs(msg.altitude) < 1e6):
+            raise ValueError(f"fix not finite or off the Earth: {values}")
+        c = msg.position_covariance
+        if msg.position_covariance_type == COVARIANCE_TYPE_UNKNOWN:
+            raise ValueError("fix without a covariance (type UNKNOWN): its accuracy is needed")
+        position = frames.geodetic_to_ned(*values, *self.home)
+        self._pair_fix((seconds_of(msg.header.stamp), tuple(position.tolist()), _sigma(c[0], c[4]), _sigma(c[8])),
+                       None)
+
+    def _on_velocity(self, msg):
+        c = msg.twist.covariance
+        velocity = frames.enu_to_ned(_vec(msg.twist.twist.linear))
+        self._pair_fix(None, (seconds_of(msg.header.stamp), tuple(velocity.tolist()), _sigma(c[0], c[7], c[14])))
+
+    def _pair_fix(self, fix, velocity):
+        """A fix goes in with the velocity of the same stamp (two topics, one reading); one left without its pair
+        when a newer stamp comes is counted."""
+        if fix is not None:
+            if self.fix is not None:
+                self.counts["unpaired_fixes"] += 1
+            self.fix = fix
+        if velocity is not None:
+            if self.velocity is not None:
+                self.counts["unpaired_fixes"] += 1
+            self.velocity = velocity
+        if self.fix is None or self.velocity is None:
+            return
+        if abs(self.fix[0] - self.velocity[0]) > 1e-6:           # keep the newer, wait for its pair
+            if self.fix[0] < self.velocity[0]:
+                self.fix = None
+            else:
+                self.velocity = None
+            self.counts["unpaired_fixes"] += 1
+            return
+        (t, position, h, v), (_, velocity_ned, sigma) = self.fix, self.velocity
+        self.fix = self.velocity = None
+        self._add("gnss", GnssFix(t, position, velocity_ned, h, v, sigma))
+
+    def _on_pressure(self, msg):
+        self._add("baro", PressureSample(seconds_of(msg.header.stamp), float(msg.fluid_pressure)))
+
+    def _on_field(self, msg):
+        self._add("mag", FieldSample(seconds_of(msg.header.stamp),
+                                     tuple(frames.flu_to_frd(_vec(msg.magnetic_field)).tolist())))
+
+    def _on_reset(self, request, response):
+        self.estimator.reset()
+        self.fix = self.velocity = None
+        response.success, response.message = True, "estimator reset: aligning on the next GNSS fix"
+        self.get_logger().info(response.message)
+        return response
+
+    # --- outputs ------------------------------------------------------------------------------------------
+    def _publish(self, x):
+        if x is None:
+            return
+        q_enu = frames.q_enu_flu_from_ned_frd(x.q_ned_frd)
+        position = frames.ned_to_enu(x.position_ned_m)
+        R = frames.quat_to_matrix(x.q_ned_frd)
+        velocity_flu = frames.frd_to_flu(R.T @ x.velocity_ned_mps)
+        rates_flu = frames.frd_to_flu(x.rates_frd_radps)
+        pose_cov = np.add(_block(frames.covariance_ned_to_enu(x.position_cov), 0, 0),
+                          _block(frames.covariance_ned_to_enu(R @ x.attitude_cov @ R.T), 3, 3))
+        twist_cov = np.add(_block(frames.covariance_frd_to_flu(R.T @ x.velocity_cov @ R), 0, 0),
+                           _block(frames.covariance_frd_to_flu(x.rates_cov), 3, 3))
+        numbers = np.concatenate([position, q_enu, velocity_flu, rates_flu, pose_cov, twist_cov])
+        if not np.isfinite(numbers).all():
+            self.counts["not_published_not_finite"] += 1
+            self.throttled.warning("not_finite", "estimate not finite: not published, estimator reset")
+            self.estimator.reset()
+            return
+        m = self.m_odom
+        m.header.stamp = stamp_of(x.t_s)
+        pose, twist = m.pose.pose, m.twist.twist
+        pose.position.x, pose.position.y, pose.position.z = position.tolist()
+        pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z = q_enu.tolist()
+        twist.linear.x, twist.linear.y, twist.linear.z = velocity_flu.tolist()
+        twist.angular.x, twist.angular.y, twist.angular.z = rates_flu.tolist()
+        m.pose.covariance = pose_cov.tolist()
+        m.twist.covariance = twist_cov.tolist()
+        self.pub_odom.publish(m)
+        self.counts["published"] += 1
+        if self.pub_tf is not None:
+            tf = self.m_tf.transforms[0]
+            tf.header.stamp = m.header.stamp
+            tr, rot = tf.transform.translation, tf.transform.rotation
+            tr.x, tr.y, tr.z = pose.position.x, pose.position.y, pose.position.z
+            rot.w, rot.x, rot.y, rot.z = q_enu.tolist()
+            self.pub_tf.publish(self.m_tf)
+
+    def _publish_diagnostics(self):
+        s = self.estimator.status()
+        level, message = s.level_and_message
+        st = DiagnosticStatus(name="aerostat_estimator", hardware_id=vehicle_name(self),
+                              level={"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN,
+                                     "error": DiagnosticStatus.ERROR}[level], message=message)
+        values = {"aligned": s.aligned, "attitude_ok": s.attitude_ok, "velocity_ok": s.velocity_ok,
+                  "horizontal_position_ok": s.horizontal_position_ok, "vertical_position_ok": s.vertical_position_ok,
+                  "position_ok": s.position_ok, "gnss_fresh": s.gnss_fresh, "gnss_glitching": s.gnss_glitching}
+        out = {k: str(v).lower() for k, v in values.items()}
+        for key in ("horizontal_sigma_m", "vertical_sigma_m", "velocity_sigma_mps", "attitude_sigma_rad",
+                    "velocity_test_ratio", "horizontal_position_test_ratio", "vertical_position_test_ratio",
+                    "heading_test_ratio"):
+            out[key] = f"{getattr(s, key):.6g}"
+        est = self.estimator
+        out["estimate_stamp_s"] = f"{est.newest_imu_s:.6f}" if est.newest_imu_s is not None else ""
+        out.update({k: str(v) for k, v in est.counters().items()})
+        out.update({k: str(v) for k, v in self.counts.items()})
+        out.update({f"refused: {reason}": str(n) for reason, n in sorted(est.refused.items())})
+        st.values = [KeyValue(key=k, value=v) for k, v in out.items()]
+        msg = self.contract.topic("diagnostics").msg_class()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [st]
+        self.pub_diag.publish(msg)
+
+
+def main(args=None):
+    return run_node("aerostat_estimator", EstimatorNode, (ParameterError, ValueError, OSError), args)
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

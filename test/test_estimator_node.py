@@ -1,0 +1,262 @@
+"""The aerostat_estimator node across processes (docs/estimation.md): on the sim's sensor topics it aligns and
+publishes odom/estimate at each IMU sample's stamp, near the truth and within its covariance, with odom ->
+base_link_estimate on /tf; a GNSS outage shows in its status and the fix brings it back; bad messages, stamps and
+parameters are refused by reason and counted, it never publishes a non-finite estimate, and its reset service
+starts it again."""
+
+import math
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistWithCovarianceStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import Parameter
+from rcl_interfaces.srv import SetParameters
+from sensor_msgs.msg import FluidPressure, Imu, MagneticField, NavSatFix
+from std_srvs.srv import Trigger
+from tf2_msgs.msg import TFMessage
+
+from aerostat_ros import contract
+from ros_helpers import Probe, diagnostic_level, diagnostic_values, parameter_value, wait_diagnostic
+
+SIM = contract.load("aerostat_sim")
+EST = contract.load("aerostat_estimator")
+T = {k: t.resolved for k, t in SIM.topics.items()}
+E = {k: t.resolved for k, t in EST.topics.items()}
+STEP = SIM.services["step"].resolved
+RESET = EST.services["reset"].resolved
+
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
+
+
+@pytest.fixture
+def probe():
+    p = Probe("estimator_probe")
+    p.listen(Odometry, E["odom_estimate"], 1000)
+    p.listen(Odometry, T["odom"], 1000)
+    p.listen(TFMessage, "/tf", 1000)
+    p.listen(DiagnosticArray, "/diagnostics", 100)
+    yield p
+    p.destroy()
+
+
+def t_of(m):
+    return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+
+def step_until(probe, seconds):
+    """Step the lock-stepped sim until its odometry reaches ``seconds`` of sim time (one client for every call)."""
+    import rclpy
+
+    client = getattr(probe, "step_client", None)
+    if client is None:
+        client = probe.step_client = probe.node.create_client(Trigger, STEP)
+        assert client.wait_for_service(timeout_sec=20)
+    while not probe.messages[T["odom"]] or t_of(probe.last(T["odom"])) < seconds - 1e-6:
+        future = client.call_async(Trigger.Request())
+        while not future.done():
+            rclpy.spin_once(probe.node, timeout_sec=0.01)
+        assert future.result().success
+    probe.spin_for(0.05)
+
+
+def estimator_up(probe) -> bool:
+    """Its reset service is there (its diagnostics wait for sim time to move)."""
+    client = probe.node.create_client(Trigger, RESET)
+    try:
+        return client.wait_for_service(timeout_sec=30)
+    finally:
+        probe.node.destroy_client(client)
+
+
+def estimator_level(probe) -> int:
+    level = diagnostic_level(probe, "aerostat_estimator")
+    return ord(level) if isinstance(level, bytes) else level
+
+
+def estimator_values(probe):
+    return diagnostic_values(probe, "aerostat_estimator")
+
+
+def test_it_aligns_and_tracks_the_truth_within_its_covariance_on_sim_time(probe, start_node):
+    start_node("aerostat_ros.nodes.sim_node", lockstep=True, lockstep_steps=10)
+    start_node("aerostat_ros.nodes.estimator_node", use_sim_time=True)
+    assert estimator_up(probe)
+    step_until(probe, 30.0)
+    assert probe.wait_for(lambda: t_of(probe.last(E["odom_estimate"])) >= 29.9, 10)
+    est = {round(t_of(m), 6): m for _, m in probe.messages[E["odom_estimate"]]}
+    truth = {round(t_of(m), 6): m for _, m in probe.messages[T["odom"]]}
+    stamps = sorted(est)
+    assert np.allclose(np.diff(stamps), 0.02)                        # one per IMU sample, each its own stamp
+    assert stamps[0] < 1.0                                           # aligned on the first fix
+    m = est[stamps[-1]]
+    assert m.header.frame_id == "odom" and m.child_frame_id == "base_link_estimate"
+    common = [t for t in stamps if t in truth and t >= 10.0]
+    assert len(common) > 100
+    inside = []
+    for t in common:
+        e, x = est[t].pose, truth[t].pose.pose.position
+        err = np.array([e.pose.position.x - x.x, e.pose.position.y - x.y, e.pose.position.z - x.z])
+        sigma = np.sqrt(np.array(e.covariance)[[0, 7, 14]])
+        inside.append(bool((np.abs(err) <= 3.0 * sigma).all()))
+        assert np.linalg.norm(err) < 6.0
+        assert all(math.isfinite(v) for v in list(e.covariance) + list(est[t].twist.covariance))
+    assert np.mean(inside) > 0.9
+    q = m.pose.pose.orientation
+    assert math.isclose(math.hypot(q.w, q.x, q.y, q.z), 1.0, abs_tol=1e-9)
+    tf = [tr for _, msg in probe.messages["/tf"] for tr in msg.transforms if tr.child_frame_id == "base_link_estimate"]
+    assert tf and tf[-1].header.frame_id == "odom"
+    assert tf[-1].transform.translation.x == pytest.approx(m.pose.pose.position.x)
+    wait_diagnostic(probe, "aerostat_estimator", "aligned", lambda v: v == "true", 5)
+    values = estimator_values(probe)
+    assert values["position_ok"] == "true" and values["gnss_fresh"] == "true"
+    assert values["refused_readings"] == "0" and values["late_readings"] == "0" and values["imu_gaps"] == "0"
+    assert int(values["gnss_accepted"]) > 100 and estimator_level(probe) == 0
+
+
+def set_parameters(probe, node, **values):
+    req = SetParameters.Request(parameters=[Parameter(name=k, value=parameter_value(v)) for k, v in values.items()])
+    return probe.call(SetParameters, f"/aerostat/{node}/set_parameters", req).results
+
+
+def test_an_outage_makes_it_coast_and_drop_the_position_then_the_fix_brings_it_back(probe, start_node):
+    start_node("aerostat_ros.nodes.sim_node", lockstep=True, lockstep_steps=20)
+    start_node("aerostat_ros.nodes.estimator_node", use_sim_time=True, horizontal_sigma_limit_m=2.0)
+    assert estimator_up(probe)
+    step_until(probe, 20.0)
+    wait_diagnostic(probe, "aerostat_estimator", "position_ok", lambda v: v == "true", 5)
+    assert all(r.successful for r in set_parameters(probe, "aerostat_sim", gnss_fault_duration_s=40.0))
+    assert all(r.successful for r in set_parameters(probe, "aerostat_sim", gnss_fault="dropout"))
+    step_until(probe, 25.0)
+    wait_diagnostic(probe, "aerostat_estimator", "gnss_fresh", lambda v: v == "false", 5)
+    assert estimator_level(probe) >= 1           # WARN coasting (or ERROR)
+    step_until(probe, 58.0)
+    wait_diagnostic(probe, "aerostat_estimator", "position_ok", lambda v: v == "false", 5)
+    assert estimator_level(probe) == 2
+    coasting_sigma = math.sqrt(probe.last(E["odom_estimate"]).pose.covariance[0])
+    step_until(probe, 75.0)                                          # the fix back at 60 s
+    wait_diagnostic(probe, "aerostat_estimator", "position_ok", lambda v: v == "true", 5)
+    assert math.sqrt(probe.last(E["odom_estimate"]).pose.covariance[0]) < 0.8 * coasting_sigma
+    assert estimator_values(probe)["gnss_fresh"] == "true"
+
+
+def stamp(t_s):
+    sec = math.floor(t_s)
+    return Time(sec=int(sec), nanosec=int(round((t_s - sec) * 1e9)))
+
+
+def imu(t_s, accel=(0.0, 0.0, 9.8), gyro=(0.0, 0.0, 0.0)):
+    m = Imu()
+    m.header.stamp = stamp(t_s)
+    m.header.frame_id = "imu_link"
+    m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z = accel
+    m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = gyro
+    return m
+
+
+def fix(t_s, lat=31.025, status=0, cov_type=NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN, variance=2.6):
+    m = NavSatFix()
+    m.header.stamp = stamp(t_s)
+    m.status.status = status
+    m.latitude, m.longitude, m.altitude = lat, 121.433, 3.0
+    m.position_covariance = [variance, 0.0, 0.0, 0.0, variance, 0.0, 0.0, 0.0, 9.0]
+    m.position_covariance_type = cov_type
+    return m
+
+
+def velocity(t_s, vx=0.0):
+    m = TwistWithCovarianceStamped()
+    m.header.stamp = stamp(t_s)
+    m.twist.twist.linear.x = vx
+    cov = [0.0] * 36
+    cov[0] = cov[7] = cov[14] = 0.0025
+    m.twist.covariance = cov
+    return m
+
+
+def test_bad_messages_stamps_and_parameters_are_refused_and_counted_and_it_never_publishes_non_finite(
+        probe, start_node):
+    node = start_node("aerostat_ros.nodes.estimator_node")           # wall clock, fed by this test alone
+    pubs = {"imu": probe.node.create_publisher(Imu, T["imu"], 100),
+            "fix": probe.node.create_publisher(NavSatFix, T["gnss_fix"], 100),
+            "vel": probe.node.create_publisher(TwistWithCovarianceStamped, T["gnss_velocity"], 100),
+            "baro": probe.node.create_publisher(FluidPressure, T["baro_pressure"], 100),
+            "mag": probe.node.create_publisher(MagneticField, T["mag_field"], 100)}
+    assert probe.wait_for(lambda: probe.messages["/diagnostics"] and estimator_values(probe), 20), node.output()
+    import time
+    t0 = math.floor(time.time())                                     # the node's clock is the wall's
+
+    def feed(seconds, start):
+        for k in range(int(seconds * 50)):
+            t = start + 0.02 * k
+            pubs["imu"].publish(imu(t))
+            if k % 10 == 0:
+                pubs["fix"].publish(fix(t))
+                pubs["vel"].publish(velocity(t))
+            probe.spin_for(0.002)
+        return start + 0.02 * int(seconds * 50)
+
+    t = feed(1.0, t0 - 5.0)
+    assert probe.wait_for(lambda: probe.messages[E["odom_estimate"]], 10), node.output()
+    good = len(probe.messages[E["odom_estimate"]])
+    bad = [("imu", imu(t, accel=(math.nan, 0.0, 9.8))), ("imu", imu(t, gyro=(math.inf, 0.0, 0.0))),
+           ("imu", imu(t, accel=(1e300, 0.0, 0.0))), ("imu", imu(t - 0.5)), ("imu", imu(t + 3600.0)),
+           ("fix", fix(t, lat=math.nan)), ("fix", fix(t, status=-1)), ("fix", fix(t, lat=1e9)),
+           ("fix", fix(t, cov_type=NavSatFix.COVARIANCE_TYPE_UNKNOWN)), ("fix", fix(t, variance=-1.0)),
+           ("vel", velocity(t, vx=math.inf))]
+    baro = FluidPressure()
+    baro.header.stamp, baro.fluid_pressure = stamp(t), -100.0
+    mag = MagneticField()
+    mag.header.stamp = stamp(t)
+    mag.magnetic_field.x = math.nan
+    bad += [("baro", baro), ("mag", mag)]
+    for key, msg in bad:
+        pubs[key].publish(msg)
+        probe.spin_for(0.01)
+    t = feed(1.0, t + 0.02)
+    probe.spin_for(1.5)
+    values = estimator_values(probe)
+    refused = int(values["refused_messages"])
+    assert refused >= 10, values                                     # each bad message, counted
+    assert int(values["refused: IMU sample not finite, not 3 axes, or beyond range"]) == 3
+    assert int(values["refused: IMU stamp not after the last sample's"]) >= 1
+    assert int(values["refused: stamp ahead of the clock"]) == 1
+    assert node.alive()
+    published = [m for _, m in probe.messages[E["odom_estimate"]]]
+    assert len(published) > good                                     # it went on after them
+    for m in published:
+        p, tw = m.pose.pose, m.twist.twist
+        numbers = [p.position.x, p.position.y, p.position.z, p.orientation.w, tw.linear.x, tw.angular.z,
+                   *m.pose.covariance, *m.twist.covariance]
+        assert all(math.isfinite(v) for v in numbers)
+    # the parameters: a bad value is refused with its reason and counted, a good one taken
+    results = set_parameters(probe, "aerostat_estimator", horizontal_sigma_limit_m=math.nan)
+    assert not results[0].successful
+    results = set_parameters(probe, "aerostat_estimator", fusion_delay_s=0.3)
+    assert not results[0].successful and "read-only" in results[0].reason.lower()
+    assert set_parameters(probe, "aerostat_estimator", horizontal_sigma_limit_m=3.0)[0].successful
+    # the reset: no estimate until the next fix aligns it again
+    assert probe.call(Trigger, RESET, Trigger.Request()).success
+    probe.spin_for(0.3)
+    before = len(probe.messages[E["odom_estimate"]])
+    for k in range(5):
+        pubs["imu"].publish(imu(t + 0.02 * k))
+    probe.spin_for(0.5)
+    assert len(probe.messages[E["odom_estimate"]]) == before
+    feed(1.0, t + 0.2)
+    assert probe.wait_for(lambda: len(probe.messages[E["odom_estimate"]]) > before, 5)
+    assert probe.wait_for(lambda: estimator_values(probe)["resets"] == "1", 5)
+
+
+@pytest.mark.parametrize("param, value, reason", [
+    ("fusion_delay_s", "-1.0", "fusion_delay_s"),
+    ("gnss_error_sigma_m", "[1.0, 2.0]", "gnss_error_sigma_m"),
+    ("innovation_gate", ".nan", "innovation_gate"),
+    ("child_frame_id", "7", "child_frame_id"),
+])
+def test_a_bad_parameter_at_start_stops_it_with_a_reason(start_node, param, value, reason):
+    node = start_node("aerostat_ros.nodes.estimator_node", **{param: value})
+    node.proc.wait(30)
+    assert node.proc.returncode == 2 and reason in node.output()
