@@ -1,6 +1,7 @@
 # The contract of the aerostat_controller node (aerostat_ros.nodes.controller_node): the reference station-keeping
-# and path-following controller (docs/model.md §20).  It reads what a real vehicle has (odometry, the nacelle's
-# swing, what the allocator achieved; never the true wind) and writes the wrench request for the allocator.
+# and path-following controller (docs/model.md §20).  It reads what a real vehicle has (the estimator's odometry, or
+# the sim's with state_source truth; the nacelle's swing, what the allocator achieved; never the true wind) and
+# writes the wrench request for the allocator.
 node: aerostat_controller
 frames:
   world: odom
@@ -9,6 +10,9 @@ frames:
 topics:
   odom:
     ref: aerostat_sim/odom
+    direction: subscribe
+  odom_estimate:
+    ref: aerostat_estimator/odom_estimate
     direction: subscribe
   nacelle_joint_states:
     ref: aerostat_sim/nacelle_joint_states

@@ -9,6 +9,9 @@ topics:
   odom:
     ref: aerostat_sim/odom
     direction: subscribe
+  odom_estimate:
+    ref: aerostat_estimator/odom_estimate
+    direction: subscribe
   thruster_state:
     ref: aerostat_sim/thruster_state
     direction: subscribe
@@ -51,7 +54,7 @@ topics:
     direction: subscribe
     qos: {reliability: reliable, depth: 10}
     fields:
-      status: {meaning: "the sim's 'aerostat_sim/sensors' status of this vehicle: faults injected, GNSS satellites and DOPs"}
+      status: {meaning: "of this vehicle: the sim's 'aerostat_sim/sensors' status (faults injected, GNSS satellites and DOPs) and the estimator's 'aerostat_estimator' (flags, sigmas, test ratios: EKF_STATUS_REPORT, ESTIMATOR_STATUS, the EKF failsafe)"}
   wrench_request:
     ref: aerostat_allocator/wrench_request
     direction: publish

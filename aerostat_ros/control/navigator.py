@@ -73,10 +73,13 @@ class NavConfig:
     fence_radius_m: float = 0.0          # maximum distance from home, 0 = none
     fs_gcs_enable: int = 0               # 0 off, 1 RTL, 2 LOITER when the ground station is lost in a guided mode
     fs_gcs_timeout_s: float = 5.0
+    fs_ekf_action: int = 1               # the position estimate lost in a position mode: 0 report only, 1 LAND,
+                                         # 2 MANUAL
 
 
 FENCE_ACTIONS = {0: None, 1: NavMode.RTL, 2: NavMode.LAND}
 FS_GCS_ACTIONS = {1: NavMode.RTL, 2: NavMode.LOITER}
+FS_EKF_ACTIONS = {0: None, 1: NavMode.LAND, 2: NavMode.MANUAL}
 
 
 class EventKind(Enum):
@@ -145,6 +148,8 @@ class Navigator:
         self.fence_breaches = 0
         self.fence_breach_time_s = 0.0
         self.gcs_failsafe = False            # set and cleared by the link watch (link_watch.py)
+        self.ekf_failsafe = False            # set and cleared by the vehicle from the estimator's status
+        self.position_unavailable = ""       # why the position estimate is not good enough now ('' it is)
         self.loiter_target = None
         self.rtl_arrived = False
 
@@ -179,6 +184,8 @@ class Navigator:
         """Why ``mode`` cannot be entered now ('' if it can)."""
         if mode in NEEDS_POSITION and (not position_ok or self.position is None):
             return "needs a position (no odometry)"
+        if mode in NEEDS_POSITION and self.position_unavailable:
+            return f"needs a position ({self.position_unavailable})"
         if mode == NavMode.RTL and not armed:
             return "disarmed: arm first"
         if mode == NavMode.AUTO and not any(isinstance(i, NAV_ITEMS) for i in self.mission):
@@ -486,9 +493,26 @@ class Navigator:
         self.gcs_failsafe = False
         self._text("GCS failsafe cleared: ground station back", "notice")
 
+    # --- the position estimate (the EKF failsafe, as ArduPilot's) ----------------------------------------------
+    def ekf_lost(self, why: str):
+        """The position estimate is no longer good enough: a position mode is left for fs_ekf_action's mode (none:
+        report only); the failsafe stays until ``ekf_back``."""
+        self.ekf_failsafe = True
+        action = FS_EKF_ACTIONS.get(self.config.fs_ekf_action)
+        acting = action is not None and self.mode in NEEDS_POSITION
+        self._text(f"EKF failsafe: {why}" + (f": {action.value}" if acting else ""), "critical")
+        if acting:
+            self._force_mode(action, "")
+
+    def ekf_back(self):
+        self.ekf_failsafe = False
+        self._text("EKF failsafe cleared: position estimate good again", "notice")
+
     @property
     def failsafe(self) -> str:
         """The failsafe in force ('' none)."""
+        if self.ekf_failsafe:
+            return "position estimate lost"
         if self.gcs_failsafe:
             return "ground station lost"
         if self.fence_breached:

@@ -66,16 +66,31 @@ def heartbeat(base_mode: int, custom_mode: int, system_status: int):
 
 
 def sys_status(fence_enabled: bool, prearm_ok: bool, fence_breached: bool, simulation_healthy: bool,
-               sensor_bits=(0, 0, 0)):
-    """Every health bit has its present bit; sensor_bits: the sensors' (present, enabled, healthy); the battery is
-    "unknown" as the message defines it (voltage UINT16_MAX, current -1, remaining -1): an aerostat on a simulated
-    power bus."""
+               sensor_bits=(0, 0, 0), ahrs_healthy: bool = True):
+    """Every health bit has its present bit; sensor_bits: the sensors' (present, enabled, healthy); the AHRS is
+    healthy while the estimator's attitude is good; the battery is "unknown" as the message defines it (voltage
+    UINT16_MAX, current -1, remaining -1): an aerostat on a simulated power bus."""
     present = SENSORS | PREARM | GEOFENCE | sensor_bits[0]
     enabled = SENSORS | PREARM | (GEOFENCE if fence_enabled else 0) | sensor_bits[1]
     health = SENSORS | (PREARM if prearm_ok else 0) | (0 if fence_breached else GEOFENCE) | sensor_bits[2]
+    if not ahrs_healthy:
+        health &= ~mav.MAV_SYS_STATUS_AHRS
     if not simulation_healthy:
         health &= ~SIMULATION_BITS
     return mav.MAVLink_sys_status_message(present, enabled, health, 0, 0xFFFF, -1, -1, 0, 0, 0, 0, 0, 0)
+
+
+def sim_state(truth: Telemetry, config):
+    """SIM_STATE: the simulator's truth (the other messages carry the estimate when the vehicle flies on one);
+    the specific force is not reported (zero), the truth has no uncertainty."""
+    roll, pitch, yaw = truth.euler()
+    w, x, y, z = truth.q_ned_frd
+    p, q, r = truth.rates_frd_radps
+    lat, lon, alt = geodetic(truth.position_ned_m, config)
+    vn, ve, vd = truth.velocity_ned_mps
+    return mav.MAVLink_sim_state_message(*(float_field(v) for v in (w, x, y, z, roll, pitch, yaw, 0.0, 0.0, 0.0,
+                                                                    p, q, r, lat, lon, alt, 0.0, 0.0, vn, ve, vd)),
+                                         int_field(lat * 1e7, "int32"), int_field(lon * 1e7, "int32"))
 
 
 def attitude(t: Telemetry):

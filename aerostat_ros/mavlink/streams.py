@@ -30,6 +30,9 @@ STREAMS = {
     "mission_current": (mav.MAVLINK_MSG_ID_MISSION_CURRENT, 1.0),
     "position_target": (mav.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT, 2.0),   # while there is a target
     "fence_status": (mav.MAVLINK_MSG_ID_FENCE_STATUS, 1.0),                    # while the fence is enabled
+    "ekf_status_report": (mav.MAVLINK_MSG_ID_EKF_STATUS_REPORT, 2.0),          # ArduPilot's (MAVProxy, QGC)
+    "estimator_status": (mav.MAVLINK_MSG_ID_ESTIMATOR_STATUS, 1.0),            # common's (PX4's)
+    "sim_state": (mav.MAVLINK_MSG_ID_SIM_STATE, 2.0),                          # the truth
 }
 STREAM_OF_ID = {mid: name for name, (mid, _) in STREAMS.items()}
 MAX_STREAM_RATE_HZ = 100.0       # no stream faster: its SR_* parameter's range, and a message interval's limit

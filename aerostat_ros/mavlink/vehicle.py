@@ -34,6 +34,7 @@ from .mission import FENCE, MISSION, RALLY, Geo, MissionProtocol
 from .modes import (BLIMP_MODES, MODE_OF_NUMBER, NUMBER_OF_NAV, ModeDenied, available_modes_monitor, base_mode,
                     current_mode)
 from .param_protocol import ParameterStore, ParamProtocol
+from .estimator import EstimatorTelemetry
 from .sensors import SensorTelemetry
 from .streams import STREAMS, StreamSchedule
 from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, check_tension, check_thrusters,
@@ -62,6 +63,7 @@ class VehicleConfig:
     manual_timeout_s: float = 0.5
     manual_z_center: int = 500
     nav: NavConfig = field(default_factory=NavConfig)
+    state_source: str = "truth"          # estimate: the poses are the estimator's, its status gates the position modes
     rates_hz: dict = field(default_factory=lambda: {k: r for k, (_, r) in STREAMS.items()})
 
 
@@ -119,7 +121,9 @@ class Vehicle:
         self.clock = clock or time.monotonic             # every interval and time-out here
         self.unix_clock = unix_clock or time.time        # SYSTEM_TIME's Unix time only
         self.telemetry = Telemetry()
+        self.truth = Telemetry()                  # the simulator's truth (SIM_STATE); the same poses on the truth
         self.sensors = SensorTelemetry(self.clock)
+        self.estimator = EstimatorTelemetry(self.clock, config.state_source == "estimate")
         self.nav = Navigator(config.nav)
         self.link = LinkWatch(self.nav)           # the ground-station link's time-outs, on this clock
         self.counters = Counters()
@@ -158,6 +162,7 @@ class Vehicle:
         self.params.send_pending(now)
         self.missions.tick()
         self.link.check(now, self.telemetry.armed)
+        self._check_estimate()
         self._take_nav_events()
         self._check_manual_timeout(now)
         out = list(self._queued)
@@ -243,6 +248,20 @@ class Vehicle:
         t.updated_monotonic = self.clock()
         self.nav.update(t.sim_time_s, t.position_ned_m, t.euler()[2], t.armed)
 
+    def take_truth(self, sim_time_s, position_ned_m, q_ned_frd, velocity_ned_mps, velocity_frd_mps,
+                   rates_frd_radps):
+        """The simulator's true pose (SIM_STATE); TelemetryRejected, counted, if it breaks a bound."""
+        t = self.truth
+        (t.sim_time_s, t.position_ned_m, t.q_ned_frd, t.velocity_ned_mps, t.velocity_frd_mps,
+         t.rates_frd_radps) = self._take(check_pose, sim_time_s, position_ned_m, q_ned_frd, velocity_ned_mps,
+                                         velocity_frd_mps, rates_frd_radps)
+        t.received = True
+        t.updated_monotonic = self.clock()
+
+    def take_estimator_status(self, values: dict):
+        """The estimator's status (its /diagnostics values); TelemetryRejected, counted, if one is bad."""
+        self._take(self.estimator.take_status, values)
+
     def take_thrusters(self, sim_time_s, thrust_n, tilt_rad):
         self._take(check_time, sim_time_s)
         self.telemetry.thrust_n, self.telemetry.tilt_rad = self._take(check_thrusters, thrust_n, tilt_rad)
@@ -282,6 +301,8 @@ class Vehicle:
             return "no simulator data"
         if self.telemetry.sim_fault:
             return f"simulator fault: {self.telemetry.sim_fault}"
+        if not self.estimator.attitude_ok:
+            return "estimator: attitude not good yet (aligning)"
         return ""
 
     def health(self) -> tuple:
@@ -345,6 +366,17 @@ class Vehicle:
         self.status_text(str(denied))
         return mav.MAV_RESULT_DENIED
 
+    # --- the EKF failsafe -----------------------------------------------------------------------------------------
+    def _check_estimate(self):
+        """The position modes wait for a good position estimate; armed, one no longer good enough is the
+        navigator's EKF failsafe, cleared when it is good again (or on disarming)."""
+        self.nav.position_unavailable = self.estimator.why_not()
+        ok = self.estimator.position_ok or not self.telemetry.armed
+        if not ok and not self.nav.ekf_failsafe:
+            self.nav.ekf_lost(self.estimator.why_not())
+        elif ok and self.nav.ekf_failsafe:
+            self.nav.ekf_back()
+
     # --- manual control's time-out ----------------------------------------------------------------------------
     def manual_heard(self):
         self._manual_active = True
@@ -366,7 +398,8 @@ class Vehicle:
                 lambda: build.heartbeat(base_mode(nav.mode, t.armed), self.mode, self.system_status()),
             mav.MAVLINK_MSG_ID_SYS_STATUS:
                 lambda: build.sys_status(nav.config.fence_enable, not self.prearm_failure(), nav.fence_breached,
-                                         not (t.sim_fault or not self.telemetry_fresh), self.sensors.status_bits()),
+                                         not (t.sim_fault or not self.telemetry_fresh), self.sensors.status_bits(),
+                                         self.estimator.attitude_ok),
             mav.MAVLINK_MSG_ID_ATTITUDE: lambda: build.attitude(t),
             mav.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: lambda: build.attitude_quaternion(t),
             mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: lambda: build.global_position_int(t, c),
@@ -389,6 +422,10 @@ class Vehicle:
             mav.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT:
                 lambda: build.position_target(t, target_of(nav.guidance), nav.target_heading_rad, c),
             mav.MAVLINK_MSG_ID_FENCE_STATUS: lambda: build.fence_status(nav),
+            mav.MAVLINK_MSG_ID_EKF_STATUS_REPORT: self.estimator.ekf_status_report,
+            mav.MAVLINK_MSG_ID_ESTIMATOR_STATUS: lambda: self.estimator.estimator_status(build.usec(t)),
+            mav.MAVLINK_MSG_ID_SIM_STATE:
+                lambda: build.sim_state(self.truth if self.truth.received else t, c),
         }
 
     def build(self, msg_id: int):

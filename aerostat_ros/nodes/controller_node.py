@@ -1,7 +1,8 @@
 """aerostat_controller: the reference station-keeping and path-following controller (aerostat_ros.control) as a
-ROS 2 node.  An adapter: it turns odometry and the nacelle's swing into the controller's state, setpoints into
-its setpoints, and its wrench into a request for the allocator, stamped with the odometry it answers (so it runs
-in the sim's controller lock-step).  It reads nothing a real vehicle would not have: no true wind.
+ROS 2 node.  An adapter: it turns odometry (the estimator's odom/estimate, or the sim's odom with state_source
+truth) and the nacelle's swing into the controller's state, setpoints into its setpoints, and its wrench into a
+request for the allocator, stamped with the odometry it answers (so it runs in the sim's controller lock-step).
+It reads nothing a real vehicle would not have: no true wind.
 
 Modes: idle (the start: it publishes nothing, so a ground station's MANUAL flying is not fought), and the ones a
 setpoint selects: a PoseStamped on controller/position_setpoint -> position_hold, a TwistStamped on
@@ -32,6 +33,8 @@ from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, guarded
                                        run_node, seconds_of, vehicle_name)
 from aerostat_ros.parameters.controller import PARAMS
 
+STATE_SOURCES = {"estimate": "odom_estimate", "truth": "odom"}     # state_source -> the odometry topic's key
+
 
 def path_speed_mps(start_ned_m, waypoints_ned_m, duration_s: float):
     """A path's speed from its stamps: its length, from where the vehicle is through every waypoint, over the last
@@ -49,6 +52,9 @@ class ControllerNode(Node):
         self.contract = contract.load("aerostat_controller")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p = declare_parameters(self, PARAMS)
+        if p["state_source"] not in STATE_SOURCES:
+            raise ParameterError("state_source", f"must be one of {tuple(STATE_SOURCES)}, got {p['state_source']!r}")
+        self.state_source = p["state_source"]
         self.model_params = model_params_of(p)
         try:
             self.params = ControllerParams.from_dict({k: p[k] for k in TABLE})
@@ -66,7 +72,8 @@ class ControllerNode(Node):
         self.pub_request = self.create_publisher(req.msg_class, req.name, qos_of(req))
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
-        for key, handler in (("odom", self._on_odom), ("nacelle_joint_states", self._on_swing),
+        for key, handler in ((STATE_SOURCES[self.state_source], self._on_odom),
+                             ("nacelle_joint_states", self._on_swing),
                              ("achieved", self._on_achieved), ("position_setpoint", self._on_position),
                              ("velocity_setpoint", self._on_velocity), ("path", self._on_path)):
             topic = t[key]
@@ -108,7 +115,8 @@ class ControllerNode(Node):
 
     # --- inputs -------------------------------------------------------------------------------------------
     def _refused(self, key, exc):
-        name = "odometry_rejected" if key in ("odom", "nacelle_joint_states", "achieved") else "setpoints_rejected"
+        name = ("odometry_rejected" if key in ("odom", "odom_estimate", "nacelle_joint_states", "achieved")
+                else "setpoints_rejected")
         self.counts[name] += 1
         self.throttled.warning(key, f"{key} refused ({self.counts[name]} {name.replace('_', ' ')} so far), "
                                     f"keeping the last good one: {exc}")
@@ -251,7 +259,7 @@ class ControllerNode(Node):
         else:
             st.level, st.message = DiagnosticStatus.OK, mode
         out = self.last
-        values = {"mode": mode, "stale": str(self.stale).lower(),
+        values = {"mode": mode, "state_source": self.state_source, "stale": str(self.stale).lower(),
                   "position_error_m": f"{out.position_error_m:.3f}" if out else "",
                   "velocity_error_mps": f"{out.velocity_error_mps:.3f}" if out else "",
                   "saturated": str(bool(out and out.saturated)).lower(),

@@ -39,6 +39,8 @@ REQUEST_TIMEOUT_S = 3.0   # an arm or reset request the sim has not answered by 
 ARMED_HOLD_S = 1.5        # after an arm answer, trust it over a sim/armed sample that may be older
 TRANSFER_WAIT_S = 0.004   # while a mission upload runs, a poll waits this long for the next item
 SIM_SENSOR_STATUS = "aerostat_sim/sensors"   # the sim's status of a vehicle's sensors (nodes/sim_sensors.py)
+ESTIMATOR_STATUS = "aerostat_estimator"      # the estimator's status of a vehicle (nodes/estimator_node.py)
+STATE_SOURCES = ("estimate", "truth")
 TELEMETRY_DEPTH = 200     # messages each telemetry tap keeps between polls (a 100 ms stall at 20x is 100 frames)
 
 
@@ -123,6 +125,8 @@ class MavlinkBridgeNode(Node):
         self.contract = contract.load("aerostat_mavlink_bridge")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p = declare_parameters(self, PARAMS)
+        if p["state_source"] not in STATE_SOURCES:
+            raise ParameterError("state_source", f"must be one of {STATE_SOURCES}, got {p['state_source']!r}")
         model = model_params_of(p)
         self.frame_prefix = p["frame_prefix"]
         config = VehicleConfig(
@@ -130,7 +134,7 @@ class MavlinkBridgeNode(Node):
             home_alt_m=p["home_alt_m"], thrust_max_n=model.thrust_max_n,
             manual_max_force_n=p["manual_max_force_n"], manual_max_moment_nm=p["manual_max_moment_nm"],
             manual_timeout_s=p["manual_timeout_s"], manual_z_center=p["manual_z_center"],
-            nav=NavConfig(**{f: p[name] for name, f in NAV_FIELDS.items()}),
+            nav=NavConfig(**{f: p[name] for name, f in NAV_FIELDS.items()}), state_source=p["state_source"],
             rates_hz={name: p[f"rate_{name}_hz"] for name in STREAMS})
         sim = contract.load("aerostat_sim")
         self.arm_client = self.create_client(sim.service("arm").srv_class, sim.service("arm").name)
@@ -158,7 +162,9 @@ class MavlinkBridgeNode(Node):
         # latched status topics are callbacks
         self.telemetry = []
         self.vehicle_name = vehicle_name(self)
-        for key_, handler in (("odom", self._on_odom), ("thruster_state", self._on_thrusters),
+        poses = (("odom", self._on_truth), ("odom_estimate", self._on_odom)) if p["state_source"] == "estimate" \
+            else (("odom", self._on_odom),)
+        for key_, handler in (*poses, ("thruster_state", self._on_thrusters),
                               ("nacelle_joint_states", self._on_swing), ("sling_wrench", self._on_sling),
                               ("wind", self._on_wind), ("imu", self._on_imu), ("gnss_fix", self._on_gnss_fix),
                               ("gnss_velocity", self._on_gnss_velocity), ("baro_pressure", self._on_pressure),
@@ -206,13 +212,25 @@ class MavlinkBridgeNode(Node):
         self.throttled.warning(f"rejected_{topic}", f"{topic} refused ({self.rejected[topic]} so far), keeping the "
                                                    f"last good state: {exc}")
 
-    def _on_odom(self, msg):
+    @staticmethod
+    def _pose_of(msg):
+        """(stamp s, position NED, q, velocity NED, velocity FRD, rates FRD) of an odometry message."""
         p, o = msg.pose.pose.position, msg.pose.pose.orientation
         lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
         with np.errstate(all="ignore"):
-            pos, q, vel_ned, vel_frd, rates = frames.odometry_to_ned([p.x, p.y, p.z], [o.w, o.x, o.y, o.z],
-                                                                     [lin.x, lin.y, lin.z], [ang.x, ang.y, ang.z])
-        self.vehicle.take_pose(seconds_of(msg.header.stamp), pos, q, vel_ned, vel_frd, rates)
+            pose = frames.odometry_to_ned([p.x, p.y, p.z], [o.w, o.x, o.y, o.z], [lin.x, lin.y, lin.z],
+                                          [ang.x, ang.y, ang.z])
+        return (seconds_of(msg.header.stamp), *pose)
+
+    def _on_odom(self, msg):
+        """The pose the vehicle flies on (the estimate, or the truth with state_source truth)."""
+        pose = self._pose_of(msg)
+        self.vehicle.take_pose(*pose)
+        if not self.vehicle.estimator.in_use:
+            self.vehicle.take_truth(*pose)
+
+    def _on_truth(self, msg):
+        self.vehicle.take_truth(*self._pose_of(msg))
 
     def _on_thrusters(self, msg):
         self.vehicle.take_thrusters(seconds_of(msg.header.stamp), msg.effort, msg.position)
@@ -255,8 +273,12 @@ class MavlinkBridgeNode(Node):
 
     def _on_sim_diagnostics(self, msg):
         for st in msg.status:
-            if st.name == SIM_SENSOR_STATUS and st.hardware_id == self.vehicle_name:
+            if st.hardware_id != self.vehicle_name:
+                continue
+            if st.name == SIM_SENSOR_STATUS:
                 self.vehicle.take_sensor("take_status", {kv.key: kv.value for kv in st.values})
+            elif st.name == ESTIMATOR_STATUS and self.vehicle.estimator.in_use:
+                self.vehicle.take_estimator_status({kv.key: kv.value for kv in st.values})
 
     def _on_sim_armed(self, msg):
         self.actions.take_sim_armed(msg.data)
@@ -334,6 +356,8 @@ class MavlinkBridgeNode(Node):
                   "messages_sent": str(self.links.sent),
                   "mode": str(v.mode),
                   "failsafe": v.nav.failsafe or "none",
+                  "state_source": v.config.state_source,
+                  "estimate": v.estimator.why_not() or "good",
                   "mission_items": str(len(v.nav.mission)),
                   "mission_state": v.nav.progress.state.value,
                   "mission_current": str(v.nav.progress.current),

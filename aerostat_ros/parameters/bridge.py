@@ -32,6 +32,9 @@ STREAM_RATE_IDS = {
     "mission_current": "SR_MIS_CUR",
     "position_target": "SR_POS_TARGET",
     "fence_status": "SR_FENCE",
+    "ekf_status_report": "SR_EKF_STATUS",
+    "estimator_status": "SR_EST_STATUS",
+    "sim_state": "SR_SIM_STATE",
 }
 
 PARAMS = (
@@ -84,6 +87,12 @@ PARAMS = (
           "RTL, 2 LOITER", low=0, high=2, mavlink_id="FS_GCS_ENABLE"),
     Param("fs_gcs_timeout_s", 5.0, "ground-station heartbeat silence that triggers the GCS failsafe",
           unit="s", low=0.5, high=120.0, mavlink_id="FS_GCS_TIMEOUT"),
+    Param("fs_ekf_action", 1, "the position estimate no longer good enough in VELOCITY, LOITER, RTL, AUTO or HOLD "
+          "while armed (the EKF failsafe): 0 report only, 1 LAND, 2 MANUAL", low=0, high=2,
+          mavlink_id="FS_EKF_ACTION"),
+    Param("state_source", "estimate", "what the telemetry and the flight modes fly on: estimate (the estimator's "
+          "odom/estimate, as a real vehicle) or truth (the sim's odom); SIM_STATE always carries the truth",
+          read_only=True),
 ) + tuple(Param(f"rate_{name}_hz", rate, f"{name} stream rate (0 = off)", unit="Hz", low=0.0,
                 high=MAX_STREAM_RATE_HZ, mavlink_id=STREAM_RATE_IDS[name])
           for name, (_, rate) in STREAMS.items()) + FRAME + MODEL
@@ -93,7 +102,8 @@ NAV_FIELDS = {"nav_cruise_speed_mps": "cruise_speed_mps", "nav_wp_radius_m": "wp
               "nav_velocity_max_mps": "velocity_max_mps", "nav_climb_max_mps": "climb_max_mps",
               "nav_yaw_rate_max_radps": "yaw_rate_max_radps", "nav_loiter_speed_mps": "loiter_speed_mps",
               "fence_enable": "fence_enable", "fence_action": "fence_action", "fence_radius_m": "fence_radius_m",
-              "fs_gcs_enable": "fs_gcs_enable", "fs_gcs_timeout_s": "fs_gcs_timeout_s"}
+              "fs_gcs_enable": "fs_gcs_enable", "fs_gcs_timeout_s": "fs_gcs_timeout_s",
+              "fs_ekf_action": "fs_ekf_action"}
 
 
 def mavlink_table() -> dict:
