@@ -30,7 +30,7 @@ def lone_bridge(ros, tmp_path_factory, request):
     log = tmp_path_factory.mktemp("bridge_inputs") / "bridge.log"
     (port,) = free_udp_ports(1)
     bridge = NodeProcess("aerostat_ros.nodes.mavlink_bridge_node",
-                         ["-p", f"endpoints:=['udpout:127.0.0.1:{port}']"], log)
+                         ["-p", f"endpoints:=['udpout:127.0.0.1:{port}']", "-p", "state_source:=truth"], log)
     request.addfinalizer(bridge.stop)          # stopped by PID even when the set-up below fails
     probe = Probe("bridge_inputs_probe")
     probe.listen(DiagnosticArray, "/diagnostics")

@@ -43,7 +43,7 @@ def fleet(ros, tmp_path_factory, request):
         procs.append(NodeProcess("aerostat_ros.nodes.mavlink_bridge_node",
                                  ["-r", f"__ns:=/{v}", "-p", f"system_id:={k}", "-p", "sim_node:=/aerostat_sim",
                                   "-p", f"frame_prefix:={v}/", "-p", f"endpoints:=['udpout:127.0.0.1:{gcs_port}']",
-                                  "-p", "use_sim_time:=true"], logs / f"bridge{k}.log"))
+                                  "-p", "use_sim_time:=true", "-p", "state_source:=truth"], logs / f"bridge{k}.log"))
     for p in procs:
         request.addfinalizer(p.stop)          # stopped by PID even when the set-up below fails
     probe = Probe("fleet_probe")

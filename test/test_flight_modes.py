@@ -23,12 +23,12 @@ pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 def flying(ros, tmp_path_factory, request):
     logs = tmp_path_factory.mktemp("flight")
     raw, sdk, proxy = free_udp_ports(3)
-    sim_time = ros_args(use_sim_time=True)
+    sim_time = ros_args(use_sim_time=True, state_source="truth")
     procs = [
         NodeProcess("aerostat_ros.nodes.sim_node", ros_args(start_armed=False, controller_lockstep=True,
                                                             real_time_factor=0.0, controller_timeout_s=0.05),
                     logs / "sim.log"),
-        NodeProcess("aerostat_ros.nodes.allocator_node", sim_time, logs / "allocator.log"),
+        NodeProcess("aerostat_ros.nodes.allocator_node", ros_args(use_sim_time=True), logs / "allocator.log"),
         NodeProcess("aerostat_ros.nodes.controller_node", sim_time, logs / "controller.log"),
         NodeProcess("aerostat_ros.nodes.mavlink_bridge_node",
                     sim_time + ros_args(endpoints=[f"udpout:127.0.0.1:{p}" for p in (raw, sdk, proxy)]),

@@ -41,7 +41,8 @@ def stack(ros, tmp_path_factory, request):
                          logs / "sim.log"),
              NodeProcess("aerostat_ros.nodes.allocator_node", [], logs / "allocator.log"),
              NodeProcess("aerostat_ros.nodes.mavlink_bridge_node",
-                         ["-p", f"endpoints:=['udpout:127.0.0.1:{gcs_port}','udpin:127.0.0.1:{bridge_port}']"],
+                         ["-p", f"endpoints:=['udpout:127.0.0.1:{gcs_port}','udpin:127.0.0.1:{bridge_port}']",
+                          "-p", "state_source:=truth"],
                          logs / "bridge.log")]
     for p in procs:
         request.addfinalizer(p.stop)          # stopped by PID even when the set-up below fails

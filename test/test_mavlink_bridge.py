@@ -55,7 +55,8 @@ def stack(ros, tmp_path_factory, request):
     procs = [
         NodeProcess("aerostat_ros.nodes.sim_node", ros_args(start_armed=False), logs / "sim.log"),
         NodeProcess("aerostat_ros.nodes.allocator_node", [], logs / "allocator.log"),
-        NodeProcess(BRIDGE, ros_args(endpoints=[f"udpout:127.0.0.1:{p}" for p in (raw, sdk, proxy)]),
+        NodeProcess(BRIDGE, ros_args(endpoints=[f"udpout:127.0.0.1:{p}" for p in (raw, sdk, proxy)],
+                                     state_source="truth"),
                     logs / "bridge.log"),
     ]
     for p in procs:
@@ -525,7 +526,8 @@ def test_with_signing_an_unsigned_arm_is_refused_and_counted_a_signed_one_accept
     (port,) = free_udp_ports(1)
     probe = stack["probe"]
     arm_sim(stack, False)
-    bridge = NodeProcess(BRIDGE, ros_args(endpoints=[f"udpout:127.0.0.1:{port}"], signing_key_file=str(key_file)),
+    bridge = NodeProcess(BRIDGE, ros_args(endpoints=[f"udpout:127.0.0.1:{port}"], signing_key_file=str(key_file),
+                                         state_source="truth"),
                          tmp_path / "signed_bridge.log")
     unsigned = GroundStation(port)
     try:

@@ -504,9 +504,9 @@ class Navigator:
         if acting:
             self._force_mode(action, "")
 
-    def ekf_back(self):
+    def ekf_back(self, why: str = "position estimate good again"):
         self.ekf_failsafe = False
-        self._text("EKF failsafe cleared: position estimate good again", "notice")
+        self._text(f"EKF failsafe cleared: {why}", "notice")
 
     @property
     def failsafe(self) -> str:

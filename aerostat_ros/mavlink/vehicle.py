@@ -375,7 +375,7 @@ class Vehicle:
         if not ok and not self.nav.ekf_failsafe:
             self.nav.ekf_lost(self.estimator.why_not())
         elif ok and self.nav.ekf_failsafe:
-            self.nav.ekf_back()
+            self.nav.ekf_back("position estimate good again" if self.estimator.position_ok else "disarmed")
 
     # --- manual control's time-out ----------------------------------------------------------------------------
     def manual_heard(self):

@@ -1,6 +1,7 @@
 """A closed loop without ROS, for studies, benchmarks and tests: the simulation engine (model, actuators,
-wind), the constrained allocator and the controller, stepped together on sim time.  The same pieces the nodes
-run, in one process and deterministic."""
+wind), the constrained allocator and the controller, stepped together on sim time; optionally the sensors and the
+estimator, the controller then flying on the estimate.  The same pieces the nodes run, in one process and
+deterministic."""
 
 from __future__ import annotations
 
@@ -8,8 +9,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerostat_ros import frames
 from aerostat_ros.model.allocation import ConstrainedAllocator
 from aerostat_ros.model.params import AerostatParams
+from aerostat_ros.model.state import EULER, POSITION, RATES, VELOCITY
 from aerostat_ros.model.wind import WindConfig
 from aerostat_ros.sim.engine import SimEngine
 
@@ -26,16 +29,35 @@ class Flight:
     thrust_n: np.ndarray          # (n, 4) actual thrusts
     outputs: list                 # ControlOutput per sample
     update_s: np.ndarray          # wall time of each controller update
+    estimates: np.ndarray | None = None   # (n, 16) the state the controller flew on, when on an estimate (from
+                                          # the estimator's alignment: the samples before it are not flown)
+
+
+def state_of_estimate(estimate, truth) -> np.ndarray:
+    """The controller's state (16, NED/FRD) from an estimate (estimation.estimator.Estimate); the nacelle's swing,
+    which the vehicle measures at its sling, from the truth."""
+    x = truth.copy()
+    R = frames.quat_to_matrix(estimate.q_ned_frd)
+    x[POSITION] = estimate.position_ned_m
+    x[EULER] = frames.euler_zyx_from_quat(estimate.q_ned_frd)
+    x[VELOCITY] = R.T @ estimate.velocity_ned_mps
+    x[RATES] = estimate.rates_frd_radps
+    return x
 
 
 def fly(params: AerostatParams, controller: StationKeepingController, duration_s: float, *,
         wind: WindConfig | None = None, physics_rate_hz: float = 100.0, control_rate_hz: float = 10.0,
-        initial_state=None, on_sample=None) -> Flight:
-    """Fly for duration_s of sim time; ``on_sample(t, x, out)`` may change the setpoints as it goes."""
+        initial_state=None, on_sample=None, sensors=None, estimator=None) -> Flight:
+    """Fly for duration_s of sim time; ``on_sample(t, x, out)`` may change the setpoints as it goes.  ``sensors``
+    (a SensorSuite) and ``estimator`` (an Estimator): the readings go to the estimator and the controller flies on
+    its estimate (nothing commanded until it is aligned)."""
     import time
 
     engine = SimEngine(params, physics_rate_hz, command_timeout_s=1e9, initial_state=initial_state,
                        start_armed=True, wind=wind)
+    if estimator is not None:
+        engine.attach_sensors(sensors)
+    estimates = []
     allocator = ConstrainedAllocator(params)
     steps = int(round(physics_rate_hz / control_rate_hz))
     dt_control = steps / physics_rate_hz
@@ -44,8 +66,18 @@ def fly(params: AerostatParams, controller: StationKeepingController, duration_s
     achieved = None
     for _ in range(n):
         x = engine.x.copy()
+        flown = x
+        if estimator is not None:
+            for sensor, reading in engine.sensors.take_ready(engine.t_s):
+                estimator.add(sensor, reading)
+            estimate = estimator.estimate()
+            if estimate is None:                  # not aligned yet: nothing commanded
+                engine.step(steps)
+                continue
+            flown = state_of_estimate(estimate, x)
+            estimates.append(flown)
         w0 = time.perf_counter()
-        out: ControlOutput = controller.update(engine.t_s, x, achieved)
+        out: ControlOutput = controller.update(engine.t_s, flown, achieved)
         upd.append(time.perf_counter() - w0)
         alloc = allocator.allocate(out.wrench_frd, dt_control)
         achieved = alloc.achieved
@@ -62,4 +94,4 @@ def fly(params: AerostatParams, controller: StationKeepingController, duration_s
         if engine.fault is not None:
             break
     return Flight(np.array(t), np.array(states), np.array(req), np.array(ach), np.array(thrust), outs,
-                  np.array(upd))
+                  np.array(upd), np.array(estimates) if estimator is not None else None)
