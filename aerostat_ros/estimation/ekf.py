@@ -26,11 +26,6 @@ ERROR_SIZE = kernels.ERROR_SIZE
 GNSS_ROWS = 6                  # a GNSS update: position (3), then velocity (3)
 
 
-def skew(v) -> np.ndarray:
-    """[v]x: skew(v) @ u = v x u."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 @dataclass(frozen=True)
 class FilterConfig:
     """The filter's noise model (it matches the sensors' figures by default, docs/sensors.md) and gates."""
@@ -48,6 +43,7 @@ class FilterConfig:
     baro_drift_sigma_pa: float = 5.0
     baro_drift_time_s: float = 600.0
     heading_sigma_rad: float = math.radians(3.0)
+    mag_offsets_frd_t: tuple = (2.0e-6, -1.0e-6, 3.0e-6)   # the hard iron as calibrated (the sim's default)
     declination_deg: float = 0.0
     gate: float = 25.0                          # on the normalised innovation squared, per update
     initial_sigma: tuple = (3.0, 0.5, 0.05, 1e-3, 0.05)   # p m, v m/s, attitude rad, b_g rad/s, b_a m/s^2 (per axis)
@@ -89,6 +85,8 @@ class NavFilter:
         self._gnss_q = np.square(np.asarray(c.gnss_error_sigma_m, float))
         self._baro_q = c.baro_drift_sigma_pa ** 2
         self._F, self._scratch = np.empty((ERROR_SIZE, ERROR_SIZE)), np.empty((ERROR_SIZE, ERROR_SIZE))
+        self._dt, self._decay = None, None
+        self._antenna = np.asarray(c.gnss_antenna_frd_m, float)
         kernels.warm()
         self.counters = FilterCounters()
         self.reset()
@@ -120,16 +118,19 @@ class NavFilter:
         self.q = frames.quat_from_euler_zyx(roll, pitch, yaw)
 
     def _heading_of(self, field_frd, roll, pitch) -> float:
-        """The heading of a field read in the body frame, levelled by roll and pitch (tilt compensation)."""
-        r_level = frames.quat_to_matrix(frames.quat_from_euler_zyx(roll, pitch, 0.0))
-        m = r_level @ np.asarray(field_frd, float)
-        return math.atan2(-m[1], m[0]) + math.radians(self.config.declination_deg)
+        """The heading of a field read in the body frame, its calibrated hard iron taken off and levelled by roll
+        and pitch (tilt compensation, m_level = Ry(pitch) Rx(roll) m)."""
+        m0, m1, m2 = (float(f) - float(o) for f, o in zip(field_frd, self.config.mag_offsets_frd_t))
+        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        north = cp * m0 + sp * sr * m1 + sp * cr * m2
+        east = cr * m1 - sr * m2
+        return math.atan2(-east, north) + math.radians(self.config.declination_deg)
 
     # --- prediction -------------------------------------------------------------------------------------------
     def predict(self, t_s: float, accel_frd, gyro_frd) -> bool:
         """One IMU sample: the strapdown step over the time since the last one; False (counted) if refused."""
         a, w = np.asarray(accel_frd, float), np.asarray(gyro_frd, float)
-        if not (math.isfinite(t_s) and a.shape == w.shape == (3,) and math.isfinite(float(a @ a + w @ w))
+        if not (math.isfinite(t_s) and a.shape == w.shape == (3,) and math.isfinite(sum(a.tolist()) + sum(w.tolist()))
                 and (self.t_s is None or t_s > self.t_s)):
             self.counters.refused_inputs += 1
             return False
@@ -139,12 +140,14 @@ class NavFilter:
             return True
         dt = min(t_s - self.t_s, 1.0)
         self.t_s = t_s
-        c = self.config
-        phi_n = math.exp(-dt / c.gnss_error_time_s)
-        phi_p = math.exp(-dt / c.baro_drift_time_s)
+        if dt != self._dt:                      # the decays and their process noise, once per sample interval
+            c = self.config
+            phi_n, phi_p = math.exp(-dt / c.gnss_error_time_s), math.exp(-dt / c.baro_drift_time_s)
+            self._dt, self._decay = dt, (phi_n, self._gnss_q * (1.0 - phi_n * phi_n), phi_p,
+                                         self._baro_q * (1.0 - phi_p * phi_p))
+        phi_n, q_n, phi_p, q_p = self._decay
         kernels.predict(self.p, self.v, self.q, self.bg, self.ba, self.bn, self.bp, self.P, a, w, dt,
-                        c.gravity_mps2, self._white_q, phi_n, self._gnss_q * (1.0 - phi_n * phi_n), phi_p,
-                        self._baro_q * (1.0 - phi_p * phi_p), self._F, self._scratch)
+                        self.config.gravity_mps2, self._white_q, phi_n, q_n, phi_p, q_p, self._F, self._scratch)
         self.counters.predictions += 1
         return True
 
@@ -157,15 +160,8 @@ class NavFilter:
         self.last_innovations[kind] = result
         counts = self.counters.accepted if ok else self.counters.rejected
         counts[kind] = counts.get(kind, 0) + 1
-        if not ok:
-            return result
-        self.p = self.p + dx[P_]
-        self.v = self.v + dx[V_]
-        kernels.rotate_by(self.q, dx[TH])
-        self.bg = self.bg + dx[BG]
-        self.ba = self.ba + dx[BA]
-        self.bn = self.bn + dx[BN]
-        self.bp = self.bp + dx[BP]
+        if ok:
+            kernels.inject(self.p, self.v, self.q, self.bg, self.ba, self.bn, self.bp, dx)
         return result
 
     def update_gnss(self, position_ned_m, velocity_ned_mps, position_sigma_m, velocity_sigma_mps):
@@ -173,25 +169,20 @@ class NavFilter:
         fix aligns the filter.  None when refused as input (counted)."""
         z_p, z_v = np.asarray(position_ned_m, float), np.asarray(velocity_ned_mps, float)
         sig = np.broadcast_to(np.asarray(position_sigma_m, float), (3,))
-        if not (np.isfinite(z_p).all() and np.isfinite(z_v).all() and np.isfinite(sig).all() and (sig > 0).all()):
+        if not (z_p.shape == z_v.shape == (3,) and math.isfinite(float(z_p @ z_p + z_v @ z_v + sig @ sig))
+                and float(sig.min()) > 0):
             self.counters.refused_inputs += 1
             return None
-        r = np.asarray(self.config.gnss_antenna_frd_m, float)
         if not self.aligned:
             if self.last_accel is None:
                 return None
             self._level(self.last_accel, self.last_field)
-            self.p = z_p - frames.quat_to_matrix(self.q) @ r
+            self.p = z_p - frames.quat_to_matrix(self.q) @ self._antenna
             self.v = z_v.copy()
             self.aligned = True
             return None
-        R = frames.quat_to_matrix(self.q)
-        H = np.zeros((GNSS_ROWS, ERROR_SIZE))       # position rows, then velocity rows
-        H[:3, P_] = np.eye(3)
-        H[:3, TH] = -R @ skew(r)
-        H[:3, BN] = np.eye(3)
-        H[3:, V_] = np.eye(3)
-        y = np.concatenate([z_p - (self.p + R @ r + self.bn), z_v - self.v])
+        H, y = np.empty((GNSS_ROWS, ERROR_SIZE)), np.empty(GNSS_ROWS)      # position rows, then velocity rows
+        kernels.gnss_model(self.p, self.v, self.q, self.bn, self._antenna, z_p, z_v, H, y)
         white = min(float(sig.min()), self.config.gnss_white_sigma_m)   # the correlated part is the b_n state's
         R_meas = np.diag(np.concatenate([np.full(3, white ** 2), np.full(3, velocity_sigma_mps ** 2)]))
         return self._update("gnss", y, H, R_meas)
@@ -219,8 +210,10 @@ class NavFilter:
                 self.counters.refused_inputs += 1
             return None
         c = self.config
-        R = frames.quat_to_matrix(self.q)
-        altitude = c.altitude_origin_m - float((self.p + R @ np.asarray(c.baro_frd_m, float))[2])
+        w, x, y, z = self.q
+        r = c.baro_frd_m                          # the barometer's depth: p_z + (R r)_z, R's third row
+        depth = self.p[2] + 2 * (x * z - w * y) * r[0] + 2 * (y * z + w * x) * r[1] + (1 - 2 * (x * x + y * y)) * r[2]
+        altitude = c.altitude_origin_m - float(depth)
         try:
             temperature, predicted = isa_temperature_pressure(altitude)
         except ValueError:
@@ -235,7 +228,7 @@ class NavFilter:
     def update_heading(self, field_frd_t):
         """A magnetometer reading, used for the heading alone (a hard iron must not tilt the attitude)."""
         m = np.asarray(field_frd_t, float)
-        if not (np.isfinite(m).all() and np.linalg.norm(m) > 0):
+        if not (m.shape == (3,) and math.isfinite(float(m @ m)) and float(m @ m) > 0):
             self.counters.refused_inputs += 1
             return None
         self.last_field = m
@@ -247,9 +240,9 @@ class NavFilter:
             self.heading_aligned = True
             return None
         y = (self._heading_of(m, roll, pitch) - yaw + math.pi) % (2 * math.pi) - math.pi
-        R = frames.quat_to_matrix(self.q)
-        H = np.zeros((1, ERROR_SIZE))
-        H[0, TH] = R[2, :]                       # a body-frame rotation dtheta turns the heading by (R dtheta)_z
+        w, x, yq, z = self.q
+        H = np.zeros((1, ERROR_SIZE))            # a body-frame rotation dtheta turns the heading by (R dtheta)_z:
+        H[0, TH] = (2 * (x * z - w * yq), 2 * (yq * z + w * x), 1 - 2 * (x * x + yq * yq))     # R's third row
         return self._update("heading", np.array([y]), H, np.array([[self.config.heading_sigma_rad ** 2]]))
 
     # --- what it knows ----------------------------------------------------------------------------------------

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections import Counter
+from collections import Counter, deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,7 +42,7 @@ class EstimatorConfig:
                 raise ValueError(f"{name} must be finite and positive, got {value!r}")
 
 
-@dataclass(frozen=True)
+@dataclass
 class Estimate:
     """The vehicle's state at the newest IMU sample (NED/FRD), with the filter's covariance at the horizon."""
     t_s: float
@@ -109,6 +109,8 @@ class Estimator:
     def __init__(self, filter_config: FilterConfig = FilterConfig(), config: EstimatorConfig = EstimatorConfig()):
         self.config = config
         self.nav = NavFilter(filter_config)
+        c = filter_config
+        self._gyro_white = np.eye(3) * c.gyro_noise_density ** 2 * 0.5 * c.imu_rate_hz   # a sample's white noise
         self.refused = Counter()          # reason -> count, for every reading refused here
         self.late = 0
         self.resets = 0
@@ -119,7 +121,7 @@ class Estimator:
     def _clear(self):
         self.nav.reset()
         self.queue = []                    # heap of (t_s, rank, seq, sensor, reading) not yet fused
-        self.recent_imu = []               # IMU samples after the horizon: (t_s, accel, gyro)
+        self.recent_imu = deque()          # IMU samples after the horizon: (t_s, accel, gyro)
         self.seq = 0
         self.horizon_s = -math.inf
         self.newest_imu_s = None
@@ -183,7 +185,7 @@ class Estimator:
             elif sensor == "gnss" and nav.aligned and not was_aligned:
                 self.last_gnss_fused_s = t                 # the fix that aligned it
         while self.recent_imu and self.recent_imu[0][0] <= self.horizon_s:
-            self.recent_imu.pop(0)
+            self.recent_imu.popleft()
         if not nav.aligned:
             self._output = None
         elif corrected or self._output is None:
@@ -227,9 +229,8 @@ class Estimator:
         nav = self.nav
         p, v, q, t_s = self._output
         P = nav.P
-        gyro_var = nav.config.gyro_noise_density ** 2 * 0.5 * nav.config.imu_rate_hz    # white, per sample
         return Estimate(t_s, p.copy(), v.copy(), q.copy(), self.recent_imu[-1][2] - nav.bg, P[P_, P_].copy(),
-                        P[V_, V_].copy(), P[TH, TH].copy(), P[BG, BG] + np.eye(3) * gyro_var)
+                        P[V_, V_].copy(), P[TH, TH].copy(), P[BG, BG] + self._gyro_white)
 
     def status(self) -> EstimatorStatus:
         nav, c = self.nav, self.config

@@ -7,6 +7,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .ekf import NavFilter
 
 RANK = {"imu": 0, "gnss": 1, "baro": 2, "mag": 3}     # readings of the same instant: the IMU's first
@@ -53,13 +55,26 @@ class FieldSample:
     field_frd_t: tuple
 
 
-def _vector_bad(values, bound, n=3) -> bool:
-    """Not n finite numbers within +-bound."""
+def _floats(values) -> list | None:
+    """The numbers of a vector as Python floats (numpy's reductions cost microseconds on arrays this small)."""
+    if isinstance(values, np.ndarray):
+        return values.tolist() if values.ndim == 1 else None
+    if isinstance(values, (str, bytes)):
+        return None
     try:
-        if len(values) != n:
-            return True
-        return not all(math.isfinite(v) and abs(v) <= bound for v in map(float, values))
+        return [float(v) for v in values]
     except (TypeError, ValueError):
+        return None
+
+
+def _vector_bad(values, bound, n=3) -> bool:
+    """Not n finite numbers within +-bound (NaN fails every comparison)."""
+    v = _floats(values)
+    if v is None or len(v) != n:
+        return True
+    try:
+        return not all(abs(x) <= bound for x in v)
+    except TypeError:
         return True
 
 
@@ -72,9 +87,24 @@ def _scalar_bad(value, low, high) -> bool:
     return not (math.isfinite(v) and low < v <= high)
 
 
+def _imu_fine(r) -> bool:
+    """An IMU sample whose stamp and six numbers are plainly good (anything else takes the full check)."""
+    try:
+        t, a, g = r.t_s, r.accel_frd_mps2, r.gyro_frd_radps
+        if not (type(a) is type(g) is np.ndarray and a.shape == g.shape == (3,) and 0.0 <= t < math.inf):
+            return False
+        (a0, a1, a2), (g0, g1, g2) = a.tolist(), g.tolist()
+    except (AttributeError, TypeError, ValueError):
+        return False
+    fa, fr = MAX_SPECIFIC_FORCE_MPS2, MAX_RATE_RADPS
+    return abs(a0) <= fa and abs(a1) <= fa and abs(a2) <= fa and abs(g0) <= fr and abs(g1) <= fr and abs(g2) <= fr
+
+
 def check_reading(sensor: str, r) -> str:
     """Why a reading cannot be used ('' if it can): an unknown sensor, a stamp not finite or negative, a value not
     finite, of the wrong size or beyond what the sensor could read."""
+    if sensor == "imu" and _imu_fine(r):           # the common case, checked at the least cost
+        return ""
     if sensor not in RANK:
         return "unknown sensor"
     try:
@@ -96,7 +126,7 @@ def check_reading(sensor: str, r) -> str:
         elif sensor == "baro":
             if _scalar_bad(r.pressure_pa, 0.0, MAX_PRESSURE_PA):
                 return "pressure not finite, not positive, or beyond range"
-        elif _vector_bad(r.field_frd_t, MAX_FIELD_T) or not any(float(v) for v in r.field_frd_t):
+        elif _vector_bad(r.field_frd_t, MAX_FIELD_T) or not any(_floats(r.field_frd_t)):
             return "magnetic field not finite, not 3 axes, zero, or beyond range"
     except AttributeError:
         return f"not a {sensor} reading"

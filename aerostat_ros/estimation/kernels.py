@@ -143,6 +143,41 @@ def kalman_update(P, H, y, R_meas, gate, dx, s_diag):
     return ratio
 
 
+
+@njit(cache=True)
+def inject(p, v, q, bg, ba, bn, bp, dx):
+    """The error state into the nominal one, in place (§3): p += dp, v += dv, q <- q (x) q(dtheta), biases += theirs."""
+    for i in range(3):
+        p[i] += dx[i]
+        v[i] += dx[3 + i]
+        bg[i] += dx[9 + i]
+        ba[i] += dx[12 + i]
+        bn[i] += dx[15 + i]
+    bp[0] += dx[18]
+    rotate_by(q, dx[6:9])
+
+
+@njit(cache=True)
+def gnss_model(p, v, q, bn, r, z_p, z_v, H, y):
+    """A fix's innovation and Jacobian (§3): y = (z_p - (p + R r + b_n), z_v - v); H (6, 19) rows dp: I, dtheta:
+    -R [r]x, db_n: I, then dv: I (H zeroed here)."""
+    R = np.empty((3, 3))
+    rotation_of(q, R)
+    H[:, :] = 0.0
+    sr = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+    for i in range(3):
+        arm = R[i, 0] * r[0] + R[i, 1] * r[1] + R[i, 2] * r[2]
+        y[i] = z_p[i] - (p[i] + arm + bn[i])
+        y[3 + i] = z_v[i] - v[i]
+        H[i, i] = 1.0
+        H[i, 15 + i] = 1.0
+        H[3 + i, 3 + i] = 1.0
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc += R[i, k] * sr[k, j]
+            H[i, 6 + j] = -acc
+
 def warm():
     """Compile (or load from the cache) every kernel, so the first IMU sample does not wait for numba."""
     z3, q = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
@@ -150,6 +185,8 @@ def warm():
     predict(z3.copy(), z3.copy(), q.copy(), z3.copy(), z3.copy(), z3.copy(), np.zeros(1), P, z3, z3, 0.01, 9.8,
             np.zeros(4), 1.0, z3, 1.0, 0.0, F, S)
     propagate(z3.copy(), z3.copy(), q.copy(), z3, z3, np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)), -0.01, 9.8)
+    inject(z3.copy(), z3.copy(), q.copy(), z3.copy(), z3.copy(), z3.copy(), np.zeros(1), np.zeros(ERROR_SIZE))
+    gnss_model(z3, z3, q, z3, z3, z3, z3, np.zeros((6, ERROR_SIZE)), np.zeros(6))
     for rows in (1, 6):
         kalman_update(np.eye(ERROR_SIZE), np.zeros((rows, ERROR_SIZE)), np.zeros(rows), np.eye(rows), 25.0,
                       np.zeros(ERROR_SIZE), np.zeros(rows))

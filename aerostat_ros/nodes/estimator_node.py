@@ -46,7 +46,9 @@ def filter_config_of(p: dict, model) -> FilterConfig:
         imu_frd_m=tuple(frames.flu_to_frd(p["imu_position_m"]).tolist()),
         baro_frd_m=tuple(frames.flu_to_frd(p["baro_position_m"]).tolist()),
         baro_noise_sigma_pa=p["baro_noise_sigma_pa"], heading_sigma_rad=math.radians(p["heading_sigma_deg"]),
-        declination_deg=p["mag_declination_deg"], gate=p["innovation_gate"], gravity_mps2=model.gravity_mps2,
+        declination_deg=p["mag_declination_deg"],
+        mag_offsets_frd_t=tuple(frames.flu_to_frd(p["mag_offsets_t"]).tolist()), gate=p["innovation_gate"],
+        gravity_mps2=model.gravity_mps2,
         altitude_origin_m=model.altitude_m, imu_rate_hz=p["imu_rate_hz"])
 
 

@@ -24,6 +24,8 @@ PARAMS = (
           read_only=True),
     Param("mag_declination_deg", _F.declination_deg, "declination of the Earth field at home", unit="deg",
           low=-180.0, high=180.0, read_only=True),
+    Param("mag_offsets_t", _flu(_F.mag_offsets_frd_t), "the magnetometer's hard iron as calibrated, taken off "
+          "each reading (FLU; the sim's mag_hard_iron_t by default)", unit="T", low=-1e-3, high=1e-3, read_only=True),
     Param("imu_position_m", _flu(_F.imu_frd_m), "IMU mount in base_link (FLU)", unit="m", low=-1000.0, high=1000.0,
           read_only=True),
     Param("gnss_position_m", _flu(_F.gnss_antenna_frd_m), "GNSS antenna in base_link (FLU)", unit="m",

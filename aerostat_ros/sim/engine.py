@@ -95,6 +95,7 @@ class SimEngine:
         self.wrench = np.zeros(WRENCH_SIZE)
         self.aux = np.zeros(AUX_SIZE)
         self.wind_input_ned_mps = np.zeros(3)
+        self._wind_accel = np.zeros(3)          # the wind's acceleration over the last step (the IMU's truth)
         self.last_wind_input_t_s = -math.inf
         self._triggered_gusts = []
         self._build_wind()
@@ -257,13 +258,24 @@ class SimEngine:
             self.steps += steps
             self.t_s = self.steps * self.dt
             done += steps
+            self._wind_accel = (series[-1] - series[-2]) / self.dt     # over the last step (§19.5)
         self._sample_sensors()
         self.counters.steps += done
         return done
 
     def _sample_sensors(self):
         if self.sensors is not None and self.fault is None and self.sensors.next_due_s <= self.t_s + 1e-9:
-            self.sensors.sample(self.t_s, self.x, lambda: self.model.derivative(self.x, self.wrench, self.t_s))
+            self.sensors.sample(self.t_s, self.x, self._derivative_now)
+
+    def _derivative_now(self):
+        """x_dot with the wind that acts at this instant and its acceleration over the last step (the kernel's steps
+        take theirs from the series; the model's own wind is otherwise the last one held, still), for the IMU's
+        specific force."""
+        self._hold_wind_now()
+        self.model.set_wind(self.model.wind_ned_mps, self._wind_accel)
+        x_dot = self.model.derivative(self.x, self.wrench, self.t_s)
+        self.model.set_wind(self.model.wind_ned_mps)
+        return x_dot
 
     def _refresh_outputs(self):
         try:
