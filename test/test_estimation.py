@@ -38,7 +38,7 @@ def fly(seconds, nav=None, faults=(), skip=None, heading_rad=0.7, seed=0):
             if reading.t_s < skip.get(name, math.inf):
                 feed(nav, name, reading)
         if nav.aligned:
-            history.append((e.t_s, nav.p - e.x[POSITION], nav.position_sigma_m.copy(),
+            history.append((e.t_s, nav.hull_position_ned_m - e.x[POSITION], nav.position_sigma_m.copy(),
                             (frames.euler_zyx_from_quat(nav.q)[2] - e.x[PSI] + math.pi) % (2 * math.pi) - math.pi))
     return nav, history
 

@@ -10,7 +10,7 @@ import pytest
 
 from aerostat_ros.model.atmosphere import isa, isa_temperature_pressure
 from aerostat_ros.model.params import AerostatParams
-from aerostat_ros.model.state import R, STATE_SIZE, make_state
+from aerostat_ros.model.state import PSI, R, RATES, STATE_SIZE, VELOCITY, make_state
 from aerostat_ros.sensors.baro import Baro, BaroParams
 from aerostat_ros.sensors.faults import FaultRejected, SensorFault
 from aerostat_ros.sensors.gnss import Gnss, GnssParams
@@ -319,3 +319,45 @@ def test_an_altitude_outside_the_atmosphere_is_withheld():
     suite = SensorSuite(with_sensor(SensorConfig(), "baro", rate_hz=10.0), 1.0e6, G0)
     suite.sample(0.0, make_state(), lambda: np.zeros(STATE_SIZE))
     assert "baro" not in {n for n, _ in suite.take_ready(1.0)} and suite.counters("baro").invalid == 1
+
+
+PERFECT_IMU = replace(ImuParams(), position_frd_m=(0.0, 0.0, 0.0), gyro_noise_density_radps_rthz=0.0,
+                      accel_noise_density_mps2_rthz=0.0, gyro_bias_instability_radps=0.0,
+                      accel_bias_instability_mps2=0.0, gyro_random_walk_radps2_rthz=0.0,
+                      accel_random_walk_mps3_rthz=0.0)
+
+
+def turbulent_flight(seconds=20.0):
+    """A drifting vehicle in light turbulence with a perfect IMU at the hull centre: its readings and the truth's
+    earth-frame velocity, at the IMU's 200 Hz."""
+    from aerostat_ros.model.dynamics import rotation_body_to_earth
+    from aerostat_ros.model.state import PHI, THETA
+    from aerostat_ros.model.wind import WindConfig
+
+    e = SimEngine(AerostatParams(), 200.0, wind=WindConfig(mean_ned_mps=(0.0, -1.5, 0.0), turbulence="light",
+                                                           seed=1))
+    e.attach_sensors(SensorSuite(SensorConfig(imu=replace(PERFECT_IMU, rate_hz=200.0), enabled=("imu",)),
+                                 e.params.altitude_m, e.params.gravity_mps2))
+    accel, velocity, still_wind = [], [], []
+    for _ in range(int(seconds * 200)):
+        e.step(1)
+        R = rotation_body_to_earth(e.x[PHI], e.x[THETA], e.x[PSI])
+        _, r = e.sensors.take_ready(e.t_s)[-1]            # the sample at this instant
+        accel.append(R @ r.accel_frd_mps2 + np.array([0.0, 0.0, e.params.gravity_mps2]))
+        velocity.append(R @ e.x[VELOCITY])
+        x_dot = e.model.derivative(e.x, e.wrench, e.t_s)        # the model's own wind: held, not accelerating
+        still_wind.append(R @ (x_dot[VELOCITY] + np.cross(e.x[RATES], e.x[VELOCITY])))
+    return np.array(accel), np.gradient(np.array(velocity), 1.0 / 200.0, axis=0), np.array(still_wind)
+
+
+def test_in_turbulence_the_imu_reads_the_acceleration_the_vehicle_has():
+    accel, numeric, _ = turbulent_flight()
+    err = np.sqrt(np.mean((accel - numeric)[5:-5] ** 2, axis=0))
+    assert (np.sqrt(np.mean(numeric ** 2, axis=0)) > 0.05).any()      # the turbulence does shake it
+    assert (err < 0.01).all(), err
+
+
+def test_without_the_winds_acceleration_the_same_check_fails():
+    _, numeric, still_wind = turbulent_flight()
+    err = np.sqrt(np.mean((still_wind - numeric)[5:-5] ** 2, axis=0))
+    assert (err > 0.03).any(), err

@@ -86,7 +86,9 @@ class NavFilter:
         self._baro_q = c.baro_drift_sigma_pa ** 2
         self._F, self._scratch = np.empty((ERROR_SIZE, ERROR_SIZE)), np.empty((ERROR_SIZE, ERROR_SIZE))
         self._dt, self._decay = None, None
-        self._antenna = np.asarray(c.gnss_antenna_frd_m, float)
+        imu = np.asarray(c.imu_frd_m, float)     # the navigation point: the filter's p and v are the IMU's
+        self._antenna = np.asarray(c.gnss_antenna_frd_m, float) - imu
+        self._baro_arm = tuple((np.asarray(c.baro_frd_m, float) - imu).tolist())
         kernels.warm()
         self.counters = FilterCounters()
         self.reset()
@@ -102,6 +104,7 @@ class NavFilter:
         self.aligned = False
         self.heading_aligned = False         # the heading set from the field (at alignment or the first reading after)
         self.last_accel = None
+        self.last_gyro = np.zeros(3)
         self.last_field = None
         self.last_innovations = {}
 
@@ -134,7 +137,7 @@ class NavFilter:
                 and (self.t_s is None or t_s > self.t_s)):
             self.counters.refused_inputs += 1
             return False
-        self.last_accel = a
+        self.last_accel, self.last_gyro = a, w
         if self.t_s is None or not self.aligned:
             self.t_s = t_s
             return True
@@ -182,7 +185,7 @@ class NavFilter:
             self.aligned = True
             return None
         H, y = np.empty((GNSS_ROWS, ERROR_SIZE)), np.empty(GNSS_ROWS)      # position rows, then velocity rows
-        kernels.gnss_model(self.p, self.v, self.q, self.bn, self._antenna, z_p, z_v, H, y)
+        kernels.gnss_model(self.p, self.v, self.q, self.bn, self._antenna, self.last_gyro - self.bg, z_p, z_v, H, y)
         white = min(float(sig.min()), self.config.gnss_white_sigma_m)   # the correlated part is the b_n state's
         R_meas = np.diag(np.concatenate([np.full(3, white ** 2), np.full(3, velocity_sigma_mps ** 2)]))
         return self._update("gnss", y, H, R_meas)
@@ -191,7 +194,7 @@ class NavFilter:
         """Position and velocity set to a fix (the antenna's, as update_gnss takes it), the GNSS error state to zero,
         their covariance to the initial one and uncorrelated: after a jump the gate would refuse for ever."""
         R = frames.quat_to_matrix(self.q)
-        self.p = np.asarray(position_ned_m, float) - R @ np.asarray(self.config.gnss_antenna_frd_m, float)
+        self.p = np.asarray(position_ned_m, float) - R @ self._antenna
         self.v = np.asarray(velocity_ned_mps, float).copy()
         self.bn = np.zeros(3)
         c = self.config
@@ -211,7 +214,7 @@ class NavFilter:
             return None
         c = self.config
         w, x, y, z = self.q
-        r = c.baro_frd_m                          # the barometer's depth: p_z + (R r)_z, R's third row
+        r = self._baro_arm                        # the barometer's depth: p_z + (R r)_z, R's third row
         depth = self.p[2] + 2 * (x * z - w * y) * r[0] + 2 * (y * z + w * x) * r[1] + (1 - 2 * (x * x + y * y)) * r[2]
         altitude = c.altitude_origin_m - float(depth)
         try:
@@ -246,6 +249,11 @@ class NavFilter:
         return self._update("heading", np.array([y]), H, np.array([[self.config.heading_sigma_rad ** 2]]))
 
     # --- what it knows ----------------------------------------------------------------------------------------
+    @property
+    def hull_position_ned_m(self) -> np.ndarray:
+        """The hull centre's position: the navigation point (the IMU) less R r_imu."""
+        return self.p - frames.quat_to_matrix(self.q) @ np.asarray(self.config.imu_frd_m, float)
+
     @property
     def position_sigma_m(self) -> np.ndarray:
         return np.sqrt(np.diag(self.P)[P_])

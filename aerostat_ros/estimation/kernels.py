@@ -27,6 +27,13 @@ def rotation_of(q, out):
     out[2, 2] = 1 - 2 * (x * x + y * y)
 
 
+def rotation_matrix(q) -> np.ndarray:
+    """R(q) as a new (3, 3) array."""
+    R = np.empty((3, 3))
+    rotation_of(q, R)
+    return R
+
+
 @njit(cache=True)
 def rotate_by(q, theta):
     """q <- q (x) q(theta), normalised: the body-frame rotation vector theta applied to q (in place)."""
@@ -158,25 +165,32 @@ def inject(p, v, q, bg, ba, bn, bp, dx):
 
 
 @njit(cache=True)
-def gnss_model(p, v, q, bn, r, z_p, z_v, H, y):
-    """A fix's innovation and Jacobian (§3): y = (z_p - (p + R r + b_n), z_v - v); H (6, 19) rows dp: I, dtheta:
-    -R [r]x, db_n: I, then dv: I (H zeroed here)."""
+def gnss_model(p, v, q, bn, r, omega, z_p, z_v, H, y):
+    """A fix's innovation and Jacobian (§3), the antenna r from the navigation point (the IMU), omega the rates:
+    y = (z_p - (p + R r + b_n), z_v - (v + R (omega x r))); H (6, 19) rows dp: I, dtheta: -R [r]x, db_n: I, then
+    dv: I, dtheta: -R [omega x r]x (H zeroed here)."""
     R = np.empty((3, 3))
     rotation_of(q, R)
     H[:, :] = 0.0
+    wr = np.array([omega[1] * r[2] - omega[2] * r[1], omega[2] * r[0] - omega[0] * r[2],
+                   omega[0] * r[1] - omega[1] * r[0]])
     sr = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+    swr = np.array([[0.0, -wr[2], wr[1]], [wr[2], 0.0, -wr[0]], [-wr[1], wr[0], 0.0]])
     for i in range(3):
         arm = R[i, 0] * r[0] + R[i, 1] * r[1] + R[i, 2] * r[2]
+        arm_v = R[i, 0] * wr[0] + R[i, 1] * wr[1] + R[i, 2] * wr[2]
         y[i] = z_p[i] - (p[i] + arm + bn[i])
-        y[3 + i] = z_v[i] - v[i]
+        y[3 + i] = z_v[i] - (v[i] + arm_v)
         H[i, i] = 1.0
         H[i, 15 + i] = 1.0
         H[3 + i, 3 + i] = 1.0
         for j in range(3):
-            acc = 0.0
+            acc, acc_v = 0.0, 0.0
             for k in range(3):
                 acc += R[i, k] * sr[k, j]
+                acc_v += R[i, k] * swr[k, j]
             H[i, 6 + j] = -acc
+            H[3 + i, 6 + j] = -acc_v
 
 def warm():
     """Compile (or load from the cache) every kernel, so the first IMU sample does not wait for numba."""
@@ -186,7 +200,7 @@ def warm():
             np.zeros(4), 1.0, z3, 1.0, 0.0, F, S)
     propagate(z3.copy(), z3.copy(), q.copy(), z3, z3, np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)), -0.01, 9.8)
     inject(z3.copy(), z3.copy(), q.copy(), z3.copy(), z3.copy(), z3.copy(), np.zeros(1), np.zeros(ERROR_SIZE))
-    gnss_model(z3, z3, q, z3, z3, z3, z3, np.zeros((6, ERROR_SIZE)), np.zeros(6))
+    gnss_model(z3, z3, q, z3, z3, z3, z3, z3, np.zeros((6, ERROR_SIZE)), np.zeros(6))
     for rows in (1, 6):
         kalman_update(np.eye(ERROR_SIZE), np.zeros((rows, ERROR_SIZE)), np.zeros(rows), np.eye(rows), 25.0,
                       np.zeros(ERROR_SIZE), np.zeros(rows))
