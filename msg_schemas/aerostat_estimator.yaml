@@ -37,7 +37,7 @@ topics:
     rate: imu_rate_hz
     qos: {reliability: reliable, depth: 10}
     fields:
-      pose.pose: {unit: "m, quaternion", meaning: "the estimated pose of base_link in odom (ENU, FLU), at the newest IMU sample's stamp; published once aligned (the first GNSS fix)"}
+      pose.pose: {unit: "m, quaternion", meaning: "the estimated pose of base_link in odom (ENU, FLU), at the newest IMU sample's stamp; before alignment (the first GNSS fix) a message with no state, covariance[0] = -1, so a lock-stepped controller answers its frame"}
       pose.covariance: {unit: "m^2, rad^2", meaning: "the filter's own: position (ENU) and attitude (small rotations about odom's axes), row-major 6x6"}
       twist.twist: {unit: "m/s, rad/s", meaning: "velocity and rates in child_frame_id (FLU), as the sim's odom"}
       twist.covariance: {unit: "(m/s)^2, (rad/s)^2", meaning: "velocity (FLU) and rates: the gyro bias's uncertainty and white noise"}

@@ -90,7 +90,8 @@ def test_it_aligns_and_tracks_the_truth_within_its_covariance_on_sim_time(probe,
     truth = {round(t_of(m), 6): m for _, m in probe.messages[T["odom"]]}
     stamps = sorted(est)
     assert np.allclose(np.diff(stamps), 0.02)                        # one per IMU sample, each its own stamp
-    assert stamps[0] < 1.0                                           # aligned on the first fix
+    aligned = [t for t in stamps if est[t].pose.covariance[0] > 0.0]
+    assert aligned[0] < 0.5 and all(est[t].pose.covariance[0] == -1.0 for t in stamps if t < aligned[0])
     m = est[stamps[-1]]
     assert m.header.frame_id == "odom" and m.child_frame_id == "base_link_estimate"
     common = [t for t in stamps if t in truth and t >= 10.0]
@@ -243,10 +244,11 @@ def test_bad_messages_stamps_and_parameters_are_refused_and_counted_and_it_never
     before = len(probe.messages[E["odom_estimate"]])
     for k in range(5):
         pubs["imu"].publish(imu(t + 0.02 * k))
-    probe.spin_for(0.5)
-    assert len(probe.messages[E["odom_estimate"]]) == before
+    assert probe.wait_for(lambda: len(probe.messages[E["odom_estimate"]]) >= before + 5, 5)
+    unaligned = [m for _, m in probe.messages[E["odom_estimate"]][before:]]
+    assert all(m.pose.covariance[0] == -1.0 for m in unaligned)          # no state until the next fix aligns it
     feed(1.0, t + 0.2)
-    assert probe.wait_for(lambda: len(probe.messages[E["odom_estimate"]]) > before, 5)
+    assert probe.wait_for(lambda: probe.last(E["odom_estimate"]).pose.covariance[0] > 0.0, 5)
     assert probe.wait_for(lambda: estimator_values(probe)["resets"] == "1", 5)
 
 

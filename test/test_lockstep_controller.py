@@ -140,3 +140,82 @@ def test_a_bad_allocator_parameter_file_stops_the_sim_with_a_reason(tmp_path, co
     finally:
         sim.stop()
     assert re.search("cannot start: parameter " + reason, sim.output()), sim.output()
+
+
+EST_ODOM = contract.load("aerostat_estimator").topic("odom_estimate").resolved
+
+
+def run_on_the_estimate(tmp_path, tag):
+    """The reference controller holding station on the estimator's estimate, in the controller lock-step, over
+    SIM_SECONDS: the truth's and the estimate's frames by stamp, and the sim's diagnostics.  The controller holds
+    before the sim starts; the sim's first frame carries no IMU sample yet and waits out controller_timeout_s once,
+    which also lets every subscription match; before the estimator aligns, its no-state odometry is answered with
+    zero requests.  What keeps it repeatable: the estimate depends on the readings alone (the fusion horizon), the
+    sim sends a frame's sensors after the rest of it and the allocator the achieved wrench before the command, so
+    the controller has the frame's swing and the last achieved wrench when the estimate comes."""
+    from geometry_msgs.msg import PoseStamped
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    ctl_topic = contract.load("aerostat_controller").topic("position_setpoint").resolved
+    probe = Probe(f"lockstep_estimate_probe_{tag}")
+    probe.listen(Odometry, ODOM, qos=1000)
+    probe.listen(Odometry, EST_ODOM, qos=1000)
+    probe.listen(DiagnosticArray, "/diagnostics")
+    sim_time = ["-p", "use_sim_time:=true"]
+    procs = [NodeProcess("aerostat_ros.nodes.allocator_node", sim_time, tmp_path / f"alloc{tag}.log"),
+             NodeProcess("aerostat_ros.nodes.estimator_node", sim_time, tmp_path / f"est{tag}.log"),
+             NodeProcess("aerostat_ros.nodes.controller_node", sim_time, tmp_path / f"ctl{tag}.log")]
+    try:
+        pub = probe.node.create_publisher(PoseStamped, ctl_topic, 10)
+        assert probe.wait_for(lambda: pub.get_subscription_count() >= 1, 30), procs[2].output()
+        sp = PoseStamped()
+        sp.header.frame_id = "odom"
+        sp.pose.orientation.w = 1.0
+        pub.publish(sp)
+        assert probe.wait_for(lambda: "holding position" in procs[2].output(), 10), procs[2].output()
+        procs.append(NodeProcess("aerostat_ros.nodes.sim_node",
+                                 ["-p", "controller_lockstep:=true", "-p", "start_armed:=true",
+                                  "-p", "controller_timeout_s:=3.0", "-p", "wind_speed_mps:=1.5",
+                                  "-p", "wind_from_deg:=90.0"], tmp_path / f"sim{tag}.log"))
+
+        def sim_t(m):
+            return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+        assert probe.wait_for(lambda: probe.messages[ODOM] and sim_t(probe.messages[ODOM][-1][1]) >= SIM_SECONDS,
+                              120), procs[-1].output()[-3000:]
+        probe.spin_for(1.1)
+        values = diagnostic_values(probe, "aerostat_sim")
+        values["controller"] = diagnostic_values(probe, "aerostat_controller")
+    finally:
+        for p in reversed(procs):
+            p.stop()
+        probe.destroy()
+
+    def frames_of(topic):
+        out = {}
+        for _, m in probe.messages[topic]:
+            t = round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 6)
+            p, tw = m.pose.pose, m.twist.twist
+            if t <= SIM_SECONDS:
+                out[t] = (p.position.x, p.position.y, p.position.z, p.orientation.w, p.orientation.z,
+                          tw.linear.x, tw.angular.z, m.pose.covariance[0])
+        return out
+
+    return frames_of(ODOM), frames_of(EST_ODOM), values
+
+
+def test_with_the_estimator_in_the_loop_two_lockstep_runs_are_bit_identical(tmp_path):
+    truth1, est1, diag1 = run_on_the_estimate(tmp_path, "e1")
+    truth2, est2, diag2 = run_on_the_estimate(tmp_path, "e2")
+    common = sorted(set(truth1) & set(truth2))
+    assert len(common) >= 0.9 * SIM_SECONDS * 50
+    assert all(truth1[t] == truth2[t] for t in common)               # the physics, bit for bit
+    shared = sorted(set(est1) & set(est2))
+    assert len(shared) >= 0.9 * SIM_SECONDS * 50
+    assert all(est1[t] == est2[t] for t in shared)                   # and the estimate it flew on
+    assert diag1["controller_timeouts"] == diag2["controller_timeouts"] == "1"     # the first frame alone
+    aligned = [t for t in shared if est1[t][-1] > 0.0]
+    assert aligned and aligned[0] < 0.5
+    assert int(diag1["controller"]["odometry_without_state"]) >= 5   # answered before alignment
+    late = [t for t in common if t > 5.0]
+    assert max(math.hypot(truth1[t][0], truth1[t][1]) for t in late) < 6.0       # it held station on the estimate

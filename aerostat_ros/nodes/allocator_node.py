@@ -157,13 +157,13 @@ class AllocatorNode(Node):
         c.header.stamp = msg.header.stamp if stamp_s > 0 else self.get_clock().now().to_msg()
         c.position = a.tilt_rad.tolist()
         c.effort = a.thrust_n.tolist()
-        self.pub_command.publish(c)
         w = self.m_achieved
         w.header.stamp = c.header.stamp
         force, torque = frames.wrench_frd_to_flu(a.achieved)
         w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = force.tolist()
         w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = torque.tolist()
-        self.pub_achieved.publish(w)
+        self.pub_achieved.publish(w)           # first: the controller has it before the frame the command moves
+        self.pub_command.publish(c)
         if self.deliver is not None:           # last: in a lock-step the vehicle may step on at once
             self.deliver(c)
 

@@ -72,9 +72,10 @@ class ControllerNode(Node):
         self.pub_request = self.create_publisher(req.msg_class, req.name, qos_of(req))
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
-        for key, handler in ((STATE_SOURCES[self.state_source], self._on_odom),
-                             ("nacelle_joint_states", self._on_swing),
-                             ("achieved", self._on_achieved), ("position_setpoint", self._on_position),
+        # the swing and the achieved wrench first: an executor takes what is ready in this order, so a frame's
+        # odometry never overtakes them when they come together (the lock-step stays repeatable)
+        for key, handler in (("nacelle_joint_states", self._on_swing), ("achieved", self._on_achieved),
+                             (STATE_SOURCES[self.state_source], self._on_odom), ("position_setpoint", self._on_position),
                              ("velocity_setpoint", self._on_velocity), ("path", self._on_path)):
             topic = t[key]
             self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key),
@@ -93,6 +94,7 @@ class ControllerNode(Node):
         self.achieved = None
         self.last = None                     # the last ControlOutput
         self.counts = {"setpoints_accepted": 0, "setpoints_rejected": 0, "odometry_rejected": 0,
+                       "odometry_without_state": 0,
                        "stale_zero_requests": 0, "requests": 0, "path_resends": 0}
         self.last_path = None                # (stamp sec, nanosec, PathSetpoint) of the path last taken
         self.stale = False
@@ -126,6 +128,9 @@ class ControllerNode(Node):
             raise SetpointRejected(f"frame_id {msg.header.frame_id!r}: setpoints are in {self.frame_world!r} (ENU)")
 
     def _on_odom(self, msg):
+        if msg.pose.covariance[0] < 0.0:              # no state (the estimator aligning, the sim faulted)
+            self._no_state(msg)
+            return
         p, o = msg.pose.pose.position, msg.pose.pose.orientation
         lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
         values = [p.x, p.y, p.z, o.w, o.x, o.y, o.z, lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]
@@ -149,6 +154,18 @@ class ControllerNode(Node):
             return
         self.last = self.controller.update(stamp, x, self.achieved)
         self._publish(self.last.wrench_frd, msg.header.stamp)
+
+    def _no_state(self, msg):
+        """Odometry flagged as holding no state: counted; a zero request stamped like it (the lock-step's answer)
+        unless idle, and the last state kept."""
+        stamp = seconds_of(msg.header.stamp)
+        if not (math.isfinite(stamp) and stamp >= 0):
+            raise ValueError(f"odometry stamp {stamp} s")
+        self.counts["odometry_without_state"] += 1
+        self.odom_arrival_s = self._now_s()
+        self.stale = False
+        if self.controller.mode != Mode.IDLE:
+            self._publish(np.zeros(WRENCH_SIZE), msg.header.stamp)
 
     def _on_swing(self, msg):
         if len(msg.position) != 2 or len(msg.velocity) != 2:

@@ -3,7 +3,8 @@
 An adapter: it turns the sensor topics into the estimator's readings (frames from aerostat_ros.frames, fixes read
 about home), and the estimate into odom/estimate (nav_msgs/Odometry with the filter's covariance), the transform
 odom -> base_link_estimate on /tf, and its status on /diagnostics.  It publishes once per IMU sample, stamped with
-that sample's sim time, so in the controller lock-step the controller answers each frame from the estimate.
+that sample's sim time, so in the controller lock-step the controller answers each frame from the estimate; before
+it is aligned, an odometry with no state (covariance[0] = -1), which a controller answers with a zero request.
 
 Every reading the estimator refuses is counted by reason and logged (throttled); the node keeps its last good
 estimate and never publishes a non-finite one.  estimator/reset starts it again; so does sim time going back (the
@@ -111,6 +112,11 @@ class EstimatorNode(Node):
         self.m_odom = t["odom_estimate"].msg_class()
         self.m_odom.header.frame_id = self.frame_world
         self.m_odom.child_frame_id = self.frame_estimate
+        self.m_unaligned = t["odom_estimate"].msg_class()
+        self.m_unaligned.header.frame_id, self.m_unaligned.child_frame_id = self.frame_world, self.frame_estimate
+        self.m_unaligned.pose.pose.orientation.w = 1.0
+        self.m_unaligned.pose.covariance = [-1.0] + [0.0] * 35
+        self.m_unaligned.twist.covariance = [-1.0] + [0.0] * 35
         if self.pub_tf is not None:
             from geometry_msgs.msg import TransformStamped
             self.m_tf = t["tf"].msg_class(transforms=[TransformStamped()])
@@ -119,7 +125,8 @@ class EstimatorNode(Node):
         self.throttled = ThrottledLog(self.get_logger())
         self.fix = None                     # (stamp s, position NED, horizontal sigma, vertical sigma) awaiting its velocity
         self.velocity = None                # (stamp s, velocity NED, sigma)
-        self.counts = {"refused_messages": 0, "unpaired_fixes": 0, "published": 0, "not_published_not_finite": 0,
+        self.counts = {"refused_messages": 0, "unpaired_fixes": 0, "published": 0, "published_unaligned": 0,
+                       "not_published_not_finite": 0,
                        "parameters_rejected": 0, "time_jump_resets": 0}
         self.create_timer(1.0 / p["diagnostics_rate_hz"], self._publish_diagnostics)
         self.get_logger().info(f"aerostat_estimator: fusion horizon {p['fusion_delay_s']:g} s behind the IMU, "
@@ -169,7 +176,11 @@ class EstimatorNode(Node):
         a, w = msg.linear_acceleration, msg.angular_velocity
         self._add("imu", ImuSample(stamp, tuple(frames.flu_to_frd(_vec(a)).tolist()),
                                    tuple(frames.flu_to_frd(_vec(w)).tolist())))
-        self._publish(self.estimator.estimate())
+        x = self.estimator.estimate()
+        if x is None:
+            self._publish_unaligned(msg.header.stamp)
+        else:
+            self._publish(x)
 
     def _on_fix(self, msg):
         if msg.status.status <= NAVSAT_STATUS_NO_FIX:
@@ -265,6 +276,14 @@ class EstimatorNode(Node):
             tr.x, tr.y, tr.z = pose.position.x, pose.position.y, pose.position.z
             rot.w, rot.x, rot.y, rot.z = q_enu.tolist()
             self.pub_tf.publish(self.m_tf)
+
+    def _publish_unaligned(self, stamp):
+        """Before alignment: odometry at the IMU sample's stamp with no state (covariance[0] = -1, as the sim flags
+        invalid data), so a controller in the lock-step answers the frame and nothing flies on it."""
+        m = self.m_unaligned
+        m.header.stamp = stamp
+        self.pub_odom.publish(m)
+        self.counts["published_unaligned"] += 1
 
     def _publish_diagnostics(self):
         s = self.estimator.status()

@@ -157,6 +157,7 @@ class MavlinkBridgeNode(Node):
         self.guidance = GuidanceSender(self, self.actions.manual_wrench)
         self.throttled = ThrottledLog(self.get_logger())
         self.rejected = {}           # topic key -> messages refused
+        self.without_state = 0       # odometry flagged as holding no state
         # the sim's frames (50 Hz of sim time, thousands a wall second when it runs fast) wait in taps that each poll
         # drains, every message handled in order, without an executor callback apiece (nodes/common.py Taps); the
         # latched status topics are callbacks
@@ -223,7 +224,11 @@ class MavlinkBridgeNode(Node):
         return (seconds_of(msg.header.stamp), *pose)
 
     def _on_odom(self, msg):
-        """The pose the vehicle flies on (the estimate, or the truth with state_source truth)."""
+        """The pose the vehicle flies on (the estimate, or the truth with state_source truth); one flagged as
+        holding no state (covariance[0] = -1: the estimator aligning) is counted and not taken."""
+        if self.vehicle.estimator.in_use and msg.pose.covariance[0] < 0.0:
+            self.without_state += 1
+            return
         pose = self._pose_of(msg)
         self.vehicle.take_pose(*pose)
         if not self.vehicle.estimator.in_use:
@@ -357,6 +362,7 @@ class MavlinkBridgeNode(Node):
                   "mode": str(v.mode),
                   "failsafe": v.nav.failsafe or "none",
                   "state_source": v.config.state_source,
+                  "odometry_without_state": str(self.without_state),
                   "estimate": v.estimator.why_not() or "good",
                   "mission_items": str(len(v.nav.mission)),
                   "mission_state": v.nav.progress.state.value,

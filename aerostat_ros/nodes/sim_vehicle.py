@@ -289,7 +289,6 @@ class VehicleSim:
         aux = e.outputs()
         stamp = stamp if stamp is not None else cdr.stamp_parts(e.t_s)
         pubs = self.pubs
-        self.sensor_outputs.publish(e.t_s)
 
         o = self.w_odom
         o.set("stamp", *stamp)
@@ -336,6 +335,9 @@ class VehicleSim:
         th.set("velocity", *a.tilt_rate_radps.tolist())
         th.set("effort", *a.thrust_n.tolist())
         pubs["thruster_state"].publish(th.data())
+        # the sensors last: the estimator answers their IMU sample, so the frame's swing and the rest are out first
+        # and a controller on the estimate has them when its estimate comes (the lock-step stays repeatable)
+        self.sensor_outputs.publish(e.t_s)
 
     @property
     def stopped(self) -> bool:
