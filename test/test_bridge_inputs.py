@@ -137,3 +137,67 @@ def test_bad_ros_input_is_refused_counted_and_the_last_good_state_streams_on(lon
     assert int(values["telemetry_rejected"]) == (len(BAD_ODOMETRY) + len(BAD_THRUSTERS) + len(BAD_SWING) + 1
                                                  + len(BAD_WIND))
     assert "refused" in bridge.output() and "Traceback" not in bridge.output()
+
+
+GOOD_STATUS = {"aligned": "true", "attitude_ok": "true", "velocity_ok": "true", "horizontal_position_ok": "true",
+               "vertical_position_ok": "true", "position_ok": "true", "gnss_fresh": "true", "gnss_glitching": "false",
+               "horizontal_sigma_m": "1.3", "vertical_sigma_m": "0.4", "velocity_sigma_mps": "0.05",
+               "attitude_sigma_rad": "0.01", "velocity_test_ratio": "0.2", "horizontal_position_test_ratio": "0.3",
+               "vertical_position_test_ratio": "0.1", "heading_test_ratio": "0.1"}
+BAD_STATUS = [{**GOOD_STATUS, "position_ok": "maybe"}, {**GOOD_STATUS, "horizontal_sigma_m": "nan"},
+              {**GOOD_STATUS, "vertical_sigma_m": "-3"}, {**GOOD_STATUS, "velocity_test_ratio": "1e300"},
+              {k: v for k, v in GOOD_STATUS.items() if k != "aligned"}]
+
+
+def estimator_status(values, vehicle="aerostat"):
+    from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+
+    msg = DiagnosticArray()
+    msg.status = [DiagnosticStatus(name="aerostat_estimator", hardware_id=vehicle,
+                                   values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+    return msg
+
+
+def test_on_the_estimate_bad_estimates_and_statuses_are_refused_and_counted(tmp_path):
+    """A bridge flying on the estimate: odometry with no state is counted and not taken, a non-finite one refused;
+    an estimator status with a bad value is refused and counted, and the ground station keeps the last good
+    EKF flags; another vehicle's status is not this one's."""
+    (port,) = free_udp_ports(1)
+    bridge = NodeProcess("aerostat_ros.nodes.mavlink_bridge_node", ["-p", f"endpoints:=['udpout:127.0.0.1:{port}']"],
+                         tmp_path / "bridge.log")
+    probe = Probe("bridge_estimate_probe")
+    gcs = GroundStation(port)
+    try:
+        probe.listen(DiagnosticArray, "/diagnostics")
+        est = probe.node.create_publisher(Odometry, TOPIC["odom_estimate"], 10)
+        diag = probe.node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        assert gcs.wait_heartbeat(30) is not None, bridge.output()
+        assert probe.wait_for(lambda: est.get_subscription_count() > 0 and diag.get_subscription_count() > 1, 20)
+        no_state = odometry()
+        no_state.pose.covariance[0] = -1.0
+        for _ in range(3):
+            est.publish(no_state)
+        est.publish(odometry(vx=math.nan))
+        est.publish(odometry())
+        diag.publish(estimator_status(GOOD_STATUS))
+        ekf = gcs.wait("EKF_STATUS_REPORT", 10, lambda m: m.flags & mav.EKF_POS_HORIZ_ABS)
+        assert ekf is not None, bridge.output()
+        assert gcs.wait("GLOBAL_POSITION_INT", 5, lambda m: m.relative_alt == int(GOOD_UP_M * 1000)) is not None
+        for values in BAD_STATUS:
+            diag.publish(estimator_status(values))
+        diag.publish(estimator_status({**GOOD_STATUS, "position_ok": "false"}, vehicle="someone_else"))
+
+        def counted():
+            v = diagnostic_values(probe, "aerostat_mavlink_bridge")
+            return (v.get("odometry_without_state") == "3" and v.get("rejected_odom_estimate") == "1"
+                    and v.get("rejected_sim_diagnostics") == str(len(BAD_STATUS)))
+
+        assert probe.wait_for(counted, 15), diagnostic_values(probe, "aerostat_mavlink_bridge")
+        gcs.drain()
+        kept = gcs.wait("EKF_STATUS_REPORT", 5)
+        assert kept.flags & mav.EKF_POS_HORIZ_ABS and kept.pos_horiz_variance == pytest.approx(0.3)
+        assert bridge.alive() and "Traceback" not in bridge.output()
+    finally:
+        gcs.close()
+        probe.destroy()
+        bridge.stop()
