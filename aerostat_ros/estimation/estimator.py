@@ -111,7 +111,7 @@ class Estimator:
         self.nav = NavFilter(filter_config)
         c = filter_config
         self._gyro_white = np.eye(3) * c.gyro_noise_density ** 2 * 0.5 * c.imu_rate_hz   # a sample's white noise
-        self._imu_arm = tuple(float(x) for x in c.imu_frd_m)
+        self._imu_arm = np.asarray(c.imu_frd_m, float)
         self.refused = Counter()          # reason -> count, for every reading refused here
         self.late = 0
         self.resets = 0
@@ -230,10 +230,8 @@ class Estimator:
         nav = self.nav
         p, v, q, t_s = self._output
         omega = self.recent_imu[-1][2] - nav.bg
-        R = kernels.rotation_matrix(q)
-        (w0, w1, w2), (r0, r1, r2) = omega.tolist(), self._imu_arm      # the IMU (the navigation point) to the
-        position = p - R @ np.array((r0, r1, r2))                        # hull centre: p - R r, v - R (w x r)
-        velocity = v - R @ np.array((w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0))
+        position, velocity = np.empty(3), np.empty(3)
+        kernels.to_hull(p, v, q, omega, self._imu_arm, position, velocity)    # from the IMU (the navigation point)
         P = nav.P
         return Estimate(t_s, position, velocity, q.copy(), omega, P[P_, P_].copy(), P[V_, V_].copy(),
                         P[TH, TH].copy(), P[BG, BG] + self._gyro_white)

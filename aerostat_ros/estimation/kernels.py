@@ -27,13 +27,6 @@ def rotation_of(q, out):
     out[2, 2] = 1 - 2 * (x * x + y * y)
 
 
-def rotation_matrix(q) -> np.ndarray:
-    """R(q) as a new (3, 3) array."""
-    R = np.empty((3, 3))
-    rotation_of(q, R)
-    return R
-
-
 @njit(cache=True)
 def rotate_by(q, theta):
     """q <- q (x) q(theta), normalised: the body-frame rotation vector theta applied to q (in place)."""
@@ -192,6 +185,20 @@ def gnss_model(p, v, q, bn, r, omega, z_p, z_v, H, y):
             H[i, 6 + j] = -acc
             H[3 + i, 6 + j] = -acc_v
 
+
+@njit(cache=True)
+def to_hull(p, v, q, omega, r, position, velocity):
+    """The navigation point's (the IMU's) state carried to the hull centre (§5): position = p - R r, velocity =
+    v - R (omega x r), into the given arrays."""
+    R = np.empty((3, 3))
+    rotation_of(q, R)
+    wr0 = omega[1] * r[2] - omega[2] * r[1]
+    wr1 = omega[2] * r[0] - omega[0] * r[2]
+    wr2 = omega[0] * r[1] - omega[1] * r[0]
+    for i in range(3):
+        position[i] = p[i] - (R[i, 0] * r[0] + R[i, 1] * r[1] + R[i, 2] * r[2])
+        velocity[i] = v[i] - (R[i, 0] * wr0 + R[i, 1] * wr1 + R[i, 2] * wr2)
+
 def warm():
     """Compile (or load from the cache) every kernel, so the first IMU sample does not wait for numba."""
     z3, q = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
@@ -199,6 +206,7 @@ def warm():
     predict(z3.copy(), z3.copy(), q.copy(), z3.copy(), z3.copy(), z3.copy(), np.zeros(1), P, z3, z3, 0.01, 9.8,
             np.zeros(4), 1.0, z3, 1.0, 0.0, F, S)
     propagate(z3.copy(), z3.copy(), q.copy(), z3, z3, np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)), -0.01, 9.8)
+    to_hull(z3, z3, q, z3, z3, np.empty(3), np.empty(3))
     inject(z3.copy(), z3.copy(), q.copy(), z3.copy(), z3.copy(), z3.copy(), np.zeros(1), np.zeros(ERROR_SIZE))
     gnss_model(z3, z3, q, z3, z3, z3, z3, z3, np.zeros((6, ERROR_SIZE)), np.zeros(6))
     for rows in (1, 6):
