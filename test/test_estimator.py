@@ -20,9 +20,10 @@ from aerostat_ros.sensors.suite import SensorConfig, SensorSuite
 from aerostat_ros.sim.engine import SimEngine
 
 
-def readings(seconds, faults=(), seed=0):
-    """The still vehicle's sensor readings, per 20 ms frame: [(truth position, [(sensor, reading), ...]), ...]."""
-    e = SimEngine(AerostatParams())
+def readings(seconds, faults=(), seed=0, wind=None):
+    """The still vehicle's sensor readings (drifting in ``wind``), per 20 ms frame: [(truth position, [(sensor,
+    reading), ...]), ...]."""
+    e = SimEngine(AerostatParams(), wind=wind)
     e.x[PSI] = 0.7
     e.initial_state = e.x.copy()
     e.attach_sensors(SensorSuite(SensorConfig(seed=seed), e.params.altitude_m, e.params.gravity_mps2))
@@ -136,12 +137,17 @@ def test_with_the_limit_out_of_reach_the_same_outage_keeps_a_position():
     assert est.status().position_ok                                  # the check above must fail with it
 
 
-def imu(t, accel=(0.0, 0.0, -9.8), gyro=(0.0, 0.0, 0.0)):
-    return ImuSample(t, accel, gyro)
+def noise(t):
+    """A little of a live sensor's noise (readings that repeat exactly are refused as stuck)."""
+    return 1e-6 * math.sin(1000.0 * t)
 
 
-def fix(t, pos=(0.0, 0.0, -3.0)):
-    return GnssFix(t, pos, (0.0, 0.0, 0.0), 1.6, 3.0, 0.05)
+def imu(t, accel=None, gyro=(0.0, 0.0, 0.0)):
+    return ImuSample(t, accel if accel is not None else (noise(t), 0.0, -9.8), gyro)
+
+
+def fix(t, pos=None):
+    return GnssFix(t, pos if pos is not None else (noise(t), 0.0, -3.0), (0.0, 0.0, 0.0), 1.6, 3.0, 0.05)
 
 
 @pytest.mark.parametrize("sensor, reading, reason", [
@@ -222,3 +228,27 @@ def test_fixes_refused_for_the_glitch_time_reset_the_position_to_them():
 def test_without_the_glitch_reset_it_refuses_them_for_ever():
     est, north_error = glitch_run(1e6)
     assert est.position_resets == 0 and abs(north_error) < 5.0 and est.status().gnss_glitching
+
+
+def stuck_gnss(config=EstimatorConfig()):
+    """A vehicle drifting in a 1.5 m/s wind whose receiver sticks at 30 s: the estimator and its last error."""
+    from aerostat_ros.model.wind import WindConfig
+
+    stuck = SensorFault.make("gnss", "stuck", 0.0, 0.0)
+    frames = readings(60.0, faults=[(30.0, stuck)], wind=WindConfig(mean_ned_mps=(0.0, -1.5, 0.0)))
+    est = Estimator(config=config)
+    run(frames, est)
+    return est, float(np.linalg.norm(est.estimate().position_ned_m - frames[-1][0]))
+
+
+def test_a_stuck_receiver_is_seen_refused_and_counted_and_the_estimate_coasts_on():
+    est, error_m = stuck_gnss()
+    assert est.refused["stuck: the same gnss reading again"] >= 100          # 30 s of it at 5 Hz
+    assert not est.status().gnss_fresh                                       # coasting, as in an outage
+    assert error_m < 3.0                                                     # the IMU carries it on
+
+
+def test_without_the_stuck_check_the_frozen_fix_holds_the_estimate_back():
+    est, error_m = stuck_gnss(EstimatorConfig(stuck_after=0))
+    assert est.refused["stuck: the same gnss reading again"] == 0
+    assert error_m > 5.0                                                     # the check above fails: it lags

@@ -148,7 +148,8 @@ def stamp(t_s):
     return Time(sec=int(sec), nanosec=int(round((t_s - sec) * 1e9)))
 
 
-def imu(t_s, accel=(0.0, 0.0, 9.8), gyro=(0.0, 0.0, 0.0)):
+def imu(t_s, accel=None, gyro=(0.0, 0.0, 0.0)):
+    accel = accel if accel is not None else (1e-6 * math.sin(1000.0 * t_s), 0.0, 9.8)   # live: never repeated
     m = Imu()
     m.header.stamp = stamp(t_s)
     m.header.frame_id = "imu_link"
@@ -161,7 +162,7 @@ def fix(t_s, lat=31.025, status=0, cov_type=NavSatFix.COVARIANCE_TYPE_DIAGONAL_K
     m = NavSatFix()
     m.header.stamp = stamp(t_s)
     m.status.status = status
-    m.latitude, m.longitude, m.altitude = lat, 121.433, 3.0
+    m.latitude, m.longitude, m.altitude = lat, 121.433, 3.0 + 1e-3 * math.sin(1000.0 * t_s)
     m.position_covariance = [variance, 0.0, 0.0, 0.0, variance, 0.0, 0.0, 0.0, 9.0]
     m.position_covariance_type = cov_type
     return m
@@ -170,7 +171,7 @@ def fix(t_s, lat=31.025, status=0, cov_type=NavSatFix.COVARIANCE_TYPE_DIAGONAL_K
 def velocity(t_s, vx=0.0):
     m = TwistWithCovarianceStamped()
     m.header.stamp = stamp(t_s)
-    m.twist.twist.linear.x = vx
+    m.twist.twist.linear.x = vx + 1e-6 * math.sin(1000.0 * t_s)
     cov = [0.0] * 36
     cov[0] = cov[7] = cov[14] = 0.0025
     m.twist.covariance = cov

@@ -35,10 +35,15 @@ class EstimatorConfig:
     vertical_sigma_limit_m: float = 5.0
     velocity_sigma_limit_mps: float = 1.0
     attitude_sigma_limit_rad: float = math.radians(5.0)
+    stuck_after: int = 3                     # a sensor's reading repeated exactly this often in a row is refused as
+                                             # stuck (a live sensor's noise never repeats); 0: no check
 
     def __post_init__(self):
         for name, value in vars(self).items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            if name == "stuck_after":
+                if not (isinstance(value, int) and value >= 0):
+                    raise ValueError(f"stuck_after must be a whole number, 0 or more, got {value!r}")
+            elif not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be finite and positive, got {value!r}")
 
 
@@ -129,6 +134,7 @@ class Estimator:
         self.last_gnss_fused_s = None
         self.gnss_glitching = False
         self.glitch_since_s = None         # the first of the fixes refused in a row
+        self._last_values = {}             # sensor -> (its last reading's values, how often repeated)
         self._output = None                # (p, v, q, t_s) at the newest IMU sample
         self._R = np.empty((3, 3))
 
@@ -157,6 +163,8 @@ class Estimator:
         if t <= self.horizon_s:
             self.late += 1
             return self.refuse("late: stamped before the fusion horizon")
+        if self._stuck(sensor, reading):
+            return self.refuse(f"stuck: the same {sensor} reading again")
         heapq.heappush(self.queue, (t, RANK[sensor], self.seq, sensor, reading))
         self.seq += 1
         if sensor == "imu":
@@ -168,6 +176,17 @@ class Estimator:
                                     np.asarray(reading.gyro_frd_radps, float)))
             self._advance()
         return ""
+
+    def _stuck(self, sensor, reading) -> bool:
+        """The reading's values (its stamp aside) the same as the last ones of its sensor, stuck_after times."""
+        if not self.config.stuck_after:
+            return False
+        values = tuple(np.asarray(v, float).tobytes() for k, v in vars(reading).items()
+                       if k not in ("t_s", "ready_s") and isinstance(v, (float, int, np.ndarray, tuple)))
+        last, repeats = self._last_values.get(sensor, (None, 0))
+        repeats = repeats + 1 if values == last else 0
+        self._last_values[sensor] = (values, repeats)
+        return repeats >= self.config.stuck_after
 
     def _advance(self):
         """Fuse everything up to the new horizon, in stamp order; then carry the state to the newest sample."""
