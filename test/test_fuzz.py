@@ -320,3 +320,47 @@ def test_each_troublesome_number_as_every_wrench_component(value):
         except ValueError:
             continue
         assert np.all(np.isfinite(a.thrust_n)) and np.all(np.isfinite(ca.tilt_rad))
+
+
+# --- the estimator ----------------------------------------------------------------------------------------------
+def _estimator_readings():
+    from aerostat_ros.estimation.feed import FieldSample, GnssFix, ImuSample, PressureSample
+
+    three = st.lists(numbers, min_size=0, max_size=4)
+    stamps = st.one_of(numbers, st.floats(0.0, 100.0))
+    return st.one_of(
+        st.tuples(st.just("imu"), st.builds(ImuSample, stamps, three, three)),
+        st.tuples(st.just("gnss"), st.builds(GnssFix, stamps, three, three, numbers, numbers, numbers)),
+        st.tuples(st.just("baro"), st.builds(PressureSample, stamps, numbers)),
+        st.tuples(st.just("mag"), st.builds(FieldSample, stamps, three)),
+        st.tuples(st.sampled_from(["lidar", ""]), st.builds(PressureSample, stamps, numbers)))
+
+
+@fuzz_settings(200)
+@given(st.lists(_estimator_readings(), min_size=1, max_size=60))
+def test_the_estimator_takes_any_readings_and_never_estimates_anything_non_finite(readings):
+    import numpy as np
+
+    from aerostat_ros.estimation.estimator import Estimator
+    from aerostat_ros.estimation.feed import GnssFix, ImuSample
+
+    est = Estimator()
+    good = 0.0
+    for k in range(30):                                  # aligned first, so the bad ones meet a working filter
+        t = 0.02 * k
+        est.add("imu", ImuSample(t, (1e-4 * math.sin(k), 0.0, -9.8), (0.0, 0.0, 0.0)))
+        if k % 10 == 0:
+            est.add("gnss", GnssFix(t, (1e-3 * k, 0.0, -3.0), (0.0, 0.0, 0.0), 1.6, 3.0, 0.05))
+        good = t
+    before = sum(est.refused.values())
+    for sensor, reading in readings:
+        reason = est.add(sensor, reading, now_s=good + 1.0)
+        assert isinstance(reason, str)
+        x = est.estimate()
+        if x is not None:
+            numbers_ = np.concatenate([x.position_ned_m, x.velocity_ned_mps, x.q_ned_frd, x.rates_frd_radps,
+                                       x.position_cov.ravel(), x.velocity_cov.ravel(), x.attitude_cov.ravel()])
+            assert np.isfinite(numbers_).all()
+    s = est.status()
+    assert all(math.isfinite(v) or math.isnan(v) for v in (s.horizontal_sigma_m, s.velocity_test_ratio))
+    assert sum(est.refused.values()) >= before
