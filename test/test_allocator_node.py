@@ -74,7 +74,7 @@ def test_a_request_becomes_the_library_allocation(probe, start_node):
     start_node(ALLOCATOR)
     wait_connected(probe)
     request(probe, *REQUEST_FLU)
-    assert probe.wait_for(lambda: probe.last(T["achieved"]) is not None, 10)
+    assert probe.wait_for(lambda: None not in (probe.last(T["achieved"]), probe.last(T["thruster_command"])), 10)
     cmd = probe.last(T["thruster_command"])
     assert list(cmd.name) == list(A.topic("thruster_command").joints)
     expected = ConstrainedAllocator(preset("demo_15m")).allocate(frames.wrench_flu_to_frd(*REQUEST_FLU))
@@ -130,7 +130,7 @@ def test_saturation_and_failures_show_in_diagnostics(probe, start_node):
     start_node(ALLOCATOR, thruster_failed=[False, True, False, False])
     wait_connected(probe)
     request(probe, [0.0, 0.0, 500.0], [0.0, 0.0, 0.0])      # 500 N up: three thrusters lift 300 N
-    assert probe.wait_for(lambda: probe.last(T["achieved"]) is not None, 10)
+    assert probe.wait_for(lambda: None not in (probe.last(T["achieved"]), probe.last(T["thruster_command"])), 10)
     cmd = probe.last(T["thruster_command"])
     assert cmd.effort[1] == 0.0
     achieved = probe.last(T["achieved"]).wrench.force.z
@@ -194,11 +194,11 @@ def test_pseudo_inverse_mode_clips_thrust_at_the_limit_and_says_so(probe, start_
     wait_connected(probe)
     within = 4 * ARM_M * 2.0 / 3.0 * F_MAX_N               # yaw needing 2/3 of f_max on each thruster
     request(probe, [0.0, 0.0, 0.0], [0.0, 0.0, within])
-    assert probe.wait_for(lambda: probe.last(T["achieved"]) is not None, 10)
+    assert probe.wait_for(lambda: None not in (probe.last(T["achieved"]), probe.last(T["thruster_command"])), 10)
     assert np.allclose(probe.last(T["thruster_command"]).effort, within / (4 * ARM_M), atol=1e-9)
-    n = len(probe.messages[T["achieved"]])
+    before = {k: len(probe.messages[T[k]]) for k in ("thruster_command", "achieved")}
     request(probe, [0.0, 0.0, 0.0], [0.0, 0.0, 3 * within])    # 2 f_max each by §9.2: clipped at f_max
-    assert probe.wait_for(lambda: len(probe.messages[T["achieved"]]) > n, 10)
+    assert probe.wait_for(lambda: all(len(probe.messages[T[k]]) > n for k, n in before.items()), 10)
     assert np.allclose(probe.last(T["thruster_command"]).effort, F_MAX_N)
     assert probe.last(T["achieved"]).wrench.torque.z == pytest.approx(4 * F_MAX_N * ARM_M)
     assert probe.wait_for(lambda: allocator_diag(probe)[1].get("feasible") == "false", 5)

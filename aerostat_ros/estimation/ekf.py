@@ -23,7 +23,7 @@ from . import kernels
 P_, V_, TH, BG, BA, BN, BP = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15), slice(15, 18),
                               slice(18, 19))
 ERROR_SIZE = kernels.ERROR_SIZE
-GNSS_ROWS = 6                  # a GNSS update: position (3), then velocity (3)
+GNSS_ROWS = kernels.GNSS_ROWS
 
 
 @dataclass(frozen=True)

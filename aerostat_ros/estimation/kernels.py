@@ -10,6 +10,7 @@ import numpy as np
 from numba import njit
 
 ERROR_SIZE = 19     # dp, dv, dtheta, db_g, db_a, db_n (3 each), db_p (1): ekf.py's slices
+GNSS_ROWS = 6       # a GNSS update: position (3), then velocity (3)
 
 
 @njit(cache=True)
@@ -208,8 +209,8 @@ def warm():
     propagate(z3.copy(), z3.copy(), q.copy(), z3, z3, np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)), -0.01, 9.8)
     to_hull(z3, z3, q, z3, z3, np.empty(3), np.empty(3))
     inject(z3.copy(), z3.copy(), q.copy(), z3.copy(), z3.copy(), z3.copy(), np.zeros(1), np.zeros(ERROR_SIZE))
-    gnss_model(z3, z3, q, z3, z3, z3, z3, z3, np.zeros((6, ERROR_SIZE)), np.zeros(6))
-    for rows in (1, 6):
+    gnss_model(z3, z3, q, z3, z3, z3, z3, z3, np.zeros((GNSS_ROWS, ERROR_SIZE)), np.zeros(GNSS_ROWS))
+    for rows in (1, GNSS_ROWS):
         kalman_update(np.eye(ERROR_SIZE), np.zeros((rows, ERROR_SIZE)), np.zeros(rows), np.eye(rows), 25.0,
                       np.zeros(ERROR_SIZE), np.zeros(rows))
 
