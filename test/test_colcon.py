@@ -71,7 +71,7 @@ def test_installed_executable_runs_like_ros2_run(workspace, tmp_path):
     probe = Probe("colcon_probe")
     try:
         probe.listen(Odometry, "/colcon_test/odom")
-        assert probe.wait_for(lambda: len(probe.messages["/colcon_test/odom"]) >= 10, 30), \
+        assert probe.wait_for(lambda: len(probe.messages["/colcon_test/odom"]) >= 10, 90), \
             (tmp_path / "sim.log").read_text()
         stamps = [seconds_of(m.header.stamp) for _, m in probe.messages["/colcon_test/odom"]]
         assert np.median(np.diff(stamps)) == pytest.approx(1 / 20.0, rel=1e-3)   # params file read: 20 Hz

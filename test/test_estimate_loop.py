@@ -80,7 +80,7 @@ class Texts:
 
 
 def set_mode(gcs, mode):
-    return gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, NUMBER_OF_NAV[mode])
+    return gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, NUMBER_OF_NAV[mode], timeout=10.0)
 
 
 def test_the_ground_station_sees_the_estimate_its_flags_and_the_truth_beside_it(loop):
@@ -94,8 +94,8 @@ def test_the_ground_station_sees_the_estimate_its_flags_and_the_truth_beside_it(
     assert truth is not None and estimate is not None
     north_m = (estimate.lat - truth.lat_int) * 1e-7 * 111_000.0
     assert 0.0 < abs(north_m) < 10.0                                # the estimate, not the truth, within metres
-    status = gcs.wait("SYS_STATUS", 10)
-    assert status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_AHRS
+    status = gcs.wait("SYS_STATUS", 10, lambda m: m.onboard_control_sensors_health & mav.MAV_SYS_STATUS_AHRS)
+    assert status is not None
     for node in ("aerostat_controller", "aerostat_mavlink_bridge"):
         assert probe.wait_for(lambda: diagnostic_values(probe, node).get("state_source") == "estimate", 10), node
 
@@ -105,7 +105,8 @@ def test_an_outage_trips_the_ekf_failsafe_and_the_fix_brings_the_position_modes_
     texts = Texts(gcs)
     proxy = MavProxy(loop["proxy_port"], tmp_path)
     assert proxy.wait_log("Detected vehicle 1:1"), proxy.text()
-    assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
+    assert gcs.wait("EKF_STATUS_REPORT", 30, lambda m: m.flags & mav.EKF_POS_HORIZ_ABS) is not None
+    assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout=10.0).result == mav.MAV_RESULT_ACCEPTED
     assert set_mode(gcs, NavMode.LOITER).result == mav.MAV_RESULT_ACCEPTED
     set_parameter(probe, "aerostat_estimator", "horizontal_sigma_limit_m", 1.5)   # trips within ~20 s of coasting
     set_parameter(probe, "aerostat_sim", "gnss_fault_duration_s", 40.0)

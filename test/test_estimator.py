@@ -181,7 +181,7 @@ def test_stamps_out_of_order_late_or_ahead_of_the_clock_are_refused():
     assert "not after" in est.add("imu", imu(1.0))
     assert "not after" in est.add("imu", imu(0.5))
     assert "late" in est.add("baro", PressureSample(0.5, 5000.0))      # before the horizon (1.0 - 0.15 s)
-    assert "ahead of the clock" in est.add("imu", imu(5.0), now_s=1.0)
+    assert "ahead of the clock" in est.add("imu", imu(15.0), now_s=1.0)
     assert est.add("imu", imu(1.02), now_s=1.0) == ""
     assert est.counters()["refused_readings"] == 4 and est.late == 1
 

@@ -107,9 +107,11 @@ def test_it_aligns_and_tracks_the_truth_within_its_covariance_on_sim_time(probe,
     assert np.mean(inside) > 0.9
     q = m.pose.pose.orientation
     assert math.isclose(math.hypot(q.w, q.x, q.y, q.z), 1.0, abs_tol=1e-9)
-    tf = [tr for _, msg in probe.messages["/tf"] for tr in msg.transforms if tr.child_frame_id == "base_link_estimate"]
-    assert tf and tf[-1].header.frame_id == "odom"
-    assert tf[-1].transform.translation.x == pytest.approx(m.pose.pose.position.x)
+    tf = {round(t_of(tr), 6): tr for _, msg in probe.messages["/tf"] for tr in msg.transforms
+          if tr.child_frame_id == "base_link_estimate"}
+    assert tf and all(tr.header.frame_id == "odom" for tr in tf.values())
+    same = [t for t in stamps if t in tf and est[t].pose.covariance[0] > 0.0]
+    assert same and all(tf[t].transform.translation.x == est[t].pose.pose.position.x for t in same)
     wait_diagnostic(probe, "aerostat_estimator", "aligned", lambda v: v == "true", 5)
     values = estimator_values(probe)
     assert values["position_ok"] == "true" and values["gnss_fresh"] == "true"

@@ -28,7 +28,8 @@ from .feed import RANK, check_reading, feed
 class EstimatorConfig:
     """The estimator's own settings, beside the filter's (FilterConfig)."""
     fusion_delay_s: float = 0.15             # the horizon lags the newest IMU sample: the GNSS latency and a frame
-    max_future_s: float = 0.5                # a reading stamped further ahead of the clock is refused
+    max_future_s: float = 10.0               # a reading stamped further ahead of the clock is refused (sim time's
+                                             # /clock lags the readings by up to a poll of the node's clock)
     gnss_timeout_s: float = 1.0              # no fix fused for this long: coasting (dead reckoning)
     gnss_glitch_reset_s: float = 10.0        # fixes refused for this long: position and velocity reset to the fix
     horizontal_sigma_limit_m: float = 5.0    # beyond it the position is not good enough for position modes

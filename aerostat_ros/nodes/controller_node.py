@@ -72,8 +72,6 @@ class ControllerNode(Node):
         self.pub_request = self.create_publisher(req.msg_class, req.name, qos_of(req))
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
-        # the swing and the achieved wrench first: an executor takes what is ready in this order, so a frame's
-        # odometry never overtakes them when they come together (the lock-step stays repeatable)
         for key, handler in (("nacelle_joint_states", self._on_swing), ("achieved", self._on_achieved),
                              (STATE_SOURCES[self.state_source], self._on_odom), ("position_setpoint", self._on_position),
                              ("velocity_setpoint", self._on_velocity), ("path", self._on_path)):
@@ -92,9 +90,11 @@ class ControllerNode(Node):
         self.odom_arrival_s = None           # when it arrived, on the node clock
         self.sling = np.zeros(4)             # lx, ly, lx_dot, ly_dot from the swing angles
         self.achieved = None
+        self.pending = None                  # (stamp s, state, stamp) of odometry waiting for its swing, achieved
+        self.swing_stamp_s = self.achieved_stamp_s = self.request_stamp_s = None
         self.last = None                     # the last ControlOutput
         self.counts = {"setpoints_accepted": 0, "setpoints_rejected": 0, "odometry_rejected": 0,
-                       "odometry_without_state": 0,
+                       "odometry_without_state": 0, "odometry_unpaired": 0,
                        "stale_zero_requests": 0, "requests": 0, "path_resends": 0}
         self.last_path = None                # (stamp sec, nanosec, PathSetpoint) of the path last taken
         self.stale = False
@@ -146,14 +146,37 @@ class ControllerNode(Node):
         x = np.zeros(STATE_SIZE)
         x[POSITION], x[VELOCITY], x[RATES] = pos, vel_frd, rates
         x[EULER] = frames.euler_zyx_from_quat(q / np.linalg.norm(q))
-        x[LX], x[LY], x[LX_DOT], x[LY_DOT] = self.sling
-        self.x, self.odom_stamp_s = x, stamp
         self.odom_arrival_s = self._now_s()
         self.stale = False
+        if self.pending is not None:                  # its swing or achieved wrench never came: go on without
+            self.counts["odometry_unpaired"] += 1
+            self._answer()
+        self.pending = (stamp, x, msg.header.stamp)
+        self._answer_when_ready()
+
+    def _answer_when_ready(self):
+        """Answer the pending odometry once its frame's swing and the achieved wrench of the last request are in
+        (each only once its topic has been heard): whatever order the topics arrive in, the same inputs give the
+        same answer, so the lock-step stays repeatable."""
+        if self.pending is None:
+            return
+        stamp = self.pending[0]
+        if self.swing_stamp_s is not None and self.swing_stamp_s < stamp - 1e-9:
+            return
+        if (self.achieved_stamp_s is not None and self.request_stamp_s is not None
+                and self.achieved_stamp_s < self.request_stamp_s - 1e-9):
+            return
+        self._answer()
+
+    def _answer(self):
+        stamp, x, stamp_msg = self.pending
+        self.pending = None
+        x[LX], x[LY], x[LX_DOT], x[LY_DOT] = self.sling
+        self.x, self.odom_stamp_s = x, stamp
         if self.controller.mode == Mode.IDLE:
             return
         self.last = self.controller.update(stamp, x, self.achieved)
-        self._publish(self.last.wrench_frd, msg.header.stamp)
+        self._publish(self.last.wrench_frd, stamp_msg)
 
     def _no_state(self, msg):
         """Odometry flagged as holding no state: counted; a zero request stamped like it (the lock-step's answer)
@@ -174,6 +197,8 @@ class ControllerNode(Node):
         if not all(math.isfinite(v) and abs(v) < 100.0 for v in vals):
             raise ValueError(f"swing not finite or beyond +-100: {vals}")
         self.sling = np.array(frames.sling_from_swing_angles(*vals, self.model_params.sling_length_m))
+        self.swing_stamp_s = seconds_of(msg.header.stamp)
+        self._answer_when_ready()
 
     def _on_achieved(self, msg):
         f, m = msg.wrench.force, msg.wrench.torque
@@ -181,6 +206,8 @@ class ControllerNode(Node):
         if not all(math.isfinite(v) and abs(v) < 1e7 for v in vals):
             raise ValueError(f"achieved wrench not finite or huge: {vals}")
         self.achieved = frames.wrench_flu_to_frd(vals[:3], vals[3:])
+        self.achieved_stamp_s = seconds_of(msg.header.stamp)
+        self._answer_when_ready()
 
     def _on_position(self, msg):
         self._check_frame(msg)
@@ -250,12 +277,16 @@ class ControllerNode(Node):
         m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = force.tolist()
         m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z = torque.tolist()
         self.pub_request.publish(m)
+        self.request_stamp_s = seconds_of(stamp)
         self.counts["requests"] += 1
 
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _check_stale(self):
+        if self.pending is not None and self._now_s() - self.odom_arrival_s > self.params.odometry_timeout_s / 2:
+            self.counts["odometry_unpaired"] += 1    # its swing or achieved wrench is not coming: answer without
+            self._answer()
         if self.controller.mode == Mode.IDLE:
             return
         age = math.inf if self.odom_arrival_s is None else self._now_s() - self.odom_arrival_s

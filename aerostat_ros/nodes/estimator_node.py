@@ -19,6 +19,7 @@ from dataclasses import replace
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aerostat_ros import contract, frames
@@ -128,7 +129,9 @@ class EstimatorNode(Node):
         self.counts = {"refused_messages": 0, "unpaired_fixes": 0, "published": 0, "published_unaligned": 0,
                        "not_published_not_finite": 0,
                        "parameters_rejected": 0, "time_jump_resets": 0}
-        self.create_timer(1.0 / p["diagnostics_rate_hz"], self._publish_diagnostics)
+        # the status on the wall clock, as the bridge's freshness check is: a slow or paused sim does not age it
+        self.create_timer(1.0 / p["diagnostics_rate_hz"], self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"aerostat_estimator: fusion horizon {p['fusion_delay_s']:g} s behind the IMU, "
                                f"publishing {self.frame_world} -> {self.frame_estimate}; aligning on the first fix")
 

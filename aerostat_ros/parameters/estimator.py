@@ -70,7 +70,7 @@ PARAMS = (
     Param("child_frame_id", "base_link_estimate", "the frame the estimate is published as, under odom (/tf and "
           "odom/estimate); base_link on a vehicle with no ground truth publishing it", read_only=True),
     Param("publish_tf", True, "publish odom -> child_frame_id on /tf", read_only=True),
-    Param("diagnostics_rate_hz", 2.0, "how often the status goes to /diagnostics (node clock)", unit="Hz",
+    Param("diagnostics_rate_hz", 2.0, "how often the status goes to /diagnostics (wall clock)", unit="Hz",
           low=0.1, high=100.0, read_only=True),
 ) + FRAME + MODEL
 
