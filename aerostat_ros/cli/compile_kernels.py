@@ -1,4 +1,5 @@
-"""Compile the numba kernels into their on-disk caches: the physics (RK4 and the derivative) and the sensors'.
+"""Compile the numba kernels into their on-disk caches: the physics (RK4 and the derivative), the sensors' and the
+navigation filter's.
 `make` runs it once after installing, so the first node that starts loads them instead of waiting for the compiler
 (15-20 s on this project's VM, past a client's time-out)."""
 
@@ -17,6 +18,9 @@ def main():
     engine = SimEngine(params)                   # compiles the derivative and the RK4 steps
     engine.attach_sensors(SensorSuite(SensorConfig(), params.altitude_m, params.gravity_mps2))
     engine.step(40)                              # and every sensor's sample path
+    from aerostat_ros.estimation import kernels
+
+    kernels.warm()                               # the filter's prediction, updates and output
     print(f"numba kernels compiled or loaded in {time.monotonic() - t0:.1f} s")
 
 
