@@ -237,26 +237,25 @@ class Vehicle:
         TelemetryRejected, counted, if it breaks a bound."""
         self._take(getattr(self.sensors, what), *values)
 
+    def _take_pose_into(self, t: Telemetry, *pose):
+        """A checked pose (t, position, q, velocity NED, velocity FRD, rates) into ``t``; TelemetryRejected, counted,
+        if it breaks a bound."""
+        (t.sim_time_s, t.position_ned_m, t.q_ned_frd, t.velocity_ned_mps, t.velocity_frd_mps,
+         t.rates_frd_radps) = self._take(check_pose, *pose)
+        t.received = True
+        t.updated_monotonic = self.clock()
+
     def take_pose(self, sim_time_s, position_ned_m, q_ned_frd, velocity_ned_mps, velocity_frd_mps,
                   rates_frd_radps):
-        """An odometry sample (MAVLink frames); TelemetryRejected, counted, if it breaks a bound."""
+        """An odometry sample (MAVLink frames), the pose the vehicle flies on."""
         t = self.telemetry
-        (t.sim_time_s, t.position_ned_m, t.q_ned_frd, t.velocity_ned_mps, t.velocity_frd_mps,
-         t.rates_frd_radps) = self._take(check_pose, sim_time_s, position_ned_m, q_ned_frd, velocity_ned_mps,
-                                         velocity_frd_mps, rates_frd_radps)
-        t.received = True
-        t.updated_monotonic = self.clock()
+        self._take_pose_into(t, sim_time_s, position_ned_m, q_ned_frd, velocity_ned_mps, velocity_frd_mps,
+                             rates_frd_radps)
         self.nav.update(t.sim_time_s, t.position_ned_m, t.euler()[2], t.armed)
 
-    def take_truth(self, sim_time_s, position_ned_m, q_ned_frd, velocity_ned_mps, velocity_frd_mps,
-                   rates_frd_radps):
-        """The simulator's true pose (SIM_STATE); TelemetryRejected, counted, if it breaks a bound."""
-        t = self.truth
-        (t.sim_time_s, t.position_ned_m, t.q_ned_frd, t.velocity_ned_mps, t.velocity_frd_mps,
-         t.rates_frd_radps) = self._take(check_pose, sim_time_s, position_ned_m, q_ned_frd, velocity_ned_mps,
-                                         velocity_frd_mps, rates_frd_radps)
-        t.received = True
-        t.updated_monotonic = self.clock()
+    def take_truth(self, *pose):
+        """The simulator's true pose (SIM_STATE), as take_pose takes it."""
+        self._take_pose_into(self.truth, *pose)
 
     def take_estimator_status(self, values: dict):
         """The estimator's status (its /diagnostics values); TelemetryRejected, counted, if one is bad."""
