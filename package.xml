@@ -21,6 +21,7 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>  <!-- on PyPI-only machines built from interfaces/tf2_msgs by make -->
+  <exec_depend>simulation_interfaces</exec_depend>  <!-- likewise, from interfaces/simulation_interfaces -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-numba</exec_depend>

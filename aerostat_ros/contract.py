@@ -61,7 +61,7 @@ class Topic:
 
 @dataclass(frozen=True)
 class Service:
-    """One service of a node's contract: name, type and what it does."""
+    """One service (or action) of a node's contract: name, type and what it does."""
     key: str
     name: str
     type: str
@@ -78,11 +78,12 @@ class Service:
 
 @dataclass(frozen=True)
 class Contract:
-    """One node's contract (msg_schemas/<node>.yaml): its frames, topics and services."""
+    """One node's contract (msg_schemas/<node>.yaml): its frames, topics, services and actions."""
     node: str
     frames: dict
     topics: dict
     services: dict
+    actions: dict = field(default_factory=dict)
 
     def topic(self, key: str) -> Topic:
         return self.topics[key]
@@ -100,7 +101,7 @@ def _bound(value, params):
 
 
 def message_class(type_name: str):
-    """The Python class of a ROS interface type 'pkg/msg/Name' or 'pkg/srv/Name'."""
+    """The Python class of a ROS interface type 'pkg/msg/Name', 'pkg/srv/Name' or 'pkg/action/Name'."""
     pkg, kind, name = type_name.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
@@ -125,9 +126,10 @@ def load(node: str) -> Contract:
         topics[k] = Topic(key=k, name=v["name"], type=v["type"], direction=v["direction"], frame=v.get("frame"),
                           child_frame=v.get("child_frame"), rate=v.get("rate"), when=v.get("when"),
                           qos=v.get("qos", {}), joints=tuple(v.get("joints", ())), fields=v.get("fields", {}))
-    services = {k: Service(key=k, name=v["name"], type=v["type"], meaning=v.get("meaning", ""))
-                for k, v in data.get("services", {}).items()}
-    return Contract(node=data["node"], frames=data.get("frames", {}), topics=topics, services=services)
+    services, actions = ({k: Service(key=k, name=v["name"], type=v["type"], meaning=v.get("meaning", ""))
+                          for k, v in data.get(section, {}).items()} for section in ("services", "actions"))
+    return Contract(node=data["node"], frames=data.get("frames", {}), topics=topics, services=services,
+                    actions=actions)
 
 
 def all_contracts():

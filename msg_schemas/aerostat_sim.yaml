@@ -261,3 +261,98 @@ services:
     name: sim/step
     type: std_srvs/srv/Trigger
     meaning: in lock-step mode, advances lockstep_steps physics steps and publishes
+  # ROS 2's standard simulator interface (simulation_interfaces, Jazzy 1.5.1): docs/simulation_interfaces.md
+  get_simulator_features:
+    name: get_simulator_features
+    type: simulation_interfaces/srv/GetSimulatorFeatures
+    meaning: "what of the standard this sim supports, and the spawn formats it takes"
+  get_simulation_state:
+    name: get_simulation_state
+    type: simulation_interfaces/srv/GetSimulationState
+    meaning: "PLAYING (time runs), PAUSED (paused, or lockstep: time moves only when stepped) or STOPPED"
+  set_simulation_state:
+    name: set_simulation_state
+    type: simulation_interfaces/srv/SetSimulationState
+    meaning: "PLAYING runs (and ends lockstep), PAUSED holds time, STOPPED resets everything and holds, QUITTING shuts the sim down"
+  step_simulation:
+    name: step_simulation
+    type: simulation_interfaces/srv/StepSimulation
+    meaning: "while paused: that many physics steps, outputs at each publishing instant and at the end; INCORRECT_STATE while playing"
+  reset_simulation:
+    name: reset_simulation
+    type: simulation_interfaces/srv/ResetSimulation
+    meaning: "scope bits: TIME (clock to 0), STATE (every vehicle to its start), SPAWNED (the vehicles spawned at run time go); ALL or DEFAULT: all three"
+  get_entities:
+    name: get_entities
+    type: simulation_interfaces/srv/GetEntities
+    meaning: "the vehicles, filtered by a name regular expression, category, tags and an overlap with a box or sphere"
+  get_entity_info:
+    name: get_entity_info
+    type: simulation_interfaces/srv/GetEntityInfo
+    meaning: "a vehicle's category (ROBOT), description and tags"
+  get_entity_bounds:
+    name: get_entity_bounds
+    type: simulation_interfaces/srv/GetEntityBounds
+    meaning: "a vehicle's box in its base_link frame: the hull, down to the nacelle hanging at rest"
+  get_entity_state:
+    name: get_entity_state
+    type: simulation_interfaces/srv/GetEntityState
+    meaning: "a vehicle's true pose, twist and acceleration, observed in the world (ENU; header.frame_id world)"
+  get_entities_states:
+    name: get_entities_states
+    type: simulation_interfaces/srv/GetEntitiesStates
+    meaning: "the states of the vehicles that pass the filters"
+  set_entity_state:
+    name: set_entity_state
+    type: simulation_interfaces/srv/SetEntityState
+    meaning: "moves a vehicle to a pose and twist in the world at once (the sling keeps its swing; acceleration is ignored)"
+  get_spawnables:
+    name: get_spawnables
+    type: simulation_interfaces/srv/GetSpawnables
+    meaning: "what spawn_entity takes: preset://NAME for each preset, file://PATH for each model file of config/"
+  spawn_entity:
+    name: spawn_entity
+    type: simulation_interfaces/srv/SpawnEntity
+    meaning: "adds a vehicle to the running sim: a preset, a model file or a model as YAML text, a name, a pose; its topics, services, frames and hosted allocator appear"
+  spawn_entities:
+    name: spawn_entities
+    type: simulation_interfaces/srv/SpawnEntities
+    meaning: "several spawns in one call, each answered"
+  delete_entity:
+    name: delete_entity
+    type: simulation_interfaces/srv/DeleteEntity
+    meaning: "removes a vehicle and its topics, services and frames (not the last one)"
+  get_named_poses:
+    name: get_named_poses
+    type: simulation_interfaces/srv/GetNamedPoses
+    meaning: "home (the world's origin) and each vehicle's start, VEHICLE/start"
+  get_named_pose_bounds:
+    name: get_named_pose_bounds
+    type: simulation_interfaces/srv/GetNamedPoseBounds
+    meaning: "FEATURE_UNSUPPORTED: named poses have no bounds here"
+  set_entity_info:
+    name: set_entity_info
+    type: simulation_interfaces/srv/SetEntityInfo
+    meaning: "FEATURE_UNSUPPORTED: a vehicle's category and tags follow from its model"
+  get_available_worlds:
+    name: get_available_worlds
+    type: simulation_interfaces/srv/GetAvailableWorlds
+    meaning: "FEATURE_UNSUPPORTED: there are no worlds here (the atmosphere is the model's)"
+  get_current_world:
+    name: get_current_world
+    type: simulation_interfaces/srv/GetCurrentWorld
+    meaning: "FEATURE_UNSUPPORTED: there are no worlds here"
+  load_world:
+    name: load_world
+    type: simulation_interfaces/srv/LoadWorld
+    meaning: "FEATURE_UNSUPPORTED: there are no worlds here"
+  unload_world:
+    name: unload_world
+    type: simulation_interfaces/srv/UnloadWorld
+    meaning: "FEATURE_UNSUPPORTED: there are no worlds here"
+
+actions:
+  simulate_steps:
+    name: simulate_steps
+    type: simulation_interfaces/action/SimulateSteps
+    meaning: "while paused: that many physics steps, with feedback each publishing period, and a cancel"

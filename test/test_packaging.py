@@ -11,7 +11,7 @@ from ros_helpers import ROOT
 DISTRIBUTION = {"yaml": "PyYAML", "mcap_ros2": "mcap-ros2-support", "foxglove": "foxglove-sdk"}
 ROS = {"rclpy", "rcl_interfaces", "builtin_interfaces", "std_msgs", "geometry_msgs", "nav_msgs", "sensor_msgs",
        "std_srvs", "rosgraph_msgs", "diagnostic_msgs", "ament_index_python", "launch", "launch_ros",
-       "visualization_msgs", "tf2_msgs"}
+       "visualization_msgs", "tf2_msgs", "simulation_interfaces"}
 
 
 def runtime_imports():

@@ -283,7 +283,9 @@ def test_live_graph_matches_the_contract(probe, start_sim):
     def complete():
         pubs, subs, srvs = graph()
         return (all(t.resolved in (pubs if t.direction == "publish" else subs) for t in C.topics.values())
-                and all(sv.resolved in srvs for sv in C.services.values()))
+                and all(sv.resolved in srvs for sv in C.services.values())
+                and all(f"{a.resolved}/_action/{part}" in srvs for a in C.actions.values()
+                        for part in ("send_goal", "cancel_goal", "get_result")))
 
     assert probe.wait_for(complete, 20), graph()
     pubs, subs, srvs = graph()
@@ -293,10 +295,13 @@ def test_live_graph_matches_the_contract(probe, start_sim):
     for key, srv in C.services.items():
         assert srvs.get(srv.resolved) == [srv.type], key
     standard = {"/rosout", "/parameter_events"}
+    standard |= {f"{a.resolved}/_action/{part}" for a in C.actions.values() for part in ("status", "feedback")}
     assert set(pubs) - standard <= {t.resolved for t in C.topics.values()}
     assert set(subs) - standard <= {t.resolved for t in C.topics.values()}
     own = {s for s in srvs if not s.startswith("/aerostat/aerostat_sim/")}   # parameter services are standard
-    assert own == {s.resolved for s in C.services.values()}
+    actions = {f"{a.resolved}/_action/{part}" for a in C.actions.values()
+               for part in ("send_goal", "cancel_goal", "get_result")}                   # an action's own services
+    assert own == {s.resolved for s in C.services.values()} | actions
 
 
 def test_use_sim_time_does_not_stop_the_sim_that_owns_the_clock(probe, start_sim):

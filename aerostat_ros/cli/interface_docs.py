@@ -40,9 +40,9 @@ def topics_table(c: contract.Contract) -> str:
     return "\n".join(rows) + "\n"
 
 
-def services_table(c: contract.Contract) -> str:
+def services_table(c: contract.Contract, actions: bool = False) -> str:
     rows = ["| name | type | what it does |", "|---|---|---|"]
-    for s in c.services.values():
+    for s in (c.actions if actions else c.services).values():
         rows.append(f"| `{s.name}` | `{s.type}` | {s.meaning} |")
     return "\n".join(rows) + "\n"
 
@@ -73,6 +73,8 @@ def page() -> str:
             out += ["### Topics", "", topics_table(c)]
         if c is not None and c.services:
             out += ["### Services", "", services_table(c)]
+        if c is not None and c.actions:
+            out += ["### Actions", "", services_table(c, actions=True)]
         out += ["### Parameters", "", markdown_table(table, mavlink=any(p.mavlink_id for p in table))]
     out += ["## MAVLink parameters", "",
             "What a ground station's parameter list shows (every value as REAL32; a set is checked against the ROS "

@@ -14,6 +14,8 @@ import os
 import sys
 import time
 
+import rclpy
+from diagnostic_msgs.msg import KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -24,10 +26,11 @@ from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.wind import WindConfig
 from aerostat_ros.nodes import cdr
-from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, model_params_of, qos_of, quiet_publisher,
-                                       request_age_s, run_node, stamp_of)
+from aerostat_ros.nodes.common import (SimTime, ThrottledLog, declare_parameters, model_params_of, qos_of,
+                                       quiet_publisher, request_age_s, run_node, stamp_of)
 from aerostat_ros.nodes.components import component_class
 from aerostat_ros.nodes.rclpy_internals import RCLError
+from aerostat_ros.nodes.sim_interfaces import SimulationInterfaces
 from aerostat_ros.nodes.sim_vehicle import VehicleSim
 from aerostat_ros.nodes.sim_sensors import fault_over
 from aerostat_ros.param import by_name
@@ -36,7 +39,7 @@ from aerostat_ros.parameters.sim import PARAMS, WIND as WIND_PARAMS
 from aerostat_ros.sensors.config import offset_frd
 from aerostat_ros.sensors.faults import FaultRejected, SensorFault
 from aerostat_ros.sim.engine import WindRejected
-from aerostat_ros.sim.fleet import VehicleSpec, parse_vehicles
+from aerostat_ros.sim.fleet import VehicleSpec, model_label, parse_vehicles
 from aerostat_ros.sim.stepping import SteppingConfig, Stepper
 
 SENSOR_TABLE = by_name(sensor_params.PARAMS)
@@ -56,7 +59,8 @@ class AerostatSimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         model_params = model_params_of(p)
         self.dt = 1.0 / p["physics_rate_hz"]
-        specs = parse_vehicles(p["vehicles"], model_params, p["frame_prefix"])
+        specs = parse_vehicles(p["vehicles"], model_params, p["frame_prefix"],
+                               model_label(p["model_params_file"], p["model_preset"]))
         self.fleet = bool(p["vehicles"])
         self.wind_values = {k: p[k] for k in WIND_PARAMS + ("wind_input_timeout_s",)}
         self.sensor_values = {k: p[k] for k in sensor_params.NAMES}
@@ -74,9 +78,7 @@ class AerostatSimNode(Node):
         self.stepper = Stepper(self.dt, SteppingConfig(clock_rate_hz=p["clock_rate_hz"],
                                                        **{k: p[k] for k in STEPPING}), self, time.monotonic)
         try:
-            self.vehicles = [VehicleSim(self, spec, p["physics_rate_hz"], p["command_timeout_s"], p["start_armed"],
-                                        self.fleet, k, self.wind_values, self.sensor_values)
-                             for k, spec in enumerate(specs)]
+            self.vehicles = [self._make_vehicle(spec, k) for k, spec in enumerate(specs)]
         except ParameterError:
             raise                                  # a vehicle's own (its allocator's) parameter, named as it is
         except ValueError as exc:
@@ -95,12 +97,99 @@ class AerostatSimNode(Node):
         for name in sensor_params.FAULTS:
             if p[name]:
                 self._inject_fault(name, p[name], self.sensor_values)
+        self.interfaces = SimulationInterfaces(self)
         self.publish_outputs()
         c = self.stepper.config
         self.get_logger().info(
             f"aerostat_sim: {len(self.vehicles)} vehicle(s) ({', '.join(v.name for v in self.vehicles)}), "
             f"{1.0 / self.dt:g} Hz physics, {c.publish_rate_hz:g} Hz publishing, "
             f"real_time_factor {c.real_time_factor:g}{', lock-step' if c.lockstep else ''}")
+
+    def _make_vehicle(self, spec: VehicleSpec, index: int) -> VehicleSim:
+        p = {name: self.get_parameter(name).value for name in ("physics_rate_hz", "command_timeout_s", "start_armed")}
+        return VehicleSim(self, spec, p["physics_rate_hz"], p["command_timeout_s"], p["start_armed"], self.fleet,
+                          index, self.wind_values, self.sensor_values)
+
+    # --- the vehicles, as the standard simulator interface sees them (nodes/sim_interfaces.py) ---------------------
+    def vehicle(self, name: str):
+        return next((v for v in self.vehicles if v.name == name), None)
+
+    def vehicle_names(self) -> list:
+        return [v.name for v in self.vehicles]
+
+    def world_frames(self) -> list:
+        """Every vehicle's odom frame: each is the world (one origin, ENU)."""
+        return [v.world_frame for v in self.vehicles]
+
+    @staticmethod
+    def config_dir():
+        from aerostat_ros.share import share_path
+
+        return share_path("config")
+
+    def spawn_vehicle(self, name, namespace, params, label, initial_state) -> str:
+        """A vehicle added to the running sim on its clock, its topics, services, frames and hosted allocator with
+        it; '' when done, else why not (nothing is left of it)."""
+        spec = VehicleSpec(namespace, f"{name}/", params, initial_state, label)
+        if not self.fleet:                       # from now on the clock is the fleet's: a vehicle's reset keeps it
+            self.fleet = True
+            for v in self.vehicles:
+                v.fleet = True
+        try:
+            v = self._make_vehicle(spec, max(u.index for u in self.vehicles) + 1)
+        except (ParameterError, ValueError, WindRejected, FaultRejected) as exc:
+            return f"the vehicle cannot be made: {exc}"
+        v.name = name
+        v.spawned = True
+        v.engine.start_at(self.stepper.steps)
+        if v.engine.fault is not None:
+            v.destroy()
+            return f"the model faults in its start state: {v.engine.fault}"
+        self._host(v.allocator)
+        self.vehicles.append(v)
+        self.publish_outputs()
+        self.get_logger().info(f"spawned {name} ({label}) under /{namespace} at t = {v.engine.t_s:.3f} s")
+        return ""
+
+    def _host(self, companion):
+        """A node made while the sim runs (a spawned vehicle's allocator) spins with it, on sim time."""
+        if companion is None or self.executor is None:
+            return
+        companion.sim_time = SimTime(companion)
+        self.executor.add_node(companion)
+
+    def delete_vehicle(self, v: VehicleSim):
+        self.vehicles.remove(v)
+        v.destroy()
+        self.stepper.awaiting.pop(v.name, None)
+        self.get_logger().info(f"deleted {v.name}")
+
+    def reset_world(self, time: bool, state: bool, spawned: bool):
+        """The standard reset's scopes: the vehicles spawned at run time go, every vehicle back to its start, the
+        clock back to 0."""
+        if spawned:
+            for v in [v for v in self.vehicles if v.spawned]:
+                self.delete_vehicle(v)
+        for v in self.vehicles:
+            if state:
+                v.engine.reset(keep_time=True)
+                v.reported_fault = None
+                v.publish_status()
+            if time:
+                v.engine.restart_clock()
+        if time:
+            self.stepper.steps = 0
+            self.stepper.awaiting.clear()
+        self.stepper.anchor()
+        self.publish_outputs()
+        self.get_logger().info("reset: " + ", ".join(k for k, on in (("time", time), ("state", state),
+                                                                     ("spawned", spawned)) if on))
+
+    def quit_soon(self):
+        """QUITTING: the answer goes out, then the node shuts down as on Ctrl-C."""
+        def shut_down():
+            rclpy.try_shutdown(context=self.context)
+        self.create_timer(0.2, shut_down, clock=self.steady)
 
     # --- in-process allocators (allocator_in_process) ----------------------------------------------------
     def make_allocator(self, spec: VehicleSpec, deliver):
@@ -236,7 +325,7 @@ class AerostatSimNode(Node):
 
     def _on_tick(self):
         self.stepper.tick()
-        self._check_faults()
+        self.check_faults()
 
     def anchor(self):
         self.stepper.anchor()
@@ -248,10 +337,10 @@ class AerostatSimNode(Node):
     def on_step(self, request, response):
         """The step service (every vehicle's sim/step steps the whole sim: one clock)."""
         response.success, response.message = self.stepper.step_service()
-        self._check_faults()
+        self.check_faults()
         return response
 
-    def _check_faults(self):
+    def check_faults(self):
         if any([v.check_fault() for v in self.vehicles]):
             self._publish_diagnostics()
 
@@ -298,6 +387,9 @@ class AerostatSimNode(Node):
         s = self.stepper
         msg.status = [v.diagnostic_status(s.pacer, s.controller_timeouts, s.config.controller_lockstep)
                       for v in self.vehicles]
+        standard = self.interfaces.diagnostic_values()
+        for st in msg.status:
+            st.values += [KeyValue(key=k, value=v) for k, v in standard.items()]
         msg.status += [v.sensor_outputs.diagnostic_status(v.name, v.engine.t_s) for v in self.vehicles]
         self.pub_diag.publish(msg)
 

@@ -54,31 +54,61 @@ class VehicleSim:
                                    spec.params.gravity_mps2)
         self.engine.attach_sensors(self.sensors)
         self.name = spec.namespace or vehicle_name(node)
+        self.namespace = spec.namespace if spec.namespace is not None else node.get_namespace().strip("/")
         self.frame_prefix = spec.frame_prefix
+        self.spawned = False                     # spawned at run time (spawn_entity): a reset of SPAWNED removes it
         t = self.contract.topics
         self.pubs = {key: quiet_publisher(node, topic.msg_class, self._name(topic.name), writer_qos(topic))
                      for key, topic in t.items()
                      if topic.direction == "publish" and key not in ("clock", "diagnostics")}
         self.allocator = None
+        self._subs, self._services = [], []
         if node.allocator_in_process:
             self.allocator = node.make_allocator(spec, self._on_command)
         else:
             cmd = t["thruster_command"]
-            node.create_subscription(cmd.msg_class, self._name(cmd.name), self._on_command, qos_of(cmd))
+            self._subs.append(node.create_subscription(cmd.msg_class, self._name(cmd.name), self._on_command,
+                                                       qos_of(cmd)))
         wind_in = t["wind_input"]
         self.wind_frame = prefixed(spec.frame_prefix, wind_in.frame)
-        node.create_subscription(wind_in.msg_class, self._name(wind_in.name), self._on_wind_input, qos_of(wind_in))
+        self._subs.append(node.create_subscription(wind_in.msg_class, self._name(wind_in.name), self._on_wind_input,
+                                                   qos_of(wind_in)))
         s = self.contract.services
-        node.create_service(s["trigger_gust"].srv_class, self._name(s["trigger_gust"].name), self._on_trigger_gust)
-        self.reset_service = node.create_service(s["reset"].srv_class, self._name(s["reset"].name), self._on_reset)
-        node.create_service(s["pause"].srv_class, self._name(s["pause"].name), self._on_pause)
-        self.arm_service = node.create_service(s["arm"].srv_class, self._name(s["arm"].name), self._on_arm)
-        node.create_service(s["step"].srv_class, self._name(s["step"].name), node.on_step)
+        self.reset_service = self._serve(s["reset"], self._on_reset)
+        self.arm_service = self._serve(s["arm"], self._on_arm)
+        for key, callback in (("trigger_gust", self._on_trigger_gust), ("pause", self._on_pause), ("step", node.on_step)):
+            self._serve(s[key], callback)
         self._make_messages()
         self.publish_static_transforms()
         self.throttled = ThrottledLog(node.get_logger())
         self.reported_fault = None
         self._status_sent = {}
+
+    def _serve(self, service, callback):
+        srv = self.node.create_service(service.srv_class, self._name(service.name), callback)
+        self._services.append(srv)
+        return srv
+
+    def destroy(self):
+        """Take the vehicle off the node: its publishers (its latched transforms with them), subscriptions, services
+        and hosted allocator (a vehicle deleted from a running sim)."""
+        n = self.node
+        for pub in self.pubs.values():
+            n.destroy_publisher(pub)
+        for sub in self._subs:
+            n.destroy_subscription(sub)
+        for srv in self._services:
+            n.destroy_service(srv)
+        if self.allocator is not None:
+            if self.allocator.executor is not None:
+                self.allocator.executor.remove_node(self.allocator)
+            self.allocator.destroy_node()
+            self.allocator = None
+
+    @property
+    def world_frame(self) -> str:
+        """The vehicle's odom frame: the world's origin and axes under the vehicle's prefix."""
+        return prefixed(self.frame_prefix, self.contract.topics["odom"].frame)
 
     def _name(self, name):
         return name if self.spec.namespace is None else contract.resolve(name, "/" + self.spec.namespace)

@@ -103,6 +103,39 @@ class SimEngine:
         if self.sensors is not None:
             self.sensors.reset(self.t_s)
 
+    def start_at(self, steps: int):
+        """Join a clock that has run ``steps`` physics steps (a vehicle spawned into a running sim): its time, its
+        wind field and its sensors from there."""
+        self.steps = int(steps)
+        self.t_s = self.steps * self.dt
+        self._build_wind()
+        if self.sensors is not None:
+            self.sensors.reset(self.t_s)
+
+    def restart_clock(self):
+        """Sim time back to 0 with the state kept (a reset of time alone): the commands, wind inputs and gusts of
+        the old time are forgotten (thrust zero until the next command), the turbulence starts again from its seed."""
+        self.last_command_t_s = -math.inf
+        self.last_wind_input_t_s = -math.inf
+        self._triggered_gusts = []
+        self.start_at(0)
+
+    def place(self, x) -> str:
+        """Put the vehicle in model state ``x`` now (a teleport); '' when done, else why not (nothing changes): a
+        faulted vehicle is reset first, and a state the model cannot be in (a slack sling, out of the atmosphere) is
+        refused."""
+        if self.fault is not None:
+            return f"model fault, reset first: {self.fault}"
+        x = np.asarray(x, float)
+        try:
+            self.model.outputs(x, self.wrench, self.t_s)
+        except ModelFault as fault:
+            return f"the model cannot be in that state: {fault}"
+        self.x[:] = x
+        self._build_wind()                       # the wind at the new altitude
+        self._refresh_outputs()
+        return ""
+
     def arm(self, armed: bool) -> str:
         """Arm (True) or disarm; '' when done, else why not: a faulted model is not armed (reset it first), the
         same rule the MAVLink vehicle's pre-arm check applies.  Disarming is always taken."""
@@ -276,6 +309,13 @@ class SimEngine:
         x_dot = self.model.derivative(self.x, self.wrench, self.t_s)
         self.model.set_wind(self.model.wind_ned_mps)
         return x_dot
+
+    def state_derivative(self) -> np.ndarray:
+        """x_dot now (docs/model.md; zeros when the model is faulted), for a state's accelerations."""
+        try:
+            return self._derivative_now()
+        except ModelFault:
+            return np.zeros_like(self.x)
 
     def _refresh_outputs(self):
         try:

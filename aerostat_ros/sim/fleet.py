@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -20,17 +21,24 @@ VEHICLE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
 @dataclass(frozen=True)
 class VehicleSpec:
-    """One vehicle of the sim: its namespace (None: the node's own), frame prefix, model and start position."""
+    """One vehicle of the sim: its namespace (None: the node's own), frame prefix, model (and where it came from:
+    preset://NAME, file://PATH or the node's model parameters) and start state."""
     namespace: str | None
     frame_prefix: str
     params: object
     initial_state: np.ndarray
+    model: str = "model parameters"
 
 
-def parse_vehicles(entries, default_params, frame_prefix="") -> list:
+def model_label(model_file: str, preset_name: str) -> str:
+    """Where a model came from, as a spawn names it: file://PATH or preset://NAME."""
+    return f"file://{Path(model_file).resolve()}" if model_file else f"preset://{preset_name}"
+
+
+def parse_vehicles(entries, default_params, frame_prefix="", default_model="model parameters") -> list:
     """The vehicles parameter as VehicleSpecs; ParameterError naming the bad entry."""
     if not entries:
-        return [VehicleSpec(None, frame_prefix, default_params, zero_state())]
+        return [VehicleSpec(None, frame_prefix, default_params, zero_state(), default_model)]
     out, seen = [], set()
     for entry in entries:
         text = str(entry).strip()
@@ -43,11 +51,11 @@ def parse_vehicles(entries, default_params, frame_prefix="") -> list:
                                              "(starting with a letter)")
         seen.add(name)
         if not model:
-            params = default_params
+            params, label = default_params, default_model
         elif model.endswith((".yaml", ".yml")):
-            params = load_params(model)
+            params, label = load_params(model), model_label(model, "")
         else:
-            params = preset(model)
+            params, label = preset(model), model_label("", model)
         x = zero_state()
         if where:
             try:
@@ -57,5 +65,5 @@ def parse_vehicles(entries, default_params, frame_prefix="") -> list:
             if len(enu) not in (2, 3) or not all(math.isfinite(v) and abs(v) <= MAX_POSITION_M for v in enu):
                 raise ParameterError("vehicles", f"{entry!r}: the start position is EAST,NORTH[,UP] in m, finite")
             x[POSITION] = frames.enu_to_ned(enu + [0.0] * (3 - len(enu)))
-        out.append(VehicleSpec(name, f"{name}/", params, x))
+        out.append(VehicleSpec(name, f"{name}/", params, x, label))
     return out

@@ -8,8 +8,9 @@
   frame the clock waits until every moving vehicle has a command stamped at or after it (``command_arrived``),
   re-sending the frame now and then, and goes on after ``controller_timeout_s`` of the wall clock (counted).
 
-Paused or faulted, the clock stands still but the held state is still published at the publishing rate of wall
-time.  The node gives it a ``Fleet`` (the vehicles' engines, its publishers) and a steady clock; tests give it
+Paused (the whole sim: ``paused``; or every vehicle paused or faulted), the clock stands still but the held state
+is still published at the publishing rate of wall time.  While the clock is held (paused or in ``lockstep``),
+``step_simulation`` moves it by a given number of steps (the standard StepSimulation).  The node gives it a ``Fleet`` (the vehicles' engines, its publishers) and a steady clock; tests give it
 fakes of both (test_stepping).
 """
 
@@ -75,6 +76,7 @@ class Stepper:
         self.steps = 0
         self.pacer = Pacer(dt_s, config.real_time_factor, clock)
         self.controller_timeouts = 0
+        self.paused = False               # the whole sim held (SetSimulationState PAUSED): only stepping moves it
         self.awaiting = {}                # controller lock-step: vehicle -> the frame time whose command is awaited
         self._awaiting_since = 0.0
         self._held_published_s = -math.inf
@@ -86,6 +88,11 @@ class Stepper:
     @property
     def in_controller_lockstep(self) -> bool:
         return self.config.controller_lockstep and not self.config.lockstep
+
+    @property
+    def held(self) -> bool:
+        """Time moves only when stepped: the sim paused, or in lock-step with the step service."""
+        return self.paused or self.config.lockstep
 
     # --- settings ----------------------------------------------------------------------------------------------
     def tick_period_s(self) -> float:
@@ -135,9 +142,9 @@ class Stepper:
     # --- the wall-clock timer ------------------------------------------------------------------------------------
     def tick(self):
         """From the node's timer: move the clock as the policy says."""
-        if self.in_controller_lockstep and not self.fleet.stopped():
+        if self.in_controller_lockstep and not self.paused and not self.fleet.stopped():
             self._controller_tick()
-        elif self.config.lockstep or self.fleet.stopped():
+        elif self.held or self.fleet.stopped():
             self.anchor()
             if not self.config.lockstep:
                 self._publish_held()
@@ -211,7 +218,8 @@ class Stepper:
         frame_s = self.awaiting.get(name)
         if frame_s is not None and stamp_s >= frame_s - 1e-9:
             del self.awaiting[name]
-            if self.in_controller_lockstep and not self.fleet.stopped() and not self._still_awaited():
+            if (self.in_controller_lockstep and not self.paused and not self.fleet.stopped()
+                    and not self._still_awaited()):
                 self._controller_frame()
 
     # --- the step service ---------------------------------------------------------------------------------------
@@ -237,3 +245,20 @@ class Stepper:
         if done == n and not faults:
             return True, f"stepped {done} to t = {self.t_s:.6f} s"
         return False, f"stepped {done} of {n}: {'; '.join(faults) or 'paused'}"
+
+    # --- the standard StepSimulation --------------------------------------------------------------------------
+    def step_simulation(self, n: int) -> tuple:
+        """(steps done, why fewer: '' when all n) of n physics steps while held: the outputs at each publishing
+        instant they pass and at the end, /clock at each clock instant (as a free run publishes them)."""
+        done = 0
+        while done < n:
+            d = self._advance(n - done)
+            if not d:
+                break
+            done += d
+        if not done or self.steps % self.steps_per_publish():
+            self.fleet.publish_outputs()
+        self.anchor()
+        if done == n:
+            return done, ""
+        return done, "; ".join(self.fleet.faults()) or "every vehicle is paused (sim/pause)"
