@@ -41,49 +41,63 @@ class PlannedNode:
     file_parameters: dict = field(default_factory=dict)
 
 
+def _parameters(node: StackNode, use_sim_time: bool, preset: str | None, **extra) -> dict:
+    out = {"use_sim_time": bool(use_sim_time and not node.owns_clock)}
+    if preset:
+        out["model_preset"] = preset
+    return {**out, **extra}
+
+
 def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bool = True,
          preset: str | None = None, view: bool = True, allocator_in_sim: bool = False) -> list:
     """The processes of the stack.  One vehicle: sim, allocator, estimator, bridge and controller in ``namespace``.
     A fleet of n: one sim (namespace /) hosting aerostat1..n (each under /aerostatK, frames aerostatK/...), and per
-    vehicle an allocator, an estimator, a MAVLink bridge and a controller in /aerostatK, the bridge as MAVLink system K sending to
-    127.0.0.1:14550+10(K-1) and 14540+10(K-1), the viewer serving Foxglove on 127.0.0.1:8765+(K-1).  Every node but
-    the sim runs on the sim's /clock when ``use_sim_time``.  ``view`` False leaves the viewers out.
-    ``allocator_in_sim``: no allocator processes; the sim hosts each vehicle's allocator (allocator_in_process,
-    with the allocator's parameter file)."""
-    sim, allocator, estimator, bridge, controller, viewer = STACK
-
-    def params(node, **extra):
-        out = {"use_sim_time": bool(use_sim_time and not node.owns_clock)}
-        if preset:
-            out["model_preset"] = preset
-        return {**out, **extra}
+    vehicle the processes of ``vehicle_plan``.  Every node but the sim runs on the sim's /clock when
+    ``use_sim_time``.  ``view`` False leaves the viewers out.  ``allocator_in_sim``: no allocator processes; the sim
+    hosts each vehicle's allocator (allocator_in_process, with the allocator's parameter file)."""
+    sim, allocator, viewer = STACK[0], STACK[1], STACK[5]
 
     def planned_sim(ns, **extra):
         if not allocator_in_sim:
-            return PlannedNode(sim.name, sim, ns, params(sim, **extra))
-        return PlannedNode(sim.name, sim, ns, params(sim, allocator_in_process=True, **extra),
+            return PlannedNode(sim.name, sim, ns, _parameters(sim, use_sim_time, preset, **extra))
+        return PlannedNode(sim.name, sim, ns, _parameters(sim, use_sim_time, preset, allocator_in_process=True,
+                                                          **extra),
                            {"allocator_params_file": allocator.params_file})
 
     if vehicles == 1:
-        return [planned_sim(namespace) if n is sim else PlannedNode(n.name, n, namespace, params(n)) for n in STACK
-                if (view or n is not viewer) and not (allocator_in_sim and n is allocator)]
+        return [planned_sim(namespace) if n is sim else PlannedNode(n.name, n, namespace,
+                                                                   _parameters(n, use_sim_time, preset))
+                for n in STACK if (view or n is not viewer) and not (allocator_in_sim and n is allocator)]
     names = [f"aerostat{k}" for k in range(1, vehicles + 1)]
     out = [planned_sim("/", vehicles=names)]
     for k, name in enumerate(names, start=1):
-        if not allocator_in_sim:
-            out.append(PlannedNode(f"{allocator.name}[{name}]", allocator, f"/{name}",
-                                   params(allocator, frame_prefix=f"{name}/")))
-        out.append(PlannedNode(f"{estimator.name}[{name}]", estimator, f"/{name}",
-                               params(estimator, frame_prefix=f"{name}/")))
-        endpoints = [f"udpout:127.0.0.1:{fleet_port(14550, k)}", f"udpout:127.0.0.1:{fleet_port(14540, k)}"]
-        out.append(PlannedNode(f"{bridge.name}[{name}]", bridge, f"/{name}",
-                               params(bridge, frame_prefix=f"{name}/", system_id=k, endpoints=endpoints,
-                                      sim_node="/aerostat_sim")))
-        out.append(PlannedNode(f"{controller.name}[{name}]", controller, f"/{name}",
-                               params(controller, frame_prefix=f"{name}/")))
-        if view:
-            out.append(PlannedNode(f"{viewer.name}[{name}]", viewer, f"/{name}",
-                                   params(viewer, frame_prefix=f"{name}/", foxglove_port=FOXGLOVE_PORT + k - 1)))
+        out += vehicle_plan(name, f"/{name}", k, use_sim_time, {"model_preset": preset} if preset else {}, view,
+                            allocator_in_sim)
+    return out
+
+
+def vehicle_plan(name: str, namespace: str, k: int, use_sim_time: bool = True, model: dict | None = None,
+                 view: bool = True, allocator_in_sim: bool = False, sim_node: str = "/aerostat_sim") -> list:
+    """The processes of vehicle K of a fleet (a vehicle the sim hosts as ``name``, in ``namespace``, frames
+    ``name/...``): an allocator (unless the sim hosts it), an estimator, a MAVLink bridge as system K sending to
+    the ground stations' 127.0.0.1:14550 (all vehicles: one ground station sees the fleet) and to its own offboard
+    port (``offboard_port``), a controller, and a viewer serving Foxglove on 127.0.0.1:8765+(K-1).
+    ``model``: the model parameters (model_preset or model_params_file) the vehicle's nodes take; ``sim_node``:
+    the sim's full name (whose parameters the bridge shows)."""
+    _, allocator, estimator, bridge, controller, viewer = STACK
+    model = dict(model or {})
+
+    def planned(node, **extra):
+        params = {**_parameters(node, use_sim_time, None), **model, "frame_prefix": f"{name}/", **extra}
+        return PlannedNode(f"{node.name}[{name}]", node, namespace, params)
+
+    out = [] if allocator_in_sim else [planned(allocator)]
+    endpoints = [f"udpout:127.0.0.1:{GCS_PORT}", f"udpout:127.0.0.1:{offboard_port(k)}"]
+    out += [planned(estimator),
+            planned(bridge, system_id=k, endpoints=endpoints, sim_node=sim_node),
+            planned(controller)]
+    if view:
+        out.append(planned(viewer, foxglove_port=FOXGLOVE_PORT + k - 1))
     return out
 
 
@@ -106,6 +120,12 @@ def ros_arguments(planned: PlannedNode, params_dir) -> list:
     return args
 
 
-def fleet_port(base: int, k: int) -> int:
-    """Vehicle k's (1-based) port for a base port: 14550 + 10 (k - 1), as several SITL instances do."""
-    return base + 10 * (k - 1)
+GCS_PORT = 14550               # every vehicle sends here: a ground station tells them apart by system id (PX4's rule)
+OFFBOARD_PORT = 14540          # vehicle k's offboard port (MAVSDK and other APIs): 14540 + k - 1, skipping 14550
+
+
+def offboard_port(k: int) -> int:
+    """Vehicle k's (1-based) offboard port: 14540 + k - 1 as PX4's multi-vehicle SITL, past 14550 from k = 11 on,
+    so that no two vehicles share one and none is the ground stations' port."""
+    port = OFFBOARD_PORT + k - 1
+    return port + 1 if port >= GCS_PORT else port

@@ -113,3 +113,56 @@ mission_uploads = st.lists(st.one_of(
         lambda c: mav.MAVLink_mission_item_int_message(1, 1, 0, c[1], c[0], 0, 1, *c[2], c[3], c[4], c[5],
                                                        0 if c[0] < 5000 else (2 if c[0] == 5100 else 1)))),
     min_size=0, max_size=6).map(_upload)
+
+
+# --- ROS messages of any type, each field any value of its type (the generated class's SLOT_TYPES) ---------------
+ROS_INT_BOUNDS = {"int8": (-2 ** 7, 2 ** 7 - 1), "uint8": (0, 2 ** 8 - 1), "byte": (0, 2 ** 8 - 1),
+                  "char": (0, 2 ** 8 - 1), "int16": (-2 ** 15, 2 ** 15 - 1), "uint16": (0, 2 ** 16 - 1),
+                  "int32": (-2 ** 31, 2 ** 31 - 1), "uint32": (0, 2 ** 32 - 1), "int64": (-2 ** 63, 2 ** 63 - 1),
+                  "uint64": (0, 2 ** 64 - 1)}
+
+
+def _ros_slot(slot, strings, depth):
+    from rosidl_parser.definition import (AbstractNestedType, AbstractString, BasicType, NamespacedType)
+
+    if isinstance(slot, AbstractNestedType):
+        one = _ros_slot(slot.value_type, strings, depth + 1)
+        size = getattr(slot, "size", None)
+        if size is not None and not getattr(slot, "has_maximum_size", lambda: False)():
+            return st.lists(one, min_size=size, max_size=size)
+        return st.lists(one, max_size=3 if depth < 2 else 1)
+    if isinstance(slot, AbstractString):
+        return strings
+    if isinstance(slot, NamespacedType):
+        import importlib
+
+        module = importlib.import_module(".".join(slot.namespaces))
+        return ros_message_of(getattr(module, slot.name), strings, depth + 1)
+    if isinstance(slot, BasicType):
+        kind = slot.typename
+        if kind == "boolean":
+            return st.booleans()
+        if kind == "float":
+            return float32s
+        if kind in ("double", "long double"):
+            return numbers
+        if kind == "octet":
+            return st.binary(min_size=1, max_size=1)
+        low, high = ROS_INT_BOUNDS[kind]
+        return st.one_of(st.sampled_from([low, high, 0, 1, 2, 3, 4, 101, 255 if high >= 255 else high]),
+                         st.integers(low, high))
+    raise TypeError(f"no strategy for {slot!r}")
+
+
+def ros_message_of(cls, strings=st.text(max_size=12), depth=0):
+    """A strategy for a ROS message (or service request) of class ``cls``: every field any value its type takes,
+    strings from ``strings``, sequences of up to three elements."""
+    names = list(cls.get_fields_and_field_types())
+    fields = [_ros_slot(slot, strings, depth) for slot in cls.SLOT_TYPES]
+
+    def build(values):
+        msg = cls()
+        for name, value in zip(names, values):
+            setattr(msg, name, value)
+        return msg
+    return st.tuples(*fields).map(build)

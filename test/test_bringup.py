@@ -6,6 +6,7 @@ import re
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -134,6 +135,14 @@ def test_a_killed_bringup_orphans_nothing(tmp_path):
     assert not orphans
 
 
+def test_the_fleet_port_rule_collides_nowhere():
+    from aerostat_ros.stack import GCS_PORT, offboard_port
+
+    ports = [offboard_port(k) for k in range(1, 65)]
+    assert ports[0] == 14540 and len(set(ports)) == 64 and GCS_PORT not in ports
+    assert ports[9:11] == [14549, 14551]               # past the ground stations' port
+
+
 def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
     from aerostat_ros.stack import plan, ros_arguments
 
@@ -145,7 +154,7 @@ def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
     assert len(fleet) == 1 + 5 * 3 and fleet[0].parameters["vehicles"] == ["aerostat1", "aerostat2", "aerostat3"]
     bridges = [p for p in fleet if p.node.name == "aerostat_mavlink_bridge"]
     assert [b.parameters["system_id"] for b in bridges] == [1, 2, 3]
-    assert bridges[2].parameters["endpoints"] == ["udpout:127.0.0.1:14570", "udpout:127.0.0.1:14560"]
+    assert bridges[2].parameters["endpoints"] == ["udpout:127.0.0.1:14550", "udpout:127.0.0.1:14542"]
     assert all(p.parameters["model_preset"] == "stratospheric" for p in fleet)
     assert [p.parameters["foxglove_port"] for p in fleet if p.node.name == "aerostat_viewer"] == [8765, 8766, 8767]
     estimators = [p for p in fleet if p.node.name == "aerostat_estimator"]
@@ -154,7 +163,7 @@ def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
     args = ros_arguments(bridges[1], ROOT / "config")
     assert args[:2] == ["--ros-args", "--params-file"] and "__ns:=/aerostat2" in args
     assert "frame_prefix:=aerostat2/" in args
-    assert "endpoints:=['udpout:127.0.0.1:14560','udpout:127.0.0.1:14550']" in args
+    assert "endpoints:=['udpout:127.0.0.1:14550','udpout:127.0.0.1:14541']" in args
     hosted = plan(2, allocator_in_sim=True)              # the allocators in the sim's process: no process of theirs
     assert "aerostat_allocator" not in [p.node.name for p in hosted] and len(hosted) == 1 + 4 * 2
     assert hosted[0].parameters["allocator_in_process"] is True
@@ -162,3 +171,69 @@ def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
                                                                                                   ROOT / "config")
     assert [p.node.name for p in plan(1, allocator_in_sim=True)] == [n.name for n in STACK
                                                                      if n.name != "aerostat_allocator"]
+
+
+def test_bringup_follows_a_spawn_and_a_delete(tmp_path):
+    """A vehicle spawned through the standard interface gets its processes (a MAVLink bridge as system 2, on the
+    next offboard port); deleted, they stop; the stack goes on."""
+    import rclpy
+    from simulation_interfaces.srv import DeleteEntity, SpawnEntity
+
+    from aerostat_ros.stack import offboard_port
+    from ros_helpers import Probe
+
+    config = tmp_path / "config"
+    config.mkdir()
+    for node in STACK:
+        (config / node.params_file).write_text((ROOT / "config" / node.params_file).read_text())
+    (port,) = free_udp_ports(1)
+    bridge_file = config / "aerostat_mavlink_bridge.yaml"
+    data = yaml.safe_load(bridge_file.read_text())
+    data["/**/aerostat_mavlink_bridge"]["ros__parameters"]["endpoints"] = [f"udpout:127.0.0.1:{port}"]
+    bridge_file.write_text(yaml.safe_dump(data))
+    gcs, second = GroundStation(port), GroundStation(offboard_port(2))
+    log = open(tmp_path / "bringup.log", "w")
+    proc = subprocess.Popen([sys.executable, "-m", "aerostat_ros.nodes.bringup", "--no-view", "--duration", "120",
+                             "--config-dir", str(config)], stdout=log, stderr=subprocess.STDOUT)
+    rclpy.init()
+    probe = Probe("bringup_spawn_probe")
+    try:
+        assert gcs.wait_heartbeat(40) is not None
+        req = SpawnEntity.Request(name="b2", uri="preset://demo_15m")
+        req.initial_pose.pose.position.x = 60.0
+        res = probe.call(SpawnEntity, "/aerostat/spawn_entity", req, timeout=30)
+        assert res.result.result == res.result.RESULT_OK, res.result.error_message
+        hb = second.wait_heartbeat(60)
+        assert hb is not None and hb.get_srcSystem() == 2
+        assert second.wait("ATTITUDE", 30, lambda m: m.get_srcSystem() == 2) is not None
+        out = (tmp_path / "bringup.log").read_text()
+        assert "[bringup] b2 spawned: starting its processes (MAVLink system 2)" in out
+        spawned = [int(pid) for pid in re.findall(r"\[bringup\] started \S+\[b2\] \(pid (\d+)\)", out)]
+        assert len(spawned) == 4                                   # allocator, estimator, bridge, controller
+        res = probe.call(DeleteEntity, "/aerostat/delete_entity", DeleteEntity.Request(entity="b2"), timeout=30)
+        assert res.result.result == res.result.RESULT_OK, res.result.error_message
+
+        def stopped():
+            return "[bringup] b2 deleted: stopping its processes" in (tmp_path / "bringup.log").read_text() and \
+                not any(alive(pid) for pid in spawned)
+        end = time.monotonic() + 30
+        while not stopped() and time.monotonic() < end:
+            time.sleep(0.2)
+        assert stopped()
+        assert proc.poll() is None and gcs.wait_heartbeat(10) is not None      # the stack flies on
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=60) == 0
+    finally:
+        probe.destroy()
+        rclpy.shutdown()
+        gcs.close()
+        second.close()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        log.close()
+        for pid in node_pids((tmp_path / "bringup.log").read_text()):
+            if alive(pid):
+                os.kill(pid, signal.SIGKILL)
+    out = (tmp_path / "bringup.log").read_text()
+    assert not any(alive(pid) for pid in node_pids(out)) and "exited with" not in out

@@ -22,7 +22,7 @@ from std_msgs.msg import Bool, String
 from aerostat_ros import contract
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.nodes.common import qos_of
-from fuzz_strategies import fuzz_settings, mavlink_messages, numbers, odd_sizes
+from fuzz_strategies import fuzz_settings, mavlink_messages, numbers, odd_sizes, ros_message_of
 from mavlink_helpers import GroundStation, free_udp_ports
 from ros_helpers import NodeProcess, Probe, diagnostic_values, parameter_value
 
@@ -260,3 +260,86 @@ def test_after_the_fuzz_outputs_are_finite_and_counters_add_up(stack):
         assert m is not None
     hb = gcs.wait_heartbeat(5)
     assert hb is not None
+
+
+# --- the standard simulator interface (simulation_interfaces), on a sim of its own -------------------------------
+STANDARD = sorted(k for k, s in SIM.services.items() if s.type.startswith("simulation_interfaces/"))
+STANDARD_NS = "/fuzz_standard"
+# strings that reach past the first checks (names that exist, models that load, frames that are known), and any text
+standard_strings = st.one_of(st.sampled_from(["", "fuzz_standard", "b1", "world", "map", "preset://demo_15m",
+                                              "preset://nope", "file:///nope.yaml", "sling_length_m: 2.0",
+                                              "sling_length_m: .nan", "^b", "([", "/fuzz_standard", "x" * 300]),
+                             st.text(max_size=12))
+RESULT_CODES = set(range(0, 5)) | set(range(101, 110)) | {150}
+
+
+@pytest.fixture(scope="module")
+def standard_sim(ros, tmp_path_factory, request):
+    logs = tmp_path_factory.mktemp("fuzz_standard")
+    proc = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", f"__ns:={STANDARD_NS}", "-p", "command_timeout_s:=1000.0"],
+                       logs / "sim.log")
+    request.addfinalizer(proc.stop)
+    probe = Probe("fuzz_standard_probe")
+    request.addfinalizer(probe.destroy)
+    probe.listen(Odometry, f"{STANDARD_NS}/odom")
+    probe.listen(DiagnosticArray, "/diagnostics")
+    assert probe.wait_for(lambda: probe.last(f"{STANDARD_NS}/odom") is not None, 60), proc.output()
+    return {"proc": proc, "probe": probe}
+
+
+@fuzz_settings(60)
+@given(key=st.sampled_from(STANDARD + ["simulate_steps"]), data=st.data())
+def test_standard_simulator_requests_of_any_value_are_answered_and_leave_the_sim_alive(standard_sim, key, data):
+    from simulation_interfaces.msg import SimulationState
+
+    probe, proc = standard_sim["probe"], standard_sim["proc"]
+    if key == "simulate_steps":
+        goal_class = SIM.actions[key].srv_class
+        goal = data.draw(ros_message_of(goal_class.Goal))
+        status = send_and_cancel(probe, goal_class, f"{STANDARD_NS}/{SIM.actions[key].name}", goal)
+        assert status in (4, 5, 6), status                   # SUCCEEDED, CANCELED or ABORTED: answered
+    else:
+        cls = SIM.services[key].srv_class
+        req = data.draw(ros_message_of(cls.Request, standard_strings))
+        if key == "set_simulation_state" and req.state.state == SimulationState.STATE_QUITTING:
+            req.state.state = SimulationState.STATE_PAUSED        # the one request that is meant to end the sim
+        res = probe.call(cls, contract.resolve(SIM.services[key].name, STANDARD_NS), req, timeout=60)
+        if key != "get_simulator_features":
+            assert res.result.result in RESULT_CODES, res
+            assert res.result.result == 1 or res.result.error_message, res
+    assert proc.alive(), proc.output()[-2000:]
+
+
+def send_and_cancel(probe, goal_class, name, goal):
+    """Send a SimulateSteps goal, cancel it at once, and return its final status."""
+    from rclpy.action import ActionClient
+
+    client = ActionClient(probe.node, goal_class, name)
+    try:
+        assert client.wait_for_server(timeout_sec=10)
+        sent = client.send_goal_async(goal)
+        assert probe.wait_for(sent.done, 10) and sent.result().accepted
+        sent.result().cancel_goal_async()
+        result = sent.result().get_result_async()
+        assert probe.wait_for(result.done, 60)
+        return result.result().status
+    finally:
+        client.destroy()
+
+
+def test_after_the_standard_fuzz_the_states_are_finite_and_the_refusals_counted(standard_sim):
+    from simulation_interfaces.srv import GetEntitiesStates
+
+    probe = standard_sim["probe"]
+    res = probe.call(GetEntitiesStates, f"{STANDARD_NS}/get_entities_states", GetEntitiesStates.Request())
+    assert res.result.result == 1 and res.states
+    for s in res.states:
+        p, v = s.pose.position, s.twist.linear
+        assert all(math.isfinite(x) for x in (p.x, p.y, p.z, v.x, v.y, v.z)), s
+    n = len(probe.messages[f"{STANDARD_NS}/odom"])
+    assert probe.wait_for(lambda: len(probe.messages[f"{STANDARD_NS}/odom"]) > n, 10)    # still publishing
+    for _, odom in probe.messages[f"{STANDARD_NS}/odom"][-20:]:
+        q = odom.pose.pose.position
+        assert all(math.isfinite(x) for x in (q.x, q.y, q.z))
+    assert probe.wait_for(lambda: int(diagnostic_values(probe, "aerostat_sim").get("standard_requests_refused", 0)) > 0,
+                          10)

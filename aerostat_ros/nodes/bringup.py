@@ -15,7 +15,9 @@ from pathlib import Path
 
 from aerostat_ros.contract import DEFAULT_NAMESPACE
 from aerostat_ros.share import share_path
-from aerostat_ros.stack import plan, ros_arguments
+from aerostat_ros.stack import plan, ros_arguments, vehicle_plan
+
+WATCH_PERIOD_S = 1.0        # how often bringup asks the sim which vehicles it has (--follow-spawns)
 
 
 def config_dir() -> Path:
@@ -57,6 +59,54 @@ def stop_all(procs, timeout_s=5.0):
             p.wait()
 
 
+class Fleet:
+    """The vehicles bringup runs processes for, by the sim's entity name: their processes and MAVLink system ids;
+    ``follow`` starts a spawned vehicle's and stops a deleted one's."""
+
+    def __init__(self, args, procs):
+        self.args, self.procs = args, procs
+        if args.vehicles == 1:
+            self.sim_namespace = args.namespace
+            self.sim_node = f"{args.namespace.rstrip('/')}/aerostat_sim"
+            name = args.namespace.strip("/") or "aerostat_sim"
+            self.vehicles = {name: [label for label, _ in procs if label != "aerostat_sim"]}
+            self.system_ids = {name: 1}
+        else:
+            self.sim_namespace, self.sim_node = "/", "/aerostat_sim"
+            names = [f"aerostat{k}" for k in range(1, args.vehicles + 1)]
+            self.vehicles = {n: [label for label, _ in procs if label.endswith(f"[{n}]")] for n in names}
+            self.system_ids = {n: k for k, n in enumerate(names, start=1)}
+
+    def follow(self, entities, start):
+        """The sim's entities now ({name: (namespace, model)}, or None when it did not answer)."""
+        from aerostat_ros.nodes.bringup_watch import model_parameters
+
+        if entities is None:
+            return
+        for name, (namespace, model) in entities.items():
+            if name in self.vehicles:
+                continue
+            k = max(self.system_ids.values(), default=0) + 1
+            self.system_ids[name] = k
+            params = model_parameters(model)
+            if not params:
+                print(f"[bringup] {name}: its model ({model or 'unknown'}) is not a preset or a file: its nodes take "
+                      "the stack's", flush=True)
+            print(f"[bringup] {name} spawned: starting its processes (MAVLink system {k})", flush=True)
+            a = self.args
+            self.vehicles[name] = [start(p)[0] for p in vehicle_plan(name, namespace, k, a.use_sim_time, params,
+                                                                      a.view, a.allocator_in_sim, self.sim_node)]
+        for name in [n for n in self.vehicles if n not in entities]:
+            labels = set(self.vehicles.pop(name))
+            self.system_ids.pop(name, None)
+            mine = [(n, p) for n, p in self.procs if n in labels]
+            self.procs[:] = [(n, p) for n, p in self.procs if n not in labels]
+            print(f"[bringup] {name} deleted: stopping its processes", flush=True)
+            stop_all(mine)
+            for n, p in mine:
+                print(f"[bringup] {n} (pid {p.pid}) stopped ({p.returncode})", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="aerostat-bringup", description=__doc__)
     ap.add_argument("--duration", type=float, default=0.0, help="stop after this many seconds (0: run until Ctrl-C)")
@@ -72,6 +122,10 @@ def main(argv=None):
     ap.add_argument("--allocator-in-sim", action=argparse.BooleanOptionalAction, default=False,
                     help="host each vehicle's allocator in the sim's process (allocator_in_process: one hop less "
                          "from a controller's wrench to the physics)")
+    ap.add_argument("--follow-spawns", action=argparse.BooleanOptionalAction, default=True,
+                    help="start the processes of a vehicle spawned at run time (simulation_interfaces' "
+                         "spawn_entity: allocator, estimator, MAVLink bridge as the next system id, controller, "
+                         "viewer) and stop those of one deleted (default on)")
     args = ap.parse_args(argv)
     cfg = args.config_dir or config_dir()
     lock = threading.Lock()
@@ -85,8 +139,7 @@ def main(argv=None):
     signal.signal(signal.SIGTERM, on_signal)
     if not 1 <= args.vehicles <= 64:
         ap.error("--vehicles must be 1..64")
-    for planned in plan(args.vehicles, args.namespace, args.use_sim_time, args.preset, args.view,
-                        args.allocator_in_sim):
+    def start(planned):
         name = planned.label
         cmd = [sys.executable, "-u", "-m", planned.node.module, *ros_arguments(planned, cfg)]
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -94,7 +147,20 @@ def main(argv=None):
         procs.append((name, p))
         threading.Thread(target=_forward, args=(name, p.stdout, lock), daemon=True).start()
         print(f"[bringup] started {name} (pid {p.pid})", flush=True)
-    start = time.monotonic()
+        return name, p
+
+    planned_stack = plan(args.vehicles, args.namespace, args.use_sim_time, args.preset, args.view,
+                         args.allocator_in_sim)
+    for planned in planned_stack:
+        start(planned)
+    fleet = Fleet(args, procs)
+    watch = None
+    if args.follow_spawns:
+        from aerostat_ros.nodes.bringup_watch import EntityWatch
+
+        watch = EntityWatch(fleet.sim_namespace)
+    start_time = time.monotonic()
+    next_watch = start_time
     code = 0
     while not stopping.is_set():
         dead = [(n, p) for n, p in procs if p.poll() is not None]
@@ -103,9 +169,14 @@ def main(argv=None):
                 print(f"[bringup] {n} (pid {p.pid}) exited with {p.returncode}; stopping the stack", flush=True)
             code = 1
             break
-        if args.duration and time.monotonic() - start >= args.duration:
+        if args.duration and time.monotonic() - start_time >= args.duration:
             break
+        if watch is not None and time.monotonic() >= next_watch:
+            next_watch = time.monotonic() + WATCH_PERIOD_S
+            fleet.follow(watch.poll(), start)
         time.sleep(0.1)
+    if watch is not None:
+        watch.close()
     stop_all(procs)
     for n, p in procs:
         print(f"[bringup] {n} (pid {p.pid}) stopped ({p.returncode})", flush=True)

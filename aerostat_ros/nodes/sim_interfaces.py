@@ -225,7 +225,7 @@ class SimulationInterfaces:
 
     @staticmethod
     def _tags(v) -> list:
-        return ["aerostat", v.spec.model, "spawned" if v.spawned else "configured"]
+        return ["aerostat", v.spec.model, "spawned" if v.spawned else "configured", f"namespace:/{v.namespace}"]
 
     @staticmethod
     def _world_state(v) -> world.WorldState:
