@@ -67,6 +67,7 @@ bench: $(KERNELS_STAMP)
 	$(BIN)/python benchmarks/bench_view.py
 	$(BIN)/python benchmarks/bench_sensors.py
 	$(BIN)/python benchmarks/bench_estimator.py
+	$(BIN)/python benchmarks/bench_sim_interfaces.py
 
 # docs/ros_interface.md from the contract and the parameter tables (test_parameters checks it is current)
 docs: $(KERNELS_STAMP)
