@@ -145,6 +145,8 @@ def test_a_scenario_spawn_two_pause_step_read_set_step_reset_delete(sim):
     assert probe.wait_for(lambda: probe.last("/b1/odom") is not None
                           and seconds(probe.last("/b1/odom").header.stamp) >= t0 + 200 * DT - 1e-9, 10)
     assert ("aerostat_allocator", "/b1") in probe.node.get_node_names_and_namespaces()
+    assert probe.wait_for(lambda: {"/b1/sim/arm", "/b1/sim/reset"} <= set(dict(
+        probe.node.get_service_names_and_types())), 10)
     info = ok(call(sim, "get_entity_info", entity="b2")).info
     assert info.category.category == si_msg.EntityCategory.CATEGORY_ROBOT
     assert "spawned" in info.tags and "resource_string" in info.tags and "2 m sling" in info.description
@@ -284,7 +286,8 @@ def test_every_refusal_has_its_code_and_leaves_the_sim_as_it_was(sim):
         ("load_world", dict(uri="world.sdf"), R.RESULT_FEATURE_UNSUPPORTED),
         ("step_simulation", dict(steps=0), R.RESULT_OPERATION_FAILED),
         ("step_simulation", dict(steps=10**9), R.RESULT_OPERATION_FAILED),
-        ("set_simulation_state", dict(state=S(state=S.STATE_PAUSED)), si.SetSimulationState.Response.ALREADY_IN_TARGET_STATE),
+        ("set_simulation_state", dict(state=S(state=S.STATE_PAUSED)),
+         si.SetSimulationState.Response.ALREADY_IN_TARGET_STATE),
         ("set_simulation_state", dict(state=S(state=9)), R.RESULT_OPERATION_FAILED),
         ("set_simulation_state", dict(state=S(state=S.STATE_NO_WORLD)), R.RESULT_FEATURE_UNSUPPORTED),
         ("reset_simulation", dict(scope=8), R.RESULT_FEATURE_UNSUPPORTED),

@@ -1,5 +1,6 @@
 """aerostat-bringup: start the whole stack as separate processes, each with its parameter file; prefix and
-forward their logs; stop them all, by PID, on Ctrl-C or as soon as one dies.  On Linux each child also gets
+forward their logs; start a vehicle's processes when the sim spawns one at run time, stop them when it is deleted
+(nodes/bringup_watch.py); stop them all, by PID, on Ctrl-C or as soon as one dies.  On Linux each child also gets
 PR_SET_PDEATHSIG: should bringup itself be killed (SIGKILL, no chance to clean up), the kernel stops its nodes.
 
 ROS installs can use launch/aerostat.launch.py instead (launch_ros is not on PyPI)."""

@@ -34,7 +34,7 @@ UNSUPPORTED = {
     "load_world": "there are no worlds here: spawn vehicles instead (spawn_entity)",
     "unload_world": "there are no worlds here",
 }
-MAX_STEPS_PER_CALL = 100_000        # StepSimulation's limit; the SimulateSteps action takes any number
+MAX_STEPS_PER_CALL = 20_000         # StepSimulation's limit (a call holds the node, ~3 s here); the action has none
 MAX_VEHICLES = 64                   # a spawn beyond this many is refused
 FEEDBACKS_PER_GOAL = 100            # SimulateSteps: about this many feedbacks (and turns for the executor) a goal,
 MAX_STEPS_PER_FEEDBACK = 1000       # and one at least every this many steps (a long goal stays responsive)

@@ -76,7 +76,8 @@ class VehicleSim:
         s = self.contract.services
         self.reset_service = self._serve(s["reset"], self._on_reset)
         self.arm_service = self._serve(s["arm"], self._on_arm)
-        for key, callback in (("trigger_gust", self._on_trigger_gust), ("pause", self._on_pause), ("step", node.on_step)):
+        for key, callback in (("trigger_gust", self._on_trigger_gust), ("pause", self._on_pause),
+                              ("step", node.on_step)):
             self._serve(s[key], callback)
         self._make_messages()
         self.publish_static_transforms()
