@@ -15,6 +15,7 @@ setup(
         (os.path.join("share", package_name, "config"), glob("config/*.yaml")),
         (os.path.join("share", package_name, "launch"), glob("launch/*.launch.py")),
         (os.path.join("share", package_name, "msg_schemas"), glob("msg_schemas/*.yaml")),
+        (os.path.join("share", package_name, "docs"), ["docs/foxglove_layout.json"]),
     ],
     # every runtime import (versions pinned in requirements.txt; rclpy and the message packages come from ROS)
     install_requires=["setuptools", "numpy", "scipy", "numba", "PyYAML", "matplotlib", "tqdm", "ambiance",

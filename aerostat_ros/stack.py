@@ -129,3 +129,53 @@ def offboard_port(k: int) -> int:
     so that no two vehicles share one and none is the ground stations' port."""
     port = OFFBOARD_PORT + k - 1
     return port + 1 if port >= GCS_PORT else port
+
+
+def _file_parameter(params_dir, planned: PlannedNode, name: str):
+    """A parameter of a planned process: its own, else its parameter file's (None when neither sets it)."""
+    if name in planned.parameters:
+        return planned.parameters[name]
+    import yaml
+
+    try:
+        data = yaml.safe_load((params_dir / planned.node.params_file).read_text()) or {}
+    except (OSError, yaml.YAMLError):
+        return None
+    for key, section in data.items():
+        if key.endswith(planned.node.name) and isinstance(section, dict):
+            value = (section.get("ros__parameters") or {}).get(name)
+            if value is not None:
+                return value
+    return None
+
+
+def _link_hint(link: str) -> str:
+    """How a ground station connects to one of a bridge's links (udpout:HOST:PORT or udpin:HOST:PORT)."""
+    kind, _, where = link.partition(":")
+    if kind == "udpin":
+        return f"a ground station sending to udp {where}"
+    if where.endswith(f":{GCS_PORT}"):
+        return f"QGroundControl, or mavproxy.py --master=udpin:{where}"
+    return f"MAVSDK on udpin://{where}, or pymavlink on udpin:{where}"
+
+
+def ready_banner(planned_nodes, params_dir, layout_path) -> str:
+    """What an operator needs once the stack is up: where the ground stations connect (each bridge's system id
+    and links), where Foxglove connects and the layout to import, that the vehicles start disarmed, how to stop."""
+    bridges = [p for p in planned_nodes if p.node.name == "aerostat_mavlink_bridge"]
+    viewers = [p for p in planned_nodes if p.node.name == "aerostat_viewer"]
+    lines = ["ready"]
+    for b in bridges:
+        links = [_link_hint(link) for link in _file_parameter(params_dir, b, "endpoints") or []]
+        sysid = _file_parameter(params_dir, b, "system_id") or 1
+        lines.append(f"  MAVLink system {sysid} ({b.namespace}): {'; '.join(links)}")
+    for v in viewers:
+        if _file_parameter(params_dir, v, "foxglove") is False:
+            continue
+        host = _file_parameter(params_dir, v, "foxglove_host") or "127.0.0.1"
+        port = _file_parameter(params_dir, v, "foxglove_port")
+        lines.append(f"  Foxglove {v.namespace}: ws://{host}:{port} (Open connection -> Foxglove WebSocket), "
+                     f"layout {layout_path}")
+    lines.append("  disarmed: arm from your ground station (or the sim's sim/arm service)")
+    lines.append("  stop: Ctrl-C (every node stops with it)")
+    return "\n".join(lines)

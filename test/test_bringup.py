@@ -135,6 +135,22 @@ def test_a_killed_bringup_orphans_nothing(tmp_path):
     assert not orphans
 
 
+def test_the_ready_banner_says_where_to_connect_from_the_files_and_the_plan(tmp_path):
+    from aerostat_ros.stack import plan, ready_banner
+
+    text = ready_banner(plan(1), ROOT / "config", Path("layout.json"))
+    assert "MAVLink system 1 (/aerostat): QGroundControl, or mavproxy.py --master=udpin:127.0.0.1:14550" in text
+    assert "MAVSDK on udpin://127.0.0.1:14540" in text
+    assert "ws://127.0.0.1:8765" in text and "layout.json" in text
+    assert "disarmed: arm from your ground station" in text and "Ctrl-C" in text
+    fleet = ready_banner(plan(3, view=False), ROOT / "config", Path("layout.json"))
+    assert "MAVLink system 3 (/aerostat3)" in fleet and "udpin://127.0.0.1:14542" in fleet and "ws://" not in fleet
+    (tmp_path / "aerostat_mavlink_bridge.yaml").write_text(       # a file of its own: its links are the banner's
+        "/**/aerostat_mavlink_bridge:\n  ros__parameters:\n    endpoints: ['udpin:127.0.0.1:15000']\n")
+    assert "a ground station sending to udp 127.0.0.1:15000" in ready_banner(plan(1, view=False), tmp_path,
+                                                                            Path("layout.json"))
+
+
 def test_the_fleet_port_rule_collides_nowhere():
     from aerostat_ros.stack import GCS_PORT, offboard_port
 
@@ -207,6 +223,7 @@ def test_bringup_follows_a_spawn_and_a_delete(tmp_path):
         assert hb is not None and hb.get_srcSystem() == 2
         assert second.wait("ATTITUDE", 30, lambda m: m.get_srcSystem() == 2) is not None
         out = (tmp_path / "bringup.log").read_text()
+        assert "[bringup] ready" in out and f"127.0.0.1:{port}" in out.split("[bringup] ready", 1)[1]
         assert "[bringup] b2 spawned: starting its processes (MAVLink system 2)" in out
         spawned = [int(pid) for pid in re.findall(r"\[bringup\] started \S+\[b2\] \(pid (\d+)\)", out)]
         assert len(spawned) == 4                                   # allocator, estimator, bridge, controller
@@ -237,3 +254,35 @@ def test_bringup_follows_a_spawn_and_a_delete(tmp_path):
                 os.kill(pid, signal.SIGKILL)
     out = (tmp_path / "bringup.log").read_text()
     assert not any(alive(pid) for pid in node_pids(out)) and "exited with" not in out
+
+
+@pytest.mark.parametrize("args, fix", [
+    (["--preset", "demo_16m"], "use one of demo_15m, stratospheric"),
+    (["--namespace", "aerostat"], "--namespace /aerostat"),
+    (["--namespace", "/9lives"], "no ROS namespace"),
+    (["--config-dir", "/nope"], "the folder of the parameter files"),
+    (["--duration", "-5"], "0 (until Ctrl-C) or more"),
+    (["--duration", "nan"], "0 (until Ctrl-C) or more"),
+    (["--vehicles", "0"], "1 to 64"),
+])
+def test_a_mistaken_argument_is_one_line_with_its_fix_and_nothing_starts(args, fix):
+    run = subprocess.run([sys.executable, "-m", "aerostat_ros.nodes.bringup", *args], capture_output=True,
+                         text=True, timeout=60)
+    assert run.returncode == 2
+    assert run.stdout == "" and len(run.stderr.strip().splitlines()) == 1 and fix in run.stderr, run.stderr
+
+
+def test_a_config_folder_without_the_files_is_named_with_what_it_lacks(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "aerostat_ros.nodes.bringup", "--config-dir", str(tmp_path)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and "lacks aerostat_sim.yaml" in run.stderr and run.stdout == ""
+
+
+def test_nodes_stopped_during_their_start_print_no_traceback(tmp_path):
+    """Stopped a second in, while the nodes still import numba: each ends quietly, by PID."""
+    run = subprocess.run([sys.executable, "-m", "aerostat_ros.nodes.bringup", "--no-view", "--duration", "1"],
+                         capture_output=True, text=True, timeout=120)
+    out = run.stdout + run.stderr
+    assert run.returncode == 0, out[-3000:]
+    assert "Traceback" not in out and "KeyboardInterrupt" not in out, out[-3000:]
+    assert not any(alive(pid) for pid in node_pids(out))

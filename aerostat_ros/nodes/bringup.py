@@ -16,7 +16,7 @@ from pathlib import Path
 
 from aerostat_ros.contract import DEFAULT_NAMESPACE
 from aerostat_ros.share import share_path
-from aerostat_ros.stack import plan, ros_arguments, vehicle_plan
+from aerostat_ros.stack import plan, ready_banner, ros_arguments, vehicle_plan
 
 WATCH_PERIOD_S = 1.0        # how often bringup asks the sim which vehicles it has (--follow-spawns)
 
@@ -48,9 +48,11 @@ def _forward(name, stream, lock):
 
 
 def stop_all(procs, timeout_s=5.0):
+    """SIGTERM to each (rclpy's handler shuts a running node down cleanly; one still importing ends at once, with no
+    traceback), SIGKILL to any still there after ``timeout_s``."""
     for _, p in procs:
         if p.poll() is None:
-            os.kill(p.pid, signal.SIGINT)
+            os.kill(p.pid, signal.SIGTERM)
     end = time.monotonic() + timeout_s
     for _, p in procs:
         try:
@@ -108,6 +110,34 @@ class Fleet:
                 print(f"[bringup] {n} (pid {p.pid}) stopped ({p.returncode})", flush=True)
 
 
+def argument_mistake(args, cfg: Path) -> str:
+    """What is wrong with bringup's arguments, with the fix, before anything starts ('' when nothing is)."""
+    import math
+
+    from aerostat_ros.model.params import PRESETS
+    from aerostat_ros.stack import STACK
+
+    if args.preset is not None and args.preset not in PRESETS:
+        return f"--preset {args.preset!r} is no preset: use one of {', '.join(PRESETS)}"
+    ns = args.namespace
+    if not ns.startswith("/"):
+        return f"--namespace {ns!r} is relative: give it from the root, --namespace /{ns}"
+    if ns != "/" and not all(t and (t[0].isalpha() or t[0] == "_") and t.replace("_", "").isalnum()
+                             for t in ns[1:].rstrip("/").split("/")):
+        return (f"--namespace {ns!r} is no ROS namespace: tokens of letters, digits and _, not starting with a digit "
+                "(for example /aerostat)")
+    if not math.isfinite(args.duration) or args.duration < 0:
+        return f"--duration {args.duration:g}: seconds to run, 0 (until Ctrl-C) or more"
+    if not 1 <= args.vehicles <= 64:
+        return f"--vehicles {args.vehicles}: 1 to 64"
+    if not cfg.is_dir():
+        return f"--config-dir {cfg} is no folder: give the folder of the parameter files (the package's config/)"
+    missing = [n.params_file for n in STACK if not (cfg / n.params_file).is_file()]
+    if missing:
+        return f"--config-dir {cfg} lacks {', '.join(missing)}: copy them from the package's config/ folder"
+    return ""
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="aerostat-bringup", description=__doc__)
     ap.add_argument("--duration", type=float, default=0.0, help="stop after this many seconds (0: run until Ctrl-C)")
@@ -129,6 +159,10 @@ def main(argv=None):
                          "viewer) and stop those of one deleted (default on)")
     args = ap.parse_args(argv)
     cfg = args.config_dir or config_dir()
+    mistake = argument_mistake(args, cfg)
+    if mistake:
+        print(f"aerostat-bringup: {mistake}", file=sys.stderr)
+        return 2
     lock = threading.Lock()
     procs = []
     stopping = threading.Event()
@@ -138,8 +172,7 @@ def main(argv=None):
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    if not 1 <= args.vehicles <= 64:
-        ap.error("--vehicles must be 1..64")
+
     def start(planned):
         name = planned.label
         cmd = [sys.executable, "-u", "-m", planned.node.module, *ros_arguments(planned, cfg)]
@@ -155,11 +188,10 @@ def main(argv=None):
     for planned in planned_stack:
         start(planned)
     fleet = Fleet(args, procs)
-    watch = None
-    if args.follow_spawns:
-        from aerostat_ros.nodes.bringup_watch import EntityWatch
+    from aerostat_ros.nodes.bringup_watch import EntityWatch
 
-        watch = EntityWatch(fleet.sim_namespace)
+    watch = EntityWatch(fleet.sim_namespace)      # the sim's first answer says the stack is up; then it follows
+    banner = ready_banner(planned_stack, cfg, share_path("docs") / "foxglove_layout.json")
     start_time = time.monotonic()
     next_watch = start_time
     code = 0
@@ -172,12 +204,17 @@ def main(argv=None):
             break
         if args.duration and time.monotonic() - start_time >= args.duration:
             break
-        if watch is not None and time.monotonic() >= next_watch:
+        if time.monotonic() >= next_watch:
             next_watch = time.monotonic() + WATCH_PERIOD_S
-            fleet.follow(watch.poll(), start)
+            entities = watch.poll()
+            if entities is not None and banner:
+                with lock:
+                    print("\n".join(f"[bringup] {line}" for line in banner.splitlines()), flush=True)
+                banner = ""
+            if args.follow_spawns:
+                fleet.follow(entities, start)
         time.sleep(0.1)
-    if watch is not None:
-        watch.close()
+    watch.close()
     stop_all(procs)
     for n, p in procs:
         print(f"[bringup] {n} (pid {p.pid}) stopped ({p.returncode})", flush=True)

@@ -175,6 +175,15 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
         print(f"{name}: cannot start: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    except KeyboardInterrupt:                 # Ctrl-C while it starts: it stops, quietly
+        rclpy.try_shutdown()
+        return 0
+    except Exception:  # noqa: BLE001 - a stop (SIGTERM, SIGINT) that lands while the node is being made shuts its
+        # context down, and the next rclpy call fails: that is a stop, not a failure
+        if rclpy.ok() and not interrupted:
+            raise
+        rclpy.try_shutdown()
+        return 0
     nodes = [node, *getattr(node, "companions", ())]     # nodes it hosts in its process spin with it
     for n in nodes:
         n.sim_time = SimTime(n)

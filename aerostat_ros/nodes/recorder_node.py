@@ -128,7 +128,9 @@ class RecorderNode(Node):
         st.values = [KeyValue(key="messages", value=str(sum(self.writer.counts.values()))),
                      KeyValue(key="lost", value=str(lost))]
         msg = contract.message_class("diagnostic_msgs/msg/DiagnosticArray")()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        # on the time it records by (the latest /clock, sim time in a stack): its own status is in the file too
+        ns = self.clock_ns if self.clock_ns is not None else self.get_clock().now().nanoseconds
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(ns), 1_000_000_000)
         msg.status = [st]
         self.pub_diag.publish(msg)
 
