@@ -18,7 +18,7 @@ from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
 from aerostat_ros.model.state import LX, LY, POSITION, VELOCITY, zero_state
 from aerostat_ros.parameters.sensors import PARAMS as SENSOR_PARAMS
-from ros_helpers import Probe, diagnostic_status, diagnostic_values, wait_diagnostic
+from ros_helpers import Probe, diagnostic_status, diagnostic_values, parameter_value, wait_diagnostic
 
 C = contract.load("aerostat_sim")
 T = {k: t.resolved for k, t in C.topics.items()}
@@ -345,6 +345,36 @@ def test_parameter_sets_are_checked(probe, start_sim):
     probe.messages[T["odom"]].clear()
     probe.spin_for(2.0)
     assert len(probe.messages[T["odom"]]) == pytest.approx(20, abs=6)
+
+
+def test_parameter_mistakes_are_named_and_an_integer_is_taken_for_a_float(probe, start_node):
+    """A misspelt name given at start is warned about with the closest one; an integer for a float parameter is
+    taken, at start and live; a live set of a name no parameter has, or of no name, is refused naming it."""
+    from rcl_interfaces.msg import Parameter
+    from rcl_interfaces.srv import GetParameters, SetParameters
+
+    sim = start_node("aerostat_ros.nodes.sim_node", real_time_factr=10.0, real_time_factor=3)
+    srv = "/aerostat/aerostat_sim"
+
+    def value():
+        return probe.call(GetParameters, f"{srv}/get_parameters",
+                          GetParameters.Request(names=["real_time_factor"])).values[0]
+
+    assert probe.wait_for(lambda: "did you mean 'real_time_factor'" in sim.output(), 60), sim.output()
+    assert "parameter 'real_time_factr' given at start is not one of aerostat_sim's: ignored" in sim.output()
+    assert value().double_value == 3.0                            # -p real_time_factor:=3 taken as 3.0
+
+    def set_param(name, v):
+        req = SetParameters.Request(parameters=[Parameter(name=name, value=parameter_value(v))])
+        return probe.call(SetParameters, f"{srv}/set_parameters", req).results[0]
+
+    typo = set_param("real_time_factr", 2.0)
+    assert not typo.successful and "no parameter 'real_time_factr'" in typo.reason and "real_time_factor" in typo.reason
+    empty = set_param("", 2.0)
+    assert not empty.successful and "needs a name" in empty.reason
+    assert set_param("real_time_factor", 4).successful and value().double_value == 4.0
+    assert not set_param("real_time_factor", True).successful      # a bool is still no number
+    assert sim.alive()
 
 
 def test_a_namespace_remap_moves_every_name_and_the_frame_prefix_every_frame(probe, tmp_path):

@@ -65,6 +65,12 @@ def page() -> str:
            "under it, a fleet's vehicles each under their own. Frames take the node's `frame_prefix`. Units are SI; "
            "the frames are ROS's (ENU, FLU): see [simulator.md](simulator.md) for time and frames, "
            "[ground_stations.md](ground_stations.md) for MAVLink.",
+           "",
+           "Parameters: a value given at start (`-p`, a parameter file) out of its range or of another type stops the "
+           "node with one line naming it; a name no parameter has is warned about, with the closest one (`did you "
+           "mean 'real_time_factor'?`), and ignored. An integer is taken for a floating-point parameter, at start "
+           "and live. A live set (`ros2 param set`, a ground station) of a read-only parameter, a value out of "
+           "range, or a name the node does not have is refused with the reason.",
            ""]
     for node, (exe, table) in NODES.items():
         out += [f"## {node}", "", f"Executable `{exe}`.", ""]

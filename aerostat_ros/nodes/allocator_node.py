@@ -21,14 +21,14 @@ from aerostat_ros.model.allocation import Allocation, ConstrainedAllocator, Pseu
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, wrench_from_thrusters
-from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, guarded, model_params_of, prefixed, qos_of,
-                                       quiet_publisher, run_node, seconds_of, vehicle_name)
+from aerostat_ros.nodes.common import (CheckedParameters, ThrottledLog, declare_parameters, guarded, model_params_of,
+                                       prefixed, qos_of, quiet_publisher, run_node, seconds_of, vehicle_name)
 from aerostat_ros.parameters.allocator import PARAMS
 
 MODES = ("constrained", "pseudo_inverse")
 
 
-class AllocatorNode(Node):
+class AllocatorNode(CheckedParameters, Node):
     """The allocator as a node.  On its own it is a process; the sim can also host one per vehicle in its own
     process (``allocator_in_process``), with the vehicle's model parameters (``model_params``) and its commands handed
     to the vehicle directly (``deliver``, called with each command after it is published)."""

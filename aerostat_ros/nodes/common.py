@@ -14,7 +14,8 @@ from rclpy.parameter import Parameter
 from rclpy.time import Time
 
 from builtin_interfaces.msg import Time as TimeMsg
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
 from rclpy.executors import ExternalShutdownException
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterUninitializedException)
@@ -22,7 +23,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from aerostat_ros import contract
 from aerostat_ros.nodes.cdr import stamp_parts
-from aerostat_ros.nodes.rclpy_internals import RequestInfoExecutor, detach_time_source, take_messages
+from aerostat_ros.nodes.rclpy_internals import (RequestInfoExecutor, detach_time_source, parameter_overrides,
+                                                take_messages)
 from aerostat_ros.model.params import AerostatParams, ParameterError, load_params, preset
 from aerostat_ros.param import Param
 
@@ -98,6 +100,7 @@ def declare_parameters(node, table) -> dict:
 
 
 def _declare(node, p: Param):
+    _integer_as_float(parameter_overrides(node), p.name, p.kind)
     if isinstance(p.default, list) and not p.default:
         # rclpy takes [] for a byte array: declare the type itself, and read "not set" as the empty default
         node.declare_parameter(p.name, Parameter.Type(ROS_TYPES[p.kind]), descriptor(p))
@@ -107,6 +110,56 @@ def _declare(node, p: Param):
             return []
     node.declare_parameter(p.name, p.default, descriptor(p))
     return node.get_parameter(p.name).value
+
+
+def _integer_as_float(values: dict, name: str, kind: str):
+    """An integer given for a floating-point parameter (-p real_time_factor:=10) is taken as that float."""
+    given = values.get(name)
+    if given is None:
+        return
+    if kind == "double" and given.type_ == Parameter.Type.INTEGER:
+        values[name] = Parameter(name, Parameter.Type.DOUBLE, float(given.value))
+    elif kind == "double_array" and given.type_ == Parameter.Type.INTEGER_ARRAY:
+        values[name] = Parameter(name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in given.value])
+
+
+def closest_parameter(node, name: str) -> str:
+    """' (did you mean NAME?)' for the declared parameter closest to a name, or ''."""
+    import difflib
+
+    close = difflib.get_close_matches(name, list(node.list_parameters([], 0).names), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def warn_undeclared_overrides(node) -> list:
+    """A warning for each value given at start (-p, a parameter file) that no parameter of the node declares (a
+    misspelt name is otherwise ignored without a word); the names."""
+    names = sorted(n for n in parameter_overrides(node) if not node.has_parameter(n))
+    for n in names:
+        node.get_logger().warning(f"parameter {n!r} given at start is not one of {node.get_name()}'s: ignored"
+                                  f"{closest_parameter(node, n)}")
+    return names
+
+
+class CheckedParameters:
+    """A node's parameter sets, answered with reasons (a mixin before rclpy's Node): a name that no parameter
+    declares is refused naming it and the closest one (rclpy's own answer names neither), an empty name is
+    refused, and an integer for a floating-point parameter is taken as that float."""
+
+    def set_parameters_atomically(self, parameter_list):
+        checked = []
+        for prm in parameter_list:
+            if not prm.name:
+                return SetParametersResult(successful=False, reason="a parameter needs a name")
+            if not self.has_parameter(prm.name):
+                return SetParametersResult(successful=False,
+                                           reason=f"no parameter {prm.name!r} on {self.get_name()}"
+                                                  f"{closest_parameter(self, prm.name)}")
+            kind = {ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_DOUBLE_ARRAY: "double_array"}
+            values = {prm.name: prm}
+            _integer_as_float(values, prm.name, kind.get(self.describe_parameter(prm.name).type, ""))
+            checked.append(values[prm.name])
+        return super().set_parameters_atomically(checked)
 
 
 def model_params_of(values: dict) -> AerostatParams:
@@ -185,6 +238,8 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
         rclpy.try_shutdown()
         return 0
     nodes = [node, *getattr(node, "companions", ())]     # nodes it hosts in its process spin with it
+    for n in nodes:
+        warn_undeclared_overrides(n)
     for n in nodes:
         n.sim_time = SimTime(n)
     executor = RequestInfoExecutor()

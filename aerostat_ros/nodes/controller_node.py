@@ -29,8 +29,8 @@ from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import (EULER, LX, LX_DOT, LY, LY_DOT, POSITION, PSI, RATES, STATE_SIZE, VELOCITY,
                                       WRENCH_FORCE, WRENCH_MOMENT, WRENCH_SIZE)
-from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, guarded, model_params_of, prefixed, qos_of,
-                                       run_node, seconds_of, vehicle_name)
+from aerostat_ros.nodes.common import (CheckedParameters, ThrottledLog, declare_parameters, guarded, model_params_of,
+                                       prefixed, qos_of, run_node, seconds_of, vehicle_name)
 from aerostat_ros.parameters.controller import PARAMS
 
 STATE_SOURCES = {"estimate": "odom_estimate", "truth": "odom"}     # state_source -> the odometry topic's key
@@ -46,7 +46,7 @@ def path_speed_mps(start_ned_m, waypoints_ned_m, duration_s: float):
     return length / duration_s if length > 0.0 else None
 
 
-class ControllerNode(Node):
+class ControllerNode(CheckedParameters, Node):
     """aerostat_controller: odometry and setpoints in, a wrench request stamped like the odometry out."""
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_controller")

@@ -27,8 +27,8 @@ from aerostat_ros.estimation.ekf import FilterConfig
 from aerostat_ros.estimation.estimator import Estimator, EstimatorConfig
 from aerostat_ros.estimation.feed import FieldSample, GnssFix, ImuSample, PressureSample
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (ThrottledLog, declare_parameters, guarded, model_params_of, prefixed, qos_of,
-                                       run_node, seconds_of, stamp_of, vehicle_name)
+from aerostat_ros.nodes.common import (CheckedParameters, ThrottledLog, declare_parameters, guarded, model_params_of,
+                                       prefixed, qos_of, run_node, seconds_of, stamp_of, vehicle_name)
 from aerostat_ros.parameters.estimator import PARAMS, RUNTIME
 
 NAVSAT_STATUS_NO_FIX = -1
@@ -72,7 +72,7 @@ def _block(c, rows, cols, n=6) -> list:
     return out
 
 
-class EstimatorNode(Node):
+class EstimatorNode(CheckedParameters, Node):
     """aerostat_estimator: sensor topics in; odom/estimate, /tf and /diagnostics out."""
 
     def __init__(self, **kwargs):

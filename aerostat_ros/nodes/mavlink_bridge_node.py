@@ -28,8 +28,8 @@ from aerostat_ros.mavlink.links import EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.streams import STREAMS
 from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (Taps, ThrottledLog, declare_parameters, guarded, model_params_of, prefixed,
-                                       qos_of, run_node, seconds_of, vehicle_name)
+from aerostat_ros.nodes.common import (CheckedParameters, Taps, ThrottledLog, declare_parameters, guarded,
+                                       model_params_of, prefixed, qos_of, run_node, seconds_of, vehicle_name)
 from aerostat_ros.nodes.bridge_guidance import GuidanceSender
 from aerostat_ros.nodes.bridge_parameters import BridgeParameters
 from aerostat_ros.parameters.bridge import NAV_FIELDS, PARAMS, mavlink_table
@@ -117,7 +117,7 @@ class BridgeActions(Actions):
         n.pub_wrench.publish(msg)
 
 
-class MavlinkBridgeNode(Node):
+class MavlinkBridgeNode(CheckedParameters, Node):
     """The adapter: the sim's topics into the vehicle, the vehicle's messages onto the links, its guidance to the
     controller, its parameter table over ROS parameters, its counters on /diagnostics."""
 

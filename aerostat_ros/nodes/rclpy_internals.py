@@ -82,3 +82,9 @@ def take_messages(sub, limit: int = 100_000) -> list:
 def detach_time_source(node) -> None:
     """Drop the /clock subscription of the node's TimeSource; its use_sim_time switch stays."""
     node._time_source.detach_node()
+
+
+def parameter_overrides(node) -> dict:
+    """The values given to a node at its start (-p, --params-file), by name: rclpy's own dict, which
+    declare_parameter reads (nodes/common.py takes an integer for a float parameter by changing it here)."""
+    return node._parameter_overrides

@@ -25,7 +25,7 @@ from aerostat_ros import contract
 from rclpy.clock import Clock, ClockType
 
 from aerostat_ros.nodes.cdr import stamp_ns
-from aerostat_ros.nodes.common import (Taps, declare_parameters, run_node)
+from aerostat_ros.nodes.common import (CheckedParameters, Taps, declare_parameters, run_node)
 from aerostat_ros.parameters.recorder import PARAMS
 from aerostat_ros.recording.writer import Ros2McapWriter, qos_yaml
 
@@ -48,7 +48,7 @@ def contract_topics(namespace: str):
     return out
 
 
-class RecorderNode(Node):
+class RecorderNode(CheckedParameters, Node):
     """aerostat-record: every topic of the contract, taken serialized, into one MCAP file."""
 
     def __init__(self, **kwargs):

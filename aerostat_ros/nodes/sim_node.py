@@ -26,8 +26,8 @@ from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.wind import WindConfig
 from aerostat_ros.nodes import cdr
-from aerostat_ros.nodes.common import (SimTime, ThrottledLog, declare_parameters, model_params_of, qos_of,
-                                       quiet_publisher, request_age_s, run_node, stamp_of)
+from aerostat_ros.nodes.common import (CheckedParameters, SimTime, ThrottledLog, declare_parameters, model_params_of,
+                                       qos_of, quiet_publisher, request_age_s, run_node, stamp_of)
 from aerostat_ros.nodes.components import component_class
 from aerostat_ros.nodes.rclpy_internals import RCLError
 from aerostat_ros.nodes.sim_interfaces import SimulationInterfaces
@@ -48,7 +48,7 @@ STEPPING = ("publish_rate_hz", "real_time_factor", "lockstep", "lockstep_steps",
             "controller_timeout_s")          # parameters the stepper takes as they are
 
 
-class AerostatSimNode(Node):
+class AerostatSimNode(CheckedParameters, Node):
     """The one clock: parameters, the stepper's timer, every vehicle stepped together, /clock and /diagnostics.
     It is the stepper's Fleet (aerostat_ros.sim.stepping)."""
 

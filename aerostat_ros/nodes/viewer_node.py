@@ -23,8 +23,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aerostat_ros import contract, frames
-from aerostat_ros.nodes.common import (Taps, declare_parameters, guarded, model_params_of, prefixed, qos_of,
-                                       run_node, seconds_of)
+from aerostat_ros.nodes.common import (CheckedParameters, Taps, declare_parameters, guarded, model_params_of, prefixed,
+                                       qos_of, run_node, seconds_of)
 from aerostat_ros.parameters.viewer import PARAMS
 from aerostat_ros.view.scene import vehicle_shapes
 
@@ -59,7 +59,7 @@ def quat_x_to(v):
     return np.concatenate([[math.cos(half)], axis / s * math.sin(half)])
 
 
-class ViewerNode(Node):
+class ViewerNode(CheckedParameters, Node):
     """aerostat_viewer: the Foxglove live view and the RViz markers of each vehicle."""
     def __init__(self, **kwargs):
         super().__init__("aerostat_viewer", namespace=contract.DEFAULT_NAMESPACE, **kwargs)
