@@ -48,11 +48,16 @@ def _parameters(node: StackNode, use_sim_time: bool, preset: str | None, **extra
     return {**out, **extra}
 
 
+FLEET_SPACING_M = 50.0         # a fleet's vehicles start this far apart, in a row to the east (hulls are 15-36 m)
+
+
 def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bool = True,
-         preset: str | None = None, view: bool = True, allocator_in_sim: bool = False) -> list:
+         preset: str | None = None, view: bool = True, allocator_in_sim: bool = False,
+         spacing_m: float = FLEET_SPACING_M) -> list:
     """The processes of the stack.  One vehicle: sim, allocator, estimator, bridge and controller in ``namespace``.
     A fleet of n: one sim (namespace /) hosting aerostat1..n (each under /aerostatK, frames aerostatK/...), and per
-    vehicle the processes of ``vehicle_plan``.  Every node but the sim runs on the sim's /clock when
+    vehicle the processes of ``vehicle_plan``; vehicle K starts (K - 1) ``spacing_m`` east of the origin.  Every
+    node but the sim runs on the sim's /clock when
     ``use_sim_time``.  ``view`` False leaves the viewers out.  ``allocator_in_sim``: no allocator processes; the sim
     hosts each vehicle's allocator (allocator_in_process, with the allocator's parameter file)."""
     sim, allocator, viewer = STACK[0], STACK[1], STACK[5]
@@ -69,7 +74,7 @@ def plan(vehicles: int = 1, namespace: str = DEFAULT_NAMESPACE, use_sim_time: bo
                                                                    _parameters(n, use_sim_time, preset))
                 for n in STACK if (view or n is not viewer) and not (allocator_in_sim and n is allocator)]
     names = [f"aerostat{k}" for k in range(1, vehicles + 1)]
-    out = [planned_sim("/", vehicles=names)]
+    out = [planned_sim("/", vehicles=[f"{n}@{k * spacing_m:g},0" for k, n in enumerate(names)])]
     for k, name in enumerate(names, start=1):
         out += vehicle_plan(name, f"/{name}", k, use_sim_time, {"model_preset": preset} if preset else {}, view,
                             allocator_in_sim)

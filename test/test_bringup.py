@@ -167,7 +167,9 @@ def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
     assert [p.parameters["use_sim_time"] for p in one] == [False] + [True] * 5      # the sim owns the clock
     assert [p.node.name for p in plan(1, view=False)] == [n.name for n in STACK if n.name != "aerostat_viewer"]
     fleet = plan(3, preset="stratospheric")
-    assert len(fleet) == 1 + 5 * 3 and fleet[0].parameters["vehicles"] == ["aerostat1", "aerostat2", "aerostat3"]
+    assert len(fleet) == 1 + 5 * 3                                   # apart, in a row to the east
+    assert fleet[0].parameters["vehicles"] == ["aerostat1@0,0", "aerostat2@50,0", "aerostat3@100,0"]
+    assert plan(2, spacing_m=0.0)[0].parameters["vehicles"] == ["aerostat1@0,0", "aerostat2@0,0"]
     bridges = [p for p in fleet if p.node.name == "aerostat_mavlink_bridge"]
     assert [b.parameters["system_id"] for b in bridges] == [1, 2, 3]
     assert bridges[2].parameters["endpoints"] == ["udpout:127.0.0.1:14550", "udpout:127.0.0.1:14542"]
@@ -264,6 +266,7 @@ def test_bringup_follows_a_spawn_and_a_delete(tmp_path):
     (["--duration", "-5"], "0 (until Ctrl-C) or more"),
     (["--duration", "nan"], "0 (until Ctrl-C) or more"),
     (["--vehicles", "0"], "1 to 64"),
+    (["--vehicles", "3", "--spacing", "-10"], "0 or more"),
 ])
 def test_a_mistaken_argument_is_one_line_with_its_fix_and_nothing_starts(args, fix):
     run = subprocess.run([sys.executable, "-m", "aerostat_ros.nodes.bringup", *args], capture_output=True,

@@ -136,3 +136,16 @@ def test_every_section_the_code_and_docs_cite_exists_in_the_model_doc(pattern):
                  *documents()]:
         cited |= set(re.findall(pattern, path.read_text()))
     assert cited and cited <= headings, cited - headings
+
+
+def test_the_foxglove_layout_retargets_to_a_fleet_vehicle_as_the_docs_say():
+    """viewing_and_recording.md's sed replaces '"/aerostat/' by '"/aerostat2/': that must reach every topic the
+    layout names, and leave valid JSON."""
+    import json
+
+    doc = (ROOT / "docs" / "viewing_and_recording.md").read_text()
+    assert """sed 's#"/aerostat/#"/aerostat2/#g' docs/foxglove_layout.json""" in doc
+    layout = (ROOT / "docs" / "foxglove_layout.json").read_text()
+    assert layout.count("/aerostat/") > 5
+    retargeted = layout.replace('"/aerostat/', '"/aerostat2/')
+    assert "/aerostat/" not in retargeted and json.loads(retargeted)

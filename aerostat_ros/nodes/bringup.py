@@ -16,7 +16,7 @@ from pathlib import Path
 
 from aerostat_ros.contract import DEFAULT_NAMESPACE
 from aerostat_ros.share import share_path
-from aerostat_ros.stack import plan, ready_banner, ros_arguments, vehicle_plan
+from aerostat_ros.stack import FLEET_SPACING_M, plan, ready_banner, ros_arguments, vehicle_plan
 
 WATCH_PERIOD_S = 1.0        # how often bringup asks the sim which vehicles it has (--follow-spawns)
 
@@ -130,6 +130,8 @@ def argument_mistake(args, cfg: Path) -> str:
         return f"--duration {args.duration:g}: seconds to run, 0 (until Ctrl-C) or more"
     if not 1 <= args.vehicles <= 64:
         return f"--vehicles {args.vehicles}: 1 to 64"
+    if not math.isfinite(args.spacing) or not 0.0 <= args.spacing * (args.vehicles - 1) <= 1e6:
+        return f"--spacing {args.spacing:g}: metres between the vehicles, 0 or more (the row within 1000 km)"
     if not cfg.is_dir():
         return f"--config-dir {cfg} is no folder: give the folder of the parameter files (the package's config/)"
     missing = [n.params_file for n in STACK if not (cfg / n.params_file).is_file()]
@@ -150,6 +152,9 @@ def main(argv=None):
                     help="the live view: Foxglove on 127.0.0.1:8765 and RViz markers (default on; --no-view)")
     ap.add_argument("--vehicles", type=int, default=1,
                     help="a fleet of N vehicles in one sim (aerostat1..N), an allocator and a bridge each")
+    ap.add_argument("--spacing", type=float, default=FLEET_SPACING_M,
+                    help=f"a fleet's vehicles start this far apart in m, in a row to the east (default "
+                         f"{FLEET_SPACING_M:g})")
     ap.add_argument("--allocator-in-sim", action=argparse.BooleanOptionalAction, default=False,
                     help="host each vehicle's allocator in the sim's process (allocator_in_process: one hop less "
                          "from a controller's wrench to the physics)")
@@ -184,7 +189,7 @@ def main(argv=None):
         return name, p
 
     planned_stack = plan(args.vehicles, args.namespace, args.use_sim_time, args.preset, args.view,
-                         args.allocator_in_sim)
+                         args.allocator_in_sim, args.spacing)
     for planned in planned_stack:
         start(planned)
     fleet = Fleet(args, procs)
