@@ -87,8 +87,10 @@ def plot(run: dict, out_dir: Path, title: str) -> list:
     fig, axes = plt.subplots(2, 1, figsize=(PANEL_IN[0], 2 * PANEL_IN[1] + 0.6), dpi=DPI, sharex=True)
     if "thrust_n" in run:
         t, f = run["thrust_n"]
-        for i in range(f.shape[1]):
-            axes[0].plot(t, f[:, i], lw=1.0, label=f"f{i + 1}")
+        for i in range(f.shape[1]):             # opposite thrusters often thrust alike: f3 and f4 dashed, thin
+            wide = i < 2                        # and on top of f1 and f2, so that two equal lines both show
+            axes[0].plot(t, f[:, i], "-" if wide else "--", lw=2.4 if wide else 1.0, zorder=2 if wide else 3,
+                         label=f"f{i + 1}")
         axes[0].legend(fontsize=7)
     axes[0].set_ylabel("thrust (N)")
     if "tension_n" in run:

@@ -66,16 +66,24 @@ def response_figure(path: Path, case, results, title_suffix=""):
     return finish(fig, path, case.title + title_suffix)
 
 
+def _factor(points, field: str) -> float:
+    """Where a time-domain check sits, as a multiple of the threshold (the study's margin: 0.85 and 1.15)."""
+    ratios = [getattr(p, field) / p.max_thrust_n for p in points
+              if math.isfinite(getattr(p, field)) and p.max_thrust_n > 0]
+    return ratios[0] if ratios else math.nan
+
+
 def envelope_figure(path: Path, points, title_suffix=""):
     fig, axes = plt.subplots(2, 1, figsize=(PANEL_IN[0], 2 * PANEL_IN[1] + 0.8), dpi=DPI, sharex=True)
     r = [p.mass_ratio for p in points]
     axes[0].plot(r, [p.max_thrust_n for p in points], "-", color="C0", label="largest stable X_T")
     below = [(p.mass_ratio, p.below_thrust_n) for p in points if p.below_decays]
     above = [(p.mass_ratio, p.above_thrust_n) for p in points if p.above_grows]
+    below_x, above_x = (_factor(points, "below_thrust_n"), _factor(points, "above_thrust_n"))
     if below:
-        axes[0].plot(*zip(*below), "o", ms=3, color="C2", label="time domain: decays")
+        axes[0].plot(*zip(*below), "o", ms=3, color="C2", label=f"time domain at {below_x:.2f} X_T,max: decays")
     if above:
-        axes[0].plot(*zip(*above), "x", ms=4, color="C3", label="time domain: grows")
+        axes[0].plot(*zip(*above), "x", ms=4, color="C3", label=f"time domain at {above_x:.2f} X_T,max: grows")
     axes[0].set_ylabel("X_T,max (N)")
     axes[0].legend(fontsize=7)
     axes[1].plot(r, [p.max_speed_mps for p in points], "-", color="C1")
@@ -149,9 +157,12 @@ def closed_loop_figure(path: Path, points, title_suffix=""):
     reachable speed; below, the closed loop's least damping ratio over the speeds."""
     fig, axes = plt.subplots(2, 1, figsize=(PANEL_IN[0], 2 * PANEL_IN[1] + 0.8), dpi=DPI, sharex=True)
     r = [p.mass_ratio for p in points]
-    axes[0].plot(r, [p.reachable_speed_mps for p in points], ":", color="0.4", label="reachable (largest thrust)")
-    axes[0].plot(r, [p.open_loop_max_speed_mps for p in points], "-", color="C0", label="open loop (Fig. 26)")
-    axes[0].plot(r, [p.closed_loop_max_speed_mps for p in points], "--", color="C2", lw=2, label="closed loop")
+    # the closed loop is often stable up to the reachable speed: the reachable line, thin and marked, on top
+    axes[0].plot(r, [p.closed_loop_max_speed_mps for p in points], "-", color="C2", lw=3.0, zorder=2,
+                 label="closed loop")
+    axes[0].plot(r, [p.open_loop_max_speed_mps for p in points], "-", color="C0", zorder=3, label="open loop (Fig. 26)")
+    axes[0].plot(r, [p.reachable_speed_mps for p in points], "--", marker="x", ms=4, color="0.2", lw=1.0, zorder=4,
+                 label="reachable (largest thrust)")
     axes[0].set_ylabel("largest stable speed (m/s)")
     axes[0].legend(fontsize=7)
     axes[1].plot(r, [p.least_damping for p in points], "-", color="C2")

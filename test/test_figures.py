@@ -1,0 +1,60 @@
+"""What the figures show: lines that are equal stay visible (the plot's thrusts, the closed-loop envelope's
+reachable speed) and the envelope's legend says where its time-domain checks sit.  Each figure is caught before
+it is written (output.finish), and its lines and legend read."""
+
+import numpy as np
+import pytest
+
+from aerostat_ros.studies import output
+from aerostat_ros.studies.closed_loop import ClosedLoopPoint
+from aerostat_ros.studies.envelope import EnvelopePoint
+
+
+@pytest.fixture
+def figures(monkeypatch, tmp_path):
+    caught = []
+
+    def catch(fig, path, title):
+        caught.append(fig)
+        return path
+    monkeypatch.setattr(output, "finish", catch)
+    yield caught
+    for fig in caught:
+        output.plt.close(fig)
+
+
+def line(ax, label):
+    return next(ln for ln in ax.get_lines() if ln.get_label() == label)
+
+
+def test_equal_thrusts_both_show(figures, tmp_path):
+    from aerostat_ros.cli.plot import plot
+
+    t = np.linspace(0.0, 10.0, 50)
+    f = np.column_stack([np.full(50, 10.0), np.full(50, 20.0), np.full(50, 10.0), np.full(50, 20.0)])
+    plot({"thrust_n": (t, f), "east": (t, t), "north": (t, 0 * t)}, tmp_path, "run")
+    ax = figures[1].axes[0]
+    for under, over in (("f1", "f3"), ("f2", "f4")):        # equal pairs: the one on top is thinner and dashed
+        a, b = line(ax, under), line(ax, over)
+        assert np.array_equal(a.get_ydata(), b.get_ydata())
+        assert b.get_zorder() > a.get_zorder() and b.get_linewidth() < a.get_linewidth()
+        assert b.get_linestyle() != a.get_linestyle()
+
+
+def test_the_reachable_speed_shows_over_a_closed_loop_equal_to_it(figures, tmp_path):
+    points = [ClosedLoopPoint(r, 100.0, 4.0 + r, 2.0, 4.0 + r, True, 0.1, -0.1) for r in (0.1, 0.2, 0.3)]
+    output.closed_loop_figure(tmp_path / "cl.png", points)
+    ax = figures[0].axes[0]
+    reachable, closed = line(ax, "reachable (largest thrust)"), line(ax, "closed loop")
+    assert np.array_equal(reachable.get_ydata(), closed.get_ydata())
+    assert reachable.get_zorder() > closed.get_zorder() and reachable.get_marker() not in (None, "None", "")
+    assert reachable.get_linewidth() < closed.get_linewidth()
+
+
+def test_the_envelope_legend_says_where_its_checks_sit(figures, tmp_path):
+    points = [EnvelopePoint(r, 100.0, 40.0, 1.0, True, below_thrust_n=34.0, below_decays=True, above_thrust_n=46.0,
+                            above_grows=True) for r in (0.1, 0.2)]
+    output.envelope_figure(tmp_path / "env.png", points)
+    texts = [t.get_text() for t in figures[0].axes[0].get_legend().get_texts()]
+    assert any("0.85 X_T,max" in t and "decays" in t for t in texts), texts
+    assert any("1.15 X_T,max" in t and "grows" in t for t in texts), texts
