@@ -258,9 +258,16 @@ def test_peers_need_a_valid_message_are_bounded_and_pruned():
         deliver(links, v, senders[0], port, b"\x01")                   # garbage earns nothing
         assert links.peer_count(0.0) == 0
         hb = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
-        for s_ in senders:
+        for s_ in senders[:2]:
             deliver(links, v, s_, port, hb.pack(gcs_packer(key=None)))
-        assert links.peer_count(0.0) == 2 and links.peers_refused == 2
+        first = set(links.links[0].destinations(0.0))
+        assert len(first) == 2
+        # a full link: a late ground station takes the place of the one heard least recently, it is not locked out
+        for s_ in senders[2:]:
+            deliver(links, v, s_, port, hb.pack(gcs_packer(key=None)))
+        assert links.peer_count(0.0) == 2 and links.peers_evicted == 2
+        late = {("127.0.0.1", s_.getsockname()[1]) for s_ in senders[2:]}
+        assert set(links.links[0].destinations(0.0)) == late
         from aerostat_ros.mavlink.links import PEER_TIMEOUT_S
         assert links.peer_count(PEER_TIMEOUT_S + 1.0) == 0             # silent peers are pruned
         assert links.links[0].destinations(PEER_TIMEOUT_S + 1.0) == []

@@ -7,7 +7,9 @@ Endpoints are written like pymavlink's and MAVProxy's:
 
 A peer becomes a stream target only once it has sent a valid MAVLink message (a signed one when signing is on),
 at most ``max_peers`` per link, and it is dropped after PEER_TIMEOUT_S of silence: a datagram from a spoofed or
-random source port earns nothing.  Signing (MAVLink 2) keeps one replay table for the whole vehicle, keyed by the
+random source port earns nothing.  A newcomer to a full link takes the place of the peer heard least recently
+(counted): senders that fill the table cannot lock out a ground station that comes later (signing is what keeps
+strangers out).  Signing (MAVLink 2) keeps one replay table for the whole vehicle, keyed by the
 sender's (link id, system, component) as the signing spec says, and a frame moves its stream's timestamp only
 once its signature verifies.
 """
@@ -124,7 +126,7 @@ class Links:
         self.sent = 0
         self.send_errors = 0
         self.max_peers = max_peers
-        self.peers_refused = 0          # valid senders turned away because a link had max_peers already
+        self.peers_evicted = 0          # peers that made room for a newcomer on a full link (the least recently heard)
         self.signing = signing_key is not None
         replay_table = {}               # one for the vehicle: (link id, system, component) -> last timestamp
         for i, text in enumerate(endpoints):
@@ -244,8 +246,8 @@ class Links:
         if addr not in link.peers:
             link.prune(now)
             if len(link.peers) >= self.max_peers:
-                self.peers_refused += 1
-                return False
+                del link.peers[min(link.peers, key=link.peers.get)]
+                self.peers_evicted += 1
         link.peers[addr] = now
         return True
 

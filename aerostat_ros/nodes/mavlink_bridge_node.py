@@ -353,7 +353,7 @@ class MavlinkBridgeNode(CheckedParameters, Node):
         now = time.monotonic()
         values = {"links": ", ".join(link.name for link in self.links.links),
                   "peers": str(self.links.peer_count(now)),
-                  "peers_refused": str(self.links.peers_refused),
+                  "peers_evicted": str(self.links.peers_evicted),
                   "signing": str(self.signing).lower(),
                   "datagrams": str(self.datagrams),
                   "datagrams_dropped_by_kernel": (str(self.links.kernel_drops) if self.links.counts_drops
