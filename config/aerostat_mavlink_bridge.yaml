@@ -8,7 +8,7 @@
     signing_key_file: ""
     home_lat_deg: 31.025
     home_lon_deg: 121.433
-    home_alt_m: 20000.0
+    # home_alt_m: the model's altitude unless set here (0 m for demo_15m, 20000 m for stratospheric)
     manual_max_force_n: 50.0
     manual_max_moment_nm: 300.0
     manual_timeout_s: 0.5

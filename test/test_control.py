@@ -112,6 +112,31 @@ def test_saturation_does_not_wind_the_integrators_up(schedule):
     assert wound_overshoot > overshoot + 1.5 and wound_held > 1.0
 
 
+def test_a_gap_in_the_estimates_winds_no_integrator_when_held(schedule):
+    """Updates at 50 Hz with a steady position error, a 5 s gap (the node sends zero meanwhile and holds the
+    controller), updates again: held, the integrators go on from where they were; not held (the failing case), the
+    first update after the gap integrates half a second of error at once, and the comparison with the last
+    request (not what was sent) makes it worse."""
+    x = np.zeros(STATE_SIZE)
+
+    def integrator_jump(hold: bool):
+        c = StationKeepingController(schedule)
+        c.set_position(PositionSetpoint((30.0, 0.0, 0.0), 0.0))
+        for k in range(50):
+            out = c.update(0.02 * k, x)
+        before = out.integrator_n.copy()
+        per_step = np.abs(before - c.update(0.02 * 50, x).integrator_n)
+        if hold:
+            c.hold()
+        after = c.update(0.02 * 50 + 5.0, x).integrator_n
+        return np.abs(after - before).max(), per_step.max()
+
+    held, per_step = integrator_jump(True)
+    assert held <= 2.0 * per_step + 1e-9
+    unheld, _ = integrator_jump(False)
+    assert unheld > 10.0 * per_step
+
+
 @pytest.mark.parametrize("make", [
     lambda: PositionSetpoint((math.nan, 0.0, 0.0)), lambda: PositionSetpoint((0.0, math.inf, 0.0)),
     lambda: PositionSetpoint((1e9, 0.0, 0.0)), lambda: PositionSetpoint((0.0, 0.0)),

@@ -14,7 +14,7 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from mavlink_helpers import GroundStation, MavProxy, free_udp_ports
 from ros_helpers import NodeProcess, ros_args
 
-HOME = (31.025, 121.433, 20_000.0)
+HOME = (31.025, 121.433, 0.0)           # the demo model's altitude: sea level
 BLIMP = {0: "LAND", 1: "MANUAL", 2: "VELOCITY", 3: "LOITER", 4: "RTL", 5: "AUTO", 6: "HOLD"}
 pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 

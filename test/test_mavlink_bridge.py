@@ -23,14 +23,14 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.nodes.common import seconds_of
 from mavlink_helpers import GroundStation, MavProxy, free_udp_ports
 from aerostat_ros.parameters.bridge import mavlink_table
-from ros_helpers import NodeProcess, Probe, diagnostic_status, diagnostic_values, ros_args
+from ros_helpers import NodeProcess, Probe, diagnostic_status, diagnostic_values, ros_args, wait_diagnostic
 
 pytestmark = pytest.mark.integration
 
 BRIDGE = "aerostat_ros.nodes.mavlink_bridge_node"
 SIM = contract.load("aerostat_sim")
 WRENCH = contract.load("aerostat_allocator").topic("wrench_request").resolved
-HOME = (31.025, 121.433, 20_000.0)
+HOME = (31.025, 121.433, 0.0)           # the demo model's altitude: sea level
 
 
 def assert_streams_at_rates(gcs, expected_hz, seconds):
@@ -106,6 +106,23 @@ def test_a_gnss_outage_reaches_the_ground_station_and_the_fix_comes_back(stack):
     assert gcs.wait("GPS_RAW_INT", 10, lambda m: m.fix_type == 3).satellites_visible == 20
 
 
+def test_a_sim_that_cannot_keep_its_pace_is_told_to_the_ground_station_and_diagnostics(stack):
+    """A real-time factor no machine makes (5000: 1 M steps a wall second): the sim says it falls behind, the
+    ground station hears it once; set back to a pace any machine keeps, it hears that too."""
+    gcs, probe = stack["gcs"], stack["probe"]
+    set_sim_parameter(stack, "real_time_factor", 5000.0)
+    try:
+        text = gcs.wait("STATUSTEXT", 20, lambda m: m.text.startswith("Sim falling behind"))
+        assert text is not None and text.severity == mav.MAV_SEVERITY_WARNING
+        wait_diagnostic(probe, "aerostat_sim", "falling_behind", lambda v: v == "true", 10)
+        _, st = diagnostic_status(probe, "aerostat_sim")
+        assert st.level == DiagnosticStatus.WARN and "falling behind" in st.message
+    finally:
+        set_sim_parameter(stack, "real_time_factor", 0.5)
+    assert gcs.wait("STATUSTEXT", 20, lambda m: m.text == "Sim keeping pace again") is not None
+    set_sim_parameter(stack, "real_time_factor", 1.0)
+
+
 def arm_sim(stack, armed):
     from std_srvs.srv import SetBool
     res = stack["probe"].call(SetBool, SIM.service("arm").resolved, SetBool.Request(data=armed))
@@ -140,7 +157,10 @@ def test_heartbeat_identity_and_stream_rates(stack):
     home = gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION)
     assert home.result == mav.MAV_RESULT_ACCEPTED
     hp = gcs.wait("HOME_POSITION")
-    assert (hp.latitude, hp.longitude, hp.altitude) == (310250000, 1214330000, 20_000_000)
+    assert (hp.latitude, hp.longitude, hp.altitude) == (310250000, 1214330000, 0)
+    # the GNSS altitude agrees with the atmosphere the model flies in (sea level here), and the fused position too
+    gps, gpos = gcs.wait("GPS_RAW_INT"), gcs.wait("GLOBAL_POSITION_INT")
+    assert abs(gps.alt / 1000.0) < 15.0 and abs(gpos.alt / 1000.0) < 15.0, (gps.alt, gpos.alt)
 
 
 def test_every_command_long_gets_an_ack_known_or_not(stack):
@@ -225,7 +245,7 @@ def test_parameters_list_read_and_set_with_validation(stack):
     assert by_name["SIM_LOCKSTEP"].param_value == 0.0 and by_name["SIM_LOCK_STEPS"].param_value == 1.0
     # read by index
     gcs.mav.param_request_read_send(1, 1, b"", by_name["HOME_ALT"].param_index)
-    assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "HOME_ALT").param_value == 20000.0
+    assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "HOME_ALT").param_value == 0.0    # the model's
     # a good set on the bridge and on the sim, each answered with the new value
     gcs.mav.param_set_send(1, 1, b"MAN_MAX_FORCE", 42.0, mav.MAV_PARAM_TYPE_REAL32)
     assert gcs.wait("PARAM_VALUE", 3, lambda m: m.param_id == "MAN_MAX_FORCE").param_value == 42.0
@@ -617,3 +637,22 @@ def test_an_arm_request_that_times_out_never_takes_effect_later(stack):
     assert probe.wait_for(lambda: "ignored, its sender has given up on it" in sim.output(), 10), sim.output()
     assert "Unhandled exception" not in stack["procs"][2].output()
     gcs.wait_heartbeat(10)
+
+
+def test_the_home_altitude_is_the_models_unless_given(stack, tmp_path):
+    """Stratospheric: home at 20 km, where its air is; a home_alt_m given is kept."""
+    from rcl_interfaces.srv import GetParameters
+
+    (port,) = free_udp_ports(1)
+    procs = [NodeProcess(BRIDGE, ["-r", f"__ns:=/alt{k}"] + ros_args(endpoints=[f"udpout:127.0.0.1:{port}"],
+                                                                      state_source="truth", **extra),
+                         tmp_path / f"bridge{k}.log")
+             for k, extra in enumerate(({"model_preset": "stratospheric"}, {"home_alt_m": 100.0}))]
+    try:
+        for k, want in enumerate((20_000.0, 100.0)):
+            res = stack["probe"].call(GetParameters, f"/alt{k}/aerostat_mavlink_bridge/get_parameters",
+                                      GetParameters.Request(names=["home_alt_m"]), timeout=60)
+            assert res.values[0].double_value == want, procs[k].output()
+    finally:
+        for p in procs:
+            p.stop()

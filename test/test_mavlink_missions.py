@@ -13,7 +13,7 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.mission import ITEM_RETRIES, ITEM_TIMEOUT_S
 from test_mavlink_vehicle import command, incoming, make_vehicle, send
 
-HOME = (31.025, 121.433, 20_000.0)
+HOME = (31.025, 121.433, 0.0)           # the demo model's altitude: sea level
 MISSION, FENCE, RALLY = mav.MAV_MISSION_TYPE_MISSION, mav.MAV_MISSION_TYPE_FENCE, mav.MAV_MISSION_TYPE_RALLY
 
 

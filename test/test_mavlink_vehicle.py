@@ -692,3 +692,43 @@ def test_health_is_an_error_while_the_simulator_is_faulted_or_stale():
     v.take_sim_fault("")
     clock.t += 10.0
     assert v.health() == ("error", "simulator data stale")
+
+
+def test_a_sim_falling_behind_and_a_stale_controller_are_told_once_with_a_health_bit():
+    from aerostat_ros.mavlink.loop_health import CONTROL_BITS
+    from aerostat_ros.mavlink.telemetry import TelemetryRejected
+
+    v, _, _ = make_vehicle()
+    texts = lambda: [(m.severity, m.text) for m in v.due() if m.get_type() == "STATUSTEXT"]  # noqa: E731
+    status = lambda: v.build(mav.MAVLINK_MSG_ID_SYS_STATUS)                                 # noqa: E731
+    assert not status().onboard_control_sensors_present & CONTROL_BITS      # no controller heard: not present
+    keeping = {"falling_behind": "false", "real_time_factor_achieved": "5.0"}
+    v.take_loop_status("sim", keeping)
+    assert texts() == []
+    v.take_loop_status("sim", {"falling_behind": "true", "real_time_factor_achieved": "4.5"})
+    v.take_loop_status("sim", {"falling_behind": "true", "real_time_factor_achieved": "4.4"})
+    said = texts()
+    assert len(said) == 1 and said[0][0] == mav.MAV_SEVERITY_WARNING and "4.50" in said[0][1]
+    assert v.health() == ("warn", "simulator falling behind its real-time factor")
+    v.take_loop_status("sim", keeping)
+    assert texts() == [(mav.MAV_SEVERITY_INFO, "Sim keeping pace again")] and v.health()[0] == "ok"
+
+    v.take_loop_status("controller", {"stale": "false"})
+    st = status()
+    assert st.onboard_control_sensors_present & CONTROL_BITS == CONTROL_BITS
+    assert st.onboard_control_sensors_health & CONTROL_BITS == CONTROL_BITS
+    v.take_loop_status("controller", {"stale": "true"})
+    assert texts() == [(mav.MAV_SEVERITY_ERROR, "Controller: odometry stale, zero thrust")]
+    assert not status().onboard_control_sensors_health & CONTROL_BITS
+    assert v.health() == ("warn", "controller: odometry stale, zero thrust")
+    # bad values: refused, counted, the state as it was
+    for node, values in (("sim", {"falling_behind": "yes"}), ("sim", {"real_time_factor_achieved": "nan"}),
+                         ("controller", {"stale": "1"}), ("sim", {"real_time_factor_achieved": "-3"})):
+        before = v.counters.telemetry_rejected
+        with pytest.raises(TelemetryRejected):
+            v.take_loop_status(node, values)
+        assert v.counters.telemetry_rejected == before + 1
+    assert v.loop.controller_stale and not v.loop.sim_behind
+    v.take_loop_status("controller", {"stale": "false"})
+    assert texts() == [(mav.MAV_SEVERITY_INFO, "Controller: odometry back")]
+    assert status().onboard_control_sensors_health & CONTROL_BITS == CONTROL_BITS

@@ -307,3 +307,25 @@ def test_a_fence_that_encloses_nothing_is_refused():
     with pytest.raises(MissionRejected, match="encloses nothing"):
         Fence(polygons=(((0.0, 0.0), (math.nan, 0.0), (0.0, 1.0)),))
     Fence(polygons=(((0.0, 0.0), (0.0, 10.0), (10.0, 0.0)),), circles=(((0.0, 0.0), 1.0),))
+
+
+@pytest.mark.parametrize("origin_alt_m, down_m, refused", [
+    (0.0, 100.0, False), (0.0, 1000.0, True),              # 1 km below sea level: under the ground
+    (0.0, -79_000.0, False), (0.0, -81_000.0, True),       # above 80 km: out of the model's atmosphere
+    (20_000.0, 15_000.0, False), (20_000.0, -61_000.0, True),
+])
+def test_targets_below_the_ground_or_above_the_atmosphere_are_refused(origin_alt_m, down_m, refused):
+    nav = Navigator(NavConfig(origin_alt_m=origin_alt_m))
+    nav.update(0.0, (0.0, 0.0, 0.0), 0.0)
+    assert nav.set_mode(NavMode.LOITER, armed=True) == ""
+    mission = [Waypoint((10.0, 0.0, down_m))]
+    if refused:
+        with pytest.raises(MissionRejected, match="above sea level"):
+            nav.go_to((10.0, 0.0, down_m))
+        with pytest.raises(MissionRejected, match="item 0"):
+            nav.load_mission(mission)
+        assert nav.mission == ()
+    else:
+        assert nav.go_to((10.0, 0.0, down_m)) == ""
+        nav.load_mission(mission)
+        assert len(nav.mission) == 1

@@ -116,3 +116,17 @@ def test_rate_meter_reports_over_its_window():
 def test_bad_steps_are_refused(dt):
     with pytest.raises(ValueError):
         Pacer(dt, 1.0, FakeClock())
+
+
+def test_a_pace_falls_short_after_two_slow_windows_and_recovers_near_the_set_one():
+    from aerostat_ros.sim.pacing import Shortfall
+
+    s = Shortfall()
+    assert not s.update(4.0, 5.0)                 # one slow window (a VM stall) is not falling behind
+    assert s.update(4.4, 5.0)                     # two in a row are
+    assert s.update(4.6, 5.0)                     # 0.92 of the set pace: not yet back
+    assert not s.update(4.9, 5.0)                 # 0.98: back
+    assert not s.update(0.0, 0.0)                 # as fast as possible (or held): no pace to keep
+    assert not s.update(1.0, 5.0) and s.update(1.0, 5.0)
+    assert not s.update(0.0, 0.0)                 # held, and the count starts again
+    assert not s.update(1.0, 5.0)

@@ -125,7 +125,8 @@ def test_foxglove_scene_and_transforms_match_the_odometry(view):
     assert by_id["hull"].frame_id == "base_link" and len(by_id["thruster_2"].arrows) == 1
     assert by_id["thruster_2"].arrows[0].shaft_length > 1.0          # 40 N along its tilt
     _, fix = got[f"{ns}/location"][-1]
-    assert fix.latitude > 31.025 and abs(fix.altitude - 20000.0) < 10.0   # north of home: a larger latitude
+    assert fix.latitude > 31.025 and abs(fix.altitude) < 10.0    # north of home: a larger latitude; at the model's
+    # altitude (sea level)
 
 
 def test_rviz_markers_in_odom_have_the_hull_at_the_odometry(view):

@@ -200,6 +200,14 @@ class StationKeepingController:
         self.setpoint = None
         self.reset()
 
+    def hold(self):
+        """Its output is not in use (a zero request goes out instead: the state estimate is stale): the
+        integrators keep what they hold and do not wind over the gap, and the next update starts from a zero
+        request, what was sent."""
+        self.t_s = None
+        self.last_request = np.zeros(WRENCH_SIZE)
+        self.last_unclipped = np.zeros(WRENCH_SIZE)
+
     # --- the loop --------------------------------------------------------------------------------------------
     def update(self, t_s: float, x, achieved_frd=None) -> ControlOutput:
         """The wrench request for a state estimate at time t_s (s); ``achieved_frd``: what the allocator made of

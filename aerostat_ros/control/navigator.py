@@ -29,6 +29,8 @@ from .mission_items import (NAV_ITEMS, ChangeSpeed, Jump, LoiterTime, LoiterUnli
 
 LOITER_MAX_LEAD_S = 10.0          # the sticks move the loiter target at most this many seconds of stick rate ahead
 HOME_REACHED_M = 5.0              # RTL: within this of home it loiters there
+FLOOR_ALT_M = -500.0              # no target below this, m above sea level (the Dead Sea's shore is at -430 m)
+CEILING_ALT_M = 80_000.0          # nor above the model's atmosphere (model/atmosphere.py: the ISA's closed form)
 
 
 class NavMode(Enum):
@@ -75,6 +77,8 @@ class NavConfig:
     fs_gcs_timeout_s: float = 5.0
     fs_ekf_action: int = 1               # the position estimate lost in a position mode: 0 report only, 1 LAND,
                                          # 2 MANUAL
+    origin_alt_m: float = 0.0            # the NED origin's (home's) altitude above sea level: targets stay within
+                                         # FLOOR_ALT_M..CEILING_ALT_M
 
 
 FENCE_ACTIONS = {0: None, 1: NavMode.RTL, 2: NavMode.LAND}
@@ -280,7 +284,7 @@ class Navigator:
     def go_to(self, position_ned_m, heading_rad=None, speed_mps=None, change_mode=True, armed=True,
               position_ok=True) -> str:
         """Fly to a point and loiter there (DO_REPOSITION, a position target); '' accepted, else why not."""
-        target = checked_position("target", position_ned_m)
+        target = self._within_altitudes("target", checked_position("target", position_ned_m))
         if heading_rad is not None:
             heading_rad = checked_yaw(heading_rad)
         if speed_mps is not None and not (math.isfinite(speed_mps) and 0.0 < speed_mps <= 20.0):
@@ -310,8 +314,22 @@ class Navigator:
             self._path(g.waypoints_ned_m, self.cruise_speed_mps, self.path_heading)
 
     # --- missions -------------------------------------------------------------------------------------------
+    def _within_altitudes(self, name, position_ned_m) -> tuple:
+        """A position whose altitude is neither below the ground nor above the model's atmosphere; MissionRejected
+        naming it otherwise (as a target over 1000 km away is refused)."""
+        alt = self.config.origin_alt_m - position_ned_m[2]
+        if alt < FLOOR_ALT_M:
+            raise MissionRejected(f"{name}: {alt:.0f} m above sea level is below the ground ({FLOOR_ALT_M:g} m)", "z")
+        if alt > CEILING_ALT_M:
+            raise MissionRejected(f"{name}: {alt:.0f} m above sea level is above the model's atmosphere "
+                                  f"({CEILING_ALT_M:g} m)", "z")
+        return position_ned_m
+
     def load_mission(self, items):
         """A new mission (checked); it starts from item 0.  In AUTO it is flown at once."""
+        for k, item in enumerate(items):
+            if getattr(item, "position_ned_m", None) is not None:
+                self._within_altitudes(f"item {k}", item.position_ned_m)
         self.mission = check_mission(items)
         self.progress = MissionProgress(state=MissionState.NOT_STARTED if self.mission else MissionState.NO_MISSION)
         if self.mode == NavMode.AUTO:

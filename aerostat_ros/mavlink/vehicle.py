@@ -35,6 +35,7 @@ from .modes import (BLIMP_MODES, MODE_OF_NUMBER, NUMBER_OF_NAV, ModeDenied, avai
                     current_mode)
 from .param_protocol import ParameterStore, ParamProtocol
 from .estimator import EstimatorTelemetry
+from .loop_health import LoopHealth
 from .sensors import SensorTelemetry
 from .streams import STREAMS, StreamSchedule
 from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, check_tension, check_thrusters,
@@ -56,7 +57,7 @@ class VehicleConfig:
     system_id: int = 1
     home_lat_deg: float = 31.025
     home_lon_deg: float = 121.433
-    home_alt_m: float = 20_000.0
+    home_alt_m: float = 0.0               # the model's altitude (the bridge passes it: demo_15m flies at sea level)
     thrust_max_n: float = 100.0
     manual_max_force_n: float = 50.0
     manual_max_moment_nm: float = 300.0
@@ -124,6 +125,8 @@ class Vehicle:
         self.truth = Telemetry()                  # the simulator's truth (SIM_STATE); the same poses on the truth
         self.sensors = SensorTelemetry(self.clock)
         self.estimator = EstimatorTelemetry(self.clock, config.state_source == "estimate")
+        self.loop = LoopHealth(self.status_text)
+        config.nav.origin_alt_m = config.home_alt_m       # home is the NED origin (one config: parameter sets reach it)
         self.nav = Navigator(config.nav)
         self.link = LinkWatch(self.nav)           # the ground-station link's time-outs, on this clock
         self.counters = Counters()
@@ -261,6 +264,11 @@ class Vehicle:
         """The estimator's status (its /diagnostics values); TelemetryRejected, counted, if one is bad."""
         self._take(self.estimator.take_status, values)
 
+    def take_loop_status(self, node: str, values: dict):
+        """The sim's ('sim') or the controller's ('controller') /diagnostics values: is the loop keeping up
+        (mavlink/loop_health.py); TelemetryRejected, counted, if one is bad."""
+        self._take(self.loop.take_sim if node == "sim" else self.loop.take_controller, values)
+
     def take_thrusters(self, sim_time_s, thrust_n, tilt_rad):
         self._take(check_time, sim_time_s)
         self.telemetry.thrust_n, self.telemetry.tilt_rad = self._take(check_thrusters, thrust_n, tilt_rad)
@@ -316,6 +324,8 @@ class Vehicle:
             return "error", f"simulator fault: {t.sim_fault}"
         if self.nav.failsafe:
             return "warn", f"failsafe: {self.nav.failsafe}"
+        if self.loop.problem():
+            return "warn", self.loop.problem()
         return "ok", "streaming"
 
     def system_status(self):
@@ -397,7 +407,8 @@ class Vehicle:
                 lambda: build.heartbeat(base_mode(nav.mode, t.armed), self.mode, self.system_status()),
             mav.MAVLINK_MSG_ID_SYS_STATUS:
                 lambda: build.sys_status(nav.config.fence_enable, not self.prearm_failure(), nav.fence_breached,
-                                         not (t.sim_fault or not self.telemetry_fresh), self.sensors.status_bits(),
+                                         not (t.sim_fault or not self.telemetry_fresh),
+                                         _or_bits(self.sensors.status_bits(), self.loop.control_bits()),
                                          self.estimator.attitude_ok),
             mav.MAVLINK_MSG_ID_ATTITUDE: lambda: build.attitude(t),
             mav.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: lambda: build.attitude_quaternion(t),
@@ -525,3 +536,8 @@ class Vehicle:
     def allow_unsigned(self, _mav, msg_id) -> bool:
         """With signing on: link housekeeping may come unsigned; everything else is refused and counted."""
         return msg_id in UNSIGNED_ALLOWED      # a refusal comes back as BAD_DATA and is counted once, in handle
+
+
+def _or_bits(a, b) -> tuple:
+    """Two (present, enabled, healthy) SYS_STATUS bit sets as one."""
+    return tuple(x | y for x, y in zip(a, b))

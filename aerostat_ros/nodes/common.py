@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import signal
+from dataclasses import replace
 import sys
 import time
 
@@ -87,11 +88,14 @@ def descriptor(p: Param) -> ParameterDescriptor:
     return d
 
 
-def declare_parameters(node, table) -> dict:
+def declare_parameters(node, table, defaults=None) -> dict:
     """Declare a table of Params; return their values.  A value given at start (a parameter file, -p) out of its
-    range or of another type is a ParameterError naming it."""
+    range or of another type is a ParameterError naming it.  ``defaults``: name -> a default of this node's own
+    (home_alt_m: the model's altitude) instead of the table's."""
     values = {}
     for p in table:
+        if defaults and p.name in defaults:
+            p = replace(p, default=defaults[p.name])
         try:
             values[p.name] = _declare(node, p)
         except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
@@ -160,6 +164,18 @@ class CheckedParameters:
             _integer_as_float(values, prm.name, kind.get(self.describe_parameter(prm.name).type, ""))
             checked.append(values[prm.name])
         return super().set_parameters_atomically(checked)
+
+
+def declare_with_model(node, table) -> tuple:
+    """Declare a table that holds the model source (MODEL) and home_alt_m: the model first, then the rest, whose
+    home_alt_m defaults to the model's altitude_m, so that a vehicle's GNSS altitude, its barometer and the
+    atmosphere it flies in agree unless home_alt_m is given.  (values, model)."""
+    first = [p for p in table if p.name in ("model_preset", "model_params_file")]
+    values = declare_parameters(node, first)
+    model = model_params_of(values)
+    values.update(declare_parameters(node, [p for p in table if p not in first],
+                                     defaults={"home_alt_m": float(model.altitude_m)}))
+    return values, model
 
 
 def model_params_of(values: dict) -> AerostatParams:

@@ -292,8 +292,10 @@ class ControllerNode(CheckedParameters, Node):
         age = math.inf if self.odom_arrival_s is None else self._now_s() - self.odom_arrival_s
         if age > self.params.odometry_timeout_s:
             if not self.stale:
-                self.get_logger().error(f"odometry stale ({age:.2f} s old): zero wrench request")
+                self.get_logger().error(f"odometry stale ({age:.2f} s old): zero wrench request, the integrators "
+                                        "held")
             self.stale = True
+            self.controller.hold()
             self.counts["stale_zero_requests"] += 1
             self._publish(np.zeros(WRENCH_SIZE), self.get_clock().now().to_msg())
 

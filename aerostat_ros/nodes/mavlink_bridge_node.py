@@ -26,10 +26,11 @@ from aerostat_ros.control.navigator import NavConfig
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.streams import STREAMS
+from aerostat_ros.mavlink.telemetry import TelemetryRejected
 from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (CheckedParameters, Taps, ThrottledLog, declare_parameters, guarded,
-                                       model_params_of, prefixed, qos_of, run_node, seconds_of, vehicle_name)
+from aerostat_ros.nodes.common import (CheckedParameters, Taps, ThrottledLog, declare_with_model, guarded,
+                                       prefixed, qos_of, run_node, seconds_of, vehicle_name)
 from aerostat_ros.nodes.bridge_guidance import GuidanceSender
 from aerostat_ros.nodes.bridge_parameters import BridgeParameters
 from aerostat_ros.parameters.bridge import NAV_FIELDS, PARAMS, mavlink_table
@@ -40,6 +41,7 @@ ARMED_HOLD_S = 1.5        # after an arm answer, trust it over a sim/armed sampl
 TRANSFER_WAIT_S = 0.004   # while a mission upload runs, a poll waits this long for the next item
 SIM_SENSOR_STATUS = "aerostat_sim/sensors"   # the sim's status of a vehicle's sensors (nodes/sim_sensors.py)
 ESTIMATOR_STATUS = "aerostat_estimator"      # the estimator's status of a vehicle (nodes/estimator_node.py)
+LOOP_STATUSES = {"aerostat_sim": "sim", "aerostat_controller": "controller"}   # is the loop keeping up
 STATE_SOURCES = ("estimate", "truth")
 TELEMETRY_DEPTH = 200     # messages each telemetry tap keeps between polls (a 100 ms stall at 20x is 100 frames)
 
@@ -124,10 +126,9 @@ class MavlinkBridgeNode(CheckedParameters, Node):
     def __init__(self, **kwargs):
         self.contract = contract.load("aerostat_mavlink_bridge")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
-        p = declare_parameters(self, PARAMS)
+        p, model = declare_with_model(self, PARAMS)
         if p["state_source"] not in STATE_SOURCES:
             raise ParameterError("state_source", f"must be one of {STATE_SOURCES}, got {p['state_source']!r}")
-        model = model_params_of(p)
         self.frame_prefix = p["frame_prefix"]
         config = VehicleConfig(
             system_id=p["system_id"], home_lat_deg=p["home_lat_deg"], home_lon_deg=p["home_lon_deg"],
@@ -280,10 +281,20 @@ class MavlinkBridgeNode(CheckedParameters, Node):
         for st in msg.status:
             if st.hardware_id != self.vehicle_name:
                 continue
-            if st.name == SIM_SENSOR_STATUS:
-                self.vehicle.take_sensor("take_status", {kv.key: kv.value for kv in st.values})
-            elif st.name == ESTIMATOR_STATUS and self.vehicle.estimator.in_use:
-                self.vehicle.take_estimator_status({kv.key: kv.value for kv in st.values})
+            try:
+                self._take_status(st)
+            except TelemetryRejected as exc:    # one bad status of an array: refused, counted; the others are read
+                self._refused("sim_diagnostics", exc)
+
+    def _take_status(self, st):
+        """One status of this vehicle: its sensors', its estimator's, or the sim's and controller's pace."""
+        values = {kv.key: kv.value for kv in st.values}
+        if st.name == SIM_SENSOR_STATUS:
+            self.vehicle.take_sensor("take_status", values)
+        elif st.name == ESTIMATOR_STATUS and self.vehicle.estimator.in_use:
+            self.vehicle.take_estimator_status(values)
+        elif st.name in LOOP_STATUSES:
+            self.vehicle.take_loop_status(LOOP_STATUSES[st.name], values)
 
     def _on_sim_armed(self, msg):
         self.actions.take_sim_armed(msg.data)

@@ -15,7 +15,7 @@ import sys
 import time
 
 import rclpy
-from diagnostic_msgs.msg import KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -98,6 +98,7 @@ class AerostatSimNode(CheckedParameters, Node):
             if p[name]:
                 self._inject_fault(name, p[name], self.sensor_values)
         self.interfaces = SimulationInterfaces(self)
+        self._short_logged = False
         self.publish_outputs()
         c = self.stepper.config
         self.get_logger().info(
@@ -388,8 +389,18 @@ class AerostatSimNode(CheckedParameters, Node):
         msg.status = [v.diagnostic_status(s.pacer, s.controller_timeouts, s.config.controller_lockstep)
                       for v in self.vehicles]
         standard = self.interfaces.diagnostic_values()
+        achieved, wanted, short = s.pace()
+        standard["real_time_factor_achieved"] = f"{achieved:.3f}"
+        standard["falling_behind"] = str(short).lower()
+        if short and not self._short_logged:
+            self.get_logger().warning(f"falling behind: real-time factor {achieved:.2f} of {wanted:g} (this machine "
+                                      "cannot keep up: lower real_time_factor)")
+        self._short_logged = short
         for st in msg.status:
             st.values += [KeyValue(key=k, value=v) for k, v in standard.items()]
+            if short and st.level == DiagnosticStatus.OK:
+                st.level = DiagnosticStatus.WARN
+                st.message = f"falling behind: real-time factor {achieved:.2f} of {wanted:g}"
         msg.status += [v.sensor_outputs.diagnostic_status(v.name, v.engine.t_s) for v in self.vehicles]
         self.pub_diag.publish(msg)
 

@@ -23,7 +23,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aerostat_ros import contract, frames
-from aerostat_ros.nodes.common import (CheckedParameters, Taps, declare_parameters, guarded, model_params_of, prefixed,
+from aerostat_ros.nodes.common import (CheckedParameters, Taps, declare_with_model, guarded, prefixed,
                                        qos_of, run_node, seconds_of)
 from aerostat_ros.parameters.viewer import PARAMS
 from aerostat_ros.view.scene import vehicle_shapes
@@ -63,9 +63,8 @@ class ViewerNode(CheckedParameters, Node):
     """aerostat_viewer: the Foxglove live view and the RViz markers of each vehicle."""
     def __init__(self, **kwargs):
         super().__init__("aerostat_viewer", namespace=contract.DEFAULT_NAMESPACE, **kwargs)
-        p = declare_parameters(self, PARAMS)
+        p, self.model_params = declare_with_model(self, PARAMS)
         self.p = p
-        self.model_params = model_params_of(p)
         self.sim = contract.load("aerostat_sim")
         fp = p["frame_prefix"]
         self.frame_world = prefixed(fp, self.sim.frames["world"])

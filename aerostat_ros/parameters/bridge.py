@@ -51,7 +51,8 @@ PARAMS = (
           unit="deg", low=-90.0, high=90.0, read_only=True, mavlink_id="HOME_LAT"),
     Param("home_lon_deg", 121.433, "home longitude",
           unit="deg", low=-180.0, high=180.0, read_only=True, mavlink_id="HOME_LON"),
-    Param("home_alt_m", 20000.0, "home altitude above mean sea level",
+    Param("home_alt_m", 0.0, "home altitude above mean sea level (default: the model's altitude_m, the atmosphere "
+          "it flies in: 0 for demo_15m, 20000 for stratospheric)",
           unit="m", low=-500.0, high=60000.0, read_only=True, mavlink_id="HOME_ALT"),
     Param("manual_max_force_n", 50.0, "force of a full manual-control stick",
           unit="N", low=0.0, high=10000.0, mavlink_id="MAN_MAX_FORCE"),

@@ -14,5 +14,6 @@ PARAMS = (
     Param("home_lat_deg", 31.025, "home latitude for the map's LocationFix",
           unit="deg", low=-90.0, high=90.0, read_only=True),
     Param("home_lon_deg", 121.433, "home longitude", unit="deg", low=-180.0, high=180.0, read_only=True),
-    Param("home_alt_m", 20000.0, "home altitude", unit="m", low=-1000.0, high=100000.0, read_only=True),
+    Param("home_alt_m", 0.0, "home altitude (default: the model's altitude_m)", unit="m", low=-1000.0,
+          high=100000.0, read_only=True),
 ) + FRAME + MODEL

@@ -99,3 +99,30 @@ class RateMeter:
         if now - self._start >= RATE_WINDOW_S:
             self.rate_hz = self._count / (now - self._start)
             self._start, self._count = now, 0
+
+
+SHORT_FRACTION = 0.9         # the achieved real-time factor below this fraction of the set one falls short,
+SHORT_WINDOWS = 2            # for this many rate windows in a row (one VM stall is not a machine too slow),
+RECOVERED_FRACTION = 0.95    # and keeps pace again from this fraction on
+
+
+class Shortfall:
+    """Whether the sim keeps the pace it is set to: ``update(achieved, wanted)`` once a rate window (the real-time
+    factors), True while it falls short."""
+
+    def __init__(self):
+        self.short = False
+        self._windows = 0
+
+    def update(self, achieved: float, wanted: float) -> bool:
+        if not wanted > 0.0:                     # as fast as possible, or not running free: no pace to keep
+            self.short, self._windows = False, 0
+            return False
+        if achieved < SHORT_FRACTION * wanted:
+            self._windows += 1
+            self.short = self.short or self._windows >= SHORT_WINDOWS
+        else:
+            self._windows = 0
+            if achieved >= RECOVERED_FRACTION * wanted:
+                self.short = False
+        return self.short

@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Protocol
 
-from .pacing import MAX_TICK_S, Pacer
+from .pacing import MAX_TICK_S, Pacer, Shortfall
 
 CONTROLLER_RESEND_S = 0.2    # controller lock-step: the awaited frame is sent again this often (wall time)
 
@@ -75,6 +75,7 @@ class Stepper:
         self.clock = clock
         self.steps = 0
         self.pacer = Pacer(dt_s, config.real_time_factor, clock)
+        self.shortfall = Shortfall()
         self.controller_timeouts = 0
         self.paused = False               # the whole sim held (SetSimulationState PAUSED): only stepping moves it
         self.awaiting = {}                # controller lock-step: vehicle -> the frame time whose command is awaited
@@ -93,6 +94,14 @@ class Stepper:
     def held(self) -> bool:
         """Time moves only when stepped: the sim paused, or in lock-step with the step service."""
         return self.paused or self.config.lockstep
+
+    def pace(self) -> tuple:
+        """(achieved real-time factor, the set one, whether it falls short) over the last rate window, once a
+        window (/diagnostics): only a free run has a pace to keep (paused, stepped, lock-stepped ones do not)."""
+        free = not (self.held or self.in_controller_lockstep or self.fleet.stopped())
+        wanted = self.config.real_time_factor if free else 0.0
+        achieved = self.pacer.meter.rate_hz * self.dt_s
+        return achieved, wanted, self.shortfall.update(achieved, wanted)
 
     # --- settings ----------------------------------------------------------------------------------------------
     def tick_period_s(self) -> float:
