@@ -36,6 +36,18 @@ def decoder(schema_name, schema_b64):
     return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema_name))
 
 
+class ros2_decoder:
+    """A CDR channel's messages as the ROS 2 type its ros2msg schema names (as a ROS-aware client decodes them)."""
+
+    def __init__(self, channel):
+        from rclpy.serialization import deserialize_message
+
+        assert channel["schemaEncoding"] == "ros2msg" and channel["encoding"] == "cdr", channel
+        self.channel = channel
+        self.cls = contract.message_class(channel["schemaName"])
+        self.FromString = lambda data: deserialize_message(data, self.cls)
+
+
 async def foxglove_messages(port, topics, want, timeout_s=20.0):
     """{topic: [decoded message]} until each topic has ``want`` messages."""
     import websockets
@@ -56,14 +68,15 @@ async def foxglove_messages(port, topics, want, timeout_s=20.0):
                     for s in new:
                         ch = next(c for c in channels.values() if c["id"] == s["channelId"])
                         subs[s["id"]] = ch["topic"]
-                        classes[s["id"]] = decoder(ch["schemaName"], ch["schema"])
+                        classes[s["id"]] = (decoder(ch["schemaName"], ch["schema"]) if ch["encoding"] == "protobuf"
+                                            else ros2_decoder(ch))
                     if new:
                         await ws.send(json.dumps({"op": "subscribe", "subscriptions": new}))
                 continue
             opcode, sub_id, log_time = struct.unpack_from("<BIQ", raw)
             if opcode == 1 and sub_id in subs:
                 got[subs[sub_id]].append((log_time, classes[sub_id].FromString(raw[13:])))
-    return got
+    return got, channels
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +114,7 @@ def view(ros, tmp_path_factory, request):
 def test_foxglove_scene_and_transforms_match_the_odometry(view):
     port, probe, odom, viewer = view
     ns = "/aerostat"
-    got = asyncio.run(foxglove_messages(port, [f"{ns}/scene", f"{ns}/transforms", f"{ns}/location"], 2))
+    got, _ = asyncio.run(foxglove_messages(port, [f"{ns}/scene", f"{ns}/transforms", f"{ns}/location"], 2))
     _, tfs = got[f"{ns}/transforms"][-1]
     body = next(t for t in tfs.transforms if t.child_frame_id == "base_link")
     p, o = odom.pose.pose.position, odom.pose.pose.orientation
@@ -200,3 +213,33 @@ def test_bad_input_leaves_the_viewer_alive_and_its_markers_finite(ros, tmp_path)
     finally:
         probe.destroy()
         viewer.stop()
+
+
+def test_the_contracts_topics_go_to_foxglove_as_their_ros2_types(view):
+    """The forwarded topics are advertised with their ros2msg schemas (the full definitions the recorder writes)
+    and CDR messages, and decode as the ROS messages the sim published."""
+    import threading
+
+    from aerostat_ros.recording.msgdefs import full_definition
+
+    port, probe, _, viewer = view
+    names = {key: SIM.topic(key).resolved for key in ("odom", "sling_wrench", "thruster_state", "diagnostics")}
+    result = {}
+    client = threading.Thread(target=lambda: result.update(got=asyncio.run(
+        foxglove_messages(port, list(names.values()), 2, timeout_s=30.0))))
+    client.start()
+    end = time.monotonic() + 30
+    while client.is_alive() and time.monotonic() < end:         # new frames for the subscribed client
+        probe.call(Trigger, SIM.service("step").resolved, Trigger.Request())
+        probe.spin_for(0.3)
+    client.join(5)
+    got, channels = result["got"]
+    for key, name in names.items():
+        ch = channels[name]
+        assert ch["schemaName"] == SIM.topic(key).type and ch["schemaEncoding"] == "ros2msg", ch
+        assert ch["schema"] == full_definition(SIM.topic(key).type)
+        assert len(got[name]) >= 2, (name, viewer.output()[-2000:])
+    log_time, odom = got[names["odom"]][-1]
+    assert isinstance(odom, Odometry) and odom.header.frame_id == "odom"
+    assert log_time == odom.header.stamp.sec * 10 ** 9 + odom.header.stamp.nanosec      # sim time
+    assert odom.pose.pose.position.y > 1.0 and len(got[names["thruster_state"]][-1][1].effort) == 4

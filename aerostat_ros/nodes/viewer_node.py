@@ -4,9 +4,10 @@ RViz (visualization_msgs/MarkerArray on `markers`, in the odom frame).  An adapt
 * Foxglove: a SceneUpdate (`/<ns>/scene`: the hull as its spheroid, the nacelle, the sling, the thrust arrows in
   base_link; the wind and the controller's target in odom), the sim's own /tf and /tf_static transforms of this
   vehicle as FrameTransforms (`/<ns>/transforms`: odom -> base_link -> nacelle, base_link -> each thruster and
-  sensor mount), a LocationFix from the home position (`/<ns>/location`), and the contract's topics as JSON
-  channels (odometry, wrenches, thruster state, swing, wind, diagnostics) for the plot panel.  Log times are the
-  transforms' stamps (sim time).
+  sensor mount), a LocationFix from the home position (`/<ns>/location`), and the contract's topics as the ROS 2
+  types they are (ros2msg schemas, CDR messages, as foxglove_bridge sends them: odometry, wrenches, thruster
+  state, swing, wind, diagnostics) for the plot and diagnostics panels.  Log times are the transforms' stamps
+  (sim time).
 * RViz: the same shapes as markers in odom, placed by the same /tf transforms, so a fixed frame of `odom` shows
   them over the sim's frames.
 
@@ -21,27 +22,28 @@ import math
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 
 from aerostat_ros import contract, frames
 from aerostat_ros.nodes.common import (CheckedParameters, Taps, declare_with_model, guarded, prefixed,
                                        qos_of, run_node, seconds_of)
 from aerostat_ros.parameters.viewer import PARAMS
+from aerostat_ros.recording.msgdefs import full_definition
 from aerostat_ros.view.scene import vehicle_shapes
 
 TAP_DEPTH = 1000       # messages a topic may hold between two ticks
 FORWARDED = ("odom", "thrust_wrench", "aero_wrench", "sling_wrench", "thruster_state", "nacelle_joint_states",
-             "nacelle_offset", "wind")            # as JSON channels for Foxglove's plots
+             "nacelle_offset", "wind")            # as the ROS 2 types they are, for Foxglove's plots and panels
 
 
-def message_dict(msg):
-    """A ROS message as plain data (nested dicts, lists, numbers), for a JSON channel."""
-    if hasattr(msg, "get_fields_and_field_types"):
-        return {name: message_dict(getattr(msg, name)) for name in msg.get_fields_and_field_types()}
-    if isinstance(msg, (list, tuple)) or hasattr(msg, "tolist"):
-        return [message_dict(v) for v in (msg.tolist() if hasattr(msg, "tolist") else msg)]
-    if isinstance(msg, float) and not math.isfinite(msg):
-        return None
-    return msg
+def ros2_channel(name: str, type_name: str):
+    """A Foxglove channel of a ROS 2 type, as foxglove_bridge and rosbag2 give it: the ros2msg schema (the full
+    definition, the recorder's) and CDR messages, so that panels keyed on ROS types know it."""
+    import foxglove
+
+    pkg, _, msg = type_name.split("/")
+    schema = foxglove.Schema(name=f"{pkg}/msg/{msg}", encoding="ros2msg", data=full_definition(type_name).encode())
+    return foxglove.Channel(name, schema=schema, message_encoding="cdr")
 
 
 def quat_x_to(v):
@@ -101,7 +103,7 @@ class ViewerNode(CheckedParameters, Node):
             ch = self.channels.get(key)
             if ch is not None and ch.has_sinks():           # made only for a connected client
                 stamp = getattr(getattr(msg, "header", None), "stamp", None)
-                ch.log(message_dict(msg), log_time=int(seconds_of(stamp) * 1e9) if stamp else self._log_time())
+                ch.log(serialize_message(msg), log_time=int(seconds_of(stamp) * 1e9) if stamp else self._log_time())
         return take
 
     def _take_tf(self, msg):
@@ -139,8 +141,8 @@ class ViewerNode(CheckedParameters, Node):
         self.ch_tf = FrameTransformsChannel(f"{ns}/transforms")
         self.ch_fix = LocationFixChannel(f"{ns}/location")
         for key in FORWARDED + ("diagnostics",):
-            name = contract.resolve(self.sim.topic(key).name, self.get_namespace())
-            self.channels[key] = foxglove.Channel(name, message_encoding="json")
+            topic = self.sim.topic(key)
+            self.channels[key] = ros2_channel(contract.resolve(topic.name, self.get_namespace()), topic.type)
         self.get_logger().info(f"foxglove server on {host}:{self.server.port}")
 
     def _foxglove(self, shapes, stamp_ns):
