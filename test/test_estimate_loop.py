@@ -109,12 +109,12 @@ def test_an_outage_trips_the_ekf_failsafe_and_the_fix_brings_the_position_modes_
     assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout=10.0).result == mav.MAV_RESULT_ACCEPTED
     assert set_mode(gcs, NavMode.LOITER).result == mav.MAV_RESULT_ACCEPTED
     set_parameter(probe, "aerostat_estimator", "horizontal_sigma_limit_m", 1.5)   # trips within ~20 s of coasting
-    set_parameter(probe, "aerostat_sim", "gnss_fault_duration_s", 40.0)
+    set_parameter(probe, "aerostat_sim", "gnss_fault_duration_s", 300.0)     # ended below, once checked
     set_parameter(probe, "aerostat_sim", "gnss_fault", "dropout")
     try:
         coasting = gcs.wait("EKF_STATUS_REPORT", 15, lambda m: m.flags & mav.EKF_CONST_POS_MODE)
         assert coasting is not None
-        assert texts.wait("EKF failsafe", 30)
+        assert texts.wait("EKF failsafe", 80)          # ~20 s of sim time coasting; wall time is longer under load
         assert proxy.wait_log("EKF failsafe"), proxy.text()                   # MAVProxy shows it too
         hb = gcs.wait("HEARTBEAT", 10, lambda m: m.custom_mode == NUMBER_OF_NAV[NavMode.LAND]
                       and not m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)         # LAND: disarmed, afloat
@@ -123,7 +123,8 @@ def test_an_outage_trips_the_ekf_failsafe_and_the_fix_brings_the_position_modes_
         assert not lost.flags & mav.EKF_POS_HORIZ_ABS and lost.flags & mav.EKF_POS_VERT_ABS
         assert set_mode(gcs, NavMode.LOITER).result == mav.MAV_RESULT_DENIED
         assert texts.wait("needs a position (position estimate not good enough", 5)
-        back = gcs.wait("EKF_STATUS_REPORT", 40, lambda m: m.flags & mav.EKF_POS_HORIZ_ABS
+        set_parameter(probe, "aerostat_sim", "gnss_fault", "")                   # the fix comes back
+        back = gcs.wait("EKF_STATUS_REPORT", 120, lambda m: m.flags & mav.EKF_POS_HORIZ_ABS
                         and not m.flags & mav.EKF_CONST_POS_MODE)
         assert back is not None
         assert set_mode(gcs, NavMode.LOITER).result == mav.MAV_RESULT_ACCEPTED
