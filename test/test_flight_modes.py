@@ -289,3 +289,33 @@ def test_mavproxy_loads_a_waypoint_file_lists_it_and_switches_auto_loiter_rtl(fl
         assert mode_of(gcs, 10, lambda m: m == "RTL") == "RTL", proxy.text()
     finally:
         proxy.stop()
+
+
+def test_mavproxy_loads_a_file_whose_item_0_is_home_in_ardupilots_convention(flying, tmp_path):
+    """MIS_ITEM0_HOME 1: item 0 of MAVProxy's file (a home line at 0, 0) is home, not flown and not refused; the
+    vehicle sends its own home back as item 0, and AUTO starts at item 1."""
+    gcs = flying["gcs"]
+    fresh_start(gcs)
+    lines = ["QGC WPL 110", "0\t1\t0\t16\t0\t0\t0\t0\t0.00000000\t0.00000000\t0.0\t1"]
+    for seq, (n, e) in enumerate([(20.0, 0.0), (20.0, 20.0)], start=1):
+        lat, lon, _ = pymap3d.ned2geodetic(n, e, 0.0, *HOME)
+        lines.append(f"{seq}\t0\t3\t16\t0\t0\t0\t0\t{lat:.8f}\t{lon:.8f}\t0.0\t1")
+    wp_file = tmp_path / "ardupilot.txt"
+    wp_file.write_text("\n".join(lines) + "\n")
+    with params_set(gcs, MIS_ITEM0_HOME=1.0):
+        proxy = MavProxy(flying["ports"]["mavproxy"], tmp_path)
+        try:
+            assert proxy.wait_log("Detected vehicle 1:1"), proxy.text()
+            proxy.send(f"wp load {wp_file}")
+            assert proxy.wait_log("Sent all 3 waypoints") or proxy.wait_log("Loaded 3 waypoints"), proxy.text()
+            assert "upload refused" not in proxy.text()
+            gcs.drain()
+            gcs.mav.mission_request_int_send(1, 1, 0, mav.MAV_MISSION_TYPE_MISSION)
+            home = gcs.wait("MISSION_ITEM_INT", 5)
+            assert home is not None and (home.x, home.y) == latlon_e7(0.0, 0.0)      # the vehicle's home, not 0, 0
+            proxy.send("mode AUTO")
+            assert mode_of(gcs, 10, lambda m: m == "AUTO") == "AUTO", proxy.text()
+            current = gcs.wait("MISSION_CURRENT", 5, lambda m: m.seq == 1)
+            assert current is not None and current.total == 3
+        finally:
+            proxy.stop()

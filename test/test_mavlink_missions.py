@@ -193,6 +193,35 @@ def test_auto_flies_the_uploaded_mission_reporting_each_item_then_rtl_brings_it_
     assert (home.latitude, home.longitude) == pytest.approx(latlon(-30, 20), abs=60)     # the float32 above
 
 
+def test_item_0_is_home_in_ardupilots_convention_and_flown_in_px4s():
+    """MAVProxy's file: item 0 the home line (here at 0, 0, as a ground station without a home writes it), then two
+    waypoints.  With MIS_ITEM0_HOME it is taken as home: accepted, not flown, sent back as the vehicle's home; the
+    others keep their numbers.  Without it (the failing case) the line at 0, 0 is refused as too far away."""
+    def mission():
+        home_line = mav.MAVLink_mission_item_int_message(1, 1, 0, mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_NAV_WAYPOINT, 1,
+                                                         1, 0, 0, 0, 0, 0, 0, 0.0, MISSION)
+        return [home_line, item(1, n=30.0, e=0.0), item(2, n=30.0, e=30.0)]
+
+    v, clock, _ = make_vehicle()
+    pose(v, 0.0)
+    assert upload(v, mission()) != mav.MAV_MISSION_ACCEPTED and v.missions.counters["uploads_refused"] == 1
+    assert any("over 1000 km from home" in m.text for m in v.due() if m.get_type() == "STATUSTEXT")
+    v.config.mission_item0_home = True
+    assert upload(v, mission()) == mav.MAV_MISSION_ACCEPTED
+    got = download(v)
+    assert [g[0] for g in got] == [0, 1, 2] and got[0][2:4] == latlon(0.0, 0.0)      # home, not 0, 0
+    assert got[1][2:4] == latlon(30.0, 0.0)
+    v.telemetry.armed = True
+    (ack,) = command(v, mav.MAV_CMD_MISSION_START, 0, 2)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
+    reached, current = [], set()
+    for out in fly(v, clock, 120):
+        reached += [m.seq for m in out if m.get_type() == "MISSION_ITEM_REACHED"]
+        current |= {m.seq for m in out if m.get_type() == "MISSION_CURRENT"}
+    assert reached == [1, 2] and 0 not in current               # home is neither flown nor the current item
+    assert np.linalg.norm(v.telemetry.position_ned_m - (30.0, 30.0, 0.0)) < 6.0
+
+
 def test_mission_start_and_auto_need_what_they_need():
     v, _, _ = make_vehicle()
     pose(v, 0.0)

@@ -104,6 +104,12 @@ class Jump:
             raise MissionRejected(f"repeat {self.repeat}", "param2")
 
 
+@dataclass(frozen=True)
+class HomeItem:
+    """Item 0 of a mission in ArduPilot's convention (MAVProxy's wp load, QGroundControl with an ArduPilot
+    vehicle): the home position, not flown (the vehicle's home stays its own)."""
+
+
 NAV_ITEMS = (Waypoint, LoiterUnlimited, LoiterTime, ReturnToLaunch)
 
 
@@ -114,6 +120,8 @@ def check_mission(items) -> tuple:
     if len(items) > MAX_MISSION_ITEMS:
         raise MissionRejected(f"{len(items)} items, at most {MAX_MISSION_ITEMS}", "no_space")
     for seq, item in enumerate(items):
+        if isinstance(item, HomeItem) and seq != 0:
+            raise MissionRejected(f"item {seq}: only item 0 is the home position", "invalid")
         if not isinstance(item, Jump):
             continue
         if not 0 <= item.target < len(items) or item.target == seq:

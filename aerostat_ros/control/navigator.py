@@ -24,8 +24,8 @@ from aerostat_ros.validation import checked_vector
 
 from .controller import IdleSetpoint, PathSetpoint, PositionSetpoint, VelocitySetpoint
 from .fence import Fence
-from .mission_items import (NAV_ITEMS, ChangeSpeed, Jump, LoiterTime, LoiterUnlimited, MissionRejected,
-                            ReturnToLaunch, Waypoint, check_mission, checked_position, checked_yaw)
+from .mission_items import (NAV_ITEMS, ChangeSpeed, HomeItem, Jump, LoiterTime, LoiterUnlimited,
+                            MissionRejected, ReturnToLaunch, Waypoint, check_mission, checked_position, checked_yaw)
 
 LOITER_MAX_LEAD_S = 10.0          # the sticks move the loiter target at most this many seconds of stick rate ahead
 HOME_REACHED_M = 5.0              # RTL: within this of home it loiters there
@@ -383,6 +383,9 @@ class Navigator:
             if isinstance(item, ChangeSpeed):
                 self.speed_mps = item.speed_mps
                 self._reached_and_next()
+                continue
+            if isinstance(item, HomeItem):              # ArduPilot's item 0: not flown, not reported
+                p.current += 1
                 continue
             if isinstance(item, Jump):
                 done = p.jumps_done.get(p.current, 0)

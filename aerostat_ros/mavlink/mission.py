@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 from aerostat_ros import frames
 from aerostat_ros.control.fence import Fence
-from aerostat_ros.control.mission_items import (MAX_MISSION_ITEMS, ChangeSpeed, Jump, LoiterTime, LoiterUnlimited,
-                                                MissionRejected, ReturnToLaunch, Waypoint, check_mission)
+from aerostat_ros.control.mission_items import (MAX_MISSION_ITEMS, ChangeSpeed, HomeItem, Jump, LoiterTime,
+                                                LoiterUnlimited, MissionRejected, ReturnToLaunch, Waypoint,
+                                                check_mission)
 
 from . import mavlink2 as mav
 
@@ -219,13 +220,16 @@ class Upload:
 class MissionProtocol:
     """One per vehicle.  ``load(mission_type, assembled)`` hands a finished upload over (it may raise
     MissionRejected); ``geo()`` gives the frame for converting positions; ``tell(text)`` tells the ground
-    stations why an upload was refused or cancelled."""
+    stations why an upload was refused or cancelled; ``home_item()`` is the home position as a mission's item 0
+    when missions follow ArduPilot's convention (item 0 is home: taken as such on upload, not flown, and sent as
+    the vehicle's home on download), else None."""
 
-    def __init__(self, load, geo, clock, tell):
+    def __init__(self, load, geo, clock, tell, home_item=lambda: None):
         self.load = load
         self.geo = geo
         self.clock = clock
         self.tell = tell
+        self.home_item = home_item
         self.stored = {t: [] for t in TYPES}       # mission type -> [RawItem] as loaded
         self.upload = None
         self.counters = {"uploads": 0, "uploads_refused": 0, "items_rejected": 0, "upload_timeouts": 0,
@@ -278,7 +282,10 @@ class MissionProtocol:
             return
         item = RawItem.of(msg)
         try:
-            up.converted.append(convert(item, up.mission_type, self.geo()))
+            if up.mission_type == MISSION and msg.seq == 0 and self.home_item() is not None:
+                up.converted.append(HomeItem())       # ArduPilot's item 0: home, whatever it says (often 0, 0)
+            else:
+                up.converted.append(convert(item, up.mission_type, self.geo()))
         except MissionRejected as exc:
             self.counters["items_rejected"] += 1
             self.upload = None
@@ -336,6 +343,8 @@ class MissionProtocol:
             self._ack(reply, partner, mav.MAV_MISSION_INVALID_SEQUENCE, mt)
             return
         item = items[msg.seq]
+        home = self.home_item() if mt == MISSION and msg.seq == 0 else None
+        item = home if home is not None else item            # item 0 is the vehicle's home, as ArduPilot sends it
         reply(item.message(*partner, mt) if as_int else item.float_message(*partner, mt))
 
     def on_clear(self, msg, reply):

@@ -30,7 +30,7 @@ from . import ftp, guided
 from . import messages as build
 from . import mavlink2 as mav
 from .commands import Commands
-from .mission import FENCE, MISSION, RALLY, Geo, MissionProtocol
+from .mission import FENCE, MISSION, RALLY, Geo, MissionProtocol, RawItem
 from .modes import (BLIMP_MODES, MODE_OF_NUMBER, NUMBER_OF_NAV, ModeDenied, available_modes_monitor, base_mode,
                     current_mode)
 from .param_protocol import ParameterStore, ParamProtocol
@@ -58,6 +58,7 @@ class VehicleConfig:
     home_lat_deg: float = 31.025
     home_lon_deg: float = 121.433
     home_alt_m: float = 0.0               # the model's altitude (the bridge passes it: demo_15m flies at sea level)
+    mission_item0_home: bool = False      # ArduPilot's mission convention: item 0 is home, not flown
     thrust_max_n: float = 100.0
     manual_max_force_n: float = 50.0
     manual_max_moment_nm: float = 300.0
@@ -130,7 +131,7 @@ class Vehicle:
         self.nav = Navigator(config.nav)
         self.link = LinkWatch(self.nav)           # the ground-station link's time-outs, on this clock
         self.counters = Counters()
-        self.missions = MissionProtocol(self._load_mission, self.geo, self.clock, self.status_text)
+        self.missions = MissionProtocol(self._load_mission, self.geo, self.clock, self.status_text, self._home_item)
         self.params = ParamProtocol(params or ParameterStore(), self.clock, self._param_refused)
         self.schedule = StreamSchedule(self.clock, config.rates_hz)
         self.commands = Commands(self)
@@ -343,6 +344,15 @@ class Vehicle:
     def geo(self) -> Geo:
         c = self.config
         return Geo(c.home_lat_deg, c.home_lon_deg, c.home_alt_m, self.geodetic(self.nav.home_ned_m)[2])
+
+    def _home_item(self):
+        """The home position as a mission's item 0 (a NAV_WAYPOINT, global), when missions follow ArduPilot's
+        convention; else None."""
+        if not self.config.mission_item0_home:
+            return None
+        lat, lon, alt = self.geodetic(self.nav.home_ned_m)
+        return RawItem(0, mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0, 0.0,
+                       int(round(lat * 1e7)), int(round(lon * 1e7)), float(alt))
 
     def _load_mission(self, mission_type, assembled):
         if mission_type == MISSION:

@@ -132,7 +132,7 @@ class MavlinkBridgeNode(CheckedParameters, Node):
         self.frame_prefix = p["frame_prefix"]
         config = VehicleConfig(
             system_id=p["system_id"], home_lat_deg=p["home_lat_deg"], home_lon_deg=p["home_lon_deg"],
-            home_alt_m=p["home_alt_m"], thrust_max_n=model.thrust_max_n,
+            home_alt_m=p["home_alt_m"], thrust_max_n=model.thrust_max_n, mission_item0_home=p["mission_item0_home"],
             manual_max_force_n=p["manual_max_force_n"], manual_max_moment_nm=p["manual_max_moment_nm"],
             manual_timeout_s=p["manual_timeout_s"], manual_z_center=p["manual_z_center"],
             nav=NavConfig(**{f: p[name] for name, f in NAV_FIELDS.items()}), state_source=p["state_source"],
@@ -202,7 +202,8 @@ class MavlinkBridgeNode(CheckedParameters, Node):
                 name = prm.name[len("rate_"):-len("_hz")]
                 c.rates_hz[name] = prm.value
                 self.vehicle.set_rate(name, prm.value)
-            elif prm.name in ("manual_max_force_n", "manual_max_moment_nm", "manual_timeout_s", "manual_z_center"):
+            elif prm.name in ("manual_max_force_n", "manual_max_moment_nm", "manual_timeout_s", "manual_z_center",
+                              "mission_item0_home"):
                 setattr(c, prm.name, prm.value)
             elif prm.name in NAV_FIELDS:
                 setattr(c.nav, NAV_FIELDS[prm.name], prm.value)

@@ -78,6 +78,9 @@ PARAMS = (
           unit="rad/s", low=0.0, high=2.0, mavlink_id="NAV_YAWRATE_MAX"),
     Param("nav_loiter_speed_mps", 0.5, "LOITER: a full stick moves the target this fast",
           unit="m/s", low=0.0, high=20.0, mavlink_id="NAV_LOIT_SPD"),
+    Param("mission_item0_home", False, "item 0 of a mission is the home position, not flown, as ArduPilot vehicles "
+          "take it (MAVProxy's wp load and wp save, QGroundControl with an ArduPilot vehicle); false: every item is "
+          "flown, as PX4's and MAVSDK's missions are", mavlink_id="MIS_ITEM0_HOME"),
     Param("fence_enable", False, "check the fence (uploaded polygons and circles, fence_radius_m)",
           mavlink_id="FENCE_ENABLE"),
     Param("fence_action", 1, "on a fence breach: 0 report only, 1 RTL, 2 LAND",
