@@ -132,7 +132,7 @@ topics:
     frame: odom
     qos: {reliability: reliable, depth: 10}
     fields:
-      vector: {unit: m/s, meaning: "a wind that replaces the sim's wind field while it is fresh (wind_input_timeout_s of sim time since it arrived), odom (ENU); frame_id must be the odom frame (with the frame prefix) or empty", range: [-100.0, 100.0]}
+      vector: {unit: m/s, meaning: "a wind that replaces the sim's wind field while it is fresh (wind_input_timeout_s of sim time since it arrived), followed at most 0.2 m/s^2, odom (ENU); frame_id must be the odom frame (with the frame prefix) or empty", range: [-100.0, 100.0]}
   imu:
     name: imu/data
     type: sensor_msgs/msg/Imu

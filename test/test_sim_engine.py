@@ -8,6 +8,7 @@ import pytest
 from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
+from aerostat_ros.model.wind import MAX_WIND_MPS
 from aerostat_ros.model.state import make_state
 from aerostat_ros.sim.engine import CommandRejected, SimEngine
 
@@ -121,3 +122,48 @@ def test_a_faulted_model_is_not_armed_until_reset_and_disarming_is_always_taken(
     assert "model fault, reset first" in refusal and not eng.armed
     eng.reset()
     assert eng.arm(True) == "" and eng.armed
+
+
+def _flown_on_inputs(inputs, seconds, rate=None, every_s=0.1):
+    """An engine at rest fed wind inputs (a function of sim time, NED) every ``every_s``; (engine, winds)."""
+    import aerostat_ros.sim.engine as engine_module
+
+    saved = engine_module.WIND_INPUT_MAX_RATE_MPS2
+    if rate is not None:
+        engine_module.WIND_INPUT_MAX_RATE_MPS2 = rate
+    try:
+        e = SimEngine(preset("demo_15m"), 200.0, command_timeout_s=1e9, wind_input_timeout_s=1.0)
+        winds = []
+        while e.t_s < seconds and e.fault is None:
+            e.wind_input(inputs(e.t_s))
+            e.step(int(round(every_s * 200)))
+            winds.append(e.wind_ned_mps.copy())
+        return e, np.array(winds)
+    finally:
+        engine_module.WIND_INPUT_MAX_RATE_MPS2 = saved
+
+
+def test_an_external_wind_follows_its_input_at_the_bounded_rate():
+    from aerostat_ros.sim.engine import WIND_INPUT_MAX_RATE_MPS2 as RATE
+
+    e, winds = _flown_on_inputs(lambda t: [10.0, 0.0, 0.0], 150.0)
+    assert np.all(np.linalg.norm(np.diff(winds, axis=0), axis=1) <= RATE * 0.1 + 1e-12)
+    assert winds[9, 0] == pytest.approx(RATE * 1.0, abs=1e-9)               # 1 s in: RATE m/s of the 10
+    np.testing.assert_allclose(winds[-1], [10.0, 0.0, 0.0])                  # there after 10 / RATE s
+
+
+@pytest.mark.parametrize("inputs, seconds", [
+    (lambda t: [MAX_WIND_MPS, 0.0, 0.0], 1050.0),                             # the largest input there is
+    (lambda t: [0.0, 0.0, MAX_WIND_MPS if t % 1.8 < 0.9 else -MAX_WIND_MPS], 300.0),   # bang-bang at the swing
+    (lambda t: [MAX_WIND_MPS if t % 200.0 < 100.0 else -MAX_WIND_MPS, 0.0, 0.0], 800.0),
+    (lambda t: [MAX_WIND_MPS if int(t) % 2 else -MAX_WIND_MPS, 0.0, 0.0], 200.0),       # the attack's +-99
+])
+def test_no_wind_input_within_the_range_faults_the_model(inputs, seconds):
+    e, _ = _flown_on_inputs(inputs, seconds)
+    assert e.fault is None and e.t_s >= seconds - 1e-9
+
+
+def test_an_input_followed_faster_than_the_bound_faults_the_model():
+    """The failing case: the attack's +-100 m/s switched each second, followed at 1 m/s^2, lays the sling flat."""
+    e, _ = _flown_on_inputs(lambda t: [MAX_WIND_MPS if int(t) % 2 else -MAX_WIND_MPS, 0.0, 0.0], 200.0, rate=1.0)
+    assert e.fault is not None

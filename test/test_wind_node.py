@@ -103,11 +103,20 @@ def test_wind_parameters_change_it_live_and_bad_ones_are_refused(probe, sim):
     assert probe.wait_for(lambda: diag(probe).get("wind_turbulence") == "moderate", 5)
 
 
-def test_wind_input_overrides_while_fresh_then_times_out(probe, sim):
+def test_wind_input_is_followed_at_the_bounded_rate_while_fresh_then_the_field_again(probe, sim):
+    """The input (1, 2, 0.5) over the field's (-2, 0, 0), ENU: the wind heads for it at 0.1 m/s^2 while it is fresh
+    (1.5 s), then back to the field at the same rate, which takes over again where they meet."""
+    from aerostat_ros.sim.engine import WIND_INPUT_MAX_RATE_MPS2 as RATE
+
+    field = np.array([-2.0, 0.0, 0.0])
+    toward = (np.array([1.0, 2.0, 0.5]) - field) / np.linalg.norm(np.array([1.0, 2.0, 0.5]) - field)
     send_wind(probe, 1.0, 2.0, 0.5)
     assert probe.wait_for(lambda: diag(probe).get("wind_inputs_accepted") == "1", 5)
-    np.testing.assert_allclose(enu(step(probe)), [1.0, 2.0, 0.5])            # 1 s later: still fresh (1.5 s)
-    np.testing.assert_allclose(enu(step(probe)), [-2.0, 0.0, 0.0], atol=1e-12)   # 2 s: stale, the field again
+    np.testing.assert_allclose(enu(step(probe)), field + RATE * 1.0 * toward, atol=1e-9)    # 1 s: RATE m/s of it
+    # fresh to 1.5 s (the step that starts there included), then back at the same rate
+    np.testing.assert_allclose(enu(step(probe)), field + RATE * 1.0 * toward, atol=2.5 * RATE / 200)
+    step(probe)
+    np.testing.assert_allclose(enu(step(probe)), field, atol=1e-12)                         # the field again
 
 
 def test_bad_wind_input_is_rejected_counted_and_the_wind_kept(probe, sim):

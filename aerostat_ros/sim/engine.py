@@ -39,6 +39,15 @@ class Counters:
     gusts: int = 0
 
 
+# An external wind (wind/input) is samples of the air around the hull, not a force: the wind acting follows them at
+# most this fast (m/s^2), a change of the air mass around a 15-36 m hull, not a jump of one physics step.  Then no
+# input faults the model: the demo model takes any input up to the 100 m/s limit, held or switched between +-100
+# at any period (test_sim_engine); followed at 1 m/s^2, +-100 switched each second lays its sling flat in 9 s.
+# Sharper gusts are the wind field's (wind/trigger_gust, the Dryden turbulence).
+WIND_INPUT_MAX_RATE_MPS2 = 0.2
+ZERO_PROFILE = np.array([[0.0, 0.0, 0.0, 0.0]])    # a mean of nothing: the series is the whole wind
+
+
 class SimEngine:
     """Fixed-step RK4 of the aerostat with its thruster actuators."""
 
@@ -94,7 +103,8 @@ class SimEngine:
         self.fault: ModelFault | None = None
         self.wrench = np.zeros(WRENCH_SIZE)
         self.aux = np.zeros(AUX_SIZE)
-        self.wind_input_ned_mps = np.zeros(3)
+        self.wind_input_ned_mps = np.zeros(3)   # the last input: where the external wind is heading
+        self._input_wind = None                 # the external wind acting now (None: the field's)
         self._wind_accel = np.zeros(3)          # the wind's acceleration over the last step (the IMU's truth)
         self.last_wind_input_t_s = -math.inf
         self._triggered_gusts = []
@@ -117,6 +127,7 @@ class SimEngine:
         the old time are forgotten (thrust zero until the next command), the turbulence starts again from its seed."""
         self.last_command_t_s = -math.inf
         self.last_wind_input_t_s = -math.inf
+        self._input_wind = None
         self._triggered_gusts = []
         self.start_at(0)
 
@@ -187,6 +198,8 @@ class SimEngine:
         except WindRejected:
             self.counters.wind_inputs_rejected += 1
             raise
+        if self._input_wind is None:            # it starts from the wind acting now: no jump
+            self._input_wind = np.array(self.wind_ned_mps, dtype=float)
         self.wind_input_ned_mps = w
         self.last_wind_input_t_s = self.t_s
         self.counters.wind_inputs_accepted += 1
@@ -198,10 +211,30 @@ class SimEngine:
 
     def _hold_wind_now(self):
         """The model's wind set to what acts at this instant (for the outputs between steps)."""
-        if self.wind_input_fresh:
-            self.model.set_wind(self.wind_input_ned_mps)
+        if self._input_wind is not None:
+            self.model.set_wind(self._input_wind)
         else:
             self.model.set_wind(self.wind.mean.at(self.altitude_m) + self.wind.peek())
+
+    def _slewed_input(self, field_series, chunk: int) -> np.ndarray:
+        """(chunk + 1, 3) NED: the external wind over the chunk, each step at most WIND_INPUT_MAX_RATE_MPS2 * dt
+        toward the input while it is fresh, toward the field (its mean here plus its time-varying part) once it is
+        not; the field takes over again when the two meet."""
+        out = np.empty((chunk + 1, 3))
+        w = out[0] = self._input_wind                # now; the rows after it are the steps to come
+        step = WIND_INPUT_MAX_RATE_MPS2 * self.dt
+        fresh = self.wind_input_fresh
+        mean = self.wind.mean.at(self.altitude_m)
+        met = False
+        for k in range(1, chunk + 1):
+            target = self.wind_input_ned_mps if fresh else mean + field_series[k]
+            d = target - w
+            n = float(np.linalg.norm(d))
+            met = n <= step
+            w = target if met else w + d * (step / n)
+            out[k] = w
+        self._input_wind = None if (met and not fresh) else w.copy()
+        return out
 
     @property
     def wind_ned_mps(self) -> np.ndarray:
@@ -275,9 +308,9 @@ class SimEngine:
                 chunk = max(1, min(chunk, to_expiry + 1))
             series = self.wind.advance(chunk)      # the field keeps time even while an input replaces it
             profile = self.wind.profile
-            if fresh:
-                series = np.zeros((chunk + 1, 3))
-                profile = np.array([[0.0, *self.wind_input_ned_mps]])
+            if self._input_wind is not None:       # the external wind, slewed (WIND_INPUT_MAX_RATE_MPS2)
+                series = self._slewed_input(series, chunk)
+                profile = ZERO_PROFILE
             try:
                 steps = self.model.step_in_place(self.x, self.wrench, self.dt, chunk, self.t_s, series, profile)
             except ModelFault as fault:           # x is the last good state, `good` steps into the chunk
