@@ -2,6 +2,7 @@
 against the live sim (and allocator), all on loopback ports of their own."""
 
 import asyncio
+import json
 import math
 import os
 import random
@@ -19,6 +20,7 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 
 from aerostat_ros import contract, frames
+from aerostat_ros.mavlink import component_info  # noqa: F401 - COMPONENT_METADATA for this process's parser
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.nodes.common import seconds_of
 from mavlink_helpers import GroundStation, MavProxy, free_udp_ports
@@ -176,7 +178,8 @@ def test_every_command_long_gets_an_ack_known_or_not(stack):
         (mav.MAV_CMD_NAV_LAND, [], mav.MAV_RESULT_ACCEPTED),
         (mav.MAV_CMD_DO_SET_MODE, [mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1], mav.MAV_RESULT_ACCEPTED),
         (mav.MAV_CMD_REQUEST_MESSAGE, [mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION], mav.MAV_RESULT_ACCEPTED),
-        (mav.MAV_CMD_REQUEST_MESSAGE, [397], mav.MAV_RESULT_UNSUPPORTED),          # COMPONENT_METADATA
+        (mav.MAV_CMD_REQUEST_MESSAGE, [397], mav.MAV_RESULT_ACCEPTED),             # COMPONENT_METADATA
+        (mav.MAV_CMD_REQUEST_MESSAGE, [395], mav.MAV_RESULT_UNSUPPORTED),          # COMPONENT_INFORMATION (old)
         (mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, [1], mav.MAV_RESULT_ACCEPTED),
         (mav.MAV_CMD_SET_MESSAGE_INTERVAL, [mav.MAVLINK_MSG_ID_VFR_HUD, 500_000], mav.MAV_RESULT_ACCEPTED),
         (mav.MAV_CMD_SET_MESSAGE_INTERVAL, [mav.MAVLINK_MSG_ID_VFR_HUD, 0], mav.MAV_RESULT_ACCEPTED),
@@ -656,3 +659,89 @@ def test_the_home_altitude_is_the_models_unless_given(stack, tmp_path):
     finally:
         for p in procs:
             p.stop()
+
+
+# --- the component information protocol, as QGroundControl fetches it ---------------------------------------------
+def ftp_send(gcs, seq, opcode, session=0, offset=0, size=None, data=b""):
+    from aerostat_ros.mavlink.ftp import FTP_HEADER, FTP_PAYLOAD
+
+    body = FTP_HEADER.pack(seq, session, opcode, len(data) if size is None else size, 0, 0, 0, offset) + data
+    gcs.mav.file_transfer_protocol_send(0, 1, 1, list(body) + [0] * (FTP_PAYLOAD - len(body)))
+
+
+def ftp_replies(gcs, opcode, until, timeout=5.0):
+    """(header fields, data) of the FTP replies to ``opcode`` until ``until(replies)``."""
+    from aerostat_ros.mavlink.ftp import FTP_HEADER
+
+    out = []
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not until(out):
+        m = gcs.wait("FILE_TRANSFER_PROTOCOL", 0.5)
+        if m is None:
+            continue
+        payload = bytes(m.payload)
+        head = FTP_HEADER.unpack_from(payload)          # seq, session, opcode, size, req_opcode, burst, pad, offset
+        if head[4] == opcode:
+            out.append((head, payload[FTP_HEADER.size:FTP_HEADER.size + head[3]]))
+    return out
+
+
+def ftp_fetch(gcs, uri):
+    """A file by its mftp:// URI as QGroundControl's FTP manager reads it: open, burst reads to its size, close."""
+    from aerostat_ros.mavlink import ftp
+
+    assert uri.startswith("mftp://"), uri
+    ftp_send(gcs, 1, ftp.OP_OPEN_FILE_RO, data=uri[len("mftp://"):].encode())
+    (head, data), = ftp_replies(gcs, ftp.OP_OPEN_FILE_RO, lambda r: r)
+    assert head[2] == ftp.FTP_OP_ACK, data
+    session, size = head[1], struct.unpack("<I", data)[0]
+    content = b""
+    while len(content) < size:
+        ftp_send(gcs, 2, ftp.OP_BURST_READ_FILE, session=session, offset=len(content), size=239)
+        for h, chunk in ftp_replies(gcs, ftp.OP_BURST_READ_FILE, lambda r: r and r[-1][0][5], 10.0):
+            assert h[2] == ftp.FTP_OP_ACK and h[7] == len(content), (h, chunk)
+            content += chunk
+    ftp_send(gcs, 3, ftp.OP_READ_FILE, session=session, offset=size, size=239)         # past the end: EOF
+    (head, data), = ftp_replies(gcs, ftp.OP_READ_FILE, lambda r: r)
+    assert head[2] == ftp.FTP_OP_NAK and data == bytes([ftp.ERR_EOF])
+    ftp_send(gcs, 4, ftp.OP_TERMINATE_SESSION, session=session)
+    (head, _), = ftp_replies(gcs, ftp.OP_TERMINATE_SESSION, lambda r: r)
+    assert head[2] == ftp.FTP_OP_ACK
+    return content
+
+
+def test_component_metadata_gives_every_parameter_its_description_unit_and_range(stack):
+    """COMPONENT_METADATA names the general metadata file, that names the parameter metadata; both come over
+    MAVLink FTP with the CRCs they were announced with, and every parameter the vehicle lists is described from the
+    one parameter table."""
+    from aerostat_ros.mavlink.component_info import crc32
+    from aerostat_ros.parameters.bridge import mavlink_table
+
+    gcs = stack["gcs"]
+    gcs.drain()
+    assert gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, 397).result == mav.MAV_RESULT_ACCEPTED
+    meta = gcs.wait("COMPONENT_METADATA", 5)
+    assert meta is not None and meta.uri.startswith("mftp://")
+    general_bytes = ftp_fetch(gcs, meta.uri)
+    assert crc32(general_bytes) == meta.file_crc
+    general = json.loads(general_bytes)
+    (params_type,) = [t for t in general["metadataTypes"] if t["type"] == 1]          # COMP_METADATA_TYPE_PARAMETER
+    params_bytes = ftp_fetch(gcs, params_type["uri"])
+    assert crc32(params_bytes) == params_type["fileCrc"]
+    described = {p["name"]: p for p in json.loads(params_bytes)["parameters"]}
+    table = mavlink_table()
+    assert set(described) == set(table)
+    rtf = described["SIM_RTF"]
+    assert (rtf["min"], rtf["max"], rtf["type"]) == (0.0, 10000.0, "Float") and rtf["shortDesc"]
+    for pid, (owner, p) in table.items():
+        d = described[pid]
+        assert d["shortDesc"] == p.description and d["units"] == p.unit, pid
+        if p.kind == "bool":
+            assert [v["value"] for v in d["values"]] == [0, 1], pid
+        elif p.low is not None:
+            assert (d["min"], d["max"]) == (float(p.low), float(p.high)), pid
+    # a file that is not there, and MAVProxy's parameter file, are still refused at once
+    from aerostat_ros.mavlink import ftp
+    ftp_send(gcs, 9, ftp.OP_OPEN_FILE_RO, data=b"@PARAM/param.pck")
+    (head, data), = ftp_replies(gcs, ftp.OP_OPEN_FILE_RO, lambda r: r)
+    assert head[2] == ftp.FTP_OP_NAK and data == bytes([ftp.ERR_FILE_NOT_FOUND])

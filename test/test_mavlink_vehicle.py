@@ -460,8 +460,8 @@ def ftp_request(opcode, seq=7, target=1):
     return mav.MAVLink_file_transfer_protocol_message(0, target, 1, list(body) + [0] * (FTP_PAYLOAD - len(body)))
 
 
-@pytest.mark.parametrize("opcode, reply_op, error", [(4, 129, 10), (3, 129, 10), (5, 129, 7), (15, 129, 7),
-                                                     (1, 128, None), (2, 128, None)])
+@pytest.mark.parametrize("opcode, reply_op, error", [(4, 129, 10), (3, 129, 10), (5, 129, 4), (15, 129, 4),
+                                                     (1, 129, 4), (2, 128, None), (6, 129, 7), (14, 129, 10)])
 def test_ftp_requests_are_answered_at_once_so_clients_fall_back(opcode, reply_op, error):
     from aerostat_ros.mavlink.ftp import FTP_HEADER
 
@@ -471,6 +471,40 @@ def test_ftp_requests_are_answered_at_once_so_clients_fall_back(opcode, reply_op
     assert (seq, op, req_op) == (8, reply_op, opcode)
     assert (bytes(ans.payload)[FTP_HEADER.size] if size else None) == error
     assert (ans.target_system, ans.target_component) == (255, 190)
+
+
+def test_the_ftp_server_reads_its_files_in_sessions_and_refuses_the_rest():
+    from aerostat_ros.mavlink import ftp
+
+    server = ftp.FtpServer({"/a.json": bytes(range(256)) * 3})          # 768 bytes: four messages of 239 at most
+
+    def request(opcode, session=0, offset=0, size=0, data=b""):
+        body = ftp.FTP_HEADER.pack(1, session, opcode, size or len(data), 0, 0, 0, offset) + data
+        msg = incoming(mav.MAVLink_file_transfer_protocol_message(0, 1, 1,
+                                                                  list(body) + [0] * (ftp.FTP_PAYLOAD - len(body))))
+        out = []
+        for a in server.answers(msg):
+            p = bytes(a.payload)
+            head = ftp.FTP_HEADER.unpack_from(p)
+            out.append((head, p[ftp.FTP_HEADER.size:ftp.FTP_HEADER.size + head[3]]))
+        return out
+
+    (head, data), = request(ftp.OP_OPEN_FILE_RO, data=b"a.json")
+    assert head[2] == ftp.FTP_OP_ACK and struct.unpack("<I", data)[0] == 768
+    session = head[1]
+    burst = request(ftp.OP_BURST_READ_FILE, session, offset=0)
+    assert [h[7] for h, _ in burst] == [0, 239, 478, 717] and [h[5] for h, _ in burst] == [0, 0, 0, 1]
+    assert b"".join(d for _, d in burst) == bytes(range(256)) * 3
+    (head, data), = request(ftp.OP_READ_FILE, session, offset=700, size=100)
+    assert head[2] == ftp.FTP_OP_ACK and data == (bytes(range(256)) * 3)[700:768]
+    assert request(ftp.OP_READ_FILE, session, offset=768, size=10)[0][1] == bytes([ftp.ERR_EOF])
+    assert request(ftp.OP_READ_FILE, session + 1, size=10)[0][1] == bytes([ftp.ERR_INVALID_SESSION])
+    for _ in range(ftp.MAX_SESSIONS - 1):
+        assert request(ftp.OP_OPEN_FILE_RO, data=b"/a.json")[0][0][2] == ftp.FTP_OP_ACK
+    assert request(ftp.OP_OPEN_FILE_RO, data=b"a.json")[0][1] == bytes([ftp.ERR_NO_SESSIONS])
+    assert request(ftp.OP_OPEN_FILE_RO, data=b"b.json")[0][1] == bytes([ftp.ERR_FILE_NOT_FOUND])
+    assert request(ftp.OP_RESET_SESSIONS)[0][0][2] == ftp.FTP_OP_ACK and server.sessions == {}
+    assert request(ftp.OP_TERMINATE_SESSION, session)[0][1] == bytes([ftp.ERR_INVALID_SESSION])
 
 
 def test_ftp_for_another_vehicle_or_too_short_is_counted_not_answered():

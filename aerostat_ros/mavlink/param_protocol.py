@@ -30,6 +30,12 @@ class ParameterStore:
         """Validate and apply; call done(ok, reason)."""
         done(False, "no parameters")
 
+    def metadata(self) -> list:
+        """What a ground station shows of each parameter (the component information's parameter file): dicts of
+        name (the MAVLink id), description, unit, min, max, default, kind (bool, integer, double), ros_name, node
+        and read_only."""
+        return []
+
 
 def param_set_value(value: float, param_type: int) -> float:
     """The number a PARAM_SET means.  The vehicle shows every parameter as REAL32, but a client that sends an

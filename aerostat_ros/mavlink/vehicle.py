@@ -5,7 +5,8 @@ through a reply callable and says which messages are due (``due``).
 
 A facade over modules of one job each: the flight modes and their encodings (modes), the stream schedule
 (streams), the message builders (messages), the command table (commands), position targets and manual control
-(guided), the parameter protocol (param_protocol), missions (mission) and FTP (ftp).  It keeps the state they share
+(guided), the parameter protocol (param_protocol), missions (mission), FTP (ftp) and the component information
+(component_info).  It keeps the state they share
 (telemetry, the navigator, the counters, the queue of messages for every ground station) and the one addressing
 rule.  Every time it reads is its injected clock's.
 
@@ -26,10 +27,12 @@ from aerostat_ros.control.link_watch import LinkWatch
 from aerostat_ros.control.navigator import EventKind, NavConfig, Navigator, NavMode, target_of
 from aerostat_ros.model.state import WRENCH_SIZE
 
-from . import ftp, guided
+from . import guided
 from . import messages as build
 from . import mavlink2 as mav
 from .commands import Commands
+from .component_info import MSG_ID_COMPONENT_METADATA, ComponentInformation
+from .ftp import FtpServer
 from .mission import FENCE, MISSION, RALLY, Geo, MissionProtocol, RawItem
 from .modes import (BLIMP_MODES, MODE_OF_NUMBER, NUMBER_OF_NAV, ModeDenied, available_modes_monitor, base_mode,
                     current_mode)
@@ -42,7 +45,8 @@ from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, c
                         check_time, check_wind)
 
 # what MAV_CMD_REQUEST_MESSAGE can ask for beyond the streams
-ON_REQUEST = (mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR)
+ON_REQUEST = (mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, mav.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR,
+              MSG_ID_COMPONENT_METADATA)
 # messages that signing lets through unsigned (link housekeeping only)
 UNSIGNED_ALLOWED = (mav.MAVLINK_MSG_ID_HEARTBEAT, mav.MAVLINK_MSG_ID_RADIO_STATUS)
 REFUSAL_TEXT_PERIOD_S = 5.0      # a stream of refused targets gets one STATUSTEXT per this period
@@ -133,6 +137,9 @@ class Vehicle:
         self.counters = Counters()
         self.missions = MissionProtocol(self._load_mission, self.geo, self.clock, self.status_text, self._home_item)
         self.params = ParamProtocol(params or ParameterStore(), self.clock, self._param_refused)
+        described = getattr(self.params.store, "metadata", list)()        # a store may describe nothing
+        self.component_info = ComponentInformation(described, ".".join(map(str, build.VERSION)))
+        self.ftp = FtpServer(self.component_info.files)
         self.schedule = StreamSchedule(self.clock, config.rates_hz)
         self.commands = Commands(self)
         self._refusal_texts = {}     # kind -> when its last STATUSTEXT went out
@@ -434,6 +441,7 @@ class Vehicle:
             mav.MAVLINK_MSG_ID_DEBUG_VECT: lambda: build.nacelle(t),
             mav.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: lambda: build.actuator_output_status(t),
             mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION: lambda: build.autopilot_version(self.uid),
+            MSG_ID_COMPONENT_METADATA: lambda: self.component_info.message(build.boot_ms(t)),
             mav.MAVLINK_MSG_ID_CURRENT_MODE: lambda: current_mode(self.mode),
             mav.MAVLINK_MSG_ID_WIND_COV: lambda: build.wind_cov(t, c),
             mav.MAVLINK_MSG_ID_WIND: lambda: build.wind(t),
@@ -529,10 +537,11 @@ class Vehicle:
         reply(self.build(mav.MAVLINK_MSG_ID_MISSION_CURRENT))
 
     def _on_file_transfer_protocol(self, msg, reply, broadcast):
-        answer = ftp.answer(msg)
-        if answer is None:
+        answers = self.ftp.answers(msg)
+        if answers is None:
             self.counters.malformed += 1
-        else:
+            return
+        for answer in answers:
             reply(answer)
 
     def _on_timesync(self, msg, reply, broadcast):

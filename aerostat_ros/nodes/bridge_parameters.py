@@ -55,6 +55,13 @@ class BridgeParameters(ParameterStore):
     def ids(self):
         return self._ids
 
+    def metadata(self):
+        """Each MAVLink parameter as its Param says it: the one table's description, unit, range and default."""
+        return [{"name": pid, "description": p.description, "unit": p.unit, "min": p.low, "max": p.high,
+                 "default": p.default, "kind": p.kind, "ros_name": p.name, "read_only": p.read_only,
+                 "node": "aerostat_sim" if owner == "sim" else "aerostat_mavlink_bridge"}
+                for pid, (owner, p) in self.table.items()]
+
     def value(self, pid):
         owner, p = self.table[pid]
         if owner == "bridge":
