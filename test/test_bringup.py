@@ -58,7 +58,8 @@ def diagnostics_stamps(names, timeout=20.0):
         rclpy.shutdown()
 
 
-def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
+def stack_config(tmp_path):
+    """A copy of the stack's parameter files whose bridge sends to a free port of its own: (folder, port)."""
     config = tmp_path / "config"
     config.mkdir()
     for node in STACK:
@@ -68,6 +69,11 @@ def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
     data = yaml.safe_load(bridge_file.read_text())
     data["/**/aerostat_mavlink_bridge"]["ros__parameters"]["endpoints"] = [f"udpout:127.0.0.1:{port}"]
     bridge_file.write_text(yaml.safe_dump(data))
+    return config, port
+
+
+def test_bringup_runs_the_whole_stack_and_a_ground_station_sees_it(tmp_path):
+    config, port = stack_config(tmp_path)
     viewer_file = config / "aerostat_viewer.yaml"
     view = yaml.safe_load(viewer_file.read_text())
     view["/**/aerostat_viewer"]["ros__parameters"]["foxglove_port"] = 0       # a free port: 8765 may be in use
@@ -200,15 +206,7 @@ def test_bringup_follows_a_spawn_and_a_delete(tmp_path):
     from aerostat_ros.stack import offboard_port
     from ros_helpers import Probe
 
-    config = tmp_path / "config"
-    config.mkdir()
-    for node in STACK:
-        (config / node.params_file).write_text((ROOT / "config" / node.params_file).read_text())
-    (port,) = free_udp_ports(1)
-    bridge_file = config / "aerostat_mavlink_bridge.yaml"
-    data = yaml.safe_load(bridge_file.read_text())
-    data["/**/aerostat_mavlink_bridge"]["ros__parameters"]["endpoints"] = [f"udpout:127.0.0.1:{port}"]
-    bridge_file.write_text(yaml.safe_dump(data))
+    config, port = stack_config(tmp_path)
     gcs, second = GroundStation(port), GroundStation(offboard_port(2))
     log = open(tmp_path / "bringup.log", "w")
     proc = subprocess.Popen([sys.executable, "-m", "aerostat_ros.nodes.bringup", "--no-view", "--duration", "120",
