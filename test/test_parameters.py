@@ -5,7 +5,7 @@ import pytest
 import yaml
 
 from aerostat_ros.cli import interface_docs
-from aerostat_ros.control.navigator import FENCE_ACTIONS, FS_GCS_ACTIONS
+from aerostat_ros.control.nav_modes import FENCE_ACTIONS, FS_GCS_ACTIONS
 from aerostat_ros.mavlink.streams import STREAMS
 from aerostat_ros.param import Param, by_name, markdown_table
 from aerostat_ros.parameters import bridge

@@ -5,7 +5,8 @@ clock, the vehicle's; the navigator it acts on runs on sim time."""
 
 from __future__ import annotations
 
-from .navigator import FS_GCS_ACTIONS, GUIDED, Navigator, NavMode
+from .nav_modes import FS_GCS_ACTIONS, GUIDED, NavMode
+from .navigator import Navigator
 
 VELOCITY_TARGET_TIMEOUT_S = 1.0   # an external velocity target older than this becomes zero velocity
 

@@ -5,7 +5,8 @@ controller: from the operator's requests (a mode, sticks, a go-to point, a missi
 decides what the controller should fly, as one of the controller's own setpoints (its ``guidance``): idle (MANUAL:
 the sticks fly the wrench), idle with a stop (LAND), a velocity, a position to hold, or a path with its speed.
 Each change is a new object; the adapter (the MAVLink bridge) sends it to the controller node.  The mission items
-are mission_items.py's, the fence fence.py's; the ground-station link's time-outs are link_watch.py's.
+are mission_items.py's, the fence fence.py's, the modes nav_modes.py's; the failsafes (fence, ground-station link,
+position estimate) are failsafes.py's, the ground-station link's time-outs link_watch.py's.
 
 Positions are NED metres from the fixed local origin (the odometry's); its one time base is sim time (holds, loiter
 times, the sticks' integration), from ``update``.
@@ -23,7 +24,9 @@ from aerostat_ros.model.geometry import rz
 from aerostat_ros.validation import checked_vector
 
 from .controller import IdleSetpoint, PathSetpoint, PositionSetpoint, VelocitySetpoint
+from .failsafes import Failsafes
 from .fence import Fence
+from .nav_modes import NEEDS_POSITION, NavMode
 from .mission_items import (NAV_ITEMS, ChangeSpeed, HomeItem, Jump, LoiterTime, LoiterUnlimited,
                             MissionRejected, ReturnToLaunch, Waypoint, check_mission, checked_position, checked_yaw)
 
@@ -32,20 +35,6 @@ HOME_REACHED_M = 5.0              # RTL: within this of home it loiters there
 FLOOR_ALT_M = -500.0              # no target below this, m above sea level (the Dead Sea's shore is at -430 m)
 CEILING_ALT_M = 80_000.0          # nor above the model's atmosphere (model/atmosphere.py: the ISA's closed form)
 
-
-class NavMode(Enum):
-    """The flight modes the navigator flies (the MAVLink vehicle numbers them as ArduPilot Blimp does)."""
-    LAND = "LAND"            # all thrust to zero, disarm: the aerostat floats (its safe state)
-    MANUAL = "MANUAL"        # sticks -> wrench; the controller is idle
-    VELOCITY = "VELOCITY"    # sticks (or a velocity target) -> body-frame velocity and yaw rate
-    LOITER = "LOITER"        # hold a position and heading; sticks and go-to move the target
-    RTL = "RTL"              # fly home at the cruise speed, then loiter there
-    AUTO = "AUTO"            # fly the mission
-    HOLD = "HOLD"            # loiter where it is (the mission paused)
-
-
-NEEDS_POSITION = (NavMode.VELOCITY, NavMode.LOITER, NavMode.RTL, NavMode.AUTO, NavMode.HOLD)
-GUIDED = (NavMode.VELOCITY, NavMode.LOITER, NavMode.AUTO, NavMode.HOLD)    # where the GCS failsafe acts
 
 # --- what the controller is to fly: the controller's own setpoints ----------------------------------------------
 Guidance = IdleSetpoint | VelocitySetpoint | PositionSetpoint | PathSetpoint
@@ -81,9 +70,6 @@ class NavConfig:
                                          # FLOOR_ALT_M..CEILING_ALT_M
 
 
-FENCE_ACTIONS = {0: None, 1: NavMode.RTL, 2: NavMode.LAND}
-FS_GCS_ACTIONS = {1: NavMode.RTL, 2: NavMode.LOITER}
-FS_EKF_ACTIONS = {0: None, 1: NavMode.LAND, 2: NavMode.MANUAL}
 
 
 class EventKind(Enum):
@@ -127,7 +113,7 @@ class MissionProgress:
     jumps_done: dict = field(default_factory=dict)
 
 
-class Navigator:
+class Navigator(Failsafes):
     """The modes, the mission in flight, the fence and the failsafes of one vehicle; ``guidance`` is what its
     controller is to fly, ``drain_events`` what its ground stations are to be told."""
 
@@ -479,63 +465,3 @@ class Navigator:
         self.loiter_target = target
         heading = self.target_heading_rad
         self._guide(PositionSetpoint(tuple(target.tolist()), heading if heading is not None else self.heading))
-
-    def _check_fence(self, t_s, pos, armed):
-        c = self.config
-        what = ""
-        if c.fence_enable:
-            what = self.fence.breach(pos[:2])
-            if not what and c.fence_radius_m > 0:
-                d = math.hypot(*(pos - np.asarray(self.home_ned_m))[:2])
-                if d > c.fence_radius_m:
-                    what = f"{d:.0f} m from home, max {c.fence_radius_m:g}"
-        if what and not self.fence_breached:
-            self.fence_breaches += 1
-            self.fence_breach_time_s = t_s
-            action = FENCE_ACTIONS.get(c.fence_action)
-            act = action is not None and armed and self.mode not in (NavMode.LAND, action)
-            self._text(f"Fence breach: {what}" + (f": {action.value}" if act else ""), "critical")
-            if act:
-                self._force_mode(action, "")
-        elif not what and self.fence_breached:
-            self._text("Fence: back inside")
-        self.fence_breached = what
-
-    # --- the ground-station link (its time-outs: link_watch.py) ----------------------------------------------
-    def gcs_lost(self, action: NavMode, silent_s: float, act: bool = True):
-        """The GCS failsafe: the ground station silent for ``silent_s``; ``action`` unless ``act`` is False (a
-        LOITER failsafe while loitering)."""
-        self.gcs_failsafe = True
-        self._text(f"GCS failsafe: no heartbeat for {silent_s:.1f} s: {action.value}", "critical")
-        if act:
-            self._force_mode(action, "")
-
-    def gcs_back(self):
-        self.gcs_failsafe = False
-        self._text("GCS failsafe cleared: ground station back", "notice")
-
-    # --- the position estimate (the EKF failsafe, as ArduPilot's) ----------------------------------------------
-    def ekf_lost(self, why: str):
-        """The position estimate is no longer good enough: a position mode is left for fs_ekf_action's mode (none:
-        report only); the failsafe stays until ``ekf_back``."""
-        self.ekf_failsafe = True
-        action = FS_EKF_ACTIONS.get(self.config.fs_ekf_action)
-        acting = action is not None and self.mode in NEEDS_POSITION
-        self._text(f"EKF failsafe: {why}" + (f": {action.value}" if acting else ""), "critical")
-        if acting:
-            self._force_mode(action, "")
-
-    def ekf_back(self, why: str = "position estimate good again"):
-        self.ekf_failsafe = False
-        self._text(f"EKF failsafe cleared: {why}", "notice")
-
-    @property
-    def failsafe(self) -> str:
-        """The failsafe in force ('' none)."""
-        if self.ekf_failsafe:
-            return "position estimate lost"
-        if self.gcs_failsafe:
-            return "ground station lost"
-        if self.fence_breached:
-            return f"fence: {self.fence_breached}"
-        return ""
