@@ -4,6 +4,7 @@ compiles and names only executables that exist."""
 
 import ast
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -91,8 +92,8 @@ def test_launch_file_compiles_and_names_existing_executables(workspace):
     path = ROOT / "launch" / "aerostat.launch.py"
     text = path.read_text()
     compile(ast.parse(text, filename=str(path)), str(path), "exec")
-    assert "from aerostat_ros.stack import plan" in text and "plan(" in text
-    for arg in ("namespace", "use_sim_time", "preset", "vehicles"):
+    assert re.search(r"from aerostat_ros\.stack import [^\n]*\bplan\b", text) and "plan(" in text
+    for arg in ("namespace", "use_sim_time", "preset", "vehicles", "spacing"):
         assert f'DeclareLaunchArgument("{arg}"' in text
     lib = workspace / "install" / "aerostat_ros" / "lib" / "aerostat_ros"
     assert all((lib / n.name).exists() for n in STACK)

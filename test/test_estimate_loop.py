@@ -29,7 +29,9 @@ def loop(ros, tmp_path_factory, request):
     logs = tmp_path_factory.mktemp("estimate_loop")
     raw, proxy = free_udp_ports(2)
     sim_time = ros_args(use_sim_time=True)
-    procs = [NodeProcess("aerostat_ros.nodes.sim_node", ros_args(start_armed=False, real_time_factor=4.0),
+    # a factor of 2: what a slow 2-core VM keeps with the whole stack (bench_stack_pace); at 4 the bridge, starved,
+    # hears the estimator too seldom and its EKF failsafe trips on "no estimator status"
+    procs = [NodeProcess("aerostat_ros.nodes.sim_node", ros_args(start_armed=False, real_time_factor=2.0),
                          logs / "sim.log"),
              NodeProcess("aerostat_ros.nodes.allocator_node", sim_time, logs / "allocator.log"),
              NodeProcess("aerostat_ros.nodes.estimator_node", sim_time, logs / "estimator.log"),
@@ -83,6 +85,17 @@ def set_mode(gcs, mode):
     return gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, NUMBER_OF_NAV[mode], timeout=10.0)
 
 
+def loiter_once_the_position_is_good(gcs, timeout=30.0):
+    """LOITER, asked again until the bridge has the estimator's word that the position is good (its status comes
+    once a second, the EKF_STATUS_REPORT's flags may be ahead of it)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if set_mode(gcs, NavMode.LOITER).result == mav.MAV_RESULT_ACCEPTED:
+            return True
+        time.sleep(0.5)
+    return False
+
+
 def test_the_ground_station_sees_the_estimate_its_flags_and_the_truth_beside_it(loop):
     gcs, probe = loop["gcs"], loop["probe"]
     ekf = gcs.wait("EKF_STATUS_REPORT", 30, lambda m: m.flags & mav.EKF_POS_HORIZ_ABS)
@@ -107,14 +120,16 @@ def test_an_outage_trips_the_ekf_failsafe_and_the_fix_brings_the_position_modes_
     assert proxy.wait_log("Detected vehicle 1:1"), proxy.text()
     assert gcs.wait("EKF_STATUS_REPORT", 30, lambda m: m.flags & mav.EKF_POS_HORIZ_ABS) is not None
     assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout=10.0).result == mav.MAV_RESULT_ACCEPTED
-    assert set_mode(gcs, NavMode.LOITER).result == mav.MAV_RESULT_ACCEPTED
+    assert loiter_once_the_position_is_good(gcs)
     set_parameter(probe, "aerostat_estimator", "horizontal_sigma_limit_m", 1.5)   # trips within ~20 s of coasting
     set_parameter(probe, "aerostat_sim", "gnss_fault_duration_s", 300.0)     # ended below, once checked
     set_parameter(probe, "aerostat_sim", "gnss_fault", "dropout")
     try:
+        # the texts first: a wait for another message drops the texts that come meanwhile, and the failsafe may
+        # trip within seconds (~15-20 s of sim time coasting)
+        assert texts.wait("EKF failsafe", 80)
         coasting = gcs.wait("EKF_STATUS_REPORT", 15, lambda m: m.flags & mav.EKF_CONST_POS_MODE)
-        assert coasting is not None
-        assert texts.wait("EKF failsafe", 80)          # ~20 s of sim time coasting; wall time is longer under load
+        assert coasting is not None                    # still coasting: the dropout goes on
         assert proxy.wait_log("EKF failsafe"), proxy.text()                   # MAVProxy shows it too
         hb = gcs.wait("HEARTBEAT", 10, lambda m: m.custom_mode == NUMBER_OF_NAV[NavMode.LAND]
                       and not m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)         # LAND: disarmed, afloat
@@ -127,7 +142,7 @@ def test_an_outage_trips_the_ekf_failsafe_and_the_fix_brings_the_position_modes_
         back = gcs.wait("EKF_STATUS_REPORT", 120, lambda m: m.flags & mav.EKF_POS_HORIZ_ABS
                         and not m.flags & mav.EKF_CONST_POS_MODE)
         assert back is not None
-        assert set_mode(gcs, NavMode.LOITER).result == mav.MAV_RESULT_ACCEPTED
+        assert loiter_once_the_position_is_good(gcs)
         assert gcs.wait("HEARTBEAT", 5, lambda m: m.custom_mode == NUMBER_OF_NAV[NavMode.LOITER]) is not None
         values = diagnostic_values(probe, "aerostat_estimator")
         assert values["gnss_fresh"] == "true" and math.isfinite(float(values["horizontal_sigma_m"]))

@@ -118,11 +118,11 @@ def test_a_sim_that_cannot_keep_its_pace_is_told_to_the_ground_station_and_diagn
         assert text is not None and text.severity == mav.MAV_SEVERITY_WARNING
         wait_diagnostic(probe, "aerostat_sim", "falling_behind", lambda v: v == "true", 10)
         _, st = diagnostic_status(probe, "aerostat_sim")
-        assert st.level == DiagnosticStatus.WARN and "falling behind" in st.message
-    finally:
+        assert st.level >= DiagnosticStatus.WARN          # WARN (or a WARN of its own, such as a stale command)
         set_sim_parameter(stack, "real_time_factor", 0.5)
-    assert gcs.wait("STATUSTEXT", 20, lambda m: m.text == "Sim keeping pace again") is not None
-    set_sim_parameter(stack, "real_time_factor", 1.0)
+        assert gcs.wait("STATUSTEXT", 20, lambda m: m.text == "Sim keeping pace again") is not None
+    finally:
+        set_sim_parameter(stack, "real_time_factor", 1.0)
 
 
 def arm_sim(stack, armed):

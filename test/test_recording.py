@@ -126,9 +126,9 @@ def test_every_sim_topic_is_recorded_with_its_count_in_order_and_equal_to_what_w
     log_times = [lt for lt, _ in messages[SIM.topic("odom").resolved]]
     assert all(b >= a for a, b in zip(log_times, log_times[1:]))
     assert max(log_times) <= (CALLS + 1) * 1e9                              # log times are sim time
-    # the file spans sim time alone: every message of every topic, the recorder's own /diagnostics too
-    own = [m for _, m in messages["/diagnostics"] if any(s.name == "aerostat_recorder" for s in m.status)]
-    assert own and all(stamp_s(m) <= CALLS + 1 for m in own)
+    # the file spans sim time alone: every message of every topic; the recorder's own status (about the recording,
+    # published from before the sim's clock) is not in it
+    assert not [m for _, m in messages["/diagnostics"] if any(s.name == "aerostat_recorder" for s in m.status)]
     assert max(lt for topic in messages.values() for lt, _ in topic) <= (CALLS + 1) * 1e9
     recorded_odom = {stamp_s(m): m for _, m in messages[SIM.topic("odom").resolved]}
     compared = 0

@@ -5,11 +5,14 @@ The messages are taken serialized (raw subscriptions: no decode, no re-encode), 
 Taps (nodes/common.py) that a steady timer drains drain_rate_hz times a second, so a message costs its take, about
 20 us, not an executor callback (about 280 us); the middleware holds up to RECEIVE_DEPTH per topic meanwhile.  The
 log time is the message's own stamp (sim time in a stack) where it starts with one (a header, or /clock's time),
-else the latest /clock time recorded when it was taken (the node clock's before any): so it needs no use_sim_time,
+else the latest /clock time recorded when it was taken (one taken before any /clock waits for the first, up to
+EARLY_WAIT_S; then the node clock's): so it needs no use_sim_time,
 and no /clock subscription of its own.  Losses are counted, not guessed: on a topic with one publisher, a gap
 in the messages' publication sequence numbers is a message dropped before it got here (rclpy does not say which
 publisher sent a message, so topics with several, such as /diagnostics, are not counted and are named as such);
-the count per topic is logged on exit and in /diagnostics.  Ctrl-C (SIGINT) or SIGTERM closes the file properly.
+the count per topic is logged on exit and in /diagnostics (its own status, stamped with the latest /clock, is not
+written to the file: it is about the recording, and it would come before the sim's clock).  Ctrl-C (SIGINT) or
+SIGTERM closes the file properly.
 """
 
 from __future__ import annotations
@@ -17,9 +20,10 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 
 from aerostat_ros import contract
 from rclpy.clock import Clock, ClockType
@@ -28,6 +32,8 @@ from aerostat_ros.nodes.cdr import stamp_ns
 from aerostat_ros.nodes.common import (CheckedParameters, Taps, declare_parameters, run_node)
 from aerostat_ros.parameters.recorder import PARAMS
 from aerostat_ros.recording.writer import Ros2McapWriter, qos_yaml
+
+EARLY_WAIT_S = 10.0          # unstamped messages wait this long (wall) for the first /clock to be logged at its time
 
 RECEIVE_DEPTH = 10000         # the subscriptions' history: room for bursts (a lock-step call sends a /clock per step)
 PUBLISHER_REFRESH_S = 2.0     # how often the publishers of each topic are counted (loss counting needs one)
@@ -81,6 +87,9 @@ class RecorderNode(CheckedParameters, Node):
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.create_timer(PUBLISHER_REFRESH_S, self._refresh_publishers, clock=steady)
         self.clock_ns = None                 # the latest /clock time taken
+        self._hardware_id = self.get_namespace().strip("/") or "recorder"
+        self._early = []                     # (topic, data) unstamped, taken before the first /clock
+        self._started = time.monotonic()
         self._refresh_publishers()
         self.get_logger().info(f"aerostat-record: {len(self.topics)} topics -> {path}")
 
@@ -90,9 +99,14 @@ class RecorderNode(CheckedParameters, Node):
         for name, (sub, stamped) in sorted(self.subs.items(), key=lambda kv: kv[0] != "/clock"):
             single = self.single_publisher.get(name)
             for data, info in Taps.drain(sub):
+                if name == "/diagnostics" and self._own_status(data):
+                    continue                     # about the recording, not the run (and before the sim's clock)
                 t = stamp_ns(data) if stamped else None
                 if name == "/clock" and t is not None:
                     self.clock_ns = t
+                if t is None and self.clock_ns is None and time.monotonic() - self._started < EARLY_WAIT_S:
+                    self._early.append((name, data))     # the first /clock's time, once it comes
+                    continue
                 if t is None:
                     t = self.clock_ns if self.clock_ns is not None else self.get_clock().now().nanoseconds
                 self.writer.write(name, data, t, t)
@@ -104,6 +118,26 @@ class RecorderNode(CheckedParameters, Node):
                     self._last_seq[name] = seq
                 else:
                     self._last_seq.pop(name, None)
+            if name == "/clock":
+                self._write_early()
+
+    def _write_early(self, force=False):
+        """The unstamped messages taken before any /clock (the latched armed and fault): at the first /clock's time,
+        so that a sim-time file holds no wall time; with no /clock after EARLY_WAIT_S (or at the end), at the node
+        clock's."""
+        if not self._early or (self.clock_ns is None and not force
+                               and time.monotonic() - self._started < EARLY_WAIT_S):
+            return
+        t = self.clock_ns if self.clock_ns is not None else self.get_clock().now().nanoseconds
+        for name, data in self._early:
+            self.writer.write(name, data, t, t)
+        self._early = []
+
+    def _own_status(self, data) -> bool:
+        """A /diagnostics message that is this recorder's own status alone."""
+        msg = deserialize_message(data, DiagnosticArray)
+        return bool(msg.status) and all(s.name == "aerostat_recorder" and s.hardware_id == self._hardware_id
+                                        for s in msg.status)
 
     def _refresh_publishers(self):
         for name in self.topics:
@@ -121,7 +155,7 @@ class RecorderNode(CheckedParameters, Node):
                 + (f" (losses not countable on {', '.join(uncounted)}: several publishers)" if uncounted else ""))
 
     def _publish_diagnostics(self):
-        st = DiagnosticStatus(name="aerostat_recorder", hardware_id=self.get_namespace().strip("/") or "recorder")
+        st = DiagnosticStatus(name="aerostat_recorder", hardware_id=self._hardware_id)
         lost = sum(self.lost.values())
         st.level = DiagnosticStatus.WARN if lost else DiagnosticStatus.OK
         st.message = f"recording to {self.writer.path}" + (f"; {lost} messages lost" if lost else "")
@@ -137,6 +171,7 @@ class RecorderNode(CheckedParameters, Node):
     def destroy_node(self):
         try:
             self._drain()                    # what arrived since the last drain
+            self._write_early(force=True)
         except Exception as exc:  # noqa: BLE001 - a context already shut down: what was written stays
             print(f"aerostat-record: the last messages could not be taken: {exc}", flush=True)
         self.writer.close()
