@@ -31,7 +31,7 @@ from aerostat_ros.estimation.ekf import FilterConfig
 from aerostat_ros.estimation.estimator import Estimator
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
-from aerostat_ros.model.state import EULER, PHI, POSITION, PSI, THETA, VELOCITY, X_N, Y_E
+from aerostat_ros.model.state import EULER, POSITION, VELOCITY, X_N, Y_E
 from aerostat_ros.model.wind import WindConfig
 from aerostat_ros.sensors.suite import SensorConfig, SensorSuite
 from aerostat_ros.sim.closed_loop import fly

@@ -220,20 +220,27 @@ class SimEngine:
         """(chunk + 1, 3) NED: the external wind over the chunk, each step at most WIND_INPUT_MAX_RATE_MPS2 * dt
         toward the input while it is fresh, toward the field (its mean here plus its time-varying part) once it is
         not; the field takes over again when the two meet."""
-        out = np.empty((chunk + 1, 3))
-        w = out[0] = self._input_wind                # now; the rows after it are the steps to come
+        w = self._input_wind                         # now (row 0); the rows after it are the steps to come
         step = WIND_INPUT_MAX_RATE_MPS2 * self.dt
-        fresh = self.wind_input_fresh
+        if self.wind_input_fresh:                    # one target for the chunk: a straight line to it, capped
+            d = self.wind_input_ned_mps - w
+            n = float(np.linalg.norm(d))
+            k = np.arange(chunk + 1)[:, None]
+            out = w + d * (np.minimum(k * step, n) / n) if n > 0.0 else np.repeat(w[None, :], chunk + 1, axis=0)
+            self._input_wind = out[-1].copy()
+            return out
+        out = np.empty((chunk + 1, 3))               # back to the field, which moves: step by step until they meet
+        out[0] = w
         mean = self.wind.mean.at(self.altitude_m)
         met = False
         for k in range(1, chunk + 1):
-            target = self.wind_input_ned_mps if fresh else mean + field_series[k]
+            target = mean + field_series[k]
             d = target - w
             n = float(np.linalg.norm(d))
             met = n <= step
             w = target if met else w + d * (step / n)
             out[k] = w
-        self._input_wind = None if (met and not fresh) else w.copy()
+        self._input_wind = None if met else w.copy()
         return out
 
     @property
