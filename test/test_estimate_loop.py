@@ -144,8 +144,9 @@ def test_an_outage_trips_the_ekf_failsafe_and_the_fix_brings_the_position_modes_
         assert back is not None
         assert loiter_once_the_position_is_good(gcs)
         assert gcs.wait("HEARTBEAT", 5, lambda m: m.custom_mode == NUMBER_OF_NAV[NavMode.LOITER]) is not None
-        values = diagnostic_values(probe, "aerostat_estimator")
-        assert values["gnss_fresh"] == "true" and math.isfinite(float(values["horizontal_sigma_m"]))
+        # the probe has not been spun while the ground station was read: wait for a status after the fix's return
+        assert probe.wait_for(lambda: diagnostic_values(probe, "aerostat_estimator").get("gnss_fresh") == "true", 10)
+        assert math.isfinite(float(diagnostic_values(probe, "aerostat_estimator")["horizontal_sigma_m"]))
     finally:
         proxy.stop()
         set_parameter(probe, "aerostat_sim", "gnss_fault", "")
