@@ -3,8 +3,9 @@
 import math
 
 import numpy as np
+from numba import njit
 
-from .geometry import wrap_pi
+from .geometry import wrap_pi_compiled
 from .params import AerostatParams
 from .thrusters import THRUSTER_COUNT, wrench_from_thrusters
 
@@ -31,23 +32,12 @@ class ThrusterActuators:
         self.tilt_rate_radps = np.zeros(THRUSTER_COUNT)
 
     def step(self, thrust_cmd_n, tilt_cmd_rad, dt: float):
-        # element by element in floats: for four thrusters a quarter of the cost of the numpy array operations
-        # (the sim steps this every physics step while a command changes), with the same arithmetic
-        target = self._thrust_target(thrust_cmd_n)
-        if self.time_constant_s > 0.0:
-            decay = math.exp(-dt / self.time_constant_s)
-            self.thrust_n = np.array([t + (f - t) * decay for t, f in zip(target, self.thrust_n.tolist())])
-        else:
-            self.thrust_n = np.array(target)
-        max_move = self.tilt_rate_limit_radps * dt
-        tilt, rate = [], []
-        for cmd, now in zip([float(c) for c in tilt_cmd_rad], self.tilt_rad.tolist()):
-            error = wrap_pi(cmd - now)                                   # the shortest way round
-            move = min(max(error, -max_move), max_move)
-            tilt.append(cmd if abs(error) <= max_move else wrap_pi(now + move))
-            rate.append(move / dt)
-        self.tilt_rad = np.array(tilt)
-        self.tilt_rate_radps = np.array(rate)
+        decay = math.exp(-dt / self.time_constant_s) if self.time_constant_s > 0.0 else 0.0
+        thrust, tilt, rate = np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT)
+        actuator_step(self.thrust_n, self.tilt_rad, np.asarray(thrust_cmd_n, dtype=float),
+                      np.asarray(tilt_cmd_rad, dtype=float), self.thrust_max_n, decay,
+                      self.tilt_rate_limit_radps * dt, dt, thrust, tilt, rate)
+        self.thrust_n, self.tilt_rad, self.tilt_rate_radps = thrust, tilt, rate
 
     def settled(self, thrust_cmd_n, tilt_cmd_rad) -> bool:
         """True when a step would change nothing: actual values equal the (clipped) commands exactly."""
@@ -64,3 +54,18 @@ class ThrusterActuators:
     def wrench(self) -> np.ndarray:
         """Body wrench (FRD) of the actual thrusts at the actual tilts."""
         return wrench_from_thrusters(self.thrust_n, self.tilt_rad, self.arm_m)
+
+
+@njit(cache=True)
+def actuator_step(thrust_n, tilt_rad, thrust_cmd_n, tilt_cmd_rad, thrust_max_n, decay, max_move_rad, dt,
+                  thrust_out, tilt_out, rate_out):
+    """One step of dt of the four actuators (ThrusterActuators; the Gymnasium batch calls it per physics step):
+    f <- f_c + (f - f_c) e^(-dt/T) with f_c the command clipped to [0, f_max] (decay = e^(-dt/T), 0 for T = 0);
+    delta moves toward its command by at most max_move_rad, the short way round, and lands on it when within."""
+    for i in range(THRUSTER_COUNT):
+        target = min(max(thrust_cmd_n[i], 0.0), thrust_max_n)
+        thrust_out[i] = target + (thrust_n[i] - target) * decay
+        error = wrap_pi_compiled(tilt_cmd_rad[i] - tilt_rad[i])
+        move = min(max(error, -max_move_rad), max_move_rad)
+        tilt_out[i] = tilt_cmd_rad[i] if abs(error) <= max_move_rad else wrap_pi_compiled(tilt_rad[i] + move)
+        rate_out[i] = move / dt

@@ -42,8 +42,9 @@ import numpy as np
 from numba import njit
 
 from .params import AerostatParams
-from .geometry import wrap_pi_array
-from .thrusters import THRUSTER_COUNT, extended_thrust_matrix, join_components, wrench_from_thrusters
+from .geometry import wrap_pi_compiled
+from .thrusters import (THRUSTER_COUNT, extended_thrust_matrix, join_components, thruster_wrench,
+                        wrench_from_thrusters)
 
 NULL_SIGN = np.array([1.0, -1.0, 1.0, -1.0])     # u_i = u_p,i + s_i z  (null space of B, §9.2)
 ZERO_THRUST_N = 1e-10                              # below this f_i, delta_i keeps its previous value
@@ -174,61 +175,20 @@ class ConstrainedAllocator:
         requested = _checked_wrench(tau)
         if dt_s is not None and not (math.isfinite(dt_s) and dt_s >= 0):
             raise ValueError(f"dt_s must be a non-negative number, got {dt_s}")
-        big, rel = self._norm_parts(requested)
-        limit = REQUEST_SCALE_LIMIT * self.reach
-        tau = requested if big * rel <= limit else requested * ((limit / big) / rel)
         half = math.inf if dt_s is None else self.tilt_rate_limit_radps * dt_s
-        # a sector wider than a half plane is not convex: use the half plane (conservative); none past pi
-        has_sector = half < math.pi
-        half = min(half, 0.5 * math.pi)
         radius = np.where(self.failed, 0.0, self.thrust_max_n)
-        axes = np.stack([np.cos(self.tilt_rad), np.sin(self.tilt_rad)], axis=1)
-        cos_h, sin_h = (math.cos(half), math.sin(half)) if has_sector else (-1.0, 0.0)
-
-        u, feasible, iterations = self._solve(tau, radius, has_sector, axes, cos_h, sin_h)
-        thrust, tilt = _components_to_commands(u, self.tilt_rad, self.thrust_max_n, self.zero_thrust_n)
-        if has_sector:
-            idle = thrust <= self.zero_thrust_n
-            if not feasible and idle.any():
-                # an idle thruster adds nothing now, and a greedy step would never turn it: steer it towards
-                # the tilt it has in the rate-free allocation, so the request becomes reachable
-                u_free, _, more = self._solve(tau, radius, False, axes, -1.0, 0.0)
-                iterations += more
-                f_free, tilt_free = _components_to_commands(u_free, self.tilt_rad, self.thrust_max_n,
-                                                            self.zero_thrust_n)
-                tilt = np.where(idle & (f_free > self.zero_thrust_n), tilt_free, tilt)
-            # clip to the sector (the steering above, and rounding, may leave a tilt outside it)
-            step = wrap_pi_array(tilt - self.tilt_rad)
-            tilt = np.where(np.abs(step) > half, wrap_pi_array(self.tilt_rad + np.clip(step, -half, half)), tilt)
-            rate_limited = (np.abs(step) >= half * (1 - 1e-9)) & (thrust > self.zero_thrust_n)
-        else:
-            rate_limited = np.zeros(THRUSTER_COUNT, dtype=bool)
-        achieved = wrench_from_thrusters(thrust, tilt, self.arm_m)
+        thrust, tilt, achieved = np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT), np.empty(6)
+        rate_limited = np.zeros(THRUSTER_COUNT, dtype=np.bool_)
+        feasible, iterations = allocate_into(
+            requested, self.tilt_rad, radius, self.thruster_weights, self.B, self.B_pinv, self.Q, self.lipschitz,
+            self.thrust_max_n, self.zero_thrust_n, REQUEST_SCALE_LIMIT * self.reach, half, self.max_iterations,
+            self.arm_m, thrust, tilt, achieved, rate_limited)
         residual = requested - achieved
         if not (np.all(np.isfinite(thrust)) and np.all(np.isfinite(tilt)) and np.all(np.isfinite(achieved))):
             raise AllocationError(f"allocation of {requested.tolist()} came out non-finite; state kept")
-        thrust = np.clip(thrust, 0.0, self.thrust_max_n)
         self.tilt_rad = tilt
         return Allocation(thrust, tilt, achieved, residual, bool(feasible), thrust >= self.thrust_max_n * (1 - 1e-9),
-                          rate_limited, iterations)
-
-    def _solve(self, tau, radius, has_sector, axes, cos_h, sin_h):
-        """(u, feasible, iterations): the exact least-thrust solution, else the closest achievable wrench made
-        with the least thrust."""
-        u = np.empty(2 * THRUSTER_COUNT)
-        u_p = self.B_pinv @ tau
-        tol = 1e-12 * max(1.0, self.thrust_max_n, float(np.abs(u_p).max()))   # rounding of the plane geometry
-        if _exact(u_p, self.thruster_weights, radius, has_sector, axes, cos_h, sin_h, tol, u):
-            return u, True, 0
-        u = np.zeros(2 * THRUSTER_COUNT)
-        iterations = _closest(tau, self.B, self.Q, self.lipschitz, radius, has_sector, axes, cos_h, sin_h,
-                              u, self.max_iterations, 1e-12 * max(1.0, self.thrust_max_n))
-        # the least-thrust way of producing that wrench (the gradient method leaves the null space where it began)
-        polished = np.empty_like(u)
-        if _exact(self.B_pinv @ (self.B @ u), self.thruster_weights, radius, has_sector, axes, cos_h, sin_h, tol,
-                  polished):
-            u = polished
-        return u, False, iterations
+                          rate_limited, int(iterations))
 
     def weighted_residual(self, residual) -> float:
         """|Q^1/2 r|: the norm the allocator minimises when a request cannot be met (scaled, so that it does
@@ -416,3 +376,89 @@ def _closest(tau, B, Q, lipschitz, radius, has_sector, axes, cos_h, sin_h, u, ma
             break
     u[:] = x
     return it
+
+
+# --- one allocation, compiled (ConstrainedAllocator.allocate and the Gymnasium batch call it) ------------------
+
+@njit(cache=True)
+def _commands(u, previous_tilt, thrust_max_n, zero_thrust_n, thrust_out, tilt_out):
+    """(f_i, delta_i) from u_e: f = |(f_iz, f_it)|, delta = atan2(f_it, f_iz), the previous tilt where f_i is near
+    zero, such thrusts exactly zero and rounding above f_max clipped (thrusters.join_components)."""
+    for i in range(THRUSTER_COUNT):
+        f = math.hypot(u[2 * i], u[2 * i + 1])
+        if f <= zero_thrust_n:
+            thrust_out[i], tilt_out[i] = 0.0, previous_tilt[i]
+        else:
+            thrust_out[i], tilt_out[i] = min(f, thrust_max_n), math.atan2(u[2 * i + 1], u[2 * i])
+
+
+@njit(cache=True)
+def _solve(tau, B, B_pinv, Q, lipschitz, weights, radius, has_sector, axes, cos_h, sin_h, thrust_max_n, max_iter):
+    """(u, feasible, iterations): the exact least-thrust solution, else the closest achievable wrench made with the
+    least thrust (the gradient method leaves the null space where it began: polished by the exact step)."""
+    u = np.empty(2 * THRUSTER_COUNT)
+    u_p = B_pinv @ tau
+    tol = 1e-12 * max(1.0, thrust_max_n, np.abs(u_p).max())       # rounding of the plane geometry
+    if _exact(u_p, weights, radius, has_sector, axes, cos_h, sin_h, tol, u):
+        return u, True, 0
+    u[:] = 0.0
+    iterations = _closest(tau, B, Q, lipschitz, radius, has_sector, axes, cos_h, sin_h, u, max_iter,
+                          1e-12 * max(1.0, thrust_max_n))
+    polished = np.empty_like(u)
+    if _exact(B_pinv @ (B @ u), weights, radius, has_sector, axes, cos_h, sin_h, tol, polished):
+        u = polished
+    return u, False, iterations
+
+
+@njit(cache=True)
+def allocate_into(requested, previous_tilt, radius, weights, B, B_pinv, Q, lipschitz, thrust_max_n, zero_thrust_n,
+                  request_limit, half_rad, max_iter, arm_m, thrust_out, tilt_out, achieved_out, rate_limited_out):
+    """ConstrainedAllocator's allocation of a finite request: thrusts, tilts, achieved wrench and the rate-limited
+    thrusters into the outputs; returns (feasible, iterations).  ``half_rad``: the tilt-rate sector's half-angle
+    (inf: none); ``request_limit``: beyond this weighted norm a request is scaled down along itself."""
+    n = THRUSTER_COUNT
+    big = np.abs(requested).max()
+    rel = 0.0
+    if big > 0.0:
+        for k in range(6):
+            rel += Q[k] * (requested[k] / big) ** 2
+        rel = math.sqrt(rel)
+    tau = requested.copy()
+    if big * rel > request_limit:
+        tau = requested * ((request_limit / big) / rel)
+    # a sector wider than a half plane is not convex: use the half plane (conservative); none past pi
+    has_sector = half_rad < math.pi
+    half = min(half_rad, 0.5 * math.pi)
+    axes = np.empty((n, 2))
+    for i in range(n):
+        axes[i, 0], axes[i, 1] = math.cos(previous_tilt[i]), math.sin(previous_tilt[i])
+    cos_h, sin_h = (math.cos(half), math.sin(half)) if has_sector else (-1.0, 0.0)
+    u, feasible, iterations = _solve(tau, B, B_pinv, Q, lipschitz, weights, radius, has_sector, axes, cos_h, sin_h,
+                                     thrust_max_n, max_iter)
+    _commands(u, previous_tilt, thrust_max_n, zero_thrust_n, thrust_out, tilt_out)
+    for i in range(n):
+        rate_limited_out[i] = False
+    if has_sector:
+        idle = False
+        for i in range(n):
+            idle = idle or thrust_out[i] <= zero_thrust_n
+        if not feasible and idle:
+            # an idle thruster adds nothing now, and a greedy step would never turn it: steer it towards the tilt
+            # it has in the rate-free allocation, so the request becomes reachable
+            u_free, _, more = _solve(tau, B, B_pinv, Q, lipschitz, weights, radius, False, axes, -1.0, 0.0,
+                                     thrust_max_n, max_iter)
+            iterations += more
+            f_free, tilt_free = np.empty(n), np.empty(n)
+            _commands(u_free, previous_tilt, thrust_max_n, zero_thrust_n, f_free, tilt_free)
+            for i in range(n):
+                if thrust_out[i] <= zero_thrust_n and f_free[i] > zero_thrust_n:
+                    tilt_out[i] = tilt_free[i]
+        for i in range(n):    # clip to the sector (the steering above, and rounding, may leave a tilt outside it)
+            step = wrap_pi_compiled(tilt_out[i] - previous_tilt[i])
+            if abs(step) > half:
+                tilt_out[i] = wrap_pi_compiled(previous_tilt[i] + min(max(step, -half), half))
+            rate_limited_out[i] = abs(step) >= half * (1 - 1e-9) and thrust_out[i] > zero_thrust_n
+    thruster_wrench(thrust_out, tilt_out, arm_m, achieved_out)
+    for i in range(n):
+        thrust_out[i] = min(max(thrust_out[i], 0.0), thrust_max_n)
+    return feasible, iterations

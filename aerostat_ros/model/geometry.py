@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 
 def wrap_pi(angle_rad: float) -> float:
@@ -14,6 +15,9 @@ def wrap_pi(angle_rad: float) -> float:
     wrap(a) = ((a + pi) mod 2 pi) - pi
     """
     return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+
+
+wrap_pi_compiled = njit(cache=True, inline="always")(wrap_pi)   # the same, callable from compiled code
 
 
 def wrap_pi_array(angle_rad) -> np.ndarray:

@@ -7,6 +7,7 @@ turns about its outward radial axis e_ri; delta_i = 0 points the thrust along -z
 import math
 
 import numpy as np
+from numba import njit
 
 from .state import WRENCH_SIZE
 
@@ -52,16 +53,27 @@ def wrench_from_thrusters(thrust_n, tilt_rad, arm_m):
     delta = np.asarray(tilt_rad, dtype=float)
     if f.shape != (THRUSTER_COUNT,) or delta.shape != (THRUSTER_COUNT,):
         raise ValueError(f"thrust_n and tilt_rad must have {THRUSTER_COUNT} elements, got {f.shape}, {delta.shape}")
-    fc = f * np.cos(delta)
-    fs = f * np.sin(delta)
-    return np.array([
-        fs[3] - fs[1],                        # X: side thrusters T2, T4 tilted
-        fs[0] - fs[2],                        # Y: front and rear T1, T3 tilted
-        -(fc[0] + fc[1] + fc[2] + fc[3]),     # Z: all four, up when delta = 0
-        arm_m * (fc[3] - fc[1]),              # L: T4 - T2 vertical
-        arm_m * (fc[0] - fc[2]),              # M: T1 - T3 vertical
-        arm_m * (fs[0] + fs[1] + fs[2] + fs[3]),   # N: tangential components
-    ])
+    out = np.empty(WRENCH_SIZE)
+    thruster_wrench(np.ascontiguousarray(f), np.ascontiguousarray(delta), float(arm_m), out)
+    return out
+
+
+@njit(cache=True)
+def thruster_wrench(thrust_n, tilt_rad, arm_m, out):
+    """wrench_from_thrusters into ``out``, compiled (the allocator and the Gymnasium batch call it per step):
+    with fc_i = f_i cos delta_i, fs_i = f_i sin delta_i (§9.1 table),
+    X = fs4 - fs2, Y = fs1 - fs3, Z = -(fc1 + fc2 + fc3 + fc4), L = rT (fc4 - fc2), M = rT (fc1 - fc3),
+    N = rT (fs1 + fs2 + fs3 + fs4)."""
+    fc0, fc1 = thrust_n[0] * math.cos(tilt_rad[0]), thrust_n[1] * math.cos(tilt_rad[1])
+    fc2, fc3 = thrust_n[2] * math.cos(tilt_rad[2]), thrust_n[3] * math.cos(tilt_rad[3])
+    fs0, fs1 = thrust_n[0] * math.sin(tilt_rad[0]), thrust_n[1] * math.sin(tilt_rad[1])
+    fs2, fs3 = thrust_n[2] * math.sin(tilt_rad[2]), thrust_n[3] * math.sin(tilt_rad[3])
+    out[0] = fs3 - fs1                        # X: side thrusters T2, T4 tilted
+    out[1] = fs0 - fs2                        # Y: front and rear T1, T3 tilted
+    out[2] = -(fc0 + fc1 + fc2 + fc3)         # Z: all four, up when delta = 0
+    out[3] = arm_m * (fc3 - fc1)              # L: T4 - T2 vertical
+    out[4] = arm_m * (fc0 - fc2)              # M: T1 - T3 vertical
+    out[5] = arm_m * (fs0 + fs1 + fs2 + fs3)  # N: tangential components
 
 
 def extended_thrust_matrix(arm_m):
