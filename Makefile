@@ -9,7 +9,8 @@ STAMP := $(VENV)/.installed
 INTERFACES := $(shell find interfaces -type f -not -name '*.pyc' 2>/dev/null)
 INTERFACES_STAMP := $(VENV)/.interfaces
 # numba's kernels compiled into their caches once, so the first node to start does not wait for the compiler
-KERNELS := $(wildcard aerostat_ros/model/*.py aerostat_ros/sensors/*.py aerostat_ros/sim/*.py aerostat_ros/estimation/*.py)
+KERNELS := $(wildcard aerostat_ros/model/*.py aerostat_ros/sensors/*.py aerostat_ros/sim/*.py aerostat_ros/estimation/*.py \
+                      aerostat_ros/gym/*.py)
 KERNELS_STAMP := $(VENV)/.kernels
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST

@@ -13,7 +13,7 @@ ROS = ("rclpy", "rcl_interfaces", "builtin_interfaces", "std_msgs", "std_srvs", 
        "sensor_msgs", "diagnostic_msgs", "rosgraph_msgs", "visualization_msgs", "ament_index_python", "rosidl",
        "tf2_msgs", "simulation_interfaces")
 MAVLINK = ("pymavlink",)
-CORE = ("model", "control", "sim", "sensors", "estimation")           # ROS-free and MAVLink-free
+CORE = ("model", "control", "sim", "sensors", "estimation", "gym")    # ROS-free and MAVLink-free
 # rclpy below its public API: only in this module
 RCLPY_INTERNALS = ("_take_service", "_time_source", "take_message")     # and any import of rclpy.impl
 INTERNALS_MODULE = "aerostat_ros/nodes/rclpy_internals.py"
@@ -81,6 +81,8 @@ def _violations(root: Path) -> list:
             if here == "estimation" and there in ("control", "sim", "mavlink", "nodes", "contract", "parameters"):
                 out.append(f"{where} (estimation/ is a library: no control/, sim/, mavlink/, nodes/, contract or "
                            "parameters)")
+            if here == "gym" and there in ("contract", "nodes", "mavlink", "parameters", "recording"):
+                out.append(f"{where} (gym/ is ROS-free: no contract, nodes/, mavlink/, parameters or recording/)")
             if here == "sim" and there in ("contract", "nodes", "mavlink"):
                 out.append(f"{where} (sim/ does not import the contract, nodes/ or mavlink/)")
             if here == "mavlink" and (_top(module) in ROS or there in ("nodes", "contract")):
@@ -127,6 +129,8 @@ def write(root, files: dict):
     ({"control/a.py": "from aerostat_ros.sim.engine import SimEngine\n"}, "control/ does not import"),
     ({"control/a.py": "from pymavlink import mavutil\n"}, "knows nothing of ROS or MAVLink"),
     ({"sim/a.py": "from aerostat_ros import contract\n"}, "sim/ does not import"),
+    ({"gym/a.py": "from aerostat_ros.parameters import sim\n"}, "gym/ is ROS-free"),
+    ({"gym/a.py": "import rclpy\n"}, "knows nothing of ROS"),
     ({"sim/a.py": "from geometry_msgs.msg import Twist\n"}, "knows nothing of ROS"),
     ({"mavlink/a.py": "from rclpy.node import Node\n"}, "mavlink/ knows nothing of ROS"),
     ({"nodes/a_node.py": "from aerostat_ros.nodes.b_node import B\n"}, "a node module does not import another"),

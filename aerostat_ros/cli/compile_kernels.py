@@ -1,5 +1,5 @@
-"""Compile the numba kernels into their on-disk caches: the physics (RK4 and the derivative), the sensors' and the
-navigation filter's.
+"""Compile the numba kernels into their on-disk caches: the physics (RK4 and the derivative), the allocator's, the
+sensors', the navigation filter's and the Gymnasium batch's.
 `make` runs it once after installing, so the first node that starts loads them instead of waiting for the compiler
 (15-20 s on this project's VM, past a client's time-out)."""
 
@@ -21,6 +21,9 @@ def main():
     from aerostat_ros.estimation import kernels
 
     kernels.warm()                               # the filter's prediction, updates and output
+    from aerostat_ros.gym.batch import warm
+
+    warm()                                       # the allocation, and the batch's step and observation
     print(f"numba kernels compiled or loaded in {time.monotonic() - t0:.1f} s")
 
 

@@ -7,6 +7,7 @@ demo aerostat or any parameter set, as CSV and PNG files.
   aerostat-study gust --amplitudes 1 2 4                open-loop responses to a 1 - cosine gust on each axis
   aerostat-study turbulence --seeds 200 --level moderate   motion statistics in Dryden turbulence over seeds
   aerostat-study closed-loop --points 20               the closed loop's envelope beside Fig. 26
+  aerostat-study rl-eval --policy MODULE:CALLABLE --baselines   a policy over the Gymnasium evaluation suite
 
 Sweeps run in parallel on a concurrent.futures process pool (--executor, --workers) with a progress bar, or on a
 Dask cluster: --executor dask [--scheduler tcp://HOST:PORT] (no address: a LocalCluster of --workers)."""
@@ -129,6 +130,21 @@ def parser():
     c.add_argument("--points", type=int, default=20, help="number of mass ratios (default 20)")
     c.add_argument("--max-force", type=positive_floats, default=200.0,
                    help="largest forward force of the thrusters, N (default 200: two of 100 N tilted fully)")
+
+    v = sub.add_parser("rl-eval", parents=[common], help="a policy over the Gymnasium evaluation suite (docs/gym.md)")
+    v.add_argument("--policy", action="append", default=[],
+                   help="MODULE:CALLABLE (a callable on a batch of observations, or a class made with (config, "
+                        "num_envs)), or a baseline: lqr, zero, random; repeatable")
+    v.add_argument("--baselines", action="store_true", help="also the baselines lqr, zero and random")
+    v.add_argument("--suite", choices=("small", "big"), default="small", help="16 or 1000 episodes (default small)")
+    v.add_argument("--regime", nargs="+", default=["light"],
+                   help="wind regimes: calm, light, moderate, strong, or all (default light)")
+    v.add_argument("--task", choices=("station_keeping", "path_following"), default="station_keeping")
+    v.add_argument("--action-mode", choices=("wrench", "wrench6", "thrusters"), default=None,
+                   help="the action space a policy given as MODULE:CALLABLE flies (default: its class's "
+                        "action_mode, else wrench)")
+    v.add_argument("--episode-s", type=positive_floats, default=3600.0, help="episode length, s (default 3600)")
+    v.add_argument("--chunk", type=int, default=8, help="episodes per task, flown as one vector environment")
     return ap
 
 
@@ -274,8 +290,41 @@ def cmd_closed_loop(args, params, executor):
     print(f"  closed loop stable at every reachable speed for every mass ratio: {'yes' if everywhere else 'NO'}")
 
 
+def cmd_rl_eval(args, params, executor):
+    from aerostat_ros.gym import evaluation
+    from aerostat_ros.studies import output
+
+    if args.params:
+        raise UsageError("rl-eval flies a preset (--preset), not a parameter file")
+    policies = list(args.policy) + (list(evaluation.BASELINES) if args.baselines else [])
+    if not policies:
+        raise UsageError("give --policy MODULE:CALLABLE and/or --baselines")
+    regimes = list(evaluation.WIND_REGIMES) if args.regime == ["all"] else args.regime
+    bad = [r for r in regimes if r not in evaluation.WIND_REGIMES]
+    if bad:
+        raise UsageError(f"unknown wind regime(s) {bad}; known: {list(evaluation.WIND_REGIMES)} or all")
+    if args.chunk < 1:
+        raise UsageError(f"--chunk must be >= 1, got {args.chunk}")
+    results = []
+    for spec in policies:
+        for regime in regimes:
+            results.append(evaluation.evaluate(spec, args.suite, regime, args.task, executor, not args.no_progress,
+                                               args.chunk, args.episode_s, args.action_mode))
+    csv_path = output.write_csv(args.out / "rl_eval.csv", evaluation.SuiteScore.ROW, [r.row() for r in results])
+    rows = []
+    for r in results:
+        header, part = evaluation.episode_rows(r)
+        rows += part
+    output.write_csv(args.out / "rl_eval_episodes.csv", header, rows)
+    png = evaluation.twr_figure(args.out / "rl_eval.png", results,
+                                f"{args.task.replace('_', ' ')}, suite {args.suite} "
+                                f"({len(results[0].episodes)} episodes of {args.episode_s / 3600:g} h)")
+    print(evaluation.format_table(results))
+    print(f"-> {csv_path}, {png}")
+
+
 COMMANDS = {"responses": cmd_responses, "envelope": cmd_envelope, "modes": cmd_modes, "gust": cmd_gust,
-            "turbulence": cmd_turbulence, "closed-loop": cmd_closed_loop}
+            "turbulence": cmd_turbulence, "closed-loop": cmd_closed_loop, "rl-eval": cmd_rl_eval}
 
 
 def main(argv=None):

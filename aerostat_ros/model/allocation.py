@@ -353,26 +353,44 @@ def _closest(tau, B, Q, lipschitz, radius, has_sector, axes, cos_h, sin_h, u, ma
     """FISTA with adaptive restart on 1/2 |Q^1/2 (B u - tau)|^2 over the limit sets; u in/out; returns the
     iterations used."""
     n = THRUSTER_COUNT
+    m = 2 * n
     x = u.copy()
     y = u.copy()
-    xn = np.empty_like(u)
+    xn = np.empty(m)
+    r = np.empty(6)
+    g = np.empty(m)
     t = 1.0
     it = 0
-    for it in range(1, max_iter + 1):
-        r = B @ y - tau
-        g = B.T @ (Q * r)
+    for it in range(1, max_iter + 1):        # written out over the small arrays: no temporaries per iteration
+        for a in range(6):
+            acc = -tau[a]
+            for b in range(m):
+                acc += B[a, b] * y[b]
+            r[a] = Q[a] * acc
+        for b in range(m):
+            acc = 0.0
+            for a in range(6):
+                acc += B[a, b] * r[a]
+            g[b] = acc
         for i in range(n):
             px, py = _project(y[2 * i] - g[2 * i] / lipschitz, y[2 * i + 1] - g[2 * i + 1] / lipschitz,
                               0.0, 0.0, radius[i], has_sector, axes[i, 0], axes[i, 1], cos_h, sin_h)
             xn[2 * i], xn[2 * i + 1] = px, py
-        step = xn - x
-        if np.dot(y - xn, step) > 0.0:         # restart: momentum points uphill
+        uphill = 0.0
+        moved = 0.0
+        for b in range(m):
+            step = xn[b] - x[b]
+            uphill += (y[b] - xn[b]) * step
+            moved += step * step
+        if uphill > 0.0:                       # restart: momentum points uphill
             t = 1.0
         tn = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * t * t))
-        y = xn + ((t - 1.0) / tn) * step
+        f = (t - 1.0) / tn
+        for b in range(m):
+            y[b] = xn[b] + f * (xn[b] - x[b])
+            x[b] = xn[b]
         t = tn
-        x[:] = xn
-        if math.sqrt(np.dot(step, step)) < tol:
+        if math.sqrt(moved) < tol:
             break
     u[:] = x
     return it

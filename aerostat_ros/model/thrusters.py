@@ -64,10 +64,19 @@ def thruster_wrench(thrust_n, tilt_rad, arm_m, out):
     with fc_i = f_i cos delta_i, fs_i = f_i sin delta_i (§9.1 table),
     X = fs4 - fs2, Y = fs1 - fs3, Z = -(fc1 + fc2 + fc3 + fc4), L = rT (fc4 - fc2), M = rT (fc1 - fc3),
     N = rT (fs1 + fs2 + fs3 + fs4)."""
-    fc0, fc1 = thrust_n[0] * math.cos(tilt_rad[0]), thrust_n[1] * math.cos(tilt_rad[1])
-    fc2, fc3 = thrust_n[2] * math.cos(tilt_rad[2]), thrust_n[3] * math.cos(tilt_rad[3])
-    fs0, fs1 = thrust_n[0] * math.sin(tilt_rad[0]), thrust_n[1] * math.sin(tilt_rad[1])
-    fs2, fs3 = thrust_n[2] * math.sin(tilt_rad[2]), thrust_n[3] * math.sin(tilt_rad[3])
+    cos_t, sin_t = np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT)
+    for i in range(THRUSTER_COUNT):
+        cos_t[i], sin_t[i] = math.cos(tilt_rad[i]), math.sin(tilt_rad[i])
+    thruster_wrench_cs(thrust_n, cos_t, sin_t, arm_m, out)
+
+
+@njit(cache=True, inline="always")
+def thruster_wrench_cs(thrust_n, cos_tilt, sin_tilt, arm_m, out):
+    """thruster_wrench from the tilts' cosines and sines (a caller whose tilts rarely move keeps them)."""
+    fc0, fc1 = thrust_n[0] * cos_tilt[0], thrust_n[1] * cos_tilt[1]
+    fc2, fc3 = thrust_n[2] * cos_tilt[2], thrust_n[3] * cos_tilt[3]
+    fs0, fs1 = thrust_n[0] * sin_tilt[0], thrust_n[1] * sin_tilt[1]
+    fs2, fs3 = thrust_n[2] * sin_tilt[2], thrust_n[3] * sin_tilt[3]
     out[0] = fs3 - fs1                        # X: side thrusters T2, T4 tilted
     out[1] = fs0 - fs2                        # Y: front and rear T1, T3 tilted
     out[2] = -(fc0 + fc1 + fc2 + fc3)         # Z: all four, up when delta = 0

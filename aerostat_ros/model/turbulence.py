@@ -245,6 +245,15 @@ class DrydenTurbulence:
             chol = self._stationary[ax]
             self._state[ax, : chol.shape[0]] = chol @ self._rng.standard_normal(chol.shape[0])
 
+    def stationary_state(self, normals) -> np.ndarray:
+        """(3, 3) filter states from 9 standard normals (3 per axis): a draw from their stationary distribution."""
+        state = np.zeros((3, MAX_FILTER_STATES))
+        nu = np.asarray(normals, dtype=float).reshape(3, MAX_FILTER_STATES)
+        for ax in range(3):
+            chol = self._stationary[ax]
+            state[ax, : chol.shape[0]] = chol @ nu[ax, : chol.shape[0]]
+        return state
+
     def advance(self, n: int, axes=None, out=None) -> np.ndarray:
         """(n, 3) turbulence at this step and the next n - 1, as (u, v, w), or in the frame whose columns are
         ``axes`` (the turbulence axes in NED); into ``out`` if given.  The state moves on n steps."""

@@ -16,10 +16,30 @@ from aerostat_ros.view.scene import vehicle_shapes
 
 
 def render(shapes, path: Path, title: str) -> Path:
+    """The shapes drawn into a PNG file."""
     from aerostat_ros.studies.output import DPI, finish, plt
 
     fig = plt.figure(figsize=(7.0, 5.5), dpi=DPI)
-    ax = fig.add_subplot(projection="3d")
+    draw(fig.add_subplot(projection="3d"), shapes)
+    return finish(fig, path, title)
+
+
+def render_rgb(shapes, title: str, size_px: tuple = (480, 360)) -> np.ndarray:
+    """The shapes drawn into an RGB array (height, width, 3) of uint8, off screen (the Gymnasium rgb_array)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    dpi = 80
+    fig = Figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    draw(fig.add_subplot(projection="3d"), shapes)
+    fig.suptitle(title, fontsize=9)
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[:, :, :3].copy()
+
+
+def draw(ax, shapes):
+    """The shapes on a 3-D axis, in the body frame (x forward, y left, z up)."""
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 48), np.linspace(0, np.pi, 24))
     for s in shapes:
         if s.kind in ("ellipsoid", "sphere"):
@@ -37,7 +57,6 @@ def render(shapes, path: Path, title: str) -> Path:
     ax.set_zlabel("z up (m)")
     ax.set_box_aspect((1.0, 1.0, 0.6))
     ax.view_init(elev=18, azim=-60)
-    return finish(fig, path, title)
 
 
 def main(argv=None) -> int:
