@@ -28,11 +28,13 @@ WRENCH_INDEX = {"wrench": [0, 1, 2, 5], "wrench6": [0, 1, 2, 3, 4, 5]}
 FAULT_NAMES = {kernel.OK: "", kernel.FAULT_NONFINITE_STATE: "non-finite state",
                kernel.FAULT_NONFINITE_INPUT: "non-finite input", kernel.FAULT_SLACK_CABLE: "slack cable",
                kernel.FAULT_SLING_HORIZONTAL: "sling horizontal"}
+FAULT_LABELS = np.array([FAULT_NAMES.get(code, f"fault {code}") for code in range(max(FAULT_NAMES) + 1)],
+                        dtype=object)            # indexed by a status code
 ALIGN_TIMEOUT_S = 60.0                      # observe="estimate": the estimator must align within this at reset
 PATH_ROWS = 5                               # a square circuit, closed
-# The allocator's projected-gradient iterations for a request it cannot meet: capped at 100 (the node's 2000 buys
+# The allocator's projected-gradient iterations for a request it cannot meet: capped at 50 (the node's 2000 buys
 # nothing here: on random wrench actions the residual at 50 iterations is within 1e-12 of the one at 2000)
-ALLOCATION_ITERATIONS = 100
+ALLOCATION_ITERATIONS = 50
 
 
 def observation_names(config: TaskConfig) -> tuple:
@@ -335,8 +337,9 @@ class FlightBatch:
                   self.n_sub, self.obs, self.reward, self.distance_m, self.outside)
         self.power_w[which] = (self.power_sum[which] / self.n_sub) * self.watts_per_n15
 
-    def fault_name(self, j: int) -> str:
-        return FAULT_NAMES.get(int(self.status[j]), f"fault {int(self.status[j])}")
+    def fault_names(self) -> np.ndarray:
+        """Each flight's fault as words ('' for none)."""
+        return FAULT_LABELS[self.status]
 
 
 def warm():

@@ -127,7 +127,7 @@ class AerostatEnv(gymnasium.Env):
     def _info(self) -> dict:
         b = self.batch
         return {"distance_m": float(b.distance_m[0]), "power_w": float(b.power_w[0]),
-                "t_s": float(b.t_s[0] - b.t_start_s[0]), "fault": b.fault_name(0), "conditions": dict(b.drawn[0])}
+                "t_s": float(b.t_s[0] - b.t_start_s[0]), "fault": str(b.fault_names()[0]), "conditions": dict(b.drawn[0])}
 
     def render(self):
         if self.render_mode is None:
@@ -214,7 +214,7 @@ class AerostatVectorEnv(VectorEnv):
     def _infos(self) -> dict:
         b = self.batch
         every = np.ones(self.num_envs, dtype=np.bool_)
-        faults = np.array([b.fault_name(j) for j in range(self.num_envs)], dtype=object)
+        faults = b.fault_names()
         return {"distance_m": b.distance_m.copy(), "_distance_m": every,
                 "power_w": b.power_w.copy(), "_power_w": every,
                 "t_s": b.t_s - b.t_start_s, "_t_s": every,
