@@ -131,6 +131,25 @@ def test_vector_reset_takes_a_list_of_seeds_and_autoresets_on_the_next_step():
     assert (reward == 0).all() and not terminated.any() and not truncated.any() and (info["t_s"] == 0).all()
 
 
+def test_same_step_autoreset_returns_the_next_episode_at_once():
+    same = AerostatVectorEnv(num_envs=2, episode_s=0.2, autoreset_mode="SameStep")
+    nxt = AerostatVectorEnv(num_envs=2, episode_s=0.2)
+    assert same.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.SAME_STEP
+    same.reset(seed=3)
+    nxt.reset(seed=3)
+    zero = np.zeros((2, 4))
+    same.step(zero)
+    nxt.step(zero)
+    obs, reward, _, truncated, info = same.step(zero)
+    last, reward_n, _, truncated_n, _ = nxt.step(zero)
+    assert truncated.all() and truncated_n.all() and np.array_equal(reward, reward_n)
+    assert np.array_equal(np.stack(info["final_obs"]), last) and info["_final_obs"].all()
+    first, *_ = nxt.step(zero)                                    # the next-step reset
+    assert np.array_equal(obs, first) and not np.array_equal(obs, last)
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        AerostatVectorEnv(num_envs=2, autoreset_mode="Disabled")
+
+
 # --- the physics is the engine's ---------------------------------------------------------------------------------
 
 def engine_flight(actions, wind_ned):

@@ -154,15 +154,24 @@ def render_flight(batch: FlightBatch, j: int) -> np.ndarray:
 
 class AerostatVectorEnv(VectorEnv):
     """N aerostat flights stepped together in the compiled batch (gymnasium.make_vec(...,
-    vectorization_mode="vector_entry_point")); the same trajectories as N AerostatEnv seeded alike.  Autoreset:
-    next step (a sub-environment that ended is reset by the following step(), which ignores its action there and
-    returns its first observation, reward 0)."""
+    vectorization_mode="vector_entry_point")); the same trajectories as N AerostatEnv seeded alike.  Autoreset as
+    Gymnasium 1.x defines it: NEXT_STEP (the default: a sub-environment that ended is reset by the following step(),
+    which ignores its action there and returns its first observation, reward 0) or SAME_STEP (it is reset at once:
+    the step returns the new episode's first observation, the last one in info["final_obs"])."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 1, render_mode: str | None = None, **kwargs):
+    def __init__(self, num_envs: int = 1, render_mode: str | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, **kwargs):
         if isinstance(num_envs, bool) or not isinstance(num_envs, Integral) or not 1 <= num_envs <= 1_000_000:
             raise ValueError(f"num_envs must be an integer in [1, 1000000], got {num_envs!r}")
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {autoreset_mode!r}") from None
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
+        self.metadata = dict(self.metadata, autoreset_mode=mode)
         if render_mode is not None:
             raise ValueError("the vector environment does not render; use AerostatEnv with render_mode='rgb_array'")
         self.config = TaskConfig.from_kwargs(**kwargs)
@@ -207,9 +216,18 @@ class AerostatVectorEnv(VectorEnv):
         for j in np.flatnonzero(resetting):
             b.reset(j, self._rngs[j])
             b.reward[j] = 0.0
-        self._autoreset = b.terminated | b.truncated
-        return (b.obs.astype(np.float32), b.reward.copy(), b.terminated.copy(), b.truncated.copy(),
-                self._infos())
+        ended = b.terminated | b.truncated
+        reward, terminated, truncated = b.reward.copy(), b.terminated.copy(), b.truncated.copy()
+        infos = self._infos()
+        if self.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP and ended.any():
+            final = np.full(self.num_envs, None, dtype=object)
+            for j in np.flatnonzero(ended):
+                final[j] = b.obs[j].astype(np.float32)
+                b.reset(j, self._rngs[j])
+            infos["final_obs"], infos["_final_obs"] = final, ended
+        else:
+            self._autoreset = ended
+        return b.obs.astype(np.float32), reward, terminated, truncated, infos
 
     def _infos(self) -> dict:
         b = self.batch
