@@ -70,6 +70,7 @@ bench: $(KERNELS_STAMP)
 	$(BIN)/python benchmarks/bench_estimator.py
 	$(BIN)/python benchmarks/bench_sim_interfaces.py
 	$(BIN)/python benchmarks/bench_stack_pace.py
+	$(BIN)/python benchmarks/bench_gym.py
 
 # docs/ros_interface.md from the contract and the parameter tables (test_parameters checks it is current)
 docs: $(KERNELS_STAMP)

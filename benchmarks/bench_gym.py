@@ -22,6 +22,7 @@ import numpy as np
 
 from aerostat_ros.gym.envs import AerostatEnv, AerostatVectorEnv
 from aerostat_ros.model import kernel
+from aerostat_ros.model.state import TAU_Z, WRENCH_SIZE
 
 REPEATS = 3
 GOAL_STEPS_PER_S = 50_000
@@ -73,8 +74,8 @@ def raw_kernel_rate(n=1024, steps=20) -> float:
     env.reset(seed=0)
     b = env.batch
     states, prms = b.x.copy(), b.prm.copy()
-    taus = np.zeros((n, 6))
-    taus[:, 2] = -1.0
+    taus = np.zeros((n, WRENCH_SIZE))
+    taus[:, TAU_Z] = -1.0
     status, done = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
 
     def call():

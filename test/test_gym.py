@@ -169,14 +169,15 @@ def engine_flight(actions, wind_ned):
 def test_a_flight_is_the_simulation_engines_flight():
     env = AerostatEnv(action_mode="thrusters", randomization=dict(CALM, wind_speed_mps=(2.0, 2.0)))
     env.reset(seed=4)
-    wind = env.batch.wind_mean[0].copy()
+    flight = 0
+    wind = env.batch.wind_mean[flight].copy()
     rng = np.random.default_rng(0)
     actions = np.repeat(rng.uniform(-0.6, 0.6, (10, 8)), 10, axis=0)    # a new command every second
     actions[:, :4] = np.clip(actions[:, :4] - 0.5, -1, 1)                # thrusts of 0..40 N
     states = []
     for a in actions:
         env.step(a)
-        states.append(env.batch.x[0].copy())
+        states.append(env.batch.x[flight].copy())
     states = np.array(states)
     assert np.abs(states[-1, [X_N, Y_E, Z_D]]).max() > 0.5            # it flew somewhere
     assert np.allclose(states, engine_flight(actions, wind), rtol=0, atol=1e-9)
@@ -405,7 +406,8 @@ def test_the_lqr_baseline_keeps_station_where_zero_thrust_drifts_and_random_does
 def test_a_suite_is_seeded_and_its_scores_repeat():
     a = evaluation.evaluate("lqr", "small", "calm", episode_s=3.0, chunk=16)
     b = evaluation.evaluate("lqr", "small", "calm", episode_s=3.0, chunk=5)       # cut differently
-    assert len(a.episodes) == 16 and [s.seed for s in a.episodes] == list(range(16))
+    small = 16
+    assert len(a.episodes) == small and [s.seed for s in a.episodes] == list(range(small))
     assert a.episodes == b.episodes
     c = evaluation.evaluate("zero", "small", "calm", episode_s=3.0, chunk=16)
     assert c.mean_power_w == 0.0 and c.episodes != a.episodes
@@ -426,11 +428,12 @@ def test_a_policy_of_the_wrong_action_mode_is_refused():
 
 
 @pytest.mark.slow
-def test_rl_eval_runs_the_baselines_on_the_process_pool(tmp_path, capsys):
+@pytest.mark.parametrize("executor", ["process", "dask"])
+def test_rl_eval_runs_the_baselines_on_the_process_pool_and_dask(executor, tmp_path, capsys):
     from aerostat_ros.cli.study import main
 
     code = main(["rl-eval", "--baselines", "--regime", "calm", "light", "--episode-s", "20", "--workers", "2",
-                 "--out", str(tmp_path), "--no-progress"])
+                 "--executor", executor, "--out", str(tmp_path), "--no-progress"])
     assert code == 0
     out = capsys.readouterr().out
     assert "lqr" in out and "random" in out

@@ -13,7 +13,8 @@ from aerostat_ros.model import kernel
 from aerostat_ros.model.allocation import REQUEST_SCALE_LIMIT, ZERO_THRUST_N, ConstrainedAllocator
 from aerostat_ros.model.dynamics import Model, pack
 from aerostat_ros.model.params import preset
-from aerostat_ros.model.state import PSI, STATE_SIZE, X_N, Y_E, Z_D
+from aerostat_ros.model.state import (PSI, STATE_SIZE, TAU_L, TAU_M, TAU_N, TAU_X, TAU_Y, TAU_Z, WRENCH_SIZE, X_N,
+                                      Y_E, Z_D)
 from aerostat_ros.model.thrusters import THRUSTER_COUNT
 from aerostat_ros.model.turbulence import (MAX_FILTER_STATES, REFERENCE_SPEED_FLOOR_MPS, DrydenTurbulence,
                                            turbulence_axes_to_ned)
@@ -24,7 +25,7 @@ from .task import TaskConfig
 
 # the wrench actions' components (FRD), each in [-1, 1] of its reach: "wrench" asks L = M = 0 of the allocator
 WRENCH_AXES = {"wrench": ("X", "Y", "Z", "N"), "wrench6": ("X", "Y", "Z", "L", "M", "N")}
-WRENCH_INDEX = {"wrench": [0, 1, 2, 5], "wrench6": [0, 1, 2, 3, 4, 5]}
+WRENCH_INDEX = {"wrench": [TAU_X, TAU_Y, TAU_Z, TAU_N], "wrench6": [TAU_X, TAU_Y, TAU_Z, TAU_L, TAU_M, TAU_N]}
 FAULT_NAMES = {kernel.OK: "", kernel.FAULT_NONFINITE_STATE: "non-finite state",
                kernel.FAULT_NONFINITE_INPUT: "non-finite input", kernel.FAULT_SLACK_CABLE: "slack cable",
                kernel.FAULT_SLING_HORIZONTAL: "sling horizontal"}
@@ -130,7 +131,7 @@ class FlightBatch:
         # the allocator's constants (one vehicle geometry) and each flight's last tilts
         self.allocator = ConstrainedAllocator(p, max_iterations=ALLOCATION_ITERATIONS)
         self.alloc_tilt = np.zeros((n, THRUSTER_COUNT))
-        self.alloc_achieved = np.zeros((n, 6))
+        self.alloc_achieved = np.zeros((n, WRENCH_SIZE))
         a = self.allocator
         self.thrust_max = np.full(n, a.thrust_max_n)
         self.request_limit = np.full(n, REQUEST_SCALE_LIMIT * a.reach)
@@ -210,10 +211,10 @@ class FlightBatch:
         self.last_action[j] = 0.0
         self._hold_wind(j)
         noise = pick(r.sensor_noise_scale, 14)
-        self.drawn[j] = dict(mass_ratio=params.nacelle_mass_kg / params.derived.main_body_mass_kg,
-                             wind_speed_mps=speed, wind_to_deg=math.degrees(to_rad) % 360.0,
-                             turbulence_sigma_mps=sigma, gust_amplitude_mps=amplitude,
-                             start_offset_m=radius, sensor_noise_scale=noise)
+        drawn = dict(mass_ratio=params.nacelle_mass_kg / params.derived.main_body_mass_kg, wind_speed_mps=speed,
+                     wind_to_deg=math.degrees(to_rad) % 360.0, turbulence_sigma_mps=sigma,
+                     gust_amplitude_mps=amplitude, start_offset_m=radius, sensor_noise_scale=noise)
+        self.drawn[j] = {k: float(v) for k, v in drawn.items()}
         if self.config.observe == "estimate":
             self._start_estimator(j, params, sensor_seed, noise)
         self.terminated[j] = self.truncated[j] = False
@@ -273,7 +274,7 @@ class FlightBatch:
         constrained allocator (X, Y, Z, N times their reach and L = M = 0, or all six), or thrusts (-1..1 -> 0..f_max) and tilts
         (-1..1 -> -pi..pi)."""
         if self.config.action_mode in WRENCH_INDEX:
-            requests = np.zeros((self.n, 6))
+            requests = np.zeros((self.n, WRENCH_SIZE))
             requests[:, WRENCH_INDEX[self.config.action_mode]] = actions * self.wrench_reach
             a = self.allocator
             radius = np.where(a.failed, 0.0, a.thrust_max_n)

@@ -20,7 +20,7 @@ from aerostat_ros.model.allocation import allocate_into
 from aerostat_ros.model.kernel import (OK, P_L, P_WIND_AD, P_WIND_AE, P_WIND_AN, P_WIND_D, P_WIND_E, P_WIND_N,
                                        dynamics, rk4_step, rotation)
 from aerostat_ros.model.state import (AUX_SIZE, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_SIZE, THETA, U,
-                                      V, W, X_N, Y_E, Z_D)
+                                      V, W, WRENCH_SIZE, X_N, Y_E, Z_D)
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, thruster_wrench_cs
 
 # --- a flight's noise: SplitMix64 of (key + counter), two normals per draw by Box-Muller --------------------------
@@ -134,7 +134,7 @@ def advance(active, x, thrust, tilt, cmd_thrust, cmd_tilt, act, prm, spl, dt, n_
             continue
         work = np.empty((5, STATE_SIZE))
         aux = np.empty(AUX_SIZE)
-        tau = np.empty(6)
+        tau = np.empty(WRENCH_SIZE)
         f_new, d_new, rate = np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT)
         cos_t, sin_t = np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT)
         for i in range(THRUSTER_COUNT):

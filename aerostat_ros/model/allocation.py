@@ -42,6 +42,7 @@ import numpy as np
 from numba import njit
 
 from .params import AerostatParams
+from .state import WRENCH_SIZE
 from .geometry import wrap_pi_compiled
 from .thrusters import (THRUSTER_COUNT, extended_thrust_matrix, join_components, thruster_wrench,
                         wrench_from_thrusters)
@@ -177,7 +178,7 @@ class ConstrainedAllocator:
             raise ValueError(f"dt_s must be a non-negative number, got {dt_s}")
         half = math.inf if dt_s is None else self.tilt_rate_limit_radps * dt_s
         radius = np.where(self.failed, 0.0, self.thrust_max_n)
-        thrust, tilt, achieved = np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT), np.empty(6)
+        thrust, tilt, achieved = np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT), np.empty(WRENCH_SIZE)
         rate_limited = np.zeros(THRUSTER_COUNT, dtype=np.bool_)
         feasible, iterations = allocate_into(
             requested, self.tilt_rad, radius, self.thruster_weights, self.B, self.B_pinv, self.Q, self.lipschitz,
@@ -357,7 +358,7 @@ def _closest(tau, B, Q, lipschitz, radius, has_sector, axes, cos_h, sin_h, u, ma
     x = u.copy()
     y = u.copy()
     xn = np.empty(m)
-    r = np.empty(6)
+    r = np.empty(WRENCH_SIZE)
     g = np.empty(m)
     t = 1.0
     it = 0

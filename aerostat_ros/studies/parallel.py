@@ -54,13 +54,15 @@ def make_executor(kind: str = "process", workers: int | None = None, scheduler: 
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 
 
 def single_threaded_libraries():
-    """Worker processes started from now on run one BLAS/OpenMP thread each (as Dask's nanny starts its workers):
-    the studies' work is in numba, and the BLAS threads of one worker, spinning after each small call, take the
-    cores of the others (measured: a 2-process pool no faster than one process without this)."""
+    """Worker processes started from now on run one BLAS/OpenMP thread and one numba thread each (as Dask's nanny
+    starts its workers): the pool is the parallelism, and the threads of one worker, spinning after each small
+    call, take the cores of the others (measured: a 2-process pool no faster than one process without the BLAS
+    setting; two workers each flying 8 Gymnasium episodes on the batch's parallel kernels, 3 times slower without
+    the numba one)."""
     for name in ONE_THREAD:
         os.environ.setdefault(name, "1")
 
@@ -83,6 +85,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
 
     # the workers' sampling profiler (every 10 ms) is for a dashboard this cluster does not have; off, it leaves
     # its share of the cores to the tasks
+    single_threaded_libraries()              # the nanny sets the BLAS ones; numba's comes from here
     with dask.config.set({"distributed.worker.profile.enabled": False,
                           "distributed.admin.system-monitor.gil.enabled": False}):
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
