@@ -89,3 +89,4 @@ figures: $(INTERFACES_STAMP)
 	$(BIN)/aerostat-study turbulence --seeds 200 --out $(FIGURES) --no-progress
 	$(BIN)/aerostat-study closed-loop --points 20 --out $(FIGURES) --no-progress
 	$(BIN)/python -m aerostat_ros.view.render $(FIGURES)/scene.png
+	$(BIN)/aerostat-study rl-eval --baselines --regime all --out $(FIGURES) --no-progress

@@ -58,3 +58,18 @@ def test_the_envelope_legend_says_where_its_checks_sit(figures, tmp_path):
     texts = [t.get_text() for t in figures[0].axes[0].get_legend().get_texts()]
     assert any("0.85 X_T,max" in t and "decays" in t for t in texts), texts
     assert any("1.15 X_T,max" in t and "grows" in t for t in texts), texts
+
+
+def test_the_suites_figure_has_a_line_per_policy_and_radius(figures, tmp_path):
+    from aerostat_ros.gym.evaluation import SuiteScore, twr_figure
+
+    def score(policy, regime, twr10, twr50):
+        return SuiteScore(policy, "small", regime, "station_keeping", 0.0, twr10, twr50, 0.0, 0, 0, 0.0, ())
+
+    results = [score("lqr", "calm", 0.9, 1.0), score("lqr", "light", 0.8, 1.0), score("zero", "calm", 0.1, 0.5),
+               score("zero", "light", 0.1, 0.5)]
+    twr_figure(tmp_path / "rl.png", results)
+    ax = figures[0].axes[0]
+    assert list(line(ax, "lqr TWR10").get_ydata()) == [0.9, 0.8]
+    assert list(line(ax, "zero TWR50").get_ydata()) == [0.5, 0.5]     # equal values: still a line of its own
+    assert [t.get_text().split("\n")[0] for t in ax.get_xticklabels()] == ["calm", "light"]

@@ -19,12 +19,13 @@ from .task import TaskConfig
 EPISODE_S = 3600.0
 # the suites: how many episodes, and the seed of the first (episode k has seed first + k)
 SUITES = {"small": (16, 0), "big": (1000, 100_000)}
-# the wind regimes: the mean wind's speed, the Dryden intensity and a gust's amplitude, each drawn per episode
+# the wind regimes: the mean wind's speed, the Dryden intensity and a gust's amplitude, each drawn per episode.  They
+# sweep up to what the demo aerostat can hold: 200 N of forward thrust trims at 4.5 m/s of airspeed.
 WIND_REGIMES = {
     "calm": dict(wind_speed_mps=(0.0, 1.0), turbulence_sigma_mps=(0.0, 0.1), gust_amplitude_mps=(0.0, 0.0)),
-    "light": dict(wind_speed_mps=(1.0, 3.0), turbulence_sigma_mps=(0.1, 0.3), gust_amplitude_mps=(0.0, 1.0)),
-    "moderate": dict(wind_speed_mps=(3.0, 5.0), turbulence_sigma_mps=(0.3, 0.6), gust_amplitude_mps=(0.0, 2.0)),
-    "strong": dict(wind_speed_mps=(5.0, 7.0), turbulence_sigma_mps=(0.6, 1.0), gust_amplitude_mps=(0.0, 3.0)),
+    "light": dict(wind_speed_mps=(1.0, 2.0), turbulence_sigma_mps=(0.1, 0.2), gust_amplitude_mps=(0.0, 0.5)),
+    "moderate": dict(wind_speed_mps=(2.0, 3.0), turbulence_sigma_mps=(0.2, 0.4), gust_amplitude_mps=(0.0, 1.0)),
+    "strong": dict(wind_speed_mps=(3.0, 4.0), turbulence_sigma_mps=(0.4, 0.6), gust_amplitude_mps=(0.0, 1.5)),
 }
 RADII_M = (5.0, 10.0, 50.0)
 CHUNK = 8                      # episodes per task (one vector environment each)
