@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from aerostat_ros import frames
 from aerostat_ros.model.dynamics import rotation_body_to_earth
+from aerostat_ros.model.geometry import wrap_pi_array
 
 angles = st.floats(-1.4, 1.4)
 
@@ -16,10 +17,12 @@ angles = st.floats(-1.4, 1.4)
 @settings(max_examples=100, deadline=None)
 @given(angles, angles, st.floats(-math.pi, math.pi))
 @example(0.0, 0.0, math.pi)                    # a half turn: w = 0
+@example(0.9375, 1.4, -3.1415926535897927)     # a heading of -pi comes back as +pi: the same angle
 def test_quaternion_matches_the_model_rotation_and_round_trips(phi, theta, psi):
     q = frames.quat_from_euler_zyx(phi, theta, psi)
     assert np.allclose(frames.quat_to_matrix(q), rotation_body_to_earth(phi, theta, psi), atol=1e-12)
-    assert np.allclose(frames.euler_zyx_from_quat(q), (phi, theta, psi), atol=1e-9)
+    # the angles back, each up to a whole turn
+    assert np.allclose(wrap_pi_array(np.subtract(frames.euler_zyx_from_quat(q), (phi, theta, psi))), 0.0, atol=1e-9)
     q_ros = frames.attitude_enu_flu(phi, theta, psi)
     # a body vector seen in ENU two ways: rotate in NED then convert, or convert then rotate in ENU
     v_frd = np.array([0.3, -1.2, 2.0])
