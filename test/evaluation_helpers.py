@@ -3,6 +3,7 @@
 import numpy as np
 
 from aerostat_ros.gym.baselines import LqrPolicy
+from aerostat_ros.gym.kernels import OBS_TARGET
 
 
 class MirroredLqr(LqrPolicy):
@@ -11,7 +12,7 @@ class MirroredLqr(LqrPolicy):
 
     def __call__(self, obs):
         obs = np.array(obs, dtype=float)
-        obs[:, 0:3] *= -1.0
+        obs[:, OBS_TARGET:OBS_TARGET + 3] *= -1.0
         return super().__call__(obs)
 
 

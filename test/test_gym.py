@@ -15,9 +15,10 @@ from aerostat_ros.gym import evaluation
 from aerostat_ros.gym.baselines import LqrPolicy
 from aerostat_ros.gym.batch import observation_names
 from aerostat_ros.gym.envs import AerostatEnv, AerostatVectorEnv
+from aerostat_ros.gym.kernels import OBS_TARGET_VELOCITY
 from aerostat_ros.model import kernel
 from aerostat_ros.model.params import preset
-from aerostat_ros.model.state import LX, X_N, Y_E, Z_D, zero_state
+from aerostat_ros.model.state import LX, POSITION, X_N, Y_E, Z_D
 from aerostat_ros.model.wind import WindConfig
 from aerostat_ros.sim.engine import SimEngine
 
@@ -234,11 +235,12 @@ def test_path_following_moves_its_target_at_the_path_speed():
     obs, _ = env.reset(seed=0)
     for _ in range(50):
         obs, _, _, _, info = env.step(np.zeros(4, dtype=np.float32))
-    assert np.linalg.norm(obs[19:22]) * 2.0 == pytest.approx(1.5, rel=1e-4)      # target velocity, per 2 m/s
+    target_velocity = obs[OBS_TARGET_VELOCITY:OBS_TARGET_VELOCITY + 3]
+    assert np.linalg.norm(target_velocity) * 2.0 == pytest.approx(1.5, rel=1e-4)      # per 2 m/s
     assert info["distance_m"] == pytest.approx(7.5, abs=0.3)                     # 5 s along its first leg
     station = gymnasium.make(IDS[0], randomization=CALM)
     obs, _ = station.reset(seed=0)
-    assert not obs[19:22].any()
+    assert not obs[OBS_TARGET_VELOCITY:OBS_TARGET_VELOCITY + 3].any()
 
 
 # --- options and randomisation -----------------------------------------------------------------------------------
@@ -288,7 +290,7 @@ def test_on_the_estimate_the_observation_is_the_estimators_and_the_lqr_holds_on_
     errors, distances = [], []
     for _ in range(300):
         obs, _, terminated, _, info = env.step(policy(obs[None])[0])
-        errors.append(np.abs(env.batch.x_obs[0, :3] - env.batch.x[0, :3]).max())
+        errors.append(np.abs(env.batch.x_obs[0, POSITION] - env.batch.x[0, POSITION]).max())
         distances.append(info["distance_m"])
         assert not terminated
     # an estimate: not the truth, and within the receiver's error (a Gauss-Markov 1.6 m per axis, 60 s)

@@ -31,12 +31,16 @@ def state_from_observation(obs, sling_length_m: float) -> tuple:
     (the controller does not depend on where it is), and the target's position from there."""
     o = np.asarray(obs, dtype=float)
     x = np.zeros(STATE_SIZE)
-    x[PHI], x[THETA], x[PSI] = math.atan2(o[6], o[7]), math.atan2(o[8], o[9]), math.atan2(o[10], o[11])
-    x[U], x[V], x[W] = o[3:6] * K.VELOCITY_SCALE_MPS
-    x[P], x[Q], x[R] = o[12:15] * K.RATE_SCALE_RADPS
-    x[LX], x[LY] = o[15] * sling_length_m, o[16] * sling_length_m
-    x[LX_DOT], x[LY_DOT] = o[17] * K.SWING_RATE_SCALE_MPS, o[18] * K.SWING_RATE_SCALE_MPS
-    target = rotation_body_to_earth(x[PHI], x[THETA], x[PSI]) @ (o[0:3] * K.POSITION_SCALE_M)
+    a = K.OBS_ATTITUDE
+    x[PHI], x[THETA], x[PSI] = (math.atan2(o[a], o[a + 1]), math.atan2(o[a + 2], o[a + 3]),
+                                math.atan2(o[a + 4], o[a + 5]))
+    x[U], x[V], x[W] = o[K.OBS_VELOCITY:K.OBS_VELOCITY + 3] * K.VELOCITY_SCALE_MPS
+    x[P], x[Q], x[R] = o[K.OBS_RATES:K.OBS_RATES + 3] * K.RATE_SCALE_RADPS
+    s = K.OBS_SWING
+    x[LX], x[LY] = o[s] * sling_length_m, o[s + 1] * sling_length_m
+    x[LX_DOT], x[LY_DOT] = o[s + 2] * K.SWING_RATE_SCALE_MPS, o[s + 3] * K.SWING_RATE_SCALE_MPS
+    target = rotation_body_to_earth(x[PHI], x[THETA], x[PSI]) @ (
+        o[K.OBS_TARGET:K.OBS_TARGET + 3] * K.POSITION_SCALE_M)
     return x, target
 
 
@@ -74,7 +78,7 @@ class LqrPolicy:
         for j, (o, ctrl) in enumerate(zip(obs, self.controllers)):
             x, target = state_from_observation(o, self.sling_m)
             rot = rotation_body_to_earth(x[PHI], x[THETA], x[PSI])
-            v_target = rot @ (o[19:22] * K.VELOCITY_SCALE_MPS)
+            v_target = rot @ (o[K.OBS_TARGET_VELOCITY:K.OBS_TARGET_VELOCITY + 3] * K.VELOCITY_SCALE_MPS)
             if not np.any(v_target):
                 ctrl.set_position(PositionSetpoint(tuple(target.tolist()), None), x)
             else:

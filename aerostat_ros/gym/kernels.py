@@ -228,7 +228,14 @@ VELOCITY_SCALE_MPS = 2.0
 RATE_SCALE_RADPS = 0.2
 SWING_RATE_SCALE_MPS = 1.0
 WIND_SCALE_MPS = 10.0
-OBS_CORE = 22          # relative position 3, velocity 3, attitude 6, rates 3, swing 4, target velocity 3
+# where each group of the observation starts (docs/gym.md; batch.observation_names names every component)
+OBS_TARGET = 0         # the target from the hull, body frame (3)
+OBS_VELOCITY = 3       # u, v, w (3)
+OBS_ATTITUDE = 6       # sin and cos of roll, pitch, yaw (6)
+OBS_RATES = 12         # p, q, r (3)
+OBS_SWING = 15         # lx / l, ly / l, lx_dot, ly_dot (4)
+OBS_TARGET_VELOCITY = 19   # the target's velocity, body frame (3)
+OBS_CORE = 22          # then the last action, then (optionally) the wind, body frame (3)
 OBS_LIMIT = 100.0      # every component is clipped to +-this (5 km of position, 200 m/s): the Box's bounds
 
 
@@ -251,18 +258,24 @@ def observe(which, x_obs, x_true, prm, path_rows, path_cum, path_info, t_s, last
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(cph, sph, cth, sth, cps, sps)
         en, ee, ed = tn - xo[X_N], te - xo[Y_E], td - xo[Z_D]
         o = obs[j]
-        o[0] = (r00 * en + r10 * ee + r20 * ed) / POSITION_SCALE_M          # R^T (target - position)
-        o[1] = (r01 * en + r11 * ee + r21 * ed) / POSITION_SCALE_M
-        o[2] = (r02 * en + r12 * ee + r22 * ed) / POSITION_SCALE_M
-        o[3], o[4], o[5] = xo[U] / VELOCITY_SCALE_MPS, xo[V] / VELOCITY_SCALE_MPS, xo[W] / VELOCITY_SCALE_MPS
-        o[6], o[7], o[8], o[9], o[10], o[11] = sph, cph, sth, cth, sps, cps
-        o[12], o[13], o[14] = xo[P] / RATE_SCALE_RADPS, xo[Q] / RATE_SCALE_RADPS, xo[R] / RATE_SCALE_RADPS
+        o[OBS_TARGET] = (r00 * en + r10 * ee + r20 * ed) / POSITION_SCALE_M          # R^T (target - position)
+        o[OBS_TARGET + 1] = (r01 * en + r11 * ee + r21 * ed) / POSITION_SCALE_M
+        o[OBS_TARGET + 2] = (r02 * en + r12 * ee + r22 * ed) / POSITION_SCALE_M
+        o[OBS_VELOCITY] = xo[U] / VELOCITY_SCALE_MPS
+        o[OBS_VELOCITY + 1] = xo[V] / VELOCITY_SCALE_MPS
+        o[OBS_VELOCITY + 2] = xo[W] / VELOCITY_SCALE_MPS
+        o[OBS_ATTITUDE], o[OBS_ATTITUDE + 1] = sph, cph
+        o[OBS_ATTITUDE + 2], o[OBS_ATTITUDE + 3] = sth, cth
+        o[OBS_ATTITUDE + 4], o[OBS_ATTITUDE + 5] = sps, cps
+        o[OBS_RATES] = xo[P] / RATE_SCALE_RADPS
+        o[OBS_RATES + 1] = xo[Q] / RATE_SCALE_RADPS
+        o[OBS_RATES + 2] = xo[R] / RATE_SCALE_RADPS
         sling = prm[j, P_L]
-        o[15], o[16] = xo[LX] / sling, xo[LY] / sling
-        o[17], o[18] = xo[LX_DOT] / SWING_RATE_SCALE_MPS, xo[LY_DOT] / SWING_RATE_SCALE_MPS
-        o[19] = (r00 * vn + r10 * ve + r20 * vd) / VELOCITY_SCALE_MPS        # R^T (target velocity)
-        o[20] = (r01 * vn + r11 * ve + r21 * vd) / VELOCITY_SCALE_MPS
-        o[21] = (r02 * vn + r12 * ve + r22 * vd) / VELOCITY_SCALE_MPS
+        o[OBS_SWING], o[OBS_SWING + 1] = xo[LX] / sling, xo[LY] / sling
+        o[OBS_SWING + 2], o[OBS_SWING + 3] = xo[LX_DOT] / SWING_RATE_SCALE_MPS, xo[LY_DOT] / SWING_RATE_SCALE_MPS
+        o[OBS_TARGET_VELOCITY] = (r00 * vn + r10 * ve + r20 * vd) / VELOCITY_SCALE_MPS        # R^T (target velocity)
+        o[OBS_TARGET_VELOCITY + 1] = (r01 * vn + r11 * ve + r21 * vd) / VELOCITY_SCALE_MPS
+        o[OBS_TARGET_VELOCITY + 2] = (r02 * vn + r12 * ve + r22 * vd) / VELOCITY_SCALE_MPS
         for a in range(n_act):
             o[OBS_CORE + a] = last_action[j, a]
         if with_wind:

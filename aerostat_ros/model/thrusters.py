@@ -9,7 +9,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .state import WRENCH_SIZE
+from .state import TAU_L, TAU_M, TAU_N, TAU_X, TAU_Y, TAU_Z, WRENCH_SIZE
 
 THRUSTER_COUNT = 4
 THRUSTER_NAMES = tuple(f"thruster_{i}" for i in range(1, THRUSTER_COUNT + 1))   # T1..T4, as joints are named
@@ -77,12 +77,12 @@ def thruster_wrench_cs(thrust_n, cos_tilt, sin_tilt, arm_m, out):
     fc2, fc3 = thrust_n[2] * cos_tilt[2], thrust_n[3] * cos_tilt[3]
     fs0, fs1 = thrust_n[0] * sin_tilt[0], thrust_n[1] * sin_tilt[1]
     fs2, fs3 = thrust_n[2] * sin_tilt[2], thrust_n[3] * sin_tilt[3]
-    out[0] = fs3 - fs1                        # X: side thrusters T2, T4 tilted
-    out[1] = fs0 - fs2                        # Y: front and rear T1, T3 tilted
-    out[2] = -(fc0 + fc1 + fc2 + fc3)         # Z: all four, up when delta = 0
-    out[3] = arm_m * (fc3 - fc1)              # L: T4 - T2 vertical
-    out[4] = arm_m * (fc0 - fc2)              # M: T1 - T3 vertical
-    out[5] = arm_m * (fs0 + fs1 + fs2 + fs3)  # N: tangential components
+    out[TAU_X] = fs3 - fs1                        # X: side thrusters T2, T4 tilted
+    out[TAU_Y] = fs0 - fs2                        # Y: front and rear T1, T3 tilted
+    out[TAU_Z] = -(fc0 + fc1 + fc2 + fc3)         # Z: all four, up when delta = 0
+    out[TAU_L] = arm_m * (fc3 - fc1)              # L: T4 - T2 vertical
+    out[TAU_M] = arm_m * (fc0 - fc2)              # M: T1 - T3 vertical
+    out[TAU_N] = arm_m * (fs0 + fs1 + fs2 + fs3)  # N: tangential components
 
 
 def extended_thrust_matrix(arm_m):
