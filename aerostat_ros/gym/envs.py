@@ -6,6 +6,7 @@ compiled batch, autoreset on the next step as Gymnasium 1.x defines it).  Both a
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from numbers import Integral
 
 import gymnasium
@@ -52,8 +53,6 @@ def check_options(config: TaskConfig, options) -> TaskConfig:
     if not isinstance(r, Randomization):
         raise TypeError(f"options['randomization'] must be a dict of ranges or a Randomization, got "
                         f"{type(r).__name__}")
-    from dataclasses import replace
-
     return replace(config, randomization=r)
 
 

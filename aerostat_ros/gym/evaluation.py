@@ -69,11 +69,11 @@ class SuiteScore:
                 self.mean_power_w, self.faults, self.fences, self.mean_return, len(self.episodes)]
 
 
-def load_policy(spec: str, config: TaskConfig, num_envs: int):
-    """A policy from a baseline's name (lqr, zero, random) or MODULE:NAME.  A class is made with (config,
-    num_envs); any other callable is the policy.  ValueError naming what could not be found."""
+def find_policy(spec: str):
+    """What a policy spec names: a baseline's class (lqr, zero, random) or MODULE:NAME's callable; ValueError naming
+    what could not be found."""
     if spec in BASELINES:
-        return BASELINES[spec](config, num_envs)
+        return BASELINES[spec]
     module_name, sep, name = spec.partition(":")
     if not sep or not module_name or not name:
         raise ValueError(f"a policy is one of {sorted(BASELINES)} or MODULE:CALLABLE, got {spec!r}")
@@ -84,19 +84,19 @@ def load_policy(spec: str, config: TaskConfig, num_envs: int):
     target = getattr(module, name, None)
     if target is None or not callable(target):
         raise ValueError(f"{module_name} has no callable {name!r}")
+    return target
+
+
+def load_policy(spec: str, config: TaskConfig, num_envs: int):
+    """The policy a spec names, ready to fly: a class is made with (config, num_envs); any other callable is the
+    policy."""
+    target = find_policy(spec)
     return target(config, num_envs) if inspect.isclass(target) else target
 
 
 def policy_action_mode(spec: str, default: str = "wrench") -> str:
     """The action mode a policy declares (a class attribute ``action_mode``), else ``default``."""
-    target = BASELINES.get(spec)
-    module_name, _, name = spec.partition(":")
-    if target is None and module_name and name:
-        try:
-            target = getattr(importlib.import_module(module_name), name, None)
-        except ImportError:
-            target = None
-    return getattr(target, "action_mode", default)
+    return getattr(find_policy(spec), "action_mode", default)
 
 
 def suite_seeds(suite: str) -> list:

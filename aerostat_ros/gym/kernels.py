@@ -17,8 +17,7 @@ from numba import njit, prange
 
 from aerostat_ros.model.actuators import actuator_step
 from aerostat_ros.model.allocation import allocate_into
-from aerostat_ros.model.kernel import (OK, P_L, P_WIND_AD, P_WIND_AE, P_WIND_AN, P_WIND_D, P_WIND_E, P_WIND_N,
-                                       dynamics, rk4_step, rotation)
+from aerostat_ros.model.kernel import OK, P_L, P_WIND_AN, P_WIND_D, P_WIND_E, P_WIND_N, dynamics, rk4_step, rotation
 from aerostat_ros.model.state import (AUX_SIZE, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_SIZE, THETA, U,
                                       V, W, WRENCH_SIZE, X_N, Y_E, Z_D)
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, thruster_wrench_cs
