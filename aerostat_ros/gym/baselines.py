@@ -95,7 +95,8 @@ class LqrPolicy:
 
 
 class ZeroPolicy:
-    """No thrust asked, so the aerostat drifts with the wind: the wrench 0, or the thrusters at zero thrust (-1) and zero tilt."""
+    """No thrust asked, so the aerostat drifts with the wind: the wrench 0, or the thrusters at zero thrust (-1)
+    and zero tilt."""
 
     def __init__(self, config: TaskConfig, num_envs: int):
         n = len(action_names(config))

@@ -271,7 +271,8 @@ class FlightBatch:
     # --- a control step ---------------------------------------------------------------------------------------
     def commands(self, actions: np.ndarray, active: np.ndarray):
         """The thruster commands of the active flights' actions (each component in [-1, 1]): a wrench through the
-        constrained allocator (X, Y, Z, N times their reach and L = M = 0, or all six), or thrusts (-1..1 -> 0..f_max) and tilts
+        constrained allocator (X, Y, Z, N times their reach and L = M = 0, or all six), or thrusts
+        (-1..1 -> 0..f_max) and tilts
         (-1..1 -> -pi..pi)."""
         if self.config.action_mode in WRENCH_INDEX:
             requests = np.zeros((self.n, WRENCH_SIZE))

@@ -126,7 +126,8 @@ class AerostatEnv(gymnasium.Env):
     def _info(self) -> dict:
         b = self.batch
         return {"distance_m": float(b.distance_m[0]), "power_w": float(b.power_w[0]),
-                "t_s": float(b.t_s[0] - b.t_start_s[0]), "fault": str(b.fault_names()[0]), "conditions": dict(b.drawn[0])}
+                "t_s": float(b.t_s[0] - b.t_start_s[0]), "fault": str(b.fault_names()[0]),
+                "conditions": dict(b.drawn[0])}
 
     def render(self):
         if self.render_mode is None:

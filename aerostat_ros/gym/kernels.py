@@ -123,8 +123,9 @@ def advance(active, x, thrust, tilt, cmd_thrust, cmd_tilt, act, prm, spl, dt, n_
             t_s, status, power_sum, record_x, record_xd, record_t):
     """Advance each active flight n_sub physics steps of dt with its thruster commands held: x, the actuators, the
     turbulence, the noise counter and t_s in place.  The turbulence filters step once, over the whole control step
-    (their exact discretization at that step), and the turbulence is linear between the two samples; status (kernel codes: a flight that faults stops at its last
-    good state), power_sum (sum over the steps of sum_i f_i^1.5, N^1.5).  With record_x of n_sub rows per flight,
+    (their exact discretization at that step), and the turbulence is linear between the two samples.  status:
+    kernel codes (a flight that faults stops at its last good state); power_sum: the sum over the steps of
+    sum_i f_i^1.5, N^1.5.  With record_x of n_sub rows per flight,
     the state, its derivative and the time at the start of each step are kept there (for the sensors)."""
     n = x.shape[0]
     recording = record_x.shape[1] == n_sub
