@@ -238,8 +238,13 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
 
     signal.signal(signal.SIGINT, on_sigint)
     rclpy.init(args=args)
-    try:
+    try:                                      # the start: the node, its companions, their sim time
         node = make_node()
+        nodes = [node, *getattr(node, "companions", ())]     # nodes it hosts in its process spin with it
+        for n in nodes:
+            warn_undeclared_overrides(n)
+        for n in nodes:
+            n.sim_time = SimTime(n)
     except startup_errors as exc:
         print(f"{name}: cannot start: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
@@ -247,17 +252,12 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
     except KeyboardInterrupt:                 # Ctrl-C while it starts: it stops, quietly
         rclpy.try_shutdown()
         return 0
-    except Exception:  # noqa: BLE001 - a stop (SIGTERM, SIGINT) that lands while the node is being made shuts its
-        # context down, and the next rclpy call fails: that is a stop, not a failure
+    except Exception:  # noqa: BLE001 - a stop (SIGTERM, SIGINT) that lands while the node is being made or its sim
+        # time subscribed shuts its context down, and the next rclpy call fails: that is a stop, not a failure
         if rclpy.ok() and not interrupted:
             raise
         rclpy.try_shutdown()
         return 0
-    nodes = [node, *getattr(node, "companions", ())]     # nodes it hosts in its process spin with it
-    for n in nodes:
-        warn_undeclared_overrides(n)
-    for n in nodes:
-        n.sim_time = SimTime(n)
     executor = RequestInfoExecutor()
     for n in nodes[1:]:
         executor.add_node(n)
