@@ -52,12 +52,25 @@ class NodeProcess:
             self.log.close()
 
 
+QUERIES = ("Get", "List", "Describe")      # the names of the service types that only read
+LOST_AFTER_S = 2.0                          # a request's effect done this long with no answer: the answer was lost
+
+
 class Probe:
-    """An rclpy node in the test process that records messages and calls services."""
+    """An rclpy node in the test process that records messages and calls services.
+
+    It keeps one client a service.  A Fast DDS server drops its answer when it has not yet matched a new client's
+    reply reader (rmw_fastrtps' rmw_send_response waits 100 ms for it, then warns "failed to send response
+    (timeout)"): on a loaded machine the first call of a new client can go unanswered.  So a client is made once
+    and kept, a query is sent again until its first answer (``first_answer``), and a step is sent once, its lost
+    answer told by the sim's clock (``step_sim``).  Both are counted (``resent``, ``lost``)."""
 
     def __init__(self, name="test_probe"):
         self.node = Node(name)
         self.messages = {}
+        self.clients = {}
+        self.resent = 0                     # requests sent again (their answers late or lost)
+        self.lost = 0                       # answers lost of requests seen carried out
 
     def listen(self, msg_type, topic, qos=10):
         self.messages[topic] = []
@@ -80,56 +93,144 @@ class Probe:
     def last(self, topic):
         return self.messages[topic][-1][1] if self.messages.get(topic) else None
 
-    def call(self, srv_type, name, request, timeout=10.0):
-        client = self.node.create_client(srv_type, name)
-        try:
-            if not client.wait_for_service(timeout_sec=timeout):
-                raise TimeoutError(f"service {name} not available")
-            future = client.call_async(request)
-            end = time.monotonic() + timeout
-            while not future.done() and time.monotonic() < end:
-                rclpy.spin_once(self.node, timeout_sec=0.01)
-            if not future.done():
-                raise TimeoutError(f"service {name} did not answer")
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
+    def client(self, srv_type, name, timeout=10.0):
+        """The probe's one client of the service, once the service is there."""
+        client = self.clients.get((srv_type, name))
+        if client is None:
+            client = self.clients[(srv_type, name)] = self.node.create_client(srv_type, name)
+        if not client.service_is_ready() and not client.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f"service {name} not available")
+        return client
+
+    def call(self, srv_type, name, request, timeout=10.0, resend_s=None, effect=None):
+        """The answer to ``request``.  With ``resend_s`` the request goes again each ``resend_s`` seconds without
+        an answer, for a request that may be taken twice: a query (a Get*, List* or Describe* service is one, and
+        is sent again each second unless told) or one to be refused.  A request not to be taken twice whose effect
+        shows is sent once, with ``effect`` (a function of what the probe has heard, the sim's clock for a step):
+        when effect() has changed since the request went out, then stood still for LOST_AFTER_S with no answer,
+        the request was carried out and its answer lost: None."""
+        if resend_s is None and effect is None and srv_type.__name__.startswith(QUERIES):
+            resend_s = 1.0
+        client = self.client(srv_type, name, timeout)
+        end = time.monotonic() + timeout
+        last_effect, still_since = (effect() if effect else None), None
+        futures = [client.call_async(request)]
+        sent = time.monotonic()
+        while time.monotonic() < end:
+            done = [f for f in futures if f.done()]
+            if done:
+                return done[0].result()
+            now = time.monotonic()
+            if effect is not None:
+                e = effect()
+                if e != last_effect:
+                    last_effect, still_since = e, now
+                elif still_since is not None and now - still_since > LOST_AFTER_S:
+                    self.lost += 1
+                    return None
+            if resend_s is not None and now - sent > resend_s:
+                futures.append(client.call_async(request))
+                sent = now
+                self.resent += 1
+            rclpy.spin_once(self.node, timeout_sec=0.01)
+        raise TimeoutError(f"service {name} did not answer in {timeout:g} s ({len(futures)} requests)")
+
+    def first_answer(self, srv_type, name, request, timeout=30.0):
+        """A query's answer, sent again each second until the first comes (the service is up and answers)."""
+        return self.call(srv_type, name, request, timeout, resend_s=1.0)
 
     def destroy(self):
         self.node.destroy_node()
+
+
+def clock_s(probe, topic="/clock"):
+    """The latest /clock the probe has, s (None before the first); the probe listens from its first call."""
+    if topic not in probe.messages:
+        from rosgraph_msgs.msg import Clock
+
+        probe.listen(Clock, topic, 100)
+    m = probe.last(topic)
+    return None if m is None else m.clock.sec + m.clock.nanosec * 1e-9
+
+
+def step_sim(probe, name, timeout=30.0, clock_topic="/clock"):
+    """One call of a lock-stepped sim's step service (std_srvs/Trigger), sent once: its answer, or None when the
+    answer was lost and the sim's clock shows the step was taken."""
+    from std_srvs.srv import Trigger
+
+    clock_s(probe, clock_topic)
+    return probe.call(Trigger, name, Trigger.Request(), timeout, effect=lambda: clock_s(probe, clock_topic))
+
+
+def goal_result(probe, handle, timeout=30.0):
+    """The result of an accepted action goal (its GetResult response).  Asking for the result is a query, asked
+    again each second until answered: a service's first answer can be lost (Probe)."""
+    end = time.monotonic() + timeout
+    futures = [handle.get_result_async()]
+    asked = time.monotonic()
+    while time.monotonic() < end:
+        done = [f for f in futures if f.done()]
+        if done:
+            return done[0].result()
+        if time.monotonic() - asked > 1.0:
+            futures.append(handle.get_result_async())
+            asked = time.monotonic()
+            probe.resent += 1
+        rclpy.spin_once(probe.node, timeout_sec=0.01)
+    raise TimeoutError(f"no result of the goal in {timeout:g} s ({len(futures)} requests)")
 
 
 # --- /diagnostics, read the same way by every test ---------------------------------------------------------------
 DIAGNOSTICS = "/diagnostics"
 
 
-def diagnostic_status(probe, name, topic=DIAGNOSTICS):
+def stamp_s(msg):
+    """A message's header stamp, s (the publishing node's clock: sim time on sim time, else the system clock)."""
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def diagnostic_status(probe, name, topic=DIAGNOSTICS, after_s=None):
     """(the latest DiagnosticArray the probe has that holds a status called ``name``, that status), or
-    (None, None).  The probe must listen to ``topic``."""
+    (None, None).  With ``after_s`` only an array stamped at or after it counts: a status published after a run
+    (pass the run's last sim time, or ``time.time()`` when a call returned for a node on the system clock).
+    The probe must listen to ``topic``."""
     for _, msg in reversed(probe.messages.get(topic, [])):
+        if after_s is not None and stamp_s(msg) < after_s:
+            break
         for st in msg.status:
             if st.name == name:
                 return msg, st
     return None, None
 
 
-def diagnostic_values(probe, name, topic=DIAGNOSTICS):
-    """The key/values of the latest status called ``name`` ({} before the first)."""
-    _, st = diagnostic_status(probe, name, topic)
+def diagnostic_values(probe, name, topic=DIAGNOSTICS, after_s=None):
+    """The key/values of the latest status called ``name`` ({} before the first, or before one after ``after_s``)."""
+    _, st = diagnostic_status(probe, name, topic, after_s)
     return {} if st is None else {kv.key: kv.value for kv in st.values}
 
 
-def diagnostic_level(probe, name, topic=DIAGNOSTICS):
-    _, st = diagnostic_status(probe, name, topic)
+def diagnostic_level(probe, name, topic=DIAGNOSTICS, after_s=None):
+    _, st = diagnostic_status(probe, name, topic, after_s)
     return None if st is None else st.level
 
 
-def wait_diagnostic(probe, name, key, predicate, timeout=10.0, topic=DIAGNOSTICS):
-    """Wait until the status ``name`` has ``key`` with predicate(value) true; the assertion shows the values."""
-    def holds():
-        values = diagnostic_values(probe, name, topic)
-        return key in values and predicate(values[key])
-    assert probe.wait_for(holds, timeout), diagnostic_values(probe, name, topic)
+def wait_status(probe, name, after_s=None, holds=lambda values: True, timeout=10.0, topic=DIAGNOSTICS):
+    """The key/values of the first status called ``name``, stamped at or after ``after_s`` when given, for which
+    holds(values) is true; the assertion shows the latest values."""
+    values = {}
+
+    def found():
+        nonlocal values
+        values = diagnostic_values(probe, name, topic, after_s)
+        return bool(values) and holds(values)
+    assert probe.wait_for(found, timeout), (name, after_s, diagnostic_values(probe, name, topic))
+    return values
+
+
+def wait_diagnostic(probe, name, key, predicate, timeout=10.0, topic=DIAGNOSTICS, after_s=None):
+    """The key/values of the first status called ``name`` (stamped at or after ``after_s``, when given) that has
+    ``key`` with predicate(value) true."""
+    return wait_status(probe, name, after_s, lambda v: key in v and predicate(v[key]), timeout, topic)
 
 
 def parameter_value(value):
