@@ -19,7 +19,7 @@ from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
 
 from aerostat_ros import contract
-from ros_helpers import Probe, diagnostic_level, diagnostic_values, parameter_value, wait_diagnostic
+from ros_helpers import Probe, diagnostic_level, diagnostic_values, parameter_value, step_sim, wait_diagnostic
 
 SIM = contract.load("aerostat_sim")
 EST = contract.load("aerostat_estimator")
@@ -47,18 +47,10 @@ def t_of(m):
 
 
 def step_until(probe, seconds):
-    """Step the lock-stepped sim until its odometry reaches ``seconds`` of sim time (one client for every call)."""
-    import rclpy
-
-    client = getattr(probe, "step_client", None)
-    if client is None:
-        client = probe.step_client = probe.node.create_client(Trigger, STEP)
-        assert client.wait_for_service(timeout_sec=20)
+    """Step the lock-stepped sim until its odometry reaches ``seconds`` of sim time."""
     while not probe.messages[T["odom"]] or t_of(probe.last(T["odom"])) < seconds - 1e-6:
-        future = client.call_async(Trigger.Request())
-        while not future.done():
-            rclpy.spin_once(probe.node, timeout_sec=0.01)
-        assert future.result().success
+        answer = step_sim(probe, STEP)
+        assert answer is None or answer.success, answer.message
     probe.spin_for(0.05)
 
 
@@ -80,12 +72,28 @@ def estimator_values(probe):
     return diagnostic_values(probe, "aerostat_estimator")
 
 
+def last_estimate(probe, sim_s, timeout=10.0):
+    """The estimate at the end of a run: the latest, once one stamped at or after ``sim_s`` has come."""
+    m = lambda: probe.last(E["odom_estimate"])  # noqa: E731
+    assert probe.wait_for(lambda: m() is not None and t_of(m()) >= sim_s, timeout)
+    return probe.last(E["odom_estimate"])
+
+
+def wait_settled(probe, sim_s, timeout=10.0):
+    """The values of the first status from the estimator after it has fused the IMU up to ``sim_s`` (its status
+    goes out on the wall clock while the readings are still coming in: the one before may count a part of them)."""
+    return wait_diagnostic(probe, "aerostat_estimator", "estimate_stamp_s", lambda v: v and float(v) >= sim_s,
+                           timeout)
+
+
 def test_it_aligns_and_tracks_the_truth_within_its_covariance_on_sim_time(probe, start_node):
     start_node("aerostat_ros.nodes.sim_node", lockstep=True, lockstep_steps=10)
-    start_node("aerostat_ros.nodes.estimator_node", use_sim_time=True)
+    # its status every 3 s of wall time, longer than the whole run: as on a machine that steps 30 s of sim time
+    # before the status comes, the status read must be one published after the run
+    start_node("aerostat_ros.nodes.estimator_node", use_sim_time=True, diagnostics_rate_hz=1.0 / 3.0)
     assert estimator_up(probe)
     step_until(probe, 30.0)
-    assert probe.wait_for(lambda: t_of(probe.last(E["odom_estimate"])) >= 29.9, 10)
+    last_estimate(probe, 29.9)
     est = {round(t_of(m), 6): m for _, m in probe.messages[E["odom_estimate"]]}
     truth = {round(t_of(m), 6): m for _, m in probe.messages[T["odom"]]}
     stamps = sorted(est)
@@ -112,9 +120,8 @@ def test_it_aligns_and_tracks_the_truth_within_its_covariance_on_sim_time(probe,
     assert tf and all(tr.header.frame_id == "odom" for tr in tf.values())
     same = [t for t in stamps if t in tf and est[t].pose.covariance[0] > 0.0]
     assert same and all(tf[t].transform.translation.x == est[t].pose.pose.position.x for t in same)
-    wait_diagnostic(probe, "aerostat_estimator", "aligned", lambda v: v == "true", 5)
-    values = estimator_values(probe)
-    assert values["position_ok"] == "true" and values["gnss_fresh"] == "true"
+    values = wait_settled(probe, 29.9)           # the status of the estimator that has fused the whole run
+    assert values["aligned"] == "true" and values["position_ok"] == "true" and values["gnss_fresh"] == "true"
     assert values["refused_readings"] == "0" and values["late_readings"] == "0" and values["imu_gaps"] == "0"
     assert int(values["gnss_accepted"]) > 100 and estimator_level(probe) == 0
 
@@ -129,20 +136,20 @@ def test_an_outage_makes_it_coast_and_drop_the_position_then_the_fix_brings_it_b
     start_node("aerostat_ros.nodes.estimator_node", use_sim_time=True, horizontal_sigma_limit_m=2.0)
     assert estimator_up(probe)
     step_until(probe, 20.0)
-    wait_diagnostic(probe, "aerostat_estimator", "position_ok", lambda v: v == "true", 5)
+    assert wait_settled(probe, 19.9)["position_ok"] == "true"
     assert all(r.successful for r in set_parameters(probe, "aerostat_sim", gnss_fault_duration_s=40.0))
     assert all(r.successful for r in set_parameters(probe, "aerostat_sim", gnss_fault="dropout"))
     step_until(probe, 25.0)
-    wait_diagnostic(probe, "aerostat_estimator", "gnss_fresh", lambda v: v == "false", 5)
+    assert wait_settled(probe, 24.9)["gnss_fresh"] == "false"
     assert estimator_level(probe) >= 1           # WARN coasting (or ERROR)
     step_until(probe, 58.0)
-    wait_diagnostic(probe, "aerostat_estimator", "position_ok", lambda v: v == "false", 5)
+    assert wait_settled(probe, 57.9)["position_ok"] == "false"
     assert estimator_level(probe) == 2
-    coasting_sigma = math.sqrt(probe.last(E["odom_estimate"]).pose.covariance[0])
+    coasting_sigma = math.sqrt(last_estimate(probe, 57.9).pose.covariance[0])
     step_until(probe, 75.0)                                          # the fix back at 60 s
-    wait_diagnostic(probe, "aerostat_estimator", "position_ok", lambda v: v == "true", 5)
-    assert math.sqrt(probe.last(E["odom_estimate"]).pose.covariance[0]) < 0.8 * coasting_sigma
-    assert estimator_values(probe)["gnss_fresh"] == "true"
+    values = wait_settled(probe, 74.9)
+    assert values["position_ok"] == "true" and values["gnss_fresh"] == "true"
+    assert math.sqrt(last_estimate(probe, 74.9).pose.covariance[0]) < 0.8 * coasting_sigma
 
 
 def stamp(t_s):
