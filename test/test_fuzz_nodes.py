@@ -24,7 +24,7 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.nodes.common import qos_of
 from fuzz_strategies import fuzz_settings, mavlink_messages, numbers, odd_sizes, ros_message_of
 from mavlink_helpers import GroundStation, free_udp_ports
-from ros_helpers import NodeProcess, Probe, diagnostic_values, parameter_value
+from ros_helpers import NodeProcess, Probe, diagnostic_values, goal_result, parameter_value
 
 SIM, ALLOC, BRIDGE = (contract.load(n) for n in ("aerostat_sim", "aerostat_allocator", "aerostat_mavlink_bridge"))
 F_MAX = 100.0
@@ -320,9 +320,7 @@ def send_and_cancel(probe, goal_class, name, goal):
         sent = client.send_goal_async(goal)
         assert probe.wait_for(sent.done, 10) and sent.result().accepted
         sent.result().cancel_goal_async()
-        result = sent.result().get_result_async()
-        assert probe.wait_for(result.done, 60)
-        return result.result().status
+        return goal_result(probe, sent.result(), 60).status
     finally:
         client.destroy()
 

@@ -18,7 +18,7 @@ from simulation_interfaces import srv as si
 from aerostat_ros import contract
 from aerostat_ros.nodes.sim_interfaces import FEATURES, UNSUPPORTED
 from aerostat_ros.sim import world
-from ros_helpers import ROOT, NodeProcess, Probe, diagnostic_values, wait_diagnostic
+from ros_helpers import ROOT, NodeProcess, Probe, diagnostic_values, goal_result, wait_diagnostic
 
 pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 
@@ -47,13 +47,12 @@ def sim(ros, tmp_path_factory, request):
     request.addfinalizer(proc.stop)
     probe = Probe("sim_interfaces_probe")
     request.addfinalizer(probe.destroy)
-    client = probe.node.create_client(class_of("get_simulator_features"), srv_name("get_simulator_features"))
-    assert client.wait_for_service(timeout_sec=60), proc.output()
-    probe.node.destroy_client(client)
+    probe.client(class_of("get_simulator_features"), srv_name("get_simulator_features"), timeout=60)
     return {"proc": proc, "probe": probe}
 
 
 def call(sim, key, ns=NS, **fields):
+    """The answer of the service ``key`` (a query is sent again until it is answered: ros_helpers.Probe)."""
     cls = class_of(key)
     req = cls.Request()
     for k, v in fields.items():
@@ -208,10 +207,10 @@ def test_the_simulate_steps_action_gives_feedback_and_can_be_canceled(sim):
         goal = action.srv_class.Goal(steps=400)
         sent = client.send_goal_async(goal, feedback_callback=lambda f: feedback.append(f.feedback))
         assert probe.wait_for(sent.done, 10) and sent.result().accepted
-        result = sent.result().get_result_async()
-        assert probe.wait_for(result.done, 30)
-        assert result.result().result.result.result == R.RESULT_OK
-        assert len(feedback) > 1 and feedback[-1].completed_steps == 400 and feedback[-1].remaining_steps == 0
+        assert goal_result(probe, sent.result()).result.result.result == R.RESULT_OK
+        # the last feedback may come after the result (another topic): wait for it
+        assert probe.wait_for(lambda: feedback and feedback[-1].completed_steps == 400, 10), feedback[-1:]
+        assert len(feedback) > 1 and feedback[-1].remaining_steps == 0
         assert all(f.completed_steps + f.remaining_steps == 400 for f in feedback)
         assert seconds(entity_state(sim, "aerostat").header.stamp) == pytest.approx(t0 + 400 * DT, abs=1e-9)
 
@@ -227,11 +226,9 @@ def test_the_simulate_steps_action_gives_feedback_and_can_be_canceled(sim):
         assert busy.result.result == R.RESULT_INCORRECT_STATE
         cancel = handle.cancel_goal_async()
         assert probe.wait_for(cancel.done, 10)
-        result = handle.get_result_async()
-        assert probe.wait_for(result.done, 30)
         from action_msgs.msg import GoalStatus
 
-        assert result.result().status == GoalStatus.STATUS_CANCELED
+        assert goal_result(probe, handle).status == GoalStatus.STATUS_CANCELED
         assert feedback[-1].completed_steps < 10_000_000
         ok(call(sim, "step_simulation", steps=1))           # the sim is the step service's again
 
@@ -239,10 +236,8 @@ def test_the_simulate_steps_action_gives_feedback_and_can_be_canceled(sim):
         ok(set_state(sim, S.STATE_PLAYING))
         sent = client.send_goal_async(action.srv_class.Goal(steps=10))
         assert probe.wait_for(sent.done, 10)
-        result = sent.result().get_result_async()
-        assert probe.wait_for(result.done, 10)
-        assert result.result().result.result.result == R.RESULT_OPERATION_FAILED
-        assert "pause" in result.result().result.result.error_message
+        aborted = goal_result(probe, sent.result(), 10).result.result
+        assert aborted.result == R.RESULT_OPERATION_FAILED and "pause" in aborted.error_message
     finally:
         client.destroy()
 
@@ -319,10 +314,7 @@ def test_stopped_resets_and_holds_and_quitting_shuts_the_sim_down(ros, tmp_path)
     probe = Probe("quitting_probe")
     try:
         s = {"proc": proc, "probe": probe}
-        client = probe.node.create_client(class_of("get_simulation_state"), srv_name("get_simulation_state",
-                                                                                     "/quitting"))
-        assert client.wait_for_service(timeout_sec=60), proc.output()
-        probe.node.destroy_client(client)
+        probe.client(class_of("get_simulation_state"), srv_name("get_simulation_state", "/quitting"), timeout=60)
         state = lambda: ok(call(s, "get_simulation_state", ns="/quitting")).state.state  # noqa: E731
         assert state() == S.STATE_PAUSED                  # lockstep: time moves only when stepped
         ok(call(s, "set_simulation_state", ns="/quitting", state=S(state=S.STATE_PLAYING)))
