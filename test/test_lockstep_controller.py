@@ -13,7 +13,7 @@ from sensor_msgs.msg import JointState
 from rosgraph_msgs.msg import Clock
 
 from aerostat_ros import contract
-from ros_helpers import ROOT, NodeProcess, Probe, diagnostic_values
+from ros_helpers import ROOT, NodeProcess, Probe, wait_status
 
 SIM = contract.load("aerostat_sim")
 ODOM = SIM.topic("odom").resolved
@@ -56,9 +56,9 @@ def closed_loop_run(tmp_path, tag, clock_rate_hz, in_process=False, allocator_fi
             return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
 
         assert probe.wait_for(lambda: sim_t(probe.messages[ODOM][-1][1]) >= SIM_SECONDS, 90), procs[0].output()
-        probe.spin_for(1.1)                                  # a diagnostics period: the allocator's too
-        values = diagnostic_values(probe, "aerostat_sim")
-        values["allocator"] = diagnostic_values(probe, "aerostat_allocator")
+        # the statuses of the whole run: published after its last frame (both nodes on sim time)
+        values = wait_status(probe, "aerostat_sim", SIM_SECONDS)
+        values["allocator"] = wait_status(probe, "aerostat_allocator", SIM_SECONDS)
         if in_process:                                       # its parameters, through its own services
             from rcl_interfaces.srv import GetParameters
             names = ["max_rate_limit_interval_s", "mode", "use_sim_time"]
@@ -183,9 +183,8 @@ def run_on_the_estimate(tmp_path, tag):
 
         assert probe.wait_for(lambda: probe.messages[ODOM] and sim_t(probe.messages[ODOM][-1][1]) >= SIM_SECONDS,
                               120), procs[-1].output()[-3000:]
-        probe.spin_for(1.1)
-        values = diagnostic_values(probe, "aerostat_sim")
-        values["controller"] = diagnostic_values(probe, "aerostat_controller")
+        values = wait_status(probe, "aerostat_sim", SIM_SECONDS)              # after the last frame
+        values["controller"] = wait_status(probe, "aerostat_controller", SIM_SECONDS)
     finally:
         for p in reversed(procs):
             p.stop()

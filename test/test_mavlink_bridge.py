@@ -25,7 +25,7 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.nodes.common import seconds_of
 from mavlink_helpers import GroundStation, MavProxy, free_udp_ports
 from aerostat_ros.parameters.bridge import mavlink_table
-from ros_helpers import NodeProcess, Probe, diagnostic_status, diagnostic_values, ros_args, wait_diagnostic
+from ros_helpers import NodeProcess, Probe, diagnostic_status, diagnostic_values, ros_args, wait_diagnostic, wait_status
 
 pytestmark = pytest.mark.integration
 
@@ -320,15 +320,8 @@ def test_manual_control_becomes_a_wrench_request_and_times_out(stack):
 def test_garbage_leaves_the_bridge_streaming(stack):
     gcs, probe = stack["gcs"], stack["probe"]
     target = gcs.vehicle_address
-    # counters as of now, not as of the last /diagnostics message the probe happened to read
-    now = time.time()
-
-    def published_since_now():
-        msg, _ = diagnostic_status(probe, "aerostat_mavlink_bridge")
-        return msg is not None and seconds_of(msg.header.stamp) > now
-
-    assert probe.wait_for(published_since_now, 5)
-    before = diagnostic_values(probe, "aerostat_mavlink_bridge")
+    # counters as of now (the bridge on the system clock), not as of the last status the probe happened to read
+    before = wait_status(probe, "aerostat_mavlink_bridge", after_s=time.time(), timeout=5)
     rng = random.Random(7)
     sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     # pure noise, truncated and corrupted MAVLink 2 frames, and valid frames for another vehicle

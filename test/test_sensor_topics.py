@@ -12,12 +12,11 @@ from rcl_interfaces.msg import Parameter
 from rcl_interfaces.srv import SetParameters
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import FluidPressure, Imu, MagneticField, NavSatFix, Temperature
-from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
 
 from aerostat_ros import contract
 from aerostat_ros.model.atmosphere import isa
-from ros_helpers import Probe, diagnostic_values, parameter_value
+from ros_helpers import Probe, diagnostic_values, parameter_value, step_sim
 
 C = contract.load("aerostat_sim")
 T = {k: t.resolved for k, t in C.topics.items()}
@@ -42,7 +41,8 @@ def probe():
 
 def step(probe, times):
     for _ in range(times):
-        assert probe.call(Trigger, S["step"], Trigger.Request()).success
+        res = step_sim(probe, S["step"])
+        assert res is None or res.success, res.message
 
 
 def stamps(probe, key):

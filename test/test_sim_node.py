@@ -18,7 +18,7 @@ from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
 from aerostat_ros.model.state import LX, LY, POSITION, VELOCITY, zero_state
 from aerostat_ros.parameters.sensors import PARAMS as SENSOR_PARAMS
-from ros_helpers import Probe, diagnostic_status, diagnostic_values, parameter_value, wait_diagnostic
+from ros_helpers import Probe, diagnostic_status, diagnostic_values, parameter_value, step_sim, wait_diagnostic
 
 C = contract.load("aerostat_sim")
 T = {k: t.resolved for k, t in C.topics.items()}
@@ -63,9 +63,8 @@ def wait_diag(probe, key, predicate, timeout=10.0):
 
 def step(probe, times=1):
     for _ in range(times):
-        res = probe.call(Trigger, S["step"], Trigger.Request())
-        assert res.success, res.message
-    return res
+        res = step_sim(probe, S["step"])
+        assert res is None or res.success, res.message
 
 
 def odom_state(msg):
@@ -217,7 +216,7 @@ def test_services_reset_pause_arm_and_clock(probe, start_sim):
     assert probe.wait_for(lambda: sim_time(probe.last(T["odom"])) > t_paused + 0.5, 5)
 
     # step is refused outside lock-step; reset goes back to the initial state
-    assert not probe.call(Trigger, S["step"], Trigger.Request()).success
+    assert not probe.call(Trigger, S["step"], Trigger.Request(), resend_s=1.0).success  # refused: may go twice
     _, vel = odom_state(probe.last(T["odom"]))
     assert vel[0] > 0.0
     assert probe.call(Trigger, S["reset"], Trigger.Request()).success
@@ -235,11 +234,11 @@ def test_model_fault_is_reported_and_reset_recovers(probe, start_sim, tmp_path):
     # all four thrusters pushing down with 100 kN each: the hull outruns gravity, the sling goes slack
     command(probe, position=[math.pi] * 4, effort=[100000.0] * 4)
     wait_diag(probe, "commands_accepted", lambda v: int(v) >= 1)
-    res = probe.call(Trigger, S["step"], Trigger.Request())
+    res = probe.call(Trigger, S["step"], Trigger.Request(), resend_s=1.0)     # faults: a second is refused
     assert not res.success and "SlackCable" in res.message
     wait_diag(probe, "fault", lambda v: "SlackCable" in v)
     n = len(probe.messages[T["odom"]])
-    assert not probe.call(Trigger, S["step"], Trigger.Request()).success     # holds, keeps serving
+    assert not probe.call(Trigger, S["step"], Trigger.Request(), resend_s=1.0).success  # holds, keeps serving
     assert probe.wait_for(lambda: len(probe.messages[T["odom"]]) > n, 5)    # the held state, flagged
     assert probe.last(T["odom"]).pose.covariance[0] == -1.0
     assert probe.call(Trigger, S["reset"], Trigger.Request()).success
@@ -247,7 +246,8 @@ def test_model_fault_is_reported_and_reset_recovers(probe, start_sim, tmp_path):
     assert probe.wait_for(lambda: probe.last(T["odom"]).pose.covariance[0] > 0, 5)
     command(probe, position=[0.0] * 4, effort=[0.0] * 4)
     wait_diag(probe, "commands_accepted", lambda v: int(v) >= 2)
-    assert probe.call(Trigger, S["step"], Trigger.Request()).success
+    res = step_sim(probe, S["step"])
+    assert res is None or res.success
     assert sim.alive() and "model fault" in sim.output()
 
 

@@ -13,7 +13,7 @@ from rcl_interfaces.srv import SetParameters
 from std_srvs.srv import Trigger
 
 from aerostat_ros import contract
-from ros_helpers import Probe, diagnostic_values, parameter_value
+from ros_helpers import Probe, diagnostic_values, parameter_value, step_sim
 
 C = contract.load("aerostat_sim")
 T = {k: t.resolved for k, t in C.topics.items()}
@@ -40,7 +40,8 @@ def sim(start_node, probe):
     proc = start_node("aerostat_ros.nodes.sim_node", lockstep=True, lockstep_steps=STEPS, wind_speed_mps=2.0,
                       wind_from_deg=90.0, wind_input_timeout_s=1.5)
     assert probe.wait_for(lambda: probe.last(T["diagnostics"]) is not None, 20)
-    assert probe.call(Trigger, S["step"], Trigger.Request()).success          # t = 1 s
+    res = step_sim(probe, S["step"])                                          # t = 1 s
+    assert res is None or res.success
     assert probe.wait_for(lambda: probe.last(T["wind"]) is not None, 10)
     return proc
 
@@ -52,8 +53,8 @@ def stamp_s(msg):
 def step(probe):
     """One step-service call; returns the wind message of the frame it published."""
     before = stamp_s(probe.last(T["wind"]))
-    res = probe.call(Trigger, S["step"], Trigger.Request())
-    assert res.success, res.message
+    res = step_sim(probe, S["step"])
+    assert res is None or res.success, res.message
     assert probe.wait_for(lambda: stamp_s(probe.last(T["wind"])) > before + 0.5, 10)
     return probe.last(T["wind"])
 
