@@ -16,7 +16,7 @@ KERNELS_STAMP := $(VENV)/.kernels
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_LOG_DIR ?= $(CURDIR)/log/ros
 
-.PHONY: venv run test test-unit test-integration fuzz bench docs figures clean
+.PHONY: venv run test test-unit test-integration test-one-core test-loaded fuzz bench docs figures clean
 
 venv: $(KERNELS_STAMP)
 
@@ -49,6 +49,14 @@ test-unit: $(KERNELS_STAMP)
 
 test-integration: $(KERNELS_STAMP)
 	$(BIN)/python -m pytest -q -m integration test
+
+# The integration tier on a slow machine: pinned to one core, and beside two busy processes the session starts
+# and stops (docs/testing.md, "On any machine")
+test-one-core: $(KERNELS_STAMP)
+	taskset -c 0 $(BIN)/python -m pytest -q -m integration test
+
+test-loaded: $(KERNELS_STAMP)
+	$(BIN)/python -m pytest -q -m integration --cpu-hog 2 test
 
 # The fuzz harness with ten times the examples of `make test` (and a fresh random seed each run).
 fuzz: $(KERNELS_STAMP)

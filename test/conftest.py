@@ -19,6 +19,42 @@ TIMEOUT_S = {"unit": 60, "integration": 300, "slow": 600}
 PROCESS_FIXTURES = {"ros", "start_node"}     # what only an integration test may use
 
 
+def pytest_addoption(parser):
+    parser.addoption("--cpu-hog", type=int, default=0, metavar="N",
+                     help="run the tests beside N busy processes that the session starts and stops (a loaded "
+                          "machine: make test-loaded); each also ends itself after --cpu-hog-max-s")
+    parser.addoption("--cpu-hog-max-s", type=float, default=3600.0, metavar="S",
+                     help="the longest a busy process of --cpu-hog runs (default 3600 s)")
+
+
+HOG = "import time\nend = time.monotonic() + {max_s}\nwhile time.monotonic() < end:\n    pass\n"
+
+
+def pytest_sessionstart(session):
+    """The --cpu-hog processes, started before the first test; pytest_sessionfinish stops them by PID."""
+    import subprocess
+    import sys
+
+    n, max_s = session.config.getoption("--cpu-hog"), session.config.getoption("--cpu-hog-max-s")
+    session.config.cpu_hogs = [subprocess.Popen([sys.executable, "-c", HOG.format(max_s=max_s)],
+                                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+                               for _ in range(max(0, n))]
+
+
+def pytest_sessionfinish(session):
+    import signal
+
+    for hog in getattr(session.config, "cpu_hogs", ()):
+        if hog.poll() is None:
+            os.kill(hog.pid, signal.SIGKILL)
+        hog.wait(timeout=10)
+
+
+def pytest_report_header(config):
+    n = config.getoption("--cpu-hog")
+    return f"beside {n} busy processes (--cpu-hog)" if n else None
+
+
 def pytest_collection_modifyitems(config, items):
     """Every test is unit or integration: a test module that starts nodes or clients says so with
     ``pytestmark = pytest.mark.integration``; the rest are unit, and a unit test that asks for rclpy or a node
