@@ -248,7 +248,7 @@ services:
   pause:
     name: sim/pause
     type: std_srvs/srv/SetBool
-    meaning: "true pauses time, false resumes"
+    meaning: "true pauses time, false resumes; the answer says the sim time (\"paused at t = 12.340000 s\")"
   arm:
     name: sim/arm
     type: std_srvs/srv/SetBool

@@ -2,6 +2,7 @@
 /clock, faults, and the live graph against the contract in msg_schemas/."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -207,11 +208,13 @@ def test_services_reset_pause_arm_and_clock(probe, start_sim):
     assert probe.wait_for(lambda: probe.last(T["thruster_state"]).effort[1] > 10.0, 5)
 
     # pause: time stops; resume: it goes on
-    assert probe.call(SetBool, S["pause"], SetBool.Request(data=True)).success
-    probe.spin_for(0.3)
-    t_paused = sim_time(probe.last(T["odom"]))
-    probe.spin_for(1.0)
-    assert sim_time(probe.last(T["odom"])) == t_paused
+    paused = probe.call(SetBool, S["pause"], SetBool.Request(data=True))
+    assert paused.success
+    t_paused = float(re.fullmatch(r"paused at t = (\S+) s", paused.message).group(1))      # its sim time held
+    since = len(probe.messages[T["odom"]])
+    probe.spin_for(1.0)                                # what comes meanwhile was published before the pause
+    assert all(sim_time(m) <= t_paused for _, m in probe.messages[T["odom"]][since:])
+    assert sim_time(probe.last(T["odom"])) <= t_paused
     assert probe.call(SetBool, S["pause"], SetBool.Request(data=False)).success
     assert probe.wait_for(lambda: sim_time(probe.last(T["odom"])) > t_paused + 0.5, 5)
 
@@ -342,9 +345,10 @@ def test_parameter_sets_are_checked(probe, start_sim):
     read_only = set_param("physics_rate_hz", 500.0)
     assert not read_only.successful
     assert set_param("publish_rate_hz", 10.0).successful
-    probe.messages[T["odom"]].clear()
-    probe.spin_for(2.0)
-    assert len(probe.messages[T["odom"]]) == pytest.approx(20, abs=6)
+    after = sim_time(probe.last(T["odom"])) + 0.5                     # past what was published before the set
+    assert probe.wait_for(lambda: sum(sim_time(m) > after for _, m in probe.messages[T["odom"]]) >= 6, 20)
+    stamps = np.array([sim_time(m) for _, m in probe.messages[T["odom"]] if sim_time(m) > after])
+    assert np.diff(stamps) == pytest.approx(0.1, abs=1e-6)             # 10 Hz of sim time
 
 
 def test_parameter_mistakes_are_named_and_an_integer_is_taken_for_a_float(probe, start_node):

@@ -183,7 +183,7 @@ class VehicleSim:
         self.engine.paused = bool(request.data)
         self.node.anchor()
         response.success = True
-        response.message = "paused" if self.engine.paused else "running"
+        response.message = f"{'paused' if self.engine.paused else 'running'} at t = {self.engine.t_s:.6f} s"
         return response
 
     def _on_arm(self, request, response):
