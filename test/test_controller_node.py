@@ -4,6 +4,7 @@ odometry they answer, stale odometry -> zero requests and ERROR, bad setpoints a
 the last good setpoint kept; idle publishes nothing."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from nav_msgs.msg import Odometry, Path
 from std_srvs.srv import Trigger
 
 from aerostat_ros import contract
-from ros_helpers import NodeProcess, Probe, diagnostic_level, diagnostic_values
+from ros_helpers import NodeProcess, Probe, diagnostic_level, diagnostic_values, wait_status
 
 C = contract.load("aerostat_controller")
 T = {k: t.resolved for k, t in C.topics.items()}
@@ -47,6 +48,12 @@ def pose(east, north, up=0.0, frame="odom", q=(0.0, 0.0, 0.0, 0.0)):
 
 def diag(probe):
     return diagnostic_values(probe, "aerostat_controller")
+
+
+def status_now(probe):
+    """The controller's counters as of now: its first status published after this call (it is on the system
+    clock), not the latest the probe happens to have, which an earlier test's input may not have reached."""
+    return wait_status(probe, "aerostat_controller", after_s=time.time(), timeout=5)
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +97,7 @@ def test_idle_publishes_nothing_then_a_setpoint_gets_requests_stamped_like_the_o
 
 def test_bad_setpoints_and_odometry_are_rejected_counted_and_the_last_good_kept(lone):
     node, probe, pubs = lone
-    before = int(diag(probe).get("setpoints_rejected", 0))
+    before = int(status_now(probe).get("setpoints_rejected", 0))
     bad = [pose(math.nan, 0.0), pose(0.0, math.inf), pose(1e9, 0.0), pose(0.0, 10.0, frame="base_link"),
            pose(0.0, 10.0, q=(math.nan, 0.0, 0.0, 0.0)), pose(0.0, 10.0, q=(5.0, 0.0, 0.0, 0.0))]
     for m in bad:
@@ -123,8 +130,7 @@ def test_a_path_again_with_its_stamp_is_a_resend_and_with_a_new_one_a_new_leg(lo
     (path_resends counted); the same waypoints with another stamp are a new path, flown from the start."""
     node, probe, pubs = lone
     pubs["odom"].publish(odometry(20.0))
-    probe.spin_for(0.2)
-    before = diag(probe)
+    before = status_now(probe)
     accepted, resends = int(before.get("setpoints_accepted", 0)), int(before.get("path_resends", 0))
 
     def path(sec):
@@ -148,9 +154,11 @@ def test_stale_odometry_gives_zero_requests_and_an_error(lone):
     pubs["odom"].publish(odometry(13.0))
     probe.spin_for(1.5)                                       # no more odometry: stale after 0.5 s
     assert probe.wait_for(lambda: diagnostic_level(probe, "aerostat_controller") == DiagnosticStatus.ERROR, 5)
-    last = probe.last(T["wrench_request"])
-    f, m = last.wrench.force, last.wrench.torque
-    assert (f.x, f.y, f.z, m.x, m.y, m.z) == (0.0,) * 6
+
+    def last_is_zero():                                       # another topic than the status: it may come after
+        f, m = probe.last(T["wrench_request"]).wrench.force, probe.last(T["wrench_request"]).wrench.torque
+        return (f.x, f.y, f.z, m.x, m.y, m.z) == (0.0,) * 6
+    assert probe.wait_for(last_is_zero, 5), probe.last(T["wrench_request"])
     assert int(diag(probe)["stale_zero_requests"]) >= 1
     res = probe.call(Trigger, S["idle"], Trigger.Request())
     assert res.success

@@ -79,10 +79,10 @@ def last_estimate(probe, sim_s, timeout=10.0):
     return probe.last(E["odom_estimate"])
 
 
-def wait_settled(probe, sim_s, timeout=10.0):
-    """The values of the first status from the estimator after it has fused the IMU up to ``sim_s`` (its status
+def wait_settled(probe, stamp_s, timeout=10.0):
+    """The values of the first status from the estimator after it has fused the IMU up to ``stamp_s`` (its status
     goes out on the wall clock while the readings are still coming in: the one before may count a part of them)."""
-    return wait_diagnostic(probe, "aerostat_estimator", "estimate_stamp_s", lambda v: v and float(v) >= sim_s,
+    return wait_diagnostic(probe, "aerostat_estimator", "estimate_stamp_s", lambda v: v and float(v) >= stamp_s,
                            timeout)
 
 
@@ -227,8 +227,7 @@ def test_bad_messages_stamps_and_parameters_are_refused_and_counted_and_it_never
         pubs[key].publish(msg)
         probe.spin_for(0.01)
     t = feed(1.0, t + 0.02)
-    probe.spin_for(1.5)
-    values = estimator_values(probe)
+    values = wait_settled(probe, t - 0.021)                          # it has fused the good samples after them
     refused = int(values["refused_messages"])
     assert refused >= 10, values                                     # each bad message, counted
     assert int(values["refused: IMU sample not finite, not 3 axes, or beyond range"]) == 3

@@ -159,9 +159,9 @@ def test_a_fleet_with_its_allocators_in_the_sims_process_flies_each_vehicle_on_i
             msg.wrench.force.x = 60.0
             request.publish(msg)
             probe.spin_for(0.1)
-        probe.spin_for(1.0)
-        speed = {v: probe.last(name(v, "odom")).twist.twist.linear.x for v in hosted}
-        assert speed["hosted2"] > 0.05 and abs(speed["hosted1"]) < 1e-9, speed
+        speed = lambda: {v: probe.last(name(v, "odom")).twist.twist.linear.x for v in hosted}  # noqa: E731
+        assert probe.wait_for(lambda: speed()["hosted2"] > 0.05, 10), speed()
+        assert abs(speed()["hosted1"]) < 1e-9, speed()
         assert probe.messages[name("hosted2", "thruster_command")] and not probe.messages[name("hosted1",
                                                                                              "thruster_command")]
         nodes = probe.node.get_node_names_and_namespaces()
