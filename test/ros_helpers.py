@@ -112,9 +112,14 @@ class Probe:
         if resend_s is None and effect is None and srv_type.__name__.startswith(QUERIES):
             resend_s = 1.0
         client = self.client(srv_type, name, timeout)
+        return self.answer(lambda: client.call_async(request), timeout, resend_s, effect, f"service {name}")
+
+    def answer(self, send, timeout, resend_s=None, effect=None, what="the request"):
+        """The result of the first of the futures ``send()`` returns to be done, spinning meanwhile: ``send()``
+        again each ``resend_s`` seconds, or with ``effect``, None for an answer lost (``call``)."""
         end = time.monotonic() + timeout
         last_effect, still_since = (effect() if effect else None), None
-        futures = [client.call_async(request)]
+        futures = [send()]
         sent = time.monotonic()
         while time.monotonic() < end:
             done = [f for f in futures if f.done()]
@@ -129,11 +134,11 @@ class Probe:
                     self.lost += 1
                     return None
             if resend_s is not None and now - sent > resend_s:
-                futures.append(client.call_async(request))
+                futures.append(send())
                 sent = now
                 self.resent += 1
             rclpy.spin_once(self.node, timeout_sec=0.01)
-        raise TimeoutError(f"service {name} did not answer in {timeout:g} s ({len(futures)} requests)")
+        raise TimeoutError(f"{what} did not answer in {timeout:g} s ({len(futures)} requests)")
 
     def first_answer(self, srv_type, name, request, timeout=30.0):
         """A query's answer, sent again each second until the first comes (the service is up and answers)."""
@@ -165,19 +170,7 @@ def step_sim(probe, name, timeout=30.0, clock_topic="/clock"):
 def goal_result(probe, handle, timeout=30.0):
     """The result of an accepted action goal (its GetResult response).  Asking for the result is a query, asked
     again each second until answered: a service's first answer can be lost (Probe)."""
-    end = time.monotonic() + timeout
-    futures = [handle.get_result_async()]
-    asked = time.monotonic()
-    while time.monotonic() < end:
-        done = [f for f in futures if f.done()]
-        if done:
-            return done[0].result()
-        if time.monotonic() - asked > 1.0:
-            futures.append(handle.get_result_async())
-            asked = time.monotonic()
-            probe.resent += 1
-        rclpy.spin_once(probe.node, timeout_sec=0.01)
-    raise TimeoutError(f"no result of the goal in {timeout:g} s ({len(futures)} requests)")
+    return probe.answer(handle.get_result_async, timeout, resend_s=1.0, what="the goal's result")
 
 
 # --- /diagnostics, read the same way by every test ---------------------------------------------------------------
@@ -195,11 +188,9 @@ def diagnostic_status(probe, name, topic=DIAGNOSTICS, after_s=None):
     (pass the run's last sim time, or ``time.time()`` when a call returned for a node on the system clock).
     The probe must listen to ``topic``."""
     for _, msg in reversed(probe.messages.get(topic, [])):
-        if after_s is not None and stamp_s(msg) < after_s:
-            break
-        for st in msg.status:
-            if st.name == name:
-                return msg, st
+        st = next((st for st in msg.status if st.name == name), None)
+        if st is not None:                     # (other nodes' arrays on the topic may be on other clocks)
+            return (msg, st) if after_s is None or stamp_s(msg) >= after_s else (None, None)
     return None, None
 
 

@@ -46,6 +46,15 @@ def test_a_status_after_a_time_is_one_stamped_then_or_later_and_the_latest_alone
     assert wait_status(heard, "aerostat_estimator", holds=lambda v: v["count"] == "90") == {"count": "90"}
 
 
+def test_a_status_after_a_time_is_found_behind_other_nodes_statuses_on_other_clocks():
+    wall_s = 1.8e9                                   # a node on the system clock beside one on sim time
+    heard = Recorded([status_array(wall_s, name="aerostat_mavlink_bridge", count=3),
+                      status_array(30.0, name="aerostat_sim", count=7)])
+    assert diagnostic_values(heard, "aerostat_mavlink_bridge", after_s=wall_s - 1.0) == {"count": "3"}
+    assert diagnostic_values(heard, "aerostat_sim", after_s=30.0) == {"count": "7"}
+    assert diagnostic_values(heard, "aerostat_sim", after_s=wall_s) == {}
+
+
 class Server:
     """Services in a node of the test process, spun in a thread of their own: a query (GetParameters), a request
     that must not go twice (SetBool) and a step (Trigger, publishing /clock one second on each step taken).  The
