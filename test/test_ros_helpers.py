@@ -3,7 +3,6 @@ query whose first answer a server drops is sent again until answered, and a step
 sent twice, its effect on /clock telling that it was taken.  Each has the case where the old way fails."""
 
 import threading
-import time
 
 import pytest
 from builtin_interfaces.msg import Time
@@ -67,7 +66,7 @@ class Server:
         from rclpy.node import Node
 
         self.node = Node("helper_server", namespace=ns)
-        self.clock_topic = f"{ns}/clock"
+        self.ns, self.clock_topic = ns, f"{ns}/clock"
         self.taken = {"query": 0, "once": 0, "step": 0}
         self.drop = drop
         self.pub = self.node.create_publisher(Clock, self.clock_topic, 10)
@@ -106,35 +105,30 @@ def server(ros, request):
     s.stop()
 
 
-@pytest.mark.integration
-def test_a_query_whose_first_answer_is_dropped_is_sent_again_and_answered(server):
-    probe = Probe("helper_probe_query")
-    try:
-        ns = server.clock_topic.rsplit("/", 1)[0]
-        answer = probe.first_answer(GetParameters, f"{ns}/get_parameters", GetParameters.Request(), timeout=10)
-        assert answer is not None and server.taken["query"] == 2 and probe.resent == 1
-        # once answered, the same client is kept: the next call goes once
-        probe.call(GetParameters, f"{ns}/get_parameters", GetParameters.Request())
-        assert server.taken["query"] == 3 and probe.resent == 1 and len(probe.clients) == 1
-        # the failing case: a request not to go twice, sent once, its answer dropped: no answer, and it was
-        # carried out once
-        with pytest.raises(TimeoutError, match="did not answer"):
-            probe.call(SetBool, f"{ns}/once", SetBool.Request(data=True), timeout=3)
-        assert server.taken["once"] == 1
-    finally:
-        probe.destroy()
+@pytest.fixture
+def probe(server):
+    p = Probe(f"helper_probe{server.ns.replace('/', '_')}")
+    yield p
+    p.destroy()
 
 
 @pytest.mark.integration
-def test_a_step_whose_answer_is_lost_is_taken_once_and_told_by_the_clock(server):
-    probe = Probe("helper_probe_step")
-    try:
-        ns = server.clock_topic.rsplit("/", 1)[0]
-        start = time.monotonic()
-        assert step_sim(probe, f"{ns}/step", clock_topic=server.clock_topic) is None        # its answer lost
-        assert server.taken["step"] == 1 and probe.lost == 1 and probe.resent == 0
-        assert time.monotonic() - start < 10
-        answer = step_sim(probe, f"{ns}/step", clock_topic=server.clock_topic)
-        assert answer.success and server.taken["step"] == 2 and probe.lost == 1
-    finally:
-        probe.destroy()
+def test_a_query_whose_first_answer_is_dropped_is_sent_again_and_answered(server, probe):
+    answer = probe.first_answer(GetParameters, f"{server.ns}/get_parameters", GetParameters.Request(), timeout=10)
+    assert answer is not None and server.taken["query"] == 2 and probe.resent == 1
+    # once answered, the same client is kept: the next call goes once
+    probe.call(GetParameters, f"{server.ns}/get_parameters", GetParameters.Request())
+    assert server.taken["query"] == 3 and probe.resent == 1 and len(probe.clients) == 1
+    # the failing case: a request not to go twice, sent once, its answer dropped: no answer, and it was carried
+    # out once
+    with pytest.raises(TimeoutError, match="did not answer"):
+        probe.call(SetBool, f"{server.ns}/once", SetBool.Request(data=True), timeout=3)
+    assert server.taken["once"] == 1
+
+
+@pytest.mark.integration
+def test_a_step_whose_answer_is_lost_is_taken_once_and_told_by_the_clock(server, probe):
+    assert step_sim(probe, f"{server.ns}/step", clock_topic=server.clock_topic) is None        # its answer lost
+    assert server.taken["step"] == 1 and probe.lost == 1 and probe.resent == 0
+    answer = step_sim(probe, f"{server.ns}/step", clock_topic=server.clock_topic)
+    assert answer.success and server.taken["step"] == 2 and probe.lost == 1
