@@ -62,13 +62,15 @@ class Probe:
     It keeps one client a service.  A Fast DDS server drops its answer when it has not yet matched a new client's
     reply reader (rmw_fastrtps' rmw_send_response waits 100 ms for it, then warns "failed to send response
     (timeout)"): on a loaded machine the first call of a new client can go unanswered.  So a client is made once
-    and kept, a query is sent again until its first answer (``first_answer``), and a step is sent once, its lost
-    answer told by the sim's clock (``step_sim``).  Both are counted (``resent``, ``lost``)."""
+    and kept; until its first answer a query is sent again (``first_answer``) and a step is sent once, its lost
+    answer told by the sim's clock (``step_sim``); both are counted (``resent``, ``lost``).  A client that has had
+    an answer has its reply reader matched: later calls go once."""
 
     def __init__(self, name="test_probe"):
         self.node = Node(name)
         self.messages = {}
         self.clients = {}
+        self.answered = set()               # the clients that have had an answer: (service type, name)
         self.resent = 0                     # requests sent again (their answers late or lost)
         self.lost = 0                       # answers lost of requests seen carried out
 
@@ -109,10 +111,15 @@ class Probe:
         shows is sent once, with ``effect`` (a function of what the probe has heard, the sim's clock for a step):
         when effect() has changed since the request went out, then stood still for LOST_AFTER_S with no answer,
         the request was carried out and its answer lost: None."""
-        if resend_s is None and effect is None and srv_type.__name__.startswith(QUERIES):
+        if (srv_type, name) in self.answered:
+            resend_s = effect = None
+        elif resend_s is None and effect is None and srv_type.__name__.startswith(QUERIES):
             resend_s = 1.0
         client = self.client(srv_type, name, timeout)
-        return self.answer(lambda: client.call_async(request), timeout, resend_s, effect, f"service {name}")
+        answer = self.answer(lambda: client.call_async(request), timeout, resend_s, effect, f"service {name}")
+        if answer is not None:
+            self.answered.add((srv_type, name))
+        return answer
 
     def answer(self, send, timeout, resend_s=None, effect=None, what="the request"):
         """The result of the first of the futures ``send()`` returns to be done, spinning meanwhile: ``send()``
@@ -148,23 +155,24 @@ class Probe:
         self.node.destroy_node()
 
 
-def clock_s(probe, topic="/clock"):
-    """The latest /clock the probe has, s (None before the first); the probe listens from its first call."""
-    if topic not in probe.messages:
-        from rosgraph_msgs.msg import Clock
-
-        probe.listen(Clock, topic, 100)
-    m = probe.last(topic)
-    return None if m is None else m.clock.sec + m.clock.nanosec * 1e-9
-
-
 def step_sim(probe, name, timeout=30.0, clock_topic="/clock"):
     """One call of a lock-stepped sim's step service (std_srvs/Trigger), sent once: its answer, or None when the
-    answer was lost and the sim's clock shows the step was taken."""
+    answer was lost and the sim's clock shows the step was taken.  The clock is heard only until the probe's
+    client of the service has had an answer (a fast lock-step publishes thousands of clocks a second)."""
+    from rosgraph_msgs.msg import Clock
     from std_srvs.srv import Trigger
 
-    clock_s(probe, clock_topic)
-    return probe.call(Trigger, name, Trigger.Request(), timeout, effect=lambda: clock_s(probe, clock_topic))
+    if (Trigger, name) in probe.answered:
+        return probe.call(Trigger, name, Trigger.Request(), timeout)
+    clocks = []
+    sub = probe.node.create_subscription(Clock, clock_topic, lambda m: clocks.append(m.clock), 10)
+    try:
+        probe.client(Trigger, name, timeout)
+        assert probe.wait_for(lambda: sub.get_publisher_count() > 0, timeout), f"no {clock_topic} to step by"
+        return probe.call(Trigger, name, Trigger.Request(), timeout,
+                          effect=lambda: (clocks[-1].sec, clocks[-1].nanosec) if clocks else None)
+    finally:
+        probe.node.destroy_subscription(sub)
 
 
 def goal_result(probe, handle, timeout=30.0):

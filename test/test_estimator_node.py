@@ -5,6 +5,7 @@ parameters are refused by reason and counted, it never publishes a non-finite es
 starts it again."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
 
 from aerostat_ros import contract
+from aerostat_ros.parameters import sensors
 from ros_helpers import Probe, diagnostic_level, diagnostic_values, parameter_value, step_sim, wait_diagnostic
 
 SIM = contract.load("aerostat_sim")
@@ -46,11 +48,20 @@ def t_of(m):
     return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
 
 
+IMU_PERIOD_S = 1.0 / next(p.default for p in sensors.PARAMS if p.name == "imu_rate_hz")
+
+
 def step_until(probe, seconds):
-    """Step the lock-stepped sim until its odometry reaches ``seconds`` of sim time."""
+    """Step the lock-stepped sim until its odometry reaches ``seconds`` of sim time, each step once the probe has
+    the estimate of the step's last IMU sample: paced by the probe, the estimator's publisher (10 deep) never
+    runs more than a step ahead of it, however fast the machine steps."""
     while not probe.messages[T["odom"]] or t_of(probe.last(T["odom"])) < seconds - 1e-6:
         answer = step_sim(probe, STEP)
         assert answer is None or answer.success, answer.message
+        if answer is not None:                     # "stepped 10 to t = 12.340000 s"
+            t_s = float(re.search(r"t = (\S+) s", answer.message).group(1))
+            last_sample_s = math.floor(t_s / IMU_PERIOD_S + 1e-6) * IMU_PERIOD_S
+            last_estimate(probe, last_sample_s - 1e-6)
     probe.spin_for(0.05)
 
 

@@ -132,3 +132,6 @@ def test_a_step_whose_answer_is_lost_is_taken_once_and_told_by_the_clock(server,
     assert server.taken["step"] == 1 and probe.lost == 1 and probe.resent == 0
     answer = step_sim(probe, f"{server.ns}/step", clock_topic=server.clock_topic)
     assert answer.success and server.taken["step"] == 2 and probe.lost == 1
+    # answered once: the probe no longer hears the clock, and a step goes once
+    assert step_sim(probe, f"{server.ns}/step", clock_topic=server.clock_topic).success
+    assert server.taken["step"] == 3 and not list(probe.node.subscriptions)
