@@ -55,21 +55,30 @@ def step_until(probe, seconds):
     """Step the lock-stepped sim until its odometry reaches ``seconds`` of sim time, each step once the probe has
     the estimate of the step's last IMU sample: paced by the probe, the estimator's publisher (10 deep) never
     runs more than a step ahead of it, however fast the machine steps."""
+    unheard = 0
     while not probe.messages[T["odom"]] or t_of(probe.last(T["odom"])) < seconds - 1e-6:
         answer = step_sim(probe, STEP)
         assert answer is None or answer.success, answer.message
-        if answer is not None:                     # "stepped 10 to t = 12.340000 s"
-            t_s = float(re.search(r"t = (\S+) s", answer.message).group(1))
-            last_sample_s = math.floor(t_s / IMU_PERIOD_S + 1e-6) * IMU_PERIOD_S
-            last_estimate(probe, last_sample_s - 1e-6)
+        if answer is None:
+            continue
+        t_s = float(re.search(r"t = (\S+) s", answer.message).group(1))   # "stepped 10 to t = 12.340000 s"
+        last_sample_s = math.floor(t_s / IMU_PERIOD_S + 1e-6) * IMU_PERIOD_S - 1e-6
+        if probe.messages[E["odom_estimate"]]:
+            last_estimate(probe, last_sample_s)
+        elif not probe.wait_for(lambda: bool(probe.messages[E["odom_estimate"]]), 5.0):
+            # before its first estimate, the sim's IMU writer may not have matched the estimator's reader yet
+            # (the samples went to no one): step again, a few times at most
+            unheard += 1
+            assert unheard < 4, "the estimator heard none of the IMU samples of 4 steps"
     probe.spin_for(0.05)
 
 
 def estimator_up(probe) -> bool:
-    """Its reset service is there (its diagnostics wait for sim time to move)."""
+    """Its reset service is there (its diagnostics wait for sim time to move) and it has subscribed to the IMU."""
     client = probe.node.create_client(Trigger, RESET)
     try:
-        return client.wait_for_service(timeout_sec=30)
+        return client.wait_for_service(timeout_sec=30) and probe.wait_for(
+            lambda: probe.node.count_subscribers(T["imu"]) >= 1, 30)
     finally:
         probe.node.destroy_client(client)
 
@@ -86,7 +95,9 @@ def estimator_values(probe):
 def last_estimate(probe, sim_s, timeout=10.0):
     """The estimate at the end of a run: the latest, once one stamped at or after ``sim_s`` has come."""
     m = lambda: probe.last(E["odom_estimate"])  # noqa: E731
-    assert probe.wait_for(lambda: m() is not None and t_of(m()) >= sim_s, timeout)
+    got = probe.wait_for(lambda: m() is not None and t_of(m()) >= sim_s, timeout)
+    stamps = [round(t_of(e), 3) for _, e in probe.messages[E["odom_estimate"]]]
+    assert got, f"no estimate at {sim_s} s in {timeout} s: {len(stamps)} so far, {stamps[:3]}...{stamps[-3:]}"
     return probe.last(E["odom_estimate"])
 
 
