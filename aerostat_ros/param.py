@@ -1,5 +1,7 @@
-"""The one parameter type: a ``Param`` says a parameter's name, default, unit, range, meaning, whether it is
-read-only and its MAVLink id where a ground station shows it (in the manner of ArduPilot's parameter tables).
+"""The one parameter type: a ``Param`` says a parameter's name, default, unit, range or allowed values, meaning,
+whether it is read-only and its MAVLink id where a ground station shows it (in the manner of ArduPilot's parameter
+tables).  ``refusal`` is the one check of a value against them; ``config_from`` and ``apply_changes`` fill a typed
+config dataclass from a table and a node's values, at start and while it runs.
 
 Every node's table is a tuple of Params (aerostat_ros/parameters/, the controller's in control/params.py); the
 ROS declarations, config/*.yaml, the MAVLink parameter protocol and the tables of docs/ros_interface.md come from
@@ -7,14 +9,15 @@ them or are checked against them (test_params_tables).  No ROS here."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, is_dataclass
 
 KINDS = {bool: "bool", int: "integer", float: "double", str: "string"}
 
 
 @dataclass(frozen=True)
 class Param:
-    """One parameter.  ``low``/``high`` bound a number (None: unbounded); ``unit`` is SI ('' for none)."""
+    """One parameter.  ``low``/``high`` bound a number (None: unbounded); ``choices``: the values a string or
+    integer may take (None: any); ``unit`` is SI ('' for none)."""
     name: str
     default: object
     description: str
@@ -23,6 +26,7 @@ class Param:
     high: float | None = None
     read_only: bool = False
     mavlink_id: str | None = None
+    choices: tuple | None = None
 
     def __post_init__(self):
         kind = self.kind           # a default of a type no ROS parameter has fails here, naming it
@@ -35,6 +39,9 @@ class Param:
         values = self.default if isinstance(self.default, list) else [self.default]
         if self.low is not None and not all(self.low <= v <= self.high for v in values):
             raise ValueError(f"{self.name}: default {self.default!r} outside {self.low}..{self.high}")
+        if self.choices is not None and (kind not in ("string", "integer") or self.default not in self.choices):
+            raise ValueError(f"{self.name}: choices are for a string or an integer, its default among them; got "
+                             f"{self.default!r} and {self.choices!r}")
 
     @property
     def kind(self) -> str:
@@ -52,22 +59,27 @@ class Param:
             return KINDS[type(d)]
         raise ValueError(f"{self.name}: no parameter type for a default of {d!r}")
 
-    def array_refusal(self, value) -> str:
-        """Why a value of a double-array parameter is refused ('' when it is fine): ROS checks neither its size nor
-        its elements' range, so a node asks this."""
+    def refusal(self, value) -> str:
+        """Why a value is refused beyond what ROS checks itself (its type and a number's range), without the name
+        (the caller says it): one not among the choices, or a double array of the wrong size or with an element
+        not finite or out of range (ROS checks neither); '' when it is fine."""
+        if self.choices is not None and value not in self.choices:
+            return f"one of {', '.join(repr(c) for c in self.choices)}; got {value!r}"
         if self.kind != "double_array":
             return ""
         values = list(value) if hasattr(value, "__len__") and not isinstance(value, (str, bytes)) else None
         if values is None or len(values) != len(self.default):
-            return f"{self.name} takes {len(self.default)} numbers, got {value!r}"
+            return f"takes {len(self.default)} numbers, got {value!r}"
         if not all(isinstance(v, float) and (self.low is None or self.low <= v <= self.high) and v == v
                    and abs(v) != float("inf") for v in values):
-            within = f" and within {self.range_text}" if self.low is not None else ""
-            return f"{self.name}: every element finite{within}, got {values}"
+            within = f" and within {self.low:g}..{self.high:g}" if self.low is not None else ""
+            return f"every element finite{within}, got {values}"
         return ""
 
     @property
     def range_text(self) -> str:
+        if self.choices is not None:
+            return ", ".join(f"`{c}`" if c != "" else "`''`" for c in self.choices)
         return f"{self.low:g}..{self.high:g}" if self.low is not None else ""
 
 
@@ -79,6 +91,62 @@ def by_name(table) -> dict:
             raise ValueError(f"parameter {p.name} given twice")
         out[p.name] = p
     return out
+
+
+def _param_of(table: dict, name: str, prefix: str):
+    return table.get(prefix + name) or table.get(name)
+
+
+def defaults_from(table, prefix: str = ""):
+    """A class decorator, under ``@dataclass``: each annotated field without a default that a parameter of the
+    table holds (by its name, or ``prefix`` + its name) takes that parameter's default, so the table is the one
+    source of the number (an array's default as a tuple).  A field no parameter holds keeps its own default or
+    none; a name given twice in the table is a ValueError."""
+    params = by_name(table)
+
+    def decorate(cls):
+        for name in cls.__dict__.get("__annotations__", {}):
+            p = _param_of(params, name, prefix)
+            if p is not None and name not in cls.__dict__:
+                setattr(cls, name, tuple(p.default) if isinstance(p.default, list) else p.default)
+        return cls
+    return decorate
+
+
+def config_from(cls, table, values: dict | None = None, prefix: str = "", **given):
+    """A config dataclass from a parameter table: each field takes the value of the parameter of its name (or of
+    ``prefix`` + its name), from ``values`` where it is there, else that parameter's default; ``given`` sets other
+    fields (those no parameter holds).  A field without a parameter and not given keeps its own default.  An array
+    becomes a tuple where the field's default is one."""
+    if not is_dataclass(cls):
+        raise TypeError(f"{cls!r} is not a dataclass")
+    params, values = by_name(table), values or {}
+    out = {}
+    for f in fields(cls):
+        if f.name in given:
+            out[f.name] = given[f.name]
+            continue
+        p = _param_of(params, f.name, prefix)
+        if p is not None:
+            value = values.get(p.name, p.default)
+            out[f.name] = tuple(value) if isinstance(value, list) and isinstance(f.default, tuple) else value
+    unknown = set(given) - {f.name for f in fields(cls)}
+    if unknown:
+        raise TypeError(f"{cls.__name__} has no field {sorted(unknown)}")
+    return cls(**out)
+
+
+def apply_changes(config, table, changes: dict, prefix: str = "") -> list:
+    """Set on a (mutable) config the fields whose parameters changed (name -> value), by the same names as
+    ``config_from``; the parameter names it took."""
+    params = by_name(table)
+    taken = []
+    for f in fields(config):
+        p = _param_of(params, f.name, prefix)
+        if p is not None and p.name in changes:
+            setattr(config, f.name, changes[p.name])
+            taken.append(p.name)
+    return taken
 
 
 def _default_text(p: Param) -> str:

@@ -1,12 +1,6 @@
-# ROS parameters of the aerostat_controller node (the controller's table: aerostat_ros/control/params.py, README).
+# ROS parameters of the aerostat_controller node that differ from its table's defaults (aerostat_ros/parameters/controller.py;
+# every parameter, its default, unit and range: docs/ros_interface.md).  None does: the defaults are the stack's.
+# To change one, add it below with a comment saying why, e.g.
+#     home_lat_deg: 48.137   # Munich (home is shared: give the sim, estimator, bridge and viewer the same)
 /**/aerostat_controller:   # any namespace (a fleet runs one per vehicle)
-  ros__parameters:
-    position_gain_per_s: 0.1
-    max_speed_mps: 2.0
-    leash_m: 15.0
-    acceptance_radius_m: 5.0
-    path_speed_mps: 1.5
-    odometry_timeout_s: 0.5
-    max_forward_force_n: 200.0
-    model_preset: demo_15m
-    model_params_file: ""
+  ros__parameters: {}

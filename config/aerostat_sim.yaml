@@ -1,13 +1,6 @@
-# ROS parameters of the aerostat_sim node (floats written as floats).
-/**/aerostat_sim:   # any namespace (a fleet runs one per vehicle)
-  ros__parameters:
-    physics_rate_hz: 200.0
-    publish_rate_hz: 50.0
-    real_time_factor: 1.0
-    lockstep: false
-    lockstep_steps: 1
-    command_timeout_s: 0.5
-    publish_clock: true
-    start_armed: false             # the full stack: arm from the ground station or /aerostat/sim/arm
-    model_preset: demo_15m
-    model_params_file: ""
+# ROS parameters of the aerostat_sim node that differ from its table's defaults (aerostat_ros/parameters/sim.py;
+# every parameter, its default, unit and range: docs/ros_interface.md).  None does: the defaults are the stack's.
+# To change one, add it below with a comment saying why, e.g.
+#     home_lat_deg: 48.137   # Munich (home is shared: give the sim, estimator, bridge and viewer the same)
+/**/aerostat_sim:   # any namespace
+  ros__parameters: {}

@@ -1,10 +1,6 @@
-# ROS parameters of the aerostat_viewer node (the live view: Foxglove WebSocket server and RViz markers).
+# ROS parameters of the aerostat_viewer node that differ from its table's defaults (aerostat_ros/parameters/viewer.py;
+# every parameter, its default, unit and range: docs/ros_interface.md).  None does: the defaults are the stack's.
+# To change one, add it below with a comment saying why, e.g.
+#     home_lat_deg: 48.137   # Munich (home is shared: give the sim, estimator, bridge and viewer the same)
 /**/aerostat_viewer:   # any namespace (a fleet runs one per vehicle, on 8765 + k - 1)
-  ros__parameters:
-    foxglove: true
-    foxglove_host: 127.0.0.1
-    foxglove_port: 8765
-    markers: true
-    view_rate_hz: 10.0
-    model_preset: demo_15m
-    model_params_file: ""
+  ros__parameters: {}

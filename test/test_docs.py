@@ -102,7 +102,7 @@ def test_the_sim_starts_disarmed_in_the_node_the_config_and_readme():
 
     assert by_name(PARAMS)["start_armed"].default is False
     config = yaml.safe_load((ROOT / "config" / "aerostat_sim.yaml").read_text())
-    assert config["/**/aerostat_sim"]["ros__parameters"]["start_armed"] is False
+    assert (config["/**/aerostat_sim"]["ros__parameters"] or {}).get("start_armed", False) is False
     assert "The stack starts **disarmed**" in README
 
 

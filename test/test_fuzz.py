@@ -67,7 +67,7 @@ class Quiet(Actions):
 
 
 def fresh_vehicle():
-    v = Vehicle(VehicleConfig(), Quiet(), Store(), clock=Clock())
+    v = Vehicle(VehicleConfig(state_source="truth"), Quiet(), Store(), clock=Clock())
     v.take_pose(1.0, [0.0, 0.0, -10.0], [1.0, 0, 0, 0], [0.5, 0, 0], [0.5, 0, 0], [0, 0, 0])
     return v
 

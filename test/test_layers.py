@@ -39,8 +39,14 @@ def imports_of(path: Path, root: Path):
                 yield node.lineno, f"{module}.{alias.name}"
 
 
+SHARED_FACTS = "aerostat_ros.parameters.common"     # the facts every node shares: on the shared floor, with param.py
+
+
 def layer_of(module: str) -> str:
-    """The package's part a module belongs to: 'model', 'nodes', 'frames', ... ('' outside the package)."""
+    """The package's part a module belongs to: 'model', 'nodes', 'frames', ... ('' outside the package); the
+    shared facts (parameters/common.py) are 'param', with the parameter type."""
+    if module == SHARED_FACTS or module.startswith(SHARED_FACTS + "."):
+        return "param"
     parts = module.split(".")
     return parts[1] if parts[0] == PACKAGE and len(parts) > 1 else ""
 
@@ -87,6 +93,10 @@ def _violations(root: Path) -> list:
                 out.append(f"{where} (sim/ does not import the contract, nodes/ or mavlink/)")
             if here == "mavlink" and (_top(module) in ROS or there in ("nodes", "contract")):
                 out.append(f"{where} (mavlink/ knows nothing of ROS)")
+            if here == "mavlink" and there == "parameters":
+                out.append(f"{where} (mavlink/ holds its own table; the nodes' tables above it compose it)")
+            if here == "param" and there not in ("", "param"):
+                out.append(f"{where} (param.py and parameters/common.py stand on nothing of the package)")
             other = [p for p in module.split(".")[2:3] if p.endswith("_node")]
             if node_module and there == "nodes" and other and other[0] != path.stem:
                 out.append(f"{where} (a node module does not import another)")
@@ -133,6 +143,9 @@ def write(root, files: dict):
     ({"gym/a.py": "import rclpy\n"}, "knows nothing of ROS"),
     ({"sim/a.py": "from geometry_msgs.msg import Twist\n"}, "knows nothing of ROS"),
     ({"mavlink/a.py": "from rclpy.node import Node\n"}, "mavlink/ knows nothing of ROS"),
+    ({"mavlink/a.py": "from aerostat_ros.parameters.bridge import PARAMS\n"}, "mavlink/ holds its own table"),
+    ({"sensors/a.py": "from aerostat_ros.parameters.sensors import PARAMS\n"}, "sensors/ reads the model alone"),
+    ({"parameters/common.py": "from aerostat_ros.model.params import preset\n"}, "stand on nothing"),
     ({"nodes/a_node.py": "from aerostat_ros.nodes.b_node import B\n"}, "a node module does not import another"),
     ({"nodes/a_node.py": "from .b_node import B\n"}, "a node module does not import another"),
     ({"studies/a.py": "from aerostat_ros.nodes.common import qos_of\n"}, "only nodes/ imports nodes/"),
@@ -155,6 +168,9 @@ def test_the_scanner_lets_the_allowed_arrows_through(tmp_path):
         "mavlink/a.py": "from pymavlink import mavutil\nfrom aerostat_ros.control.navigator import N\n",
         "nodes/a_node.py": "import rclpy\nfrom aerostat_ros.nodes.common import q\nfrom .a_node import X\n",
         "nodes/rclpy_internals.py": "x = node._time_source\n",
+        "sensors/b.py": "from aerostat_ros.parameters.common import HOME_LAT\n",
+        "mavlink/b.py": "from aerostat_ros.parameters.common import HOME_LAT\nfrom aerostat_ros.param import Param\n",
+        "parameters/common.py": "from aerostat_ros.param import Param\n",
     })
     assert violations(tmp_path) == []
 

@@ -126,7 +126,7 @@ def test_the_allocator_in_the_sims_process_flies_the_same_loop_bit_for_bit(tmp_p
 @pytest.mark.parametrize("content, reason", [
     (None, "'allocator_params_file': .* cannot be read"),
     ("a: [\n", "'allocator_params_file': .*Couldn't parse params file"),
-    ("/**/aerostat_allocator:\n  ros__parameters:\n    mode: bogus\n", "'mode': must be one of"),
+    ("/**/aerostat_allocator:\n  ros__parameters:\n    mode: bogus\n", "'mode': one of 'constrained', 'pseudo_inverse'; got 'bogus'"),
     ("/**/aerostat_allocator:\n  ros__parameters:\n    force_weight: .nan\n", "'force_weight': .*out of range"),
 ])
 def test_a_bad_allocator_parameter_file_stops_the_sim_with_a_reason(tmp_path, content, reason):

@@ -109,7 +109,7 @@ def test_with_the_failsafe_set_to_report_only_the_mode_stays():
 
 def test_a_vehicle_on_the_truth_has_a_perfect_estimator_and_no_failsafe():
     clock = Clock()
-    v = Vehicle(VehicleConfig(), Recorder(), clock=clock)
+    v = Vehicle(VehicleConfig(state_source="truth"), Recorder(), clock=clock)
     v.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
     v.telemetry.armed = True
     v.due()

@@ -41,7 +41,7 @@ class Recorder(Actions):
 def make_vehicle():
     clock = Clock()
     actions = Recorder()
-    v = Vehicle(VehicleConfig(), actions, clock=clock)
+    v = Vehicle(VehicleConfig(state_source="truth"), actions, clock=clock)
     v.telemetry.received = True
     v.telemetry.updated_monotonic = clock.t
     return v, clock, actions
@@ -552,7 +552,7 @@ def test_a_param_set_always_gets_a_param_value_even_for_absurd_values():
         def set(self, pid, value, done):
             done(False, f"0..500, got {value:g}")
 
-    v = Vehicle(VehicleConfig(), Recorder(), Store(), clock=Clock())
+    v = Vehicle(VehicleConfig(state_source="truth"), Recorder(), Store(), clock=Clock())
     for value in (1e20, 3.4e38, math.inf, -math.inf, math.nan):
         out = send(v, mav.MAVLink_param_set_message(1, 1, b"MAN_Z_CENTER", value, mav.MAV_PARAM_TYPE_INT32))
         assert [m.param_value for m in out] == [500.0]
@@ -603,7 +603,7 @@ def test_a_reboot_resets_the_simulation_and_other_reboot_kinds_are_unsupported()
             done(mav.MAV_RESULT_ACCEPTED, "")
 
     clock = Clock()
-    v = Vehicle(VehicleConfig(), Resets(), clock=clock)
+    v = Vehicle(VehicleConfig(state_source="truth"), Resets(), clock=clock)
     (ack, *_) = command(v, mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1)
     assert ack.result == mav.MAV_RESULT_ACCEPTED and Resets.resets == 1
     (ack,) = command(v, mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 0)

@@ -21,8 +21,10 @@ from enum import Enum
 import numpy as np
 
 from aerostat_ros.model.geometry import rz
+from aerostat_ros.param import defaults_from
 from aerostat_ros.validation import checked_vector
 
+from .params import NAV_PARAMS, NAV_PREFIX
 from .controller import IdleSetpoint, PathSetpoint, PositionSetpoint, VelocitySetpoint
 from .failsafes import Failsafes
 from .fence import Fence
@@ -51,20 +53,22 @@ def target_of(guidance) -> tuple | None:
 
 
 @dataclass
+@defaults_from(NAV_PARAMS, prefix=NAV_PREFIX)
 class NavConfig:
-    """The navigator's settings (the bridge shows them as NAV_*, FENCE_* and FS_GCS_* parameters)."""
-    cruise_speed_mps: float = 1.5        # RTL, go-to and the mission unless it says otherwise
-    wp_radius_m: float = 5.0             # a waypoint is reached within this (horizontal) unless it says otherwise
-    velocity_max_mps: float = 1.0        # VELOCITY: a full stick forward / right
-    climb_max_mps: float = 0.3           # VELOCITY: a full stick up
-    yaw_rate_max_radps: float = 0.1      # VELOCITY: a full yaw stick
-    loiter_speed_mps: float = 0.5        # LOITER: a full stick moves the target this fast
-    fence_enable: bool = False
-    fence_action: int = 1                # 0 report only, 1 RTL, 2 LAND
-    fence_radius_m: float = 0.0          # maximum distance from home, 0 = none
-    fs_gcs_enable: int = 0               # 0 off, 1 RTL, 2 LOITER when the ground station is lost in a guided mode
-    fs_gcs_timeout_s: float = 5.0
-    fs_ekf_action: int = 1               # the position estimate lost in a position mode: 0 report only, 1 LAND,
+    """The navigator's settings: each field's default, range and meaning are its parameter's (control/params.py
+    ``NAV_PARAMS``, by its name or nav_ and its name; the bridge shows them as NAV_*, FENCE_* and FS_*)."""
+    cruise_speed_mps: float              # RTL, go-to and the mission unless it says otherwise
+    wp_radius_m: float                   # a waypoint is reached within this (horizontal) unless it says otherwise
+    velocity_max_mps: float              # VELOCITY: a full stick forward / right
+    climb_max_mps: float                 # VELOCITY: a full stick up
+    yaw_rate_max_radps: float            # VELOCITY: a full yaw stick
+    loiter_speed_mps: float              # LOITER: a full stick moves the target this fast
+    fence_enable: bool
+    fence_action: int                    # 0 report only, 1 RTL, 2 LAND
+    fence_radius_m: float                # maximum distance from home, 0 = none
+    fs_gcs_enable: int                   # 0 off, 1 RTL, 2 LOITER when the ground station is lost in a guided mode
+    fs_gcs_timeout_s: float
+    fs_ekf_action: int                   # the position estimate lost in a position mode: 0 report only, 1 LAND,
                                          # 2 MANUAL
     origin_alt_m: float = 0.0            # the NED origin's (home's) altitude above sea level: targets stay within
                                          # FLOOR_ALT_M..CEILING_ALT_M

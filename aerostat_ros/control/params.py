@@ -1,4 +1,4 @@
-"""The controller's parameters in one table, in the manner of ArduPilot's parameter tables: name, default, unit,
+"""The controller's parameters, and the navigator's, each in one table, in the manner of ArduPilot's parameter tables: name, default, unit,
 range and what it does (``aerostat_ros.param.Param``).  ``ControllerParams`` is the typed set; ``from_dict``
 checks a mapping against the table and names what is wrong."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from aerostat_ros.param import Param, by_name
+from aerostat_ros.param import Param, by_name, defaults_from
 
 PARAMS = (
     Param("position_gain_per_s", 0.1, "position error -> velocity target (P)", unit="1/s", low=0.0, high=5.0),
@@ -35,24 +35,57 @@ PARAMS = (
 )
 TABLE = by_name(PARAMS)
 
+# the navigator's (NavConfig's, control/navigator.py): the bridge shows them as NAV_*, FENCE_* and FS_* parameters;
+# a field takes the parameter of its name, or nav_ and its name
+NAV_PARAMS = (
+    Param("nav_cruise_speed_mps", 1.5, "speed of RTL, go-to and missions unless they say otherwise",
+          unit="m/s", low=0.05, high=20.0, mavlink_id="NAV_CRUISE_SPD"),
+    Param("nav_wp_radius_m", 5.0, "a mission waypoint is reached within this horizontal distance unless it says "
+          "otherwise", unit="m", low=0.1, high=1000.0, mavlink_id="NAV_WP_RADIUS"),
+    Param("nav_velocity_max_mps", 1.0, "VELOCITY: the speed of a full stick forward or sideways",
+          unit="m/s", low=0.01, high=20.0, mavlink_id="NAV_VEL_MAX"),
+    Param("nav_climb_max_mps", 0.3, "VELOCITY: the climb rate of a full throttle stick",
+          unit="m/s", low=0.0, high=10.0, mavlink_id="NAV_CLIMB_MAX"),
+    Param("nav_yaw_rate_max_radps", 0.1, "VELOCITY: the yaw rate of a full yaw stick",
+          unit="rad/s", low=0.0, high=2.0, mavlink_id="NAV_YAWRATE_MAX"),
+    Param("nav_loiter_speed_mps", 0.5, "LOITER: a full stick moves the target this fast",
+          unit="m/s", low=0.0, high=20.0, mavlink_id="NAV_LOIT_SPD"),
+    Param("fence_enable", False, "check the fence (uploaded polygons and circles, fence_radius_m)",
+          mavlink_id="FENCE_ENABLE"),
+    Param("fence_action", 1, "on a fence breach: 0 report only, 1 RTL, 2 LAND",
+          low=0, high=2, mavlink_id="FENCE_ACTION"),
+    Param("fence_radius_m", 0.0, "largest distance from home (0 = none)",
+          unit="m", low=0.0, high=1000000.0, mavlink_id="FENCE_RADIUS"),
+    Param("fs_gcs_enable", 0, "ground station lost in VELOCITY, LOITER, AUTO or HOLD while armed: 0 nothing, 1 "
+          "RTL, 2 LOITER", low=0, high=2, mavlink_id="FS_GCS_ENABLE"),
+    Param("fs_gcs_timeout_s", 5.0, "ground-station heartbeat silence that triggers the GCS failsafe",
+          unit="s", low=0.5, high=120.0, mavlink_id="FS_GCS_TIMEOUT"),
+    Param("fs_ekf_action", 1, "the position estimate no longer good enough in VELOCITY, LOITER, RTL, AUTO or HOLD "
+          "while armed (the EKF failsafe): 0 report only, 1 LAND, 2 MANUAL", low=0, high=2,
+          mavlink_id="FS_EKF_ACTION"),
+)
+NAV_PREFIX = "nav_"
+NAV_TABLE = by_name(NAV_PARAMS)
+
 
 @dataclass(frozen=True)
+@defaults_from(PARAMS)
 class ControllerParams:
     """The controller's parameters, typed and checked against their table (``PARAMS``)."""
-    position_gain_per_s: float = TABLE["position_gain_per_s"].default
-    max_speed_mps: float = TABLE["max_speed_mps"].default
-    max_climb_mps: float = TABLE["max_climb_mps"].default
-    leash_m: float = TABLE["leash_m"].default
-    heading_gain_per_s: float = TABLE["heading_gain_per_s"].default
-    max_yaw_rate_radps: float = TABLE["max_yaw_rate_radps"].default
-    acceptance_radius_m: float = TABLE["acceptance_radius_m"].default
-    path_speed_mps: float = TABLE["path_speed_mps"].default
-    path_accel_mps2: float = TABLE["path_accel_mps2"].default
-    integrator_limit_n: float = TABLE["integrator_limit_n"].default
-    max_force_n: float = TABLE["max_force_n"].default
-    max_moment_nm: float = TABLE["max_moment_nm"].default
-    odometry_timeout_s: float = TABLE["odometry_timeout_s"].default
-    saturation_tolerance_n: float = TABLE["saturation_tolerance_n"].default
+    position_gain_per_s: float
+    max_speed_mps: float
+    max_climb_mps: float
+    leash_m: float
+    heading_gain_per_s: float
+    max_yaw_rate_radps: float
+    acceptance_radius_m: float
+    path_speed_mps: float
+    path_accel_mps2: float
+    integrator_limit_n: float
+    max_force_n: float
+    max_moment_nm: float
+    odometry_timeout_s: float
+    saturation_tolerance_n: float
 
     def __post_init__(self):
         for f in fields(self):

@@ -26,6 +26,7 @@ import numpy as np
 from aerostat_ros.control.link_watch import LinkWatch
 from aerostat_ros.control.navigator import EventKind, NavConfig, Navigator, NavMode, target_of
 from aerostat_ros.model.state import WRENCH_SIZE
+from aerostat_ros.param import defaults_from
 
 from . import guided
 from . import messages as build
@@ -38,6 +39,7 @@ from .mission import FENCE, MISSION, RALLY, Geo, MissionProtocol, RawItem
 from .modes import (BLIMP_MODES, MODE_OF_NUMBER, NUMBER_OF_NAV, ModeDenied, available_modes_monitor, base_mode,
                     current_mode)
 from .param_protocol import ParameterStore, ParamProtocol
+from .params import VEHICLE_PARAMS
 from .estimator import EstimatorTelemetry
 from .loop_health import LoopHealth
 from .sensors import SensorTelemetry
@@ -56,20 +58,22 @@ STALE_TELEMETRY_S = 2.0
 
 
 @dataclass
+@defaults_from(VEHICLE_PARAMS)
 class VehicleConfig:
-    """What the vehicle is told at start (the bridge's parameters, parameters/bridge.py, say each one)."""
-    system_id: int = 1
-    home_lat_deg: float = 31.025
-    home_lon_deg: float = 121.433
-    home_alt_m: float = 0.0               # the model's altitude (the bridge passes it: demo_15m flies at sea level)
-    mission_item0_home: bool = False      # ArduPilot's mission convention: item 0 is home, not flown
-    thrust_max_n: float = 100.0
-    manual_max_force_n: float = 50.0
-    manual_max_moment_nm: float = 300.0
-    manual_timeout_s: float = 0.5
-    manual_z_center: int = 500
+    """What the vehicle is told at start: each field that a parameter holds takes its default from the vehicle's
+    table (mavlink/params.py), which says its unit, range and meaning; the bridge fills it with ``config_from``."""
+    system_id: int
+    home_lat_deg: float
+    home_lon_deg: float
+    home_alt_m: float                     # the model's altitude (the bridge passes it: demo_15m flies at sea level)
+    mission_item0_home: bool              # ArduPilot's mission convention: item 0 is home, not flown
+    manual_max_force_n: float
+    manual_max_moment_nm: float
+    manual_timeout_s: float
+    manual_z_center: int
+    state_source: str                     # estimate: the poses are the estimator's, its status gates the position modes
+    thrust_max_n: float = 100.0           # the model's (the bridge passes it)
     nav: NavConfig = field(default_factory=NavConfig)
-    state_source: str = "truth"          # estimate: the poses are the estimator's, its status gates the position modes
     rates_hz: dict = field(default_factory=lambda: {k: r for k, (_, r) in STREAMS.items()})
 
 

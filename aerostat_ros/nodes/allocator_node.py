@@ -25,7 +25,6 @@ from aerostat_ros.nodes.common import (CheckedParameters, ThrottledLog, declare_
                                        prefixed, qos_of, quiet_publisher, run_node, seconds_of, vehicle_name)
 from aerostat_ros.parameters.allocator import PARAMS
 
-MODES = ("constrained", "pseudo_inverse")
 
 
 class AllocatorNode(CheckedParameters, Node):
@@ -38,8 +37,6 @@ class AllocatorNode(CheckedParameters, Node):
         kwargs.setdefault("namespace", contract.DEFAULT_NAMESPACE)
         super().__init__(self.contract.node, **kwargs)
         p = declare_parameters(self, PARAMS)
-        if p["mode"] not in MODES:
-            raise ParameterError("mode", f"must be one of {MODES}, got {p['mode']!r}")
         self.model_params = model_params if model_params is not None else model_params_of(p)
         self.deliver = deliver
         self.mode = p["mode"]

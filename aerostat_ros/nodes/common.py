@@ -90,9 +90,12 @@ def descriptor(p: Param) -> ParameterDescriptor:
 
 def declare_parameters(node, table, defaults=None) -> dict:
     """Declare a table of Params; return their values.  A value given at start (a parameter file, -p) out of its
-    range or of another type is a ParameterError naming it.  ``defaults``: name -> a default of this node's own
-    (home_alt_m: the model's altitude) instead of the table's."""
+    range or of another type, or refused by its Param (``Param.refusal``: not among its choices, an array of the
+    wrong size), is a ParameterError naming it.  ``defaults``: name -> a default of this node's own (home_alt_m:
+    the model's altitude) instead of the table's.  The node keeps the Params (``declared_params``), so that
+    ``CheckedParameters`` asks each the same on a set."""
     values = {}
+    declared = node.__dict__.setdefault("declared_params", {})
     for p in table:
         if defaults and p.name in defaults:
             p = replace(p, default=defaults[p.name])
@@ -100,6 +103,10 @@ def declare_parameters(node, table, defaults=None) -> dict:
             values[p.name] = _declare(node, p)
         except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
             raise ParameterError(p.name, str(exc)) from None
+        reason = p.refusal(values[p.name])
+        if reason:
+            raise ParameterError(p.name, reason)
+        declared[p.name] = p
     return values
 
 
@@ -148,7 +155,9 @@ def warn_undeclared_overrides(node) -> list:
 class CheckedParameters:
     """A node's parameter sets, answered with reasons (a mixin before rclpy's Node): a name that no parameter
     declares is refused naming it and the closest one (rclpy's own answer names neither), an empty name is
-    refused, and an integer for a floating-point parameter is taken as that float."""
+    refused, an integer for a floating-point parameter is taken as that float, and a value its Param refuses (not
+    among its choices, an array of the wrong size or out of range: ``Param.refusal``) is refused with that
+    reason."""
 
     def set_parameters_atomically(self, parameter_list):
         checked = []
@@ -162,6 +171,10 @@ class CheckedParameters:
             kind = {ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_DOUBLE_ARRAY: "double_array"}
             values = {prm.name: prm}
             _integer_as_float(values, prm.name, kind.get(self.describe_parameter(prm.name).type, ""))
+            p = getattr(self, "declared_params", {}).get(prm.name)
+            reason = p.refusal(values[prm.name].value) if p is not None and not p.read_only else ""
+            if reason:
+                return SetParametersResult(successful=False, reason=f"{prm.name}: {reason}")
             checked.append(values[prm.name])
         return super().set_parameters_atomically(checked)
 

@@ -52,8 +52,6 @@ class ControllerNode(CheckedParameters, Node):
         self.contract = contract.load("aerostat_controller")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p = declare_parameters(self, PARAMS)
-        if p["state_source"] not in STATE_SOURCES:
-            raise ParameterError("state_source", f"must be one of {tuple(STATE_SOURCES)}, got {p['state_source']!r}")
         self.state_source = p["state_source"]
         self.model_params = model_params_of(p)
         try:

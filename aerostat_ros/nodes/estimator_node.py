@@ -79,10 +79,6 @@ class EstimatorNode(CheckedParameters, Node):
         self.contract = contract.load("aerostat_estimator")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p = declare_parameters(self, PARAMS)
-        for prm in PARAMS:
-            refusal = prm.array_refusal(p[prm.name])
-            if refusal:
-                raise ParameterError(prm.name, refusal)
         self.params = p
         self.model_params = model_params_of(p)
         try:

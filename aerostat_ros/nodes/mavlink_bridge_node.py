@@ -23,17 +23,19 @@ from rclpy.node import Node
 
 from aerostat_ros import contract, frames
 from aerostat_ros.control.navigator import NavConfig
+from aerostat_ros.control.params import NAV_PREFIX
 from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.streams import STREAMS
 from aerostat_ros.mavlink.telemetry import TelemetryRejected
 from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
+from aerostat_ros.param import apply_changes, config_from
 from aerostat_ros.nodes.common import (CheckedParameters, Taps, ThrottledLog, declare_with_model, guarded,
                                        prefixed, qos_of, run_node, seconds_of, vehicle_name)
 from aerostat_ros.nodes.bridge_guidance import GuidanceSender
 from aerostat_ros.nodes.bridge_parameters import BridgeParameters
-from aerostat_ros.parameters.bridge import NAV_FIELDS, PARAMS, mavlink_table
+from aerostat_ros.parameters.bridge import PARAMS, mavlink_table
 
 SIM_PARAM_REFRESH_S = 2.0
 REQUEST_TIMEOUT_S = 3.0   # an arm or reset request the sim has not answered by then is FAILED
@@ -42,7 +44,6 @@ TRANSFER_WAIT_S = 0.004   # while a mission upload runs, a poll waits this long 
 SIM_SENSOR_STATUS = "aerostat_sim/sensors"   # the sim's status of a vehicle's sensors (nodes/sim_sensors.py)
 ESTIMATOR_STATUS = "aerostat_estimator"      # the estimator's status of a vehicle (nodes/estimator_node.py)
 LOOP_STATUSES = {"aerostat_sim": "sim", "aerostat_controller": "controller"}   # is the loop keeping up
-STATE_SOURCES = ("estimate", "truth")
 TELEMETRY_DEPTH = 200     # messages each telemetry tap keeps between polls (a 100 ms stall at 20x is 100 frames)
 
 
@@ -127,16 +128,10 @@ class MavlinkBridgeNode(CheckedParameters, Node):
         self.contract = contract.load("aerostat_mavlink_bridge")
         super().__init__(self.contract.node, namespace=contract.DEFAULT_NAMESPACE, **kwargs)
         p, model = declare_with_model(self, PARAMS)
-        if p["state_source"] not in STATE_SOURCES:
-            raise ParameterError("state_source", f"must be one of {STATE_SOURCES}, got {p['state_source']!r}")
         self.frame_prefix = p["frame_prefix"]
-        config = VehicleConfig(
-            system_id=p["system_id"], home_lat_deg=p["home_lat_deg"], home_lon_deg=p["home_lon_deg"],
-            home_alt_m=p["home_alt_m"], thrust_max_n=model.thrust_max_n, mission_item0_home=p["mission_item0_home"],
-            manual_max_force_n=p["manual_max_force_n"], manual_max_moment_nm=p["manual_max_moment_nm"],
-            manual_timeout_s=p["manual_timeout_s"], manual_z_center=p["manual_z_center"],
-            nav=NavConfig(**{f: p[name] for name, f in NAV_FIELDS.items()}), state_source=p["state_source"],
-            rates_hz={name: p[f"rate_{name}_hz"] for name in STREAMS})
+        config = config_from(VehicleConfig, PARAMS, p, thrust_max_n=model.thrust_max_n,
+                             nav=config_from(NavConfig, PARAMS, p, prefix=NAV_PREFIX),
+                             rates_hz={name: p[f"rate_{name}_hz"] for name in STREAMS})
         sim = contract.load("aerostat_sim")
         self.arm_client = self.create_client(sim.service("arm").srv_class, sim.service("arm").name)
         self.reset_client = self.create_client(sim.service("reset").srv_class, sim.service("reset").name)
@@ -202,11 +197,9 @@ class MavlinkBridgeNode(CheckedParameters, Node):
                 name = prm.name[len("rate_"):-len("_hz")]
                 c.rates_hz[name] = prm.value
                 self.vehicle.set_rate(name, prm.value)
-            elif prm.name in ("manual_max_force_n", "manual_max_moment_nm", "manual_timeout_s", "manual_z_center",
-                              "mission_item0_home"):
-                setattr(c, prm.name, prm.value)
-            elif prm.name in NAV_FIELDS:
-                setattr(c.nav, NAV_FIELDS[prm.name], prm.value)
+        changes = {prm.name: prm.value for prm in changes}         # read-only ones never change (ROS refuses)
+        apply_changes(c, PARAMS, changes)
+        apply_changes(c.nav, PARAMS, changes, prefix=NAV_PREFIX)
         return SetParametersResult(successful=True)
 
     # --- ROS inputs: converted here, checked by the vehicle (aerostat_ros.mavlink.telemetry) ----------------

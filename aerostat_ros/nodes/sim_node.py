@@ -266,7 +266,7 @@ class AerostatSimNode(CheckedParameters, Node):
         if name in SENSOR_TABLE:
             if name.endswith("_rate_hz") and value > 1.0 / self.dt:
                 return f"{name} must not exceed physics_rate_hz ({1.0 / self.dt:g})"
-            return SENSOR_TABLE[name].array_refusal(value)
+            return ""
         if name == "publish_rate_hz" and value > 1.0 / self.dt:
             return f"publish_rate_hz must not exceed physics_rate_hz ({1.0 / self.dt:g})"
         if name == "real_time_factor" and 0.0 < value < MIN_REAL_TIME_FACTOR:

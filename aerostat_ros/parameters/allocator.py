@@ -4,9 +4,11 @@ from aerostat_ros.param import Param
 
 from .common import FRAME, MODEL
 
+MODES = ("constrained", "pseudo_inverse")
+
 PARAMS = (
     Param("mode", "constrained", "constrained (limits, failures, rate limit) or pseudo_inverse (docs/model.md "
-          "§9.2, no limits)", read_only=True),
+          "§9.2, no limits)", read_only=True, choices=MODES),
     Param("force_weight", 1.0, "weight of the residual force", unit="1/N^2", low=1e-09, high=1000000000.0),
     Param("moment_weight", 0.0, "weight of the residual moment; 0 = 1/arm^2", unit="1/(N m)^2",
           low=0.0, high=1000000000.0),

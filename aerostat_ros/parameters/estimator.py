@@ -8,7 +8,7 @@ from aerostat_ros.estimation.estimator import EstimatorConfig
 from aerostat_ros.frames import frd_to_flu
 from aerostat_ros.param import Param
 
-from .common import FRAME, MODEL
+from .common import FRAME, HOME, MODEL
 
 _F, _E = FilterConfig(), EstimatorConfig()
 
@@ -18,10 +18,7 @@ def _flu(frd):
 
 
 PARAMS = (
-    Param("home_lat_deg", 31.025, "latitude of the NED origin (the sim's home_lat_deg: fixes are read about it)",
-          unit="deg", low=-90.0, high=90.0, read_only=True),
-    Param("home_lon_deg", 121.433, "longitude of the NED origin", unit="deg", low=-180.0, high=180.0,
-          read_only=True),
+    *HOME,
     Param("mag_declination_deg", _F.declination_deg, "declination of the Earth field at home", unit="deg",
           low=-180.0, high=180.0, read_only=True),
     Param("mag_offsets_t", _flu(_F.mag_offsets_frd_t), "the magnetometer's hard iron as calibrated, taken off "

@@ -1,10 +1,12 @@
 """The sim's sensor parameters (docs/sensors.md): which sensors are on, their rates and error figures, where they
-are mounted, and the faults to inject.  All may be set while the sim runs, and act on every vehicle of a fleet.
+are mounted, and the faults to inject.  All but home (parameters/common.py, shared with the estimator, the
+bridge and the viewer, and set at start only) may be set while the sim runs, and act on every vehicle of a fleet.
 Mounts are in base_link (FLU), as /tf_static shows them; the defaults and the parts they come from are in
 aerostat_ros.sensors."""
 
 from aerostat_ros.frames import frd_to_flu
 from aerostat_ros.param import Param
+from aerostat_ros.parameters.common import HOME
 from aerostat_ros.sensors.baro import BaroParams
 from aerostat_ros.sensors.gnss import GnssParams
 from aerostat_ros.sensors.imu import ImuParams
@@ -20,7 +22,7 @@ def _flu(frd):
 def _fault(sensor, kinds, offset_size, offset_meaning, bound):
     return (
         Param(f"{sensor}_fault", "", f"inject a fault from now: '' (none: clears it), {', '.join(kinds)}; the "
-              f"parameter goes back to '' when the fault ends"),
+              f"parameter goes back to '' when the fault ends", choices=("",) + kinds),
         Param(f"{sensor}_fault_duration_s", 0.0, "how long the next fault lasts (0: until cleared)",
               unit="s", low=0.0, high=1.0e6),
         Param(f"{sensor}_fault_offset", [0.0] * offset_size, f"the bias (or jump) of the next fault: "
@@ -31,9 +33,7 @@ def _fault(sensor, kinds, offset_size, offset_meaning, bound):
 PARAMS = (
     Param("sensor_seed", 0, "seed of every sensor's noise (vehicle k of a fleet uses seed + k)",
           low=0, high=16777215),
-    Param("home_lat_deg", 31.025, "latitude of the NED origin (the GNSS fix and the Earth field)",
-          unit="deg", low=-90.0, high=90.0),
-    Param("home_lon_deg", 121.433, "longitude of the NED origin", unit="deg", low=-180.0, high=180.0),
+    *HOME,
     # IMU: ICM-42688-P
     Param("imu_enabled", True, "publish imu/data"),
     Param("imu_rate_hz", _IMU.rate_hz, "IMU sample rate (sim time; at most physics_rate_hz)",

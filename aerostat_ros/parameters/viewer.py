@@ -2,7 +2,7 @@
 
 from aerostat_ros.param import Param
 
-from .common import FRAME, MODEL
+from .common import FRAME, HOME, HOME_ALT, MODEL
 
 PARAMS = (
     Param("foxglove", True, "serve the Foxglove live view", read_only=True),
@@ -11,9 +11,5 @@ PARAMS = (
     Param("markers", True, "publish visualization_msgs/MarkerArray on markers", read_only=True),
     Param("view_rate_hz", 10.0, "scene, transforms and markers per second (wall time)",
           unit="Hz", low=0.1, high=100.0, read_only=True),
-    Param("home_lat_deg", 31.025, "home latitude for the map's LocationFix",
-          unit="deg", low=-90.0, high=90.0, read_only=True),
-    Param("home_lon_deg", 121.433, "home longitude", unit="deg", low=-180.0, high=180.0, read_only=True),
-    Param("home_alt_m", 0.0, "home altitude (default: the model's altitude_m)", unit="m", low=-1000.0,
-          high=100000.0, read_only=True),
+    *HOME, HOME_ALT,
 ) + FRAME + MODEL

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from aerostat_ros.parameters.common import HOME_LAT, HOME_LON
+
 from .baro import Baro, BaroParams
 from .faults import FaultKind, SensorFault, stuck_at, with_offset
 from .gnss import Gnss, GnssParams
@@ -31,8 +33,8 @@ class SensorConfig:
     baro: BaroParams = BaroParams()
     mag: MagParams = MagParams()
     enabled: tuple = SENSORS
-    home_lat_deg: float = 31.025
-    home_lon_deg: float = 121.433
+    home_lat_deg: float = HOME_LAT.default
+    home_lon_deg: float = HOME_LON.default
     seed: int = 0
 
 
