@@ -226,3 +226,30 @@ def test_a_callable_input_that_returns_a_bad_wrench_is_refused():
         simulate(Model(), None, lambda t: [1.0, 2.0], duration_s=1.0, dt=0.01)
     with pytest.raises(NonFiniteInputError):
         simulate(Model(), None, lambda t: [math.nan] * WRENCH_SIZE, duration_s=1.0, dt=0.01)
+
+
+def packed_layout_refusals(module) -> list:
+    """What is wrong with a packed layout: its P_* indices must be 0..P_SIZE-1, each once (each declared with its
+    source by ``_packed``: a hand-numbered one repeats or skips an index)."""
+    indices = sorted(v for k, v in vars(module).items() if k.startswith("P_") and k != "P_SIZE" and isinstance(v, int))
+    return [] if indices == list(range(module.P_SIZE)) and len(module.PACKED_SOURCES) == module.P_SIZE else [
+        f"indices {indices} for {module.P_SIZE} elements"]
+
+
+def test_the_packed_vector_comes_from_one_list_of_fields():
+    import types
+    from dataclasses import replace
+
+    from aerostat_ros.model import kernel
+    from aerostat_ros.model.dynamics import pack
+    from aerostat_ros.model.params import preset
+
+    assert packed_layout_refusals(kernel) == []
+    demo = preset("demo_15m")
+    prm = pack(demo)
+    assert prm.shape == (kernel.P_SIZE,) and prm[kernel.P_L] == demo.sling_length_m
+    assert prm[kernel.P_ALT0] == demo.altitude_m and prm[kernel.P_ML] == demo.nacelle_mass_kg
+    longer = pack(replace(demo, sling_length_m=2.0 * demo.sling_length_m))
+    assert longer[kernel.P_L] == 2.0 * demo.sling_length_m
+    hand = types.SimpleNamespace(P_A=0, P_B=0, P_SIZE=2, PACKED_SOURCES=[None, None])     # an index given twice
+    assert packed_layout_refusals(hand) == ["indices [0, 0] for 2 elements"]

@@ -290,3 +290,61 @@ def test_nonfinite_wind_is_a_fault_not_a_nan_state():
     with pytest.raises(NonFiniteInputError):
         model.step_in_place(x, np.zeros(WRENCH_SIZE), DT, 10, wind_series=series)
     assert np.all(np.isfinite(x))
+
+
+def _batch_noise(key, n):
+    """The nine normals of each of the batch's n turbulence steps, in the order it draws them (five pairs a step,
+    the tenth normal unused)."""
+    from aerostat_ros.gym import kernels as K
+
+    normals = np.empty(10 * n)
+    K.fill_normals(np.uint64(key), np.uint64(0), normals)
+    return normals.reshape(n, 10)[:, :9].reshape(n, 3, 3).copy()
+
+
+def test_the_engine_and_the_gym_batch_make_the_same_turbulence_from_the_same_noise():
+    """One Dryden step (model.turbulence's filter_output and filter_update): the engine's loop (run_filters, the
+    output at a sample, then the update) and the batch's (turbulence_step: the update, then the output at the new
+    sample) give the same series, sample by sample.  The failing case: a batch step in the other order lags a
+    sample behind."""
+    from aerostat_ros.gym import kernels as K
+    from aerostat_ros.model.turbulence import filter_output, filter_update, run_filters, turbulence_axes_to_ned
+
+    turb = DrydenTurbulence((1.0, 0.8, 0.5), (200.0, 100.0, 50.0), 5.0, 0.1, averaging_length_m=30.0)
+    axes = turbulence_axes_to_ned((3.0, 4.0, 0.0))
+    n, key = 300, 20261224
+    noise = _batch_noise(key, n)
+    start = turb.stationary_state(np.random.default_rng(3).standard_normal(9))
+
+    engine = np.empty((n + 1, 3))
+    run_filters(start.copy(), turb.phi, turb.root, turb.c, np.vstack([noise, np.zeros((1, 3, 3))]), axes, engine)
+
+    state, counter, batch = start.copy(), np.uint64(0), np.empty((n + 1, 3))
+    filter_output(state, turb.c, axes, batch[0])               # the batch's first sample (FlightBatch's reset)
+    for k in range(n):
+        counter = np.uint64(K.turbulence_step(state, turb.phi, turb.root, turb.c, axes, np.uint64(key), counter,
+                                              batch[k + 1]))          # numba hands a uint64 back as an int
+    assert np.std(engine[:, 0]) > 0.1                           # a real series, not zeros
+    np.testing.assert_allclose(batch, engine, rtol=1e-12, atol=1e-12)
+
+    state, other = start.copy(), np.empty((n, 3))
+    for k in range(n):                                          # output first, then the update
+        filter_output(state, turb.c, axes, other[k])
+        for ax in range(3):
+            filter_update(state, turb.phi, turb.root, ax, *noise[k, ax])
+    assert not np.allclose(other, batch[1:], rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(other, engine[:-1], rtol=1e-12, atol=1e-12)   # a sample behind
+
+
+def test_the_gust_is_one_formula_for_the_engine_and_the_batch():
+    from aerostat_ros.gym import kernels as K
+
+    gust = OneMinusCosineGust(3.0, 40.0, (0.0, 1.0, 0.0), start_time_s=2.0, speed_mps=4.0)
+    row = np.zeros(K.GUST_SIZE)
+    row[K.G_START], row[K.G_RISE], row[K.G_AMP] = gust.start_time_s, gust.rise_time_s, gust.amplitude_mps
+    t = np.linspace(0.0, 30.0, 301)
+    batch = np.array([K.gust_speed(row, ti) for ti in t])
+    np.testing.assert_allclose(batch, gust.magnitude(t), rtol=1e-13, atol=1e-13)
+    assert batch.max() == pytest.approx(3.0) and batch[0] == 0.0 and batch[-1] == pytest.approx(0.0, abs=1e-12)
+    ramp = OneMinusCosineGust(3.0, 40.0, shape="ramp", start_time_s=2.0, speed_mps=4.0)
+    assert not np.allclose(batch, ramp.magnitude(t))           # the batch's is the full gust: a ramp is caught

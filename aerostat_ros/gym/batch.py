@@ -17,7 +17,7 @@ from aerostat_ros.model.state import (PSI, STATE_SIZE, TAU_L, TAU_M, TAU_N, TAU_
                                       Y_E, Z_D)
 from aerostat_ros.model.thrusters import THRUSTER_COUNT
 from aerostat_ros.model.turbulence import (MAX_FILTER_STATES, REFERENCE_SPEED_FLOOR_MPS, DrydenTurbulence,
-                                           turbulence_axes_to_ned)
+                                           filter_output, turbulence_axes_to_ned)
 from aerostat_ros.studies.envelope import nacelle_mass_for_ratio
 
 from . import kernels as K
@@ -186,7 +186,7 @@ class FlightBatch:
             normals = np.empty(3 * MAX_FILTER_STATES + 1)
             self.noise_counter[j] = K.fill_normals(self.noise_key[j], self.noise_counter[j], normals)
             self.turb_state[j] = turb.stationary_state(normals[:3 * MAX_FILTER_STATES])
-            self.turb_now[j] = self.turb_axes[j] @ np.einsum("ak,ak->a", self.turb_c[j], self.turb_state[j])
+            filter_output(self.turb_state[j], self.turb_c[j], self.turb_axes[j], self.turb_now[j])
         amplitude = pick(r.gust_amplitude_mps, 5)
         gust_to = 2.0 * math.pi * u[8]
         self.gust[j] = (pick((0.0, c.episode_s), 7), pick(r.gust_length_m, 6) / v_ref, amplitude,

@@ -21,6 +21,8 @@ from aerostat_ros.model.kernel import OK, P_L, P_WIND_AN, P_WIND_D, P_WIND_E, P_
 from aerostat_ros.model.state import (AUX_SIZE, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_SIZE, THETA, U,
                                       V, W, WRENCH_SIZE, X_N, Y_E, Z_D)
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, thruster_wrench_cs
+from aerostat_ros.model.turbulence import filter_output, filter_update
+from aerostat_ros.model.wind import one_minus_cosine_jit
 
 # --- a flight's noise: SplitMix64 of (key + counter), two normals per draw by Box-Muller --------------------------
 # Counter-based, so each flight's stream is its own whatever the batch it is stepped in (N single environments and
@@ -76,39 +78,24 @@ def gust_speed(gust, t_s):
     (t - start) / rise, clipped to [0, 2] (up over one rise time, back down over the next)."""
     if gust[G_AMP] == 0.0:
         return 0.0
-    s = min(max((t_s - gust[G_START]) / gust[G_RISE], 0.0), 2.0)
-    return 0.5 * gust[G_AMP] * (1.0 - math.cos(math.pi * s))
+    return one_minus_cosine_jit(gust[G_AMP], min(max((t_s - gust[G_START]) / gust[G_RISE], 0.0), 2.0))
 
 
 @njit(cache=True, inline="always")
 def turbulence_step(state, phi, root, c, axes, key, counter, out):
-    """x <- Phi x + S nu for the three axes' filters (padded to 3 states, model.turbulence), then out = axes (C x):
-    the turbulence (NED) at the next step; returns the next noise counter."""
+    """The state moves to the next sample on nine normals of the flight's stream (``model.turbulence``'s
+    ``filter_update``), then out = the turbulence (NED) there (its ``filter_output``); returns the next noise
+    counter."""
     a0, a1 = normal_pair(key, counter)
     a2, a3 = normal_pair(key, counter + np.uint64(1))
     a4, a5 = normal_pair(key, counter + np.uint64(2))
     a6, a7 = normal_pair(key, counter + np.uint64(3))
     a8, _ = normal_pair(key, counter + np.uint64(4))
-    counter += np.uint64(5)
-    for ax in range(3):
-        if ax == 0:
-            n0, n1, n2 = a0, a1, a2
-        elif ax == 1:
-            n0, n1, n2 = a3, a4, a5
-        else:
-            n0, n1, n2 = a6, a7, a8
-        x0, x1, x2 = state[ax, 0], state[ax, 1], state[ax, 2]
-        f, r = phi[ax], root[ax]
-        state[ax, 0] = f[0, 0] * x0 + f[0, 1] * x1 + f[0, 2] * x2 + r[0, 0] * n0 + r[0, 1] * n1 + r[0, 2] * n2
-        state[ax, 1] = f[1, 0] * x0 + f[1, 1] * x1 + f[1, 2] * x2 + r[1, 0] * n0 + r[1, 1] * n1 + r[1, 2] * n2
-        state[ax, 2] = f[2, 0] * x0 + f[2, 1] * x1 + f[2, 2] * x2 + r[2, 0] * n0 + r[2, 1] * n1 + r[2, 2] * n2
-    out[0] = out[1] = out[2] = 0.0
-    for ax in range(3):
-        y = c[ax, 0] * state[ax, 0] + c[ax, 1] * state[ax, 1] + c[ax, 2] * state[ax, 2]
-        out[0] += axes[0, ax] * y
-        out[1] += axes[1, ax] * y
-        out[2] += axes[2, ax] * y
-    return counter
+    filter_update(state, phi, root, 0, a0, a1, a2)
+    filter_update(state, phi, root, 1, a3, a4, a5)
+    filter_update(state, phi, root, 2, a6, a7, a8)
+    filter_output(state, c, axes, out)
+    return counter + np.uint64(5)
 
 
 # --- one control step of N flights ------------------------------------------------------------------------------

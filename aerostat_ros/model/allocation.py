@@ -44,8 +44,8 @@ from numba import njit
 from .params import AerostatParams
 from .state import WRENCH_SIZE
 from .geometry import wrap_pi_compiled
-from .thrusters import (THRUSTER_COUNT, extended_thrust_matrix, join_components, thruster_wrench,
-                        wrench_from_thrusters)
+from .thrusters import (THRUSTER_COUNT, commands_from_components, extended_thrust_matrix, join_components,
+                        thruster_wrench, wrench_from_thrusters)
 
 NULL_SIGN = np.array([1.0, -1.0, 1.0, -1.0])     # u_i = u_p,i + s_i z  (null space of B, §9.2)
 ZERO_THRUST_N = 1e-10                              # below this f_i, delta_i keeps its previous value
@@ -77,12 +77,12 @@ class Allocation:
     iterations: int = 0           # projected-gradient iterations (0 when feasible)
 
 
-def _components_to_commands(u, previous_tilt_rad, thrust_max_n, zero_thrust_n):
-    """(f_i, delta_i) from u_e (thrusters.join_components: the previous tilt where f_i is near zero), with such
-    thrusts set to exactly zero and rounding above f_max clipped."""
-    thrust, tilt = join_components(u, previous_tilt_rad, zero_thrust_n)
-    thrust = np.where(thrust <= zero_thrust_n, 0.0, np.minimum(thrust, thrust_max_n))
-    return thrust, tilt
+def checked_thruster_weights(thruster_weights) -> np.ndarray:
+    """w_i of the thrust to minimise (larger = used less): THRUSTER_COUNT positive numbers, ones when None."""
+    w = np.ones(THRUSTER_COUNT) if thruster_weights is None else np.asarray(thruster_weights, float)
+    if w.shape != (THRUSTER_COUNT,) or not np.all(w > 0):
+        raise ValueError(f"thruster_weights must be {THRUSTER_COUNT} positive numbers, got {w}")
+    return w
 
 
 class PseudoInverseAllocator:
@@ -90,9 +90,7 @@ class PseudoInverseAllocator:
 
     def __init__(self, params: AerostatParams, thruster_weights=None, zero_thrust_n: float = ZERO_THRUST_N):
         self.arm_m = params.derived.thruster_arm_m
-        w = np.ones(THRUSTER_COUNT) if thruster_weights is None else np.asarray(thruster_weights, float)
-        if w.shape != (THRUSTER_COUNT,) or not np.all(w > 0):
-            raise ValueError(f"thruster_weights must be {THRUSTER_COUNT} positive numbers, got {w}")
+        w = checked_thruster_weights(thruster_weights)
         self.B = extended_thrust_matrix(self.arm_m)
         w_inv = 1.0 / np.repeat(w, 2)
         self.matrix = (w_inv[:, None] * self.B.T) @ np.linalg.inv((self.B * w_inv) @ self.B.T)   # 8x6
@@ -105,7 +103,7 @@ class PseudoInverseAllocator:
 
     def allocate(self, tau) -> Allocation:
         tau = _checked_wrench(tau)
-        thrust, tilt = _components_to_commands(self.components(tau), self.tilt_rad, math.inf, self.zero_thrust_n)
+        thrust, tilt = join_components(self.components(tau), self.tilt_rad, self.zero_thrust_n)
         self.tilt_rad = tilt
         achieved = wrench_from_thrusters(thrust, tilt, self.arm_m)
         none = np.zeros(THRUSTER_COUNT, dtype=bool)
@@ -144,10 +142,7 @@ class ConstrainedAllocator:
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v}")
         self.force_weight, self.moment_weight = float(force_weight), float(moment_weight)
-        w = np.ones(THRUSTER_COUNT) if thruster_weights is None else np.asarray(thruster_weights, float)
-        if w.shape != (THRUSTER_COUNT,) or not np.all(w > 0):
-            raise ValueError(f"thruster_weights must be {THRUSTER_COUNT} positive numbers, got {w}")
-        self.thruster_weights = w
+        self.thruster_weights = checked_thruster_weights(thruster_weights)
         self.zero_thrust_n = zero_thrust_n
         self.max_iterations = int(max_iterations)
         self.B = extended_thrust_matrix(self.arm_m)
@@ -400,18 +395,6 @@ def _closest(tau, B, Q, lipschitz, radius, has_sector, axes, cos_h, sin_h, u, ma
 # --- one allocation, compiled (ConstrainedAllocator.allocate and the Gymnasium batch call it) ------------------
 
 @njit(cache=True)
-def _commands(u, previous_tilt, thrust_max_n, zero_thrust_n, thrust_out, tilt_out):
-    """(f_i, delta_i) from u_e: f = |(f_iz, f_it)|, delta = atan2(f_it, f_iz), the previous tilt where f_i is near
-    zero, such thrusts exactly zero and rounding above f_max clipped (thrusters.join_components)."""
-    for i in range(THRUSTER_COUNT):
-        f = math.hypot(u[2 * i], u[2 * i + 1])
-        if f <= zero_thrust_n:
-            thrust_out[i], tilt_out[i] = 0.0, previous_tilt[i]
-        else:
-            thrust_out[i], tilt_out[i] = min(f, thrust_max_n), math.atan2(u[2 * i + 1], u[2 * i])
-
-
-@njit(cache=True)
 def _solve(tau, B, B_pinv, Q, lipschitz, weights, radius, has_sector, axes, cos_h, sin_h, thrust_max_n, max_iter):
     """(u, feasible, iterations): the exact least-thrust solution, else the closest achievable wrench made with the
     least thrust (the gradient method leaves the null space where it began: polished by the exact step)."""
@@ -454,7 +437,7 @@ def allocate_into(requested, previous_tilt, radius, weights, B, B_pinv, Q, lipsc
     cos_h, sin_h = (math.cos(half), math.sin(half)) if has_sector else (-1.0, 0.0)
     u, feasible, iterations = _solve(tau, B, B_pinv, Q, lipschitz, weights, radius, has_sector, axes, cos_h, sin_h,
                                      thrust_max_n, max_iter)
-    _commands(u, previous_tilt, thrust_max_n, zero_thrust_n, thrust_out, tilt_out)
+    commands_from_components(u, previous_tilt, thrust_max_n, zero_thrust_n, thrust_out, tilt_out)
     for i in range(n):
         rate_limited_out[i] = False
     if has_sector:
@@ -468,7 +451,7 @@ def allocate_into(requested, previous_tilt, radius, weights, B, B_pinv, Q, lipsc
                                      thrust_max_n, max_iter)
             iterations += more
             f_free, tilt_free = np.empty(n), np.empty(n)
-            _commands(u_free, previous_tilt, thrust_max_n, zero_thrust_n, f_free, tilt_free)
+            commands_from_components(u_free, previous_tilt, thrust_max_n, zero_thrust_n, f_free, tilt_free)
             for i in range(n):
                 if thrust_out[i] <= zero_thrust_n and f_free[i] > zero_thrust_n:
                     tilt_out[i] = tilt_free[i]

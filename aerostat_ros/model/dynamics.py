@@ -17,33 +17,8 @@ from .state import (AUX_LZ, AUX_NAMES, AUX_SIZE, AUX_TENSION, LX, LX_DOT, LY, LY
 
 
 def pack(params: AerostatParams) -> np.ndarray:
-    """The kernel's parameter vector (layout in kernel.py)."""
-    d = params.derived
-    prm = np.zeros(kernel.P_SIZE)
-    prm[kernel.P_MB] = d.main_body_mass_kg
-    prm[kernel.P_ML] = params.nacelle_mass_kg
-    prm[kernel.P_IXX], prm[kernel.P_IYY], prm[kernel.P_IZZ] = d.inertia_kgm2
-    prm[kernel.P_M11] = d.m11_kg
-    prm[kernel.P_M33] = d.m33_kg
-    prm[kernel.P_M44] = d.m44_kgm2
-    prm[kernel.P_RHO] = d.density_kgpm3
-    prm[kernel.P_VOL] = d.volume_m3
-    prm[kernel.P_SREF] = d.s_ref_m2
-    prm[kernel.P_G] = params.gravity_mps2
-    prm[kernel.P_RSZ] = d.suspension_point_m[2]
-    prm[kernel.P_L] = params.sling_length_m
-    prm[kernel.P_SL] = d.nacelle_area_m2
-    prm[kernel.P_CDL] = params.nacelle_drag_coefficient
-    prm[kernel.P_KW0] = params.k_omega0_nms_per_rad
-    prm[kernel.P_KWV] = params.k_omegav_nms2_per_radm
-    prm[kernel.P_KW2] = d.k_omega2_nms2_per_rad2
-    prm[kernel.P_KR0] = params.k_r0_nms_per_rad
-    prm[kernel.P_MUNK] = 1.0 if params.munk_moment_in_added_mass else 0.0
-    prm[kernel.P_WIND_N], prm[kernel.P_WIND_E], prm[kernel.P_WIND_D] = params.wind_ned_mps
-    prm[kernel.P_MIN_T] = params.min_tension_n
-    prm[kernel.P_MIN_LZ] = params.min_sling_lz_ratio
-    prm[kernel.P_ALT0] = params.altitude_m
-    return prm
+    """The kernel's parameter vector: each element from its source in kernel.py's one list (``_packed``)."""
+    return np.array([float(source(params)) for source in kernel.PACKED_SOURCES])
 
 
 def as_wrench(tau) -> np.ndarray:

@@ -29,37 +29,50 @@ from .state import (AUX_AERO_FX, AUX_AERO_FY, AUX_AERO_FZ, AUX_AERO_MX, AUX_AERO
                     STATE_SIZE, TAU_L, TAU_M, TAU_N, TAU_X, TAU_Y, TAU_Z, THETA, U, V, W, X_N, Y_E, Z_D)
 
 # --- packed parameter layout ----------------------------------------------------------------------------
-P_MB = 0          # main-body mass mB, kg
-P_ML = 1          # nacelle mass mL, kg
-P_IXX = 2         # main-body inertia, kg m^2
-P_IYY = 3
-P_IZZ = 4
-P_M11 = 5         # added masses (m22 = m11, m55 = m44, m66 = 0)
-P_M33 = 6
-P_M44 = 7
-P_RHO = 8         # air density, kg/m^3
-P_VOL = 9         # hull volume (moment reference), m^3
-P_SREF = 10       # reference area Vol^(2/3), m^2
-P_G = 11          # gravity, m/s^2
-P_RSZ = 12        # suspension point r_S = (0, 0, c), m
-P_L = 13          # sling length l, m
-P_SL = 14         # nacelle frontal area S_L, m^2
-P_CDL = 15        # nacelle drag coefficient C_DL
-P_KW0 = 16        # damping K_w0, K_wv, K_w2, K_r0 (§6.4)
-P_KWV = 17
-P_KW2 = 18
-P_KR0 = 19
-P_MUNK = 20       # 1.0: Munk moment through the added-mass terms (Convention 1); 0.0: in CM (Convention 2)
-P_WIND_N = 21     # wind in E (NED) at the step's start, m/s (set every step from the wind input, §19.5)
-P_WIND_E = 22
-P_WIND_D = 23
-P_MIN_T = 24      # slack-cable threshold, N
-P_MIN_LZ = 25     # sling-horizontal threshold on lz/l
-P_WIND_AN = 26    # wind acceleration in E (NED) over the step, m/s^2 (§19.5)
-P_WIND_AE = 27
-P_WIND_AD = 28
-P_ALT0 = 29       # altitude of z_g = 0, m (the mean wind profile is looked up at P_ALT0 - z_g)
-P_SIZE = 30
+# One list: each element's index is declared with where pack() (dynamics.py) takes it from, a function of the
+# parameter set (AerostatParams).  The kernel reads prm[P_...]; the wind elements are set again every step.
+PACKED_SOURCES = []
+
+
+def _packed(source) -> int:
+    """The next element of the packed vector, taken from ``source(params)``; its index."""
+    PACKED_SOURCES.append(source)
+    return len(PACKED_SOURCES) - 1
+
+
+P_MB = _packed(lambda p: p.derived.main_body_mass_kg)        # main-body mass mB, kg
+P_ML = _packed(lambda p: p.nacelle_mass_kg)                  # nacelle mass mL, kg
+P_IXX = _packed(lambda p: p.derived.inertia_kgm2[0])         # main-body inertia, kg m^2
+P_IYY = _packed(lambda p: p.derived.inertia_kgm2[1])
+P_IZZ = _packed(lambda p: p.derived.inertia_kgm2[2])
+P_M11 = _packed(lambda p: p.derived.m11_kg)                  # added masses (m22 = m11, m55 = m44, m66 = 0)
+P_M33 = _packed(lambda p: p.derived.m33_kg)
+P_M44 = _packed(lambda p: p.derived.m44_kgm2)
+P_RHO = _packed(lambda p: p.derived.density_kgpm3)           # air density, kg/m^3
+P_VOL = _packed(lambda p: p.derived.volume_m3)               # hull volume (moment reference), m^3
+P_SREF = _packed(lambda p: p.derived.s_ref_m2)               # reference area Vol^(2/3), m^2
+P_G = _packed(lambda p: p.gravity_mps2)                      # gravity, m/s^2
+P_RSZ = _packed(lambda p: p.derived.suspension_point_m[2])   # suspension point r_S = (0, 0, c), m
+P_L = _packed(lambda p: p.sling_length_m)                    # sling length l, m
+P_SL = _packed(lambda p: p.derived.nacelle_area_m2)          # nacelle frontal area S_L, m^2
+P_CDL = _packed(lambda p: p.nacelle_drag_coefficient)        # nacelle drag coefficient C_DL
+P_KW0 = _packed(lambda p: p.k_omega0_nms_per_rad)            # damping K_w0, K_wv, K_w2, K_r0 (§6.4)
+P_KWV = _packed(lambda p: p.k_omegav_nms2_per_radm)
+P_KW2 = _packed(lambda p: p.derived.k_omega2_nms2_per_rad2)
+P_KR0 = _packed(lambda p: p.k_r0_nms_per_rad)
+# 1.0: Munk moment through the added-mass terms (Convention 1); 0.0: in CM (Convention 2)
+P_MUNK = _packed(lambda p: 1.0 if p.munk_moment_in_added_mass else 0.0)
+P_WIND_N = _packed(lambda p: p.wind_ned_mps[0])      # wind in E (NED) at the step's start, m/s (set every step
+P_WIND_E = _packed(lambda p: p.wind_ned_mps[1])      # from the wind input, §19.5)
+P_WIND_D = _packed(lambda p: p.wind_ned_mps[2])
+P_MIN_T = _packed(lambda p: p.min_tension_n)                 # slack-cable threshold, N
+P_MIN_LZ = _packed(lambda p: p.min_sling_lz_ratio)           # sling-horizontal threshold on lz/l
+P_WIND_AN = _packed(lambda p: 0.0)                   # wind acceleration in E (NED) over the step, m/s^2 (§19.5)
+P_WIND_AE = _packed(lambda p: 0.0)
+P_WIND_AD = _packed(lambda p: 0.0)
+P_ALT0 = _packed(lambda p: p.altitude_m)     # altitude of z_g = 0, m (the mean wind profile is looked up at
+                                             # P_ALT0 - z_g)
+P_SIZE = len(PACKED_SOURCES)
 
 # --- status codes -----------------------------------------------------------------------------------------
 OK = 0

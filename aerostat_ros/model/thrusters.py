@@ -108,12 +108,24 @@ def split_components(thrust_n, tilt_rad):
     return u
 
 
-def join_components(u_e, previous_tilt_rad=None, zero_thrust_n=1e-9):
-    """(f_i, delta_i) from u_e; where f_i is near zero the previous tilt is kept (docs/model.md §9.2)."""
-    u = np.asarray(u_e, dtype=float)
-    fz, ft = u[0::2], u[1::2]
-    f = np.hypot(fz, ft)
-    delta = np.arctan2(ft, fz)
-    if previous_tilt_rad is not None:
-        delta = np.where(f <= zero_thrust_n, np.asarray(previous_tilt_rad, dtype=float), delta)
-    return f, delta
+@njit(cache=True)
+def commands_from_components(u, previous_tilt, thrust_max_n, zero_thrust_n, thrust_out, tilt_out):
+    """(f_i, delta_i) from u_e (docs/model.md §9.2): f = |(f_iz, f_it)|, delta = atan2(f_it, f_iz); where f_i is at
+    most zero_thrust_n the thrust is exactly zero and the previous tilt is kept, and rounding above f_max is
+    clipped.  The one conversion: both allocators and the Gymnasium batch call it."""
+    for i in range(THRUSTER_COUNT):
+        f = math.hypot(u[2 * i], u[2 * i + 1])
+        if f <= zero_thrust_n:
+            thrust_out[i], tilt_out[i] = 0.0, previous_tilt[i]
+        else:
+            thrust_out[i], tilt_out[i] = min(f, thrust_max_n), math.atan2(u[2 * i + 1], u[2 * i])
+
+
+def join_components(u_e, previous_tilt_rad=None, zero_thrust_n=1e-9, thrust_max_n=math.inf):
+    """(f_i, delta_i) from u_e, arrays (``commands_from_components``; no previous tilt: 0 where f_i is zero)."""
+    u = np.ascontiguousarray(u_e, dtype=float).reshape(2 * THRUSTER_COUNT)
+    previous = np.zeros(THRUSTER_COUNT) if previous_tilt_rad is None else np.asarray(previous_tilt_rad, float)
+    thrust, tilt = np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT)
+    commands_from_components(u, np.ascontiguousarray(previous, dtype=float).reshape(THRUSTER_COUNT),
+                             float(thrust_max_n), float(zero_thrust_n), thrust, tilt)
+    return thrust, tilt

@@ -151,28 +151,38 @@ def averaged_filter(a, b, c, averaging_time_s: float):
 MAX_FILTER_STATES = 3
 
 
-@njit(cache=True)
-def _run_filters(state, phi, root, c, noise, axes, out):
-    """out[k] = axes (C x_k) over the three axes' filters (padded to 3 states): the turbulence in the frame whose
-    columns ``axes`` holds; x_{k+1} = Phi x_k + S nu_k."""
-    n = out.shape[0]
-    for k in range(n):
-        out[k, 0] = out[k, 1] = out[k, 2] = 0.0
+@njit(cache=True, inline="always")
+def filter_output(state, c, axes, out):
+    """out = axes (C x): the three axes' filters' outputs y = C x (padded to 3 states) in the frame whose columns
+    ``axes`` holds (§19.2).  With ``filter_update``, the one Dryden step: the engine and the Gymnasium batch call
+    both, output at a sample's state, then the update to the next."""
+    out[0] = out[1] = out[2] = 0.0
     for ax in range(3):
-        x0, x1, x2 = state[ax, 0], state[ax, 1], state[ax, 2]
-        f, r, cc = phi[ax], root[ax], c[ax]
-        e0, e1, e2 = axes[0, ax], axes[1, ax], axes[2, ax]
-        for k in range(n):
-            y = cc[0] * x0 + cc[1] * x1 + cc[2] * x2
-            out[k, 0] += e0 * y
-            out[k, 1] += e1 * y
-            out[k, 2] += e2 * y
-            n0, n1, n2 = noise[k, ax, 0], noise[k, ax, 1], noise[k, ax, 2]
-            y0 = f[0, 0] * x0 + f[0, 1] * x1 + f[0, 2] * x2 + r[0, 0] * n0 + r[0, 1] * n1 + r[0, 2] * n2
-            y1 = f[1, 0] * x0 + f[1, 1] * x1 + f[1, 2] * x2 + r[1, 0] * n0 + r[1, 1] * n1 + r[1, 2] * n2
-            y2 = f[2, 0] * x0 + f[2, 1] * x1 + f[2, 2] * x2 + r[2, 0] * n0 + r[2, 1] * n1 + r[2, 2] * n2
-            x0, x1, x2 = y0, y1, y2
-        state[ax, 0], state[ax, 1], state[ax, 2] = x0, x1, x2
+        y = c[ax, 0] * state[ax, 0] + c[ax, 1] * state[ax, 1] + c[ax, 2] * state[ax, 2]
+        out[0] += axes[0, ax] * y
+        out[1] += axes[1, ax] * y
+        out[2] += axes[2, ax] * y
+
+
+@njit(cache=True, inline="always")
+def filter_update(state, phi, root, ax, n0, n1, n2):
+    """x <- Phi x + S nu for axis ``ax``'s filter (exact discretization, §19.2), nu = (n0, n1, n2) standard
+    normals."""
+    x0, x1, x2 = state[ax, 0], state[ax, 1], state[ax, 2]
+    f, r = phi[ax], root[ax]
+    state[ax, 0] = f[0, 0] * x0 + f[0, 1] * x1 + f[0, 2] * x2 + r[0, 0] * n0 + r[0, 1] * n1 + r[0, 2] * n2
+    state[ax, 1] = f[1, 0] * x0 + f[1, 1] * x1 + f[1, 2] * x2 + r[1, 0] * n0 + r[1, 1] * n1 + r[1, 2] * n2
+    state[ax, 2] = f[2, 0] * x0 + f[2, 1] * x1 + f[2, 2] * x2 + r[2, 0] * n0 + r[2, 1] * n1 + r[2, 2] * n2
+
+
+@njit(cache=True)
+def run_filters(state, phi, root, c, noise, axes, out):
+    """out[k] = the turbulence at sample k (``filter_output``), then the state moves to sample k + 1 on noise[k]
+    (``filter_update``): n samples from the current state."""
+    for k in range(out.shape[0]):
+        filter_output(state, c, axes, out[k])
+        for ax in range(3):
+            filter_update(state, phi, root, ax, noise[k, ax, 0], noise[k, ax, 1], noise[k, ax, 2])
 
 
 @dataclass
@@ -259,7 +269,7 @@ class DrydenTurbulence:
         ``axes`` (the turbulence axes in NED); into ``out`` if given.  The state moves on n steps."""
         noise = self._rng.standard_normal((n, 3, MAX_FILTER_STATES))
         out = np.empty((n, 3)) if out is None else out
-        _run_filters(self._state, self.phi, self.root, self.c, noise, np.eye(3) if axes is None else axes, out)
+        run_filters(self._state, self.phi, self.root, self.c, noise, np.eye(3) if axes is None else axes, out)
         return out
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
 import numpy as np
+from numba import njit
 
 from .turbulence import (MAX_WIND_MPS, REFERENCE_SPEED_FLOOR_MPS, SEVERITIES, DrydenTurbulence,
                          dryden_intensity_and_scale, turbulence_axes_to_ned)
@@ -100,6 +101,16 @@ def meteorological_from_wind_ned(wind_ned):
 # --- discrete gust ---------------------------------------------------------------------------------------------
 
 
+def one_minus_cosine(amplitude_mps, s):
+    """(v_m / 2)(1 - cos(pi s)): the 1 - cosine gust's speed at s = x / d_m, s already clipped to the gust's span
+    (MIL-F-8785C 3.7.4, §19.3).  On numpy arrays here; compiled (``one_minus_cosine_jit``) on a scalar in the
+    Gymnasium batch's kernel: one formula for both."""
+    return 0.5 * amplitude_mps * (1.0 - np.cos(math.pi * s))
+
+
+one_minus_cosine_jit = njit(cache=True, inline="always")(one_minus_cosine)
+
+
 @dataclass(frozen=True)
 class OneMinusCosineGust:
     """The discrete gust of MIL-F-8785C 3.7.4 (§19.3): v(x) = (v_m / 2)(1 - cos(pi x / d_m)) over the gust
@@ -135,8 +146,7 @@ class OneMinusCosineGust:
         """The gust speed along its direction at time(s) t_s, m/s."""
         x = (np.asarray(t_s, dtype=float) - self.start_time_s) / self.rise_time_s    # x / d_m
         end = 2.0 if self.shape == "full" else 1.0
-        v = 0.5 * self.amplitude_mps * (1.0 - np.cos(math.pi * np.clip(x, 0.0, end)))
-        return v
+        return one_minus_cosine(self.amplitude_mps, np.clip(x, 0.0, end))
 
     def velocity(self, t_s) -> np.ndarray:
         """(..., 3) NED gust velocity."""
