@@ -287,3 +287,32 @@ def test_nodes_stopped_during_their_start_print_no_traceback(tmp_path):
     assert run.returncode == 0, out[-3000:]
     assert "Traceback" not in out and "KeyboardInterrupt" not in out, out[-3000:]
     assert not any(alive(pid) for pid in node_pids(out))
+
+
+STOPPED_AT_START = """
+import sys
+import rclpy
+from rclpy.node import Node
+import aerostat_ros.nodes.common as common
+
+made = common.SimTime
+
+
+def sim_time_then_stopped(node):
+    t = made(node)
+    rclpy.shutdown()       # what a SIGTERM's handler does, landing after the sim time and before the executor
+    return t
+
+
+common.SimTime = sim_time_then_stopped
+sys.exit(common.run_node("stopped_at_start", lambda: Node("stopped_at_start")))
+"""
+
+
+def test_a_stop_that_lands_before_the_executor_is_made_ends_the_node_quietly(tmp_path):
+    """The window the loaded run found: the context shut down after the node's sim time, before its executor (the
+    executor's making failed with an RCLError, and its half-made object's collection printed a second traceback)."""
+    run = subprocess.run([sys.executable, "-c", STOPPED_AT_START], capture_output=True, text=True, timeout=60,
+                         cwd=tmp_path)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "Traceback" not in run.stderr and "Exception ignored" not in run.stderr, run.stderr[-3000:]

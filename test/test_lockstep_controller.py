@@ -28,7 +28,9 @@ def closed_loop_run(tmp_path, tag, clock_rate_hz, in_process=False, allocator_fi
     ``allocator_file`` its parameter file; the probe also keeps the thruster commands and diagnostics."""
     probe = Probe(f"lockstep_probe_{tag}")
     probe.listen(Odometry, ODOM, qos=1000)
-    probe.listen(Clock, "/clock", qos=1000)
+    # the reader's history holds the whole run's /clock (up to 200 a sim second): a probe that takes them later than
+    # they come (a loaded machine) loses none (a 1000-deep one lost 33 in a row beside two busy processes)
+    probe.listen(Clock, "/clock", qos=int(SIM_SECONDS * 200 * 2))
     probe.listen(JointState, SIM.topic("thruster_command").resolved, qos=1000)
     from diagnostic_msgs.msg import DiagnosticArray
     probe.listen(DiagnosticArray, "/diagnostics")
@@ -99,7 +101,8 @@ def test_two_closed_loop_runs_in_lockstep_give_bit_identical_odometry_and_clock_
     assert clocks1 == sorted(clocks1) and clocks2 == sorted(clocks2)
     steps1, steps2 = ({c // 5_000_000 for c in clocks if c % 5_000_000 == 0} for clocks in (clocks1, clocks2))
     assert steps1 and all(k % 2 == 0 for k in steps1)              # every /clock on the 100 Hz grid
-    assert {4 * round(t / 0.02) for t in common[:-5]} <= steps1     # each frame has its /clock (the last may be in flight)
+    # each frame has its /clock (the last may be in flight)
+    assert {4 * round(t / 0.02) for t in common[:-5]} <= steps1
     # ... and at 200 Hz (the physics rate) every step, the odd 5 ms ones too
     assert sum(1 for k in steps2 if k % 2) >= 0.9 * SIM_SECONDS * 100
 
@@ -126,7 +129,8 @@ def test_the_allocator_in_the_sims_process_flies_the_same_loop_bit_for_bit(tmp_p
 @pytest.mark.parametrize("content, reason", [
     (None, "'allocator_params_file': .* cannot be read"),
     ("a: [\n", "'allocator_params_file': .*Couldn't parse params file"),
-    ("/**/aerostat_allocator:\n  ros__parameters:\n    mode: bogus\n", "'mode': one of 'constrained', 'pseudo_inverse'; got 'bogus'"),
+    ("/**/aerostat_allocator:\n  ros__parameters:\n    mode: bogus\n",
+     "'mode': one of 'constrained', 'pseudo_inverse'; got 'bogus'"),
     ("/**/aerostat_allocator:\n  ros__parameters:\n    force_weight: .nan\n", "'force_weight': .*out of range"),
 ])
 def test_a_bad_allocator_parameter_file_stops_the_sim_with_a_reason(tmp_path, content, reason):

@@ -251,13 +251,16 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
 
     signal.signal(signal.SIGINT, on_sigint)
     rclpy.init(args=args)
-    try:                                      # the start: the node, its companions, their sim time
+    try:                                      # the start: the node, its companions, their sim time, the executor
         node = make_node()
         nodes = [node, *getattr(node, "companions", ())]     # nodes it hosts in its process spin with it
         for n in nodes:
             warn_undeclared_overrides(n)
         for n in nodes:
             n.sim_time = SimTime(n)
+        executor = RequestInfoExecutor()
+        for n in nodes[1:]:
+            executor.add_node(n)
     except startup_errors as exc:
         print(f"{name}: cannot start: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
@@ -271,9 +274,6 @@ def run_node(name: str, make_node, startup_errors=(ParameterError, OSError), arg
             raise
         rclpy.try_shutdown()
         return 0
-    executor = RequestInfoExecutor()
-    for n in nodes[1:]:
-        executor.add_node(n)
     try:
         rclpy.spin(node, executor=executor)
     except (KeyboardInterrupt, ExternalShutdownException):

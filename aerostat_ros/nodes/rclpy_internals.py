@@ -47,6 +47,10 @@ class RequestInfoExecutor(SingleThreadedExecutor):
     refuse a request that waited too long to be served (rclpy's callbacks see only the request).  The method it
     overrides is rclpy 7's; the rest of the executor is rclpy's own."""
 
+    # rclpy's Executor.__del__ reads this, which its __init__ sets last: one whose context was shut down while it was
+    # being made (a stop that lands during a node's start) must be collected quietly, not with a traceback
+    _sigint_gc = None
+
     def _take_service(self, srv):
         try:
             with srv.handle:
