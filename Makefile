@@ -16,7 +16,7 @@ KERNELS_STAMP := $(VENV)/.kernels
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_LOG_DIR ?= $(CURDIR)/log/ros
 
-.PHONY: venv run test test-unit test-integration test-one-core test-loaded fuzz bench docs figures clean
+.PHONY: venv run lint test test-unit test-integration test-one-core test-loaded fuzz bench docs figures clean
 
 venv: $(KERNELS_STAMP)
 
@@ -40,7 +40,11 @@ run: $(KERNELS_STAMP)
 	$(BIN)/aerostat_baseline
 	$(BIN)/aerostat-bringup
 
-test: $(KERNELS_STAMP)
+# ruff first (ruff.toml: line length, unused imports, blind excepts without a reason), then the suite
+lint: $(STAMP)
+	$(BIN)/ruff check --quiet .
+
+test: lint $(KERNELS_STAMP)
 	$(BIN)/python -m pytest -q test
 
 # the edit loop: the quick in-process tests (no nodes, no clients, none of the slow ones)

@@ -5,7 +5,7 @@ config dataclass from a table and a node's values, at start and while it runs.
 
 Every node's table is a tuple of Params (aerostat_ros/parameters/, the controller's in control/params.py); the
 ROS declarations, config/*.yaml, the MAVLink parameter protocol and the tables of docs/ros_interface.md come from
-them or are checked against them (test_params_tables).  No ROS here."""
+them or are checked against them (test_parameters).  No ROS here."""
 
 from __future__ import annotations
 

@@ -41,7 +41,8 @@ def station_keeping(params, schedule, wind):
     late = f.t >= SETTLE_S
     d = np.hypot(f.states[late, X_N], f.states[late, Y_E])
     return {"rms_m": float(np.sqrt(np.mean(d ** 2))), "p95_m": float(np.percentile(d, 95)),
-            "within_2m": float(np.mean(d < 2)), "within_5m": float(np.mean(d < 5)), "within_10m": float(np.mean(d < 10)),
+            "within_2m": float(np.mean(d < 2)), "within_5m": float(np.mean(d < 5)),
+            "within_10m": float(np.mean(d < 10)),
             "mean_thrust_n": float(f.thrust_n[late].sum(axis=1).mean()),
             "saturated": float(np.mean([o.saturated for o in f.outputs])),
             "update_us": f.update_s * 1e6}

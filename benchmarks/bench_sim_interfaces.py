@@ -96,7 +96,8 @@ def main():
         result["spawn_to_first_odometry_median_ms"] = 1e3 * statistics.median(latencies)
         result["spawn_to_first_odometry_max_ms"] = 1e3 * max(latencies)
         print(f"SpawnEntity to the new vehicle's first odometry at the client (playing): median "
-              f"{result['spawn_to_first_odometry_median_ms']:.0f} ms, max {result['spawn_to_first_odometry_max_ms']:.0f} "
+              f"{result['spawn_to_first_odometry_median_ms']:.0f} ms, "
+              f"max {result['spawn_to_first_odometry_max_ms']:.0f} "
               f"ms over {SPAWNS} spawns")
         print(json.dumps({"bench_sim_interfaces": {k: round(v, 3) for k, v in result.items()}}))
     finally:

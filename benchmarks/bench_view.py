@@ -1,6 +1,7 @@
 """Benchmark of the live view and the recorder (a benchmark, not a test): the sim in real time (200 Hz physics,
 50 Hz publishing) alone, then with aerostat_viewer (its Foxglove server up, no client connected, so it draws
-nothing; its cost is what it takes in) and aerostat-record on, in the same run: the CPU of each process and the sim's achieved real-time factor (goal: <= 15 % of a core
+nothing; its cost is what it takes in) and aerostat-record on, in the same run: the CPU of each process and the sim's
+achieved real-time factor (goal: <= 15 % of a core
 extra at real time); then as fast as possible with the recorder on: the real-time factor and what the recorder
 lost (goal: none).  Ends with one JSON line."""
 
@@ -27,8 +28,9 @@ def clock_s(probe):
 
 
 def run(label, rtf, view, record, log_dir, out_dir):
-    procs = {"sim": NodeProcess("aerostat_ros.nodes.sim_node", ["-p", f"real_time_factor:={rtf}",
-                                                                "-p", "start_armed:=true"], log_dir / f"sim_{label}.log")}
+    procs = {"sim": NodeProcess("aerostat_ros.nodes.sim_node",
+                                ["-p", f"real_time_factor:={rtf}", "-p", "start_armed:=true"],
+                                log_dir / f"sim_{label}.log")}
     if view:
         procs["viewer"] = NodeProcess("aerostat_ros.nodes.viewer_node", ["-p", "foxglove_port:=0"],
                                       log_dir / f"viewer_{label}.log")
@@ -77,7 +79,8 @@ def main():
         rclpy.shutdown()
     off, on, fast = out["real_time_off"], out["real_time_on"], out["fast_record"]
     extra = on["cpu_sim"] + on["cpu_viewer"] + on["cpu_recorder"] - off["cpu_sim"]
-    print(f"real time, view and recorder off: sim {off['cpu_sim']:.2f} cores, real-time factor {off['real_time_factor']:.3f}")
+    print(f"real time, view and recorder off: sim {off['cpu_sim']:.2f} cores, "
+          f"real-time factor {off['real_time_factor']:.3f}")
     print(f"real time, view and recorder on:  sim {on['cpu_sim']:.2f}, viewer {on['cpu_viewer']:.2f}, recorder "
           f"{on['cpu_recorder']:.2f} cores, real-time factor {on['real_time_factor']:.3f}; "
           f"extra {extra:.2f} cores (goal <= 0.15); recorder lost {on['lost']}")

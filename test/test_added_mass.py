@@ -1,4 +1,5 @@
-"""Lamb added masses of the oblate hull (docs/model.md §7.1): the numbers of docs/model.md §7.1 and the sphere and disc limits."""
+"""Lamb added masses of the oblate hull (docs/model.md §7.1): the numbers of docs/model.md §7.1 and the sphere and
+disc limits."""
 
 import math
 

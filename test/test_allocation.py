@@ -1,4 +1,5 @@
-"""Thrust allocation library (aerostat_ros.model.allocation): docs/model.md §9.2 pseudo-inverse and the constrained allocator."""
+"""Thrust allocation library (aerostat_ros.model.allocation): docs/model.md §9.2 pseudo-inverse and the constrained
+allocator."""
 
 import math
 
@@ -215,7 +216,8 @@ def test_rate_limited_tilts_walk_to_the_solution():
     assert reproduces(a, np.array([50.0, 0, 0, 0, 0, 0]))
 
 
-@pytest.mark.parametrize("bad", [[np.nan, 0, 0, 0, 0, 0], [0, 0, 0, np.inf, 0, 0], [1, 2, 3], np.zeros((2, WRENCH_SIZE))])
+@pytest.mark.parametrize("bad", [[np.nan, 0, 0, 0, 0, 0], [0, 0, 0, np.inf, 0, 0], [1, 2, 3],
+                                 np.zeros((2, WRENCH_SIZE))])
 def test_bad_requests_are_rejected_and_the_state_kept(bad):
     ca = ConstrainedAllocator(PARAMS)
     ca.allocate([10.0, 10.0, -10.0, 0, 0, 0])

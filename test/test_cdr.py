@@ -113,7 +113,8 @@ def test_clock_bytes_and_stamp_parts():
 
 
 def test_a_time_just_below_a_whole_second_carries_into_it():
-    """(t - sec) * 1e9 can round to 1e9: the nanoseconds carry into the seconds, never wrap back to the second before."""
+    """(t - sec) * 1e9 can round to 1e9: the nanoseconds carry into the seconds, never wrap back to the second
+    before."""
     from aerostat_ros.nodes.common import stamp_of
 
     assert cdr.stamp_parts(2.9999999999999996) == (3, 0)

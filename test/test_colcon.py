@@ -53,7 +53,8 @@ def workspace(tmp_path_factory):
 def test_colcon_installs_every_executable(workspace):
     lib = workspace / "install" / "aerostat_ros" / "lib" / "aerostat_ros"
     installed = {p.name for p in lib.iterdir()}
-    assert {"aerostat_sim", "aerostat_allocator", "aerostat-bringup", "aerostat_baseline", "aerostat-study"} <= installed
+    assert {"aerostat_sim", "aerostat_allocator", "aerostat-bringup", "aerostat_baseline",
+            "aerostat-study"} <= installed
     share = workspace / "install" / "aerostat_ros" / "share"
     assert (share / "ament_index" / "resource_index" / "packages" / "aerostat_ros").exists()
     assert (share / "aerostat_ros" / "msg_schemas" / "aerostat_sim.yaml").exists()

@@ -173,8 +173,8 @@ def test_it_holds_station_in_a_steady_wind_in_the_sim_through_ros(tmp_path):
                          ["-p", "start_armed:=true", "-p", "controller_lockstep:=true", "-p", "real_time_factor:=0.0",
                           "-p", "wind_speed_mps:=1.5", "-p", "wind_from_deg:=90.0"], tmp_path / "sim.log"),
              NodeProcess("aerostat_ros.nodes.allocator_node", ["-p", "use_sim_time:=true"], tmp_path / "alloc.log"),
-             NodeProcess("aerostat_ros.nodes.controller_node", ["-p", "use_sim_time:=true", "-p", "state_source:=truth"],
-                         tmp_path / "ctl.log")]
+             NodeProcess("aerostat_ros.nodes.controller_node",
+                         ["-p", "use_sim_time:=true", "-p", "state_source:=truth"], tmp_path / "ctl.log")]
     probe = Probe("controller_sim_probe")
     try:
         probe.listen(Odometry, SIM.topic("odom").resolved)

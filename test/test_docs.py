@@ -149,3 +149,11 @@ def test_the_foxglove_layout_retargets_to_a_fleet_vehicle_as_the_docs_say():
     assert layout.count("/aerostat/") > 5
     retargeted = layout.replace('"/aerostat/', '"/aerostat2/')
     assert "/aerostat/" not in retargeted and json.loads(retargeted)
+
+
+def test_the_readmes_parameter_count_is_the_mavlink_tables():
+    """README's MAVProxy line says how many parameters a ground station receives: the MAVLink table's size."""
+    from aerostat_ros.parameters.bridge import mavlink_table
+
+    said = re.findall(r"Received (\d+) parameters", README)
+    assert said and all(int(n) == len(mavlink_table()) for n in said), (said, len(mavlink_table()))

@@ -1,8 +1,8 @@
 """The stack flying on its estimate, as `make run` starts it: sim, allocator, estimator, controller and bridge, the
 controller and the bridge on odom/estimate.  A ground station (pymavlink, and MAVProxy) sees EKF_STATUS_REPORT and
 ESTIMATOR_STATUS with their flags, SIM_STATE with the truth beside the estimate; a GNSS outage long enough trips
-the EKF failsafe (LOITER -> LAND, told by STATUSTEXT, which MAVProxy shows), the position modes are refused while the estimate coasts,
-and once the fix is back the position is good again and LOITER can be entered."""
+the EKF failsafe (LOITER -> LAND, told by STATUSTEXT, which MAVProxy shows), the position modes are refused while the
+estimate coasts, and once the fix is back the position is good again and LOITER can be entered."""
 
 import math
 import time

@@ -36,9 +36,9 @@ def fleet(ros, tmp_path_factory, request):
     logs = tmp_path_factory.mktemp("fleet")
     (gcs_port,) = free_udp_ports(1)
     vehicles = "['aerostat1','aerostat2@100.0,0.0']"
-    procs = [NodeProcess("aerostat_ros.nodes.sim_node", ["-r", "__ns:=/", "-p", f"vehicles:={vehicles}",
-                                                         "-p", "real_time_factor:=4.0", "-p", "command_timeout_s:=1000.0"],
-                         logs / "sim.log")]
+    procs = [NodeProcess("aerostat_ros.nodes.sim_node",
+                         ["-r", "__ns:=/", "-p", f"vehicles:={vehicles}", "-p", "real_time_factor:=4.0",
+                          "-p", "command_timeout_s:=1000.0"], logs / "sim.log")]
     for k, v in enumerate(FLEET, start=1):
         procs.append(NodeProcess("aerostat_ros.nodes.mavlink_bridge_node",
                                  ["-r", f"__ns:=/{v}", "-p", f"system_id:={k}", "-p", "sim_node:=/aerostat_sim",

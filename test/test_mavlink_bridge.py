@@ -148,7 +148,8 @@ def test_heartbeat_identity_and_stream_rates(stack):
     assert ss.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK       # armable
     sensors = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL | mav.MAV_SYS_STATUS_SENSOR_3D_MAG
                | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | mav.MAV_SYS_STATUS_SENSOR_GPS)
-    assert ss.onboard_control_sensors_present & sensors == sensors and ss.onboard_control_sensors_health & sensors == sensors
+    assert ss.onboard_control_sensors_present & sensors == sensors
+    assert ss.onboard_control_sensors_health & sensors == sensors
     assert got["EXTENDED_SYS_STATE"][-1].landed_state == mav.MAV_LANDED_STATE_IN_AIR
     gps = got["GPS_RAW_INT"][-1]
     assert (gps.fix_type, gps.satellites_visible, gps.eph, gps.epv) == (3, 20, 90, 140)       # the sim's receiver
@@ -224,7 +225,8 @@ def test_legacy_set_mode_message_is_honoured_and_refusals_explained(stack):
 def test_commands_for_another_vehicle_are_ignored_and_counted(stack):
     gcs, probe = stack["gcs"], stack["probe"]
     assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, target_system=7, timeout=1.0) is None
-    assert probe.wait_for(lambda: int(diagnostic_values(probe, "aerostat_mavlink_bridge").get("wrong_target", 0)) >= 1, 5)
+    assert probe.wait_for(
+        lambda: int(diagnostic_values(probe, "aerostat_mavlink_bridge").get("wrong_target", 0)) >= 1, 5)
 
 
 def test_parameters_list_read_and_set_with_validation(stack):

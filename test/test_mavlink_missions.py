@@ -236,7 +236,8 @@ def test_mission_start_and_auto_need_what_they_need():
     (ack,) = command(v, mav.MAV_CMD_DO_SET_MISSION_CURRENT, 2)
     assert ack.result == mav.MAV_RESULT_ACCEPTED and v.nav.progress.current == 2
     (ack,) = command(v, mav.MAV_CMD_DO_SET_MODE, 1, 5)
-    assert ack.result == mav.MAV_RESULT_ACCEPTED and v.nav.guidance.waypoints_ned_m[0][0] == pytest.approx(40.0, abs=0.01)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
+    assert v.nav.guidance.waypoints_ned_m[0][0] == pytest.approx(40.0, abs=0.01)
     (ack,) = command(v, mav.MAV_CMD_DO_PAUSE_CONTINUE, 0)
     assert ack.result == mav.MAV_RESULT_ACCEPTED and v.mode == 6 and v.nav.progress.state == MissionState.PAUSED
 
@@ -284,7 +285,8 @@ def test_position_and_velocity_targets_follow_the_type_mask_and_the_mode():
     assert v.counters.targets_rejected == 1                          # MANUAL: not flown
     command(v, mav.MAV_CMD_DO_SET_MODE, 1, 2)
     local(mav.MAV_FRAME_BODY_NED, vel_only, vel=(1.0, 0.0, 0.0), yaw_rate=0.05)
-    assert v.nav.guidance.velocity_ned_mps == pytest.approx((1.0, 0.0, 0.0)) and v.nav.guidance.yaw_rate_radps == pytest.approx(0.05)
+    assert v.nav.guidance.velocity_ned_mps == pytest.approx((1.0, 0.0, 0.0))
+    assert v.nav.guidance.yaw_rate_radps == pytest.approx(0.05)
     for bad in ((mav.MAV_FRAME_LOCAL_NED, 0x0DC0), (mav.MAV_FRAME_LOCAL_NED, 0x0C07), (mav.MAV_FRAME_LOCAL_NED, 0x0DC1),
                 (mav.MAV_FRAME_GLOBAL_INT, vel_only)):
         local(*bad, vel=(1.0, 0.0, 0.0))

@@ -191,7 +191,8 @@ def test_the_bridge_builds_the_vehicle_and_the_navigator_from_the_table_with_no_
 
     params = by_name(bridge.PARAMS)
     nav = config_from(NavConfig, bridge.PARAMS, {"nav_wp_radius_m": 9.0, "fence_enable": True}, prefix=NAV_PREFIX)
-    assert nav.wp_radius_m == 9.0 and nav.fence_enable and nav.cruise_speed_mps == params["nav_cruise_speed_mps"].default
+    assert nav.wp_radius_m == 9.0 and nav.fence_enable
+    assert nav.cruise_speed_mps == params["nav_cruise_speed_mps"].default
     vehicle = VehicleConfig()
     assert vehicle.state_source == params["state_source"].default == "estimate"      # it was "truth" here
     assert (vehicle.home_lat_deg, vehicle.manual_z_center) == (HOME_LAT.default, params["manual_z_center"].default)

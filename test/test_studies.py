@@ -1,5 +1,5 @@
-"""aerostat-study: each subcommand on a small grid, its numbers checked against the paper's behaviours (docs/model.md §15),
-its figures opened, its bad arguments refused in one line."""
+"""aerostat-study: each subcommand on a small grid, its numbers checked against the paper's behaviours (docs/model.md
+§15), its figures opened, its bad arguments refused in one line."""
 
 import csv
 

@@ -118,7 +118,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run", type=Path, help="the MCAP file aerostat-record wrote")
     ap.add_argument("--out", type=Path, default=None, help="folder for the PNGs (default: next to the file)")
-    ap.add_argument("--namespace", default=contract.DEFAULT_NAMESPACE, help="the vehicle's namespace (default /aerostat)")
+    ap.add_argument("--namespace", default=contract.DEFAULT_NAMESPACE,
+                    help="the vehicle's namespace (default /aerostat)")
     args = ap.parse_args(argv)
     try:
         run = read_run(args.run, args.namespace)

@@ -243,7 +243,8 @@ def cmd_gust(args, params, executor):
                   file=sys.stderr)
     csv_path = output.write_csv(args.out / "gust.csv", *gust.rows(results))
     png = output.gust_figure(args.out / "gust.png", {a: c for a, (_, c) in gust.AXES.items()}, results)
-    print(f"1 - cosine gusts, d_m = {args.length:g} m at {args.speed:g} m/s, {len(gust_runs)} runs -> {csv_path}, {png}")
+    print(f"1 - cosine gusts, d_m = {args.length:g} m at {args.speed:g} m/s, {len(gust_runs)} runs -> {csv_path}, "
+          f"{png}")
     for run, data in results:
         if "fault" not in data:
             channels = [c for c in gust.AXES[run.axis][1] if c not in ("z", "tension")]

@@ -1,6 +1,7 @@
-"""The controller's parameters, and the navigator's, each in one table, in the manner of ArduPilot's parameter tables: name, default, unit,
-range and what it does (``aerostat_ros.param.Param``).  ``ControllerParams`` is the typed set; ``from_dict``
-checks a mapping against the table and names what is wrong."""
+"""The controller's parameters, and the navigator's, each in one table, in the manner of ArduPilot's parameter tables:
+name, default, unit, range and what it does (``aerostat_ros.param.Param``).  ``ControllerParams`` is the typed set;
+``from_dict`` checks a mapping against the table and names what is wrong.  ``NavConfig`` (control/navigator.py)
+takes its defaults from ``NAV_PARAMS``."""
 
 from __future__ import annotations
 

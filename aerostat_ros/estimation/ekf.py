@@ -4,7 +4,8 @@ Nominal state: position p, velocity v (NED), attitude q (FRD -> NED), gyro bias 
 (FRD), the GNSS's slowly varying position error b_n (NED) and the barometer's drift b_p (Pa), both Gauss-Markov
 processes as the sensors' are: without them the filter would average correlated readings as if they were
 independent and claim a position it does not have.  Error state (19): dp, dv, dtheta (a small rotation in the body
-frame: q_true = q (x) dq(dtheta)), db_g, db_a, db_n, db_p.  The IMU drives the prediction (strapdown); GNSS position and velocity, barometric pressure and the
+frame: q_true = q (x) dq(dtheta)), db_g, db_a, db_n, db_p.  The IMU drives the prediction (strapdown); GNSS position
+and velocity, barometric pressure and the
 magnetometer's heading correct it, each gated on its innovation (the test ratio: the normalised innovation
 squared over the gate; above 1 the measurement is refused and counted)."""
 

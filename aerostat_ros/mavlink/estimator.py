@@ -136,7 +136,3 @@ class EstimatorTelemetry:
         return mav.MAVLink_estimator_status_message(time_usec, self.flags(ekf=False), vel, pos_h, pos_v, heading,
                                                     0.0, 0.0, float_field(h), float_field(v))
 
-    def ahrs_bits(self) -> tuple:
-        """SYS_STATUS's AHRS bit: (present, enabled, healthy); healthy while the attitude is good."""
-        bit = mav.MAV_SYS_STATUS_AHRS
-        return bit, bit, bit if self.attitude_ok else 0

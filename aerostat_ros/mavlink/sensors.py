@@ -113,15 +113,6 @@ class SensorTelemetry:
         return (name in self.readings and self.clock() - self.arrived[name] < STALE_S
                 and self.repeats.get(name, 0) < STUCK_AFTER and not self.faults.get(name))
 
-    def why_unhealthy(self, name) -> str:
-        if name not in self.readings:
-            return "no readings"
-        if self.clock() - self.arrived[name] >= STALE_S:
-            return "no readings for %.1f s" % (self.clock() - self.arrived[name])
-        if self.repeats.get(name, 0) >= STUCK_AFTER:
-            return f"stuck ({self.repeats[name]} readings alike)"
-        return f"fault injected: {self.faults[name]}" if self.faults.get(name) else ""
-
     def status_bits(self) -> tuple:
         """(present, enabled, healthy) SYS_STATUS bits of the sensors seen."""
         present = healthy = 0

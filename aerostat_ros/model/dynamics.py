@@ -12,7 +12,8 @@ from . import kernel
 from .errors import FAULTS, NonFiniteInputError, NonFiniteStateError
 from .params import AerostatParams
 from .wind import WindProfile
-from .state import (AUX_LZ, AUX_NAMES, AUX_SIZE, AUX_TENSION, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_NAMES, STATE_SIZE,
+from .state import (AUX_LZ, AUX_NAMES, AUX_SIZE, AUX_TENSION, LX, LX_DOT, LY, LY_DOT, P, PHI, PSI, Q, R, STATE_NAMES,
+                    STATE_SIZE,
                     THETA, U, V, W, WRENCH_NAMES, WRENCH_SIZE, Z_D)
 
 

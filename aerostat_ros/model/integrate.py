@@ -107,11 +107,6 @@ class SimulationResult:
         """max |channel| over [t0, t1]."""
         return float(np.max(np.abs(self[name][self.window(t0, t1)])))
 
-    def as_columns(self) -> dict:
-        cols = {"t": self.t}
-        cols.update({n: self[n] for n in self.CHANNELS})
-        return cols
-
 
 def simulate(model: Union[Model, AerostatParams, None] = None, x0=None, inputs: Inputs = None, *,
              duration_s: float, dt: float = 0.01, output_dt: Optional[float] = None, method: str = "rk4",

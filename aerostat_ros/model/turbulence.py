@@ -80,8 +80,8 @@ def dryden_intensity_and_scale(altitude_m: float, severity: str):
 
 def dryden_psd(omega_radps, sigma_mps: float, scale_m: float, speed_mps: float, axis: str):
     """The one-sided Dryden PSD Phi(omega), (m/s)^2 per rad/s, integral over omega >= 0 = sigma^2 (§19.2):
-    u: (2 sigma^2 tau / pi) / (1 + (tau omega)^2);  v, w: (sigma^2 tau / pi)(1 + 3 (tau omega)^2) / (1 + (tau omega)^2)^2,
-    tau = L / V."""
+    u: (2 sigma^2 tau / pi) / (1 + (tau omega)^2);
+    v, w: (sigma^2 tau / pi)(1 + 3 (tau omega)^2) / (1 + (tau omega)^2)^2, tau = L / V."""
     tau = scale_m / speed_mps
     x2 = (tau * np.asarray(omega_radps, dtype=float)) ** 2
     if axis == "u":

@@ -165,7 +165,8 @@ class AllocatorNode(CheckedParameters, Node):
             self.deliver(c)
 
     def _pseudo_inverse(self, tau_frd):
-        """docs/model.md §9.2 with each thrust clipped at f_max (the sim refuses more), and the achieved wrench told as is."""
+        """docs/model.md §9.2 with each thrust clipped at f_max (the sim refuses more), and the achieved wrench told
+        as is."""
         a = self.allocator.allocate(tau_frd)
         f_max = self.model_params.thrust_max_n
         if np.all(a.thrust_n <= f_max):

@@ -101,7 +101,7 @@ class BridgeParameters(ParameterStore):
         def finished(f):
             try:
                 r = f.result().results[0]
-            except Exception as exc:  # noqa: BLE001
+            except Exception as exc:  # noqa: BLE001 - the call's failure, whatever it is, is the answer to the set
                 done(False, f"{self.sim_node}: {exc}")
                 return
             if r.successful:

@@ -144,7 +144,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="aerostat-bringup", description=__doc__)
     ap.add_argument("--duration", type=float, default=0.0, help="stop after this many seconds (0: run until Ctrl-C)")
     ap.add_argument("--config-dir", type=Path, default=None, help="folder of the parameter files")
-    ap.add_argument("--namespace", default=DEFAULT_NAMESPACE, help=f"the nodes' namespace (default {DEFAULT_NAMESPACE})")
+    ap.add_argument("--namespace", default=DEFAULT_NAMESPACE,
+                    help=f"the nodes' namespace (default {DEFAULT_NAMESPACE})")
     ap.add_argument("--use-sim-time", action=argparse.BooleanOptionalAction, default=True,
                     help="every node but the sim on the sim's /clock (default on)")
     ap.add_argument("--preset", default=None, help="model preset for every node (default: the parameter files')")

@@ -71,7 +71,8 @@ class ControllerNode(CheckedParameters, Node):
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
         for key, handler in (("nacelle_joint_states", self._on_swing), ("achieved", self._on_achieved),
-                             (STATE_SOURCES[self.state_source], self._on_odom), ("position_setpoint", self._on_position),
+                             (STATE_SOURCES[self.state_source], self._on_odom),
+                             ("position_setpoint", self._on_position),
                              ("velocity_setpoint", self._on_velocity), ("path", self._on_path)):
             topic = t[key]
             self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key),

@@ -120,7 +120,8 @@ class EstimatorNode(CheckedParameters, Node):
             self.m_tf.transforms[0].header.frame_id = self.frame_world
             self.m_tf.transforms[0].child_frame_id = self.frame_estimate
         self.throttled = ThrottledLog(self.get_logger())
-        self.fix = None                     # (stamp s, position NED, horizontal sigma, vertical sigma) awaiting its velocity
+        # (stamp s, position NED, horizontal sigma, vertical sigma) awaiting its velocity
+        self.fix = None
         self.velocity = None                # (stamp s, velocity NED, sigma)
         self.counts = {"refused_messages": 0, "unpaired_fixes": 0, "published": 0, "published_unaligned": 0,
                        "not_published_not_finite": 0,

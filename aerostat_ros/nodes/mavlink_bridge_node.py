@@ -90,7 +90,7 @@ class BridgeActions(Actions):
             self.pending.remove(entry)
             try:
                 r = f.result()
-            except Exception as exc:  # noqa: BLE001
+            except Exception as exc:  # noqa: BLE001 - the call's failure, whatever it is, goes back as the result
                 done(mav.MAV_RESULT_FAILED, f"{what}: {exc}")
                 return
             if r is None:
@@ -388,7 +388,8 @@ class MavlinkBridgeNode(CheckedParameters, Node):
 
 
 def main(args=None):
-    return run_node("aerostat_mavlink_bridge", MavlinkBridgeNode, (ParameterError, EndpointError, OSError, ValueError), args)
+    return run_node("aerostat_mavlink_bridge", MavlinkBridgeNode, (ParameterError, EndpointError, OSError, ValueError),
+                    args)
 
 
 if __name__ == "__main__":

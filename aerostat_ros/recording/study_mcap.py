@@ -58,15 +58,3 @@ def write_run(writer: Ros2McapWriter, namespace: str, params, t, states, aux, wi
         if wind_ned is not None:
             writer.write_dict(name["wind"], "geometry_msgs/msg/Vector3Stamped", {
                 "header": header, "vector": _vec(frames.ned_to_enu(np.asarray(wind_ned[i])))}, ns)
-
-
-def write_runs(path, params, runs) -> Ros2McapWriter:
-    """runs: [(label, t, states, aux, wind or None)], written under /run_1, /run_2, ... (labels in the channel
-    metadata of nothing: README and the CLI print which is which)."""
-    writer = Ros2McapWriter(path)
-    try:
-        for k, (_label, t, states, aux, wind) in enumerate(runs, start=1):
-            write_run(writer, f"/run_{k}", params, t, states, aux, wind)
-    finally:
-        writer.close()
-    return writer

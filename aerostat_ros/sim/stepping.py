@@ -10,8 +10,8 @@
 
 Paused (the whole sim: ``paused``; or every vehicle paused or faulted), the clock stands still but the held state
 is still published at the publishing rate of wall time.  While the clock is held (paused or in ``lockstep``),
-``step_simulation`` moves it by a given number of steps (the standard StepSimulation).  The node gives it a ``Fleet`` (the vehicles' engines, its publishers) and a steady clock; tests give it
-fakes of both (test_stepping).
+``step_simulation`` moves it by a given number of steps (the standard StepSimulation).  The node gives it a ``Fleet``
+(the vehicles' engines, its publishers) and a steady clock; tests give it fakes of both (test_stepping).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""The stability envelope (paper Fig. 26, docs/model.md §15 C10): for nacelle-to-main-body mass ratios at fixed total mass, the
-largest open-loop forward thrust with every trim eigenvalue in the left half plane, and the trim speed there.
+"""The stability envelope (paper Fig. 26, docs/model.md §15 C10): for nacelle-to-main-body mass ratios at fixed total
+mass, the largest open-loop forward thrust with every trim eigenvalue in the left half plane, and the trim speed there.
 
 Each point: bracket the threshold (doubling from a stable thrust until the trim is unstable), bisect on the sign
 of the largest real part, then confirm it in the time domain: from the trim at (1 - margin) and (1 + margin)

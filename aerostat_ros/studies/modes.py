@@ -1,5 +1,5 @@
-"""Eigen-analysis against sling length and nacelle mass (docs/model.md §15 C6, C7, C9, C11): the period and damping of every
-oscillatory mode at the trim, so that one sees the sling move only the short-period nacelle mode."""
+"""Eigen-analysis against sling length and nacelle mass (docs/model.md §15 C6, C7, C9, C11): the period and damping of
+every oscillatory mode at the trim, so that one sees the sling move only the short-period nacelle mode."""
 
 from __future__ import annotations
 
@@ -57,11 +57,6 @@ def mode_table(params: AerostatParams, slings, masses, thrust_n=50.0, executor=N
     tasks = ([(params, "sling_length_m", float(v), thrust_n) for v in slings]
              + [(params, "nacelle_mass_kg", float(v), thrust_n) for v in masses])
     return [row for rows in run_all(executor or SerialExecutor(), modes_at, tasks, progress, "modes") for row in rows]
-
-
-def period_of(rows, sweep, mode):
-    """{value: period} of one named mode along one sweep."""
-    return {r.value: r.period_s for r in rows if r.sweep == sweep and r.mode == mode}
 
 
 def format_table(rows) -> str:

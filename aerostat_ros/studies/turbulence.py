@@ -74,7 +74,8 @@ def seed_stats(args) -> dict:
     tension = res["tension"][late]
     drift = float(np.hypot(res["x"][-1] - res["x"][0], res["y"][-1] - res["y"][0]))
     return {"seed": int(seed),
-            "pitch_rms_deg": float(np.sqrt(np.mean(pitch ** 2))), "pitch_p95_deg": float(np.percentile(np.abs(pitch), 95)),
+            "pitch_rms_deg": float(np.sqrt(np.mean(pitch ** 2))),
+            "pitch_p95_deg": float(np.percentile(np.abs(pitch), 95)),
             "roll_rms_deg": float(np.sqrt(np.mean(roll ** 2))), "roll_p95_deg": float(np.percentile(np.abs(roll), 95)),
             "swing_rms_deg": float(np.sqrt(np.mean(swing ** 2))), "swing_p95_deg": float(np.percentile(swing, 95)),
             "tension_range_n": float(tension.max() - tension.min()), "drift_m": drift}
