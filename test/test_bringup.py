@@ -293,9 +293,9 @@ STOPPED_AT_START = """
 import sys
 import rclpy
 from rclpy.node import Node
-import aerostat_ros.nodes.common as common
+import aerostat_ros.nodes.runner as runner
 
-made = common.SimTime
+made = runner.SimTime
 
 
 def sim_time_then_stopped(node):
@@ -304,8 +304,8 @@ def sim_time_then_stopped(node):
     return t
 
 
-common.SimTime = sim_time_then_stopped
-sys.exit(common.run_node("stopped_at_start", lambda: Node("stopped_at_start")))
+runner.SimTime = sim_time_then_stopped
+sys.exit(runner.run_node("stopped_at_start", lambda: Node("stopped_at_start")))
 """
 
 

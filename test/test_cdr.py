@@ -115,7 +115,7 @@ def test_clock_bytes_and_stamp_parts():
 def test_a_time_just_below_a_whole_second_carries_into_it():
     """(t - sec) * 1e9 can round to 1e9: the nanoseconds carry into the seconds, never wrap back to the second
     before."""
-    from aerostat_ros.nodes.common import stamp_of
+    from aerostat_ros.nodes.topics import stamp_of
 
     assert cdr.stamp_parts(2.9999999999999996) == (3, 0)
     assert (stamp_of(0.99999999996).sec, stamp_of(0.99999999996).nanosec) == (1, 0)

@@ -14,7 +14,7 @@ import pytest
 import rclpy
 from nav_msgs.msg import Odometry
 
-from aerostat_ros.nodes.common import seconds_of
+from aerostat_ros.nodes.topics import seconds_of
 from ros_helpers import ROOT, Probe
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]

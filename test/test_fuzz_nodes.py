@@ -21,7 +21,7 @@ from std_msgs.msg import Bool, String
 
 from aerostat_ros import contract
 from aerostat_ros.mavlink import mavlink2 as mav
-from aerostat_ros.nodes.common import qos_of
+from aerostat_ros.nodes.topics import qos_of
 from fuzz_strategies import fuzz_settings, mavlink_messages, numbers, odd_sizes, ros_message_of
 from mavlink_helpers import GroundStation, free_udp_ports
 from ros_helpers import NodeProcess, Probe, diagnostic_values, goal_result, parameter_value

@@ -148,11 +148,11 @@ def write(root, files: dict):
     ({"parameters/common.py": "from aerostat_ros.model.params import preset\n"}, "stand on nothing"),
     ({"nodes/a_node.py": "from aerostat_ros.nodes.b_node import B\n"}, "a node module does not import another"),
     ({"nodes/a_node.py": "from .b_node import B\n"}, "a node module does not import another"),
-    ({"studies/a.py": "from aerostat_ros.nodes.common import qos_of\n"}, "only nodes/ imports nodes/"),
-    ({"nodes/common.py": "x = node._time_source\n"}, "rclpy internals live in"),
-    ({"nodes/common.py": "from rclpy.impl.implementation_singleton import rclpy_implementation\n"},
+    ({"studies/a.py": "from aerostat_ros.nodes.topics import qos_of\n"}, "only nodes/ imports nodes/"),
+    ({"nodes/topics.py": "x = node._time_source\n"}, "rclpy internals live in"),
+    ({"nodes/topics.py": "from rclpy.impl.implementation_singleton import rclpy_implementation\n"},
      "rclpy internals live in"),
-    ({"nodes/common.py": "class E:\n    def _take_service(self, srv):\n        pass\n"}, "rclpy internals live in"),
+    ({"nodes/topics.py": "class E:\n    def _take_service(self, srv):\n        pass\n"}, "rclpy internals live in"),
 ])
 def test_the_scanner_finds_each_kind_of_violation(tmp_path, files, expected):
     write(tmp_path, files)
@@ -166,7 +166,7 @@ def test_the_scanner_lets_the_allowed_arrows_through(tmp_path):
         "control/a.py": "from aerostat_ros.model.state import X\nfrom aerostat_ros.validation import v\n",
         "sim/a.py": "from aerostat_ros.control.controller import C\nfrom aerostat_ros.model import wind\n",
         "mavlink/a.py": "from pymavlink import mavutil\nfrom aerostat_ros.control.navigator import N\n",
-        "nodes/a_node.py": "import rclpy\nfrom aerostat_ros.nodes.common import q\nfrom .a_node import X\n",
+        "nodes/a_node.py": "import rclpy\nfrom aerostat_ros.nodes.topics import q\nfrom .a_node import X\n",
         "nodes/rclpy_internals.py": "x = node._time_source\n",
         "sensors/b.py": "from aerostat_ros.parameters.common import HOME_LAT\n",
         "mavlink/b.py": "from aerostat_ros.parameters.common import HOME_LAT\nfrom aerostat_ros.param import Param\n",

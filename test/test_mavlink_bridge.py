@@ -22,7 +22,7 @@ from nav_msgs.msg import Odometry
 from aerostat_ros import contract, frames
 from aerostat_ros.mavlink import component_info  # noqa: F401 - COMPONENT_METADATA for this process's parser
 from aerostat_ros.mavlink import mavlink2 as mav
-from aerostat_ros.nodes.common import seconds_of
+from aerostat_ros.nodes.topics import seconds_of
 from mavlink_helpers import GroundStation, MavProxy, free_udp_ports
 from aerostat_ros.parameters.bridge import mavlink_table
 from ros_helpers import NodeProcess, Probe, diagnostic_status, diagnostic_values, ros_args, wait_diagnostic, wait_status

@@ -418,7 +418,7 @@ def test_a_namespace_remap_moves_every_name_and_the_frame_prefix_every_frame(pro
 def test_armed_and_fault_are_typed_latched_topics_a_late_subscriber_gets(probe, start_sim):
     from std_msgs.msg import Bool, String
 
-    from aerostat_ros.nodes.common import qos_of
+    from aerostat_ros.nodes.topics import qos_of
 
     start_sim(start_armed=False)
     assert probe.wait_for(lambda: probe.last(T["odom"]) is not None, 20)

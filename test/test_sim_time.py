@@ -1,4 +1,4 @@
-"""SimTime (nodes/common.py): use_sim_time without an executor callback per /clock.  The node clock follows the
+"""SimTime (nodes/timing.py): use_sim_time without an executor callback per /clock.  The node clock follows the
 newest /clock within a poll, ROS-time timers fire as it passes them, a burst of /clock costs a poll, not a
 callback each, use_sim_time can be switched off and on again, and a negative /clock is refused."""
 
@@ -10,7 +10,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
-from aerostat_ros.nodes.common import SIM_TIME_POLL_HZ, SimTime, Taps, stamp_of
+from aerostat_ros.nodes.timing import SIM_TIME_POLL_HZ, SimTime, Taps
+from aerostat_ros.nodes.topics import stamp_of
 
 pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("ros")]
 

@@ -12,7 +12,6 @@ import math
 import sys
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
@@ -21,8 +20,11 @@ from aerostat_ros.model.allocation import Allocation, ConstrainedAllocator, Pseu
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, wrench_from_thrusters
-from aerostat_ros.nodes.common import (CheckedParameters, ThrottledLog, declare_parameters, guarded, model_params_of,
-                                       prefixed, qos_of, quiet_publisher, run_node, seconds_of, vehicle_name)
+from aerostat_ros.nodes.diagnostics import diagnostic_status
+from aerostat_ros.nodes.guard import ThrottledLog, guarded
+from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_parameters, model_params_of
+from aerostat_ros.nodes.runner import run_node
+from aerostat_ros.nodes.topics import prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
 from aerostat_ros.parameters.allocator import PARAMS
 
 
@@ -180,15 +182,14 @@ class AllocatorNode(CheckedParameters, Node):
     def _publish_diagnostics(self):
         msg = self.pub_diag.msg_type()
         msg.header.stamp = self.get_clock().now().to_msg()
-        st = DiagnosticStatus(name="aerostat_allocator", hardware_id=vehicle_name(self))
         a = self.last
         residual = np.zeros(WRENCH_SIZE) if a is None else a.residual
         if a is not None and not a.feasible:
-            st.level, st.message = DiagnosticStatus.WARN, "request beyond the thrusters' reach: closest wrench sent"
+            level, message = "warn", "request beyond the thrusters' reach: closest wrench sent"
         elif any(self.failed):
-            st.level, st.message = DiagnosticStatus.WARN, f"running without {self._failed_names()}"
+            level, message = "warn", f"running without {self._failed_names()}"
         else:
-            st.level, st.message = DiagnosticStatus.OK, "no request yet" if a is None else "request met"
+            level, message = "ok", "no request yet" if a is None else "request met"
 
         def names(flags):
             return ",".join(j for j, x in zip(self.joints, flags) if x)
@@ -206,7 +207,7 @@ class AllocatorNode(CheckedParameters, Node):
             "failed_thrusters": names(self.failed),
             "iterations": "0" if a is None else str(a.iterations),
         }
-        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        st = diagnostic_status("aerostat_allocator", vehicle_name(self), level, message, values)
         msg.status = [st]
         self.pub_diag.publish(msg)
 

@@ -17,7 +17,7 @@ from geometry_msgs.msg import PoseStamped
 from aerostat_ros import contract, frames
 from aerostat_ros.control.controller import IdleSetpoint, PathSetpoint, PositionSetpoint, VelocitySetpoint
 from aerostat_ros.model.state import WRENCH_SIZE
-from aerostat_ros.nodes.common import prefixed, qos_of, seconds_of, stamp_of
+from aerostat_ros.nodes.topics import prefixed, qos_of, seconds_of, stamp_of
 
 RESEND_S = 1.0
 

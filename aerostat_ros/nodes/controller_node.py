@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
@@ -29,8 +28,11 @@ from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import (EULER, LX, LX_DOT, LY, LY_DOT, POSITION, PSI, RATES, STATE_SIZE, VELOCITY,
                                       WRENCH_FORCE, WRENCH_MOMENT, WRENCH_SIZE)
-from aerostat_ros.nodes.common import (CheckedParameters, ThrottledLog, declare_parameters, guarded, model_params_of,
-                                       prefixed, qos_of, run_node, seconds_of, vehicle_name)
+from aerostat_ros.nodes.diagnostics import diagnostic_status
+from aerostat_ros.nodes.guard import ThrottledLog, guarded
+from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_parameters, model_params_of
+from aerostat_ros.nodes.runner import run_node
+from aerostat_ros.nodes.topics import prefixed, qos_of, seconds_of, vehicle_name
 from aerostat_ros.parameters.controller import PARAMS
 
 STATE_SOURCES = {"estimate": "odom_estimate", "truth": "odom"}     # state_source -> the odometry topic's key
@@ -299,14 +301,13 @@ class ControllerNode(CheckedParameters, Node):
             self._publish(np.zeros(WRENCH_SIZE), self.get_clock().now().to_msg())
 
     def _publish_diagnostics(self):
-        st = DiagnosticStatus(name="aerostat_controller", hardware_id=vehicle_name(self))
         mode = self.controller.mode.value
         if self.stale:
-            st.level, st.message = DiagnosticStatus.ERROR, "odometry stale: zero wrench request"
+            level, message = "error", "odometry stale: zero wrench request"
         elif self.last is not None and self.last.saturated and mode != "idle":
-            st.level, st.message = DiagnosticStatus.WARN, f"{mode}: request saturated"
+            level, message = "warn", f"{mode}: request saturated"
         else:
-            st.level, st.message = DiagnosticStatus.OK, mode
+            level, message = "ok", mode
         out = self.last
         values = {"mode": mode, "state_source": self.state_source, "stale": str(self.stale).lower(),
                   "position_error_m": f"{out.position_error_m:.3f}" if out else "",
@@ -315,7 +316,7 @@ class ControllerNode(CheckedParameters, Node):
                   "integrator_n": ", ".join(f"{v:.2f}" for v in out.integrator_n) if out else "",
                   "path_index": str(out.path_index) if out else "-1",
                   **{k: str(v) for k, v in self.counts.items()}}
-        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        st = diagnostic_status("aerostat_controller", vehicle_name(self), level, message, values)
         msg = self.contract.topic("diagnostics").msg_class()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [st]

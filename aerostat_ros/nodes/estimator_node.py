@@ -17,7 +17,6 @@ import math
 from dataclasses import replace
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -27,8 +26,11 @@ from aerostat_ros.estimation.ekf import FilterConfig
 from aerostat_ros.estimation.estimator import Estimator, EstimatorConfig
 from aerostat_ros.estimation.feed import FieldSample, GnssFix, ImuSample, PressureSample
 from aerostat_ros.model.params import ParameterError
-from aerostat_ros.nodes.common import (CheckedParameters, ThrottledLog, declare_parameters, guarded, model_params_of,
-                                       prefixed, qos_of, run_node, seconds_of, stamp_of, vehicle_name)
+from aerostat_ros.nodes.diagnostics import diagnostic_status
+from aerostat_ros.nodes.guard import ThrottledLog, guarded
+from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_parameters, model_params_of
+from aerostat_ros.nodes.runner import run_node
+from aerostat_ros.nodes.topics import prefixed, qos_of, seconds_of, stamp_of, vehicle_name
 from aerostat_ros.parameters.estimator import PARAMS, RUNTIME
 
 NAVSAT_STATUS_NO_FIX = -1
@@ -288,9 +290,6 @@ class EstimatorNode(CheckedParameters, Node):
     def _publish_diagnostics(self):
         s = self.estimator.status()
         level, message = s.level_and_message
-        st = DiagnosticStatus(name="aerostat_estimator", hardware_id=vehicle_name(self),
-                              level={"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN,
-                                     "error": DiagnosticStatus.ERROR}[level], message=message)
         values = {"aligned": s.aligned, "attitude_ok": s.attitude_ok, "velocity_ok": s.velocity_ok,
                   "horizontal_position_ok": s.horizontal_position_ok, "vertical_position_ok": s.vertical_position_ok,
                   "position_ok": s.position_ok, "gnss_fresh": s.gnss_fresh, "gnss_glitching": s.gnss_glitching}
@@ -304,7 +303,7 @@ class EstimatorNode(CheckedParameters, Node):
         out.update({k: str(v) for k, v in est.counters().items()})
         out.update({k: str(v) for k, v in self.counts.items()})
         out.update({f"refused: {reason}": str(n) for reason, n in sorted(est.refused.items())})
-        st.values = [KeyValue(key=k, value=v) for k, v in out.items()]
+        st = diagnostic_status("aerostat_estimator", vehicle_name(self), level, message, out)
         msg = self.contract.topic("diagnostics").msg_class()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [st]

@@ -16,7 +16,6 @@ import sys
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -31,8 +30,12 @@ from aerostat_ros.mavlink.telemetry import TelemetryRejected
 from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.param import apply_changes, config_from
-from aerostat_ros.nodes.common import (CheckedParameters, Taps, ThrottledLog, declare_with_model, guarded,
-                                       prefixed, qos_of, run_node, seconds_of, vehicle_name)
+from aerostat_ros.nodes.diagnostics import diagnostic_status
+from aerostat_ros.nodes.guard import ThrottledLog, guarded
+from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_with_model
+from aerostat_ros.nodes.runner import run_node
+from aerostat_ros.nodes.timing import Taps
+from aerostat_ros.nodes.topics import prefixed, qos_of, seconds_of, vehicle_name
 from aerostat_ros.nodes.bridge_guidance import GuidanceSender
 from aerostat_ros.nodes.bridge_parameters import BridgeParameters
 from aerostat_ros.parameters.bridge import PARAMS, mavlink_table
@@ -155,7 +158,7 @@ class MavlinkBridgeNode(CheckedParameters, Node):
         self.rejected = {}           # topic key -> messages refused
         self.without_state = 0       # odometry flagged as holding no state
         # the sim's frames (50 Hz of sim time, thousands a wall second when it runs fast) wait in taps that each poll
-        # drains, every message handled in order, without an executor callback apiece (nodes/common.py Taps); the
+        # drains, every message handled in order, without an executor callback apiece (nodes/timing.py Taps); the
         # latched status topics are callbacks
         self.telemetry = []
         self.vehicle_name = vehicle_name(self)
@@ -351,10 +354,8 @@ class MavlinkBridgeNode(CheckedParameters, Node):
         self.links.refresh_kernel_drops()
         msg = self.pub_diag.msg_type()
         msg.header.stamp = self.get_clock().now().to_msg()
-        st = DiagnosticStatus(name="aerostat_mavlink_bridge", hardware_id=vehicle_name(self))
         v = self.vehicle
-        level, st.message = v.health()
-        st.level = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}[level]
+        level, message = v.health()
         now = time.monotonic()
         values = {"links": ", ".join(link.name for link in self.links.links),
                   "peers": str(self.links.peer_count(now)),
@@ -377,7 +378,7 @@ class MavlinkBridgeNode(CheckedParameters, Node):
                   **{f"mission_{k}": str(n) for k, n in v.missions.counters.items()},
                   **{k: str(val) for k, val in vars(v.counters).items()},
                   **{f"rejected_{topic}": str(n) for topic, n in self.rejected.items()}}
-        st.values = [KeyValue(key=k, value=val) for k, val in values.items()]
+        st = diagnostic_status("aerostat_mavlink_bridge", vehicle_name(self), level, message, values)
         msg.status = [st]
         self.pub_diag.publish(msg)
 

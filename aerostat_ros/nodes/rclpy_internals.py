@@ -90,5 +90,5 @@ def detach_time_source(node) -> None:
 
 def parameter_overrides(node) -> dict:
     """The values given to a node at its start (-p, --params-file), by name: rclpy's own dict, which
-    declare_parameter reads (nodes/common.py takes an integer for a float parameter by changing it here)."""
+    declare_parameter reads (nodes/node_parameters.py takes an integer for a float parameter by changing it here)."""
     return node._parameter_overrides

@@ -2,7 +2,7 @@
 an MCAP file in the ROS 2 profile, as rosbag2 would write it (rosbag2 itself is not on PyPI).
 
 The messages are taken serialized (raw subscriptions: no decode, no re-encode), in batches: the subscriptions are
-Taps (nodes/common.py) that a steady timer drains drain_rate_hz times a second, so a message costs its take, about
+Taps (nodes/timing.py) that a steady timer drains drain_rate_hz times a second, so a message costs its take, about
 20 us, not an executor callback (about 280 us); the middleware holds up to RECEIVE_DEPTH per topic meanwhile.  The
 log time is the message's own stamp (sim time in a stack) where it starts with one (a header, or /clock's time),
 else the latest /clock time recorded when it was taken (one taken before any /clock waits for the first, up to
@@ -20,7 +20,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -28,8 +28,11 @@ from rclpy.serialization import deserialize_message
 from aerostat_ros import contract
 from rclpy.clock import Clock, ClockType
 
+from aerostat_ros.nodes.diagnostics import diagnostic_status
 from aerostat_ros.nodes.cdr import stamp_ns
-from aerostat_ros.nodes.common import (CheckedParameters, Taps, declare_parameters, run_node)
+from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_parameters
+from aerostat_ros.nodes.runner import run_node
+from aerostat_ros.nodes.timing import Taps
 from aerostat_ros.parameters.recorder import PARAMS
 from aerostat_ros.recording.writer import Ros2McapWriter, qos_yaml
 
@@ -155,12 +158,10 @@ class RecorderNode(CheckedParameters, Node):
                 + (f" (losses not countable on {', '.join(uncounted)}: several publishers)" if uncounted else ""))
 
     def _publish_diagnostics(self):
-        st = DiagnosticStatus(name="aerostat_recorder", hardware_id=self._hardware_id)
         lost = sum(self.lost.values())
-        st.level = DiagnosticStatus.WARN if lost else DiagnosticStatus.OK
-        st.message = f"recording to {self.writer.path}" + (f"; {lost} messages lost" if lost else "")
-        st.values = [KeyValue(key="messages", value=str(sum(self.writer.counts.values()))),
-                     KeyValue(key="lost", value=str(lost))]
+        st = diagnostic_status("aerostat_recorder", self._hardware_id, "warn" if lost else "ok",
+                               f"recording to {self.writer.path}" + (f"; {lost} messages lost" if lost else ""),
+                               {"messages": str(sum(self.writer.counts.values())), "lost": str(lost)})
         msg = contract.message_class("diagnostic_msgs/msg/DiagnosticArray")()
         # on the time it records by (the latest /clock, sim time in a stack): its own status is in the file too
         ns = self.clock_ns if self.clock_ns is not None else self.get_clock().now().nanoseconds

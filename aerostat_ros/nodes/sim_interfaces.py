@@ -15,7 +15,8 @@ from rclpy.parameter import Parameter
 from simulation_interfaces.msg import (Bounds, EntityCategory, EntityState, NamedPose, Result, SimulationState,
                                        SimulatorFeatures, Spawnable, SpawnResult)
 
-from aerostat_ros.nodes.common import ThrottledLog, stamp_of
+from aerostat_ros.nodes.guard import ThrottledLog
+from aerostat_ros.nodes.topics import stamp_of
 from aerostat_ros.sim import world
 from aerostat_ros.sim.world import Refusal
 

@@ -15,7 +15,6 @@ import sys
 import time
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -26,8 +25,12 @@ from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.wind import WindConfig
 from aerostat_ros.nodes import cdr
-from aerostat_ros.nodes.common import (CheckedParameters, SimTime, ThrottledLog, declare_parameters, model_params_of,
-                                       qos_of, quiet_publisher, request_age_s, run_node, stamp_of)
+from aerostat_ros.nodes.diagnostics import add_values, raise_level
+from aerostat_ros.nodes.guard import ThrottledLog
+from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_parameters, model_params_of
+from aerostat_ros.nodes.runner import run_node
+from aerostat_ros.nodes.timing import SimTime, request_age_s
+from aerostat_ros.nodes.topics import qos_of, quiet_publisher, stamp_of
 from aerostat_ros.nodes.components import component_class
 from aerostat_ros.nodes.rclpy_internals import RCLError
 from aerostat_ros.nodes.sim_interfaces import SimulationInterfaces
@@ -397,10 +400,9 @@ class AerostatSimNode(CheckedParameters, Node):
                                       "cannot keep up: lower real_time_factor)")
         self._short_logged = short
         for st in msg.status:
-            st.values += [KeyValue(key=k, value=v) for k, v in standard.items()]
-            if short and st.level == DiagnosticStatus.OK:
-                st.level = DiagnosticStatus.WARN
-                st.message = f"falling behind: real-time factor {achieved:.2f} of {wanted:g}"
+            add_values(st, standard)
+            if short:
+                raise_level(st, "warn", f"falling behind: real-time factor {achieved:.2f} of {wanted:g}")
         msg.status += [v.sensor_outputs.diagnostic_status(v.name, v.engine.t_s) for v in self.vehicles]
         self.pub_diag.publish(msg)
 

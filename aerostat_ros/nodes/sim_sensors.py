@@ -7,11 +7,12 @@ from __future__ import annotations
 
 import math
 
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 
 from aerostat_ros import frames
 from aerostat_ros.nodes import cdr
-from aerostat_ros.nodes.common import prefixed
+from aerostat_ros.nodes.diagnostics import diagnostic_status
+from aerostat_ros.nodes.topics import prefixed
 from aerostat_ros.sensors.suite import SENSORS, SensorSuite
 
 KELVIN_AT_0_DEGC = 273.15
@@ -113,7 +114,6 @@ class SensorOutputs:
 
     def diagnostic_status(self, vehicle: str, t_s: float) -> DiagnosticStatus:
         """'aerostat_sim/sensors': per sensor on/off, rate, samples, dropped, invalid, faults and the one acting."""
-        st = DiagnosticStatus(name="aerostat_sim/sensors", hardware_id=vehicle)
         values, acting = {}, []
         c = self.suite.config
         for name in SENSORS:
@@ -131,11 +131,10 @@ class SensorOutputs:
                        "gnss_vdop": f"{c.gnss.vdop:g}"})
         off = [name for name in SENSORS if name not in c.enabled]
         if acting:
-            st.level, st.message = DiagnosticStatus.WARN, "fault injected: " + "; ".join(acting)
+            level, message = "warn", "fault injected: " + "; ".join(acting)
         else:
-            st.level, st.message = DiagnosticStatus.OK, "sensors running" + (f" ({', '.join(off)} off)" if off else "")
-        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        return st
+            level, message = "ok", "sensors running" + (f" ({', '.join(off)} off)" if off else "")
+        return diagnostic_status("aerostat_sim/sensors", vehicle, level, message, values)
 
 
 def fault_over(fault, t_s: float) -> bool:

@@ -5,7 +5,7 @@ names, types, frames and QoS come from msg_schemas/aerostat_sim.yaml, frame conv
 from __future__ import annotations
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.qos import DurabilityPolicy
 
 from aerostat_ros import contract, frames
@@ -15,7 +15,9 @@ from aerostat_ros.model.state import (AUX_AERO_FORCE, AUX_AERO_MOMENT, AUX_LZ, A
 from aerostat_ros.model.thrusters import THRUSTER_NAMES, thruster_positions_m
 from aerostat_ros.model.wind import WindConfig, wind_ned_from_meteorological
 from aerostat_ros.nodes import cdr
-from aerostat_ros.nodes.common import ThrottledLog, prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
+from aerostat_ros.nodes.diagnostics import diagnostic_status
+from aerostat_ros.nodes.guard import ThrottledLog
+from aerostat_ros.nodes.topics import prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
 from aerostat_ros.nodes.sim_sensors import SensorOutputs
 from aerostat_ros.sensors.config import config_from_parameters
 from aerostat_ros.sensors.suite import SensorSuite
@@ -226,14 +228,13 @@ class VehicleSim:
 
     def diagnostic_status(self, pacer, controller_timeouts: int, controller_lockstep: bool) -> DiagnosticStatus:
         e = self.engine
-        st = DiagnosticStatus(name="aerostat_sim", hardware_id=self.name)
         stale = e.command_stale
         if e.fault is not None:
-            st.level, st.message = DiagnosticStatus.ERROR, f"model fault: {e.fault}"
+            level, message = "error", f"model fault: {e.fault}"
         elif stale:
-            st.level, st.message = DiagnosticStatus.WARN, "thruster command stale: thrust zero, tilt held"
+            level, message = "warn", "thruster command stale: thrust zero, tilt held"
         else:
-            st.level, st.message = DiagnosticStatus.OK, "running"
+            level, message = "ok", "running"
         values = {
             "sim_time_s": f"{e.t_s:.6f}",
             "physics_rate_hz": f"{pacer.meter.rate_hz:.1f}",
@@ -257,8 +258,7 @@ class VehicleSim:
             "fault": str(e.fault) if e.fault is not None else "",
             "faults": str(e.counters.faults),
         }
-        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        return st
+        return diagnostic_status("aerostat_sim", self.name, level, message, values)
 
     # --- outputs ------------------------------------------------------------------------------------------
     def _make_messages(self):

@@ -25,8 +25,11 @@ from rclpy.node import Node
 from rclpy.serialization import serialize_message
 
 from aerostat_ros import contract, frames
-from aerostat_ros.nodes.common import (CheckedParameters, Taps, declare_with_model, guarded, prefixed,
-                                       qos_of, run_node, seconds_of)
+from aerostat_ros.nodes.guard import guarded
+from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_with_model
+from aerostat_ros.nodes.runner import run_node
+from aerostat_ros.nodes.timing import Taps
+from aerostat_ros.nodes.topics import prefixed, qos_of, seconds_of
 from aerostat_ros.parameters.viewer import PARAMS
 from aerostat_ros.recording.msgdefs import full_definition
 from aerostat_ros.view.scene import vehicle_shapes

@@ -1,0 +1,42 @@
+"""A node never dies of what comes to it: ``guarded`` turns a callback's exception into a counted, logged
+refusal, and ``ThrottledLog`` keeps a flood of them to one warning a period."""
+
+from __future__ import annotations
+
+import math
+import time
+
+class ThrottledLog:
+    """At most one warning per key and period; the count of suppressed ones goes into the next."""
+
+    def __init__(self, logger, period_s: float = 1.0):
+        self.logger = logger
+        self.period_s = period_s
+        self._last = {}
+        self._suppressed = {}
+
+    def period_passed(self, key: str) -> bool:
+        return time.monotonic() - self._last.get(key, -math.inf) >= self.period_s
+
+    def warning(self, key: str, text: str) -> bool:
+        """Log now unless this key logged within the period; True when it was logged."""
+        now = time.monotonic()
+        if now - self._last.get(key, -math.inf) >= self.period_s:
+            n = self._suppressed.pop(key, 0)
+            self._last[key] = now
+            self.logger.warning(text + (f" ({n} more like it suppressed)" if n else ""))
+            return True
+        self._suppressed[key] = self._suppressed.get(key, 0) + 1
+        return False
+
+
+def guarded(handler, refused, key):
+    """``handler`` as a ROS callback that never ends the node: whatever it raises on a message (a refusal with
+    its reason, or a fault nobody foresaw) goes to ``refused(key, exc)``, which counts and logs it."""
+    def callback(msg):
+        try:
+            handler(msg)
+        except Exception as exc:  # noqa: BLE001 - nothing that arrives on a topic may end a node
+            refused(key, exc)
+    callback.__name__ = getattr(handler, "__name__", "callback")
+    return callback
