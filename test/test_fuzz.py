@@ -68,7 +68,7 @@ class Quiet(Actions):
 
 def fresh_vehicle():
     v = Vehicle(VehicleConfig(state_source="truth"), Quiet(), Store(), clock=Clock())
-    v.take_pose(1.0, [0.0, 0.0, -10.0], [1.0, 0, 0, 0], [0.5, 0, 0], [0.5, 0, 0], [0, 0, 0])
+    v.intake.take_pose(1.0, [0.0, 0.0, -10.0], [1.0, 0, 0, 0], [0.5, 0, 0], [0.5, 0, 0], [0, 0, 0])
     return v
 
 
@@ -162,7 +162,7 @@ def test_any_mission_upload_is_loaded_whole_or_refused_and_what_flies_stays_sane
         v.handle(parsed, packs, packs)
         for k in range(5):
             v.clock.t += 1.0
-            v.take_pose(2.0 + k, [0.0, 0.0, -10.0], [1.0, 0, 0, 0], [0.5, 0, 0], [0.5, 0, 0], [0, 0, 0])
+            v.intake.take_pose(2.0 + k, [0.0, 0.0, -10.0], [1.0, 0, 0, 0], [0.5, 0, 0], [0.5, 0, 0], [0, 0, 0])
             for m in v.due():
                 packs(m)
             assert_guidance_sane(v)
@@ -197,7 +197,7 @@ def test_any_odometry_sample_is_taken_or_refused_and_every_message_still_packs(s
     v = fresh_vehicle()
     before = v.telemetry.position_ned_m.copy()
     try:
-        v.take_pose(*sample)
+        v.intake.take_pose(*sample)
     except TelemetryRejected:
         assert np.array_equal(v.telemetry.position_ned_m, before) and v.counters.telemetry_rejected == 1
     for msg_id in v.builders:
@@ -209,8 +209,8 @@ def test_any_odometry_sample_is_taken_or_refused_and_every_message_still_packs(s
 @example(1.0, [math.nan] * 4, [0.0] * 4, [0.0, 0.0], [0.0, 0.0, 1.0])
 def test_any_thruster_swing_or_sling_sample_is_taken_or_refused(t, effort, position, swing, force):
     v = fresh_vehicle()
-    for take, args in ((v.take_thrusters, (t, effort, position)), (v.take_swing, (t, swing)),
-                       (v.take_sling_force, (t, force))):
+    for take, args in ((v.intake.take_thrusters, (t, effort, position)), (v.intake.take_swing, (t, swing)),
+                       (v.intake.take_sling_force, (t, force))):
         try:
             take(*args)
         except TelemetryRejected:

@@ -201,3 +201,50 @@ def test_every_module_and_public_class_says_what_it_is_for(tmp_path):
     write(tmp_path, {"model/a.py": '"""A room."""\n\nclass Told:\n    """Yes."""\n\nclass Untold:\n    pass\n',
                      "model/b.py": "x = 1\n"})
     assert undocumented(tmp_path) == ["aerostat_ros/model/a.py: Untold", "aerostat_ros/model/b.py"]
+
+
+# state with one owner: (the attribute chain's tail, the one module that may assign it)
+OWNED = ((("telemetry", "armed"), "aerostat_ros/mavlink/vehicle.py"),
+         (("nav", None), "aerostat_ros/control/navigator.py"))
+
+
+def _chain(node) -> list:
+    out = []
+    while isinstance(node, ast.Attribute):
+        out.append(node.attr)
+        node = node.value
+    if isinstance(node, ast.Name):
+        out.append(node.id)
+    return list(reversed(out))
+
+
+def ownership_violations(root: Path) -> list:
+    """'file:line: sets x.y' for each assignment to owned state outside its owner: the vehicle's armed state
+    (``telemetry.armed``, the facade's armed_answered and take_sim_armed) and the navigator's inputs (any
+    ``nav.<attr>``: its methods set them)."""
+    out = []
+    for path in sorted((root / PACKAGE).rglob("*.py")):
+        rel = path.relative_to(root).as_posix()
+        for node in ast.walk(ast.parse(path.read_text(), rel)):
+            targets = node.targets if isinstance(node, ast.Assign) else \
+                [node.target] if isinstance(node, (ast.AugAssign, ast.AnnAssign)) else []
+            for target in targets:
+                chain = _chain(target)
+                for (owner_attr, attr), owner in OWNED:
+                    hit = (len(chain) >= 2 and chain[-2] == owner_attr and (attr is None or chain[-1] == attr)
+                           and "config" not in chain)          # a config (config.nav) is data, not the state
+                    if hit and rel != owner:
+                        out.append(f"{rel}:{node.lineno}: sets {'.'.join(chain)} (its owner is {owner})")
+    return out
+
+
+def test_armed_and_the_navigators_inputs_each_have_one_owner():
+    assert ownership_violations(ROOT) == []
+
+
+def test_setting_owned_state_from_outside_is_caught(tmp_path):
+    write(tmp_path, {"mavlink/commands.py": "def f(v):\n    v.telemetry.armed = True\n    v.nav.rally = ()\n",
+                     "mavlink/vehicle.py": "def g(self):\n    self.telemetry.armed = False\n"})
+    assert ownership_violations(tmp_path) == [
+        "aerostat_ros/mavlink/commands.py:2: sets v.telemetry.armed (its owner is aerostat_ros/mavlink/vehicle.py)",
+        "aerostat_ros/mavlink/commands.py:3: sets v.nav.rally (its owner is aerostat_ros/control/navigator.py)"]

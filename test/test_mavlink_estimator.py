@@ -29,8 +29,8 @@ def flying(fs_ekf_action=1):
     clock = Clock()
     v = Vehicle(VehicleConfig(state_source="estimate", nav=NavConfig(fs_ekf_action=fs_ekf_action)), Recorder(),
                 clock=clock)
-    v.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
-    v.take_estimator_status(GOOD)
+    v.intake.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
+    v.intake.take_estimator_status(GOOD)
     v.telemetry.armed = True
     v.due()
     return v, clock
@@ -68,7 +68,7 @@ def test_a_good_estimate_sets_the_flags_and_ratios_the_ground_stations_read():
 
 def test_coasting_or_no_status_takes_the_position_flags_away():
     v, clock = flying()
-    v.take_estimator_status(COASTING)
+    v.intake.take_estimator_status(COASTING)
     ekf = built(v, "EKF_STATUS_REPORT")
     assert ekf.flags & mav.EKF_CONST_POS_MODE and not ekf.flags & mav.EKF_POS_HORIZ_ABS
     assert ekf.flags & mav.EKF_POS_VERT_ABS                         # the barometer still holds the height
@@ -83,7 +83,7 @@ def test_coasting_or_no_status_takes_the_position_flags_away():
 def test_the_position_lost_in_loiter_is_the_ekf_failsafe_and_a_good_one_clears_it():
     v, clock = flying()
     command(v, mav.MAV_CMD_DO_SET_MODE, 1, NUMBER_OF_NAV[NavMode.LOITER])
-    v.take_estimator_status(COASTING)
+    v.intake.take_estimator_status(COASTING)
     out = v.due()
     assert v.nav.mode == NavMode.LAND and v.nav.ekf_failsafe
     assert any("EKF failsafe" in t and "LAND" in t for t in texts(out))
@@ -92,7 +92,7 @@ def test_the_position_lost_in_loiter_is_the_ekf_failsafe_and_a_good_one_clears_i
     denied = command(v, mav.MAV_CMD_DO_SET_MODE, 1, NUMBER_OF_NAV[NavMode.LOITER])
     assert denied[0].result == mav.MAV_RESULT_DENIED
     assert any("needs a position (position estimate not good enough" in t for t in texts(v.due()))
-    v.take_estimator_status(GOOD)
+    v.intake.take_estimator_status(GOOD)
     assert any("EKF failsafe cleared" in t for t in texts(v.due()))
     assert not v.nav.ekf_failsafe
     assert command(v, mav.MAV_CMD_DO_SET_MODE, 1, NUMBER_OF_NAV[NavMode.LOITER])[0].result == mav.MAV_RESULT_ACCEPTED
@@ -101,7 +101,7 @@ def test_the_position_lost_in_loiter_is_the_ekf_failsafe_and_a_good_one_clears_i
 def test_with_the_failsafe_set_to_report_only_the_mode_stays():
     v, _ = flying(fs_ekf_action=0)
     command(v, mav.MAV_CMD_DO_SET_MODE, 1, NUMBER_OF_NAV[NavMode.LOITER])
-    v.take_estimator_status(COASTING)
+    v.intake.take_estimator_status(COASTING)
     out = v.due()
     assert v.nav.mode == NavMode.LOITER and v.nav.ekf_failsafe       # reported, not acted on: the check above fails
     assert any("EKF failsafe" in t for t in texts(out))
@@ -110,7 +110,7 @@ def test_with_the_failsafe_set_to_report_only_the_mode_stays():
 def test_a_vehicle_on_the_truth_has_a_perfect_estimator_and_no_failsafe():
     clock = Clock()
     v = Vehicle(VehicleConfig(state_source="truth"), Recorder(), clock=clock)
-    v.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
+    v.intake.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
     v.telemetry.armed = True
     v.due()
     ekf = built(v, "EKF_STATUS_REPORT")
@@ -121,7 +121,7 @@ def test_a_vehicle_on_the_truth_has_a_perfect_estimator_and_no_failsafe():
 
 def test_sim_state_carries_the_truth_beside_the_estimate():
     v, _ = flying()
-    v.take_truth(1.0, [10.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0] * 3)
+    v.intake.take_truth(1.0, [10.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0] * 3)
     sim, gpi = built(v, "SIM_STATE"), built(v, "GLOBAL_POSITION_INT")
     assert sim.lat_int - gpi.lat == pytest.approx(10.0 / 111_000 * 1e7, rel=0.02)     # 10 m north of the estimate
     assert sim.vn == pytest.approx(0.5)
@@ -136,7 +136,7 @@ def test_a_bad_status_is_refused_counted_and_the_last_good_one_kept(key, value):
     v, _ = flying()
     bad = {**COASTING, key: value} if value is not None else {k: x for k, x in COASTING.items() if k != key}
     with pytest.raises(TelemetryRejected):
-        v.take_estimator_status(bad)
+        v.intake.take_estimator_status(bad)
     assert v.counters.telemetry_rejected == 1
     assert v.estimator.position_ok and built(v, "EKF_STATUS_REPORT").flags & mav.EKF_POS_HORIZ_ABS
     assert all(math.isfinite(x) for x in (built(v, "EKF_STATUS_REPORT").pos_horiz_variance,))

@@ -102,7 +102,7 @@ def test_a_stall_does_not_burst_the_streams():
 def test_mode_encodings(params, result, mode):
     v, _, _ = make_vehicle()
     v.telemetry.armed = True
-    v.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
+    v.intake.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
     acks = [m for m in command(v, mav.MAV_CMD_DO_SET_MODE, *params) if m.get_type() == "COMMAND_ACK"]
     assert acks[0].result == result
     assert v.mode == mode and v.build(mav.MAVLINK_MSG_ID_HEARTBEAT).custom_mode == mode
@@ -116,7 +116,7 @@ def test_modes_that_need_a_position_or_arming_are_denied_with_the_reason():
     assert ack.result == mav.MAV_RESULT_DENIED
     texts = [m.text for m in v.due() if m.get_type() == "STATUSTEXT"]
     assert texts == ["Mode LOITER: needs a position (no odometry)"]
-    v.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
+    v.intake.take_pose(1.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)
     (ack,) = command(v, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH)
     assert ack.result == mav.MAV_RESULT_DENIED
     assert [m.text for m in v.due() if m.get_type() == "STATUSTEXT"] == ["Mode RTL: disarmed: arm first"]
@@ -367,10 +367,10 @@ def test_a_bad_pose_is_refused_counted_and_the_last_good_kept(field, bad):
     from aerostat_ros.mavlink.telemetry import TelemetryRejected
 
     v, _, _ = make_vehicle()
-    v.take_pose(**GOOD_POSE)
+    v.intake.take_pose(**GOOD_POSE)
     before = v.build(mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT)
     with pytest.raises(TelemetryRejected):
-        v.take_pose(**{**GOOD_POSE, field: bad})
+        v.intake.take_pose(**{**GOOD_POSE, field: bad})
     assert v.counters.telemetry_rejected == 1
     after = v.build(mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT)
     assert (after.relative_alt, after.vx, after.time_boot_ms) == (before.relative_alt, before.vx, 12500)
@@ -382,9 +382,9 @@ def test_bad_thruster_states_are_refused(thrust, tilt):
     from aerostat_ros.mavlink.telemetry import TelemetryRejected
 
     v, _, _ = make_vehicle()
-    v.take_thrusters(1.0, [10.0] * 4, [0.1] * 4)
+    v.intake.take_thrusters(1.0, [10.0] * 4, [0.1] * 4)
     with pytest.raises(TelemetryRejected):
-        v.take_thrusters(1.0, thrust, tilt)
+        v.intake.take_thrusters(1.0, thrust, tilt)
     assert v.build(mav.MAVLINK_MSG_ID_VFR_HUD).throttle == 10
     assert v.counters.telemetry_rejected == 1
 
@@ -393,19 +393,19 @@ def test_wind_goes_out_as_wind_cov_and_ardupilot_wind_with_its_variability():
     from aerostat_ros.mavlink.telemetry import TelemetryRejected
 
     v, _, _ = make_vehicle()
-    v.take_wind(0.0, [0.0, -2.0, 0.5])                 # air moving west and down: blowing from the east
+    v.intake.take_wind(0.0, [0.0, -2.0, 0.5])                 # air moving west and down: blowing from the east
     cov, ardu = v.build(mav.MAVLINK_MSG_ID_WIND_COV), v.build(mav.MAVLINK_MSG_ID_WIND)
     assert (cov.wind_x, cov.wind_y, cov.wind_z) == pytest.approx((0.0, -2.0, 0.5))
     assert (cov.var_horiz, cov.var_vert) == (0.0, 0.0)
     assert (ardu.direction, ardu.speed, ardu.speed_z) == pytest.approx((90.0, 2.0, 0.5))
     rng = np.random.default_rng(0)
     for k in range(1, 2001):                           # 200 s of 10 Hz samples, sigma 0.5 m/s east
-        v.take_wind(0.1 * k, [0.0, -2.0 + 0.5 * rng.standard_normal(), 0.5])
+        v.intake.take_wind(0.1 * k, [0.0, -2.0 + 0.5 * rng.standard_normal(), 0.5])
     cov = v.build(mav.MAVLINK_MSG_ID_WIND_COV)
     assert cov.var_horiz == pytest.approx(0.5, rel=0.25) and cov.var_vert == pytest.approx(0.0, abs=1e-9)
     for bad in ([math.nan, 0, 0], [0, 0, 1e6], [1.0, 2.0]):
         with pytest.raises(TelemetryRejected):
-            v.take_wind(300.0, bad)
+            v.intake.take_wind(300.0, bad)
     assert v.build(mav.MAVLINK_MSG_ID_WIND_COV).wind_z == pytest.approx(0.5)
 
 
@@ -414,10 +414,10 @@ def test_every_message_packs_at_the_bounds_of_what_is_accepted():
 
     v, _, _ = make_vehicle()
     d, s = tm.MAX_DISTANCE_M, tm.MAX_SPEED_MPS
-    v.take_pose(tm.MAX_SIM_TIME_S, [d, -d, -d], [0.5, 0.5, 0.5, 0.5], [s, -s, s], [s, s, -s], [100, -100, 100])
-    v.take_thrusters(tm.MAX_SIM_TIME_S, [tm.MAX_THRUST_N] * 4, [-2 * math.pi] * 4)
-    v.take_swing(0.0, [math.pi, -math.pi])
-    v.take_sling_force(0.0, [0.0, 0.0, tm.MAX_TENSION_N])
+    v.intake.take_pose(tm.MAX_SIM_TIME_S, [d, -d, -d], [0.5, 0.5, 0.5, 0.5], [s, -s, s], [s, s, -s], [100, -100, 100])
+    v.intake.take_thrusters(tm.MAX_SIM_TIME_S, [tm.MAX_THRUST_N] * 4, [-2 * math.pi] * 4)
+    v.intake.take_swing(0.0, [math.pi, -math.pi])
+    v.intake.take_sling_force(0.0, [0.0, 0.0, tm.MAX_TENSION_N])
     v.nav.config.fence_enable = True
     assert v.nav.set_mode(NavMode.LOITER) == ""      # a target at the far corner
     packer = mav.MAVLink(None, 1, 1)
@@ -615,8 +615,8 @@ def test_a_reboot_resets_the_simulation_and_other_reboot_kinds_are_unsupported()
 
 def test_a_sim_fault_is_told_once_with_its_cause_and_shows_in_heartbeat_and_sys_status():
     v, clock, _ = make_vehicle()
-    v.take_sim_fault("SlackCableError at t = 12 s: sling tension -3 N <= min_tension_n = 0 N (slack cable)")
-    v.take_sim_fault("SlackCableError at t = 12 s: sling tension -3 N <= min_tension_n = 0 N (slack cable)")
+    v.intake.take_sim_fault("SlackCableError at t = 12 s: sling tension -3 N <= min_tension_n = 0 N (slack cable)")
+    v.intake.take_sim_fault("SlackCableError at t = 12 s: sling tension -3 N <= min_tension_n = 0 N (slack cable)")
     clock.t += 10
     out = v.due()
     texts = [m for m in out if m.get_type() == "STATUSTEXT"]
@@ -626,7 +626,7 @@ def test_a_sim_fault_is_told_once_with_its_cause_and_shows_in_heartbeat_and_sys_
     assert hb.system_status == mav.MAV_STATE_CRITICAL
     st = next(m for m in out if m.get_type() == "SYS_STATUS")
     assert not st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_AHRS
-    v.take_sim_fault("")
+    v.intake.take_sim_fault("")
     assert any("cleared" in m.text for m in v.due() if m.get_type() == "STATUSTEXT")
 
 
@@ -662,7 +662,7 @@ def test_one_addressing_rule_for_every_handler(make):
     """System 0 is every vehicle, component 0 every component; another system or component is counted and left
     alone, whatever the message."""
     v, clock, _ = make_vehicle()
-    v.take_pose(1.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0])
+    v.intake.take_pose(1.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0])
     for system, component in ((7, 0), (1, 99)):
         if system == 1 and not hasattr(make(1, 1), "target_component"):
             continue                                  # SET_MODE has no component to get wrong
@@ -696,7 +696,7 @@ def test_timesync_answers_on_the_vehicles_clock():
 ])
 def test_a_nan_in_a_required_command_parameter_is_denied_and_changes_nothing(cmd, params):
     v, clock, actions = make_vehicle()
-    v.take_pose(1.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0])
+    v.intake.take_pose(1.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0])
     v.telemetry.armed = True
     assert v.set_mode(3) == mav.MAV_RESULT_ACCEPTED               # LOITER, armed
     rates = dict(v.schedule.intervals_s)
@@ -719,11 +719,11 @@ def test_a_message_interval_is_held_to_the_stream_rate_limit():
 
 def test_health_is_an_error_while_the_simulator_is_faulted_or_stale():
     v, clock, _ = make_vehicle()
-    v.take_pose(1.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0])
+    v.intake.take_pose(1.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0])
     assert v.health() == ("ok", "streaming")
-    v.take_sim_fault("SlackCableError at t = 1 s")
+    v.intake.take_sim_fault("SlackCableError at t = 1 s")
     assert v.health() == ("error", "simulator fault: SlackCableError at t = 1 s")
-    v.take_sim_fault("")
+    v.intake.take_sim_fault("")
     clock.t += 10.0
     assert v.health() == ("error", "simulator data stale")
 
@@ -737,21 +737,21 @@ def test_a_sim_falling_behind_and_a_stale_controller_are_told_once_with_a_health
     status = lambda: v.build(mav.MAVLINK_MSG_ID_SYS_STATUS)                                 # noqa: E731
     assert not status().onboard_control_sensors_present & CONTROL_BITS      # no controller heard: not present
     keeping = {"falling_behind": "false", "real_time_factor_achieved": "5.0"}
-    v.take_loop_status("sim", keeping)
+    v.intake.take_loop_status("sim", keeping)
     assert texts() == []
-    v.take_loop_status("sim", {"falling_behind": "true", "real_time_factor_achieved": "4.5"})
-    v.take_loop_status("sim", {"falling_behind": "true", "real_time_factor_achieved": "4.4"})
+    v.intake.take_loop_status("sim", {"falling_behind": "true", "real_time_factor_achieved": "4.5"})
+    v.intake.take_loop_status("sim", {"falling_behind": "true", "real_time_factor_achieved": "4.4"})
     said = texts()
     assert len(said) == 1 and said[0][0] == mav.MAV_SEVERITY_WARNING and "4.50" in said[0][1]
     assert v.health() == ("warn", "simulator falling behind its real-time factor")
-    v.take_loop_status("sim", keeping)
+    v.intake.take_loop_status("sim", keeping)
     assert texts() == [(mav.MAV_SEVERITY_INFO, "Sim keeping pace again")] and v.health()[0] == "ok"
 
-    v.take_loop_status("controller", {"stale": "false"})
+    v.intake.take_loop_status("controller", {"stale": "false"})
     st = status()
     assert st.onboard_control_sensors_present & CONTROL_BITS == CONTROL_BITS
     assert st.onboard_control_sensors_health & CONTROL_BITS == CONTROL_BITS
-    v.take_loop_status("controller", {"stale": "true"})
+    v.intake.take_loop_status("controller", {"stale": "true"})
     assert texts() == [(mav.MAV_SEVERITY_ERROR, "Controller: odometry stale, zero thrust")]
     assert not status().onboard_control_sensors_health & CONTROL_BITS
     assert v.health() == ("warn", "controller: odometry stale, zero thrust")
@@ -760,9 +760,9 @@ def test_a_sim_falling_behind_and_a_stale_controller_are_told_once_with_a_health
                          ("controller", {"stale": "1"}), ("sim", {"real_time_factor_achieved": "-3"})):
         before = v.counters.telemetry_rejected
         with pytest.raises(TelemetryRejected):
-            v.take_loop_status(node, values)
+            v.intake.take_loop_status(node, values)
         assert v.counters.telemetry_rejected == before + 1
     assert v.loop.controller_stale and not v.loop.sim_behind
-    v.take_loop_status("controller", {"stale": "false"})
+    v.intake.take_loop_status("controller", {"stale": "false"})
     assert texts() == [(mav.MAV_SEVERITY_INFO, "Controller: odometry back")]
     assert status().onboard_control_sensors_health & CONTROL_BITS == CONTROL_BITS

@@ -331,6 +331,14 @@ class Navigator(Failsafes):
     def load_fence(self, fence: Fence):
         self.fence = fence
 
+    def load_rally(self, points):
+        """The rally points RTL may go to (the mission protocol's RALLY list)."""
+        self.rally = tuple(points)
+
+    def take_position_estimate(self, unavailable: str):
+        """Why the position estimate is not good enough now ('' when it is): the position modes wait for it."""
+        self.position_unavailable = unavailable
+
     def start_mission(self, first=0, armed=True, position_ok=True) -> str:
         if not armed:
             return "disarmed: arm first"

@@ -5,6 +5,7 @@ reboot wait for the simulator).  A command nobody handles is UNSUPPORTED and cou
 from __future__ import annotations
 
 import math
+from typing import Protocol
 
 from aerostat_ros.control.mission_items import MissionRejected
 from aerostat_ros.control.navigator import NavMode
@@ -34,10 +35,35 @@ def int_param(value) -> int:
     return int(round(value)) if math.isfinite(value) else 0
 
 
+class CommandTarget(Protocol):
+    """What a command acts on (the Vehicle facade, mavlink/vehicle.py), each member named here."""
+
+    config: object                   # VehicleConfig: home, the system id
+    counters: object                 # Counters: what was refused or handled
+    nav: object                      # the Navigator: modes, missions, go-to, speed
+    telemetry: object                # the pose flown on (armed, position)
+    actions: object                  # Actions: arm and reset, answered later
+    mode: int                        # the custom mode now
+    telemetry_fresh: bool
+
+    def status_text(self, text: str, severity=None): ...
+    def refusal(self, kind: str, text: str): ...
+    def build(self, msg_id): ...
+    def can_build(self, msg_id) -> bool: ...
+    def queue(self, msg): ...
+    def set_rate(self, name: str, rate_hz: float): ...
+    def set_mode(self, custom) -> int: ...
+    def mode_entered(self, before): ...
+    def deny_mode(self, denied) -> int: ...
+    def prearm_failure(self) -> str: ...
+    def geodetic(self, ned_m): ...
+    def armed_answered(self, armed: bool): ...
+
+
 class Commands:
     """The commands the vehicle answers; ``table`` maps each MAV_CMD to its handler(msg, reply, params, frame)."""
 
-    def __init__(self, vehicle):
+    def __init__(self, vehicle: CommandTarget):
         self.v = vehicle
         self.table = {
             mav.MAV_CMD_COMPONENT_ARM_DISARM: self.arm,
@@ -91,7 +117,7 @@ class Commands:
 
         def done(result, text=""):
             if result == mav.MAV_RESULT_ACCEPTED:
-                v.telemetry.armed = arm        # the heartbeat shows it at once
+                v.armed_answered(arm)          # the heartbeat shows it at once
             elif text:
                 v.status_text(text, mav.MAV_SEVERITY_ERROR)
             ack(reply, msg, mav.MAV_CMD_COMPONENT_ARM_DISARM, result)

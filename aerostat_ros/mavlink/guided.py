@@ -5,6 +5,8 @@ addressing."""
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from aerostat_ros.control.mission_items import MissionRejected
@@ -15,10 +17,25 @@ from . import mavlink2 as mav
 from .commands import global_ned
 from .messages import IGNORE_ACCEL, IGNORE_POSITION, IGNORE_VELOCITY, IGNORE_YAW, IGNORE_YAW_RATE
 
+
+class GuidedTarget(Protocol):
+    """What a guided input acts on (the Vehicle facade, mavlink/vehicle.py), each member named here."""
+
+    config: object                   # VehicleConfig: home, the manual-control scales
+    counters: object                 # Counters: targets refused, manual inputs
+    nav: object                      # the Navigator: the target, the sticks
+    telemetry: object                # the pose flown on
+    link: object                     # the ground-station link watch (a manual input is a sign of life)
+    actions: object                  # Actions: the manual wrench
+    clock: object                    # the vehicle's clock
+
+    def refusal(self, kind: str, text: str): ...
+    def manual_heard(self): ...
+
 STICK_NONE = 0x7FFF              # MANUAL_CONTROL: this axis is not sent
 
 
-def target(v, mask, position_ned, velocity_ned, yaw, yaw_rate, what):
+def target(v: GuidedTarget, mask, position_ned, velocity_ned, yaw, yaw_rate, what):
     """A SET_POSITION_TARGET_*: a position (LOITER's target) or a velocity (VELOCITY mode), as the type mask
     says; accelerations, forces and position with velocity together are refused."""
     use_pos, use_vel = not mask & IGNORE_POSITION, not mask & IGNORE_VELOCITY
@@ -45,7 +62,7 @@ def target(v, mask, position_ned, velocity_ned, yaw, yaw_rate, what):
         v.refusal(what, f"{what} refused: {refusal}")
 
 
-def on_set_position_target_local_ned(v, msg, reply, broadcast):
+def on_set_position_target_local_ned(v: GuidedTarget, msg, reply, broadcast):
     frame, t = msg.coordinate_frame, v.telemetry
     psi = t.euler()[2]
 
@@ -73,7 +90,7 @@ def on_set_position_target_local_ned(v, msg, reply, broadcast):
     target(v, msg.type_mask, position, velocity, msg.yaw, msg.yaw_rate, "Position target")
 
 
-def on_set_position_target_global_int(v, msg, reply, broadcast):
+def on_set_position_target_global_int(v: GuidedTarget, msg, reply, broadcast):
     frame = msg.coordinate_frame
 
     def position():
@@ -92,7 +109,7 @@ def stick(value, center=0) -> float:
     return max(-1.0, min(1.0, (value - center) / (1000.0 - center if center else 1000)))
 
 
-def on_manual_control(v, msg, reply, broadcast):
+def on_manual_control(v: GuidedTarget, msg, reply, broadcast):
     """MAVLink's axes are the body's FRD ones: x forward, y right, r yaw right; z is throttle, up."""
     if v.nav.mode not in (NavMode.MANUAL, NavMode.VELOCITY, NavMode.LOITER):
         return

@@ -1,7 +1,7 @@
-"""What the vehicle takes from the simulator (mavlink/vehicle.py's intake, a mixin of Vehicle): each sample checked
-at the edge (mavlink/telemetry.py's bounds), the last good one kept, every refusal counted as TelemetryRejected.
-The poses (the one flown on and the truth beside it), the sensors, the estimator's and the loop's status, the
-thrusters, the swing, the sling, the wind and the simulator's fault.  No ROS."""
+"""What the vehicle takes from the simulator (``Vehicle.intake``, mavlink/vehicle.py): each sample checked at the
+edge (mavlink/telemetry.py's bounds), the last good one kept, every refusal counted as TelemetryRejected.  The
+poses (the one flown on and the truth beside it), the sensors, the estimator's and the loop's status, the thrusters,
+the swing, the sling, the wind and the simulator's fault.  No ROS."""
 
 from __future__ import annotations
 
@@ -11,8 +11,15 @@ from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, c
 
 
 class Intake:
-    """The take_* methods of the vehicle; they use its telemetry, truth, sensors, estimator, loop, navigator,
-    counters, clock and status_text."""
+    """The take_* methods of the vehicle, over the parts it is given: the telemetry flown on and the truth, the
+    sensors', estimator's and loop's telemetry, the navigator (a pose updates it), the counters (a refusal is
+    counted), the clock and the status text the ground stations are told."""
+
+    def __init__(self, telemetry: Telemetry, truth: Telemetry, sensors, estimator, loop, nav, counters, clock,
+                 status_text):
+        self.telemetry, self.truth = telemetry, truth
+        self.sensors, self.estimator, self.loop = sensors, estimator, loop
+        self.nav, self.counters, self.clock, self.status_text = nav, counters, clock, status_text
 
     def _take(self, check, *values):
         try:

@@ -55,6 +55,7 @@ REFUSAL_TEXT_PERIOD_S = 5.0      # a stream of refused targets gets one STATUSTE
 SEVERITY = {"info": mav.MAV_SEVERITY_INFO, "notice": mav.MAV_SEVERITY_NOTICE, "warning": mav.MAV_SEVERITY_WARNING,
             "critical": mav.MAV_SEVERITY_CRITICAL}
 STALE_TELEMETRY_S = 2.0
+ARMED_HOLD_S = 1.5        # after an arm answer, it is trusted over a sim armed sample that may be older
 
 
 @dataclass
@@ -121,7 +122,7 @@ def addressed_to(msg, system_id: int) -> bool:
     return system in (0, system_id) and component in (0, mav.MAV_COMP_ID_AUTOPILOT1) and network == 0
 
 
-class Vehicle(Intake):
+class Vehicle:
     """One simulated aerostat as a MAVLink autopilot (see the module's docstring)."""
 
     def __init__(self, config: VehicleConfig, actions: Actions = None, params: ParameterStore = None, clock=None,
@@ -131,6 +132,7 @@ class Vehicle(Intake):
         self.clock = clock or time.monotonic             # every interval and time-out here
         self.unix_clock = unix_clock or time.time        # SYSTEM_TIME's Unix time only
         self.telemetry = Telemetry()
+        self._armed_answer_at = -math.inf         # when the sim last accepted an arm or disarm (this clock)
         self.truth = Telemetry()                  # the simulator's truth (SIM_STATE); the same poses on the truth
         self.sensors = SensorTelemetry(self.clock)
         self.estimator = EstimatorTelemetry(self.clock, config.state_source == "estimate")
@@ -146,6 +148,8 @@ class Vehicle(Intake):
         self.ftp = FtpServer(self.component_info.files)
         self.schedule = StreamSchedule(self.clock, config.rates_hz)
         self.commands = Commands(self)
+        self.intake = Intake(self.telemetry, self.truth, self.sensors, self.estimator, self.loop, self.nav,
+                             self.counters, self.clock, self.status_text)
         self._refusal_texts = {}     # kind -> when its last STATUSTEXT went out
         self._manual_active = False
         self._manual_last = -math.inf
@@ -234,10 +238,22 @@ class Vehicle(Intake):
 
     def _disarm_done(self, result, text=""):
         if result == mav.MAV_RESULT_ACCEPTED:
-            self.telemetry.armed = False
+            self.armed_answered(False)
             self.status_text("LAND: thrust off, disarmed", mav.MAV_SEVERITY_NOTICE)
         else:
             self.status_text(f"LAND: disarm failed: {text}", mav.MAV_SEVERITY_CRITICAL)
+
+    # --- armed: this facade owns it; the sim's answers and its latched topic come in here ---------------------
+    def armed_answered(self, armed: bool):
+        """The sim accepted an arm or disarm: the heartbeat shows it at once, and for ARMED_HOLD_S the answer is
+        trusted over the sim's latched armed sample (which may still be the older one)."""
+        self.telemetry.armed = bool(armed)
+        self._armed_answer_at = self.clock()
+
+    def take_sim_armed(self, armed: bool):
+        """The sim's armed topic: the vehicle's armed state, unless an arm answer just in is newer."""
+        if self.clock() - self._armed_answer_at > ARMED_HOLD_S:
+            self.telemetry.armed = bool(armed)
 
     # --- state ----------------------------------------------------------------------------------------------
     @property
@@ -300,7 +316,7 @@ class Vehicle(Intake):
         elif mission_type == FENCE:
             self.nav.load_fence(assembled)
         elif mission_type == RALLY:
-            self.nav.rally = assembled
+            self.nav.load_rally(assembled)
         self._take_nav_events()
 
     # --- modes ------------------------------------------------------------------------------------------------
@@ -329,7 +345,7 @@ class Vehicle(Intake):
     def _check_estimate(self):
         """The position modes wait for a good position estimate; armed, one no longer good enough is the
         navigator's EKF failsafe, cleared when it is good again (or on disarming)."""
-        self.nav.position_unavailable = self.estimator.why_not()
+        self.nav.take_position_estimate(self.estimator.why_not())
         ok = self.estimator.position_ok or not self.telemetry.armed
         if not ok and not self.nav.ekf_failsafe:
             self.nav.ekf_lost(self.estimator.why_not())

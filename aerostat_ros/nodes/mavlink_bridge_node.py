@@ -11,7 +11,6 @@ the node's main loop does.
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 
@@ -42,7 +41,6 @@ from aerostat_ros.parameters.bridge import PARAMS, mavlink_table
 
 SIM_PARAM_REFRESH_S = 2.0
 REQUEST_TIMEOUT_S = 3.0   # an arm or reset request the sim has not answered by then is FAILED
-ARMED_HOLD_S = 1.5        # after an arm answer, trust it over a sim/armed sample that may be older
 TRANSFER_WAIT_S = 0.004   # while a mission upload runs, a poll waits this long for the next item
 SIM_SENSOR_STATUS = "aerostat_sim/sensors"   # the sim's status of a vehicle's sensors (nodes/sim_sensors.py)
 ESTIMATOR_STATUS = "aerostat_estimator"      # the estimator's status of a vehicle (nodes/estimator_node.py)
@@ -52,27 +50,19 @@ TELEMETRY_DEPTH = 200     # messages each telemetry tap keeps between polls (a 1
 
 class BridgeActions(Actions):
     """What the vehicle asks of the sim, through its services: arming and a reset, each FAILED when not answered
-    in time; and manual wrenches, published as wrench requests.  After an arm answer the sim's latched armed
-    sample may still be the older one for a while: ``take_sim_armed`` trusts the answer for ARMED_HOLD_S."""
+    in time; and manual wrenches, published as wrench requests."""
 
     def __init__(self, node: "MavlinkBridgeNode"):
         self.node = node
         self.pending = []        # [deadline, future, done, what] of requests not answered yet
-        self.armed_hold_until = -math.inf
-
-    def take_sim_armed(self, armed: bool):
-        """The sim's armed topic: the vehicle's armed state, unless an arm answer just in is newer."""
-        if time.monotonic() > self.armed_hold_until:
-            self.node.vehicle.telemetry.armed = bool(armed)
 
     def arm(self, armed, done):
-        self._call(self.node.arm_client, self.node.arm_client.srv_type.Request(data=bool(armed)), done, "Arm",
-                   hold_armed=True)
+        self._call(self.node.arm_client, self.node.arm_client.srv_type.Request(data=bool(armed)), done, "Arm")
 
     def reset_simulation(self, done):
         self._call(self.node.reset_client, self.node.reset_client.srv_type.Request(), done, "Reboot")
 
-    def _call(self, client, request, done, what, hold_armed=False):
+    def _call(self, client, request, done, what):
         """Ask the sim; FAILED after REQUEST_TIMEOUT_S without an answer.  The sim refuses a request that reaches it
         later than its max_request_age_s (below REQUEST_TIMEOUT_S), so a request given up on here never takes effect
         there; an answer that comes after the time-out is logged and otherwise ignored."""
@@ -99,8 +89,6 @@ class BridgeActions(Actions):
             if r is None:
                 done(mav.MAV_RESULT_FAILED, f"{what}: no answer")
                 return
-            if r.success and hold_armed:
-                self.armed_hold_until = time.monotonic() + ARMED_HOLD_S
             done(mav.MAV_RESULT_ACCEPTED if r.success else mav.MAV_RESULT_FAILED, r.message)
 
         future.add_done_callback(finished)
@@ -228,51 +216,51 @@ class MavlinkBridgeNode(CheckedParameters, Node):
             self.without_state += 1
             return
         pose = self._pose_of(msg)
-        self.vehicle.take_pose(*pose)
+        self.vehicle.intake.take_pose(*pose)
         if not self.vehicle.estimator.in_use:
-            self.vehicle.take_truth(*pose)
+            self.vehicle.intake.take_truth(*pose)
 
     def _on_truth(self, msg):
-        self.vehicle.take_truth(*self._pose_of(msg))
+        self.vehicle.intake.take_truth(*self._pose_of(msg))
 
     def _on_thrusters(self, msg):
-        self.vehicle.take_thrusters(seconds_of(msg.header.stamp), msg.effort, msg.position)
+        self.vehicle.intake.take_thrusters(seconds_of(msg.header.stamp), msg.effort, msg.position)
 
     def _on_swing(self, msg):
-        self.vehicle.take_swing(seconds_of(msg.header.stamp), msg.position)
+        self.vehicle.intake.take_swing(seconds_of(msg.header.stamp), msg.position)
 
     def _on_sling(self, msg):
         f = msg.wrench.force
-        self.vehicle.take_sling_force(seconds_of(msg.header.stamp), [f.x, f.y, f.z])
+        self.vehicle.intake.take_sling_force(seconds_of(msg.header.stamp), [f.x, f.y, f.z])
 
     def _on_wind(self, msg):
         v = msg.vector
-        self.vehicle.take_wind(seconds_of(msg.header.stamp), frames.enu_to_ned([v.x, v.y, v.z]))
+        self.vehicle.intake.take_wind(seconds_of(msg.header.stamp), frames.enu_to_ned([v.x, v.y, v.z]))
 
     def _on_imu(self, msg):
         a, w = msg.linear_acceleration, msg.angular_velocity
-        self.vehicle.take_sensor("take_imu", seconds_of(msg.header.stamp), frames.flu_to_frd([a.x, a.y, a.z]),
+        self.vehicle.intake.take_sensor("take_imu", seconds_of(msg.header.stamp), frames.flu_to_frd([a.x, a.y, a.z]),
                                  frames.flu_to_frd([w.x, w.y, w.z]))
 
     def _on_gnss_fix(self, msg):
         c = msg.position_covariance
-        self.vehicle.take_sensor("take_gnss", seconds_of(msg.header.stamp), msg.latitude, msg.longitude,
+        self.vehicle.intake.take_sensor("take_gnss", seconds_of(msg.header.stamp), msg.latitude, msg.longitude,
                                  msg.altitude, [c[0], c[4], c[8]])
 
     def _on_gnss_velocity(self, msg):
         v = msg.twist.twist.linear
-        self.vehicle.take_sensor("take_gnss_velocity", seconds_of(msg.header.stamp),
+        self.vehicle.intake.take_sensor("take_gnss_velocity", seconds_of(msg.header.stamp),
                                  frames.enu_to_ned([v.x, v.y, v.z]), msg.twist.covariance[0])
 
     def _on_pressure(self, msg):
-        self.vehicle.take_sensor("take_pressure", seconds_of(msg.header.stamp), msg.fluid_pressure)
+        self.vehicle.intake.take_sensor("take_pressure", seconds_of(msg.header.stamp), msg.fluid_pressure)
 
     def _on_temperature(self, msg):
-        self.vehicle.take_sensor("take_temperature", seconds_of(msg.header.stamp), msg.temperature)
+        self.vehicle.intake.take_sensor("take_temperature", seconds_of(msg.header.stamp), msg.temperature)
 
     def _on_mag(self, msg):
         f = msg.magnetic_field
-        self.vehicle.take_sensor("take_mag", seconds_of(msg.header.stamp), frames.flu_to_frd([f.x, f.y, f.z]))
+        self.vehicle.intake.take_sensor("take_mag", seconds_of(msg.header.stamp), frames.flu_to_frd([f.x, f.y, f.z]))
 
     def _on_sim_diagnostics(self, msg):
         for st in msg.status:
@@ -287,17 +275,17 @@ class MavlinkBridgeNode(CheckedParameters, Node):
         """One status of this vehicle: its sensors', its estimator's, or the sim's and controller's pace."""
         values = {kv.key: kv.value for kv in st.values}
         if st.name == SIM_SENSOR_STATUS:
-            self.vehicle.take_sensor("take_status", values)
+            self.vehicle.intake.take_sensor("take_status", values)
         elif st.name == ESTIMATOR_STATUS and self.vehicle.estimator.in_use:
-            self.vehicle.take_estimator_status(values)
+            self.vehicle.intake.take_estimator_status(values)
         elif st.name in LOOP_STATUSES:
-            self.vehicle.take_loop_status(LOOP_STATUSES[st.name], values)
+            self.vehicle.intake.take_loop_status(LOOP_STATUSES[st.name], values)
 
     def _on_sim_armed(self, msg):
-        self.actions.take_sim_armed(msg.data)
+        self.vehicle.take_sim_armed(msg.data)
 
     def _on_sim_fault(self, msg):
-        self.vehicle.take_sim_fault(msg.data)
+        self.vehicle.intake.take_sim_fault(msg.data)
 
     # --- MAVLink loop -------------------------------------------------------------------------------------
     def _take_telemetry(self):

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections import Counter
 from pathlib import Path
+from typing import Protocol
 
 from geometry_msgs.msg import Vector3
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -49,10 +50,52 @@ class _Turn:
         yield
 
 
+class SimHost(Protocol):
+    """What the standard interfaces ask of the sim node (nodes/sim_node.py): its fleet, its clock and world, and the
+    ROS calls they make on it, each named here (it is an rclpy Node: the SimulateSteps action server is made on
+    it)."""
+
+    contract: object                          # the sim's contract: the services' names and types
+    stepper: object                           # the one clock (sim/stepping.py): step, pause, play
+    vehicles: list                            # its VehicleSims, the first the default entity
+
+    def vehicle(self, name: str):
+        """The vehicle of that entity name, or None."""
+
+    def vehicle_names(self) -> list: ...
+
+    def world_frames(self) -> list:
+        """The frames a pose may be given in (world, odom, each vehicle's odom)."""
+
+    def spawn_vehicle(self, name, namespace, params, label, initial_state) -> str:
+        """A vehicle added on the running clock: '' or why not."""
+
+    def delete_vehicle(self, vehicle): ...
+
+    def reset_world(self, time: bool, state: bool, spawned: bool): ...
+
+    def check_faults(self):
+        """The fleet's faults told (a step that faulted a vehicle)."""
+
+    def publish_outputs(self, clocks_before=()): ...
+
+    def quit_soon(self):
+        """Shut down after the answer to QUITTING has gone out."""
+
+    def config_dir(self) -> Path:
+        """Where the resources a spawn may name are looked up."""
+
+    # rclpy's, on the sim node
+    def get_logger(self): ...
+    def set_parameters(self, parameters: list): ...
+    def create_service(self, srv_type, name: str, callback): ...
+    def create_guard_condition(self, callback): ...
+
+
 class SimulationInterfaces:
     """The standard services and the SimulateSteps action of one sim node (nodes/sim_node.py)."""
 
-    def __init__(self, node):
+    def __init__(self, node: SimHost):
         self.node = node
         self.stepper = node.stepper
         self.stopped = False                # STOPPED: reset and held, until it is played or stepped

@@ -4,6 +4,8 @@ names, types, frames and QoS come from msg_schemas/aerostat_sim.yaml, frame conv
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.qos import DurabilityPolicy
@@ -38,11 +40,45 @@ def writer_qos(topic):
     return q
 
 
+class VehicleHost(Protocol):
+    """What a VehicleSim asks of the sim node that made it (nodes/sim_node.py): the ROS calls it makes on that
+    node (its topics and services live there), and the sim's shared pieces, each named here."""
+
+    contract: contract.Contract               # the sim's topics and services (msg_schemas/aerostat_sim.yaml)
+    stepper: object                           # the one clock (sim/stepping.py): a command's arrival is told to it
+    allocator_in_process: bool
+
+    def make_allocator(self, spec: VehicleSpec, deliver):
+        """The vehicle's hosted allocator node, delivering its commands to ``deliver``."""
+
+    def on_step(self, request, response):
+        """The step service: the whole fleet steps together."""
+
+    def vehicle_reset(self):
+        """A vehicle was reset: the clock's pacing starts again."""
+
+    def anchor(self):
+        """The pace starts again from now (a pause or an arm)."""
+
+    def too_old(self, service, what, response) -> bool:
+        """True (and the response filled) for a request that waited longer than max_request_age_s."""
+
+    # rclpy's, on the sim node
+    def get_logger(self): ...
+    def get_namespace(self) -> str: ...
+    def get_parameter(self, name: str): ...
+    def create_service(self, srv_type, name: str, callback): ...
+    def create_subscription(self, msg_type, topic: str, callback, qos): ...
+    def destroy_publisher(self, publisher): ...
+    def destroy_service(self, service): ...
+    def destroy_subscription(self, subscription): ...
+
+
 class VehicleSim:
     """One vehicle of the sim node: its engine, and its topics, services, messages and status on the node (under
     the node's namespace, or its own in a fleet)."""
 
-    def __init__(self, node, spec: VehicleSpec, physics_rate_hz, command_timeout_s, start_armed,
+    def __init__(self, node: VehicleHost, spec: VehicleSpec, physics_rate_hz, command_timeout_s, start_armed,
                  fleet: bool, index: int = 0, wind_values: dict = None, sensor_values: dict = None):
         self.node = node
         self.spec = spec
