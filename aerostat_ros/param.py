@@ -9,7 +9,7 @@ them or are checked against them (test_parameters).  No ROS here."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, is_dataclass
+from dataclasses import MISSING, Field, dataclass, field, fields, is_dataclass, replace
 
 KINDS = {bool: "bool", int: "integer", float: "double", str: "string"}
 
@@ -93,31 +93,61 @@ def by_name(table) -> dict:
     return out
 
 
-def _param_of(table: dict, name: str, prefix: str):
+def from_param(name: str, convert=None):
+    """A dataclass field that a parameter of another name holds (``defaults_from``, ``config_from``): its default
+    and its value are that parameter's, through ``convert`` where the field's unit or frame is another (a mount
+    given in FLU, kept in FRD; degrees kept as radians)."""
+    return field(metadata={"param": name, "convert": convert})
+
+
+def _param_of(table: dict, name: str, prefix: str, metadata=None):
+    if metadata and metadata.get("param"):
+        return table.get(metadata["param"])
     return table.get(prefix + name) or table.get(name)
+
+
+def _field_value(value, convert, like):
+    """A parameter's value as its field keeps it: converted, and an array as a tuple where the field's default is
+    one (or where it is converted)."""
+    if convert is not None:
+        value = convert(value)
+    if isinstance(value, list) or (convert is not None and hasattr(value, "tolist")):
+        value = tuple(value.tolist() if hasattr(value, "tolist") else value)
+    return tuple(value) if isinstance(value, list) and isinstance(like, tuple) else value
 
 
 def defaults_from(table, prefix: str = ""):
     """A class decorator, under ``@dataclass``: each annotated field without a default that a parameter of the
-    table holds (by its name, or ``prefix`` + its name) takes that parameter's default, so the table is the one
-    source of the number (an array's default as a tuple).  A field no parameter holds keeps its own default or
-    none; a name given twice in the table is a ValueError."""
+    table holds (by its name, ``prefix`` + its name, or the name ``from_param`` gives it) takes that parameter's
+    default, so the table is the one source of the number (an array's default as a tuple).  A field no parameter
+    holds keeps its own default or none; a name given twice in the table, or a ``from_param`` naming none of it,
+    is an error."""
     params = by_name(table)
 
     def decorate(cls):
         for name in cls.__dict__.get("__annotations__", {}):
-            p = _param_of(params, name, prefix)
-            if p is not None and name not in cls.__dict__:
-                setattr(cls, name, tuple(p.default) if isinstance(p.default, list) else p.default)
+            own = cls.__dict__.get(name, MISSING)
+            metadata = own.metadata if isinstance(own, Field) else None
+            p = _param_of(params, name, prefix, metadata)
+            if metadata and metadata.get("param") and p is None:
+                raise ValueError(f"{cls.__name__}.{name}: no parameter {metadata['param']!r} in the table")
+            if p is None:
+                continue
+            value = _field_value(p.default, metadata.get("convert") if metadata else None, ())
+            if isinstance(own, Field):
+                own.default = value
+            elif own is MISSING:
+                setattr(cls, name, value)
         return cls
     return decorate
 
 
 def config_from(cls, table, values: dict | None = None, prefix: str = "", **given):
     """A config dataclass from a parameter table: each field takes the value of the parameter of its name (or of
-    ``prefix`` + its name), from ``values`` where it is there, else that parameter's default; ``given`` sets other
-    fields (those no parameter holds).  A field without a parameter and not given keeps its own default.  An array
-    becomes a tuple where the field's default is one."""
+    ``prefix`` + its name, or the one ``from_param`` names), from ``values`` where it is there, else that
+    parameter's default, converted as the field says; ``given`` sets other fields (those no parameter holds).  A
+    field without a parameter and not given keeps its own default.  An array becomes a tuple where the field's
+    default is one."""
     if not is_dataclass(cls):
         raise TypeError(f"{cls!r} is not a dataclass")
     params, values = by_name(table), values or {}
@@ -126,25 +156,36 @@ def config_from(cls, table, values: dict | None = None, prefix: str = "", **give
         if f.name in given:
             out[f.name] = given[f.name]
             continue
-        p = _param_of(params, f.name, prefix)
+        p = _param_of(params, f.name, prefix, f.metadata)
         if p is not None:
-            value = values.get(p.name, p.default)
-            out[f.name] = tuple(value) if isinstance(value, list) and isinstance(f.default, tuple) else value
+            out[f.name] = _field_value(values.get(p.name, p.default), f.metadata.get("convert"), f.default)
     unknown = set(given) - {f.name for f in fields(cls)}
     if unknown:
         raise TypeError(f"{cls.__name__} has no field {sorted(unknown)}")
     return cls(**out)
 
 
+def replaced(config, table, changes: dict, prefix: str = ""):
+    """A frozen config with the fields whose parameters changed (name -> value) set, by the same names and
+    conversions as ``config_from`` (``apply_changes`` sets them on a mutable one)."""
+    params = by_name(table)
+    new = {}
+    for f in fields(config):
+        p = _param_of(params, f.name, prefix, f.metadata)
+        if p is not None and p.name in changes:
+            new[f.name] = _field_value(changes[p.name], f.metadata.get("convert"), f.default)
+    return replace(config, **new)
+
+
 def apply_changes(config, table, changes: dict, prefix: str = "") -> list:
-    """Set on a (mutable) config the fields whose parameters changed (name -> value), by the same names as
-    ``config_from``; the parameter names it took."""
+    """Set on a (mutable) config the fields whose parameters changed (name -> value), by the same names and
+    conversions as ``config_from``; the parameter names it took."""
     params = by_name(table)
     taken = []
     for f in fields(config):
-        p = _param_of(params, f.name, prefix)
+        p = _param_of(params, f.name, prefix, f.metadata)
         if p is not None and p.name in changes:
-            setattr(config, f.name, changes[p.name])
+            setattr(config, f.name, _field_value(changes[p.name], f.metadata.get("convert"), f.default))
             taken.append(p.name)
     return taken
 

@@ -1,6 +1,8 @@
 """The one parameter type and the tables made of it: every node's Params, the MAVLink table, config/*.yaml and
 docs/ros_interface.md agree, and a drift in any of them fails here."""
 
+import ast
+import re
 from dataclasses import dataclass, replace
 
 import pytest
@@ -196,3 +198,55 @@ def test_the_bridge_builds_the_vehicle_and_the_navigator_from_the_table_with_no_
     vehicle = VehicleConfig()
     assert vehicle.state_source == params["state_source"].default == "estimate"      # it was "truth" here
     assert (vehicle.home_lat_deg, vehicle.manual_z_center) == (HOME_LAT.default, params["manual_z_center"].default)
+
+
+def _literal(node) -> bool:
+    if isinstance(node, ast.Constant):
+        return node.value is not None
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+        return _literal(node.operand)
+    if isinstance(node, (ast.Tuple, ast.List)):
+        return bool(node.elts) and all(_literal(e) for e in node.elts)
+    return False
+
+
+def default_copies(root, tables: dict) -> list:
+    """'file:line: Class.field' for each config field with a literal default that a table's parameter holds: by the
+    field's name, or its class's prefix and its name (NavConfig: nav_, ImuParams: imu_).  Such a default is a copy
+    of the table's (or a drifted one): the field takes it with defaults_from / from_param instead."""
+    names = {p.name for table in tables.values() for p in table}
+    out = []
+    for path in sorted((root / "aerostat_ros").rglob("*.py")):
+        tree = ast.parse(path.read_text())
+        for cls in (n for n in ast.walk(tree) if isinstance(n, ast.ClassDef)):
+            prefix = cls.name.lower().removesuffix("params").removesuffix("config") + "_"
+            for st in cls.body:
+                if isinstance(st, ast.AnnAssign) and st.value is not None and _literal(st.value):
+                    field = st.target.id
+                    if field in names or prefix + field in names:
+                        out.append(f"{path.relative_to(root)}:{st.lineno}: {cls.name}.{field}")
+    return out
+
+
+# fields of the same name that are another fact, each with why (not copies of a node's parameter)
+OWN_FACTS = {
+    "aerostat_ros/gym/task.py: Randomization.wind_speed_mps": "the range an episode's wind is drawn from",
+    "aerostat_ros/gym/task.py: TaskConfig.physics_rate_hz": "the Gymnasium task's own step (docs/gym.md)",
+    "aerostat_ros/gym/task.py: TaskConfig.path_speed_mps": "the path task's speed, not the controller's",
+    "aerostat_ros/model/wind.py: WindConfig.seed": "model/ stands below every table: 0 is the unseeded wind",
+}
+
+
+def test_no_config_field_copies_a_tables_default():
+    assert [c for c in default_copies(ROOT, TABLES) if re.sub(r":\d+:", ":", c) not in OWN_FACTS] == []
+
+
+def test_a_copied_default_in_a_config_is_caught(tmp_path):
+    pkg = tmp_path / "aerostat_ros"
+    pkg.mkdir()
+    (pkg / "vehicle.py").write_text("from dataclasses import dataclass\n\n\n@dataclass\nclass VehicleConfig:\n"
+                                    "    home_lat_deg: float = 31.025\n    thrust_max_n: float = 100.0\n")
+    (pkg / "imu.py").write_text("class ImuParams:\n    rate_hz: float = 50.0\n    gain: float = 2.0\n")
+    (pkg / "nav.py").write_text("class NavConfig:\n    wp_radius_m: float = from_param('x')\n")
+    assert default_copies(tmp_path, TABLES) == ["aerostat_ros/imu.py:2: ImuParams.rate_hz",
+                                                "aerostat_ros/vehicle.py:6: VehicleConfig.home_lat_deg"]

@@ -14,7 +14,8 @@ from aerostat_ros.model.state import PSI, R, RATES, STATE_SIZE, VELOCITY, make_s
 from aerostat_ros.sensors.baro import Baro, BaroParams
 from aerostat_ros.sensors.faults import FaultRejected, SensorFault
 from aerostat_ros.sensors.gnss import Gnss, GnssParams
-from aerostat_ros.sensors.imu import G0, Imu, ImuParams
+from aerostat_ros.model.atmosphere import G0
+from aerostat_ros.sensors.imu import Imu, ImuParams
 from aerostat_ros.sensors.mag import Mag, MagParams, dipole_field_ned_t
 from aerostat_ros.sensors.noise import FLICKER_ALLAN_FACTOR, allan_deviation
 from aerostat_ros.sensors.suite import SENSORS, SensorConfig, SensorSuite, with_sensor

@@ -17,9 +17,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aerostat_ros import frames
-from aerostat_ros.model.atmosphere import R_AIR, isa_temperature_pressure
+from aerostat_ros.model.atmosphere import G0, R_AIR, isa_temperature_pressure
+from aerostat_ros.param import defaults_from, from_param
+from aerostat_ros.sensors.params import frd
 
 from . import kernels
+from .params import PARAMS, SENSOR_FIGURES
 
 P_, V_, TH, BG, BA, BN, BP = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15), slice(15, 18),
                               slice(18, 19))
@@ -28,28 +31,30 @@ GNSS_ROWS = kernels.GNSS_ROWS
 
 
 @dataclass(frozen=True)
+@defaults_from(PARAMS + SENSOR_FIGURES)
 class FilterConfig:
-    """The filter's noise model (it matches the sensors' figures by default, docs/sensors.md) and gates."""
-    gyro_noise_density: float = 4.9e-5          # rad/s/sqrt(Hz)
-    accel_noise_density: float = 6.9e-4         # m/s^2/sqrt(Hz)
-    gyro_bias_walk: float = 5e-6                # rad/s^2/sqrt(Hz): the bias's drift, walk and instability together
-    accel_bias_walk: float = 5e-5               # m/s^3/sqrt(Hz)
-    gnss_antenna_frd_m: tuple = (0.0, 0.0, -3.0)
-    gnss_error_sigma_m: tuple = (1.6, 1.6, 3.0)   # the receiver's Gauss-Markov error (north, east, down)
-    gnss_error_time_s: float = 60.0
-    gnss_white_sigma_m: float = 0.3
-    imu_frd_m: tuple = (0.3, 0.0, 2.5)
-    baro_frd_m: tuple = (0.3, 0.0, 2.5)
-    baro_noise_sigma_pa: float = 1.2
-    baro_drift_sigma_pa: float = 5.0
-    baro_drift_time_s: float = 600.0
-    heading_sigma_rad: float = math.radians(3.0)
-    mag_offsets_frd_t: tuple = (2.0e-6, -1.0e-6, 3.0e-6)   # the hard iron as calibrated (the sim's default)
-    declination_deg: float = 0.0
-    gate: float = 25.0                          # on the normalised innovation squared, per update
+    """The filter's noise model (the sensors' figures by default, docs/sensors.md) and gates: each field's default
+    is its parameter's (estimation/params.py), through the conversion ``from_param`` names."""
+    gyro_noise_density: float                   # rad/s/sqrt(Hz)
+    accel_noise_density: float                  # m/s^2/sqrt(Hz)
+    gyro_bias_walk: float                       # rad/s^2/sqrt(Hz): the bias's drift, walk and instability together
+    accel_bias_walk: float                      # m/s^3/sqrt(Hz)
+    gnss_antenna_frd_m: tuple = from_param("gnss_position_m", frd)
+    gnss_error_sigma_m: tuple = from_param("gnss_error_sigma_m")    # the receiver's Gauss-Markov error (N, E, D)
+    gnss_error_time_s: float = from_param("gnss_error_time_s")
+    gnss_white_sigma_m: float = from_param("gnss_white_sigma_m")
+    imu_frd_m: tuple = from_param("imu_position_m", frd)
+    baro_frd_m: tuple = from_param("baro_position_m", frd)
+    baro_noise_sigma_pa: float = from_param("baro_noise_sigma_pa")
+    baro_drift_sigma_pa: float = from_param("baro_drift_sigma_pa")
+    baro_drift_time_s: float = from_param("baro_drift_correlation_time_s")
+    heading_sigma_rad: float = from_param("heading_sigma_deg", math.radians)
+    mag_offsets_frd_t: tuple = from_param("mag_offsets_t", frd)     # the hard iron as calibrated
+    declination_deg: float = from_param("mag_declination_deg")
+    gate: float = from_param("innovation_gate")                    # on the normalised innovation squared, per update
     initial_sigma: tuple = (3.0, 0.5, 0.05, 1e-3, 0.05)   # p m, v m/s, attitude rad, b_g rad/s, b_a m/s^2 (per axis)
-    gravity_mps2: float = 9.80665
-    imu_rate_hz: float = 50.0                   # the white noise's bandwidth in the rates' covariance
+    gravity_mps2: float = G0                    # the model's (the node passes it)
+    imu_rate_hz: float = from_param("imu_rate_hz")   # the white noise's bandwidth in the rates' covariance
     altitude_origin_m: float = 0.0
 
 

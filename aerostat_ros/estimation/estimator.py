@@ -19,22 +19,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerostat_ros.param import defaults_from
+
 from . import kernels
 from .ekf import BG, P_, TH, V_, FilterConfig, NavFilter
 from .feed import RANK, check_reading, feed
+from .params import PARAMS
 
 
 @dataclass(frozen=True)
+@defaults_from(PARAMS)
 class EstimatorConfig:
-    """The estimator's own settings, beside the filter's (FilterConfig)."""
-    fusion_delay_s: float = 0.15             # the horizon lags the newest IMU sample: the GNSS latency and a frame
-    max_future_s: float = 10.0               # a reading stamped further ahead of the clock is refused (sim time's
+    """The estimator's own settings, beside the filter's (FilterConfig): each field that a parameter holds takes
+    its default from estimation/params.py."""
+    fusion_delay_s: float                    # the horizon lags the newest IMU sample: the GNSS latency and a frame
+    max_future_s: float                      # a reading stamped further ahead of the clock is refused (sim time's
                                              # /clock lags the readings by up to a poll of the node's clock)
-    gnss_timeout_s: float = 1.0              # no fix fused for this long: coasting (dead reckoning)
-    gnss_glitch_reset_s: float = 10.0        # fixes refused for this long: position and velocity reset to the fix
-    horizontal_sigma_limit_m: float = 5.0    # beyond it the position is not good enough for position modes
-    vertical_sigma_limit_m: float = 5.0
-    velocity_sigma_limit_mps: float = 1.0
+    gnss_timeout_s: float                    # no fix fused for this long: coasting (dead reckoning)
+    gnss_glitch_reset_s: float               # fixes refused for this long: position and velocity reset to the fix
+    horizontal_sigma_limit_m: float          # beyond it the position is not good enough for position modes
+    vertical_sigma_limit_m: float
+    velocity_sigma_limit_mps: float
     attitude_sigma_limit_rad: float = math.radians(5.0)
     stuck_after: int = 3                     # a sensor's reading repeated exactly this often in a row is refused as
                                              # stuck (a live sensor's noise never repeats); 0: no check

@@ -14,7 +14,6 @@ sim was reset).
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -31,29 +30,18 @@ from aerostat_ros.nodes.guard import ThrottledLog, guarded
 from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_parameters, model_params_of
 from aerostat_ros.nodes.runner import run_node
 from aerostat_ros.nodes.topics import prefixed, qos_of, seconds_of, stamp_of, vehicle_name
+from aerostat_ros.param import config_from, replaced
 from aerostat_ros.parameters.estimator import PARAMS, RUNTIME
 
 NAVSAT_STATUS_NO_FIX = -1
 COVARIANCE_TYPE_UNKNOWN = 0
 TIME_JUMP_BACK_S = 1.0             # sim time this far behind the last IMU sample: the sim was reset
-ESTIMATOR_KEYS = ("max_future_s", "gnss_timeout_s", "gnss_glitch_reset_s", "horizontal_sigma_limit_m",
-                  "vertical_sigma_limit_m", "velocity_sigma_limit_mps")
 
 
 def filter_config_of(p: dict, model) -> FilterConfig:
-    """The filter's settings from the node's parameters and the model (its altitude is the NED origin's)."""
-    return FilterConfig(
-        gyro_noise_density=p["gyro_noise_density"], accel_noise_density=p["accel_noise_density"],
-        gyro_bias_walk=p["gyro_bias_walk"], accel_bias_walk=p["accel_bias_walk"],
-        gnss_antenna_frd_m=tuple(frames.flu_to_frd(p["gnss_position_m"]).tolist()),
-        gnss_error_sigma_m=tuple(p["gnss_error_sigma_m"]), gnss_error_time_s=p["gnss_error_time_s"],
-        imu_frd_m=tuple(frames.flu_to_frd(p["imu_position_m"]).tolist()),
-        baro_frd_m=tuple(frames.flu_to_frd(p["baro_position_m"]).tolist()),
-        baro_noise_sigma_pa=p["baro_noise_sigma_pa"], heading_sigma_rad=math.radians(p["heading_sigma_deg"]),
-        declination_deg=p["mag_declination_deg"],
-        mag_offsets_frd_t=tuple(frames.flu_to_frd(p["mag_offsets_t"]).tolist()), gate=p["innovation_gate"],
-        gravity_mps2=model.gravity_mps2,
-        altitude_origin_m=model.altitude_m, imu_rate_hz=p["imu_rate_hz"])
+    """The filter's settings from the node's parameters (by the names its fields give, estimation/params.py) and
+    the model (its gravity, and its altitude: the NED origin's)."""
+    return config_from(FilterConfig, PARAMS, p, gravity_mps2=model.gravity_mps2, altitude_origin_m=model.altitude_m)
 
 
 def _vec(v) -> tuple:
@@ -84,9 +72,7 @@ class EstimatorNode(CheckedParameters, Node):
         self.params = p
         self.model_params = model_params_of(p)
         try:
-            self.estimator = Estimator(filter_config_of(p, self.model_params),
-                                       EstimatorConfig(fusion_delay_s=p["fusion_delay_s"],
-                                                       **{k: p[k] for k in ESTIMATOR_KEYS}))
+            self.estimator = Estimator(filter_config_of(p, self.model_params), config_from(EstimatorConfig, PARAMS, p))
         except ValueError as exc:
             raise ParameterError("estimator", str(exc)) from None
         self.home = (p["home_lat_deg"], p["home_lon_deg"], self.model_params.altitude_m)
@@ -141,7 +127,7 @@ class EstimatorNode(CheckedParameters, Node):
             return SetParametersResult(successful=True)
         est = self.estimator
         try:
-            config = replace(est.config, **{k: v for k, v in values.items() if k in ESTIMATOR_KEYS})
+            config = replaced(est.config, PARAMS, values)
             gate = float(values.get("innovation_gate", est.nav.config.gate))
             if not (math.isfinite(gate) and gate >= 1.0):
                 raise ValueError(f"innovation_gate must be finite and at least 1, got {gate}")
@@ -149,7 +135,7 @@ class EstimatorNode(CheckedParameters, Node):
             self.counts["parameters_rejected"] += 1
             return SetParametersResult(successful=False, reason=str(exc))
         est.config = config
-        est.nav.config = replace(est.nav.config, gate=gate)
+        est.nav.config = replaced(est.nav.config, PARAMS, {"innovation_gate": gate})
         return SetParametersResult(successful=True)
 
     # --- inputs -------------------------------------------------------------------------------------------

@@ -36,19 +36,19 @@ from aerostat_ros.nodes.rclpy_internals import RCLError
 from aerostat_ros.nodes.sim_interfaces import SimulationInterfaces
 from aerostat_ros.nodes.sim_vehicle import VehicleSim
 from aerostat_ros.nodes.sim_sensors import fault_over
-from aerostat_ros.param import by_name
+from aerostat_ros.param import by_name, config_from
 from aerostat_ros.parameters import sensors as sensor_params
 from aerostat_ros.parameters.sim import PARAMS, WIND as WIND_PARAMS
 from aerostat_ros.sensors.config import offset_frd
 from aerostat_ros.sensors.faults import FaultRejected, SensorFault
 from aerostat_ros.sim.engine import WindRejected
 from aerostat_ros.sim.fleet import VehicleSpec, model_label, parse_vehicles
+from aerostat_ros.sim.params import STEPPING_PARAMS
 from aerostat_ros.sim.stepping import SteppingConfig, Stepper
 
 SENSOR_TABLE = by_name(sensor_params.PARAMS)
 MIN_REAL_TIME_FACTOR = 1e-3   # below it (other than 0, as fast as possible) sim time would all but stop
-STEPPING = ("publish_rate_hz", "real_time_factor", "lockstep", "lockstep_steps", "controller_lockstep",
-            "controller_timeout_s")          # parameters the stepper takes as they are
+STEPPING = by_name(STEPPING_PARAMS)      # the stepper's parameters: it takes those set while it runs as they are
 
 
 class AerostatSimNode(CheckedParameters, Node):
@@ -78,8 +78,7 @@ class AerostatSimNode(CheckedParameters, Node):
             reason = self._refusal(name, p[name])
             if reason:
                 raise ParameterError(name, reason)
-        self.stepper = Stepper(self.dt, SteppingConfig(clock_rate_hz=p["clock_rate_hz"],
-                                                       **{k: p[k] for k in STEPPING}), self, time.monotonic)
+        self.stepper = Stepper(self.dt, config_from(SteppingConfig, STEPPING_PARAMS, p), self, time.monotonic)
         try:
             self.vehicles = [self._make_vehicle(spec, k) for k, spec in enumerate(specs)]
         except ParameterError:
@@ -248,7 +247,7 @@ class AerostatSimNode(CheckedParameters, Node):
                     v.configure_sensors(values)
             for name, fault in made:
                 self._apply_fault(name, fault)
-        stepping = {prm.name: prm.value for prm in changes if prm.name in STEPPING}
+        stepping = {prm.name: prm.value for prm in changes if prm.name in STEPPING and not STEPPING[prm.name].read_only}
         if stepping:
             period = self.stepper.tick_period_s()
             self.stepper.set(**stepping)

@@ -1,31 +1,30 @@
 """The aerostat_sim node's parameters (docs/ros_interface.md shows them; those with a MAVLink id are the SIM_*
-parameters a ground station sees through the bridge)."""
+parameters a ground station sees through the bridge): its own, the stepper's (aerostat_ros/sim/params.py) and the
+sensors' (aerostat_ros/sensors/params.py), then the frame prefix and the model."""
 
 from aerostat_ros.param import Param
+
+from aerostat_ros.param import by_name
+from aerostat_ros.sim.params import STEPPING_PARAMS
 
 from .common import FRAME, MODEL
 from .sensors import PARAMS as SENSORS
 
+STEPPING = by_name(STEPPING_PARAMS)         # the stepper's, each in its place here
+
 PARAMS = (
     Param("physics_rate_hz", 200.0, "RK4 step rate (sim time)",
           unit="Hz", low=10.0, high=5000.0, read_only=True, mavlink_id="SIM_PHYS_HZ"),
-    Param("publish_rate_hz", 50.0, "output publishing rate (sim time)",
-          unit="Hz", low=0.1, high=1000.0, mavlink_id="SIM_PUB_HZ"),
-    Param("real_time_factor", 1.0, "sim seconds per wall second; 0 = as fast as possible",
-          low=0.0, high=10000.0, mavlink_id="SIM_RTF"),
-    Param("lockstep", False, "advance only on the step service", mavlink_id="SIM_LOCKSTEP"),
-    Param("lockstep_steps", 1, "physics steps per step-service call (at most MAX_LOCKSTEP_STEPS: one call stays "
-          "under about half a second of wall time)", low=1, high=10000, mavlink_id="SIM_LOCK_STEPS"),
+    STEPPING["publish_rate_hz"],
+    STEPPING["real_time_factor"],
+    STEPPING["lockstep"],
+    STEPPING["lockstep_steps"],
     Param("command_timeout_s", 0.5, "sim seconds without a command before thrust goes to zero",
           unit="s", low=0.01, high=3600.0, mavlink_id="SIM_CMD_TIMEOUT"),
     Param("publish_clock", True, "publish /clock with sim time", read_only=True),
-    Param("clock_rate_hz", 100.0, "/clock rate, Hz of sim time (at most physics_rate_hz), and with every published "
-          "frame; in the step-service lock-step /clock goes out every physics step",
-          unit="Hz", low=1.0, high=5000.0, read_only=True),
-    Param("controller_lockstep", False, "wait for the controller: after each published frame advance only once a "
-          "thruster command stamped at or after it has arrived (or the timeout)"),
-    Param("controller_timeout_s", 1.0, "wall seconds a controller lock-step frame waits for its command before it "
-          "goes on with the last one (counted)", unit="s", low=0.001, high=60.0),
+    STEPPING["clock_rate_hz"],
+    STEPPING["controller_lockstep"],
+    STEPPING["controller_timeout_s"],
     Param("max_request_age_s", 2.0, "arm and reset requests older than this (sent, then not served in time: the "
           "sender has given up on them) are refused", unit="s", low=0.1, high=60.0),
     Param("start_armed", False, "armed at start and after reset (disarmed: zero thrust)",

@@ -9,20 +9,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerostat_ros.model.atmosphere import isa_temperature_pressure
+from aerostat_ros.param import defaults_from, from_param
 
+from .params import PARAMS, frd
 from .noise import GaussMarkov
 from .truth import Truth, point_altitude_m
 
 
 @dataclass(frozen=True)
+@defaults_from(PARAMS)
 class BaroParams:
     """A barometer's figures, SI (MS5611: 0.012 mbar = 1.2 Pa resolution at OSR 4096)."""
-    rate_hz: float = 10.0
-    position_frd_m: tuple = (0.3, 0.0, 2.5)
-    noise_sigma_pa: float = 1.2
-    drift_sigma_pa: float = 5.0
-    drift_correlation_time_s: float = 600.0
-    temperature_sigma_k: float = 0.1
+    rate_hz: float = from_param("baro_rate_hz")
+    position_frd_m: tuple = from_param("baro_position_m", frd)
+    noise_sigma_pa: float = from_param("baro_noise_sigma_pa")
+    drift_sigma_pa: float = from_param("baro_drift_sigma_pa")
+    drift_correlation_time_s: float = from_param("baro_drift_correlation_time_s")
+    temperature_sigma_k: float = from_param("baro_temperature_sigma_k")
     temperature_offset_k: float = 0.0
 
 

@@ -1,12 +1,16 @@
-"""A SensorConfig from the sim's sensor parameters (aerostat_ros/parameters/sensors.py): names mapped to each
-model's figures, mounts and offsets from base_link (FLU) to the body frame (FRD)."""
+"""A SensorConfig from the sim's sensor parameters (aerostat_ros/sensors/params.py): each model's figures by the
+parameters its fields name, mounts and offsets from base_link (FLU) to the body frame (FRD)."""
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from aerostat_ros.frames import enu_to_ned, flu_to_frd
+from aerostat_ros.param import config_from
 
+from .baro import BaroParams
+from .gnss import GnssParams
+from .imu import ImuParams
+from .mag import MagParams
+from .params import PARAMS
 from .suite import SENSORS, SensorConfig
 
 
@@ -15,33 +19,13 @@ def _frd(values) -> tuple:
 
 
 def config_from_parameters(values: dict, seed_offset: int = 0) -> SensorConfig:
-    """The configuration of a vehicle (vehicle k of a fleet: seed_offset k) from parameter values by name."""
+    """The configuration of a vehicle (vehicle k of a fleet: seed_offset k) from parameter values by name: each
+    sensor's figures by the parameters its fields name (sensors/params.py), mounts from FLU to FRD."""
     v = values
-    c = SensorConfig()
-    imu = replace(c.imu, rate_hz=v["imu_rate_hz"], position_frd_m=_frd(v["imu_position_m"]),
-                  gyro_noise_density_radps_rthz=v["imu_gyro_noise_density"],
-                  accel_noise_density_mps2_rthz=v["imu_accel_noise_density"],
-                  gyro_bias_instability_radps=v["imu_gyro_bias_instability"],
-                  accel_bias_instability_mps2=v["imu_accel_bias_instability"],
-                  bias_correlation_time_s=v["imu_bias_correlation_time_s"],
-                  gyro_random_walk_radps2_rthz=v["imu_gyro_random_walk"],
-                  accel_random_walk_mps3_rthz=v["imu_accel_random_walk"],
-                  gyro_range_radps=v["imu_gyro_range"], accel_range_mps2=v["imu_accel_range"],
-                  scale_error=tuple(v["imu_scale_error"]), misalignment_rad=_frd(v["imu_misalignment_rad"]))
-    gnss = replace(c.gnss, rate_hz=v["gnss_rate_hz"], latency_s=v["gnss_latency_s"],
-                   position_frd_m=_frd(v["gnss_position_m"]), horizontal_sigma_m=v["gnss_horizontal_sigma_m"],
-                   vertical_sigma_m=v["gnss_vertical_sigma_m"], correlation_time_s=v["gnss_correlation_time_s"],
-                   white_sigma_m=v["gnss_white_sigma_m"], velocity_sigma_mps=v["gnss_velocity_sigma_mps"],
-                   satellites=v["gnss_satellites"], hdop=v["gnss_hdop"], vdop=v["gnss_vdop"])
-    baro = replace(c.baro, rate_hz=v["baro_rate_hz"], position_frd_m=_frd(v["baro_position_m"]),
-                   noise_sigma_pa=v["baro_noise_sigma_pa"], drift_sigma_pa=v["baro_drift_sigma_pa"],
-                   drift_correlation_time_s=v["baro_drift_correlation_time_s"],
-                   temperature_sigma_k=v["baro_temperature_sigma_k"])
-    mag = replace(c.mag, rate_hz=v["mag_rate_hz"], noise_sigma_t=v["mag_noise_sigma_t"],
-                  hard_iron_frd_t=_frd(v["mag_hard_iron_t"]), declination_deg=v["mag_declination_deg"])
     enabled = tuple(name for name in SENSORS if v[f"{name}_enabled"])
-    return SensorConfig(imu, gnss, baro, mag, enabled, v["home_lat_deg"], v["home_lon_deg"],
-                        v["sensor_seed"] + seed_offset)
+    return SensorConfig(config_from(ImuParams, PARAMS, v), config_from(GnssParams, PARAMS, v),
+                        config_from(BaroParams, PARAMS, v), config_from(MagParams, PARAMS, v), enabled,
+                        v["home_lat_deg"], v["home_lon_deg"], v["sensor_seed"] + seed_offset)
 
 
 def offset_frd(sensor: str, offset_flu) -> tuple:

@@ -9,7 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerostat_ros.frames import ned_to_geodetic
+from aerostat_ros.param import defaults_from, from_param
 
+from .params import PARAMS, frd
 from .noise import GaussMarkov
 from .truth import Truth, point_position_ned, point_velocity_ned
 
@@ -18,20 +20,21 @@ FIX_3D = 3                       # GPS_FIX_TYPE_3D_FIX
 
 
 @dataclass(frozen=True)
+@defaults_from(PARAMS)
 class GnssParams:
     """A receiver's figures, SI.  u-blox NEO-M9N product summary: 2.0 m CEP horizontal (sigma 1.7 m per axis),
     0.05 m/s velocity, up to 25 Hz; the correlation time, latency and vertical sigma are assumptions."""
-    rate_hz: float = 5.0
-    latency_s: float = 0.1
-    position_frd_m: tuple = (0.0, 0.0, -3.0)      # the antenna, on top of the hull
-    horizontal_sigma_m: float = 1.6               # Gauss-Markov part, per axis
-    vertical_sigma_m: float = 3.0
-    correlation_time_s: float = 60.0
-    white_sigma_m: float = 0.3                    # per axis, on top
-    velocity_sigma_mps: float = 0.05
-    satellites: int = 20
-    hdop: float = 0.9
-    vdop: float = 1.4
+    rate_hz: float = from_param("gnss_rate_hz")
+    latency_s: float = from_param("gnss_latency_s")
+    position_frd_m: tuple = from_param("gnss_position_m", frd)
+    horizontal_sigma_m: float = from_param("gnss_horizontal_sigma_m")
+    vertical_sigma_m: float = from_param("gnss_vertical_sigma_m")
+    correlation_time_s: float = from_param("gnss_correlation_time_s")
+    white_sigma_m: float = from_param("gnss_white_sigma_m")
+    velocity_sigma_mps: float = from_param("gnss_velocity_sigma_mps")
+    satellites: int = from_param("gnss_satellites")
+    hdop: float = from_param("gnss_hdop")
+    vdop: float = from_param("gnss_vdop")
 
 
 @dataclass

@@ -4,37 +4,38 @@ misalignment, and saturation at its range.  Defaults: a TDK ICM-42688-P."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from aerostat_ros.param import defaults_from, from_param
+
+from .params import PARAMS, frd
 from .kernels import IMU_DRAWS, imu_block
 from .noise import GaussMarkov, RandomWalk, sigma_for_bias_instability, white_sigma
 from .truth import Truth, specific_force_frd
 
-G0 = 9.80665
-DEG = math.pi / 180.0
 
 
 @dataclass(frozen=True)
+@defaults_from(PARAMS)
 class ImuParams:
     """An IMU's error figures, SI.  Noise densities from the ICM-42688-P datasheet (DS-000347: gyro 2.8 mdps/sqrt(Hz),
     accelerometer 70 ug/sqrt(Hz)); bias instability, random walk and correlation time are assumptions typical of
     a consumer MEMS part's Allan deviation (docs/sensors.md §3)."""
-    rate_hz: float = 50.0
-    position_frd_m: tuple = (0.3, 0.0, 2.5)                         # its mount, in the body frame
-    gyro_noise_density_radps_rthz: float = 2.8e-3 * DEG             # 4.9e-5 rad/s/sqrt(Hz)
-    accel_noise_density_mps2_rthz: float = 70e-6 * G0               # 6.9e-4 m/s^2/sqrt(Hz)
-    gyro_bias_instability_radps: float = 5.0 * DEG / 3600.0         # 5 deg/h
-    accel_bias_instability_mps2: float = 40e-6 * G0                 # 40 ug
-    bias_correlation_time_s: float = 300.0
-    gyro_random_walk_radps2_rthz: float = 2e-6                      # rate random walk
-    accel_random_walk_mps3_rthz: float = 1e-5
-    gyro_range_radps: float = 2000.0 * DEG                          # +-2000 dps
-    accel_range_mps2: float = 16.0 * G0                             # +-16 g
-    scale_error: tuple = (0.0, 0.0, 0.0)                            # per axis, fraction
-    misalignment_rad: tuple = (0.0, 0.0, 0.0)                       # small rotation of the sensor axes
+    rate_hz: float = from_param("imu_rate_hz")
+    position_frd_m: tuple = from_param("imu_position_m", frd)
+    gyro_noise_density_radps_rthz: float = from_param("imu_gyro_noise_density")
+    accel_noise_density_mps2_rthz: float = from_param("imu_accel_noise_density")
+    gyro_bias_instability_radps: float = from_param("imu_gyro_bias_instability")
+    accel_bias_instability_mps2: float = from_param("imu_accel_bias_instability")
+    bias_correlation_time_s: float = from_param("imu_bias_correlation_time_s")
+    gyro_random_walk_radps2_rthz: float = from_param("imu_gyro_random_walk")
+    accel_random_walk_mps3_rthz: float = from_param("imu_accel_random_walk")
+    gyro_range_radps: float = from_param("imu_gyro_range")
+    accel_range_mps2: float = from_param("imu_accel_range")
+    scale_error: tuple = from_param("imu_scale_error")
+    misalignment_rad: tuple = from_param("imu_misalignment_rad", frd)
 
 
 @dataclass

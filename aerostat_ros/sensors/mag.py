@@ -9,6 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerostat_ros.param import defaults_from, from_param
+
+from .params import PARAMS, frd
 from .truth import Truth
 
 DIPOLE_EQUATOR_FIELD_T = 3.0e-5       # the geomagnetic dipole's field at the equator's surface, about 30 uT
@@ -27,12 +30,13 @@ def dipole_field_ned_t(latitude_deg: float, altitude_m: float = 0.0, declination
 
 
 @dataclass(frozen=True)
+@defaults_from(PARAMS)
 class MagParams:
     """A magnetometer's figures, SI (LIS3MDL: 3.2 mgauss = 0.32 uT RMS noise)."""
-    rate_hz: float = 10.0
-    noise_sigma_t: float = 3.2e-7                     # 3.2 mgauss
-    hard_iron_frd_t: tuple = (2.0e-6, -1.0e-6, 3.0e-6)
-    declination_deg: float = 0.0
+    rate_hz: float = from_param("mag_rate_hz")
+    noise_sigma_t: float = from_param("mag_noise_sigma_t")
+    hard_iron_frd_t: tuple = from_param("mag_hard_iron_t", frd)
+    declination_deg: float = from_param("mag_declination_deg")
 
 
 @dataclass

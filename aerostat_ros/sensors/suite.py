@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from aerostat_ros.parameters.common import HOME_LAT, HOME_LON
+from aerostat_ros.param import defaults_from, from_param
 
 from .baro import Baro, BaroParams
 from .faults import FaultKind, SensorFault, stuck_at, with_offset
@@ -19,6 +19,7 @@ from .gnss import Gnss, GnssParams
 from .imu import Imu, ImuParams
 from .kernels import warm
 from .mag import Mag, MagParams
+from .params import PARAMS
 from .truth import Truth
 
 SENSORS = ("imu", "gnss", "baro", "mag")
@@ -26,16 +27,18 @@ SEED_DOMAIN = 0x5E5        # the sensors' streams differ from the turbulence's o
 
 
 @dataclass(frozen=True)
+@defaults_from(PARAMS)
 class SensorConfig:
-    """Every sensor's figures, which are on, the home position and the seed."""
+    """Every sensor's figures, which are on, the home position and the seed (home and the seed's defaults are their
+    parameters', sensors/params.py)."""
     imu: ImuParams = ImuParams()
     gnss: GnssParams = GnssParams()
     baro: BaroParams = BaroParams()
     mag: MagParams = MagParams()
     enabled: tuple = SENSORS
-    home_lat_deg: float = HOME_LAT.default
-    home_lon_deg: float = HOME_LON.default
-    seed: int = 0
+    home_lat_deg: float
+    home_lon_deg: float
+    seed: int = from_param("sensor_seed")
 
 
 @dataclass

@@ -20,7 +20,10 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Protocol
 
+from aerostat_ros.param import defaults_from
+
 from .pacing import MAX_TICK_S, Pacer, Shortfall
+from .params import STEPPING_PARAMS
 
 CONTROLLER_RESEND_S = 0.2    # controller lock-step: the awaited frame is sent again this often (wall time)
 
@@ -54,15 +57,16 @@ class Fleet(Protocol):
 
 
 @dataclass
+@defaults_from(STEPPING_PARAMS)
 class SteppingConfig:
-    """The parameters that choose the policy and its pace (parameters/sim.py says each)."""
-    publish_rate_hz: float = 50.0
-    clock_rate_hz: float = 100.0
-    real_time_factor: float = 1.0
-    lockstep: bool = False
-    lockstep_steps: int = 1
-    controller_lockstep: bool = False
-    controller_timeout_s: float = 1.0
+    """The parameters that choose the policy and its pace: defaults, units and meanings in sim/params.py."""
+    publish_rate_hz: float
+    clock_rate_hz: float
+    real_time_factor: float
+    lockstep: bool
+    lockstep_steps: int
+    controller_lockstep: bool
+    controller_timeout_s: float
 
 
 class Stepper:
