@@ -137,21 +137,26 @@ def offboard_port(k: int) -> int:
 
 
 def _file_parameter(params_dir, planned: PlannedNode, name: str):
-    """A parameter of a planned process: its own, else its parameter file's (None when neither sets it)."""
+    """A parameter of a planned process as it will start: its own, else its parameter file's, else its table's
+    default (None for a name the node's table lacks)."""
     if name in planned.parameters:
         return planned.parameters[name]
     import yaml
 
+    from aerostat_ros.param import by_name
+    from aerostat_ros.parameters import table_of
+
     try:
         data = yaml.safe_load((params_dir / planned.node.params_file).read_text()) or {}
     except (OSError, yaml.YAMLError):
-        return None
+        data = {}
     for key, section in data.items():
         if key.endswith(planned.node.name) and isinstance(section, dict):
             value = (section.get("ros__parameters") or {}).get(name)
             if value is not None:
                 return value
-    return None
+    p = by_name(table_of(planned.node.name)).get(name)
+    return p.default if p is not None else None
 
 
 def _link_hint(link: str) -> str:

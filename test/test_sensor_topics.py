@@ -91,8 +91,9 @@ def test_rates_faults_and_bad_values_set_live(probe, start_node):
     for name, value, says in (("imu_rate_hz", 500.0, "physics_rate_hz"), ("imu_position_m", [0.0, 1.0], "3 numbers"),
                               ("imu_position_m", [0.0, math.nan, 0.0], "finite"),
                               ("gnss_fault_offset", [1e9, 0.0, 0.0], "within"),
-                              ("gnss_fault", "bias", "takes dropout, stuck, jump"),
-                              ("baro_fault", "melt", "unknown fault"), ("mag_rate_hz", math.inf, "")):
+                              ("gnss_fault", "bias", "one of '', 'dropout', 'stuck', 'jump'; got 'bias'"),
+                              ("baro_fault", "melt", "one of '', 'dropout', 'stuck', 'bias'; got 'melt'"),
+                              ("mag_rate_hz", math.inf, "")):
         result = set_params(probe, **{name: value})[0]
         assert not result.successful and says in result.reason, (name, result.reason)
     # a rate set live, a sensor switched off, a GNSS dropout for 1 s and a jump

@@ -13,18 +13,11 @@ from pathlib import Path
 
 from aerostat_ros import contract
 from aerostat_ros.param import markdown_table
-from aerostat_ros.parameters import allocator, bridge, controller, estimator, recorder, sim, viewer
+from aerostat_ros.parameters import MODULES, bridge, table_of
 
 # node -> (its executable, its parameter table), in the order the page shows them
-NODES = {
-    "aerostat_sim": ("aerostat_sim", sim.PARAMS),
-    "aerostat_allocator": ("aerostat_allocator", allocator.PARAMS),
-    "aerostat_estimator": ("aerostat_estimator", estimator.PARAMS),
-    "aerostat_controller": ("aerostat_controller", controller.PARAMS),
-    "aerostat_mavlink_bridge": ("aerostat_mavlink_bridge", bridge.PARAMS),
-    "aerostat_viewer": ("aerostat_viewer", viewer.PARAMS),
-    "aerostat_recorder": ("aerostat-record", recorder.PARAMS),
-}
+EXECUTABLES = {"aerostat_recorder": "aerostat-record"}
+NODES = {node: (EXECUTABLES.get(node, node), table_of(node)) for node in MODULES}
 DEFAULT_PATH = Path(__file__).resolve().parents[2] / "docs" / "ros_interface.md"
 
 
