@@ -204,7 +204,7 @@ def test_every_module_and_public_class_says_what_it_is_for(tmp_path):
 
 
 # state with one owner: (the attribute chain's tail, the one module that may assign it)
-OWNED = ((("telemetry", "armed"), "aerostat_ros/mavlink/vehicle.py"),
+OWNED = ((("telemetry", "armed"), "aerostat_ros/mavlink/arming.py"),
          (("nav", None), "aerostat_ros/control/navigator.py"))
 
 
@@ -220,7 +220,7 @@ def _chain(node) -> list:
 
 def ownership_violations(root: Path) -> list:
     """'file:line: sets x.y' for each assignment to owned state outside its owner: the vehicle's armed state
-    (``telemetry.armed``, the facade's armed_answered and take_sim_armed) and the navigator's inputs (any
+    (``telemetry.armed``, mavlink/arming.py's Arming) and the navigator's inputs (any
     ``nav.<attr>``: its methods set them)."""
     out = []
     for path in sorted((root / PACKAGE).rglob("*.py")):
@@ -244,7 +244,7 @@ def test_armed_and_the_navigators_inputs_each_have_one_owner():
 
 def test_setting_owned_state_from_outside_is_caught(tmp_path):
     write(tmp_path, {"mavlink/commands.py": "def f(v):\n    v.telemetry.armed = True\n    v.nav.rally = ()\n",
-                     "mavlink/vehicle.py": "def g(self):\n    self.telemetry.armed = False\n"})
+                     "mavlink/arming.py": "def g(self):\n    self.telemetry.armed = False\n"})
     assert ownership_violations(tmp_path) == [
-        "aerostat_ros/mavlink/commands.py:2: sets v.telemetry.armed (its owner is aerostat_ros/mavlink/vehicle.py)",
+        "aerostat_ros/mavlink/commands.py:2: sets v.telemetry.armed (its owner is aerostat_ros/mavlink/arming.py)",
         "aerostat_ros/mavlink/commands.py:3: sets v.nav.rally (its owner is aerostat_ros/control/navigator.py)"]

@@ -169,7 +169,7 @@ def fly(v, clock, seconds, speed=2.0, dt=0.5):
 def test_auto_flies_the_uploaded_mission_reporting_each_item_then_rtl_brings_it_home():
     v, clock, actions = make_vehicle()
     pose(v, 0.0)
-    v.armed_answered(True)
+    v.arming.answered(True)
     assert upload(v, square()) == mav.MAV_MISSION_ACCEPTED
     (ack,) = command(v, mav.MAV_CMD_MISSION_START, 0, 3)
     assert ack.result == mav.MAV_RESULT_ACCEPTED and v.mode == 5
@@ -211,7 +211,7 @@ def test_item_0_is_home_in_ardupilots_convention_and_flown_in_px4s():
     got = download(v)
     assert [g[0] for g in got] == [0, 1, 2] and got[0][2:4] == latlon(0.0, 0.0)      # home, not 0, 0
     assert got[1][2:4] == latlon(30.0, 0.0)
-    v.armed_answered(True)
+    v.arming.answered(True)
     (ack,) = command(v, mav.MAV_CMD_MISSION_START, 0, 2)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     reached, current = [], set()
@@ -227,7 +227,7 @@ def test_mission_start_and_auto_need_what_they_need():
     pose(v, 0.0)
     (ack,) = command(v, mav.MAV_CMD_MISSION_START, 0, 0)
     assert ack.result == mav.MAV_RESULT_DENIED                      # disarmed
-    v.armed_answered(True)
+    v.arming.answered(True)
     (ack,) = command(v, mav.MAV_CMD_MISSION_START, 0, 0)
     assert ack.result == mav.MAV_RESULT_DENIED                      # no mission
     upload(v, square())
@@ -245,7 +245,7 @@ def test_mission_start_and_auto_need_what_they_need():
 def test_reposition_as_qgroundcontrol_and_mavsdk_send_it_and_bad_ones_refused():
     v, clock, _ = make_vehicle()
     pose(v, 0.0)
-    v.armed_answered(True)
+    v.arming.answered(True)
     x, y = latlon(100.0, 0.0)
 
     def reposition(frame, flags, x, y, z, yaw=math.nan, speed=-1.0):
@@ -273,7 +273,7 @@ def test_reposition_as_qgroundcontrol_and_mavsdk_send_it_and_bad_ones_refused():
 def test_position_and_velocity_targets_follow_the_type_mask_and_the_mode():
     v, clock, _ = make_vehicle()
     pose(v, 0.0)
-    v.armed_answered(True)
+    v.arming.answered(True)
     vel_only = 0x05C7              # velocity + yaw rate (MAVSDK offboard velocity)
     pos_only = 0x0DF8
 
@@ -307,7 +307,7 @@ def test_the_gcs_failsafe_shows_in_heartbeat_and_status_text_and_the_fence_in_sy
     v.config.nav.fs_gcs_enable, v.config.nav.fs_gcs_timeout_s = 1, 5.0
     v.config.nav.fence_enable, v.config.nav.fence_radius_m = True, 50.0
     pose(v, 0.0)
-    v.armed_answered(True)
+    v.arming.answered(True)
     send(v, mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
     command(v, mav.MAV_CMD_DO_SET_MODE, 1, 3)
     clock.t += 5.5
@@ -332,7 +332,7 @@ def test_the_gcs_failsafe_shows_in_heartbeat_and_status_text_and_the_fence_in_sy
 def test_land_zeroes_thrust_and_disarms():
     v, _, actions = make_vehicle()
     pose(v, 0.0)
-    v.armed_answered(True)
+    v.arming.answered(True)
     (ack,) = command(v, mav.MAV_CMD_NAV_LAND)
     assert ack.result == mav.MAV_RESULT_ACCEPTED and v.mode == 0 and v.nav.guidance == IdleSetpoint(stop=True)
     texts = [m.text for m in v.due() if m.get_type() == "STATUSTEXT"]

@@ -766,3 +766,19 @@ def test_a_sim_falling_behind_and_a_stale_controller_are_told_once_with_a_health
     v.intake.take_loop_status("controller", {"stale": "false"})
     assert texts() == [(mav.MAV_SEVERITY_INFO, "Controller: odometry back")]
     assert status().onboard_control_sensors_health & CONTROL_BITS == CONTROL_BITS
+
+
+def test_an_arm_answer_is_trusted_over_an_older_latched_sample_for_the_hold_then_the_sim_is():
+    from aerostat_ros.mavlink.arming import ARMED_HOLD_S, Arming
+    from aerostat_ros.mavlink.telemetry import Telemetry
+
+    clock, telemetry = Clock(), Telemetry()
+    arming = Arming(telemetry, clock)
+    arming.take_sim(True)
+    assert telemetry.armed                                   # no answer yet: the sim's sample is the state
+    arming.answered(False)
+    arming.take_sim(True)                                    # the latched sample from before the disarm
+    assert not telemetry.armed
+    clock.t += ARMED_HOLD_S + 0.01
+    arming.take_sim(True)                                    # after the hold, the sim is believed again
+    assert telemetry.armed

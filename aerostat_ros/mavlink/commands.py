@@ -45,6 +45,7 @@ class CommandTarget(Protocol):
     actions: object                  # Actions: arm and reset, answered later
     mode: int                        # the custom mode now
     telemetry_fresh: bool
+    arming: object                   # Arming: the armed state's owner (an accepted arm or disarm goes there)
 
     def status_text(self, text: str, severity=None): ...
     def refusal(self, kind: str, text: str): ...
@@ -57,7 +58,6 @@ class CommandTarget(Protocol):
     def deny_mode(self, denied) -> int: ...
     def prearm_failure(self) -> str: ...
     def geodetic(self, ned_m): ...
-    def armed_answered(self, armed: bool): ...
 
 
 class Commands:
@@ -117,7 +117,7 @@ class Commands:
 
         def done(result, text=""):
             if result == mav.MAV_RESULT_ACCEPTED:
-                v.armed_answered(arm)          # the heartbeat shows it at once
+                v.arming.answered(arm)         # the heartbeat shows it at once
             elif text:
                 v.status_text(text, mav.MAV_SEVERITY_ERROR)
             ack(reply, msg, mav.MAV_CMD_COMPONENT_ARM_DISARM, result)

@@ -31,6 +31,7 @@ from aerostat_ros.param import defaults_from
 from . import guided
 from . import messages as build
 from . import mavlink2 as mav
+from .arming import Arming
 from .commands import Commands
 from .component_info import MSG_ID_COMPONENT_METADATA, ComponentInformation
 from .ftp import FtpServer
@@ -55,7 +56,6 @@ REFUSAL_TEXT_PERIOD_S = 5.0      # a stream of refused targets gets one STATUSTE
 SEVERITY = {"info": mav.MAV_SEVERITY_INFO, "notice": mav.MAV_SEVERITY_NOTICE, "warning": mav.MAV_SEVERITY_WARNING,
             "critical": mav.MAV_SEVERITY_CRITICAL}
 STALE_TELEMETRY_S = 2.0
-ARMED_HOLD_S = 1.5        # after an arm answer, it is trusted over a sim armed sample that may be older
 
 
 @dataclass
@@ -132,7 +132,7 @@ class Vehicle:
         self.clock = clock or time.monotonic             # every interval and time-out here
         self.unix_clock = unix_clock or time.time        # SYSTEM_TIME's Unix time only
         self.telemetry = Telemetry()
-        self._armed_answer_at = -math.inf         # when the sim last accepted an arm or disarm (this clock)
+        self.arming = Arming(self.telemetry, self.clock)     # the armed state's one owner
         self.truth = Telemetry()                  # the simulator's truth (SIM_STATE); the same poses on the truth
         self.sensors = SensorTelemetry(self.clock)
         self.estimator = EstimatorTelemetry(self.clock, config.state_source == "estimate")
@@ -238,22 +238,10 @@ class Vehicle:
 
     def _disarm_done(self, result, text=""):
         if result == mav.MAV_RESULT_ACCEPTED:
-            self.armed_answered(False)
+            self.arming.answered(False)
             self.status_text("LAND: thrust off, disarmed", mav.MAV_SEVERITY_NOTICE)
         else:
             self.status_text(f"LAND: disarm failed: {text}", mav.MAV_SEVERITY_CRITICAL)
-
-    # --- armed: this facade owns it; the sim's answers and its latched topic come in here ---------------------
-    def armed_answered(self, armed: bool):
-        """The sim accepted an arm or disarm: the heartbeat shows it at once, and for ARMED_HOLD_S the answer is
-        trusted over the sim's latched armed sample (which may still be the older one)."""
-        self.telemetry.armed = bool(armed)
-        self._armed_answer_at = self.clock()
-
-    def take_sim_armed(self, armed: bool):
-        """The sim's armed topic: the vehicle's armed state, unless an arm answer just in is newer."""
-        if self.clock() - self._armed_answer_at > ARMED_HOLD_S:
-            self.telemetry.armed = bool(armed)
 
     # --- state ----------------------------------------------------------------------------------------------
     @property

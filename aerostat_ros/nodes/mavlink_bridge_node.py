@@ -282,7 +282,7 @@ class MavlinkBridgeNode(CheckedParameters, Node):
             self.vehicle.intake.take_loop_status(LOOP_STATUSES[st.name], values)
 
     def _on_sim_armed(self, msg):
-        self.vehicle.take_sim_armed(msg.data)
+        self.vehicle.arming.take_sim(msg.data)
 
     def _on_sim_fault(self, msg):
         self.vehicle.intake.take_sim_fault(msg.data)
