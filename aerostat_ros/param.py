@@ -106,14 +106,14 @@ def _param_of(table: dict, name: str, prefix: str, metadata=None):
     return table.get(prefix + name) or table.get(name)
 
 
-def _field_value(value, convert, like):
-    """A parameter's value as its field keeps it: converted, and an array as a tuple where the field's default is
-    one (or where it is converted)."""
+def _field_value(value, convert):
+    """A parameter's value as its field keeps it: converted, and an array (a ROS list, a numpy array) as a tuple, so
+    that a frozen config stays hashable and equal to its defaults."""
     if convert is not None:
         value = convert(value)
-    if isinstance(value, list) or (convert is not None and hasattr(value, "tolist")):
-        value = tuple(value.tolist() if hasattr(value, "tolist") else value)
-    return tuple(value) if isinstance(value, list) and isinstance(like, tuple) else value
+    if hasattr(value, "tolist"):
+        value = value.tolist()
+    return tuple(value) if isinstance(value, list) else value
 
 
 def defaults_from(table, prefix: str = ""):
@@ -133,7 +133,7 @@ def defaults_from(table, prefix: str = ""):
                 raise ValueError(f"{cls.__name__}.{name}: no parameter {metadata['param']!r} in the table")
             if p is None:
                 continue
-            value = _field_value(p.default, metadata.get("convert") if metadata else None, ())
+            value = _field_value(p.default, metadata.get("convert") if metadata else None)
             if isinstance(own, Field):
                 own.default = value
             elif own is MISSING:
@@ -146,8 +146,7 @@ def config_from(cls, table, values: dict | None = None, prefix: str = "", **give
     """A config dataclass from a parameter table: each field takes the value of the parameter of its name (or of
     ``prefix`` + its name, or the one ``from_param`` names), from ``values`` where it is there, else that
     parameter's default, converted as the field says; ``given`` sets other fields (those no parameter holds).  A
-    field without a parameter and not given keeps its own default.  An array becomes a tuple where the field's
-    default is one."""
+    field without a parameter and not given keeps its own default.  An array becomes a tuple."""
     if not is_dataclass(cls):
         raise TypeError(f"{cls!r} is not a dataclass")
     params, values = by_name(table), values or {}
@@ -158,7 +157,7 @@ def config_from(cls, table, values: dict | None = None, prefix: str = "", **give
             continue
         p = _param_of(params, f.name, prefix, f.metadata)
         if p is not None:
-            out[f.name] = _field_value(values.get(p.name, p.default), f.metadata.get("convert"), f.default)
+            out[f.name] = _field_value(values.get(p.name, p.default), f.metadata.get("convert"))
     unknown = set(given) - {f.name for f in fields(cls)}
     if unknown:
         raise TypeError(f"{cls.__name__} has no field {sorted(unknown)}")
@@ -173,7 +172,7 @@ def replaced(config, table, changes: dict, prefix: str = ""):
     for f in fields(config):
         p = _param_of(params, f.name, prefix, f.metadata)
         if p is not None and p.name in changes:
-            new[f.name] = _field_value(changes[p.name], f.metadata.get("convert"), f.default)
+            new[f.name] = _field_value(changes[p.name], f.metadata.get("convert"))
     return replace(config, **new)
 
 
@@ -185,7 +184,7 @@ def apply_changes(config, table, changes: dict, prefix: str = "") -> list:
     for f in fields(config):
         p = _param_of(params, f.name, prefix, f.metadata)
         if p is not None and p.name in changes:
-            setattr(config, f.name, _field_value(changes[p.name], f.metadata.get("convert"), f.default))
+            setattr(config, f.name, _field_value(changes[p.name], f.metadata.get("convert")))
             taken.append(p.name)
     return taken
 
