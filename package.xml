@@ -30,9 +30,9 @@
   <exec_depend>python3-tqdm</exec_depend>
   <!-- Runtime imports with no rosdep key we can vouch for, pinned in requirements.txt and declared in setup.py's
        install_requires (pip installs them): ambiance (ISA atmosphere), pymavlink (the MAVLink bridge),
-       pymap3d (NED <-> geodetic for the ground station), dask and distributed (study sweeps on a cluster),
-       mcap and mcap_ros2 (recording runs, aerostat-plot), foxglove (foxglove-sdk: the live view),
-       gymnasium (the reinforcement-learning environments, aerostat_ros.gym).
+       dask and distributed (study sweeps on a cluster), mcap and mcap_ros2 (recording runs, aerostat-plot),
+       foxglove (foxglove-sdk: the live view), gymnasium (the reinforcement-learning environments,
+       aerostat_ros.gym), pvlib (the sun's position, aerostat_ros.energy).
        test_packaging keeps this list and the imports equal. -->
 
   <test_depend>python3-pytest</test_depend>

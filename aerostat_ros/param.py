@@ -27,6 +27,7 @@ class Param:
     read_only: bool = False
     mavlink_id: str | None = None
     choices: tuple | None = None
+    min_size: int | None = None       # a double array of any size from this (a curve), not only its default's
 
     def __post_init__(self):
         kind = self.kind           # a default of a type no ROS parameter has fails here, naming it
@@ -68,7 +69,10 @@ class Param:
         if self.kind != "double_array":
             return ""
         values = list(value) if hasattr(value, "__len__") and not isinstance(value, (str, bytes)) else None
-        if values is None or len(values) != len(self.default):
+        if self.min_size is not None:
+            if values is None or len(values) < self.min_size:
+                return f"takes at least {self.min_size} numbers, got {value!r}"
+        elif values is None or len(values) != len(self.default):
             return f"takes {len(self.default)} numbers, got {value!r}"
         if not all(isinstance(v, float) and (self.low is None or self.low <= v <= self.high) and v == v
                    and abs(v) != float("inf") for v in values):

@@ -204,6 +204,39 @@ topics:
     fields:
       magnetic_field: {unit: T, meaning: "the Earth field at home (a dipole for its latitude) in mag_link (FLU), with hard iron and noise"}
       magnetic_field_covariance: {unit: T^2, meaning: "diagonal: its noise"}
+  power_battery:
+    name: power/battery
+    type: sensor_msgs/msg/BatteryState
+    direction: publish
+    rate: power_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      voltage: {unit: V, meaning: "terminal voltage: the open-circuit voltage of the state of charge, plus current x internal resistance (docs/energy.md §4)"}
+      current: {unit: A, meaning: "at the terminals, negative discharging (REP: BatteryState)"}
+      charge: {unit: Ah, meaning: "charge left (coulomb counting)"}
+      capacity: {unit: Ah, meaning: "charge when full (battery_capacity_wh over the curve's mean voltage); design_capacity the same"}
+      percentage: {unit: "0..1", meaning: "state of charge"}
+      power_supply_status: {meaning: "CHARGING, DISCHARGING, NOT_CHARGING or FULL"}
+      power_supply_technology: {meaning: "LIPO (the curve is ArduPilot SITL's LiPo table)"}
+      cell_voltage: {unit: V, meaning: "each series cell's voltage (the pack's over the cells)"}
+  power_sun:
+    name: power/sun
+    type: geometry_msgs/msg/Vector3Stamped
+    direction: publish
+    frame: base_link
+    rate: power_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      vector: {unit: "-", meaning: "unit vector toward the sun in base_link (FLU), from NREL's SPA at the vehicle's place and UTC time (start_time_utc + sim time); below the visible horizon too"}
+  power_flow:
+    name: power/flow
+    type: std_msgs/msg/Float64MultiArray
+    direction: publish
+    rate: power_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      layout.dim: {meaning: "one dimension, its label the names of data's elements in order, comma-separated"}
+      data: {unit: "W, W/m^2, deg, s", meaning: "solar_w (out of the tracker), hotel_w, thrusters_w, battery_w (> 0 charging), curtailed_w, unserved_w, available_w (what the thrusters may draw), thrust_scale (0..1), sun_elevation_deg, direct_w_m2, utc_s (Unix time)"}
   diagnostics:
     name: /diagnostics
     type: diagnostic_msgs/msg/DiagnosticArray
@@ -211,7 +244,7 @@ topics:
     rate: 1.0
     qos: {reliability: reliable, depth: 10}
     fields:
-      status: {meaning: "one status 'aerostat_sim': physics_rate_hz, step_overruns, command_stale, tension_margin_n, fault"}
+      status: {meaning: "per vehicle 'aerostat_sim': physics_rate_hz, step_overruns, command_stale, tension_margin_n, fault; 'aerostat_sim/sensors'; 'aerostat_sim/power': state of charge, the power flows, the thrust limit and the energy counters"}
   tf:
     name: /tf
     type: tf2_msgs/msg/TFMessage

@@ -21,6 +21,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from aerostat_ros import contract
+from aerostat_ros.energy.config import energy_config_from, value_refusal as energy_refusal
+from aerostat_ros.energy.params import NAMES as ENERGY_NAMES
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.wind import WindConfig
@@ -67,6 +69,11 @@ class AerostatSimNode(CheckedParameters, Node):
         self.fleet = bool(p["vehicles"])
         self.wind_values = {k: p[k] for k in WIND_PARAMS + ("wind_input_timeout_s",)}
         self.sensor_values = {k: p[k] for k in sensor_params.NAMES}
+        self.energy_values = {k: p[k] for k in ENERGY_NAMES}
+        try:
+            self.energy = energy_config_from(self.energy_values)
+        except ValueError as exc:
+            raise ParameterError("energy", str(exc)) from None
         for name in sensor_params.NAMES:
             reason = self._refusal(name, p[name])
             if reason:
@@ -111,7 +118,7 @@ class AerostatSimNode(CheckedParameters, Node):
     def _make_vehicle(self, spec: VehicleSpec, index: int) -> VehicleSim:
         p = {name: self.get_parameter(name).value for name in ("physics_rate_hz", "command_timeout_s", "start_armed")}
         return VehicleSim(self, spec, p["physics_rate_hz"], p["command_timeout_s"], p["start_armed"], self.fleet,
-                          index, self.wind_values, self.sensor_values)
+                          index, self.wind_values, self.sensor_values, self.energy)
 
     # --- the vehicles, as the standard simulator interface sees them (nodes/sim_interfaces.py) ---------------------
     def vehicle(self, name: str):
@@ -247,6 +254,16 @@ class AerostatSimNode(CheckedParameters, Node):
                     v.configure_sensors(values)
             for name, fault in made:
                 self._apply_fault(name, fault)
+        energy = {prm.name: prm.value for prm in changes if prm.name in ENERGY_NAMES}
+        if energy:
+            values = {**self.energy_values, **energy}
+            try:
+                config = energy_config_from(values, changed=energy)
+            except ValueError as exc:
+                return SetParametersResult(successful=False, reason=f"energy refused: {exc}")
+            self.energy_values, self.energy = values, config
+            for v in self.vehicles:
+                v.configure_power(config)
         stepping = {prm.name: prm.value for prm in changes if prm.name in STEPPING and not STEPPING[prm.name].read_only}
         if stepping:
             period = self.stepper.tick_period_s()
@@ -269,6 +286,8 @@ class AerostatSimNode(CheckedParameters, Node):
             if name.endswith("_rate_hz") and value > 1.0 / self.dt:
                 return f"{name} must not exceed physics_rate_hz ({1.0 / self.dt:g})"
             return ""
+        if name in ENERGY_NAMES:
+            return energy_refusal(name, value)        # a curve with its other half: energy_config_from, merged
         if name == "publish_rate_hz" and value > 1.0 / self.dt:
             return f"publish_rate_hz must not exceed physics_rate_hz ({1.0 / self.dt:g})"
         if name == "real_time_factor" and 0.0 < value < MIN_REAL_TIME_FACTOR:
@@ -403,6 +422,7 @@ class AerostatSimNode(CheckedParameters, Node):
             if short:
                 raise_level(st, "warn", f"falling behind: real-time factor {achieved:.2f} of {wanted:g}")
         msg.status += [v.sensor_outputs.diagnostic_status(v.name, v.engine.t_s) for v in self.vehicles]
+        msg.status += [v.power_outputs.diagnostic_status(v.name) for v in self.vehicles]
         self.pub_diag.publish(msg)
 
 

@@ -20,7 +20,10 @@ from aerostat_ros.nodes import cdr
 from aerostat_ros.nodes.diagnostics import diagnostic_status
 from aerostat_ros.nodes.guard import ThrottledLog
 from aerostat_ros.nodes.topics import prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
+from aerostat_ros.nodes.sim_power import PowerOutputs
 from aerostat_ros.nodes.sim_sensors import SensorOutputs
+from aerostat_ros.energy.config import EnergyConfig
+from aerostat_ros.energy.system import PowerSystem
 from aerostat_ros.sensors.config import config_from_parameters
 from aerostat_ros.sensors.suite import SensorSuite
 from aerostat_ros.sim.engine import CommandRejected, SimEngine, WindRejected
@@ -79,7 +82,8 @@ class VehicleSim:
     the node's namespace, or its own in a fleet)."""
 
     def __init__(self, node: VehicleHost, spec: VehicleSpec, physics_rate_hz, command_timeout_s, start_armed,
-                 fleet: bool, index: int = 0, wind_values: dict = None, sensor_values: dict = None):
+                 fleet: bool, index: int = 0, wind_values: dict = None, sensor_values: dict = None,
+                 energy: EnergyConfig | None = None):
         self.node = node
         self.spec = spec
         self.fleet = fleet
@@ -91,6 +95,11 @@ class VehicleSim:
         self.sensors = SensorSuite(config_from_parameters(sensor_values, index), spec.params.altitude_m,
                                    spec.params.gravity_mps2)
         self.engine.attach_sensors(self.sensors)
+        p = spec.params
+        self.power = PowerSystem(energy if energy is not None else EnergyConfig(), p.hull_semi_axis_a_m,
+                                 p.hull_semi_axis_c_m, p.derived.density_kgpm3,
+                                 (sensor_values["home_lat_deg"], sensor_values["home_lon_deg"], p.altitude_m))
+        self.engine.attach_power(self.power)
         self.name = spec.namespace or vehicle_name(node)
         self.namespace = spec.namespace if spec.namespace is not None else node.get_namespace().strip("/")
         self.frame_prefix = spec.frame_prefix
@@ -317,6 +326,7 @@ class VehicleSim:
         odom_frame, body = prefixed(fp, t["odom"].frame), prefixed(fp, t["odom"].child_frame)
         self.w_tf = cdr.tf_message([(odom_frame, body), (body, prefixed(fp, self.contract.frames["nacelle"]))])
         self.sensor_outputs = SensorOutputs(self.sensors, self.contract, fp, self.pubs)
+        self.power_outputs = PowerOutputs(self.power, self.contract, fp, self.pubs, self.log, self.name)
         self.w_tf_static = cdr.tf_message([(body, prefixed(fp, name)) for name in THRUSTER_NAMES]
                                           + [(body, frame) for frame, _ in self.sensor_outputs.static_transforms()])
 
@@ -336,6 +346,10 @@ class VehicleSim:
         self.sensors.configure(config_from_parameters(values, self.index), self.engine.t_s)
         self.sensor_outputs.covariances()
         self.publish_static_transforms()
+
+    def configure_power(self, config: EnergyConfig):
+        """The energy parameters' figures from now (the state of charge kept)."""
+        self.power.configure(config)
 
     def _set_covariance(self, flag):
         """Odometry covariance: a small diagonal (ground truth); a held state after a model fault is flagged as the
@@ -402,6 +416,7 @@ class VehicleSim:
         th.set("velocity", *a.tilt_rate_radps.tolist())
         th.set("effort", *a.thrust_n.tolist())
         pubs["thruster_state"].publish(th.data())
+        self.power_outputs.publish()
         # the sensors last: the estimator answers their IMU sample, so the frame's swing and the rest are out first
         # and a controller on the estimate has them when its estimate comes (the lock-step stays repeatable)
         self.sensor_outputs.publish(e.t_s)

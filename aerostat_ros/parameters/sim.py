@@ -1,9 +1,11 @@
 """The aerostat_sim node's parameters (docs/ros_interface.md shows them; those with a MAVLink id are the SIM_*
 parameters a ground station sees through the bridge): its own, the stepper's (aerostat_ros/sim/params.py) and the
-sensors' (aerostat_ros/sensors/params.py), then the frame prefix and the model."""
+sensors' (aerostat_ros/sensors/params.py), the energy models' (aerostat_ros/energy/params.py), then the frame prefix
+and the model."""
 
 from aerostat_ros.param import Param
 
+from aerostat_ros.energy.params import PARAMS as ENERGY
 from aerostat_ros.param import by_name
 from aerostat_ros.sim.params import STEPPING_PARAMS
 
@@ -57,7 +59,7 @@ PARAMS = (
     Param("vehicles", [], "a fleet in this one sim: entries NAMESPACE[:PRESET_OR_YAML][@EAST,NORTH[,UP]], each "
           "vehicle's topics and services under /NAMESPACE and its frames prefixed NAMESPACE/; empty = one vehicle "
           "in the node's own namespace", read_only=True),
-) + SENSORS + FRAME + MODEL
+) + SENSORS + ENERGY + FRAME + MODEL
 
 # the parameters that make the wind (docs/simulator.md), settable while the sim runs
 WIND = ("wind_speed_mps", "wind_from_deg", "wind_up_mps", "wind_file", "wind_turbulence_level",

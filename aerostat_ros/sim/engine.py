@@ -13,7 +13,7 @@ from aerostat_ros.model.actuators import ThrusterActuators
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import AerostatParams
-from aerostat_ros.model.state import AUX_SIZE, AUX_TENSION, WRENCH_SIZE, Z_D, zero_state
+from aerostat_ros.model.state import AUX_SIZE, AUX_TENSION, EULER, POSITION, VELOCITY, WRENCH_SIZE, Z_D, zero_state
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, THRUSTER_NAMES, TILT_RANGE_RAD
 from aerostat_ros.model.wind import MAX_WIND_MPS, OneMinusCosineGust, WindConfig, WindField, build_wind_field
 from aerostat_ros.validation import checked_vector
@@ -68,6 +68,7 @@ class SimEngine:
         self.wind_config = wind if wind is not None else WindConfig(mean_ned_mps=params.wind_ned_mps)
         self.wind_input_timeout_s = wind_input_timeout_s
         self.sensors = None
+        self.power = None
         self.reset()
         self._compile_kernel()
 
@@ -86,6 +87,13 @@ class SimEngine:
         self.sensors = suite
         suite.reset(self.t_s)
 
+    def attach_power(self, system):
+        """A power system (aerostat_ros.energy.system.PowerSystem) stepped on this engine's clock: each of its steps
+        sees the state at its instant, and the thrust limit it leaves scales the thrust commanded until the next."""
+        self.power = system
+        system.reset()
+        system.restart_clock(self.t_s)
+
     # --- lifecycle ---------------------------------------------------------------------------------------
     def reset(self, keep_time: bool = False):
         """Back to the initial state, disarmed unless start_armed; keep_time leaves sim time running (a vehicle
@@ -96,6 +104,7 @@ class SimEngine:
             self.steps = 0
         self.actuators.reset()
         self.thrust_cmd_n = np.zeros(THRUSTER_COUNT)
+        self.thrust_wanted_n = np.zeros(THRUSTER_COUNT)    # the thrust the commands ask for now, before a limit
         self.tilt_cmd_rad = np.zeros(THRUSTER_COUNT)
         self.last_command_t_s = -math.inf
         self.armed = self.start_armed
@@ -112,6 +121,9 @@ class SimEngine:
         self._refresh_outputs()
         if self.sensors is not None:
             self.sensors.reset(self.t_s)
+        if self.power is not None:
+            self.power.reset()
+            self.power.restart_clock(self.t_s)
 
     def start_at(self, steps: int):
         """Join a clock that has run ``steps`` physics steps (a vehicle spawned into a running sim): its time, its
@@ -121,6 +133,8 @@ class SimEngine:
         self._build_wind()
         if self.sensors is not None:
             self.sensors.reset(self.t_s)
+        if self.power is not None:
+            self.power.restart_clock(self.t_s)
 
     def restart_clock(self):
         """Sim time back to 0 with the state kept (a reset of time alone): the commands, wind inputs and gusts of
@@ -295,6 +309,11 @@ class SimEngine:
             self._sample_sensors()
             stale = self.command_stale
             thrust = self.thrust_cmd_n if (self.armed and not stale) else np.zeros(THRUSTER_COUNT)
+            self.thrust_wanted_n = thrust
+            if self.power is not None:
+                self._step_power()
+                if self.power.thrust_scale < 1.0:            # the energy left limits the thrust drawn
+                    thrust = thrust * self.power.thrust_scale
             chunk = 1
             if self.actuators.settled(thrust, self.tilt_cmd_rad):
                 # nothing changes but the state until the watchdog fires: step the chunk in the kernel at once
@@ -307,7 +326,9 @@ class SimEngine:
                 self.actuators.step(thrust, self.tilt_cmd_rad, self.dt)      # stale: thrust to zero, tilt held
                 self.wrench = self.actuators.wrench()
             due_s = self.sensors.next_due_s if self.sensors is not None else math.inf
-            if due_s < math.inf:                   # the chunk ends at the next sample due
+            if self.power is not None:
+                due_s = min(due_s, self.power.next_due_s)
+            if due_s < math.inf:                   # the chunk ends at the next sample or power step due
                 chunk = max(1, min(chunk, math.ceil((due_s - self.t_s) / self.dt - 1e-6)))
             fresh = self.wind_input_fresh
             if fresh:                              # an external wind holds until it goes stale
@@ -333,8 +354,17 @@ class SimEngine:
             done += steps
             self._wind_accel = (series[-1] - series[-2]) / self.dt     # over the last step (§19.5)
         self._sample_sensors()
+        if self.power is not None and self.fault is None:
+            self._step_power()
         self.counters.steps += done
         return done
+
+    def _step_power(self):
+        """The power system's step due now, if one is: the state at this instant, the thrust wanted now."""
+        if self.power.next_due_s <= self.t_s + 1e-9:
+            x, a = self.x, self.actuators
+            self.power.step(self.t_s, x[POSITION], x[EULER], x[VELOCITY], self.wind_ned_mps, a.thrust_n, a.tilt_rad,
+                            self.thrust_wanted_n)
 
     def _sample_sensors(self):
         if self.sensors is not None and self.fault is None and self.sensors.next_due_s <= self.t_s + 1e-9:
