@@ -30,6 +30,9 @@ topics:
   wind:
     ref: aerostat_sim/wind
     direction: subscribe
+  power_battery:
+    ref: aerostat_sim/power_battery
+    direction: subscribe
   imu:
     ref: aerostat_sim/imu
     direction: subscribe

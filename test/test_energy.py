@@ -358,6 +358,19 @@ def test_a_battery_with_charge_leaves_the_thrust_alone():
     assert engine.power.report.thrusters_w > 0.0
 
 
+def test_an_unlimited_bus_leaves_the_thrust_and_counts_what_the_battery_could_not_give():
+    params = preset("stratospheric")
+    engine = SimEngine(params, 50.0, command_timeout_s=1e6, start_armed=True)
+    ps = stratospheric_system(start_time_utc="2026-03-20T16:00:00Z", battery_capacity_wh=1.0,
+                              battery_max_discharge_c=100.0, power_limits_thrust=False)
+    engine.attach_power(ps)
+    engine.command(engine.joint_names, [0.0] * 4, [60.0] * 4)
+    engine.step(5000)
+    assert ps.battery.empty and ps.report.thrust_scale == 1.0
+    assert engine.actuators.thrust_n == pytest.approx([60.0] * 4, rel=1e-3)
+    assert ps.battery.counters.unserved_wh > 0.0
+
+
 def test_the_battery_starts_again_on_reset():
     params = preset("stratospheric")
     engine = SimEngine(params, 50.0, command_timeout_s=1e6, start_armed=True)

@@ -18,6 +18,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from sensor_msgs.msg import BatteryState
 
 from aerostat_ros import contract, frames
 from aerostat_ros.mavlink import component_info  # noqa: F401 - COMPONENT_METADATA for this process's parser
@@ -67,6 +68,7 @@ def stack(ros, tmp_path_factory, request):
     probe.listen(Odometry, SIM.topic("odom").resolved)
     probe.listen(DiagnosticArray, "/diagnostics")
     probe.listen(WrenchStamped, WRENCH)
+    probe.listen(BatteryState, SIM.topic("power_battery").resolved)
     gcs = GroundStation(raw)
     assert gcs.wait_heartbeat(30) is not None, procs[2].output()
 
@@ -534,6 +536,35 @@ def test_mavproxy_headless_detects_the_vehicle_shows_blimp_modes_fetches_paramet
     finally:
         proxy.stop()
         arm_sim(stack, False)
+
+
+def test_the_battery_reaches_the_ground_stations_as_the_sim_publishes_it(stack, tmp_path):
+    """BATTERY_STATUS and SYS_STATUS carry power/battery's values in MAVLink's units and signs (QGroundControl sums
+    the cells, takes current / 100 and the percentage); MAVProxy's bat shows them."""
+    gcs, probe = stack["gcs"], stack["probe"]
+    topic = SIM.topic("power_battery").resolved
+    assert probe.wait_for(lambda: probe.messages[topic], 10)
+    status = gcs.wait("BATTERY_STATUS", 10)
+    ros = probe.last(topic)
+    volts = sum(v for v in status.voltages if v != 65535) + sum(v for v in status.voltages_ext if v != 0)
+    assert volts / 1000.0 == pytest.approx(ros.voltage, abs=0.05)
+    assert status.battery_remaining == round(100.0 * ros.percentage)
+    assert status.current_battery / 100.0 == pytest.approx(-ros.current, abs=1.0)     # discharge positive
+    assert status.current_consumed == pytest.approx(1000.0 * (ros.capacity - ros.charge), abs=50.0)
+    sys_status = gcs.wait("SYS_STATUS", 5)
+    assert sys_status.voltage_battery / 1000.0 == pytest.approx(ros.voltage, abs=0.05)
+    assert sys_status.battery_remaining == status.battery_remaining
+    assert sys_status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_BATTERY
+    proxy = MavProxy(stack["ports"]["mavproxy"], tmp_path)
+    try:
+        assert proxy.wait_log("Detected vehicle 1:1"), proxy.text()
+        proxy.send(f"set numcells {len(ros.cell_voltage)}")
+        time.sleep(2.0)
+        proxy.send("bat")
+        assert proxy.wait_log(f"Flight battery:   {status.battery_remaining}%"), proxy.text()
+        assert proxy.wait_log(f"V/cell for {len(ros.cell_voltage)} cells"), proxy.text()
+    finally:
+        proxy.stop()
 
 
 # --- signing ------------------------------------------------------------------------------------------------

@@ -321,6 +321,8 @@ def test_every_stream_and_requestable_message_has_a_builder_and_packs():
     # the conditional ones say nothing without their subject: no target, no fence
     assert v.build(mav.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT) is None
     assert v.build(mav.MAVLINK_MSG_ID_FENCE_STATUS) is None
+    assert v.build(mav.MAVLINK_MSG_ID_BATTERY_STATUS) is None            # no battery heard yet
+    v.intake.take_battery(1.0, 52.0, -10.0, 300.0, 577.0, 0.52, [52.0 / 14] * 14)
     v.nav.config.fence_enable = True
     v.nav.update(1.0, [0.0, 0.0, 0.0], 0.0)
     assert v.nav.set_mode(NavMode.LOITER) == ""
@@ -410,6 +412,7 @@ def test_wind_goes_out_as_wind_cov_and_ardupilot_wind_with_its_variability():
 
 
 def test_every_message_packs_at_the_bounds_of_what_is_accepted():
+    from aerostat_ros.mavlink import battery as bt
     from aerostat_ros.mavlink import telemetry as tm
 
     v, _, _ = make_vehicle()
@@ -418,6 +421,8 @@ def test_every_message_packs_at_the_bounds_of_what_is_accepted():
     v.intake.take_thrusters(tm.MAX_SIM_TIME_S, [tm.MAX_THRUST_N] * 4, [-2 * math.pi] * 4)
     v.intake.take_swing(0.0, [math.pi, -math.pi])
     v.intake.take_sling_force(0.0, [0.0, 0.0, tm.MAX_TENSION_N])
+    v.intake.take_battery(tm.MAX_SIM_TIME_S, bt.MAX_VOLTAGE_V, -bt.MAX_CURRENT_A, bt.MAX_CHARGE_AH, bt.MAX_CHARGE_AH,
+                          1.0, [bt.MAX_VOLTAGE_V] * bt.MAX_CELLS)
     v.nav.config.fence_enable = True
     assert v.nav.set_mode(NavMode.LOITER) == ""      # a target at the far corner
     packer = mav.MAVLink(None, 1, 1)

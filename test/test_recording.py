@@ -113,7 +113,8 @@ def test_every_sim_topic_is_recorded_with_its_count_in_order_and_equal_to_what_w
         if key == "tf_static":                               # latched, once: a replay has it
             assert [len(m.transforms) for _, m in messages[name]] == [8]        # 4 thrusters, 4 sensors
             continue
-        times = [stamp_s(m) for _, m in messages[name]]
+        times = [stamp_s(m) if hasattr(m, "header") or hasattr(m, "transforms") else 1e-9 * log_time
+                 for log_time, m in messages[name]]            # an unstamped one (power/flow): its log time
         if t.rate in SENSOR_RATES:                           # a sensor: every sample, at its own rate
             rate = SENSOR_RATES[t.rate]
             assert np.allclose(np.diff(times), 1.0 / rate), name

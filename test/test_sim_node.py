@@ -232,7 +232,8 @@ def test_model_fault_is_reported_and_reset_recovers(probe, start_sim, tmp_path):
     strong = tmp_path / "strong.yaml"
     strong.write_text("preset: demo_15m\nthrust_max_n: 100000.0\ntilt_rate_limit_radps: 1000.0\n"
                       "thrust_time_constant_s: 0.0\n")
-    sim = start_sim(lockstep=True, lockstep_steps=50, command_timeout_s=1000.0, model_params_file=str(strong))
+    sim = start_sim(lockstep=True, lockstep_steps=50, command_timeout_s=1000.0, model_params_file=str(strong),
+                    power_limits_thrust=False)             # 37 MW of propellers: no battery gives it
     assert probe.wait_for(lambda: probe.last(T["diagnostics"]) is not None, 20)
     # all four thrusters pushing down with 100 kN each: the hull outruns gravity, the sling goes slack
     command(probe, position=[math.pi] * 4, effort=[100000.0] * 4)

@@ -1,6 +1,7 @@
 """The navigator's failsafes (a mixin of control/navigator.py's Navigator), without ROS or MAVLink: the fence
 (its polygons and circles, fence.py, and the distance from home), the ground-station link (its time-outs:
-link_watch.py) and the position estimate (the EKF failsafe, as ArduPilot's).  Each breach or loss is told once,
+link_watch.py), the position estimate (the EKF failsafe, as ArduPilot's) and the battery (its levels are the battery
+monitor's: mavlink/battery.py).  Each breach or loss is told once,
 acted on as its action parameter says, and cleared when it ends; ``failsafe`` names the one in force."""
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ import math
 
 import numpy as np
 
-from .nav_modes import FENCE_ACTIONS, FS_EKF_ACTIONS, NEEDS_POSITION, NavMode
+from .nav_modes import FENCE_ACTIONS, FS_BATT_ACTIONS, FS_EKF_ACTIONS, NEEDS_POSITION, NavMode
 
 
 class Failsafes:
@@ -64,9 +65,26 @@ class Failsafes:
         self.ekf_failsafe = False
         self._text(f"EKF failsafe cleared: {why}", "notice")
 
+    # --- the battery (its levels: the battery monitor, mavlink/battery.py) --------------------------------------
+    def battery_failsafe_rose(self, level: str, why: str, action_number: int, armed: bool):
+        """The battery is ``level`` ('low', 'critical'): told, and its action's mode entered (none: report only;
+        LAND only once)."""
+        self.battery_failsafe = level
+        action = FS_BATT_ACTIONS.get(action_number)
+        act = action is not None and armed and self.mode != action
+        self._text(f"Battery failsafe: {level}: {why}" + (f": {action.value}" if act else ""), "critical")
+        if act:
+            self._force_mode(action, "")
+
+    def battery_failsafe_cleared(self):
+        self.battery_failsafe = ""
+        self._text("Battery failsafe cleared", "notice")
+
     @property
     def failsafe(self) -> str:
         """The failsafe in force ('' none)."""
+        if self.battery_failsafe:
+            return f"battery {self.battery_failsafe}"
         if self.ekf_failsafe:
             return "position estimate lost"
         if self.gcs_failsafe:

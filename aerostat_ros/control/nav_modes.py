@@ -23,3 +23,4 @@ GUIDED = (NavMode.VELOCITY, NavMode.LOITER, NavMode.AUTO, NavMode.HOLD)    # whe
 FENCE_ACTIONS = {0: None, 1: NavMode.RTL, 2: NavMode.LAND}
 FS_GCS_ACTIONS = {1: NavMode.RTL, 2: NavMode.LOITER}
 FS_EKF_ACTIONS = {0: None, 1: NavMode.LAND, 2: NavMode.MANUAL}
+FS_BATT_ACTIONS = {0: None, 1: NavMode.LAND}       # BATT_FS_LOW_ACT, BATT_FS_CRT_ACT: Blimp's None and Land

@@ -143,6 +143,7 @@ class Navigator(Failsafes):
         self.fence_breach_time_s = 0.0
         self.gcs_failsafe = False            # set and cleared by the link watch (link_watch.py)
         self.ekf_failsafe = False            # set and cleared by the vehicle from the estimator's status
+        self.battery_failsafe = ""           # '', 'low', 'critical': set and cleared by the vehicle's battery monitor
         self.position_unavailable = ""       # why the position estimate is not good enough now ('' it is)
         self.loiter_target = None
         self.rtl_arrived = False

@@ -18,6 +18,7 @@ from .params import PARAMS, POSITIVE
 class EnergyConfig:
     """Every energy figure, by its parameter's name and unit (docs/energy.md)."""
     start_time_utc: str
+    power_limits_thrust: bool
     power_rate_hz: float
     solar_constant_w_m2: float
     ground_albedo: float

@@ -14,6 +14,8 @@ PARAMS = (
     Param("start_time_utc", "2026-03-20T00:00:00Z", "the UTC instant of sim time 0 (ISO 8601, with Z or an offset): "
           "the March equinox of 2026, 08:06 local solar time at the default home, so that runs repeat",
           read_only=True),
+    Param("power_limits_thrust", True, "the energy left limits the thrust the thrusters draw (false: an unlimited "
+          "bus, as the paper's model; the energy is still counted)"),
     Param("power_rate_hz", 10.0, "how often the energy models step and power/* go out (sim time); the power over a "
           "step is the one at its start", unit="Hz", low=0.1, high=100.0),
     # --- the sun (docs/energy.md §2) --------------------------------------------------------------------------

@@ -9,7 +9,9 @@ thrusters until the next step:
   give;
 - at or below ``battery_reserve_soc``, only the array's power left over after the hotel loads (the battery keeps
   the avionics through the night);
-- empty, the same, and a hotel load the array cannot carry is unserved (counted)."""
+- empty, the same, and a hotel load the array cannot carry is unserved (counted);
+- with ``power_limits_thrust`` false, never: the bus is unlimited, as the paper's model, and the energy drawn past
+  what the battery can give is counted as unserved."""
 
 from __future__ import annotations
 
@@ -149,8 +151,8 @@ class PowerSystem:
         spare = solar - hotel
         available = spare + b.max_discharge_w() if b.soc > c.battery_reserve_soc else max(spare, 0.0)
         commanded = np.ascontiguousarray(commanded_thrust_n, dtype=float)
-        scale = thrust_scale_for_power(commanded, inflow, available, self.density_kgpm3, self.disc_area_m2,
-                                       c.chain_efficiency)
+        scale = (thrust_scale_for_power(commanded, inflow, available, self.density_kgpm3, self.disc_area_m2,
+                                        c.chain_efficiency) if c.power_limits_thrust else 1.0)
         self.report = PowerReport(unix_s, tuple(sun_frd.tolist()), math.degrees(math.asin(min(max(sin_el, -1.0),
                                                                                                1.0))),
                                   bool(visible), direct, diffuse, albedo, incident, cell_c, solar, hotel, thrusters,

@@ -1,11 +1,12 @@
 """What the vehicle takes from the simulator (``Vehicle.intake``, mavlink/vehicle.py): each sample checked at the
 edge (mavlink/telemetry.py's bounds), the last good one kept, every refusal counted as TelemetryRejected.  The
 poses (the one flown on and the truth beside it), the sensors, the estimator's and the loop's status, the thrusters,
-the swing, the sling, the wind and the simulator's fault.  No ROS."""
+the swing, the sling, the wind, the battery and the simulator's fault.  No ROS."""
 
 from __future__ import annotations
 
 from . import mavlink2 as mav
+from .battery import check_battery
 from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, check_tension, check_thrusters,
                         check_time, check_wind)
 
@@ -13,11 +14,11 @@ from .telemetry import (Telemetry, TelemetryRejected, check_pose, check_swing, c
 class Intake:
     """The take_* methods of the vehicle, over the parts it is given: the telemetry flown on and the truth, the
     sensors', estimator's and loop's telemetry, the navigator (a pose updates it), the counters (a refusal is
-    counted), the clock and the status text the ground stations are told."""
+    counted), the clock, the status text the ground stations are told, and the battery monitor."""
 
     def __init__(self, telemetry: Telemetry, truth: Telemetry, sensors, estimator, loop, nav, counters, clock,
-                 status_text):
-        self.telemetry, self.truth = telemetry, truth
+                 status_text, battery):
+        self.telemetry, self.truth, self.battery = telemetry, truth, battery
         self.sensors, self.estimator, self.loop = sensors, estimator, loop
         self.nav, self.counters, self.clock, self.status_text = nav, counters, clock, status_text
 
@@ -78,6 +79,12 @@ class Intake:
         """A wind sample (NED): kept, and folded into the running mean and variance WIND_COV reports."""
         t_s = self._take(check_time, sim_time_s)
         self.telemetry.fold_wind(t_s, self._take(check_wind, wind_ned_mps))
+
+    def take_battery(self, sim_time_s, voltage_v, current_a, charge_ah, capacity_ah, soc, cell_v):
+        """The sim's battery state (current > 0 charging, as BatteryState); TelemetryRejected, counted, if one value
+        is bad."""
+        self.battery.take(self._take(check_battery, sim_time_s, voltage_v, current_a, charge_ah, capacity_ah, soc,
+                                     cell_v))
 
     def take_sim_fault(self, cause: str):
         """The simulator's fault ('' when none): a new one goes to every ground station as a CRITICAL

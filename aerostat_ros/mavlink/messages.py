@@ -66,10 +66,10 @@ def heartbeat(base_mode: int, custom_mode: int, system_status: int):
 
 
 def sys_status(fence_enabled: bool, prearm_ok: bool, fence_breached: bool, simulation_healthy: bool,
-               sensor_bits=(0, 0, 0), ahrs_healthy: bool = True):
+               sensor_bits=(0, 0, 0), ahrs_healthy: bool = True, battery=(0xFFFF, -1, -1)):
     """Every health bit has its present bit; sensor_bits: the sensors' (present, enabled, healthy); the AHRS is
-    healthy while the estimator's attitude is good; the battery is "unknown" as the message defines it (voltage
-    UINT16_MAX, current -1, remaining -1): an aerostat on a simulated power bus."""
+    healthy while the estimator's attitude is good; battery: (voltage mV, current cA, remaining %), "unknown" as the
+    message defines it (UINT16_MAX, -1, -1) until the sim's battery is heard (mavlink/battery.py)."""
     present = SENSORS | PREARM | GEOFENCE | sensor_bits[0]
     enabled = SENSORS | PREARM | (GEOFENCE if fence_enabled else 0) | sensor_bits[1]
     health = SENSORS | (PREARM if prearm_ok else 0) | (0 if fence_breached else GEOFENCE) | sensor_bits[2]
@@ -77,7 +77,7 @@ def sys_status(fence_enabled: bool, prearm_ok: bool, fence_breached: bool, simul
         health &= ~mav.MAV_SYS_STATUS_AHRS
     if not simulation_healthy:
         health &= ~SIMULATION_BITS
-    return mav.MAVLink_sys_status_message(present, enabled, health, 0, 0xFFFF, -1, -1, 0, 0, 0, 0, 0, 0)
+    return mav.MAVLink_sys_status_message(present, enabled, health, 0, *battery, 0, 0, 0, 0, 0, 0)
 
 
 def sim_state(truth: Telemetry, config):

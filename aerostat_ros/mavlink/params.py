@@ -39,7 +39,29 @@ STREAM_RATE_IDS = {
     "ekf_status_report": "SR_EKF_STATUS",
     "estimator_status": "SR_EST_STATUS",
     "sim_state": "SR_SIM_STATE",
+    "battery_status": "SR_BATTERY",
 }
+
+# the battery monitor's (mavlink/battery.py BatteryConfig), ArduPilot's AP_BattMonitor names, units and meanings;
+# the voltages fit the sim's default pack (14 LiPo cells in series: 3.5 V and 3.3 V a cell, about 27 % and 15 %)
+BATTERY_PARAMS = (
+    Param("batt_capacity_mah", 0, "full-pack capacity the remaining percentage is of; 0: the simulated battery's own",
+          unit="mAh", low=0, high=2_000_000_000, mavlink_id="BATT_CAPACITY"),
+    Param("batt_low_volt", 49.0, "low failsafe once the voltage is below this for BATT_LOW_TIMER; 0: off",
+          unit="V", low=0.0, high=1000.0, mavlink_id="BATT_LOW_VOLT"),
+    Param("batt_low_mah", 0, "low failsafe once the remaining capacity is below this; 0: off",
+          unit="mAh", low=0, high=2_000_000_000, mavlink_id="BATT_LOW_MAH"),
+    Param("batt_crt_volt", 46.2, "critical failsafe once the voltage is below this for BATT_LOW_TIMER; 0: off",
+          unit="V", low=0.0, high=1000.0, mavlink_id="BATT_CRT_VOLT"),
+    Param("batt_crt_mah", 0, "critical failsafe once the remaining capacity is below this; 0: off",
+          unit="mAh", low=0, high=2_000_000_000, mavlink_id="BATT_CRT_MAH"),
+    Param("batt_fs_low_act", 0, "the low failsafe's action: 0 none (warn), 1 LAND (thrust off, disarmed: the "
+          "aerostat floats)", choices=(0, 1), mavlink_id="BATT_FS_LOW_ACT"),
+    Param("batt_fs_crt_act", 1, "the critical failsafe's action: 0 none (warn), 1 LAND", choices=(0, 1),
+          mavlink_id="BATT_FS_CRT_ACT"),
+    Param("batt_low_timer_s", 10, "how long a voltage must stay below its threshold; 0: the voltage failsafes off",
+          unit="s", low=0, high=120, mavlink_id="BATT_LOW_TIMER"),
+)
 
 VEHICLE_PARAMS = (
     Param("system_id", 1, "MAVLink system id of the vehicle (component 1)",
@@ -71,6 +93,7 @@ VEHICLE_PARAMS = (
     Param("state_source", "estimate", "what the telemetry and the flight modes fly on: estimate (the estimator's "
           "odom/estimate, as a real vehicle) or truth (the sim's odom); SIM_STATE always carries the truth",
           read_only=True, choices=STATE_SOURCES),
+    *BATTERY_PARAMS,
 ) + tuple(Param(f"rate_{name}_hz", rate, f"{name} stream rate (0 = off)", unit="Hz", low=0.0,
                 high=MAX_STREAM_RATE_HZ, mavlink_id=STREAM_RATE_IDS[name])
           for name, (_, rate) in STREAMS.items())

@@ -33,6 +33,7 @@ STREAMS = {
     "ekf_status_report": (mav.MAVLINK_MSG_ID_EKF_STATUS_REPORT, 2.0),          # ArduPilot's (MAVProxy, QGC)
     "estimator_status": (mav.MAVLINK_MSG_ID_ESTIMATOR_STATUS, 1.0),            # common's (PX4's)
     "sim_state": (mav.MAVLINK_MSG_ID_SIM_STATE, 2.0),                          # the truth
+    "battery_status": (mav.MAVLINK_MSG_ID_BATTERY_STATUS, 1.0),                # once the sim's battery is heard
 }
 STREAM_OF_ID = {mid: name for name, (mid, _) in STREAMS.items()}
 MAX_STREAM_RATE_HZ = 100.0       # no stream faster: its SR_* parameter's range, and a message interval's limit

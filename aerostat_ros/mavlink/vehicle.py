@@ -32,6 +32,8 @@ from . import guided
 from . import messages as build
 from . import mavlink2 as mav
 from .arming import Arming
+from .battery import BatteryConfig, BatteryMonitor
+from .monitors import Monitors
 from .commands import Commands
 from .component_info import MSG_ID_COMPONENT_METADATA, ComponentInformation
 from .ftp import FtpServer
@@ -75,6 +77,7 @@ class VehicleConfig:
     state_source: str                     # estimate: the poses are the estimator's, its status gates the position modes
     thrust_max_n: float = 100.0           # the model's (the bridge passes it)
     nav: NavConfig = field(default_factory=NavConfig)
+    battery: BatteryConfig = field(default_factory=BatteryConfig)
     rates_hz: dict = field(default_factory=lambda: {k: r for k, (_, r) in STREAMS.items()})
 
 
@@ -136,10 +139,12 @@ class Vehicle:
         self.truth = Telemetry()                  # the simulator's truth (SIM_STATE); the same poses on the truth
         self.sensors = SensorTelemetry(self.clock)
         self.estimator = EstimatorTelemetry(self.clock, config.state_source == "estimate")
+        self.battery = BatteryMonitor(config.battery, self.clock)
         self.loop = LoopHealth(self.status_text)
         config.nav.origin_alt_m = config.home_alt_m       # home is the NED origin (one config: parameter sets reach it)
         self.nav = Navigator(config.nav)
         self.link = LinkWatch(self.nav)           # the ground-station link's time-outs, on this clock
+        self.monitors = Monitors(self.estimator, self.battery, self.nav, self.telemetry)
         self.counters = Counters()
         self.missions = MissionProtocol(self._load_mission, self.geo, self.clock, self.status_text, self._home_item)
         self.params = ParamProtocol(params or ParameterStore(), self.clock, self._param_refused)
@@ -149,7 +154,7 @@ class Vehicle:
         self.schedule = StreamSchedule(self.clock, config.rates_hz)
         self.commands = Commands(self)
         self.intake = Intake(self.telemetry, self.truth, self.sensors, self.estimator, self.loop, self.nav,
-                             self.counters, self.clock, self.status_text)
+                             self.counters, self.clock, self.status_text, self.battery)
         self._refusal_texts = {}     # kind -> when its last STATUSTEXT went out
         self._manual_active = False
         self._manual_last = -math.inf
@@ -181,7 +186,7 @@ class Vehicle:
         self.params.send_pending(now)
         self.missions.tick()
         self.link.check(now, self.telemetry.armed)
-        self._check_estimate()
+        self.monitors.check()
         self._take_nav_events()
         self._check_manual_timeout(now)
         out = list(self._queued)
@@ -255,7 +260,7 @@ class Vehicle:
             return f"simulator fault: {self.telemetry.sim_fault}"
         if not self.estimator.attitude_ok:
             return "estimator: attitude not good yet (aligning)"
-        return ""
+        return self.battery.prearm_failure()
 
     def health(self) -> tuple:
         """(level, text) for /diagnostics: level 'ok', 'warn' or 'error'.  The simulator's fault and stale data are
@@ -329,17 +334,6 @@ class Vehicle:
         self.status_text(str(denied))
         return mav.MAV_RESULT_DENIED
 
-    # --- the EKF failsafe -----------------------------------------------------------------------------------------
-    def _check_estimate(self):
-        """The position modes wait for a good position estimate; armed, one no longer good enough is the
-        navigator's EKF failsafe, cleared when it is good again (or on disarming)."""
-        self.nav.take_position_estimate(self.estimator.why_not())
-        ok = self.estimator.position_ok or not self.telemetry.armed
-        if not ok and not self.nav.ekf_failsafe:
-            self.nav.ekf_lost(self.estimator.why_not())
-        elif ok and self.nav.ekf_failsafe:
-            self.nav.ekf_back("position estimate good again" if self.estimator.position_ok else "disarmed")
-
     # --- manual control's time-out ----------------------------------------------------------------------------
     def manual_heard(self):
         self._manual_active = True
@@ -362,8 +356,10 @@ class Vehicle:
             mav.MAVLINK_MSG_ID_SYS_STATUS:
                 lambda: build.sys_status(nav.config.fence_enable, not self.prearm_failure(), nav.fence_breached,
                                          not (t.sim_fault or not self.telemetry_fresh),
-                                         _or_bits(self.sensors.status_bits(), self.loop.control_bits()),
-                                         self.estimator.attitude_ok),
+                                         _or_bits(_or_bits(self.sensors.status_bits(), self.loop.control_bits()),
+                                                  self.battery.status_bits()),
+                                         self.estimator.attitude_ok, self.battery.sys_status_fields()),
+            mav.MAVLINK_MSG_ID_BATTERY_STATUS: self.battery.battery_status,
             mav.MAVLINK_MSG_ID_ATTITUDE: lambda: build.attitude(t),
             mav.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: lambda: build.attitude_quaternion(t),
             mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: lambda: build.global_position_int(t, c),

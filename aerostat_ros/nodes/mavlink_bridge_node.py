@@ -26,6 +26,7 @@ from aerostat_ros.mavlink import mavlink2 as mav
 from aerostat_ros.mavlink.links import EndpointError, Links, load_signing_key
 from aerostat_ros.mavlink.streams import STREAMS
 from aerostat_ros.mavlink.telemetry import TelemetryRejected
+from aerostat_ros.mavlink.battery import BatteryConfig
 from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
 from aerostat_ros.model.params import ParameterError
 from aerostat_ros.param import apply_changes, config_from
@@ -122,6 +123,7 @@ class MavlinkBridgeNode(CheckedParameters, Node):
         self.frame_prefix = p["frame_prefix"]
         config = config_from(VehicleConfig, PARAMS, p, thrust_max_n=model.thrust_max_n,
                              nav=config_from(NavConfig, PARAMS, p, prefix=NAV_PREFIX),
+                             battery=config_from(BatteryConfig, PARAMS, p),
                              rates_hz={name: p[f"rate_{name}_hz"] for name in STREAMS})
         sim = contract.load("aerostat_sim")
         self.arm_client = self.create_client(sim.service("arm").srv_class, sim.service("arm").name)
@@ -154,7 +156,8 @@ class MavlinkBridgeNode(CheckedParameters, Node):
             else (("odom", self._on_odom),)
         for key_, handler in (*poses, ("thruster_state", self._on_thrusters),
                               ("nacelle_joint_states", self._on_swing), ("sling_wrench", self._on_sling),
-                              ("wind", self._on_wind), ("imu", self._on_imu), ("gnss_fix", self._on_gnss_fix),
+                              ("wind", self._on_wind), ("power_battery", self._on_battery), ("imu", self._on_imu),
+                              ("gnss_fix", self._on_gnss_fix),
                               ("gnss_velocity", self._on_gnss_velocity), ("baro_pressure", self._on_pressure),
                               ("baro_temperature", self._on_temperature), ("mag_field", self._on_mag)):
             topic = t[key_]
@@ -191,6 +194,7 @@ class MavlinkBridgeNode(CheckedParameters, Node):
         changes = {prm.name: prm.value for prm in changes}         # read-only ones never change (ROS refuses)
         apply_changes(c, PARAMS, changes)
         apply_changes(c.nav, PARAMS, changes, prefix=NAV_PREFIX)
+        apply_changes(c.battery, PARAMS, changes)
         return SetParametersResult(successful=True)
 
     # --- ROS inputs: converted here, checked by the vehicle (aerostat_ros.mavlink.telemetry) ----------------
@@ -236,6 +240,10 @@ class MavlinkBridgeNode(CheckedParameters, Node):
     def _on_wind(self, msg):
         v = msg.vector
         self.vehicle.intake.take_wind(seconds_of(msg.header.stamp), frames.enu_to_ned([v.x, v.y, v.z]))
+
+    def _on_battery(self, msg):
+        self.vehicle.intake.take_battery(seconds_of(msg.header.stamp), msg.voltage, msg.current, msg.charge,
+                                         msg.capacity, msg.percentage, msg.cell_voltage)
 
     def _on_imu(self, msg):
         a, w = msg.linear_acceleration, msg.angular_velocity

@@ -36,7 +36,8 @@ from aerostat_ros.view.scene import vehicle_shapes
 
 TAP_DEPTH = 1000       # messages a topic may hold between two ticks
 FORWARDED = ("odom", "thrust_wrench", "aero_wrench", "sling_wrench", "thruster_state", "nacelle_joint_states",
-             "nacelle_offset", "wind")            # as the ROS 2 types they are, for Foxglove's plots and panels
+             "nacelle_offset", "wind", "power_battery", "power_flow", "power_sun")   # as the ROS 2 types they are,
+# for Foxglove's plots and panels
 
 
 def ros2_channel(name: str, type_name: str):
