@@ -79,6 +79,7 @@ bench: $(KERNELS_STAMP)
 	$(BIN)/python benchmarks/bench_fleet.py
 	$(BIN)/python benchmarks/bench_view.py
 	$(BIN)/python benchmarks/bench_sensors.py
+	$(BIN)/python benchmarks/bench_energy.py
 	$(BIN)/python benchmarks/bench_estimator.py
 	$(BIN)/python benchmarks/bench_sim_interfaces.py
 	$(BIN)/python benchmarks/bench_stack_pace.py

@@ -545,15 +545,19 @@ def test_the_battery_reaches_the_ground_stations_as_the_sim_publishes_it(stack, 
     topic = SIM.topic("power_battery").resolved
     assert probe.wait_for(lambda: probe.messages[topic], 10)
     status = gcs.wait("BATTERY_STATUS", 10)
-    ros = probe.last(topic)
+    probe.spin_for(0.5)
+    # the sample it was made from: the one whose charge gives its consumed mAh (they change every 0.1 s)
+    ros = [m for _, m in probe.messages[topic][-100:]
+           if abs(status.current_consumed - 1000.0 * (m.capacity - m.charge)) <= 1.0]
+    assert ros, (status, probe.last(topic))
+    ros = ros[-1]
     volts = sum(v for v in status.voltages if v != 65535) + sum(v for v in status.voltages_ext if v != 0)
-    assert volts / 1000.0 == pytest.approx(ros.voltage, abs=0.05)
+    assert volts / 1000.0 == pytest.approx(ros.voltage, abs=0.002 * len(ros.cell_voltage))   # 1 mV a cell
     assert status.battery_remaining == round(100.0 * ros.percentage)
-    assert status.current_battery / 100.0 == pytest.approx(-ros.current, abs=1.0)     # discharge positive
-    assert status.current_consumed == pytest.approx(1000.0 * (ros.capacity - ros.charge), abs=50.0)
+    assert status.current_battery == round(-100.0 * ros.current)                         # discharge positive, cA
     sys_status = gcs.wait("SYS_STATUS", 5)
-    assert sys_status.voltage_battery / 1000.0 == pytest.approx(ros.voltage, abs=0.05)
-    assert sys_status.battery_remaining == status.battery_remaining
+    assert sys_status.voltage_battery / 1000.0 == pytest.approx(ros.voltage, abs=0.2)    # a later sample
+    assert sys_status.battery_remaining == pytest.approx(status.battery_remaining, abs=1)
     assert sys_status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_BATTERY
     proxy = MavProxy(stack["ports"]["mavproxy"], tmp_path)
     try:

@@ -63,10 +63,10 @@ def flow(message) -> dict:
 def test_the_battery_and_the_sun_on_sim_time(probe, start_node):
     start_node("aerostat_ros.nodes.sim_node", lockstep=True, lockstep_steps=4, model_preset="stratospheric")
     step(probe, 100)                                                 # 2 s of sim time at 200 Hz
-    assert probe.wait_for(lambda: len(probe.messages[T["power_flow"]]) >= 20, 10)
+    assert probe.wait_for(lambda: len(probe.messages[T["power_flow"]]) >= 4, 10)
     battery = [m for _, m in probe.messages[T["power_battery"]]]
     stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in battery]
-    assert np.allclose(np.diff(stamps), 0.1)                         # power_rate_hz = 10 of sim time
+    assert np.allclose(np.diff(stamps), 0.5)                         # power_rate_hz = 2 of sim time
     b = battery[-1]
     assert b.percentage == pytest.approx(0.8, abs=1e-3)              # battery_initial_soc, still, charging a little
     assert b.capacity > 0.0 and b.charge == pytest.approx(b.percentage * b.capacity, rel=1e-6)   # float32

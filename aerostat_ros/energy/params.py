@@ -16,7 +16,8 @@ PARAMS = (
           read_only=True),
     Param("power_limits_thrust", True, "the energy left limits the thrust the thrusters draw (false: an unlimited "
           "bus, as the paper's model; the energy is still counted)"),
-    Param("power_rate_hz", 10.0, "how often the energy models step and power/* go out (sim time); the power over a "
+    Param("power_rate_hz", 2.0, "how often the energy models step and power/* go out (sim time; at most once a "
+          "published frame); the power over a "
           "step is the one at its start", unit="Hz", low=0.1, high=100.0),
     # --- the sun (docs/energy.md §2) --------------------------------------------------------------------------
     Param("solar_constant_w_m2", 1361.0, "total solar irradiance at 1 AU (Kopp & Lean 2011, SORCE/TIM)",

@@ -17,7 +17,9 @@ import math
 import numpy as np
 from numba import njit
 
-from aerostat_ros.model.thrusters import E_TANGENTIAL, E_Z
+from aerostat_ros.model.thrusters import E_TANGENTIAL
+
+TANGENTIAL = np.ascontiguousarray(E_TANGENTIAL)     # each thruster's e_t, FRD (docs/model.md §9.1)
 
 
 @njit(cache=True)
@@ -70,16 +72,24 @@ def thrust_scale_for_power(thrust_n, inflow_mps, available_w, density_kgpm3, dis
     return low
 
 
-def thrust_directions_frd(tilt_rad) -> np.ndarray:
-    """(4, 3) unit vectors along which each thruster pushes the hull, FRD: -cos(delta) e_z + sin(delta) e_t (the
-    columns of the thrust matrix, docs/model.md §9.1)."""
-    delta = np.asarray(tilt_rad, float)
-    return -np.cos(delta)[:, None] * E_Z[None, :] + np.sin(delta)[:, None] * E_TANGENTIAL
-
-
 def axial_inflow_mps(tilt_rad, airspeed_frd_mps) -> np.ndarray:
-    """Each disc's axial inflow: the hull's velocity through the air along the thrust's direction (a thruster
-    pushing into a headwind of V sees V coming in), one per thruster; the hull's rotation is left out."""
-    return thrust_directions_frd(tilt_rad) @ np.asarray(airspeed_frd_mps, float)
+    """Each disc's axial inflow: the hull's velocity through the air along the thrust's direction, -cos(delta) e_z
+    + sin(delta) e_t (the columns of the thrust matrix, docs/model.md §9.1; a thruster pushing into a headwind of
+    V sees V coming in), one per thruster; the hull's rotation is left out."""
+    out = np.empty(len(TANGENTIAL))
+    axial_inflow_into(np.ascontiguousarray(tilt_rad, dtype=float), np.ascontiguousarray(airspeed_frd_mps, dtype=float),
+                      out)
+    return out
+
+
+
+@njit(cache=True)
+def axial_inflow_into(tilt_rad, airspeed_frd_mps, out):
+    """``axial_inflow_mps`` into ``out``: (-cos(delta) e_z + sin(delta) e_t) . v_air for each thruster."""
+    for i in range(out.shape[0]):
+        c, s = math.cos(tilt_rad[i]), math.sin(tilt_rad[i])
+        out[i] = (-c * airspeed_frd_mps[2] + s * (TANGENTIAL[i, 0] * airspeed_frd_mps[0]
+                                                   + TANGENTIAL[i, 1] * airspeed_frd_mps[1]
+                                                   + TANGENTIAL[i, 2] * airspeed_frd_mps[2]))
 
 

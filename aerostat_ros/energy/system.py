@@ -2,8 +2,8 @@
 loads and the thrusters' draw, the battery between them, and the thrust the energy left allows.  ROS-free: the
 sim's engine steps it on its clock (sim/engine.py) and a study steps it alone.
 
-Each step takes the state at its start and holds the power over its length (``power_rate_hz``: 10 Hz by default,
-while the battery's charge changes by a part in 10^5 a second at most).  The thrust limit it leaves applies to the
+Each step takes the state at its start and holds the power over its length (``power_rate_hz``: 2 Hz by default,
+while the battery's charge changes by a part in 10^4 a second at most).  The thrust limit it leaves applies to the
 thrusters until the next step:
 - above the reserve, the thrusters may draw the array's power less the hotel loads plus the most the battery can
   give;
@@ -28,7 +28,7 @@ from .array import array_power_w, cell_temperature_c, hull_array, plane_of_array
 from .battery import Battery
 from .config import EnergyConfig
 from .irradiance import albedo_w_m2, diffuse_w_m2, direct_normal_w_m2, extraterrestrial_w_m2, sun_visible
-from .propulsion import axial_inflow_mps, thrust_scale_for_power, thrusters_power_w
+from .propulsion import axial_inflow_into, thrust_scale_for_power, thrusters_power_w
 from .sun import horizon_dip_rad, sun_at, sun_table
 
 SUN_TABLE_SPAN_S = 3600.0          # the sun is tabulated an hour ahead, at the vehicle's place then
@@ -94,6 +94,7 @@ class PowerSystem:
         self.next_due_s = 0.0
         self._table = None
         self._sun_enu = np.zeros(3)
+        self._inflow = np.zeros(4)
 
     def restart_clock(self, t_s: float = 0.0):
         """The next step is due at ``t_s`` (a sim whose clock went back)."""
@@ -104,8 +105,10 @@ class PowerSystem:
     def thrust_scale(self) -> float:
         return self.report.thrust_scale
 
-    def _sun(self, unix_s, lat, lon, alt, pressure_pa, temperature_k):
+    def _sun(self, unix_s, position_ned_m, alt, pressure_pa, temperature_k):
+        """The sun now from the table, tabulated again (an hour ahead, where the vehicle is then) when it ends."""
         if self._table is None or not self._table.covers(unix_s):
+            lat, lon, _ = ned_to_geodetic(position_ned_m, *self.home)
             self._table = sun_table(unix_s, SUN_TABLE_SPAN_S, lat, lon, alt, pressure_pa, temperature_k)
         t = self._table
         distance = sun_at(t.unix_s, t.enu, t.distance_au, unix_s, self._sun_enu)
@@ -118,10 +121,10 @@ class PowerSystem:
         for them)."""
         c, b = self.config, self.battery
         dt = self.period_s
-        lat, lon, alt = ned_to_geodetic(position_ned_m, *self.home)
+        alt = self.home[2] - float(position_ned_m[2])                  # the model's flat Earth, as its air
         temperature_k, pressure_pa = isa_temperature_pressure(min(max(alt, -4000.0), 79000.0))
         unix_s = self.start_unix_s + t_s
-        sun_enu, distance = self._sun(unix_s, lat, lon, alt, pressure_pa, temperature_k)
+        sun_enu, distance = self._sun(unix_s, position_ned_m, alt, pressure_pa, temperature_k)
         r_bn = rotation_body_to_earth(*euler_rad).T                    # NED -> body
         sun_frd = r_bn @ np.array([sun_enu[1], sun_enu[0], -sun_enu[2]])
         up_frd = r_bn @ np.array([0.0, 0.0, -1.0])
@@ -141,7 +144,8 @@ class PowerSystem:
                               c.mppt_efficiency)
         hotel = c.hotel_day_w if visible else c.hotel_night_w
         airspeed_frd = np.asarray(velocity_frd_mps, float) - r_bn @ np.asarray(wind_ned_mps, float)
-        inflow = axial_inflow_mps(tilt_rad, airspeed_frd)
+        inflow = self._inflow
+        axial_inflow_into(np.ascontiguousarray(tilt_rad, dtype=float), airspeed_frd, inflow)
         thrust = np.ascontiguousarray(thrust_n, dtype=float)
         thrusters = thrusters_power_w(thrust, inflow, 1.0, self.density_kgpm3, self.disc_area_m2, c.chain_efficiency)
         net = solar - hotel - thrusters

@@ -310,10 +310,12 @@ class SimEngine:
             stale = self.command_stale
             thrust = self.thrust_cmd_n if (self.armed and not stale) else np.zeros(THRUSTER_COUNT)
             self.thrust_wanted_n = thrust
-            if self.power is not None:
-                self._step_power()
-                if self.power.thrust_scale < 1.0:            # the energy left limits the thrust drawn
-                    thrust = thrust * self.power.thrust_scale
+            power = self.power
+            if power is not None:
+                if power.next_due_s <= self.t_s + 1e-9:
+                    self._step_power()
+                if power.report.thrust_scale < 1.0:          # the energy left limits the thrust drawn
+                    thrust = thrust * power.report.thrust_scale
             chunk = 1
             if self.actuators.settled(thrust, self.tilt_cmd_rad):
                 # nothing changes but the state until the watchdog fires: step the chunk in the kernel at once
@@ -354,17 +356,16 @@ class SimEngine:
             done += steps
             self._wind_accel = (series[-1] - series[-2]) / self.dt     # over the last step (§19.5)
         self._sample_sensors()
-        if self.power is not None and self.fault is None:
+        if self.power is not None and self.fault is None and self.power.next_due_s <= self.t_s + 1e-9:
             self._step_power()
         self.counters.steps += done
         return done
 
     def _step_power(self):
-        """The power system's step due now, if one is: the state at this instant, the thrust wanted now."""
-        if self.power.next_due_s <= self.t_s + 1e-9:
-            x, a = self.x, self.actuators
-            self.power.step(self.t_s, x[POSITION], x[EULER], x[VELOCITY], self.wind_ned_mps, a.thrust_n, a.tilt_rad,
-                            self.thrust_wanted_n)
+        """The power system's step due now: the state at this instant, the thrust wanted now."""
+        x, a = self.x, self.actuators
+        self.power.step(self.t_s, x[POSITION], x[EULER], x[VELOCITY], self.wind_ned_mps, a.thrust_n, a.tilt_rad,
+                        self.thrust_wanted_n)
 
     def _sample_sensors(self):
         if self.sensors is not None and self.fault is None and self.sensors.next_due_s <= self.t_s + 1e-9:
