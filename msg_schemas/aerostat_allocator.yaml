@@ -18,6 +18,9 @@ topics:
   thruster_command:
     ref: aerostat_sim/thruster_command
     direction: publish
+  power_flow:
+    ref: aerostat_sim/power_flow
+    direction: subscribe
   achieved:
     name: allocation/achieved
     type: geometry_msgs/msg/WrenchStamped
@@ -34,4 +37,4 @@ topics:
     rate: 1.0
     qos: {reliability: reliable, depth: 10}
     fields:
-      status: {meaning: "one status 'aerostat_allocator': residual force and moment, saturated and rate-limited thrusters, failed thrusters, requests accepted and rejected"}
+      status: {meaning: "one status 'aerostat_allocator': residual force and moment, saturated and rate-limited thrusters, failed thrusters, requests accepted and rejected, the power budget's thrust cap (from power/flow) and whether it binds"}

@@ -287,3 +287,19 @@ def test_the_request_scaling_is_what_makes_huge_requests_safe():
         assert a.feasible and np.all(a.thrust_n == 0.0)          # the old wrong answer: "feasible", no thrust
     finally:
         allocation.REQUEST_SCALE_LIMIT = saved
+
+
+def test_a_thrust_cap_bounds_every_thrust_and_says_so():
+    a = ConstrainedAllocator(preset("demo_15m"))
+    up = np.array([0.0, 0.0, -240.0, 0.0, 0.0, 0.0])             # 60 N a thruster straight up (FRD: -z)
+    free = a.allocate(up)
+    assert free.feasible and not free.power_limited and free.thrust_n.max() == pytest.approx(60.0, abs=1e-6)
+    a.set_thrust_cap(20.0)
+    capped = a.allocate(up)
+    assert capped.thrust_n.max() <= 20.0 + 1e-9 and not capped.feasible and capped.power_limited
+    assert capped.achieved[2] == pytest.approx(-80.0, abs=1e-6)  # the closest wrench within the cap
+    a.set_thrust_cap(math.inf)
+    assert a.allocate(up).feasible
+    for bad in (math.nan, -1.0, "x"):
+        with pytest.raises(ValueError):
+            a.set_thrust_cap(bad)

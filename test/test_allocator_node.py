@@ -210,3 +210,48 @@ def test_a_start_value_out_of_range_or_of_the_wrong_type_stops_it_with_a_reason(
     node = start_node(ALLOCATOR, **{name: value})
     assert node.proc.wait(timeout=30) == 2, node.output()
     assert f"cannot start: parameter '{name}'" in node.output()
+
+
+def flow_message(cap, labels=None):
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+    from aerostat_ros.nodes.sim_power import FLOW
+
+    labels = list(labels or FLOW)
+    data = [0.0] * len(labels)
+    if "thrust_cap_n" in labels:
+        data[labels.index("thrust_cap_n")] = cap
+    m = Float64MultiArray(data=data)
+    m.layout.dim = [MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))]
+    return m
+
+
+def test_the_power_budgets_cap_bounds_every_thrust_and_a_bad_one_is_refused(probe, start_node):
+    """power/flow's thrust_cap_n (the sim's, docs/energy.md §6) caps every thrust: a request the thrusters could
+    meet at 100 N is shared out within 20 N, the shortfall said; a cap that is not a number is refused, counted,
+    and the last one kept."""
+    from std_msgs.msg import Float64MultiArray
+
+    proc = start_node(ALLOCATOR)
+    flow_pub = probe.node.create_publisher(Float64MultiArray, T["power_flow"], 10)
+    wait_connected(probe)
+    assert probe.wait_for(lambda: flow_pub.get_subscription_count() > 0, 10)
+    big = ([0.0, 0.0, 240.0], [0.0, 0.0, 0.0])                   # 60 N a thruster straight up
+    request(probe, *big)
+    assert probe.wait_for(lambda: probe.last(T["thruster_command"]) is not None, 10)
+    assert max(probe.last(T["thruster_command"]).effort) == pytest.approx(60.0, abs=0.5)   # uncapped: met
+    for bad in (math.nan, -5.0, math.inf):
+        flow_pub.publish(flow_message(bad))
+    flow_pub.publish(flow_message(20.0, labels=["solar_w"]))
+    flow_pub.publish(flow_message(20.0))
+    probe.spin_for(0.5)
+    probe.messages[T["thruster_command"]].clear()
+    request(probe, *big)
+    assert probe.wait_for(lambda: probe.last(T["thruster_command"]) is not None, 10)
+    assert max(probe.last(T["thruster_command"]).effort) <= 20.0 + 1e-6
+    assert probe.wait_for(lambda: allocator_diag(probe)[1].get("power_limited") == "true", 5)
+    level, values = allocator_diag(probe)
+    assert level == DiagnosticStatus.WARN and values["thrust_cap_n"] == "20.000"
+    assert values["power_flow_rejected"] == "4"
+    proc.stop()
+    assert "the power budget caps every thrust at 20.0 N" in proc.output()

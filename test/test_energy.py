@@ -385,3 +385,18 @@ def test_the_battery_starts_again_on_reset():
 
 def test_isa_density_at_20_km_is_the_reference_sheets():
     assert isa(20_000.0).density_kgpm3 == pytest.approx(RHO_20KM, rel=1e-3)
+
+
+def test_the_thrust_cap_is_what_the_budget_lets_all_four_make():
+    ps = stratospheric_system(start_time_utc="2026-03-20T16:00:00Z", battery_capacity_wh=1000.0,
+                              battery_max_discharge_c=1.0, battery_reserve_soc=0.0)     # 1 kW at most, at night
+    zero = np.zeros(3)
+    r = ps.step(0.0, zero, zero, zero, zero, np.zeros(4), np.zeros(4), np.zeros(4))
+    assert 0.0 < r.thrust_cap_n < ps.thrust_max_n
+    p = preset("stratospheric")
+    at_cap = thrusters_power_w(np.full(4, r.thrust_cap_n), np.zeros(4), 1.0, p.derived.density_kgpm3,
+                               ps.disc_area_m2, ps.config.chain_efficiency)
+    assert at_cap == pytest.approx(r.available_w, rel=1e-6)
+    ample = stratospheric_system(start_time_utc="2026-03-20T16:00:00Z")
+    assert ample.step(0.0, zero, zero, zero, zero, np.zeros(4), np.zeros(4), np.zeros(4)).thrust_cap_n == \
+        ample.thrust_max_n

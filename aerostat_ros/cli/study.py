@@ -8,6 +8,7 @@ demo aerostat or any parameter set, as CSV and PNG files.
   aerostat-study turbulence --seeds 200 --level moderate   motion statistics in Dryden turbulence over seeds
   aerostat-study closed-loop --points 20               the closed loop's envelope beside Fig. 26
   aerostat-study rl-eval --policy MODULE:CALLABLE --baselines   a policy over the Gymnasium evaluation suite
+  aerostat-study endurance --latitude 30 --date 2026-12-21 --wind 2 4 6   station keeping through days and nights
 
 Sweeps run in parallel on a concurrent.futures process pool (--executor, --workers) with a progress bar, or on a
 Dask cluster: --executor dask [--scheduler tcp://HOST:PORT] (no address: a LocalCluster of --workers)."""
@@ -26,7 +27,7 @@ import numpy as np
 from aerostat_ros.model.errors import ModelFault
 from aerostat_ros.model.params import ParameterError, load_params, preset
 from aerostat_ros.model.wind import SEVERITIES, WindConfig
-from aerostat_ros.studies import checks, closed_loop, envelope, gust, modes, responses, turbulence
+from aerostat_ros.studies import checks, closed_loop, endurance, envelope, gust, modes, responses, turbulence
 from aerostat_ros.studies.parallel import EXECUTORS, make_executor
 
 PROG = "aerostat-study"
@@ -66,7 +67,8 @@ def non_negative(text):
 def parser():
     common = Parser(add_help=False)
     src = common.add_mutually_exclusive_group()
-    src.add_argument("--preset", default="demo_15m", help="model parameter preset (demo_15m, stratospheric)")
+    src.add_argument("--preset", default=None, help="model parameter preset (demo_15m, stratospheric; default "
+                     "demo_15m, for endurance stratospheric)")
     src.add_argument("--params", type=Path, help="model parameter YAML (see config/demo_15m.yaml)")
     common.add_argument("--out", type=Path, default=Path("study"), help="output folder (default ./study)")
     common.add_argument("--executor", choices=EXECUTORS, default="process",
@@ -145,11 +147,56 @@ def parser():
                         "action_mode, else wrench)")
     v.add_argument("--episode-s", type=positive_floats, default=3600.0, help="episode length, s (default 3600)")
     v.add_argument("--chunk", type=int, default=8, help="episodes per task, flown as one vector environment")
+
+    n = sub.add_parser("endurance", parents=[common], help="station keeping through days and nights on the energy "
+                       "the hull's array and battery have (docs/studies.md)")
+    n.add_argument("--latitude", type=float, default=30.0, help="station latitude, deg (default 30)")
+    n.add_argument("--longitude", type=float, default=0.0, help="station longitude, deg (default 0)")
+    n.add_argument("--date", nargs="+", default=["2026-03-20"],
+                   help="start dates or instants, ISO 8601 (a date alone starts at 00:00 UTC; default the March "
+                        "equinox)")
+    n.add_argument("--wind", type=non_negative, nargs="+", default=[4.0], help="mean wind speeds, m/s (default 4)")
+    n.add_argument("--wind-from", type=float, default=270.0, help="direction the wind blows from, deg (default 270)")
+    n.add_argument("--hours", type=positive_floats, default=48.0, help="flight length, h (default 48)")
+    n.add_argument("--energy", action="append", default=[], metavar="NAME=VALUE",
+                   help="an energy figure of energy/params.py other than its default (battery_capacity_wh=40000); "
+                        "repeatable")
     return ap
 
 
+def instant(text: str) -> str:
+    """An ISO 8601 date (00:00 UTC) or instant."""
+    return f"{text}T00:00:00Z" if len(text) == 10 else text
+
+
+def energy_values(pairs) -> dict:
+    """NAME=VALUE pairs as the energy parameters' values, each of its parameter's type."""
+    from aerostat_ros.energy.params import PARAMS
+    from aerostat_ros.param import by_name
+
+    table, out = by_name(PARAMS), {}
+    for pair in pairs:
+        name, sep, text = pair.partition("=")
+        if not sep or name not in table:
+            raise UsageError(f"--energy {pair!r}: NAME=VALUE with a name of energy/params.py "
+                             f"({', '.join(table)})")
+        kind = table[name].kind
+        try:
+            out[name] = (float(text) if kind == "double" else int(text) if kind == "integer" else
+                         text.lower() == "true" if kind == "bool" else
+                         [float(v) for v in text.split(",")] if kind == "double_array" else text)
+        except ValueError:
+            raise UsageError(f"--energy {pair!r}: {text!r} is not a {kind}") from None
+    return out
+
+
+DEFAULT_PRESETS = {"endurance": "stratospheric"}      # the others: demo_15m
+
+
 def load_model_params(args):
-    return load_params(args.params) if args.params else preset(args.preset)
+    if args.params:
+        return load_params(args.params)
+    return preset(args.preset or DEFAULT_PRESETS.get(args.command, "demo_15m"))
 
 
 def cmd_responses(args, params, executor):
@@ -324,8 +371,46 @@ def cmd_rl_eval(args, params, executor):
     print(f"-> {csv_path}, {png}")
 
 
+def cmd_endurance(args, params, executor):
+    from aerostat_ros.energy.config import energy_config_from
+    from aerostat_ros.studies import output
+
+    energy = energy_values(args.energy)
+    dates = [instant(d) for d in args.date]
+    for d in dates:
+        energy_config_from({**energy, "start_time_utc": d})          # every value checked before a flight
+    runs = endurance.sweep(params, args.latitude, args.longitude, dates, args.wind, args.hours, energy, executor,
+                           not args.no_progress)
+    where = f"{args.latitude:g} deg N, {args.longitude:g} deg E, {params.altitude_m / 1000:g} km"
+    if len(runs) == 1:
+        r = runs[0]
+        csv_path = output.write_csv(args.out / "endurance.csv", endurance.CSV_COLUMNS, r.series.tolist())
+        png = output.endurance_figure(args.out / "endurance.png", r, where)
+    else:
+        csv_path = output.write_csv(args.out / "endurance_sweep.csv", endurance.SWEEP_COLUMNS,
+                                    [[run.summary()[c] for c in endurance.SWEEP_COLUMNS] for run in runs])
+        png = output.endurance_sweep_figure(args.out / "endurance_sweep.png", runs, where)
+    print(f"endurance at {where}, {args.hours:g} h, {len(runs)} flight(s) -> {csv_path}, {png}")
+    days = args.hours / 24.0
+    per = "a day" if days >= 1.0 else f"in the {args.hours:g} h"
+    scale = 1.0 / days if days >= 1.0 else 1.0
+    for r in runs:
+        s = r.summary()
+        reserve = (f"reserve reached at {s['reserve_reached_h']:.1f} h" if math.isfinite(s["reserve_reached_h"])
+                   else "reserve never reached")
+        print(f"  {s['date_utc'][:16]}  wind {s['wind_speed_mps']:4.1f} m/s: {'held' if s['held'] else 'LOST'} "
+              f"(max {s['max_distance_m']:.0f} m), lowest charge {100 * s['min_state_of_charge']:.0f} %, {reserve}; "
+              f"{per}: solar {scale * s['solar_kwh']:.1f} kWh in ({scale * s['curtailed_kwh']:.1f} curtailed), "
+              f"thrusters {scale * s['thrusters_kwh']:.1f} and hotel {scale * s['hotel_kwh']:.1f} kWh out"
+              + (f"; {r.fault}" if r.fault else ""))
+    for date, wind in endurance.largest_wind_held(runs).items():
+        print(f"  largest wind held through the flight from {date[:10]}: "
+              + (f"{wind:g} m/s" if math.isfinite(wind) else "none of those flown"))
+
+
 COMMANDS = {"responses": cmd_responses, "envelope": cmd_envelope, "modes": cmd_modes, "gust": cmd_gust,
-            "turbulence": cmd_turbulence, "closed-loop": cmd_closed_loop, "rl-eval": cmd_rl_eval}
+            "turbulence": cmd_turbulence, "closed-loop": cmd_closed_loop, "rl-eval": cmd_rl_eval,
+            "endurance": cmd_endurance}
 
 
 def main(argv=None):

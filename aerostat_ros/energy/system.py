@@ -10,6 +10,8 @@ thrusters until the next step:
 - at or below ``battery_reserve_soc``, only the array's power left over after the hotel loads (the battery keeps
   the avionics through the night);
 - empty, the same, and a hotel load the array cannot carry is unserved (counted);
+The same budget gives the allocator its thrust cap (``thrust_cap_n``): the largest thrust all four thrusters
+may make at once within it, so that it shares out a request the energy can pay for (power/flow carries it).
 - with ``power_limits_thrust`` false, never: the bus is unlimited, as the paper's model, and the energy drawn past
   what the battery can give is counted as unserved."""
 
@@ -57,13 +59,20 @@ class PowerReport:
     available_w: float = math.inf             # what the thrusters may draw until the next step
     thrust_scale: float = 1.0                 # the share of each commanded thrust they get
     limit_binding: bool = False
+    thrust_cap_n: float = math.inf            # the largest thrust all four may make at once within available_w
+    soc: float = math.nan                     # the battery's state of charge after the step
+    solar_wh: float = 0.0                     # the energies since the reset: the array's out of the tracker,
+    hotel_wh: float = 0.0                     # the hotel loads', the thrusters'
+    thrusters_wh: float = 0.0
 
 
 class PowerSystem:
     """The energy models of one vehicle on a hull of semi-axes a, c, its NED origin at ``home`` (lat, lon, alt)."""
 
-    def __init__(self, config: EnergyConfig, hull_a_m: float, hull_c_m: float, density_kgpm3: float, home):
+    def __init__(self, config: EnergyConfig, hull_a_m: float, hull_c_m: float, density_kgpm3: float, home,
+                 thrust_max_n: float = 100.0):
         self.hull = (float(hull_a_m), float(hull_c_m))
+        self.thrust_max_n = float(thrust_max_n)
         self.density_kgpm3 = float(density_kgpm3)
         self.home = tuple(float(v) for v in home)
         self.battery = None
@@ -121,6 +130,7 @@ class PowerSystem:
         for them)."""
         c, b = self.config, self.battery
         dt = self.period_s
+        hours = dt / 3600.0
         alt = self.home[2] - float(position_ned_m[2])                  # the model's flat Earth, as its air
         temperature_k, pressure_pa = isa_temperature_pressure(min(max(alt, -4000.0), 79000.0))
         unix_s = self.start_unix_s + t_s
@@ -157,9 +167,18 @@ class PowerSystem:
         commanded = np.ascontiguousarray(commanded_thrust_n, dtype=float)
         scale = (thrust_scale_for_power(commanded, inflow, available, self.density_kgpm3, self.disc_area_m2,
                                         c.chain_efficiency) if c.power_limits_thrust else 1.0)
-        self.report = PowerReport(unix_s, tuple(sun_frd.tolist()), math.degrees(math.asin(min(max(sin_el, -1.0),
-                                                                                               1.0))),
-                                  bool(visible), direct, diffuse, albedo, incident, cell_c, solar, hotel, thrusters,
-                                  battery_w, curtailed, unserved, available, scale, scale < 1.0)
+        full = np.full(4, self.thrust_max_n)
+        cap = (self.thrust_max_n * thrust_scale_for_power(full, inflow, available, self.density_kgpm3,
+                                                          self.disc_area_m2, c.chain_efficiency)
+               if c.power_limits_thrust else self.thrust_max_n)
+        last = self.report
+        self.report = PowerReport(
+            unix_s=unix_s, sun_frd=tuple(sun_frd.tolist()),
+            sun_elevation_deg=math.degrees(math.asin(min(max(sin_el, -1.0), 1.0))), sun_visible=bool(visible),
+            direct_w_m2=direct, diffuse_w_m2=diffuse, albedo_w_m2=albedo, incident_w=incident,
+            cell_temperature_c=cell_c, solar_w=solar, hotel_w=hotel, thrusters_w=thrusters, battery_w=battery_w,
+            curtailed_w=curtailed, unserved_w=unserved, available_w=available, thrust_scale=scale,
+            limit_binding=scale < 1.0, thrust_cap_n=cap, soc=b.soc, solar_wh=last.solar_wh + solar * hours,
+            hotel_wh=last.hotel_wh + hotel * hours, thrusters_wh=last.thrusters_wh + thrusters * hours)
         self.next_due_s = t_s + dt
         return self.report

@@ -75,6 +75,7 @@ class Allocation:
     thrust_saturated: np.ndarray  # f_i at f_max
     tilt_rate_limited: np.ndarray  # delta_i at the edge of its rate-limit sector
     iterations: int = 0           # projected-gradient iterations (0 when feasible)
+    power_limited: bool = False   # a thrust at the power cap (set_thrust_cap), below f_max
 
 
 def checked_thruster_weights(thruster_weights) -> np.ndarray:
@@ -151,6 +152,7 @@ class ConstrainedAllocator:
         self.lipschitz = float(np.linalg.eigvalsh(self.B.T @ (self.Q[:, None] * self.B)).max())
         self.failed = np.zeros(THRUSTER_COUNT, dtype=bool)
         self.tilt_rad = np.zeros(THRUSTER_COUNT)
+        self.thrust_cap_n = math.inf          # the power budget's cap on every thrust (set_thrust_cap)
         # the weighted norm of the largest force the thrusters can make together
         self.reach = math.sqrt(self.force_weight) * THRUSTER_COUNT * self.thrust_max_n
 
@@ -160,6 +162,14 @@ class ConstrainedAllocator:
         if not 0 <= thruster_index < THRUSTER_COUNT:
             raise ValueError(f"thruster index must be 0..{THRUSTER_COUNT - 1}, got {thruster_index}")
         self.failed[thruster_index] = bool(failed)
+
+    def set_thrust_cap(self, cap_n: float):
+        """A cap on every thrust below f_max, from the power the thrusters may draw (the sim's power/flow
+        thrust_cap_n, docs/energy.md §6); inf: none.  ValueError for a cap that is not a number >= 0."""
+        cap = float(cap_n)
+        if not (cap >= 0.0):
+            raise ValueError(f"a thrust cap is a number >= 0 N, got {cap_n!r}")
+        self.thrust_cap_n = cap
 
     def reset(self, tilt_rad=None):
         self.tilt_rad = np.zeros(THRUSTER_COUNT) if tilt_rad is None else np.asarray(tilt_rad, float).copy()
@@ -172,7 +182,8 @@ class ConstrainedAllocator:
         if dt_s is not None and not (math.isfinite(dt_s) and dt_s >= 0):
             raise ValueError(f"dt_s must be a non-negative number, got {dt_s}")
         half = math.inf if dt_s is None else self.tilt_rate_limit_radps * dt_s
-        radius = np.where(self.failed, 0.0, self.thrust_max_n)
+        limit = min(self.thrust_max_n, self.thrust_cap_n)
+        radius = np.where(self.failed, 0.0, limit)
         thrust, tilt, achieved = np.empty(THRUSTER_COUNT), np.empty(THRUSTER_COUNT), np.empty(WRENCH_SIZE)
         rate_limited = np.zeros(THRUSTER_COUNT, dtype=np.bool_)
         feasible, iterations = allocate_into(
@@ -184,7 +195,8 @@ class ConstrainedAllocator:
             raise AllocationError(f"allocation of {requested.tolist()} came out non-finite; state kept")
         self.tilt_rad = tilt
         return Allocation(thrust, tilt, achieved, residual, bool(feasible), thrust >= self.thrust_max_n * (1 - 1e-9),
-                          rate_limited, int(iterations))
+                          rate_limited, int(iterations),
+                          bool(limit < self.thrust_max_n and np.any(thrust >= limit * (1 - 1e-9))))
 
     def weighted_residual(self, residual) -> float:
         """|Q^1/2 r|: the norm the allocator minimises when a request cannot be met (scaled, so that it does

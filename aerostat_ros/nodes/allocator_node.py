@@ -60,6 +60,13 @@ class AllocatorNode(CheckedParameters, Node):
         self.create_subscription(req.msg_class, req.name,
                                  guarded(self._on_request, lambda _key, exc: self._reject(repr(exc)), "request"),
                                  qos_of(req))
+        flow = t["power_flow"]
+        self.create_subscription(flow.msg_class, flow.name,
+                                 guarded(self._on_power_flow, lambda _key, exc: self._reject_flow(repr(exc)), "flow"),
+                                 qos_of(flow))
+        self.thrust_cap_n = math.inf            # the power budget's cap on every thrust (the sim's power/flow)
+        self.flow_rejected = 0
+        self.power_limited = False
         self.m_command = t["thruster_command"].msg_class()
         self.m_command.name = self.joints
         self.m_achieved = t["achieved"].msg_class()
@@ -119,6 +126,36 @@ class AllocatorNode(CheckedParameters, Node):
     def _failed_names(self):
         return ", ".join(j for j, out in zip(self.joints, self.failed) if out)
 
+    # --- the power budget ---------------------------------------------------------------------------------
+    def _reject_flow(self, text):
+        self.flow_rejected += 1
+        self.throttled.warning("flow", f"power/flow refused ({self.flow_rejected} so far), keeping the thrust cap of "
+                                       f"{self.thrust_cap_n:g} N: {text}")
+
+    def _on_power_flow(self, msg):
+        """The thrust cap the energy left allows (the sim's power/flow, labelled ``thrust_cap_n``): every thrust is
+        allocated within it; a message without it, or a cap that is not a number >= 0, is refused, the last kept."""
+        labels = msg.layout.dim[0].label.split(",") if msg.layout.dim else []
+        if "thrust_cap_n" not in labels or labels.index("thrust_cap_n") >= len(msg.data):
+            self._reject_flow(f"no thrust_cap_n among its labels {labels}")
+            return
+        cap = float(msg.data[labels.index("thrust_cap_n")])
+        if not (math.isfinite(cap) and cap >= 0.0):
+            self._reject_flow(f"thrust_cap_n = {cap!r}: a finite number >= 0 N")
+            return
+        self.thrust_cap_n = cap
+        if self.mode == "constrained":
+            self.allocator.set_thrust_cap(cap)
+
+    def _watch_power(self, a):
+        limited = bool(a.power_limited)
+        if limited and not self.power_limited:
+            self.get_logger().warning(f"the power budget caps every thrust at {self.thrust_cap_n:.1f} N (of "
+                                      f"{self.model_params.thrust_max_n:g}): the request is shared out within it")
+        elif self.power_limited and not limited:
+            self.get_logger().info("the power budget no longer caps the thrust")
+        self.power_limited = limited
+
     # --- requests -----------------------------------------------------------------------------------------
     def _reject(self, text):
         self.rejected += 1
@@ -149,6 +186,7 @@ class AllocatorNode(CheckedParameters, Node):
         self._last_request_s = now_s
         self.accepted += 1
         self.last = a
+        self._watch_power(a)
         if not a.feasible:
             self.saturated_requests += 1
 
@@ -171,12 +209,13 @@ class AllocatorNode(CheckedParameters, Node):
         as is."""
         a = self.allocator.allocate(tau_frd)
         f_max = self.model_params.thrust_max_n
-        if np.all(a.thrust_n <= f_max):
+        limit = min(f_max, self.thrust_cap_n)
+        if np.all(a.thrust_n <= limit):
             return a
-        thrust = np.minimum(a.thrust_n, f_max)
+        thrust = np.minimum(a.thrust_n, limit)
         achieved = wrench_from_thrusters(thrust, a.tilt_rad, self.model_params.derived.thruster_arm_m)
         return Allocation(thrust, a.tilt_rad, achieved, tau_frd - achieved, False, a.thrust_n >= f_max,
-                          a.tilt_rate_limited)
+                          a.tilt_rate_limited, 0, bool(limit < f_max))
 
     # --- diagnostics --------------------------------------------------------------------------------------
     def _publish_diagnostics(self):
@@ -188,6 +227,8 @@ class AllocatorNode(CheckedParameters, Node):
             level, message = "warn", "request beyond the thrusters' reach: closest wrench sent"
         elif any(self.failed):
             level, message = "warn", f"running without {self._failed_names()}"
+        elif self.power_limited:
+            level, message = "warn", f"the power budget caps every thrust at {self.thrust_cap_n:.1f} N"
         else:
             level, message = "ok", "no request yet" if a is None else "request met"
 
@@ -206,6 +247,9 @@ class AllocatorNode(CheckedParameters, Node):
             "tilt_rate_limited": "" if a is None else names(a.tilt_rate_limited),
             "failed_thrusters": names(self.failed),
             "iterations": "0" if a is None else str(a.iterations),
+            "thrust_cap_n": f"{min(self.thrust_cap_n, self.model_params.thrust_max_n):.3f}",
+            "power_limited": str(self.power_limited).lower(),
+            "power_flow_rejected": str(self.flow_rejected),
         }
         st = diagnostic_status("aerostat_allocator", vehicle_name(self), level, message, values)
         msg.status = [st]

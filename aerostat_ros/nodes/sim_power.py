@@ -19,7 +19,7 @@ from aerostat_ros.nodes.diagnostics import diagnostic_status
 from aerostat_ros.nodes.topics import prefixed, stamp_of
 
 FLOW = ("solar_w", "hotel_w", "thrusters_w", "battery_w", "curtailed_w", "unserved_w", "available_w",
-        "thrust_scale", "sun_elevation_deg", "direct_w_m2", "utc_s")
+        "thrust_scale", "thrust_cap_n", "sun_elevation_deg", "direct_w_m2", "utc_s")
 FULL_SOC = 1.0 - 1e-9
 MAX_REPORTED_W = 1.0e9          # an unlimited figure (no limit: the available power) goes out as this, finite
 

@@ -98,7 +98,8 @@ class VehicleSim:
         p = spec.params
         self.power = PowerSystem(energy if energy is not None else EnergyConfig(), p.hull_semi_axis_a_m,
                                  p.hull_semi_axis_c_m, p.derived.density_kgpm3,
-                                 (sensor_values["home_lat_deg"], sensor_values["home_lon_deg"], p.altitude_m))
+                                 (sensor_values["home_lat_deg"], sensor_values["home_lon_deg"], p.altitude_m),
+                                 p.thrust_max_n)
         self.engine.attach_power(self.power)
         self.name = spec.namespace or vehicle_name(node)
         self.namespace = spec.namespace if spec.namespace is not None else node.get_namespace().strip("/")

@@ -31,6 +31,7 @@ class Flight:
     update_s: np.ndarray          # wall time of each controller update
     estimates: np.ndarray | None = None   # (n, 16) the state the controller flew on, when on an estimate (from
                                           # the estimator's alignment: the samples before it are not flown)
+    power: list | None = None             # the power system's report at each sample, when one is attached
 
 
 def state_of_estimate(estimate, truth) -> np.ndarray:
@@ -47,24 +48,29 @@ def state_of_estimate(estimate, truth) -> np.ndarray:
 
 def fly(params: AerostatParams, controller: StationKeepingController, duration_s: float, *,
         wind: WindConfig | None = None, physics_rate_hz: float = 100.0, control_rate_hz: float = 10.0,
-        initial_state=None, on_sample=None, sensors=None, estimator=None) -> Flight:
+        initial_state=None, on_sample=None, sensors=None, estimator=None, power=None,
+        record_every: int = 1) -> Flight:
     """Fly for duration_s of sim time; ``on_sample(t, x, out)`` may change the setpoints as it goes.  ``sensors``
     (a SensorSuite) and ``estimator`` (an Estimator): the readings go to the estimator and the controller flies on
-    its estimate (nothing commanded until it is aligned)."""
+    its estimate (nothing commanded until it is aligned).  ``power`` (an energy.system.PowerSystem): the engine
+    steps it, the energy left limits the thrust, and its reports are kept.  ``record_every``: keep one control
+    sample in so many (a flight of days), and the last."""
     import time
 
     engine = SimEngine(params, physics_rate_hz, command_timeout_s=1e9, initial_state=initial_state,
                        start_armed=True, wind=wind)
     if estimator is not None:
         engine.attach_sensors(sensors)
-    estimates = []
+    if power is not None:
+        engine.attach_power(power)
+    estimates, reports = [], []
     allocator = ConstrainedAllocator(params)
     steps = int(round(physics_rate_hz / control_rate_hz))
     dt_control = steps / physics_rate_hz
     n = int(round(duration_s * control_rate_hz))
     t, states, req, ach, thrust, outs, upd = [], [], [], [], [], [], []
     achieved = None
-    for _ in range(n):
+    for k in range(n):
         x = engine.x.copy()
         flown = x
         if estimator is not None:
@@ -75,23 +81,30 @@ def fly(params: AerostatParams, controller: StationKeepingController, duration_s
                 engine.step(steps)
                 continue
             flown = state_of_estimate(estimate, x)
-            estimates.append(flown)
+            if k % record_every == 0 or k == n - 1:
+                estimates.append(flown)
         w0 = time.perf_counter()
         out: ControlOutput = controller.update(engine.t_s, flown, achieved)
-        upd.append(time.perf_counter() - w0)
+        keep = k % record_every == 0 or k == n - 1
+        if keep:
+            upd.append(time.perf_counter() - w0)
         alloc = allocator.allocate(out.wrench_frd, dt_control)
         achieved = alloc.achieved
         engine.command(engine.joint_names, alloc.tilt_rad.tolist(), alloc.thrust_n.tolist())
-        t.append(engine.t_s)
-        states.append(x)
-        req.append(out.wrench_frd)
-        ach.append(alloc.achieved)
-        thrust.append(engine.actuators.thrust_n.copy())
-        outs.append(out)
+        if keep:
+            t.append(engine.t_s)
+            states.append(x)
+            req.append(out.wrench_frd)
+            ach.append(alloc.achieved)
+            thrust.append(engine.actuators.thrust_n.copy())
+            outs.append(out)
+            if power is not None:
+                reports.append(power.report)
         if on_sample is not None:
             on_sample(engine.t_s, x, out)
         engine.step(steps)
         if engine.fault is not None:
             break
     return Flight(np.array(t), np.array(states), np.array(req), np.array(ach), np.array(thrust), outs,
-                  np.array(upd), np.array(estimates) if estimator is not None else None)
+                  np.array(upd), np.array(estimates) if estimator is not None else None,
+                  reports if power is not None else None)

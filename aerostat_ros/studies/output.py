@@ -172,3 +172,53 @@ def closed_loop_figure(path: Path, points, title_suffix=""):
         ax.grid(alpha=0.3)
     return finish(fig, path, "Stability envelope, open and closed loop" + title_suffix)
 
+
+
+def endurance_figure(path: Path, run, where: str) -> Path:
+    """One endurance flight: the state of charge, the solar, thrust and hotel power, the sun's elevation and the
+    distance from the station against time, the reserve and the first time it was reached marked."""
+    import numpy as np
+
+    t = run.column("t_h")
+    panels = (("state of charge (%)", [("state_of_charge", 100.0)]),
+              ("power (kW)", [("solar_w", 1e-3), ("thrusters_w", 1e-3), ("hotel_w", 1e-3)]),
+              ("sun elevation (deg)", [("sun_elevation_deg", 1.0)]),
+              ("distance from the station (m)", [("distance_m", 1.0)]))
+    fig, axes = plt.subplots(len(panels), 1, figsize=(PANEL_IN[0] * 1.5, PANEL_IN[1] * len(panels)), sharex=True)
+    for ax, (label, columns) in zip(axes, panels):
+        for name, scale in columns:
+            ax.plot(t, scale * run.column(name), label=name.replace("_w", "").replace("_", " "))
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        if len(columns) > 1:
+            ax.legend(loc="upper right", fontsize="small")
+    axes[0].axhline(100.0 * run.reserve_soc, color="grey", linestyle="--", linewidth=0.8, label="reserve")
+    if math.isfinite(run.reserve_reached_h):
+        for ax in axes:
+            ax.axvline(run.reserve_reached_h, color="red", linewidth=0.8)
+    axes[2].axhline(0.0, color="grey", linewidth=0.5)
+    axes[-1].set_xlabel("time from the start (h)")
+    axes[-1].set_ylim(bottom=0.0, top=max(1.0, float(np.max(run.column("distance_m")))) * 1.1)
+    task = run.task
+    return finish(fig, path, f"endurance at {where} from {task.date_utc[:16]}, wind {task.wind_speed_mps:g} m/s")
+
+
+def endurance_sweep_figure(path: Path, runs, where: str) -> Path:
+    """A sweep: for each date (a row) and wind speed (across), the lowest state of charge, each flight marked held
+    (o) or lost (x), and red where the night's reserve was reached."""
+    dates = list(dict.fromkeys(r.task.date_utc for r in runs))
+    fig, ax = plt.subplots(figsize=(PANEL_IN[0] * 1.5, PANEL_IN[1] * 1.5))
+    for i, date in enumerate(dates):
+        rs = [r for r in runs if r.task.date_utc == date]
+        winds = [r.task.wind_speed_mps for r in rs]
+        lows = [100.0 * r.summary()["min_state_of_charge"] for r in rs]
+        line, = ax.plot(winds, lows, label=date[:10])
+        for r, w, low in zip(rs, winds, lows):
+            reached = math.isfinite(r.reserve_reached_h)
+            ax.plot(w, low, "o" if r.held else "x", color="red" if reached else line.get_color(), markersize=8)
+    ax.axhline(100.0 * runs[0].reserve_soc, color="grey", linestyle="--", linewidth=0.8)
+    ax.set_xlabel("mean wind (m/s)")
+    ax.set_ylabel("lowest state of charge (%)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(title="start", fontsize="small")
+    return finish(fig, path, f"endurance sweep at {where}: o held, x lost, red: the reserve reached")
