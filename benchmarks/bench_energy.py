@@ -31,24 +31,6 @@ RUNS = 4
 DEFAULT_HZ = EnergyConfig().power_rate_hz
 
 
-def node_cpu_share(power_rate_hz: float, seconds: float = 8.0) -> float:
-    """The sim node's CPU share (of a core) at real time, its energy models at ``power_rate_hz``."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from bench_sim_node import DIAG, NodeProcess, cpu_seconds
-
-    sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "start_armed:=true", "-p",
-                                                      f"power_rate_hz:={power_rate_hz}"])
-    try:
-        PROBE.messages[DIAG] = []
-        assert PROBE.wait_for(lambda: len(PROBE.messages[DIAG]) >= 2, 30)
-        c0, w0 = cpu_seconds(sim.proc.pid), time.monotonic()
-        PROBE.spin_for(seconds)
-        return (cpu_seconds(sim.proc.pid) - c0) / (time.monotonic() - w0)
-    finally:
-        sim.stop()
-
-
-PROBE = None
 
 
 def engine(with_power: bool) -> SimEngine:
@@ -74,23 +56,23 @@ def wall_per_sim_second(with_power: bool) -> float:
 
 
 def node_shares(rounds: int) -> tuple:
-    global PROBE
+    """The sim node's CPU share at real time, its energy models at the default rate and at 0.1 Hz (medians)."""
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from bench_sim_node import DIAG, Probe
+    from bench_sim_node import DIAG, Probe, cpu_share
 
     rclpy.init()
-    PROBE = Probe("bench_energy_probe")
-    PROBE.listen(DiagnosticArray, DIAG)
+    probe = Probe("bench_energy_probe")
+    probe.listen(DiagnosticArray, DIAG)
     share = {DEFAULT_HZ: [], 0.1: []}
     try:
         for k in range(rounds):
             for rate in (DEFAULT_HZ, 0.1) if k % 2 == 0 else (0.1, DEFAULT_HZ):     # each first in half the rounds
-                share[rate].append(node_cpu_share(rate))
+                share[rate].append(cpu_share(probe, power_rate_hz=rate))
     finally:
-        PROBE.destroy()
+        probe.destroy()
         rclpy.shutdown()
     return statistics.median(share[DEFAULT_HZ]), statistics.median(share[0.1])
 

@@ -14,7 +14,8 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_sim_node import DIAG, ODOM, NodeProcess, Probe, cpu_seconds, stamp  # noqa: E402
+from bench_sim_node import DIAG, ODOM, NodeProcess, Probe, stamp  # noqa: E402
+from bench_sim_node import cpu_share as sim_cpu_share  # noqa: E402
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -32,15 +33,7 @@ def start(sensors_on: bool, **params):
 
 
 def cpu_share(probe, sensors_on, seconds=8.0):
-    sim = start(sensors_on)
-    try:
-        probe.messages[DIAG] = []
-        assert probe.wait_for(lambda: len(probe.messages[DIAG]) >= 2, 30)
-        c0, w0 = cpu_seconds(sim.proc.pid), time.monotonic()
-        probe.spin_for(seconds)
-        return (cpu_seconds(sim.proc.pid) - c0) / (time.monotonic() - w0)
-    finally:
-        sim.stop()
+    return sim_cpu_share(probe, seconds, **({} if sensors_on else OFF))
 
 
 def fastest_factor(probe, sensors_on, seconds=6.0):

@@ -46,6 +46,20 @@ def start(**params):
     return NodeProcess("aerostat_ros.nodes.sim_node", args)
 
 
+def cpu_share(probe, seconds=8.0, **params) -> float:
+    """The sim's CPU share (of a core) over ``seconds`` at real time, started with ``params``, once its
+    /diagnostics has come twice (the start's compile and the first publications behind it)."""
+    sim = start(**params)
+    try:
+        probe.messages[DIAG] = []
+        assert probe.wait_for(lambda: len(probe.messages[DIAG]) >= 2, 30)
+        c0, w0 = cpu_seconds(sim.proc.pid), time.monotonic()
+        probe.spin_for(seconds)
+        return (cpu_seconds(sim.proc.pid) - c0) / (time.monotonic() - w0)
+    finally:
+        sim.stop()
+
+
 def real_time_rate(probe, physics_hz, seconds=6.0):
     sim = start(physics_rate_hz=float(physics_hz))
     try:

@@ -10,7 +10,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import Parameter
-from rcl_interfaces.srv import SetParameters, SetParametersAtomically
+from rcl_interfaces.srv import SetParametersAtomically
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -20,11 +20,11 @@ from aerostat_ros.energy.params import PARAMS
 from aerostat_ros.energy.sun import solar_position
 from aerostat_ros.model.atmosphere import isa_temperature_pressure
 from aerostat_ros.param import by_name
-from ros_helpers import Probe, diagnostic_values, parameter_value, step_sim
+from ros_helpers import Probe, diagnostic_values, parameter_value
+from test_sensor_topics import set_params, step
 
 C = contract.load("aerostat_sim")
 T = {k: t.resolved for k, t in C.topics.items()}
-S = {k: s.resolved for k, s in C.services.items()}
 SET = "/aerostat/aerostat_sim/set_parameters"
 JOINTS = C.topics["thruster_command"].joints
 ENERGY = by_name(PARAMS)
@@ -43,17 +43,6 @@ def probe():
     p.cmd_pub = p.node.create_publisher(JointState, T["thruster_command"], 10)
     yield p
     p.destroy()
-
-
-def step(probe, times):
-    for _ in range(times):
-        res = step_sim(probe, S["step"])
-        assert res is None or res.success, res.message
-
-
-def set_params(probe, **values):
-    req = SetParameters.Request(parameters=[Parameter(name=k, value=parameter_value(v)) for k, v in values.items()])
-    return probe.call(SetParameters, SET, req).results
 
 
 def flow(message) -> dict:
