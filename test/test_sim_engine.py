@@ -44,6 +44,38 @@ def test_chunked_steps_equal_single_steps_through_a_watchdog_expiry():
     assert np.array_equal(chunked.x, single.x) and chunked.t_s == single.t_s == pytest.approx(2.0)
 
 
+def test_moving_actuators_chunked_in_turbulence_with_sensors_equal_single_steps():
+    """The actuators' compiled chunk (commands changing, the watchdog firing between them, turbulence, the sensors'
+    samples ending chunks) is the step-by-step path, bit for bit."""
+    from aerostat_ros.model.wind import WindConfig
+    from aerostat_ros.sensors.suite import SensorConfig, SensorSuite
+
+    params = preset("demo_15m")
+    engines = []
+    for _ in range(2):
+        e = SimEngine(params, 200.0, command_timeout_s=0.37, start_armed=True,
+                      wind=WindConfig(mean_ned_mps=(0.0, -1.5, 0.0), turbulence="moderate", seed=3))
+        e.attach_sensors(SensorSuite(SensorConfig(), params.altitude_m, params.gravity_mps2))
+        engines.append(e)
+    chunked, single = engines
+    readings = [0, 0]
+    for k in range(120):
+        for j, e in enumerate(engines):
+            if k % 7 != 3:                                    # a gap: the watchdog fires
+                e.command(NAMES, [0.2 * math.sin(k), -0.3, 0.1, 0.5 * math.cos(k)],
+                          (30.0 + 20.0 * np.sin(0.3 * k + np.arange(4))).tolist())
+            if e is chunked:
+                e.step(23)
+            else:
+                for _ in range(23):
+                    e.step(1)
+            readings[j] += len(e.sensors.take_ready(e.t_s))
+    assert np.array_equal(chunked.x, single.x)
+    assert np.array_equal(chunked.actuators.thrust_n, single.actuators.thrust_n)
+    assert np.array_equal(chunked.wrench, single.wrench)
+    assert readings[0] == readings[1] > 1000
+
+
 def test_the_watchdog_fires_once_the_timeout_has_passed_and_the_thrust_dies():
     eng = SimEngine(preset("demo_15m"), 200.0, command_timeout_s=0.5, start_armed=True)
     eng.command(NAMES, *FORWARD)

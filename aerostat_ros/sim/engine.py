@@ -316,17 +316,15 @@ class SimEngine:
                     self._step_power()
                 if power.report.thrust_scale < 1.0:          # the energy left limits the thrust drawn
                     thrust = thrust * power.report.thrust_scale
-            chunk = 1
-            if self.actuators.settled(thrust, self.tilt_cmd_rad):
-                # nothing changes but the state until the watchdog fires: step the chunk in the kernel at once
+            # the chunk runs until the watchdog fires (its commands held): the state alone when the actuators have
+            # settled, the actuators with it (compiled, step by step) while they move
+            settled = self.actuators.settled(thrust, self.tilt_cmd_rad)
+            if settled:
                 self.actuators.tilt_rate_radps[:] = 0.0
-                chunk = n - done
-                if not stale:
-                    to_stale = math.floor((self.last_command_t_s + self.command_timeout_s - self.t_s) / self.dt)
-                    chunk = max(1, min(chunk, to_stale))
-            else:
-                self.actuators.step(thrust, self.tilt_cmd_rad, self.dt)      # stale: thrust to zero, tilt held
-                self.wrench = self.actuators.wrench()
+            chunk = n - done
+            if not stale:
+                to_stale = math.floor((self.last_command_t_s + self.command_timeout_s - self.t_s) / self.dt)
+                chunk = max(1, min(chunk, to_stale))
             due_s = self.sensors.next_due_s if self.sensors is not None else math.inf
             if self.power is not None:
                 due_s = min(due_s, self.power.next_due_s)
@@ -342,7 +340,11 @@ class SimEngine:
                 series = self._slewed_input(series, chunk)
                 profile = ZERO_PROFILE
             try:
-                steps = self.model.step_in_place(self.x, self.wrench, self.dt, chunk, self.t_s, series, profile)
+                if settled:
+                    steps = self.model.step_in_place(self.x, self.wrench, self.dt, chunk, self.t_s, series, profile)
+                else:                              # stale: thrust to zero, tilt held
+                    steps, self.wrench = self.actuators.step_with_model(self.model, self.x, thrust, self.tilt_cmd_rad,
+                                                                        self.dt, chunk, self.t_s, series, profile)
             except ModelFault as fault:           # x is the last good state, `good` steps into the chunk
                 good = int(round((fault.time_s - self.t_s) / self.dt))
                 self.steps += good
