@@ -346,6 +346,8 @@ class SimEngine:
                     steps, self.wrench = self.actuators.step_with_model(self.model, self.x, thrust, self.tilt_cmd_rad,
                                                                         self.dt, chunk, self.t_s, series, profile)
             except ModelFault as fault:           # x is the last good state, `good` steps into the chunk
+                if not settled:                    # the actuators as the faulting step moved them, and their wrench
+                    self.wrench = self.actuators.wrench()
                 good = int(round((fault.time_s - self.t_s) / self.dt))
                 self.steps += good
                 self.t_s = self.steps * self.dt
