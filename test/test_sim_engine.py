@@ -106,9 +106,11 @@ def test_fault_holds_the_last_good_state_and_reset_clears_it():
     done = eng.step(100)
     assert eng.fault is not None and done < 100 and np.all(np.isfinite(eng.x))
     assert eng.t_s == pytest.approx(done * eng.dt)
+    from aerostat_ros.model.state import TAU_Z
     from aerostat_ros.model.thrusters import wrench_from_thrusters      # the wrench the actuators held then
     a = eng.actuators
-    assert np.array_equal(eng.wrench, wrench_from_thrusters(a.thrust_n, a.tilt_rad, a.arm_m)) and eng.wrench[2] > 1e5
+    assert np.array_equal(eng.wrench, wrench_from_thrusters(a.thrust_n, a.tilt_rad, a.arm_m))
+    assert eng.wrench[TAU_Z] > 1e5
     assert eng.step(10) == 0
     eng.reset()
     assert eng.fault is None and eng.t_s == 0.0 and np.all(eng.x == 0.0)
