@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from datetime import datetime, timezone
 
 
@@ -18,13 +17,6 @@ def start_time_unix_s(text: str) -> float:
     if instant.tzinfo is None:
         raise ValueError(f"{text!r} has no time zone: end it with Z for UTC or give its offset (+08:00)")
     return instant.timestamp()
-
-
-def utc_unix_s(start_unix_s: float, sim_time_s: float) -> float:
-    """The Unix time of a sim time (s after the start)."""
-    if not math.isfinite(sim_time_s):
-        raise ValueError(f"sim time must be finite, got {sim_time_s!r}")
-    return start_unix_s + sim_time_s
 
 
 def iso_utc(unix_s: float) -> str:
