@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 SECONDS_PER_HOUR = 3600.0
 
@@ -42,6 +43,28 @@ class BatteryCounters:
     clamped_empty: int = 0                # steps that ended at empty
     clamped_full: int = 0                 # steps that ended at full
 
+    def add(self, tally):
+        """One step's tally (battery_step's BT_*) counted."""
+        self.energy_in_wh += float(tally[BT_IN_WH])
+        self.energy_out_wh += float(tally[BT_OUT_WH])
+        self.curtailed_wh += float(tally[BT_CURTAILED_WH])
+        self.unserved_wh += float(tally[BT_UNSERVED_WH])
+        self.clamped_empty += int(tally[BT_EMPTY])
+        self.clamped_full += int(tally[BT_FULL])
+
+
+# A pack, packed for the compiled step that the class below and the Gymnasium batch both call: its constants
+# (capacity Ah, cells in series, resistance ohm, largest charging and discharging currents A, coulombic efficiency),
+BC_CAPACITY_AH, BC_CELLS, BC_RESISTANCE_OHM, BC_MAX_CHARGE_A, BC_MAX_DISCHARGE_A, BC_EFFICIENCY = range(6)
+BC_SIZE = 6
+# its state (charge Ah, current A: > 0 charging, as the power; BatteryState's sign),
+BS_CHARGE_AH, BS_CURRENT_A = 0, 1
+BS_SIZE = 2
+# and one step's tally (energies Wh at the terminals in, out, curtailed, unserved; 1 where it ended clamped empty,
+# full).
+BT_IN_WH, BT_OUT_WH, BT_CURTAILED_WH, BT_UNSERVED_WH, BT_EMPTY, BT_FULL = range(6)
+BT_SIZE = 6
+
 
 class Battery:
     """A pack's state: its charge (Ah) against its capacity, stepped by the power asked of it."""
@@ -56,17 +79,41 @@ class Battery:
         if not (0.0 < coulombic_efficiency <= 1.0):
             raise ValueError(f"the coulombic efficiency must be within (0, 1], got {coulombic_efficiency!r}")
         self.cells = int(cells)
-        self.soc_nodes = np.asarray(ocv_soc, float)
-        self.cell_v_nodes = np.asarray(ocv_cell_v, float)
-        self.resistance_ohm = float(resistance_ohm)
+        self.soc_nodes = np.ascontiguousarray(ocv_soc, float)
+        self.cell_v_nodes = np.ascontiguousarray(ocv_cell_v, float)
         self.capacity_wh = float(capacity_wh)
-        self.capacity_ah = self.capacity_wh / (self.cells * self.mean_cell_voltage_v)
-        self.max_charge_a = max_charge_c * self.capacity_ah
-        self.max_discharge_a = max_discharge_c * self.capacity_ah
-        self.coulombic_efficiency = float(coulombic_efficiency)
+        capacity_ah = self.capacity_wh / (self.cells * self.mean_cell_voltage_v)
+        self.constants = np.array([capacity_ah, self.cells, float(resistance_ohm), max_charge_c * capacity_ah,
+                                   max_discharge_c * capacity_ah, float(coulombic_efficiency)])
+        self.state = np.zeros(BS_SIZE)
+        self._tally = np.zeros(BT_SIZE)
         self.initial_soc = float(initial_soc)
         self.counters = BatteryCounters()
         self.reset()
+
+    @property
+    def capacity_ah(self) -> float:
+        return float(self.constants[BC_CAPACITY_AH])
+
+    @property
+    def resistance_ohm(self) -> float:
+        return float(self.constants[BC_RESISTANCE_OHM])
+
+    @property
+    def max_charge_a(self) -> float:
+        return float(self.constants[BC_MAX_CHARGE_A])
+
+    @property
+    def max_discharge_a(self) -> float:
+        return float(self.constants[BC_MAX_DISCHARGE_A])
+
+    @property
+    def charge_ah(self) -> float:
+        return float(self.state[BS_CHARGE_AH])
+
+    @property
+    def current_a(self) -> float:
+        return float(self.state[BS_CURRENT_A])
 
     @property
     def mean_cell_voltage_v(self) -> float:
@@ -76,16 +123,16 @@ class Battery:
         return float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(s)))
 
     def reset(self, soc: float | None = None):
-        self.charge_ah = self.capacity_ah * (self.initial_soc if soc is None else float(soc))
-        self.current_a = 0.0              # > 0 charging, as the power; BatteryState's sign (negative discharging)
+        self.state[BS_CHARGE_AH] = self.capacity_ah * (self.initial_soc if soc is None else float(soc))
+        self.state[BS_CURRENT_A] = 0.0
 
     @property
     def soc(self) -> float:
         return self.charge_ah / self.capacity_ah
 
     def open_circuit_v(self, soc: float | None = None) -> float:
-        s = self.soc if soc is None else soc
-        return self.cells * float(np.interp(s, self.soc_nodes, self.cell_v_nodes))
+        return float(open_circuit_v(self.constants, self.soc_nodes, self.cell_v_nodes,
+                                    self.soc if soc is None else float(soc)))
 
     @property
     def terminal_v(self) -> float:
@@ -101,13 +148,7 @@ class Battery:
 
     def max_discharge_w(self) -> float:
         """The most power the terminals can give now: by the current limit, the resistance, and none when empty."""
-        if self.empty:
-            return 0.0
-        v = self.open_circuit_v()
-        i = self.max_discharge_a
-        if self.resistance_ohm > 0.0:
-            i = min(i, v / (2.0 * self.resistance_ohm))       # past it, more current gives less power
-        return (v - i * self.resistance_ohm) * i
+        return float(max_discharge_w(self.constants, self.soc_nodes, self.cell_v_nodes, self.state))
 
     def step(self, power_w: float, dt_s: float) -> float:
         """Take (power_w > 0) or give (< 0) a power at the terminals for dt_s; returns the power it did take or give
@@ -115,36 +156,71 @@ class Battery:
         counted."""
         if not (math.isfinite(power_w) and math.isfinite(dt_s) and dt_s >= 0.0):
             raise ValueError(f"a battery step needs a finite power and a time >= 0, got {power_w!r} W, {dt_s!r} s")
-        c, hours = self.counters, dt_s / SECONDS_PER_HOUR
-        v, r = self.open_circuit_v(), self.resistance_ohm
-        if power_w >= 0.0:
-            room_ah = self.capacity_ah - self.charge_ah
-            i = _current_for_power(v, r, power_w, charging=True)
-            i = min(i, self.max_charge_a, room_ah / (self.coulombic_efficiency * hours) if hours > 0 else math.inf)
-            taken = (v + i * r) * i
-            self.charge_ah += self.coulombic_efficiency * i * hours
-            c.energy_in_wh += taken * hours
-            c.curtailed_wh += (power_w - taken) * hours
-            if self.charge_ah >= self.capacity_ah * (1.0 - 1e-12) and power_w > 0.0:
-                self.charge_ah = self.capacity_ah
-                c.clamped_full += 1
-            self.current_a = i
-            return taken
-        wanted = -power_w
-        i = min(_current_for_power(v, r, wanted, charging=False), self.max_discharge_a,
-                self.charge_ah / hours if hours > 0 else math.inf)
-        given = (v - i * r) * i
-        self.charge_ah -= i * hours
-        c.energy_out_wh += given * hours
-        c.unserved_wh += max(wanted - given, 0.0) * hours
-        if self.charge_ah <= self.capacity_ah * 1e-12:
-            self.charge_ah = 0.0
-            c.clamped_empty += 1
-        self.current_a = -i
-        return -given
+        done = battery_step(self.constants, self.soc_nodes, self.cell_v_nodes, self.state, float(power_w),
+                            float(dt_s), self._tally)
+        self.counters.add(self._tally)
+        return float(done)
 
 
-def _current_for_power(v, r, power_w, charging: bool) -> float:
+@njit(cache=True)
+def open_circuit_v(constants, soc_nodes, cell_v_nodes, soc):
+    """The pack's open-circuit voltage at a state of charge: cells times the curve (held flat beyond its ends)."""
+    return constants[BC_CELLS] * np.interp(soc, soc_nodes, cell_v_nodes)
+
+
+@njit(cache=True)
+def max_discharge_w(constants, soc_nodes, cell_v_nodes, state):
+    """The most power the terminals can give now: by the current limit, the resistance (past V / 2R more current
+    gives less power), and none when empty."""
+    if state[BS_CHARGE_AH] <= 0.0:
+        return 0.0
+    v = open_circuit_v(constants, soc_nodes, cell_v_nodes, state[BS_CHARGE_AH] / constants[BC_CAPACITY_AH])
+    r = constants[BC_RESISTANCE_OHM]
+    i = constants[BC_MAX_DISCHARGE_A]
+    if r > 0.0:
+        i = min(i, v / (2.0 * r))
+    return (v - i * r) * i
+
+
+@njit(cache=True)
+def battery_step(constants, soc_nodes, cell_v_nodes, state, power_w, dt_s, tally):
+    """One step of the pack (``state`` in place): take (power_w > 0) or give (< 0) a power at the terminals for
+    dt_s; returns the power it took (> 0) or gave (< 0), the rest curtailed or unserved.  The charge is clamped to
+    0..capacity.  ``tally`` gets the step's energies and clamps (BT_*)."""
+    for k in range(BT_SIZE):
+        tally[k] = 0.0
+    capacity, r, eta = constants[BC_CAPACITY_AH], constants[BC_RESISTANCE_OHM], constants[BC_EFFICIENCY]
+    hours = dt_s / SECONDS_PER_HOUR
+    v = open_circuit_v(constants, soc_nodes, cell_v_nodes, state[BS_CHARGE_AH] / capacity)
+    if power_w >= 0.0:
+        room_ah = capacity - state[BS_CHARGE_AH]
+        i = current_for_power(v, r, power_w, True)
+        i = min(i, constants[BC_MAX_CHARGE_A], room_ah / (eta * hours) if hours > 0 else math.inf)
+        taken = (v + i * r) * i
+        state[BS_CHARGE_AH] += eta * i * hours
+        tally[BT_IN_WH] = taken * hours
+        tally[BT_CURTAILED_WH] = (power_w - taken) * hours
+        if state[BS_CHARGE_AH] >= capacity * (1.0 - 1e-12) and power_w > 0.0:
+            state[BS_CHARGE_AH] = capacity
+            tally[BT_FULL] = 1.0
+        state[BS_CURRENT_A] = i
+        return taken
+    wanted = -power_w
+    i = min(current_for_power(v, r, wanted, False), constants[BC_MAX_DISCHARGE_A],
+            state[BS_CHARGE_AH] / hours if hours > 0 else math.inf)
+    given = (v - i * r) * i
+    state[BS_CHARGE_AH] -= i * hours
+    tally[BT_OUT_WH] = given * hours
+    tally[BT_UNSERVED_WH] = max(wanted - given, 0.0) * hours
+    if state[BS_CHARGE_AH] <= capacity * 1e-12:
+        state[BS_CHARGE_AH] = 0.0
+        tally[BT_EMPTY] = 1.0
+    state[BS_CURRENT_A] = -i
+    return -given
+
+
+@njit(cache=True)
+def current_for_power(v, r, power_w, charging):
     """The current that carries a power at the terminals: (v + I r) I = P charging, (v - I r) I = P discharging;
     discharging past the most the pack can give, the current of that most (v / 2r)."""
     if power_w <= 0.0:

@@ -22,12 +22,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from numba import njit
+
 from aerostat_ros.frames import ned_to_geodetic
 from aerostat_ros.model.atmosphere import isa_temperature_pressure
-from aerostat_ros.model.dynamics import rotation_body_to_earth
+from aerostat_ros.model.kernel import rotation
 
 from .array import array_power_w, cell_temperature_c, hull_array, plane_of_array_w
-from .battery import Battery
+from .battery import BC_CAPACITY_AH, BS_CHARGE_AH, Battery, battery_step, max_discharge_w
 from .config import EnergyConfig
 from .irradiance import albedo_w_m2, diffuse_w_m2, direct_normal_w_m2, extraterrestrial_w_m2, sun_visible
 from .propulsion import axial_inflow_into, thrust_scale_for_power, thrusters_power_w
@@ -35,7 +37,15 @@ from .sun import horizon_dip_rad, sun_at, sun_table
 
 SUN_TABLE_SPAN_S = 3600.0          # the sun is tabulated an hour ahead, at the vehicle's place then
 KELVIN_AT_0_C = 273.15
-FRD_UP = np.array([0.0, 0.0, -1.0])
+
+# the figures the compiled step reads (pack_figures), and what it gives back (a PowerReport's, by these indices)
+(F_SOLAR_CONSTANT_W_M2, F_GROUND_ALBEDO, F_CELL_EFFICIENCY, F_GAMMA_PER_K, F_NOCT_C, F_MPPT_EFFICIENCY, F_HOTEL_DAY_W,
+ F_HOTEL_NIGHT_W, F_DENSITY_KGPM3, F_DISC_AREA_M2, F_CHAIN_EFFICIENCY, F_RESERVE_SOC, F_LIMITS_THRUST,
+ F_THRUST_MAX_N) = range(14)
+F_SIZE = 14
+(R_SUN_VISIBLE, R_DIRECT_W_M2, R_DIFFUSE_W_M2, R_ALBEDO_W_M2, R_INCIDENT_W, R_CELL_C, R_SOLAR_W, R_HOTEL_W,
+ R_THRUSTERS_W, R_BATTERY_W, R_CURTAILED_W, R_UNSERVED_W, R_AVAILABLE_W, R_THRUST_SCALE, R_THRUST_CAP_N) = range(15)
+R_SIZE = 15
 
 
 @dataclass
@@ -86,7 +96,6 @@ class PowerSystem:
         self.config = c = config
         self.start_unix_s = c.start_unix_s
         self.array = hull_array(*self.hull, c.solar_array_coverage)
-        self.disc_area_m2 = math.pi * c.propeller_diameter_m ** 2 / 4.0
         self.battery = Battery(c.battery_capacity_wh, c.battery_cells_series, c.battery_ocv_soc, c.battery_ocv_cell_v,
                                c.battery_internal_resistance_ohm, c.battery_max_charge_c, c.battery_max_discharge_c,
                                c.battery_round_trip_efficiency, c.battery_initial_soc)
@@ -94,6 +103,7 @@ class PowerSystem:
             self.battery.reset(soc)
             self.battery.counters = counters
         self.period_s = 1.0 / c.power_rate_hz
+        self.figures = pack_figures(c, self.density_kgpm3, self.thrust_max_n)
 
     def reset(self):
         """The battery back to its initial charge, the counts to zero, the limit off, the sun looked up again."""
@@ -104,11 +114,18 @@ class PowerSystem:
         self._table = None
         self._sun_enu = np.zeros(3)
         self._inflow = np.zeros(4)
+        self._sun_frd = np.zeros(3)
+        self._out = np.zeros(R_SIZE)
 
     def restart_clock(self, t_s: float = 0.0):
         """The next step is due at ``t_s`` (a sim whose clock went back)."""
         self.next_due_s = t_s
         self._table = None
+
+    @property
+    def disc_area_m2(self) -> float:
+        """Each propeller's actuator disc."""
+        return float(self.figures[F_DISC_AREA_M2])
 
     @property
     def thrust_scale(self) -> float:
@@ -128,57 +145,115 @@ class PowerSystem:
         """One step from sim time t_s, over the period to the next: the state then (position NED from home, Euler
         angles, body velocity, the wind, the actual thrusts and tilts), and the thrusts commanded (the limit is set
         for them)."""
-        c, b = self.config, self.battery
+        b = self.battery
         dt = self.period_s
         hours = dt / 3600.0
         alt = self.home[2] - float(position_ned_m[2])                  # the model's flat Earth, as its air
         temperature_k, pressure_pa = isa_temperature_pressure(min(max(alt, -4000.0), 79000.0))
         unix_s = self.start_unix_s + t_s
         sun_enu, distance = self._sun(unix_s, position_ned_m, alt, pressure_pa, temperature_k)
-        r_bn = rotation_body_to_earth(*euler_rad).T                    # NED -> body
-        sun_frd = r_bn @ np.array([sun_enu[1], sun_enu[0], -sun_enu[2]])
-        up_frd = r_bn @ np.array([0.0, 0.0, -1.0])
-        sin_el, dip = float(sun_enu[2]), horizon_dip_rad(alt)
-        visible = sun_visible(sin_el, dip)
-        i0 = extraterrestrial_w_m2(c.solar_constant_w_m2, distance)
-        direct = direct_normal_w_m2(i0, sin_el, pressure_pa, dip)
-        tau = direct / i0 if i0 > 0.0 else 0.0
-        diffuse = diffuse_w_m2(i0, sin_el, tau)
-        albedo = albedo_w_m2(i0, sin_el, tau, c.ground_albedo)
-        incident = plane_of_array_w(self.array.area_m2, self.array.normal_frd, sun_frd, up_frd, direct, diffuse,
-                                    albedo)
-        area = self.array.total_area_m2
-        cell_c = cell_temperature_c(temperature_k - KELVIN_AT_0_C, incident / area if area > 0 else 0.0,
-                                    c.solar_noct_c)
-        solar = array_power_w(incident, area, c.solar_cell_efficiency, c.solar_temperature_coefficient_per_k, cell_c,
-                              c.mppt_efficiency)
-        hotel = c.hotel_day_w if visible else c.hotel_night_w
-        airspeed_frd = np.asarray(velocity_frd_mps, float) - r_bn @ np.asarray(wind_ned_mps, float)
-        inflow = self._inflow
-        axial_inflow_into(np.ascontiguousarray(tilt_rad, dtype=float), airspeed_frd, inflow)
-        thrust = np.ascontiguousarray(thrust_n, dtype=float)
-        thrusters = thrusters_power_w(thrust, inflow, 1.0, self.density_kgpm3, self.disc_area_m2, c.chain_efficiency)
-        net = solar - hotel - thrusters
-        battery_w = b.step(net, dt)
-        curtailed = max(net - battery_w, 0.0)
-        unserved = max(battery_w - net, 0.0)
-        spare = solar - hotel
-        available = spare + b.max_discharge_w() if b.soc > c.battery_reserve_soc else max(spare, 0.0)
-        commanded = np.ascontiguousarray(commanded_thrust_n, dtype=float)
-        scale = (thrust_scale_for_power(commanded, inflow, available, self.density_kgpm3, self.disc_area_m2,
-                                        c.chain_efficiency) if c.power_limits_thrust else 1.0)
-        full = np.full(4, self.thrust_max_n)
-        cap = (self.thrust_max_n * thrust_scale_for_power(full, inflow, available, self.density_kgpm3,
-                                                          self.disc_area_m2, c.chain_efficiency)
-               if c.power_limits_thrust else self.thrust_max_n)
+        out, sun_frd = self._out, self._sun_frd
+        power_step(self.figures, self.array.area_m2, self.array.normal_frd, b.constants, b.soc_nodes, b.cell_v_nodes,
+                   b.state, b._tally, np.ascontiguousarray(euler_rad, dtype=float),
+                   np.ascontiguousarray(velocity_frd_mps, dtype=float), np.ascontiguousarray(wind_ned_mps, dtype=float),
+                   np.ascontiguousarray(tilt_rad, dtype=float), np.ascontiguousarray(thrust_n, dtype=float),
+                   np.ascontiguousarray(commanded_thrust_n, dtype=float), sun_enu, distance, horizon_dip_rad(alt),
+                   pressure_pa, temperature_k, dt, self._inflow, sun_frd, out)
+        b.counters.add(b._tally)
         last = self.report
+        solar, hotel, thrusters = float(out[R_SOLAR_W]), float(out[R_HOTEL_W]), float(out[R_THRUSTERS_W])
+        scale = float(out[R_THRUST_SCALE])
         self.report = PowerReport(
             unix_s=unix_s, sun_frd=tuple(sun_frd.tolist()),
-            sun_elevation_deg=math.degrees(math.asin(min(max(sin_el, -1.0), 1.0))), sun_visible=bool(visible),
-            direct_w_m2=direct, diffuse_w_m2=diffuse, albedo_w_m2=albedo, incident_w=incident,
-            cell_temperature_c=cell_c, solar_w=solar, hotel_w=hotel, thrusters_w=thrusters, battery_w=battery_w,
-            curtailed_w=curtailed, unserved_w=unserved, available_w=available, thrust_scale=scale,
-            limit_binding=scale < 1.0, thrust_cap_n=cap, soc=b.soc, solar_wh=last.solar_wh + solar * hours,
+            sun_elevation_deg=math.degrees(math.asin(min(max(float(sun_enu[2]), -1.0), 1.0))),
+            sun_visible=bool(out[R_SUN_VISIBLE]), direct_w_m2=float(out[R_DIRECT_W_M2]),
+            diffuse_w_m2=float(out[R_DIFFUSE_W_M2]), albedo_w_m2=float(out[R_ALBEDO_W_M2]),
+            incident_w=float(out[R_INCIDENT_W]), cell_temperature_c=float(out[R_CELL_C]), solar_w=solar,
+            hotel_w=hotel, thrusters_w=thrusters, battery_w=float(out[R_BATTERY_W]),
+            curtailed_w=float(out[R_CURTAILED_W]), unserved_w=float(out[R_UNSERVED_W]),
+            available_w=float(out[R_AVAILABLE_W]), thrust_scale=scale, limit_binding=scale < 1.0,
+            thrust_cap_n=float(out[R_THRUST_CAP_N]), soc=b.soc, solar_wh=last.solar_wh + solar * hours,
             hotel_wh=last.hotel_wh + hotel * hours, thrusters_wh=last.thrusters_wh + thrusters * hours)
         self.next_due_s = t_s + dt
         return self.report
+
+
+def pack_figures(config: EnergyConfig, density_kgpm3: float, thrust_max_n: float) -> np.ndarray:
+    """The figures ``power_step`` reads (F_*), from a config, the air's density and the thrusters' largest thrust."""
+    f = np.zeros(F_SIZE)
+    f[F_SOLAR_CONSTANT_W_M2] = config.solar_constant_w_m2
+    f[F_GROUND_ALBEDO] = config.ground_albedo
+    f[F_CELL_EFFICIENCY] = config.solar_cell_efficiency
+    f[F_GAMMA_PER_K] = config.solar_temperature_coefficient_per_k
+    f[F_NOCT_C] = config.solar_noct_c
+    f[F_MPPT_EFFICIENCY] = config.mppt_efficiency
+    f[F_HOTEL_DAY_W] = config.hotel_day_w
+    f[F_HOTEL_NIGHT_W] = config.hotel_night_w
+    f[F_DENSITY_KGPM3] = density_kgpm3
+    f[F_DISC_AREA_M2] = math.pi * config.propeller_diameter_m ** 2 / 4.0
+    f[F_CHAIN_EFFICIENCY] = config.chain_efficiency
+    f[F_RESERVE_SOC] = config.battery_reserve_soc
+    f[F_LIMITS_THRUST] = 1.0 if config.power_limits_thrust else 0.0
+    f[F_THRUST_MAX_N] = thrust_max_n
+    return f
+
+
+@njit(cache=True)
+def power_step(figures, array_area_m2, array_normal_frd, constants, soc_nodes, cell_v_nodes, state, tally, euler_rad,
+               velocity_frd_mps, wind_ned_mps, tilt_rad, thrust_n, commanded_thrust_n, sun_enu, distance_au, dip_rad,
+               pressure_pa, temperature_k, dt_s, inflow, sun_frd, out):
+    """One step of the power system over dt_s, the state at its start held (the module's docstring): the sun's
+    direction into ``sun_frd``, the thrusters' axial inflows into ``inflow``, the battery's ``state`` and the step's
+    ``tally`` in place, the figures into ``out`` (R_*).  The sim's PowerSystem and the Gymnasium batch both call it."""
+    cph, sph = math.cos(euler_rad[0]), math.sin(euler_rad[0])
+    cth, sth = math.cos(euler_rad[1]), math.sin(euler_rad[1])
+    cps, sps = math.cos(euler_rad[2]), math.sin(euler_rad[2])
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(cph, sph, cth, sth, cps, sps)      # body -> NED
+    sn, se, sd = sun_enu[1], sun_enu[0], -sun_enu[2]
+    sun_frd[0] = r00 * sn + r10 * se + r20 * sd                                                # R^T s
+    sun_frd[1] = r01 * sn + r11 * se + r21 * sd
+    sun_frd[2] = r02 * sn + r12 * se + r22 * sd
+    up_frd = np.empty(3)
+    up_frd[0], up_frd[1], up_frd[2] = -r20, -r21, -r22                                         # R^T (0, 0, -1)
+    sin_el = sun_enu[2]
+    visible = sun_visible(sin_el, dip_rad)
+    i0 = extraterrestrial_w_m2(figures[F_SOLAR_CONSTANT_W_M2], distance_au)
+    direct = direct_normal_w_m2(i0, sin_el, pressure_pa, dip_rad)
+    tau = direct / i0 if i0 > 0.0 else 0.0
+    diffuse = diffuse_w_m2(i0, sin_el, tau)
+    albedo = albedo_w_m2(i0, sin_el, tau, figures[F_GROUND_ALBEDO])
+    incident = plane_of_array_w(array_area_m2, array_normal_frd, sun_frd, up_frd, direct, diffuse, albedo)
+    area = 0.0
+    for k in range(array_area_m2.shape[0]):
+        area += array_area_m2[k]
+    cell_c = cell_temperature_c(temperature_k - KELVIN_AT_0_C, incident / area if area > 0 else 0.0,
+                                figures[F_NOCT_C])
+    solar = array_power_w(incident, area, figures[F_CELL_EFFICIENCY], figures[F_GAMMA_PER_K], cell_c,
+                          figures[F_MPPT_EFFICIENCY])
+    hotel = figures[F_HOTEL_DAY_W] if visible else figures[F_HOTEL_NIGHT_W]
+    wn, we, wd = wind_ned_mps[0], wind_ned_mps[1], wind_ned_mps[2]
+    airspeed = np.empty(3)                                        # v - R^T w, body frame
+    airspeed[0] = velocity_frd_mps[0] - (r00 * wn + r10 * we + r20 * wd)
+    airspeed[1] = velocity_frd_mps[1] - (r01 * wn + r11 * we + r21 * wd)
+    airspeed[2] = velocity_frd_mps[2] - (r02 * wn + r12 * we + r22 * wd)
+    axial_inflow_into(tilt_rad, airspeed, inflow)
+    rho, disc, chain = figures[F_DENSITY_KGPM3], figures[F_DISC_AREA_M2], figures[F_CHAIN_EFFICIENCY]
+    thrusters = thrusters_power_w(thrust_n, inflow, 1.0, rho, disc, chain)
+    net = solar - hotel - thrusters
+    battery_w = battery_step(constants, soc_nodes, cell_v_nodes, state, net, dt_s, tally)
+    spare = solar - hotel
+    soc = state[BS_CHARGE_AH] / constants[BC_CAPACITY_AH]
+    available = (spare + max_discharge_w(constants, soc_nodes, cell_v_nodes, state)
+                 if soc > figures[F_RESERVE_SOC] else max(spare, 0.0))
+    f_max = figures[F_THRUST_MAX_N]
+    scale, cap = 1.0, f_max
+    if figures[F_LIMITS_THRUST] != 0.0:
+        scale = thrust_scale_for_power(commanded_thrust_n, inflow, available, rho, disc, chain)
+        full = np.full(inflow.shape[0], f_max)
+        cap = f_max * thrust_scale_for_power(full, inflow, available, rho, disc, chain)
+    out[R_SUN_VISIBLE] = 1.0 if visible else 0.0
+    out[R_DIRECT_W_M2], out[R_DIFFUSE_W_M2], out[R_ALBEDO_W_M2] = direct, diffuse, albedo
+    out[R_INCIDENT_W], out[R_CELL_C], out[R_SOLAR_W] = incident, cell_c, solar
+    out[R_HOTEL_W], out[R_THRUSTERS_W], out[R_BATTERY_W] = hotel, thrusters, battery_w
+    out[R_CURTAILED_W], out[R_UNSERVED_W] = max(net - battery_w, 0.0), max(battery_w - net, 0.0)
+    out[R_AVAILABLE_W], out[R_THRUST_SCALE], out[R_THRUST_CAP_N] = available, scale, cap
