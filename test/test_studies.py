@@ -2,6 +2,7 @@
 §15), its figures opened, its bad arguments refused in one line."""
 
 import csv
+import os
 
 import numpy as np
 import pytest
@@ -126,6 +127,23 @@ def test_process_executor_gives_the_serial_results():
     with make_executor("process", 2) as ex:
         parallel = envelope.envelope(PARAMS, ratios, confirm=False, executor=ex)
     assert [p.max_thrust_n for p in serial] == [p.max_thrust_n for p in parallel]
+
+
+def _worker_threads(_):
+    import os
+
+    return os.environ.get("NUMBA_NUM_THREADS"), os.environ.get("OMP_NUM_THREADS")
+
+
+def test_the_process_pool_gives_its_workers_one_thread_and_leaves_the_caller_as_it_was(monkeypatch):
+    from aerostat_ros.studies.parallel import ONE_THREAD, make_executor
+
+    for name in ONE_THREAD:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")           # one the caller set: kept, and the workers take it
+    with make_executor("process", 1) as ex:
+        assert ex.submit(_worker_threads, 0).result() == ("1", "3")
+    assert "NUMBA_NUM_THREADS" not in os.environ and os.environ["OMP_NUM_THREADS"] == "3"
 
 
 def test_modes_sling_moves_only_the_nacelle_mode(out, capsys):

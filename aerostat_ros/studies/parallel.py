@@ -44,10 +44,15 @@ def make_executor(kind: str = "process", workers: int | None = None, scheduler: 
         return
     workers = workers or os.cpu_count() or 1
     if kind == "process":
-        single_threaded_libraries()
-        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-    else:
-        pool = ThreadPoolExecutor(workers)
+        # the workers are spawned as the tasks come: the one-thread settings stand while the pool does
+        with single_threaded_workers(), ProcessPoolExecutor(
+                workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            try:
+                yield pool
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
+        return
+    pool = ThreadPoolExecutor(workers)
     try:
         yield pool
     finally:
@@ -57,14 +62,23 @@ def make_executor(kind: str = "process", workers: int | None = None, scheduler: 
 ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 
 
-def single_threaded_libraries():
-    """Worker processes started from now on run one BLAS/OpenMP thread and one numba thread each (as Dask's nanny
-    starts its workers): the pool is the parallelism, and the threads of one worker, spinning after each small
-    call, take the cores of the others (measured: a 2-process pool no faster than one process without the BLAS
-    setting; two workers each flying 8 Gymnasium episodes on the batch's parallel kernels, 3 times slower without
-    the numba one)."""
-    for name in ONE_THREAD:
-        os.environ.setdefault(name, "1")
+@contextmanager
+def single_threaded_workers():
+    """Worker processes started while it is open run one BLAS/OpenMP thread and one numba thread each (as Dask's
+    nanny starts its workers): the pool is the parallelism, and the threads of one worker, spinning after each
+    small call, take the cores of the others (measured: a 2-process pool no faster than one process without the
+    BLAS setting; two workers each flying 8 Gymnasium episodes on the batch's parallel kernels, 3 times slower
+    without the numba one).  The settings go through the environment the workers inherit; those the caller had not
+    set are removed again on leaving, so the caller's process is as it was (its numba, which has launched its
+    threads, refuses to compile once NUMBA_NUM_THREADS says another number)."""
+    added = [name for name in ONE_THREAD if name not in os.environ]
+    for name in added:
+        os.environ[name] = "1"
+    try:
+        yield
+    finally:
+        for name in added:
+            os.environ.pop(name, None)
 
 
 @contextmanager
@@ -85,9 +99,9 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
 
     # the workers' sampling profiler (every 10 ms) is for a dashboard this cluster does not have; off, it leaves
     # its share of the cores to the tasks
-    single_threaded_libraries()              # the nanny sets the BLAS ones; numba's comes from here
-    with dask.config.set({"distributed.worker.profile.enabled": False,
-                          "distributed.admin.system-monitor.gil.enabled": False}):
+    # the nanny sets the BLAS ones; numba's comes from here, while the cluster starts its workers
+    with single_threaded_workers(), dask.config.set({"distributed.worker.profile.enabled": False,
+                                                     "distributed.admin.system-monitor.gil.enabled": False}):
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                                host="127.0.0.1", dashboard_address=None, silence_logs=40)
     client = Client(cluster)
