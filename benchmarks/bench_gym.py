@@ -6,6 +6,10 @@
   vector_small_steps_per_s        N = 1024 with wrench actions within +-0.25 (most of them within the thrusters' reach,
                                   as a station-keeping policy's are)
   vector_thrusters_steps_per_s    N = 1024 with raw thruster actions (no allocation)
+  vector_energy_steps_per_s       N = 1024 small wrench actions with energy=True and energy_observation=True: each
+                                  flight's sun, array and battery stepped every env-step (docs/energy.md)
+  energy_cost                     1 - vector_energy over vector_small: the share of the batch's rate the energy
+                                  models take (goal <= 0.05)
   raw_kernel_steps_per_s          model.kernel.rk4_batch: 1024 flights, 20 RK4 steps a call (no actuators, wind,
                                   allocation or observation): the physics alone
   kernel_fraction                 the vector env's physics steps per second (env-steps x 20) over the raw kernel's,
@@ -27,6 +31,7 @@ from aerostat_ros.model.state import TAU_Z, WRENCH_SIZE
 REPEATS = 3
 GOAL_STEPS_PER_S = 50_000
 GOAL_FRACTION = 0.5
+GOAL_ENERGY_COST = 0.05
 
 
 def best_rate(step, n_calls, per_call):
@@ -55,8 +60,8 @@ def single_rate(rng) -> float:
     return best_rate(step, 2000, 1)
 
 
-def vector_rate(n, rng, action_mode="wrench", bound=1.0) -> float:
-    env = AerostatVectorEnv(num_envs=n, action_mode=action_mode)
+def vector_rate(n, rng, action_mode="wrench", bound=1.0, **options) -> float:
+    env = AerostatVectorEnv(num_envs=n, action_mode=action_mode, **options)
     env.reset(seed=0)
     n_act = env.batch.n_act
     actions = rng.uniform(-bound, bound, (8, n, n_act))
@@ -92,6 +97,8 @@ def main():
         figures[f"vector_env_steps_per_s_{n}"] = vector_rate(n, rng)
     figures["vector_small_steps_per_s"] = vector_rate(1024, rng, bound=0.25)
     figures["vector_thrusters_steps_per_s"] = vector_rate(1024, rng, "thrusters")
+    figures["vector_energy_steps_per_s"] = vector_rate(1024, rng, bound=0.25, energy=True, energy_observation=True)
+    figures["energy_cost"] = 1.0 - figures["vector_energy_steps_per_s"] / figures["vector_small_steps_per_s"]
     figures["raw_kernel_steps_per_s"] = raw_kernel_rate()
     figures["kernel_fraction"] = figures["vector_env_steps_per_s_1024"] * 20 / figures["raw_kernel_steps_per_s"]
     print(f"single environment:          {figures['single_env_steps_per_s']:10.0f} env-steps/s")
@@ -99,6 +106,10 @@ def main():
         print(f"vector environment, N = {n:4d}: {figures[f'vector_env_steps_per_s_{n}']:10.0f} env-steps/s")
     print(f"  N = 1024, wrench within 0.25: {figures['vector_small_steps_per_s']:8.0f} env-steps/s")
     print(f"  N = 1024, thruster actions: {figures['vector_thrusters_steps_per_s']:10.0f} env-steps/s")
+    cost = figures["energy_cost"]
+    print(f"  N = 1024, within 0.25, energy: {figures['vector_energy_steps_per_s']:7.0f} env-steps/s: the energy "
+          f"models take {100 * cost:.1f} % (goal <= {100 * GOAL_ENERGY_COST:.0f} %: "
+          f"{'met' if cost <= GOAL_ENERGY_COST else 'NOT met'})")
     print(f"raw batch kernel (N = 1024):  {figures['raw_kernel_steps_per_s'] / 1e6:10.2f} M RK4 steps/s")
     v = figures["vector_env_steps_per_s_1024"]
     print(f"vector env at 1024: {v * 20 / 1e6:.2f} M physics steps/s = {figures['kernel_fraction']:.2f} of the raw "

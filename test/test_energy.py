@@ -9,7 +9,8 @@ from datetime import datetime, timezone
 import numpy as np
 import pytest
 
-from aerostat_ros.energy.array import (array_power_w, cell_temperature_c, hull_array, plane_of_array_w)
+from aerostat_ros.energy.array import (array_incident_w, array_power_w, cell_temperature_c, hull_array,
+                                       plane_of_array_w)
 from aerostat_ros.energy.battery import Battery, curve_refusal
 from aerostat_ros.energy.clock import iso_utc, start_time_unix_s
 from aerostat_ros.energy.config import EnergyConfig, energy_config_from, value_refusal
@@ -160,6 +161,29 @@ def test_a_sun_on_the_rim_lights_what_the_geometry_says():
     assert direct_only(upper, [0.0, 0.0, 1.0]) == 0.0              # from below: the lower surface's own shade
     crown = hull_array(a, c, 0.1)                                   # cells near the crown see a low sun less
     assert direct_only(crown, [1.0, 0.0, 0.0]) < 0.1 * direct_only(upper, [1.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("coverage", [0.1, 1.0])
+def test_the_arrays_tables_give_its_patch_sum_for_any_sun_and_attitude(coverage):
+    a, c = 17.98, 7.19
+    arr = hull_array(a, c, coverage)
+    rng = np.random.default_rng(1)
+    full_sun = 1300.0 * arr.total_area_m2
+
+    def both(table, sun, up):
+        summed = plane_of_array_w(arr.area_m2, arr.normal_frd, sun, up, 1300.0, 60.0, 90.0)
+        looked_up = array_incident_w(table.direct_response, table.total_area_m2, table.normal_sum_frd, sun, up,
+                                     1300.0, 60.0, 90.0)
+        return summed, looked_up
+
+    for _ in range(500):
+        sun, up = (v / np.linalg.norm(v) for v in rng.normal(size=(2, 3)))
+        summed, looked_up = both(arr, sun, up)
+        assert looked_up == pytest.approx(summed, abs=1e-4 * full_sun)
+    # the failing case: another coverage's tables
+    other = hull_array(a, c, 0.5 if coverage < 0.5 else 0.3)
+    summed, looked_up = both(other, np.array([0.6, 0.0, -0.8]), UP)
+    assert abs(looked_up - summed) > 0.05 * full_sun
 
 
 def test_the_coverage_is_a_share_of_the_upper_surface():

@@ -200,16 +200,22 @@ def test_the_reward_is_one_inside_and_half_the_cliff_one_half_life_outside():
     assert reward == pytest.approx(0.4 * 2.0 ** (-(info["distance_m"] - 10.0) / 25.0)) and 0.19 < reward < 0.21
 
 
-def test_the_power_is_momentum_theorys_and_costs_reward():
+def test_the_power_is_the_thrusters_electrical_power_and_costs_reward():
     env = AerostatEnv(action_mode="thrusters", randomization=CALM, fence_m=1e5)
     env.reset(seed=0)
-    full = np.r_[np.ones(4), np.zeros(4)]                 # all four at 100 N, pointing up
+    spin = np.r_[np.ones(4), np.full(4, 0.5)]            # all four at 100 N, tangential: a yaw moment, no inflow
     for _ in range(30):                                  # 3 s: the 0.2 s lag has settled
-        _, reward, _, _, info = env.step(full)
-    # ideal power of 100 N on a 1 m disk at sea level: T^1.5 / sqrt(2 rho A) = 721 W, four of them
-    assert info["power_w"] == pytest.approx(4 * 721.2, rel=2e-3)
+        _, reward, _, _, info = env.step(spin)
+    # 100 N on the default 4 m disc at sea level: T^1.5 / sqrt(2 rho A) = 180.3 W ideal, over the propeller's,
+    # motor's and ESC's 0.7 x 0.9 x 0.97: 295 W, four of them; the most the power term counts
+    assert info["power_w"] == pytest.approx(4 * 295.0, rel=2e-3)
     assert reward == pytest.approx((1.0 if info["distance_m"] <= 10 else
-                                    0.4 * 2 ** (-(info["distance_m"] - 10) / 25)) - 0.1, abs=1e-6)
+                                    0.4 * 2 ** (-(info["distance_m"] - 10) / 25)) - 0.1, abs=1e-4)
+    # the failing case: pushing up, the hull climbs and the air coming into the discs costs more (momentum theory)
+    env.reset(seed=0)
+    for _ in range(30):
+        _, _, _, _, climbing = env.step(np.r_[np.ones(4), np.zeros(4)])
+    assert climbing["power_w"] > 1.05 * info["power_w"]
 
 
 def test_an_episode_ends_at_the_fence_at_a_fault_and_at_the_time_limit():
@@ -457,3 +463,101 @@ def test_rl_eval_refuses_a_bad_command_line_in_one_line(argv, match, capsys, tmp
     assert main(argv + ["--out", str(tmp_path), "--executor", "serial", "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert match in err and len(err.splitlines()) == 1
+
+
+# --- energy (docs/energy.md, docs/gym.md) --------------------------------------------------------------------------
+
+def energy_env(delay_h, **energy_params):
+    """A calm station-keeping flight with the energy models, starting delay_h after 2026-03-20T00:00Z (local solar
+    noon at the default home is near 3.9 h)."""
+    return AerostatEnv(energy=True, energy_observation=True, fence_m=1e5, energy_params=energy_params,
+                       randomization=dict(CALM, start_delay_h=(delay_h, delay_h)))
+
+
+@pytest.mark.parametrize("delay_h, day", [(3.9, True), (16.0, False)])
+def test_the_energy_observation_is_the_charge_the_time_of_day_and_the_sun(delay_h, day):
+    from aerostat_ros.energy.clock import start_time_unix_s
+    from aerostat_ros.energy.sun import solar_position
+    from aerostat_ros.gym.batch import ENERGY_OBSERVATION
+
+    env = energy_env(delay_h)
+    names = observation_names(env.config)
+    assert names[-6:] == ENERGY_OBSERVATION and env.observation_space.shape == (26 + 6,)
+    obs, info = env.reset(seed=0)
+    soc, sin_t, cos_t, sun = obs[-6], obs[-5], obs[-4], obs[-3:]
+    assert soc == pytest.approx(0.8, abs=1e-4) and info["state_of_charge"] == pytest.approx(soc, abs=1e-6)
+    # the local mean solar time: noon at (0, -1), midnight at (0, 1)
+    local_h = (delay_h + 121.433 / 15.0) % 24.0
+    assert sin_t == pytest.approx(math.sin(2 * math.pi * local_h / 24), abs=1e-5)
+    assert cos_t == pytest.approx(math.cos(2 * math.pi * local_h / 24), abs=1e-5)
+    # the hull level and heading north: the sun's elevation is -sun_z (FRD), SPA's at home then
+    elevation, _, _ = solar_position(start_time_unix_s("2026-03-20T00:00:00Z") + 3600 * delay_h, 31.025, 121.433,
+                                     0.0, 101325.0, 288.15)
+    assert math.degrees(math.asin(-sun[2])) == pytest.approx(float(elevation[0]), abs=0.01)
+    assert (info["solar_w"] > 1000.0) == day and (float(elevation[0]) > 0.0) == day
+
+
+def test_an_empty_battery_ends_the_episode_and_a_sunlit_one_does_not():
+    small = dict(battery_capacity_wh=5.0, battery_initial_soc=0.05, battery_reserve_soc=0.0)
+    env = energy_env(16.0, **small)                       # night: the hotel load drains the battery
+    env.reset(seed=0)
+    for k in range(2000):
+        _, reward, terminated, truncated, info = env.step(np.zeros(4))
+        if terminated or truncated:
+            break
+    assert terminated and info["fault"] == "battery empty" and info["state_of_charge"] == 0.0
+    assert reward == pytest.approx(1.0 - 100.0, abs=1e-6) and 20.0 < info["t_s"] < 200.0      # at the station
+    # the failing case: the same battery at noon charges
+    env = energy_env(3.9, **small)
+    env.reset(seed=0)
+    for _ in range(int(info["t_s"] * 10) + 10):
+        _, _, terminated, _, noon = env.step(np.zeros(4))
+        assert not terminated
+    assert noon["state_of_charge"] > 0.05 and noon["fault"] == ""
+
+
+def test_the_energy_left_limits_the_thrust():
+    up = np.array([0.0, 0.0, -1.0, 0.0])                  # all four pushing up, full
+    # at night at the reserve: the battery keeps the hotel loads, the thrusters get nothing
+    env = energy_env(16.0, battery_initial_soc=0.1, battery_reserve_soc=0.2)
+    env.reset(seed=0)
+    for _ in range(20):
+        _, _, _, _, info = env.step(up)
+    assert info["power_w"] == 0.0 and np.all(env.batch.thrust == 0.0)
+    # the failing case: above the reserve the thrusters draw their full power
+    env = energy_env(16.0, battery_initial_soc=0.9, battery_reserve_soc=0.2)
+    env.reset(seed=0)
+    for _ in range(20):
+        _, _, _, _, info = env.step(up)
+    assert info["power_w"] > 1000.0 and env.batch.thrust.max() > 99.0
+
+
+def test_with_energy_the_vector_environment_still_gives_the_single_environments_trajectories():
+    kwargs = dict(episode_s=2.0, fence_m=21.0, energy=True, energy_observation=True,
+                  energy_params=dict(battery_capacity_wh=2.0, battery_initial_soc=0.3),
+                  randomization=dict(start_offset_m=(15.0, 20.0)))
+    same, resets = vector_against_singles(10, [10, 11, 12, 13], **kwargs)
+    assert same and resets >= 8
+    same, _ = vector_against_singles(10, [11, 12, 13, 14], **kwargs)
+    assert not same
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(energy="yes"), "energy must be True or False"),
+    (dict(energy_observation=True), "goes with energy=True"),
+    (dict(energy=True, energy_params=dict(batery_capacity_wh=1.0)), "unknown energy parameter"),
+    (dict(energy=True, energy_params=dict(battery_capacity_wh=math.nan)), "battery_capacity_wh"),
+    (dict(energy=True, energy_params=dict(battery_capacity_wh=0.0)), "battery_capacity_wh"),
+    (dict(energy=True, energy_params=dict(motor_efficiency=0.0)), "motor_efficiency"),
+    (dict(energy=True, energy_params=dict(mppt_efficiency=1.5)), "mppt_efficiency"),
+    (dict(energy=True, energy_params=dict(battery_ocv_cell_v=[3.0, 4.0, 3.5, 4.1, 4.0, 4.2, 4.2, 4.2, 4.2, 4.2,
+                                                                4.2, 4.3])), "rise"),
+    (dict(energy=True, energy_params=dict(start_time_utc="20 March 2026")), "ISO 8601"),
+    (dict(energy=True, energy_params=dict(hotel_day_w=-5.0)), "hotel_day_w"),
+    (dict(energy=True, energy_params="big"), "energy_params must be a dict"),
+    (dict(energy=True, randomization=dict(start_delay_h=(-1.0, 2.0))), "start_delay_h"),
+    (dict(home_lat_deg=95.0), "home_lat_deg"),
+])
+def test_bad_energy_options_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        AerostatEnv(**kwargs)

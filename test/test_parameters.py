@@ -233,8 +233,6 @@ OWN_FACTS = {
     "aerostat_ros/gym/task.py: Randomization.wind_speed_mps": "the range an episode's wind is drawn from",
     "aerostat_ros/gym/task.py: TaskConfig.physics_rate_hz": "the Gymnasium task's own step (docs/gym.md)",
     "aerostat_ros/gym/task.py: TaskConfig.path_speed_mps": "the path task's speed, not the controller's",
-    "aerostat_ros/gym/task.py: TaskConfig.propeller_diameter_m": "the reward's power scale (ideal power over the "
-                                                                  "largest), not the energy model's propeller",
     "aerostat_ros/model/wind.py: WindConfig.seed": "model/ stands below every table: 0 is the unseeded wind",
     "aerostat_ros/studies/endurance.py: EnduranceTask.wind_from_deg": "a study's wind (from the west), not the sim's",
 }

@@ -24,15 +24,37 @@ ROSS_REFERENCE_W_M2 = 800.0      # the irradiance and air temperature of NOCT's 
 ROSS_REFERENCE_AIR_C = 20.0
 
 
+RESPONSE_NODES = 1025           # the direct beam's response, tabulated over the sun's height above the hull's plane
+RESPONSE_AZIMUTHS = 4           # and averaged over this many azimuths within a sector
+
+
 @dataclass(frozen=True)
 class HullArray:
-    """The covered patches of the hull: their areas (m^2) and outward unit normals (FRD), and their total area."""
+    """The covered patches of the hull: their areas (m^2) and outward unit normals (FRD), their total area, the
+    area-weighted sum of the normals, and the direct beam's response (``direct_response``): sum A_i max(0, n_i.s)
+    for a sun at height c = -s_z above the hull's plane (body frame), at RESPONSE_NODES values of c from -1 to 1.
+    The patches are rings about the hull's axis, so that sum depends on c alone (to the sectors' 1e-4)."""
     area_m2: np.ndarray
     normal_frd: np.ndarray
+    normal_sum_frd: np.ndarray
+    direct_response: np.ndarray
 
     @property
     def total_area_m2(self) -> float:
         return float(self.area_m2.sum())
+
+
+def _hull_array(area_m2, normal_frd, sectors: int) -> HullArray:
+    """The patches with their normals' sum and the direct beam's response table."""
+    c = np.linspace(-1.0, 1.0, RESPONSE_NODES)
+    horizontal = np.sqrt(np.maximum(1.0 - c * c, 0.0))
+    response = np.zeros(RESPONSE_NODES)
+    for k in range(RESPONSE_AZIMUTHS):
+        phi = (k + 0.5) / RESPONSE_AZIMUTHS * 2.0 * math.pi / sectors
+        sun = np.stack([horizontal * math.cos(phi), horizontal * math.sin(phi), -c])          # (3, nodes)
+        response += area_m2 @ np.maximum(normal_frd @ sun, 0.0)
+    return HullArray(area_m2, normal_frd, np.ascontiguousarray(area_m2 @ normal_frd if len(area_m2) else np.zeros(3)),
+                     response / RESPONSE_AZIMUTHS)
 
 
 def _ring_area(a, c, beta0, beta1):
@@ -68,8 +90,8 @@ def hull_array(a_m: float, c_m: float, coverage: float, rings: int = RINGS, sect
         normals.append(n / np.linalg.norm(n, axis=1)[:, None])
         areas.append(np.full(sectors, covered[k] / sectors))
     if not areas:
-        return HullArray(np.zeros(0), np.zeros((0, 3)))
-    return HullArray(np.concatenate(areas), np.ascontiguousarray(np.concatenate(normals)))
+        return _hull_array(np.zeros(0), np.zeros((0, 3)), sectors)
+    return _hull_array(np.concatenate(areas), np.ascontiguousarray(np.concatenate(normals)), sectors)
 
 
 @njit(cache=True)
@@ -84,6 +106,20 @@ def plane_of_array_w(area_m2, normal_frd, sun_frd, up_frd, direct_w_m2, diffuse,
         total += area_m2[i] * (direct_w_m2 * max(cos_sun, 0.0) + 0.5 * diffuse * (1.0 + cos_up)
                                + 0.5 * albedo * (1.0 - cos_up))
     return total
+
+
+@njit(cache=True)
+def array_incident_w(direct_response, area_m2, normal_sum_frd, sun_frd, up_frd, direct_w_m2, diffuse, albedo):
+    """``plane_of_array_w`` from the array's tables (HullArray): the direct beam's response at the sun's height
+    above the hull's plane (linear between nodes), and the sky's and the Earth's views exactly, sum A_i (1 +- n_i.u)
+    / 2 = (A +- N.u) / 2 with N the normals' area-weighted sum."""
+    n = direct_response.shape[0]
+    s = (min(max(-sun_frd[2], -1.0), 1.0) + 1.0) * 0.5 * (n - 1)
+    i = min(int(s), n - 2)
+    f = s - i
+    beam = direct_response[i] + f * (direct_response[i + 1] - direct_response[i])
+    nu = normal_sum_frd[0] * up_frd[0] + normal_sum_frd[1] * up_frd[1] + normal_sum_frd[2] * up_frd[2]
+    return direct_w_m2 * beam + 0.5 * diffuse * (area_m2 + nu) + 0.5 * albedo * (area_m2 - nu)
 
 
 @njit(cache=True)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from aerostat_ros.param import config_from, defaults_from
+from aerostat_ros.param import by_name, config_from, defaults_from
 
 from .battery import curve_refusal
 from .clock import start_time_unix_s
@@ -54,6 +54,26 @@ class EnergyConfig:
         return self.propeller_efficiency * self.motor_efficiency * self.esc_efficiency
 
 
+def kind_refusal(name: str, value) -> str:
+    """Why a value is not of its parameter's type or within its range ('' when it is): what ROS checks for the sim
+    node's parameters, checked here for a study's and the Gymnasium task's values."""
+    p = by_name(PARAMS)[name]
+    kind = p.kind
+    if kind == "bool":
+        return "" if isinstance(value, bool) else f"{name} must be true or false, got {value!r}"
+    if kind == "string":
+        return "" if isinstance(value, str) else f"{name} must be a string, got {value!r}"
+    if kind in ("double", "integer"):
+        number = (int,) if kind == "integer" else (int, float)
+        if isinstance(value, bool) or not isinstance(value, number):
+            return f"{name} must be {'an integer' if kind == 'integer' else 'a number'}, got {value!r}"
+        if not (math.isfinite(value) and p.low <= value <= p.high):
+            return f"{name} must be within {p.low:g}..{p.high:g} {p.unit}, got {value!r}".replace(" ,", ",")
+        return ""
+    reason = p.refusal(value)
+    return f"{name}: {reason}" if reason else ""
+
+
 def value_refusal(name: str, value, values: dict | None = None) -> str:
     """Why one energy parameter's value is refused beyond its range ('' when it is fine); ``values`` the others'
     (a curve is checked with its other half)."""
@@ -83,7 +103,7 @@ def energy_config_from(values: dict, changed=None) -> EnergyConfig:
     merged = {p.name: values.get(p.name, p.default) for p in PARAMS}
     first = set(values if changed is None else changed)
     for name in sorted(merged, key=lambda n: n not in first):
-        reason = value_refusal(name, merged[name], merged)
+        reason = kind_refusal(name, merged[name]) or value_refusal(name, merged[name], merged)
         if reason:
             raise ValueError(reason)
     return config_from(EnergyConfig, PARAMS, merged)

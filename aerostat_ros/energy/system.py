@@ -28,7 +28,7 @@ from aerostat_ros.frames import ned_to_geodetic
 from aerostat_ros.model.atmosphere import isa_temperature_pressure
 from aerostat_ros.model.kernel import rotation
 
-from .array import array_power_w, cell_temperature_c, hull_array, plane_of_array_w
+from .array import array_incident_w, array_power_w, cell_temperature_c, hull_array
 from .battery import BC_CAPACITY_AH, BS_CHARGE_AH, Battery, battery_step, max_discharge_w
 from .config import EnergyConfig
 from .irradiance import albedo_w_m2, diffuse_w_m2, direct_normal_w_m2, extraterrestrial_w_m2, sun_visible
@@ -46,6 +46,7 @@ F_SIZE = 14
 (R_SUN_VISIBLE, R_DIRECT_W_M2, R_DIFFUSE_W_M2, R_ALBEDO_W_M2, R_INCIDENT_W, R_CELL_C, R_SOLAR_W, R_HOTEL_W,
  R_THRUSTERS_W, R_BATTERY_W, R_CURTAILED_W, R_UNSERVED_W, R_AVAILABLE_W, R_THRUST_SCALE, R_THRUST_CAP_N) = range(15)
 R_SIZE = 15
+STEP_WORK_SIZE = 10          # power_step's scratch: the up direction and the airspeed (body frame), four thrusts
 
 
 @dataclass
@@ -96,9 +97,7 @@ class PowerSystem:
         self.config = c = config
         self.start_unix_s = c.start_unix_s
         self.array = hull_array(*self.hull, c.solar_array_coverage)
-        self.battery = Battery(c.battery_capacity_wh, c.battery_cells_series, c.battery_ocv_soc, c.battery_ocv_cell_v,
-                               c.battery_internal_resistance_ohm, c.battery_max_charge_c, c.battery_max_discharge_c,
-                               c.battery_round_trip_efficiency, c.battery_initial_soc)
+        self.battery = battery_of(c)
         if soc is not None:
             self.battery.reset(soc)
             self.battery.counters = counters
@@ -116,6 +115,7 @@ class PowerSystem:
         self._inflow = np.zeros(4)
         self._sun_frd = np.zeros(3)
         self._out = np.zeros(R_SIZE)
+        self._work = np.zeros(STEP_WORK_SIZE)
 
     def restart_clock(self, t_s: float = 0.0):
         """The next step is due at ``t_s`` (a sim whose clock went back)."""
@@ -153,12 +153,13 @@ class PowerSystem:
         unix_s = self.start_unix_s + t_s
         sun_enu, distance = self._sun(unix_s, position_ned_m, alt, pressure_pa, temperature_k)
         out, sun_frd = self._out, self._sun_frd
-        power_step(self.figures, self.array.area_m2, self.array.normal_frd, b.constants, b.soc_nodes, b.cell_v_nodes,
-                   b.state, b._tally, np.ascontiguousarray(euler_rad, dtype=float),
+        a = self.array
+        power_step(self.figures, a.direct_response, a.total_area_m2, a.normal_sum_frd, b.constants, b.soc_nodes,
+                   b.cell_v_nodes, b.state, b._tally, np.ascontiguousarray(euler_rad, dtype=float),
                    np.ascontiguousarray(velocity_frd_mps, dtype=float), np.ascontiguousarray(wind_ned_mps, dtype=float),
                    np.ascontiguousarray(tilt_rad, dtype=float), np.ascontiguousarray(thrust_n, dtype=float),
                    np.ascontiguousarray(commanded_thrust_n, dtype=float), sun_enu, distance, horizon_dip_rad(alt),
-                   pressure_pa, temperature_k, dt, self._inflow, sun_frd, out)
+                   pressure_pa, temperature_k, dt, self._inflow, sun_frd, self._work, out)
         b.counters.add(b._tally)
         last = self.report
         solar, hotel, thrusters = float(out[R_SOLAR_W]), float(out[R_HOTEL_W]), float(out[R_THRUSTERS_W])
@@ -176,6 +177,14 @@ class PowerSystem:
             hotel_wh=last.hotel_wh + hotel * hours, thrusters_wh=last.thrusters_wh + thrusters * hours)
         self.next_due_s = t_s + dt
         return self.report
+
+
+def battery_of(config: EnergyConfig) -> Battery:
+    """The battery a config describes, at its initial charge."""
+    c = config
+    return Battery(c.battery_capacity_wh, c.battery_cells_series, c.battery_ocv_soc, c.battery_ocv_cell_v,
+                   c.battery_internal_resistance_ohm, c.battery_max_charge_c, c.battery_max_discharge_c,
+                   c.battery_round_trip_efficiency, c.battery_initial_soc)
 
 
 def pack_figures(config: EnergyConfig, density_kgpm3: float, thrust_max_n: float) -> np.ndarray:
@@ -199,12 +208,13 @@ def pack_figures(config: EnergyConfig, density_kgpm3: float, thrust_max_n: float
 
 
 @njit(cache=True)
-def power_step(figures, array_area_m2, array_normal_frd, constants, soc_nodes, cell_v_nodes, state, tally, euler_rad,
-               velocity_frd_mps, wind_ned_mps, tilt_rad, thrust_n, commanded_thrust_n, sun_enu, distance_au, dip_rad,
-               pressure_pa, temperature_k, dt_s, inflow, sun_frd, out):
+def power_step(figures, direct_response, array_area_m2, normal_sum_frd, constants, soc_nodes, cell_v_nodes, state,
+               tally, euler_rad, velocity_frd_mps, wind_ned_mps, tilt_rad, thrust_n, commanded_thrust_n, sun_enu,
+               distance_au, dip_rad, pressure_pa, temperature_k, dt_s, inflow, sun_frd, work, out):
     """One step of the power system over dt_s, the state at its start held (the module's docstring): the sun's
     direction into ``sun_frd``, the thrusters' axial inflows into ``inflow``, the battery's ``state`` and the step's
-    ``tally`` in place, the figures into ``out`` (R_*).  The sim's PowerSystem and the Gymnasium batch both call it."""
+    ``tally`` in place, the figures into ``out`` (R_*); ``work`` is scratch (STEP_WORK_SIZE: no allocation, since a
+    batch calls it for each of its flights).  The sim's PowerSystem and the Gymnasium batch both call it."""
     cph, sph = math.cos(euler_rad[0]), math.sin(euler_rad[0])
     cth, sth = math.cos(euler_rad[1]), math.sin(euler_rad[1])
     cps, sps = math.cos(euler_rad[2]), math.sin(euler_rad[2])
@@ -213,7 +223,7 @@ def power_step(figures, array_area_m2, array_normal_frd, constants, soc_nodes, c
     sun_frd[0] = r00 * sn + r10 * se + r20 * sd                                                # R^T s
     sun_frd[1] = r01 * sn + r11 * se + r21 * sd
     sun_frd[2] = r02 * sn + r12 * se + r22 * sd
-    up_frd = np.empty(3)
+    up_frd, airspeed, full = work[0:3], work[3:6], work[6:10]
     up_frd[0], up_frd[1], up_frd[2] = -r20, -r21, -r22                                         # R^T (0, 0, -1)
     sin_el = sun_enu[2]
     visible = sun_visible(sin_el, dip_rad)
@@ -222,17 +232,15 @@ def power_step(figures, array_area_m2, array_normal_frd, constants, soc_nodes, c
     tau = direct / i0 if i0 > 0.0 else 0.0
     diffuse = diffuse_w_m2(i0, sin_el, tau)
     albedo = albedo_w_m2(i0, sin_el, tau, figures[F_GROUND_ALBEDO])
-    incident = plane_of_array_w(array_area_m2, array_normal_frd, sun_frd, up_frd, direct, diffuse, albedo)
-    area = 0.0
-    for k in range(array_area_m2.shape[0]):
-        area += array_area_m2[k]
-    cell_c = cell_temperature_c(temperature_k - KELVIN_AT_0_C, incident / area if area > 0 else 0.0,
+    incident = array_incident_w(direct_response, array_area_m2, normal_sum_frd, sun_frd, up_frd, direct, diffuse,
+                                albedo)
+    cell_c = cell_temperature_c(temperature_k - KELVIN_AT_0_C, incident / array_area_m2 if array_area_m2 > 0 else 0.0,
                                 figures[F_NOCT_C])
-    solar = array_power_w(incident, area, figures[F_CELL_EFFICIENCY], figures[F_GAMMA_PER_K], cell_c,
+    solar = array_power_w(incident, array_area_m2, figures[F_CELL_EFFICIENCY], figures[F_GAMMA_PER_K], cell_c,
                           figures[F_MPPT_EFFICIENCY])
     hotel = figures[F_HOTEL_DAY_W] if visible else figures[F_HOTEL_NIGHT_W]
     wn, we, wd = wind_ned_mps[0], wind_ned_mps[1], wind_ned_mps[2]
-    airspeed = np.empty(3)                                        # v - R^T w, body frame
+                                                                  # the airspeed v - R^T w, body frame
     airspeed[0] = velocity_frd_mps[0] - (r00 * wn + r10 * we + r20 * wd)
     airspeed[1] = velocity_frd_mps[1] - (r01 * wn + r11 * we + r21 * wd)
     airspeed[2] = velocity_frd_mps[2] - (r02 * wn + r12 * we + r22 * wd)
@@ -249,7 +257,7 @@ def power_step(figures, array_area_m2, array_normal_frd, constants, soc_nodes, c
     scale, cap = 1.0, f_max
     if figures[F_LIMITS_THRUST] != 0.0:
         scale = thrust_scale_for_power(commanded_thrust_n, inflow, available, rho, disc, chain)
-        full = np.full(inflow.shape[0], f_max)
+        full[:] = f_max
         cap = f_max * thrust_scale_for_power(full, inflow, available, rho, disc, chain)
     out[R_SUN_VISIBLE] = 1.0 if visible else 0.0
     out[R_DIRECT_W_M2], out[R_DIFFUSE_W_M2], out[R_ALBEDO_W_M2] = direct, diffuse, albedo

@@ -9,12 +9,20 @@ from dataclasses import fields, replace
 
 import numpy as np
 
+from aerostat_ros.energy.array import hull_array
+from aerostat_ros.energy.battery import BC_CAPACITY_AH, BS_CHARGE_AH, BS_SIZE, BT_SIZE
+from aerostat_ros.energy.propulsion import electrical_power_w
+from aerostat_ros.energy.sun import NODE_SPACING_S, horizon_dip_rad, sun_table
+from aerostat_ros.energy.system import (F_DISC_AREA_M2, R_SIZE, R_SOLAR_W, R_THRUST_CAP_N, R_THRUST_SCALE,
+                                        SUN_TABLE_SPAN_S, battery_of, pack_figures)
+from aerostat_ros.frames import ned_to_geodetic
 from aerostat_ros.model import kernel
+from aerostat_ros.model.atmosphere import isa_temperature_pressure
 from aerostat_ros.model.allocation import REQUEST_SCALE_LIMIT, ZERO_THRUST_N, ConstrainedAllocator
 from aerostat_ros.model.dynamics import Model, pack
 from aerostat_ros.model.params import preset
-from aerostat_ros.model.state import (PSI, STATE_SIZE, TAU_L, TAU_M, TAU_N, TAU_X, TAU_Y, TAU_Z, WRENCH_SIZE, X_N,
-                                      Y_E, Z_D)
+from aerostat_ros.model.state import (POSITION, PSI, STATE_SIZE, TAU_L, TAU_M, TAU_N, TAU_X, TAU_Y, TAU_Z,
+                                      WRENCH_SIZE, X_N, Y_E, Z_D)
 from aerostat_ros.model.thrusters import THRUSTER_COUNT
 from aerostat_ros.model.turbulence import (MAX_FILTER_STATES, REFERENCE_SPEED_FLOOR_MPS, DrydenTurbulence,
                                            filter_output, turbulence_axes_to_ned)
@@ -33,6 +41,7 @@ FAULT_LABELS = np.array([FAULT_NAMES.get(code, f"fault {code}") for code in rang
                         dtype=object)            # indexed by a status code
 ALIGN_TIMEOUT_S = 60.0                      # observe="estimate": the estimator must align within this at reset
 PATH_ROWS = 5                               # a square circuit, closed
+SECONDS_PER_DAY = 86400.0
 # The allocator's projected-gradient iterations for a request it cannot meet: capped at 50 (the node's 2000 buys
 # nothing here: on random wrench actions the residual at 50 iterations is within 1e-12 of the one at 2000)
 ALLOCATION_ITERATIONS = 50
@@ -46,7 +55,14 @@ def observation_names(config: TaskConfig) -> tuple:
     names += [f"last_{a}" for a in action_names(config)]
     if config.wind_observation:
         names += ["wind_x", "wind_y", "wind_z"]
+    if config.energy_observation:
+        names += list(ENERGY_OBSERVATION)
     return tuple(names)
+
+
+# energy_observation's components, after the others: the state of charge (0..1), the local mean solar time as an
+# angle (a day round the circle: noon at (0, -1)), and the unit vector toward the sun, body frame (FRD)
+ENERGY_OBSERVATION = ("state_of_charge", "sin_time_of_day", "cos_time_of_day", "sun_x", "sun_y", "sun_z")
 
 
 def action_names(config: TaskConfig) -> tuple:
@@ -137,10 +153,15 @@ class FlightBatch:
         self.request_limit = np.full(n, REQUEST_SCALE_LIMIT * a.reach)
         f_max = p.thrust_max_n
         self.wrench_reach = wrench_reach(p)[WRENCH_INDEX.get(config.action_mode, [])]
-        # momentum theory: P = T^1.5 / sqrt(2 rho A) per propeller (ideal power), A the disk area
-        disk = math.pi * (0.5 * config.propeller_diameter_m) ** 2
-        self.watts_per_n15 = 1.0 / math.sqrt(2.0 * self.model.params.derived.density_kgpm3 * disk)
-        self.power_fraction_per_n15 = 1.0 / (THRUSTER_COUNT * f_max ** 1.5)
+        self.thrust_cap = np.full(n, math.inf)       # the energy left's cap on each thrust (energy=True)
+        # the thrusters' electrical power (energy/propulsion.py), and all four's at full thrust in still air
+        e = config.energy_params
+        self.figures = pack_figures(e, self.model.params.derived.density_kgpm3, f_max)
+        full_w = THRUSTER_COUNT * electrical_power_w(f_max, self.model.params.derived.density_kgpm3,
+                                                     self.figures[F_DISC_AREA_M2], 0.0, e.chain_efficiency)
+        self.power_fraction_per_w = 1.0 / full_w
+        if config.energy:
+            self._energy_arrays(e)
         # the sensors and the estimator, per flight (observe="estimate")
         estimating = config.observe == "estimate"
         self.record_x = np.zeros((n, self.n_sub if estimating else 0, STATE_SIZE))
@@ -150,6 +171,62 @@ class FlightBatch:
         self.estimators = [None] * n
         self.aligned = np.ones(n, dtype=np.bool_)
         self.drawn = [None] * n        # each flight's episode conditions, for the info and the evaluation
+
+    def _energy_arrays(self, e):
+        """The power system of each flight (energy=True): one battery, array and air for all (the preset's hull at
+        its altitude), each flight's charge, sun table and figures."""
+        n, p = self.n, self.base
+        self.battery_model = battery_of(e)
+        self.array = hull_array(p.hull_semi_axis_a_m, p.hull_semi_axis_c_m, e.solar_array_coverage)
+        self.air_temperature_k, self.air_pressure_pa = isa_temperature_pressure(p.altitude_m)
+        self.dip_rad = horizon_dip_rad(p.altitude_m)
+        self.battery_state = np.zeros((n, BS_SIZE))
+        self.battery_tally = np.zeros((n, BT_SIZE))
+        self.power_out = np.zeros((n, R_SIZE))
+        self.power_work = np.zeros((n, K.POWER_WORK_SIZE))
+        self.sun_frd = np.zeros((n, 3))
+        self.inflow = np.zeros((n, THRUSTER_COUNT))
+        nodes = int(math.ceil(SUN_TABLE_SPAN_S / NODE_SPACING_S)) + 1
+        self.sun_unix = np.zeros((n, nodes))
+        self.sun_enu = np.zeros((n, nodes, 3))
+        self.sun_distance = np.ones((n, nodes))
+        self.unix_start = np.zeros(n)
+        self.unix_s = np.zeros(n)
+        self.wanted_thrust = np.zeros((n, THRUSTER_COUNT))
+        self.empty = np.zeros(n, dtype=np.bool_)
+
+    def _tabulate_sun(self, j: int):
+        """Flight j's sun table: an hour from its time now, where it is (as the sim's PowerSystem does)."""
+        lat, lon, _ = ned_to_geodetic(self.x[j, POSITION], self.config.home_lat_deg, self.config.home_lon_deg,
+                                      self.base.altitude_m)
+        t = sun_table(float(self.unix_s[j]), SUN_TABLE_SPAN_S, lat, lon, self.base.altitude_m, self.air_pressure_pa,
+                      self.air_temperature_k)
+        self.sun_unix[j], self.sun_enu[j], self.sun_distance[j] = t.unix_s, t.enu, t.distance_au
+
+    def _power(self, active):
+        """The power system's step of the active flights at their state now, over the control step to come: the
+        battery, the sun's direction, the thrust scale held over it and the allocator's cap."""
+        self.unix_s[active] = (self.unix_start + self.t_s - self.t_start_s)[active]
+        for j in np.flatnonzero(active & (self.unix_s > self.sun_unix[:, -1])):
+            self._tabulate_sun(j)
+        b, a = self.battery_model, self.array
+        K.power_batch(active, self.x, self.thrust, self.tilt, self.wanted_thrust, self.prm, self.figures,
+                      a.direct_response, a.total_area_m2, a.normal_sum_frd, b.constants, b.soc_nodes, b.cell_v_nodes,
+                      self.battery_state, self.battery_tally, self.sun_unix, self.sun_enu, self.sun_distance,
+                      self.unix_s, self.dip_rad, self.air_pressure_pa, self.air_temperature_k, self.control_dt,
+                      self.inflow, self.sun_frd, self.power_work, self.power_out)
+        self.thrust_cap[active] = self.power_out[active, R_THRUST_CAP_N]
+        self.empty[active] = self.battery_state[active, BS_CHARGE_AH] <= 0.0
+
+    @property
+    def state_of_charge(self) -> np.ndarray:
+        """Each flight's battery, 0..1 (energy=True)."""
+        return self.battery_state[:, BS_CHARGE_AH] / self.battery_model.constants[BC_CAPACITY_AH]
+
+    @property
+    def solar_w(self) -> np.ndarray:
+        """Each flight's array power over the control step to come (energy=True)."""
+        return self.power_out[:, R_SOLAR_W]
 
     # --- an episode's start -------------------------------------------------------------------------------------
     def reset(self, j: int, rng: np.random.Generator):
@@ -211,14 +288,27 @@ class FlightBatch:
         self.last_action[j] = 0.0
         self._hold_wind(j)
         noise = pick(r.sensor_noise_scale, 14)
+        delay_h = pick(r.start_delay_h, 15)
         drawn = dict(mass_ratio=params.nacelle_mass_kg / params.derived.main_body_mass_kg, wind_speed_mps=speed,
                      wind_to_deg=math.degrees(to_rad) % 360.0, turbulence_sigma_mps=sigma,
                      gust_amplitude_mps=amplitude, start_offset_m=radius, sensor_noise_scale=noise)
+        if c.energy:
+            drawn["start_delay_h"] = delay_h
         self.drawn[j] = {k: float(v) for k, v in drawn.items()}
+        self.thrust_cap[j] = math.inf
         if self.config.observe == "estimate":
             self._start_estimator(j, params, sensor_seed, noise)
+        only = np.arange(self.n) == j
+        if c.energy:
+            e = c.energy_params
+            self.unix_start[j] = e.start_unix_s + 3600.0 * delay_h
+            self.unix_s[j] = self.unix_start[j]
+            self._tabulate_sun(j)
+            self.battery_state[j] = (self.battery_model.constants[BC_CAPACITY_AH] * e.battery_initial_soc, 0.0)
+            self.wanted_thrust[j] = 0.0
+            self._power(only)
         self.terminated[j] = self.truncated[j] = False
-        self._observe(np.arange(self.n) == j)
+        self._observe(only)
 
     def _path(self, j: int, heading_rad: float):
         """Station keeping: the station at the origin.  Path following: a square of path_side_m from the origin,
@@ -278,7 +368,7 @@ class FlightBatch:
             requests = np.zeros((self.n, WRENCH_SIZE))
             requests[:, WRENCH_INDEX[self.config.action_mode]] = actions * self.wrench_reach
             a = self.allocator
-            radius = np.where(a.failed, 0.0, a.thrust_max_n)
+            radius = np.where(a.failed[None, :], 0.0, np.minimum(a.thrust_max_n, self.thrust_cap)[:, None])
             K.allocate_batch(active, requests, self.alloc_tilt, radius, a.thruster_weights, a.B, a.B_pinv, a.Q,
                              a.lipschitz, self.thrust_max, ZERO_THRUST_N, self.request_limit,
                              a.tilt_rate_limit_radps * self.control_dt, a.max_iterations, a.arm_m,
@@ -290,17 +380,25 @@ class FlightBatch:
             self.cmd_tilt[active] = (actions[:, THRUSTER_COUNT:] * math.pi)[active]
 
     def step(self, actions: np.ndarray, active: np.ndarray):
-        """One control step of the active flights with actions (n, n_act), checked finite and within [-1, 1]."""
+        """One control step of the active flights with actions (n, n_act), checked finite and within [-1, 1].  With
+        energy, the thrusts are those the last power step allows, and the power system steps at the end, over the
+        next control step (as the sim's engine steps it at power_rate_hz)."""
+        c = self.config
         self.commands(actions, active)
+        if c.energy:
+            self.wanted_thrust[active] = self.cmd_thrust[active]
+            self.cmd_thrust[active] *= self.power_out[active, R_THRUST_SCALE][:, None]
         self.last_action[active] = actions[active]
         self._advance(active)
         self.steps[active] += 1
-        if self.config.observe == "estimate":
+        if c.observe == "estimate":
             for j in np.flatnonzero(active):
                 self._estimate(j)
+        if c.energy:
+            self._power(active & (self.status == kernel.OK))
         self._observe(active)
         faulted = self.status != kernel.OK
-        done = active & (faulted | self.outside)
+        done = active & (faulted | self.outside | (self.empty if c.energy else False))
         self.terminated[active] = done[active]
         self.reward[done] -= self.config.termination_penalty
         self.truncated[active] = (active & ~done & (self.steps >= self.config.max_steps))[active]
@@ -309,8 +407,8 @@ class FlightBatch:
         K.advance(active, self.x, self.thrust, self.tilt, self.cmd_thrust, self.cmd_tilt, self.act, self.prm,
                   self.spline, self.dt, self.n_sub, self.wind_mean, self.gust, self.turb_on, self.turb_state,
                   self.turb_phi, self.turb_root, self.turb_c, self.turb_axes, self.turb_now, self.noise_key,
-                  self.noise_counter, self.t_s, self.status, self.power_sum, self.record_x, self.record_xd,
-                  self.record_t)
+                  self.noise_counter, self.t_s, self.status, self.figures, self.power_sum, self.record_x,
+                  self.record_xd, self.record_t)
 
     def _estimate(self, j: int):
         """Flight j's sensors sampled at the physics steps they fall due, their readings fused, and its observed
@@ -335,13 +433,24 @@ class FlightBatch:
         which = np.flatnonzero(active)
         K.observe(which, self.x_obs, self.x, self.prm, self.path_rows, self.path_cum, self.path_info,
                   self.t_s - self.t_start_s, self.last_action, c.wind_observation, self.prm, c.radius_m, c.cliff,
-                  c.half_life_m, c.fence_m, c.power_weight, self.power_fraction_per_n15, self.power_sum,
+                  c.half_life_m, c.fence_m, c.power_weight, self.power_fraction_per_w, self.power_sum,
                   self.n_sub, self.obs, self.reward, self.distance_m, self.outside)
-        self.power_w[which] = (self.power_sum[which] / self.n_sub) * self.watts_per_n15
+        self.power_w[which] = self.power_sum[which] / self.n_sub
+        if c.energy_observation:
+            first = self.obs_dim - len(ENERGY_OBSERVATION)
+            local_s = self.unix_s[which] + c.home_lon_deg / 360.0 * SECONDS_PER_DAY
+            angle = 2.0 * math.pi * (local_s % SECONDS_PER_DAY) / SECONDS_PER_DAY
+            self.obs[which, first] = self.state_of_charge[which]
+            self.obs[which, first + 1] = np.sin(angle)
+            self.obs[which, first + 2] = np.cos(angle)
+            self.obs[which, first + 3:first + 6] = self.sun_frd[which]
 
     def fault_names(self) -> np.ndarray:
-        """Each flight's fault as words ('' for none)."""
-        return FAULT_LABELS[self.status]
+        """Each flight's fault as words ('' for none; 'battery empty' where that ended it)."""
+        names = FAULT_LABELS[self.status]
+        if self.config.energy:
+            names = np.where((self.status == kernel.OK) & self.empty, "battery empty", names).astype(object)
+        return names
 
 
 def warm():

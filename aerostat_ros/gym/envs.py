@@ -125,9 +125,12 @@ class AerostatEnv(gymnasium.Env):
 
     def _info(self) -> dict:
         b = self.batch
-        return {"distance_m": float(b.distance_m[0]), "power_w": float(b.power_w[0]),
+        info = {"distance_m": float(b.distance_m[0]), "power_w": float(b.power_w[0]),
                 "t_s": float(b.t_s[0] - b.t_start_s[0]), "fault": str(b.fault_names()[0]),
                 "conditions": dict(b.drawn[0])}
+        if b.config.energy:
+            info.update(state_of_charge=float(b.state_of_charge[0]), solar_w=float(b.solar_w[0]))
+        return info
 
     def render(self):
         if self.render_mode is None:
@@ -233,7 +236,11 @@ class AerostatVectorEnv(VectorEnv):
         b = self.batch
         every = np.ones(self.num_envs, dtype=np.bool_)
         faults = b.fault_names()
-        return {"distance_m": b.distance_m.copy(), "_distance_m": every,
-                "power_w": b.power_w.copy(), "_power_w": every,
-                "t_s": b.t_s - b.t_start_s, "_t_s": every,
-                "fault": faults, "_fault": every}
+        infos = {"distance_m": b.distance_m.copy(), "_distance_m": every,
+                 "power_w": b.power_w.copy(), "_power_w": every,
+                 "t_s": b.t_s - b.t_start_s, "_t_s": every,
+                 "fault": faults, "_fault": every}
+        if b.config.energy:
+            infos.update(state_of_charge=b.state_of_charge.copy(), _state_of_charge=every, solar_w=b.solar_w.copy(),
+                         _solar_w=every)
+        return infos

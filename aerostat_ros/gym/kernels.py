@@ -15,6 +15,10 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from aerostat_ros.energy.propulsion import axial_inflow_into, electrical_power_w
+from aerostat_ros.energy.sun import sun_at
+from aerostat_ros.energy.system import (F_CHAIN_EFFICIENCY, F_DENSITY_KGPM3, F_DISC_AREA_M2, STEP_WORK_SIZE,
+                                        power_step)
 from aerostat_ros.model.actuators import actuator_step
 from aerostat_ros.model.allocation import allocate_into
 from aerostat_ros.model.kernel import OK, P_L, P_WIND_AN, P_WIND_D, P_WIND_E, P_WIND_N, dynamics, rk4_step, rotation
@@ -107,12 +111,13 @@ ACT_SIZE = 4
 @njit(cache=True, parallel=True)
 def advance(active, x, thrust, tilt, cmd_thrust, cmd_tilt, act, prm, spl, dt, n_sub, wind_mean, gust,
             turb_on, turb_state, turb_phi, turb_root, turb_c, turb_axes, turb_now, noise_key, noise_counter,
-            t_s, status, power_sum, record_x, record_xd, record_t):
+            t_s, status, figures, power_sum, record_x, record_xd, record_t):
     """Advance each active flight n_sub physics steps of dt with its thruster commands held: x, the actuators, the
     turbulence, the noise counter and t_s in place.  The turbulence filters step once, over the whole control step
     (their exact discretization at that step), and the turbulence is linear between the two samples.  status:
-    kernel codes (a flight that faults stops at its last good state); power_sum: the sum over the steps of
-    sum_i f_i^1.5, N^1.5.  With record_x of n_sub rows per flight,
+    kernel codes (a flight that faults stops at its last good state); power_sum: the sum over the steps of the
+    thrusters' electrical power, W (energy.propulsion, the energy figures' propellers, each disc's axial inflow that
+    of the control step's start).  With record_x of n_sub rows per flight,
     the state, its derivative and the time at the start of each step are kept there (for the sensors)."""
     n = x.shape[0]
     recording = record_x.shape[1] == n_sub
@@ -131,6 +136,10 @@ def advance(active, x, thrust, tilt, cmd_thrust, cmd_tilt, act, prm, spl, dt, n_
         xj = x[j]
         st = OK
         power = 0.0
+        inflow, air = np.empty(THRUSTER_COUNT), np.empty(3)
+        airspeed_frd(xj, pj, air)
+        axial_inflow_into(tilt[j], air, inflow)
+        rho, disc, chain = figures[F_DENSITY_KGPM3], figures[F_DISC_AREA_M2], figures[F_CHAIN_EFFICIENCY]
         counter = noise_counter[j]
         if turb_on[j]:                     # the turbulence at the end of the control step (its filters' step)
             counter = turbulence_step(turb_state[j], turb_phi[j], turb_root[j], turb_c[j], turb_axes[j],
@@ -144,7 +153,7 @@ def advance(active, x, thrust, tilt, cmd_thrust, cmd_tilt, act, prm, spl, dt, n_
                 if d_new[i] != tilt[j, i]:        # a tilt that moved: its cosine and sine anew
                     cos_t[i], sin_t[i] = math.cos(d_new[i]), math.sin(d_new[i])
                 thrust[j, i], tilt[j, i] = f_new[i], d_new[i]
-                power += f_new[i] * math.sqrt(f_new[i])
+                power += electrical_power_w(f_new[i], rho, disc, inflow[i], chain)
             thruster_wrench_cs(thrust[j], cos_t, sin_t, act[j, A_ARM], tau)
             t0 = t_s[j]
             g0, g1 = gust_speed(gust[j], t0), gust_speed(gust[j], t0 + dt)
@@ -173,15 +182,53 @@ def advance(active, x, thrust, tilt, cmd_thrust, cmd_tilt, act, prm, spl, dt, n_
         power_sum[j] = power
 
 
+@njit(cache=True, inline="always")
+def airspeed_frd(xj, pj, out):
+    """The hull's velocity through the air, body frame: (u, v, w) - R^T w, the wind that prm holds now."""
+    cph, sph = math.cos(xj[PHI]), math.sin(xj[PHI])
+    cth, sth = math.cos(xj[THETA]), math.sin(xj[THETA])
+    cps, sps = math.cos(xj[PSI]), math.sin(xj[PSI])
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(cph, sph, cth, sth, cps, sps)
+    wn, we, wd = pj[P_WIND_N], pj[P_WIND_E], pj[P_WIND_D]
+    out[0] = xj[U] - (r00 * wn + r10 * we + r20 * wd)
+    out[1] = xj[V] - (r01 * wn + r11 * we + r21 * wd)
+    out[2] = xj[W] - (r02 * wn + r12 * we + r22 * wd)
+
+
+POWER_WORK_SIZE = 12 + STEP_WORK_SIZE
+
+
+@njit(cache=True, parallel=True)
+def power_batch(active, x, thrust, tilt, wanted_thrust, prm, figures, direct_response, array_area, normal_sum,
+                constants, soc_nodes, cell_v_nodes, battery, tally, sun_unix, sun_enu, sun_distance, unix_s, dip_rad,
+                pressure_pa, temperature_k, dt, inflow, sun_frd, work, out):
+    """The power system's step (energy.system.power_step) of each active flight at its state now, over the next
+    dt: its battery, tally, inflows, sun direction and figures (R_*) in place; the sun from its own table; work:
+    scratch, POWER_WORK_SIZE a flight."""
+    for j in prange(x.shape[0]):
+        if not active[j]:
+            continue
+        xj, wj = x[j], work[j]
+        enu, euler, velocity, wind = wj[0:3], wj[3:6], wj[6:9], wj[9:12]
+        distance = sun_at(sun_unix[j], sun_enu[j], sun_distance[j], unix_s[j], enu)
+        euler[0], euler[1], euler[2] = xj[PHI], xj[THETA], xj[PSI]
+        velocity[0], velocity[1], velocity[2] = xj[U], xj[V], xj[W]
+        wind[0], wind[1], wind[2] = prm[j, P_WIND_N], prm[j, P_WIND_E], prm[j, P_WIND_D]
+        power_step(figures, direct_response, array_area, normal_sum, constants, soc_nodes, cell_v_nodes, battery[j],
+                   tally[j], euler, velocity, wind, tilt[j], thrust[j], wanted_thrust[j], enu, distance, dip_rad,
+                   pressure_pa, temperature_k, dt, inflow[j], sun_frd[j], wj[12:], out[j])
+
+
 @njit(cache=True, parallel=True)
 def allocate_batch(active, requests, tilt_prev, radius, weights, B, B_pinv, Q, lipschitz, thrust_max_n,
                    zero_thrust_n, request_limit, half_rad, max_iter, arm_m, thrust_out, tilt_out, achieved_out):
-    """The constrained allocation (model.allocation.allocate_into) of each active flight's wrench request."""
+    """The constrained allocation (model.allocation.allocate_into) of each active flight's wrench request, each
+    thruster's thrust within its flight's row of ``radius``."""
     for j in prange(requests.shape[0]):
         if not active[j]:
             continue
         limited = np.empty(THRUSTER_COUNT, dtype=np.bool_)
-        allocate_into(requests[j], tilt_prev[j], radius, weights, B, B_pinv, Q, lipschitz, thrust_max_n[j],
+        allocate_into(requests[j], tilt_prev[j], radius[j], weights, B, B_pinv, Q, lipschitz, thrust_max_n[j],
                       zero_thrust_n, request_limit[j], half_rad, max_iter, arm_m, thrust_out[j], tilt_out[j],
                       achieved_out[j], limited)
 
@@ -232,7 +279,7 @@ def observe(which, x_obs, x_true, prm, path_rows, path_cum, path_info, t_s, last
             obs, reward, distance, outside):
     """Each flight's observation (from x_obs: the truth or the estimate) and reward and true distance (from x_true):
     obs rows as OBS_NAMES lays them out; reward 1 within radius_m, else cliff * 2^(-(d - radius_m)/half_life_m),
-    less power_weight times the mean power over the step (power_scale times the mean of sum_i f_i^1.5) over
+    less power_weight times the mean power over the step (power_scale times the mean of power_sum) over
     the largest; outside: d beyond the fence.  Only the flights listed in ``which``."""
     n_act = last_action.shape[1]
     for w in prange(which.shape[0]):
