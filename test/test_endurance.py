@@ -33,8 +33,11 @@ def test_a_big_battery_holds_the_night_and_a_small_one_does_not():
     assert big.max_distance_m < 5.0 and big.energy_kwh("solar_w") == 0.0
     assert not small.held and small.reserve_reached_h < 0.25
     assert small.max_distance_m > HOLD_RADIUS_M                     # limited thrust: it drifts with the wind
+    # at the reserve by night the budget leaves the thrusters nothing: the allocator's cap is 0, so nothing is
+    # commanded that the energy would then cut
     after = small.column("t_h") > small.reserve_reached_h + 0.05
-    assert np.all(small.column("thrust_scale")[after] < 1.0)
+    assert np.all(small.column("thrusters_w")[after] < 1.0) and np.all(small.column("thrust_scale")[after] == 1.0)
+    assert np.all(big.column("thrusters_w")[big.column("t_h") > 0.1] > 50.0)
     assert largest_wind_held([big]) == {NIGHT: 3.0} and math.isnan(largest_wind_held([small])[NIGHT])
 
 

@@ -67,7 +67,9 @@ def kind_refusal(name: str, value) -> str:
         number = (int,) if kind == "integer" else (int, float)
         if isinstance(value, bool) or not isinstance(value, number):
             return f"{name} must be {'an integer' if kind == 'integer' else 'a number'}, got {value!r}"
-        if not (math.isfinite(value) and p.low <= value <= p.high):
+        if not math.isfinite(value):
+            return f"{name} must be finite, got {value!r}"
+        if not p.low <= value <= p.high:
             return f"{name} must be within {p.low:g}..{p.high:g} {p.unit}, got {value!r}".replace(" ,", ",")
         return ""
     reason = p.refusal(value)

@@ -53,7 +53,8 @@ def fly(params: AerostatParams, controller: StationKeepingController, duration_s
     """Fly for duration_s of sim time; ``on_sample(t, x, out)`` may change the setpoints as it goes.  ``sensors``
     (a SensorSuite) and ``estimator`` (an Estimator): the readings go to the estimator and the controller flies on
     its estimate (nothing commanded until it is aligned).  ``power`` (an energy.system.PowerSystem): the engine
-    steps it, the energy left limits the thrust, and its reports are kept.  ``record_every``: keep one control
+    steps it, the energy left limits the thrust, the allocator shares a request out within its thrust cap, and its
+    reports are kept.  ``record_every``: keep one control
     sample in so many (a flight of days), and the last."""
     import time
 
@@ -88,6 +89,8 @@ def fly(params: AerostatParams, controller: StationKeepingController, duration_s
         keep = k % record_every == 0 or k == n - 1
         if keep:
             upd.append(time.perf_counter() - w0)
+        if power is not None:                     # the budget's thrust cap, as the allocator node takes power/flow's
+            allocator.set_thrust_cap(power.report.thrust_cap_n)
         alloc = allocator.allocate(out.wrench_frd, dt_control)
         achieved = alloc.achieved
         engine.command(engine.joint_names, alloc.tilt_rad.tolist(), alloc.thrust_n.tolist())
