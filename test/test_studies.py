@@ -135,15 +135,18 @@ def _worker_threads(_):
     return os.environ.get("NUMBA_NUM_THREADS"), os.environ.get("OMP_NUM_THREADS")
 
 
-def test_the_process_pool_gives_its_workers_one_thread_and_leaves_the_caller_as_it_was(monkeypatch):
+@pytest.mark.parametrize("kind", ["process", "dask"])
+def test_the_pools_workers_run_one_thread_and_the_callers_environment_is_its_own(kind, monkeypatch):
     from aerostat_ros.studies.parallel import ONE_THREAD, make_executor
 
     for name in ONE_THREAD:
         monkeypatch.delenv(name, raising=False)
     monkeypatch.setenv("OMP_NUM_THREADS", "3")           # one the caller set: kept, and the workers take it
-    with make_executor("process", 1) as ex:
+    before = dict(os.environ)
+    with make_executor(kind, 1) as ex:
         assert ex.submit(_worker_threads, 0).result() == ("1", "3")
-    assert "NUMBA_NUM_THREADS" not in os.environ and os.environ["OMP_NUM_THREADS"] == "3"
+        assert dict(os.environ) == before                # while the pool runs, too
+    assert dict(os.environ) == before
 
 
 def test_modes_sling_moves_only_the_nacelle_mode(out, capsys):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import multiprocessing
+import multiprocessing.context
 import os
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -44,15 +45,9 @@ def make_executor(kind: str = "process", workers: int | None = None, scheduler: 
         return
     workers = workers or os.cpu_count() or 1
     if kind == "process":
-        # the workers are spawned as the tasks come: the one-thread settings stand while the pool does
-        with single_threaded_workers(), ProcessPoolExecutor(
-                workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            try:
-                yield pool
-            finally:
-                pool.shutdown(wait=True, cancel_futures=True)
-        return
-    pool = ThreadPoolExecutor(workers)
+        pool = ProcessPoolExecutor(workers, mp_context=OneThreadSpawnContext())
+    else:
+        pool = ThreadPoolExecutor(workers)
     try:
         yield pool
     finally:
@@ -63,22 +58,38 @@ ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUM
 
 
 @contextmanager
-def single_threaded_workers():
-    """Worker processes started while it is open run one BLAS/OpenMP thread and one numba thread each (as Dask's
-    nanny starts its workers): the pool is the parallelism, and the threads of one worker, spinning after each
-    small call, take the cores of the others (measured: a 2-process pool no faster than one process without the
-    BLAS setting; two workers each flying 8 Gymnasium episodes on the batch's parallel kernels, 3 times slower
-    without the numba one).  The settings go through the environment the workers inherit; those the caller had not
-    set are removed again on leaving, so the caller's process is as it was (its numba, which has launched its
-    threads, refuses to compile once NUMBA_NUM_THREADS says another number)."""
-    added = [name for name in ONE_THREAD if name not in os.environ]
-    for name in added:
-        os.environ[name] = "1"
+def caller_environment_kept():
+    """On leaving, the process's environment variables are as they were on entering (what was added removed, what
+    was changed put back)."""
+    before = dict(os.environ)
     try:
         yield
     finally:
-        for name in added:
-            os.environ.pop(name, None)
+        for name in set(os.environ) - set(before):
+            del os.environ[name]
+        for name, value in before.items():
+            if os.environ.get(name) != value:
+                os.environ[name] = value
+
+
+class OneThreadProcess(multiprocessing.context.SpawnProcess):
+    """A spawned worker that runs one BLAS/OpenMP thread and one numba thread (as Dask's nanny starts its
+    workers): the pool is the parallelism, and the threads of one worker, spinning after each small call, take the
+    cores of the others (measured: a 2-process pool no faster than one process without the BLAS setting; two
+    workers each flying 8 Gymnasium episodes on the batch's parallel kernels, 3 times slower without the numba
+    one).  The settings are in the environment the child is started with: the caller's own is set only for the
+    instant of the start and put back at once (its numba, which has launched its threads, refuses to compile once
+    NUMBA_NUM_THREADS says another number)."""
+
+    def start(self):
+        with caller_environment_kept():
+            os.environ.update({name: "1" for name in ONE_THREAD if name not in os.environ})
+            super().start()
+
+
+class OneThreadSpawnContext(multiprocessing.context.SpawnContext):
+    """The spawn start method, its workers OneThreadProcess."""
+    Process = OneThreadProcess
 
 
 @contextmanager
@@ -99,11 +110,13 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
 
     # the workers' sampling profiler (every 10 ms) is for a dashboard this cluster does not have; off, it leaves
     # its share of the cores to the tasks
-    # the nanny sets the BLAS ones; numba's comes from here, while the cluster starts its workers
-    with single_threaded_workers(), dask.config.set({"distributed.worker.profile.enabled": False,
+    # the nanny sets the BLAS ones in the environment it spawns a worker with (and leaves them in its own process,
+    # the caller's: put back after the start); numba's is set in each worker as it starts (its env)
+    with caller_environment_kept(), dask.config.set({"distributed.worker.profile.enabled": False,
                                                      "distributed.admin.system-monitor.gil.enabled": False}):
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
+                               host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                               env={"NUMBA_NUM_THREADS": "1"})
     client = Client(cluster)
     try:
         yield client
