@@ -322,7 +322,9 @@ def test_the_picture_is_the_scene_renderers():
 @pytest.mark.parametrize("action, match", [
     ([math.nan, 0, 0, 0], "non-finite"), ([0, math.inf, 0, 0], "non-finite"), ([0, 0, -math.inf, 0], "non-finite"),
     ([1.5, 0, 0, 0], "outside"), ([0, 0, 0, -1e300], "outside"), ([0, 0, 0], "shape"), ([[0, 0, 0, 0]] * 2, "shape"),
-    ("fast", "numbers"), (None, "shape"),
+    ("fast", "numbers"), (None, "real numbers"), ([1j, 0, 0, 0], "real numbers"), ([True, False, True, False],
+                                                                                 "real numbers"),
+    (["0", "0", "0", "0"], "real numbers"), ([1.0000001, 0, 0, 0], "1.0000001 is outside"),
 ])
 def test_a_bad_action_is_refused_and_never_reaches_the_physics(action, match):
     env = AerostatEnv()
@@ -333,6 +335,15 @@ def test_a_bad_action_is_refused_and_never_reaches_the_physics(action, match):
     assert all(np.array_equal(a, b) for a, b in zip(before, (env.batch.x, env.batch.t_s, env.batch.cmd_thrust)))
     env.step(np.zeros(4))                                # and it goes on
     assert env.batch.t_s[0] > before[1][0]
+
+
+def test_a_refused_first_reset_leaves_the_made_environment_usable():
+    env = gymnasium.make(IDS[0])
+    with pytest.raises(ValueError, match="seed"):
+        env.reset(seed=-1)
+    env.reset(seed=0)
+    _, reward, _, _, _ = env.step(np.zeros(4, dtype=np.float32))      # Gymnasium's passive checker broke this
+    assert math.isfinite(reward)
 
 
 def test_a_bad_action_in_one_sub_environment_steps_none():

@@ -14,7 +14,9 @@ ENV_IDS = {"AerostatStationKeeping-v0": "station_keeping", "AerostatPathFollowin
 
 
 def register_envs():
-    """Register both environments with Gymnasium (again is harmless)."""
+    """Register both environments with Gymnasium (again is harmless).  Without Gymnasium's passive checker: it
+    breaks every later step of an env whose first reset was refused (a bad seed), and the tests run Gymnasium's
+    full ``check_env`` on both instead."""
     import gymnasium
 
     for env_id, task in ENV_IDS.items():
@@ -22,7 +24,7 @@ def register_envs():
             continue
         gymnasium.register(id=env_id, entry_point="aerostat_ros.gym.envs:AerostatEnv",
                            vector_entry_point="aerostat_ros.gym.envs:AerostatVectorEnv",
-                           kwargs={"task": task}, disable_env_checker=False)
+                           kwargs={"task": task}, disable_env_checker=True)
 
 
 register_envs()

@@ -60,9 +60,12 @@ def check_actions(actions, n: int, n_act: int) -> np.ndarray:
     """(n, n_act) float64 actions, each finite and within [-1, 1]; else a ValueError that names the first bad one.
     Nothing reaches the physics unless all pass."""
     try:
-        a = np.asarray(actions, dtype=np.float64)
+        raw = np.asarray(actions)
     except (TypeError, ValueError):
         raise ValueError(f"an action must be numbers, got {type(actions).__name__}") from None
+    if raw.dtype.kind not in "fiu":           # not bool, complex, strings or objects, which a cast would take
+        raise ValueError(f"an action must be real numbers, got {raw.dtype} ({type(actions).__name__})")
+    a = raw.astype(np.float64)
     if a.shape not in ((n, n_act),) + (((n_act,),) if n == 1 else ()):
         raise ValueError(f"an action has shape {(n_act,) if n == 1 else (n, n_act)}, got {a.shape}")
     a = a.reshape(n, n_act)
@@ -73,7 +76,7 @@ def check_actions(actions, n: int, n_act: int) -> np.ndarray:
     out = np.abs(a) > 1.0
     if out.any():
         j, k = np.argwhere(out)[0]
-        raise ValueError(f"action component {k} = {a[j, k]:g} is outside [-1, 1]"
+        raise ValueError(f"action component {k} = {float(a[j, k])!r} is outside [-1, 1]"
                          f"{f' (environment {j})' if n > 1 else ''}")
     return a
 
