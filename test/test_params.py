@@ -106,3 +106,41 @@ def test_munk_conventions_give_the_same_eigenvalues():
     ev1 = np.sort_complex(np.linalg.eigvals(jacobian(conv1, t1.state, t1.wrench)))
     ev2 = np.sort_complex(np.linalg.eigvals(jacobian(conv2, t2.state, t2.wrench)))
     assert np.allclose(ev1, ev2, atol=1e-6)
+
+
+BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+    f"{k}: &{k} [{', '.join(['*' + p] * 9)}]\n" for p, k in zip("abcdefg", "bcdefgh")) + "preset: *h\n"   # 9^8 items
+
+
+def test_a_yaml_alias_is_refused_before_anything_is_built(tmp_path):
+    from aerostat_ros.model.params import load_yaml
+    from aerostat_ros.sim.world import Refusal, spawn_model
+
+    assert len(BOMB) < 400
+    with pytest.raises(Refusal, match="aliases") as refused:
+        spawn_model("", BOMB)
+    assert len(str(refused.value)) < 400
+    path = tmp_path / "bomb.yaml"
+    path.write_text(BOMB)
+    with pytest.raises(ParameterError, match="aliases"):
+        load_params(path)
+    # the failing case: the same document without its aliases loads, and an anchor alone is harmless
+    assert load_yaml("a: &a [1, 2]\nb: [3]\n") == {"a": [1, 2], "b": [3]}
+
+
+def test_a_refusal_never_echoes_unbounded_input():
+    with pytest.raises(ParameterError) as refused:
+        from_mapping({"preset": "x" * 90_000})
+    message = str(refused.value)
+    assert len(message) < 400 and "characters)" in message
+    with pytest.raises(ParameterError) as refused:                 # the failing case: a short value is quoted whole
+        from_mapping({"preset": "zeppelin"})
+    assert "'zeppelin'" in str(refused.value)
+
+
+def test_a_number_with_an_exponent_and_no_dot_is_a_number():
+    from aerostat_ros.model.params import load_yaml
+
+    assert load_yaml("altitude_m: 2e4\nsmall: 1e-3\nquoted: '2e4'\n") == {"altitude_m": 20000.0, "small": 0.001,
+                                                                       "quoted": "2e4"}
+    assert from_mapping({"altitude_m": load_yaml("a: 1e3")["a"]}).altitude_m == 1000.0

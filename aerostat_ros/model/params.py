@@ -21,12 +21,57 @@ from .aero import CoefficientTable, add_munk_moment, analytic_table, spline_coef
 from .atmosphere import isa
 
 
+MAX_MESSAGE_CHARS = 300          # a refusal quotes at most this much of what it was given
+
+
+def bounded(text: str, limit: int = MAX_MESSAGE_CHARS) -> str:
+    """text, or its first ``limit`` characters and how long it was: a refusal never echoes unbounded input."""
+    text = str(text)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
 class ParameterError(ValueError):
-    """A parameter set that cannot describe a real aerostat; ``key`` names the offending parameter."""
+    """A parameter set that cannot describe a real aerostat; ``key`` names the offending parameter.  The message
+    is bounded (``bounded``): it quotes what it was given, which may be anything."""
 
     def __init__(self, key: str, message: str):
-        super().__init__(f"parameter {key!r}: {message}")
+        super().__init__(bounded(f"parameter {bounded(repr(key), 80)}: {message}"))
         self.key = key
+
+
+def load_yaml(text: str):
+    """A YAML document that a user gives (a model file, a spawn's resource_string, a wind file), as
+    ``yaml.safe_load`` reads it, except that an alias (``*name``) is refused before anything is built (a few
+    hundred bytes of nested aliases expand to gigabytes: the "billion laughs"), and that 1e6 is a number (YAML 1.2;
+    YAML 1.1 reads a float without a dot as a string).  yaml.YAMLError for what it refuses."""
+    import yaml
+
+    return yaml.load(text, Loader=_user_loader())
+
+
+_USER_LOADER = None
+
+
+def _user_loader():
+    global _USER_LOADER
+    if _USER_LOADER is None:
+        import re
+
+        import yaml
+
+        class UserLoader(yaml.SafeLoader):
+            def compose_node(self, parent, index):
+                if self.check_event(yaml.AliasEvent):
+                    event = self.peek_event()
+                    raise yaml.composer.ComposerError(None, None, "aliases (*name) are not accepted here",
+                                                      event.start_mark)
+                return super().compose_node(parent, index)
+
+        UserLoader.add_implicit_resolver(
+            "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+            list("-+0123456789"))
+        _USER_LOADER = UserLoader
+    return _USER_LOADER
 
 
 def _f(default, unit, doc, *, low=None, high=None, low_open=False, optional=False):
@@ -283,7 +328,7 @@ def load_params(path) -> AerostatParams:
 
     text = Path(path).read_text()
     try:
-        data = yaml.safe_load(text) or {}
+        data = load_yaml(text) or {}
     except yaml.YAMLError as exc:
         raise ParameterError("<file>", f"{path} is not valid YAML: {exc}") from None
     return from_mapping(data)

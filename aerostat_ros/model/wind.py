@@ -325,9 +325,11 @@ class WindConfig:
         if values["wind_file"]:
             import yaml
 
+            from .params import load_yaml
+
             try:
                 with open(values["wind_file"]) as f:
-                    doc = yaml.safe_load(f) or {}
+                    doc = load_yaml(f.read()) or {}
             except (OSError, yaml.YAMLError) as exc:
                 raise ValueError(f"wind_file {values['wind_file']!r} cannot be read: {exc}") from None
             if not isinstance(doc, dict) or not isinstance(doc.get("wind"), dict):

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from aerostat_ros import frames
-from aerostat_ros.model.params import PRESETS, ParameterError, from_mapping, load_params, preset
+from aerostat_ros.model.params import PRESETS, ParameterError, from_mapping, load_params, load_yaml, preset
 from aerostat_ros.model.state import EULER, POSITION, RATES, VELOCITY, zero_state
 from aerostat_ros.validation import MAX_POSITION_M
 
@@ -245,7 +245,7 @@ def spawn_model(uri: str, resource_string: str):
         raise Refusal(RESOURCE_PARSE_ERROR, f"resource_string of {len(resource_string)} characters (at most "
                                             f"{MAX_MODEL_TEXT})")
     try:
-        data = yaml.safe_load(resource_string)
+        data = load_yaml(resource_string)
         if data is not None and not isinstance(data, dict):
             raise ParameterError("<resource_string>", "the model is a mapping of parameter names to values")
         return from_mapping(data or {}), "resource_string"
