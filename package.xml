@@ -32,7 +32,8 @@
        install_requires (pip installs them): ambiance (ISA atmosphere), pymavlink (the MAVLink bridge),
        dask and distributed (study sweeps on a cluster), mcap and mcap_ros2 (recording runs, aerostat-plot),
        foxglove (foxglove-sdk: the live view), gymnasium (the reinforcement-learning environments,
-       aerostat_ros.gym), pvlib (the sun's position, aerostat_ros.energy).
+       aerostat_ros.gym), pvlib (the sun's position, aerostat_ros.energy), re2 (google-re2: the entity name
+       filters of simulation_interfaces).
        test_packaging keeps this list and the imports equal. -->
 
   <test_depend>python3-pytest</test_depend>

@@ -20,7 +20,7 @@ setup(
     # every runtime import (versions pinned in requirements.txt; rclpy and the message packages come from ROS)
     install_requires=["setuptools", "numpy", "scipy", "numba", "PyYAML", "matplotlib", "tqdm", "ambiance",
                       "pymavlink", "dask", "distributed", "mcap",
-                      "mcap-ros2-support", "foxglove-sdk", "gymnasium", "pvlib"],
+                      "mcap-ros2-support", "foxglove-sdk", "gymnasium", "pvlib", "google-re2"],
     # pip install .[rl]: what examples/train_ppo.py trains with (torch comes with stable-baselines3; not in CI)
     extras_require={"rl": ["stable-baselines3>=2.9,<3", "torch>=2.9"]},
     zip_safe=True,

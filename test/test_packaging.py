@@ -8,7 +8,7 @@ import sys
 from ros_helpers import ROOT
 
 # import name -> distribution name, where they differ
-DISTRIBUTION = {"yaml": "PyYAML", "mcap_ros2": "mcap-ros2-support", "foxglove": "foxglove-sdk"}
+DISTRIBUTION = {"yaml": "PyYAML", "mcap_ros2": "mcap-ros2-support", "foxglove": "foxglove-sdk", "re2": "google-re2"}
 ROS = {"rclpy", "rcl_interfaces", "builtin_interfaces", "std_msgs", "geometry_msgs", "nav_msgs", "sensor_msgs",
        "std_srvs", "rosgraph_msgs", "diagnostic_msgs", "ament_index_python", "launch", "launch_ros",
        "visualization_msgs", "tf2_msgs", "simulation_interfaces"}

@@ -125,6 +125,29 @@ def test_bounds_overlap_a_box_and_a_sphere_and_refuse_a_hull():
         assert refusal.value.code == code
 
 
+BACKTRACKING = """
+import sys
+from aerostat_ros.sim import world
+for pattern, name in (("^(a|a)+b", "a" * 40), (".*" * 36 + "X", "aerostat" * 8)):
+    assert not world.name_pattern(pattern).search(name)
+print("answered")
+"""
+
+
+def test_a_name_filter_cannot_backtrack():
+    # With Python's re these take 2^40 and 64^36 steps: the process would not answer in the hour.  The 60 s limit
+    # only stops a hang; RE2 answers in microseconds.
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", BACKTRACKING], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and done.stdout.strip() == "answered", done.stderr
+    for pattern in ("x" * 257, "(a)\\1", "(?=a)"):                  # too long, a backreference, a lookahead
+        with pytest.raises(Refusal, match="name filter"):
+            world.name_pattern(pattern)
+    assert world.name_pattern("x" * 256).search("x" * 256)          # the failing case: at the limit it matches
+
+
 def test_names_filters_and_tags():
     assert world.name_pattern("^aerostat[0-9]+$").search("aerostat12")
     with pytest.raises(Refusal):

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from aerostat_ros import frames
-from aerostat_ros.model.params import PRESETS, ParameterError, from_mapping, load_params, load_yaml, preset
+from aerostat_ros.model.params import (PRESETS, ParameterError, bounded, from_mapping, load_params, load_yaml,
+                                      preset)
 from aerostat_ros.model.state import EULER, POSITION, RATES, VELOCITY, zero_state
 from aerostat_ros.validation import MAX_POSITION_M
 
@@ -188,13 +189,27 @@ def overlaps(bounds: tuple, box: tuple) -> bool:
     return bool(np.linalg.norm(nearest - p[0]) <= p[1, 0])
 
 
+MAX_NAME_FILTER_CHARS = 256
+
+
 def name_pattern(pattern: str):
-    """An entity name filter as a regular expression (the standard's POSIX extended syntax is a subset of Python's
-    for what a name filter needs), or Refusal."""
+    """An entity name filter as a regular expression, compiled by RE2 (google-re2): its matching takes time linear
+    in the name whatever the pattern, so no filter can stall the sim by backtracking ('(a|a)+b', '.*' x 36).  RE2's
+    syntax holds the standard's POSIX extended expressions, but not backreferences or lookaround.  At most
+    MAX_NAME_FILTER_CHARS characters; Refusal otherwise."""
+    import re2
+
+    if not isinstance(pattern, str) or len(pattern) > MAX_NAME_FILTER_CHARS:
+        raise Refusal(OPERATION_FAILED, f"a name filter is at most {MAX_NAME_FILTER_CHARS} characters, got "
+                                        f"{len(pattern) if isinstance(pattern, str) else type(pattern).__name__}")
+    options = re2.Options()
+    options.log_errors = False                   # the refusal says it; RE2 would also print to stderr
     try:
-        return re.compile(pattern)
-    except re.error as exc:
-        raise Refusal(OPERATION_FAILED, f"name filter {pattern!r} is not a regular expression: {exc}") from None
+        return re2.compile(pattern, options)
+    except re2.error as exc:
+        why = exc.args[0].decode(errors="replace") if exc.args and isinstance(exc.args[0], bytes) else str(exc)
+        raise Refusal(OPERATION_FAILED,
+                      f"name filter {pattern!r} is not a regular expression: {bounded(why)}") from None
 
 
 def tags_match(tags, wanted, mode: int) -> bool:
