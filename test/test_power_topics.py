@@ -126,3 +126,35 @@ def test_an_empty_battery_at_night_limits_the_thrust(probe, start_node):
     sim.stop()
     log = sim.log_path.read_text()
     assert log.count("the energy left limits the thrust") == 1, log[-2000:]
+
+
+def test_a_refused_atomic_set_changes_nothing(probe, start_node):
+    from geometry_msgs.msg import Vector3Stamped as Wind
+    from rcl_interfaces.srv import GetParameters
+
+    probe.listen(Wind, T["wind"], 100)
+    start_node("aerostat_ros.nodes.sim_node", lockstep=True, lockstep_steps=4)
+    step(probe, 10)
+
+    def atomically(**values):
+        req = SetParametersAtomically.Request(parameters=[Parameter(name=k, value=parameter_value(v))
+                                                          for k, v in values.items()])
+        return probe.call(SetParametersAtomically, SET + "_atomically", req).result
+
+    def wind_after_steps():
+        probe.messages[T["wind"]].clear()
+        step(probe, 10)
+        assert probe.wait_for(lambda: probe.messages[T["wind"]], 10)
+        v = probe.last(T["wind"]).vector
+        return math.hypot(v.x, v.y)
+
+    # the wind is made first; the voltage curve, refused with its other half's length, after it: nothing may stay
+    result = atomically(wind_speed_mps=8.0, hotel_day_w=1000.0, battery_ocv_soc=[0.0, 1.0])
+    assert not result.successful and "energy refused" in result.reason
+    assert wind_after_steps() < 0.5
+    got = probe.call(GetParameters, "/aerostat/aerostat_sim/get_parameters",
+                     GetParameters.Request(names=["wind_speed_mps", "hotel_day_w"])).values
+    assert [g.double_value for g in got] == [0.0, 250.0]
+    # the failing case: without the bad fault the same set takes
+    assert atomically(wind_speed_mps=8.0, hotel_day_w=1000.0).successful
+    assert wind_after_steps() == pytest.approx(8.0, abs=0.5)

@@ -227,41 +227,44 @@ class AerostatSimNode(CheckedParameters, Node):
             reason = self._refusal(prm.name, prm.value)
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
+        # everything a set asks is made before anything is changed: a refused set (atomic or not) changes nothing
         wind = {prm.name: prm.value for prm in changes if prm.name in WIND_PARAMS}
+        wind_values = {**self.wind_values, **wind}
         if wind:
-            values = {**self.wind_values, **wind}
             try:                                  # every vehicle's new wind is made before any is changed
                 for v in self.vehicles:
-                    v.engine.make_wind_field(WindConfig.from_parameters(values, v.spec.params.wind_ned_mps,
+                    v.engine.make_wind_field(WindConfig.from_parameters(wind_values, v.spec.params.wind_ned_mps,
                                                                         v.engine.altitude_m, v.index))
             except (ValueError, WindRejected) as exc:
                 return SetParametersResult(successful=False, reason=f"wind refused: {exc}")
-            self.wind_values = values
-            for v in self.vehicles:
-                v.set_wind(values)
-            self.get_logger().info(f"wind set: {', '.join(f'{k} = {x}' for k, x in wind.items())}")
         sensors = {prm.name: prm.value for prm in changes if prm.name in SENSOR_TABLE}
-        if sensors:
-            values = {**self.sensor_values, **sensors}
-            faults = [(n, v) for n, v in sensors.items() if n in sensor_params.FAULTS]
-            try:
-                made = [(n, self._fault(n, v, values)) for n, v in faults]
-            except FaultRejected as exc:
-                return SetParametersResult(successful=False, reason=f"fault refused: {exc}")
-            self.sensor_values = values
-            if set(sensors) - set(sensor_params.FAULTS):
-                for v in self.vehicles:
-                    v.configure_sensors(values)
-            for name, fault in made:
-                self._apply_fault(name, fault)
+        sensor_values = {**self.sensor_values, **sensors}
+        try:
+            made = [(n, self._fault(n, v, sensor_values)) for n, v in sensors.items() if n in sensor_params.FAULTS]
+        except FaultRejected as exc:
+            return SetParametersResult(successful=False, reason=f"fault refused: {exc}")
         energy = {prm.name: prm.value for prm in changes if prm.name in ENERGY_NAMES}
+        energy_values = {**self.energy_values, **energy}
+        config = None
         if energy:
-            values = {**self.energy_values, **energy}
             try:
-                config = energy_config_from(values, changed=energy)
+                config = energy_config_from(energy_values, changed=energy)
             except ValueError as exc:
                 return SetParametersResult(successful=False, reason=f"energy refused: {exc}")
-            self.energy_values, self.energy = values, config
+        if wind:
+            self.wind_values = wind_values
+            for v in self.vehicles:
+                v.set_wind(wind_values)
+            self.get_logger().info(f"wind set: {', '.join(f'{k} = {x}' for k, x in wind.items())}")
+        if sensors:
+            self.sensor_values = sensor_values
+            if set(sensors) - set(sensor_params.FAULTS):
+                for v in self.vehicles:
+                    v.configure_sensors(sensor_values)
+            for name, fault in made:
+                self._apply_fault(name, fault)
+        if energy:
+            self.energy_values, self.energy = energy_values, config
             for v in self.vehicles:
                 v.configure_power(config)
         stepping = {prm.name: prm.value for prm in changes if prm.name in STEPPING and not STEPPING[prm.name].read_only}
