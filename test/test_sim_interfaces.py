@@ -338,3 +338,33 @@ def test_stopped_resets_and_holds_and_quitting_shuts_the_sim_down(ros, tmp_path)
     finally:
         probe.destroy()
         proc.stop()
+
+
+def test_a_refused_spawn_leaves_a_lone_vehicles_reset_as_it_was(ros, tmp_path):
+    from geometry_msgs.msg import PoseStamped
+    from std_srvs.srv import Trigger
+
+    proc = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", "__ns:=/lone", "-p", "lockstep:=true"],
+                       tmp_path / "sim.log")
+    probe = Probe("lone_probe")
+    try:
+        s = {"proc": proc, "probe": probe}
+        probe.client(class_of("get_simulation_state"), srv_name("get_simulation_state", "/lone"), timeout=60)
+
+        def clock_after_reset():
+            ok(call(s, "step_simulation", ns="/lone", steps=200))
+            assert probe.call(Trigger, "/lone/sim/reset", Trigger.Request()).success
+            return seconds(ok(call(s, "get_entity_state", ns="/lone", entity="lone")).state.header.stamp)
+
+        assert clock_after_reset() == 0.0                  # alone, a reset takes the clock back to 0
+        upside_down = PoseStamped()
+        upside_down.pose.orientation.x, upside_down.pose.orientation.w = 1.0, 0.0   # rolled 180 deg: the sling slack
+        refused = call(s, "spawn_entity", ns="/lone", name="b1", uri="preset://demo_15m", initial_pose=upside_down)
+        assert refused.result.result == R.RESULT_OPERATION_FAILED and "faults" in refused.result.error_message
+        assert clock_after_reset() == 0.0                  # and still, after a spawn that was refused
+        # the failing case: a spawn that is made makes the clock the fleet's, which a vehicle's reset keeps
+        ok(call(s, "spawn_entity", ns="/lone", name="b1", uri="preset://demo_15m", initial_pose=pose(60.0)))
+        assert clock_after_reset() > 0.9
+    finally:
+        probe.destroy()
+        proc.stop()

@@ -141,25 +141,31 @@ class AerostatSimNode(CheckedParameters, Node):
         """A vehicle added to the running sim on its clock, its topics, services, frames and hosted allocator with
         it; '' when done, else why not (nothing is left of it)."""
         spec = VehicleSpec(namespace, f"{name}/", params, initial_state, label)
-        if not self.fleet:                       # from now on the clock is the fleet's: a vehicle's reset keeps it
-            self.fleet = True
-            for v in self.vehicles:
-                v.fleet = True
+        was_fleet = self.fleet
+        self._set_fleet(True)                    # the new vehicle is made on the fleet's clock
         try:
             v = self._make_vehicle(spec, max(u.index for u in self.vehicles) + 1)
         except (ParameterError, ValueError, WindRejected, FaultRejected) as exc:
+            self._set_fleet(was_fleet)           # a refused spawn changes nothing
             return f"the vehicle cannot be made: {exc}"
         v.name = name
         v.spawned = True
         v.engine.start_at(self.stepper.steps)
         if v.engine.fault is not None:
             v.destroy()
+            self._set_fleet(was_fleet)
             return f"the model faults in its start state: {v.engine.fault}"
         self._host(v.allocator)
         self.vehicles.append(v)
         self.publish_outputs()
         self.get_logger().info(f"spawned {name} ({label}) under /{namespace} at t = {v.engine.t_s:.3f} s")
         return ""
+
+    def _set_fleet(self, fleet: bool):
+        """From a first spawn on, the clock is the fleet's: a vehicle's reset keeps it."""
+        self.fleet = fleet
+        for v in self.vehicles:
+            v.fleet = fleet
 
     def _host(self, companion):
         """A node made while the sim runs (a spawned vehicle's allocator) spins with it, on sim time."""
