@@ -25,7 +25,8 @@ MAX_MESSAGE_CHARS = 300          # a refusal quotes at most this much of what it
 
 
 def bounded(text: str, limit: int = MAX_MESSAGE_CHARS) -> str:
-    """text, or its first ``limit`` characters and how long it was: a refusal never echoes unbounded input."""
+    """text, or its first ``limit`` characters and how long it was: a refusal (or a log line, nodes/guard.py) never
+    echoes unbounded input."""
     text = str(text)
     return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 

@@ -6,8 +6,14 @@ from __future__ import annotations
 import math
 import time
 
+from aerostat_ros.model.params import bounded
+
+MAX_LOG_CHARS = 1000          # a log line that quotes what came in is cut here
+
+
 class ThrottledLog:
-    """At most one warning per key and period; the count of suppressed ones goes into the next."""
+    """At most one warning per key and period, of at most MAX_LOG_CHARS characters (a line that quotes what came in
+    is cut: the throttle bounds how often, this how long); the count of suppressed ones goes into the next."""
 
     def __init__(self, logger, period_s: float = 1.0):
         self.logger = logger
@@ -24,7 +30,7 @@ class ThrottledLog:
         if now - self._last.get(key, -math.inf) >= self.period_s:
             n = self._suppressed.pop(key, 0)
             self._last[key] = now
-            self.logger.warning(text + (f" ({n} more like it suppressed)" if n else ""))
+            self.logger.warning(bounded(text, MAX_LOG_CHARS) + (f" ({n} more like it suppressed)" if n else ""))
             return True
         self._suppressed[key] = self._suppressed.get(key, 0) + 1
         return False
