@@ -238,8 +238,21 @@ def test_the_simulate_steps_action_gives_feedback_and_can_be_canceled(sim):
         assert probe.wait_for(sent.done, 10)
         aborted = goal_result(probe, sent.result(), 10).result.result
         assert aborted.result == R.RESULT_OPERATION_FAILED and "pause" in aborted.error_message
+        pause(sim)
+        sent = client.send_goal_async(action.srv_class.Goal(steps=2 ** 62))        # bounded, as the service is
+        assert probe.wait_for(sent.done, 10)
+        aborted = goal_result(probe, sent.result(), 10).result.result
+        assert aborted.result == R.RESULT_OPERATION_FAILED and "1..100000000" in aborted.error_message
     finally:
         client.destroy()
+    # a goal whose client goes away stops: the step service has the sim again
+    orphan = ActionClient(probe.node, action.srv_class, contract.resolve(action.name, NS))
+    assert orphan.wait_for_server(timeout_sec=10)
+    sent = orphan.send_goal_async(action.srv_class.Goal(steps=10_000_000))
+    assert probe.wait_for(sent.done, 10) and sent.result().accepted
+    assert call(sim, "step_simulation", steps=1).result.result == R.RESULT_INCORRECT_STATE      # it runs
+    orphan.destroy()
+    assert probe.wait_for(lambda: call(sim, "step_simulation", steps=1).result.result == R.RESULT_OK, 20)
 
 
 def test_every_refusal_has_its_code_and_leaves_the_sim_as_it_was(sim):

@@ -36,7 +36,8 @@ UNSUPPORTED = {
     "load_world": "there are no worlds here: spawn vehicles instead (spawn_entity)",
     "unload_world": "there are no worlds here",
 }
-MAX_STEPS_PER_CALL = 20_000         # StepSimulation's limit (a call holds the node, ~3 s here); the action has none
+MAX_STEPS_PER_CALL = 20_000         # StepSimulation's limit (a call holds the node, ~3 s here)
+MAX_STEPS_PER_GOAL = 100_000_000    # SimulateSteps': 5.8 days of sim time at 200 Hz (a goal yields as it steps)
 MAX_VEHICLES = 64                   # a spawn beyond this many is refused
 FEEDBACKS_PER_GOAL = 100            # SimulateSteps: about this many feedbacks (and turns for the executor) a goal,
 MAX_STEPS_PER_FEEDBACK = 1000       # and one at least every this many steps (a long goal stays responsive)
@@ -90,6 +91,7 @@ class SimHost(Protocol):
     def set_parameters(self, parameters: list): ...
     def create_service(self, srv_type, name: str, callback): ...
     def create_guard_condition(self, callback): ...
+    def count_subscribers(self, topic: str) -> int: ...
 
 
 class SimulationInterfaces:
@@ -121,6 +123,8 @@ class SimulationInterfaces:
         action = c.actions["simulate_steps"]
         self.action_class = action.srv_class
         self.wake = node.create_guard_condition(lambda: None)
+        # an action client listens on its feedback topic: with none there, a goal's client has gone
+        self.feedback_topic = f"{action.name}/_action/feedback"
         self.action = ActionServer(node, action.srv_class, action.name, execute_callback=self._execute,
                                    goal_callback=lambda goal: GoalResponse.ACCEPT,
                                    cancel_callback=lambda goal: CancelResponse.ACCEPT)
@@ -419,6 +423,8 @@ class SimulationInterfaces:
         if not self.stepper.held:
             return end(Result.RESULT_OPERATION_FAILED, "the simulation is playing: pause it first "
                                                        "(set_simulation_state PAUSED)", "abort")
+        if not 1 <= n <= MAX_STEPS_PER_GOAL:
+            return end(Result.RESULT_OPERATION_FAILED, f"steps {n}: 1..{MAX_STEPS_PER_GOAL} a goal", "abort")
         self.goal_running = True
         self.stopped = False
         try:
@@ -429,6 +435,9 @@ class SimulationInterfaces:
             while done < n:
                 if goal_handle.is_cancel_requested:
                     return end(Result.RESULT_OK, f"canceled after {done} of {n} steps", "canceled")
+                if self.node.count_subscribers(self.feedback_topic) == 0:
+                    return end(Result.RESULT_OPERATION_FAILED, f"no client is listening any more: stopped after "
+                                                               f"{done} of {n} steps", "abort")
                 if not self.stepper.held:
                     return end(Result.RESULT_OPERATION_FAILED, f"the simulation was set playing after {done} of {n} "
                                                                "steps", "abort")
