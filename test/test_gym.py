@@ -572,3 +572,52 @@ def test_with_energy_the_vector_environment_still_gives_the_single_environments_
 def test_bad_energy_options_are_refused(kwargs, match):
     with pytest.raises(ValueError, match=match):
         AerostatEnv(**kwargs)
+
+
+FORK_AFTER_USE = """
+import os
+import sys
+import numpy as np, gymnasium
+import aerostat_ros.gym  # noqa: F401
+from aerostat_ros.gym.envs import AerostatVectorEnv
+env = gymnasium.make("AerostatStationKeeping-v0")
+env.reset(seed=0)
+env.step(np.zeros(4, dtype=np.float32))
+vec = AerostatVectorEnv(num_envs=2)                      # the parallel kernels' threads started in the parent
+vec.reset(seed=0)
+vec.step(np.zeros((2, 4)))
+if sys.argv[1] == "gymnasium":
+    for mode, kwargs in (("sync", {}), ("async", {"context": "fork"})):
+        forked = gymnasium.make_vec("AerostatStationKeeping-v0", num_envs=2, vectorization_mode=mode,
+                                    vector_kwargs=kwargs)
+        forked.reset(seed=0)
+        forked.step(np.zeros((2, 4), dtype=np.float32))
+        forked.close()
+    print("stepped both")
+else:                                                    # a forked child that starts threads of its own
+    pid = os.fork()
+    if pid == 0:
+        child = AerostatVectorEnv(num_envs=2)
+        child.reset(seed=1)
+        child.step(np.zeros((2, 4)))
+        os._exit(0)
+    _, status = os.waitpid(pid, 0)
+    print("child", os.waitstatus_to_exitcode(status))
+"""
+
+
+@pytest.mark.slow
+def test_forked_vector_environments_step_after_the_parent_has_used_the_environments():
+    import subprocess
+    import sys
+
+    # Gymnasium's AsyncVectorEnv forks one single environment a child: its kernels are the serial twins, which
+    # start no OpenMP threads in the child
+    done = subprocess.run([sys.executable, "-c", FORK_AFTER_USE, "gymnasium"], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0 and "stepped both" in done.stdout, done.stderr[-2000:]
+    # the failing case, and the limit docs/gym.md states: a forked child that runs the parallel kernels itself
+    # (a native vector environment) is killed by GNU OpenMP
+    done = subprocess.run([sys.executable, "-c", FORK_AFTER_USE, "child"], capture_output=True, text=True,
+                          timeout=300)
+    assert "child 0" not in done.stdout and "fork() called from a process already using GNU OpenMP" in done.stderr

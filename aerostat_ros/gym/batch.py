@@ -100,6 +100,12 @@ class FlightBatch:
     def __init__(self, config: TaskConfig, n: int):
         self.config = config
         self.n = int(n)
+        # one flight: the kernels without threads (kernels.serial_twin: the process can fork after it)
+        serial = self.n == 1
+        self._advance_kernel = K.advance_serial if serial else K.advance
+        self._power_kernel = K.power_batch_serial if serial else K.power_batch
+        self._allocate_kernel = K.allocate_batch_serial if serial else K.allocate_batch
+        self._observe_kernel = K.observe_serial if serial else K.observe
         self.base = preset(config.preset)
         self.model = Model(self.base)
         self.spline = self.model.spline
@@ -210,7 +216,7 @@ class FlightBatch:
         for j in np.flatnonzero(active & (self.unix_s > self.sun_unix[:, -1])):
             self._tabulate_sun(j)
         b, a = self.battery_model, self.array
-        K.power_batch(active, self.x, self.thrust, self.tilt, self.wanted_thrust, self.prm, self.figures,
+        self._power_kernel(active, self.x, self.thrust, self.tilt, self.wanted_thrust, self.prm, self.figures,
                       a.direct_response, a.total_area_m2, a.normal_sum_frd, b.constants, b.soc_nodes, b.cell_v_nodes,
                       self.battery_state, self.battery_tally, self.sun_unix, self.sun_enu, self.sun_distance,
                       self.unix_s, self.dip_rad, self.air_pressure_pa, self.air_temperature_k, self.control_dt,
@@ -369,7 +375,7 @@ class FlightBatch:
             requests[:, WRENCH_INDEX[self.config.action_mode]] = actions * self.wrench_reach
             a = self.allocator
             radius = np.where(a.failed[None, :], 0.0, np.minimum(a.thrust_max_n, self.thrust_cap)[:, None])
-            K.allocate_batch(active, requests, self.alloc_tilt, radius, a.thruster_weights, a.B, a.B_pinv, a.Q,
+            self._allocate_kernel(active, requests, self.alloc_tilt, radius, a.thruster_weights, a.B, a.B_pinv, a.Q,
                              a.lipschitz, self.thrust_max, ZERO_THRUST_N, self.request_limit,
                              a.tilt_rate_limit_radps * self.control_dt, a.max_iterations, a.arm_m,
                              self.cmd_thrust, self.cmd_tilt, self.alloc_achieved)
@@ -404,7 +410,7 @@ class FlightBatch:
         self.truncated[active] = (active & ~done & (self.steps >= self.config.max_steps))[active]
 
     def _advance(self, active):
-        K.advance(active, self.x, self.thrust, self.tilt, self.cmd_thrust, self.cmd_tilt, self.act, self.prm,
+        self._advance_kernel(active, self.x, self.thrust, self.tilt, self.cmd_thrust, self.cmd_tilt, self.act, self.prm,
                   self.spline, self.dt, self.n_sub, self.wind_mean, self.gust, self.turb_on, self.turb_state,
                   self.turb_phi, self.turb_root, self.turb_c, self.turb_axes, self.turb_now, self.noise_key,
                   self.noise_counter, self.t_s, self.status, self.figures, self.power_sum, self.record_x,
@@ -431,7 +437,7 @@ class FlightBatch:
         if c.observe == "truth":
             self.x_obs[active] = self.x[active]
         which = np.flatnonzero(active)
-        K.observe(which, self.x_obs, self.x, self.prm, self.path_rows, self.path_cum, self.path_info,
+        self._observe_kernel(which, self.x_obs, self.x, self.prm, self.path_rows, self.path_cum, self.path_info,
                   self.t_s - self.t_start_s, self.last_action, c.wind_observation, self.prm, c.radius_m, c.cliff,
                   c.half_life_m, c.fence_m, c.power_weight, self.power_fraction_per_w, self.power_sum,
                   self.n_sub, self.obs, self.reward, self.distance_m, self.outside)
@@ -454,9 +460,11 @@ class FlightBatch:
 
 
 def warm():
-    """Compile (or load) the batch's kernels: two flights reset and stepped once with the wrench action."""
-    batch = FlightBatch(TaskConfig(), 2)
-    rng = np.random.default_rng(0)
-    for j in range(batch.n):
-        batch.reset(j, rng)
-    batch.step(np.zeros((batch.n, batch.n_act)), np.ones(batch.n, dtype=np.bool_))
+    """Compile (or load) the batch's kernels, parallel and serial: two flights and one, with the energy models,
+    reset and stepped once with the wrench action."""
+    for n in (2, 1):
+        batch = FlightBatch(TaskConfig(energy=True), n)
+        rng = np.random.default_rng(0)
+        for j in range(batch.n):
+            batch.reset(j, rng)
+        batch.step(np.zeros((batch.n, batch.n_act)), np.ones(batch.n, dtype=np.bool_))

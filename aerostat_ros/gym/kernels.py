@@ -11,6 +11,7 @@ filters of ``model.turbulence``) plus a 1 - cosine gust, linear over the step (d
 from __future__ import annotations
 
 import math
+import types
 
 import numpy as np
 from numba import njit, prange
@@ -27,6 +28,18 @@ from aerostat_ros.model.state import (AUX_SIZE, LX, LX_DOT, LY, LY_DOT, P, PHI, 
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, thruster_wrench_cs
 from aerostat_ros.model.turbulence import filter_output, filter_update
 from aerostat_ros.model.wind import one_minus_cosine_jit
+
+def serial_twin(parallel_kernel):
+    """The same kernel compiled without threads (prange runs as range), under its own name (its own cache file).
+    A batch of one steps with these: a process that has stepped only single environments has launched no OpenMP
+    threads, so it may fork (Gymnasium's AsyncVectorEnv and SB3's SubprocVecEnv fork by default on Linux, and GNU
+    OpenMP, numba's threading layer here, kills a child forked after its threads started)."""
+    f = parallel_kernel.py_func
+    twin = types.FunctionType(f.__code__, f.__globals__, f.__name__ + "_serial", f.__defaults__, f.__closure__)
+    twin.__qualname__ = f.__qualname__ + "_serial"
+    twin.__doc__ = f.__doc__
+    return njit(cache=True)(twin)
+
 
 # --- a flight's noise: SplitMix64 of (key + counter), two normals per draw by Box-Muller --------------------------
 # Counter-based, so each flight's stream is its own whatever the batch it is stepped in (N single environments and
@@ -326,3 +339,10 @@ def observe(which, x_obs, x_true, prm, path_rows, path_cum, path_info, t_s, last
         near = 1.0 if d <= radius_m else cliff * 2.0 ** (-(d - radius_m) / half_life_m)
         reward[j] = near - power_weight * power_scale * power_sum[j] / n_sub
         outside[j] = d > fence_m
+
+
+# the serial twins (serial_twin), for a batch of one
+advance_serial = serial_twin(advance)
+power_batch_serial = serial_twin(power_batch)
+allocate_batch_serial = serial_twin(allocate_batch)
+observe_serial = serial_twin(observe)
