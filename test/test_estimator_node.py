@@ -283,6 +283,29 @@ def test_bad_messages_stamps_and_parameters_are_refused_and_counted_and_it_never
     assert probe.wait_for(lambda: estimator_values(probe)["resets"] == "1", 5)
 
 
+def test_imu_samples_stamped_ahead_of_the_clock_are_refused_and_reset_nothing(probe, start_node):
+    start_node("aerostat_ros.nodes.sim_node", lockstep=True, lockstep_steps=10)
+    start_node("aerostat_ros.nodes.estimator_node", use_sim_time=True)
+    assert estimator_up(probe)
+    forged = probe.node.create_publisher(Imu, T["imu"], 100)
+    step_until(probe, 5.0)
+    # four a second for 4 s, each 1.5 s ahead of the sim (inside the old 10 s bound: the next real sample then
+    # looked like sim time going back, and the estimator reset itself each time)
+    for k in range(16):
+        now = t_of(probe.last(T["odom"]))
+        forged.publish(imu(now + 1.5))
+        probe.spin_for(0.02)
+        step_until(probe, now + 0.25)
+    values = wait_settled(probe, t_of(probe.last(T["odom"])) - 0.05)
+    assert int(values["refused: stamp ahead of the clock"]) >= 14, values
+    assert values["time_jump_resets"] == "0" and values["resets"] == "0" and values["aligned"] == "true"
+    assert last_estimate(probe, 8.9).pose.covariance[0] > 0.0         # aligned throughout
+    # the failing case: the sim's own reset takes its clock back, and that resets the estimator
+    assert probe.call(Trigger, SIM.services["reset"].resolved, Trigger.Request()).success
+    step_until(probe, 1.0)
+    assert probe.wait_for(lambda: estimator_values(probe)["time_jump_resets"] == "1", 10), estimator_values(probe)
+
+
 @pytest.mark.parametrize("param, value, reason", [
     ("fusion_delay_s", "-1.0", "fusion_delay_s"),
     ("gnss_error_sigma_m", "[1.0, 2.0]", "gnss_error_sigma_m"),

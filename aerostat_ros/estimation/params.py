@@ -44,7 +44,8 @@ PARAMS = (
           "(25: 5 sigma on one axis)", low=1.0, high=1e6),
     Param("fusion_delay_s", 0.15, "the fusion horizon lags the newest IMU sample by this: at least "
           "the GNSS latency and one publishing period", unit="s", low=0.001, high=2.0, read_only=True),
-    Param("max_future_s", 10.0, "a reading stamped further ahead of the node clock is refused",
+    Param("max_future_s", 0.5, "a reading stamped further ahead of the node clock is refused (a sensor "
+          "stamps what it has sampled; the clock may trail its readings by the messages in flight)",
           unit="s", low=0.001, high=60.0),
     Param("gnss_timeout_s", 1.0, "no fix fused for this long: coasting", unit="s",
           low=0.01, high=600.0),

@@ -7,8 +7,8 @@ that sample's sim time, so in the controller lock-step the controller answers ea
 it is aligned, an odometry with no state (covariance[0] = -1), which a controller answers with a zero request.
 
 Every reading the estimator refuses is counted by reason and logged (throttled); the node keeps its last good
-estimate and never publishes a non-finite one.  estimator/reset starts it again; so does sim time going back (the
-sim was reset).
+estimate and never publishes a non-finite one.  estimator/reset starts it again; so does the node's clock going
+back (the sim was reset), never a message's stamp: a reading stamped ahead of the clock is refused.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from aerostat_ros.parameters.estimator import PARAMS, RUNTIME
 
 NAVSAT_STATUS_NO_FIX = -1
 COVARIANCE_TYPE_UNKNOWN = 0
-TIME_JUMP_BACK_S = 1.0             # sim time this far behind the last IMU sample: the sim was reset
+TIME_JUMP_BACK_S = 1.0             # the node's clock this far behind where it was: the sim was reset
 
 
 def filter_config_of(p: dict, model) -> FilterConfig:
@@ -110,6 +110,7 @@ class EstimatorNode(CheckedParameters, Node):
         self.throttled = ThrottledLog(self.get_logger())
         # (stamp s, position NED, horizontal sigma, vertical sigma) awaiting its velocity
         self.fix = None
+        self.clock_s = None                       # the node's clock at the last IMU sample (sim time going back)
         self.velocity = None                # (stamp s, velocity NED, sigma)
         self.counts = {"refused_messages": 0, "unpaired_fixes": 0, "published": 0, "published_unaligned": 0,
                        "not_published_not_finite": 0,
@@ -155,12 +156,16 @@ class EstimatorNode(CheckedParameters, Node):
 
     def _on_imu(self, msg):
         stamp = seconds_of(msg.header.stamp)
-        newest, now = self.estimator.newest_imu_s, self._now_s()
-        if newest is not None and now is not None and max(stamp, now) < newest - TIME_JUMP_BACK_S:
+        now = self._now_s()
+        # a reset needs the clock itself to go back (the sim was reset): a message's stamp says nothing of it, and
+        # a sample stamped ahead of the clock is refused (max_future_s), never believed
+        if now is not None and self.clock_s is not None and now < self.clock_s - TIME_JUMP_BACK_S:
             self.counts["time_jump_resets"] += 1
             self.estimator.reset()
-            self.get_logger().warning(f"sim time went back ({newest:.2f} s -> {now:.2f} s): estimator reset, "
+            self.get_logger().warning(f"sim time went back ({self.clock_s:.2f} s -> {now:.2f} s): estimator reset, "
                                       "aligning on the next fix")
+        if now is not None:
+            self.clock_s = now
         a, w = msg.linear_acceleration, msg.angular_velocity
         self._add("imu", ImuSample(stamp, tuple(frames.flu_to_frd(_vec(a)).tolist()),
                                    tuple(frames.flu_to_frd(_vec(w)).tolist())))
