@@ -156,6 +156,8 @@ def fix(t, pos=None):
     ("imu", imu(1.0, accel=(math.nan, 0.0, 0.0)), "IMU sample"),
     ("imu", imu(1.0, gyro=(math.inf, 0.0, 0.0)), "IMU sample"),
     ("imu", imu(1.0, accel=(1e30, 0.0, 0.0)), "beyond range"),
+    ("imu", imu(1.0, accel=(1999.0, 0.0, 9.8)), "beyond the IMU's range"),        # in the old bound, not the part's
+    ("imu", imu(1.0, gyro=(0.0, 40.0, 0.0)), "beyond the IMU's range"),          # 2000 deg/s is 34.9 rad/s
     ("imu", imu(1.0, accel=(0.0, 0.0)), "not 3 axes"),
     ("imu", imu(1.0, accel="abc"), "IMU sample"),
     ("gnss", GnssFix(1.0, (1e12, 0.0, 0.0), (0.0, 0.0, 0.0), 1.6, 3.0, 0.05), "GNSS fix"),
@@ -173,6 +175,16 @@ def test_bad_readings_are_refused_by_reason_and_counted(sensor, reading, reason)
     est = Estimator()
     assert reason in est.add(sensor, reading)
     assert est.counters()["refused_readings"] == 1 and not est.queue
+
+
+def test_a_sample_at_the_parts_range_is_taken():
+    from aerostat_ros.estimation.params import PARAMS
+    from aerostat_ros.param import by_name
+
+    limit = by_name(PARAMS)["imu_accel_range_mps2"].default                  # 16 g, the sim's IMU's
+    est = Estimator()
+    assert est.add("imu", imu(1.0, accel=(limit, 0.0, 9.8))) == ""          # saturated: clipped at its range
+    assert "range" in est.add("imu", imu(1.02, accel=(1.001 * limit, 0.0, 9.8)))    # the failing case
 
 
 def test_stamps_out_of_order_late_or_ahead_of_the_clock_are_refused():

@@ -23,7 +23,7 @@ from aerostat_ros.param import defaults_from
 
 from . import kernels
 from .ekf import BG, P_, TH, V_, FilterConfig, NavFilter
-from .feed import RANK, check_reading, feed
+from .feed import RANK, beyond_range, check_reading, feed
 from .params import PARAMS
 
 
@@ -40,6 +40,8 @@ class EstimatorConfig:
     horizontal_sigma_limit_m: float          # beyond it the position is not good enough for position modes
     vertical_sigma_limit_m: float
     velocity_sigma_limit_mps: float
+    imu_accel_range_mps2: float              # the IMU's ranges: a sample beyond them is refused
+    imu_gyro_range_radps: float
     attitude_sigma_limit_rad: float = math.radians(5.0)
     stuck_after: int = 3                     # a sensor's reading repeated exactly this often in a row is refused as
                                              # stuck (a live sensor's noise never repeats); 0: no check
@@ -164,6 +166,9 @@ class Estimator:
         t = float(reading.t_s)
         if now_s is not None and t > now_s + self.config.max_future_s:
             return self.refuse("stamp ahead of the clock")
+        if sensor == "imu" and beyond_range(reading, self.config.imu_accel_range_mps2,
+                                            self.config.imu_gyro_range_radps):
+            return self.refuse("IMU sample beyond the IMU's range")
         if sensor == "imu" and self.newest_imu_s is not None and t <= self.newest_imu_s:
             return self.refuse("IMU stamp not after the last sample's")
         if t <= self.horizon_s:

@@ -100,6 +100,16 @@ def _imu_fine(r) -> bool:
     return abs(a0) <= fa and abs(a1) <= fa and abs(a2) <= fa and abs(g0) <= fr and abs(g1) <= fr and abs(g2) <= fr
 
 
+def beyond_range(r: ImuSample, accel_range_mps2: float, gyro_range_radps: float) -> bool:
+    """An IMU sample (checked by check_reading) that reads past the part's range on an axis: forged or broken,
+    since a part saturates there (1e-9 of slack for a sample clipped at its range)."""
+    fa, fr = accel_range_mps2 * (1.0 + 1e-9), gyro_range_radps * (1.0 + 1e-9)
+    a0, a1, a2 = _floats(r.accel_frd_mps2)
+    g0, g1, g2 = _floats(r.gyro_frd_radps)
+    return not (abs(a0) <= fa and abs(a1) <= fa and abs(a2) <= fa and abs(g0) <= fr and abs(g1) <= fr
+                and abs(g2) <= fr)
+
+
 def check_reading(sensor: str, r) -> str:
     """Why a reading cannot be used ('' if it can): an unknown sensor, a stamp not finite or negative, a value not
     finite, of the wrong size or beyond what the sensor could read."""

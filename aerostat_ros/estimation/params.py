@@ -40,6 +40,10 @@ PARAMS = (
           low=0.01, high=180.0, read_only=True),
     Param("imu_rate_hz", S["imu_rate_hz"].default, "the IMU's sample rate (the rates' covariance; gaps are counted "
           "against it)", unit="Hz", low=1.0, high=1000.0, read_only=True),
+    Param("imu_accel_range_mps2", S["imu_accel_range"].default, "the accelerometer's range: a sample beyond it is "
+          "refused (no part reads past its saturation)", unit="m/s^2", low=1.0, high=2000.0, read_only=True),
+    Param("imu_gyro_range_radps", S["imu_gyro_range"].default, "the gyro's range: a sample beyond it is refused",
+          unit="rad/s", low=0.1, high=100.0, read_only=True),
     Param("innovation_gate", 25.0, "an update is refused when its normalised innovation squared exceeds this "
           "(25: 5 sigma on one axis)", low=1.0, high=1e6),
     Param("fusion_delay_s", 0.15, "the fusion horizon lags the newest IMU sample by this: at least "
