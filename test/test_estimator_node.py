@@ -239,6 +239,10 @@ def test_bad_messages_stamps_and_parameters_are_refused_and_counted_and_it_never
            ("fix", fix(t, lat=math.nan)), ("fix", fix(t, status=-1)), ("fix", fix(t, lat=1e9)),
            ("fix", fix(t, cov_type=NavSatFix.COVARIANCE_TYPE_UNKNOWN)), ("fix", fix(t, variance=-1.0)),
            ("vel", velocity(t, vx=math.inf))]
+    # another vehicle's IMU, half a second ahead: taken, it would make the next 24 real samples "not after" it
+    elsewhere = imu(t + 0.5)
+    elsewhere.header.frame_id = "aerostat2/imu_link"
+    bad.append(("imu", elsewhere))
     baro = FluidPressure()
     baro.header.stamp, baro.fluid_pressure = stamp(t), -100.0
     mag = MagneticField()
@@ -253,7 +257,7 @@ def test_bad_messages_stamps_and_parameters_are_refused_and_counted_and_it_never
     refused = int(values["refused_messages"])
     assert refused >= 10, values                                     # each bad message, counted
     assert int(values["refused: IMU sample not finite, not 3 axes, or beyond range"]) == 3
-    assert int(values["refused: IMU stamp not after the last sample's"]) >= 1
+    assert int(values["refused: IMU stamp not after the last sample's"]) == 1       # imu(t - 0.5) alone
     assert int(values["refused: stamp ahead of the clock"]) == 1
     assert node.alive()
     published = [m for _, m in probe.messages[E["odom_estimate"]]]

@@ -24,7 +24,7 @@ from aerostat_ros import contract, frames
 from aerostat_ros.estimation.ekf import FilterConfig
 from aerostat_ros.estimation.estimator import Estimator, EstimatorConfig
 from aerostat_ros.estimation.feed import FieldSample, GnssFix, ImuSample, PressureSample
-from aerostat_ros.model.params import ParameterError
+from aerostat_ros.model.params import ParameterError, bounded
 from aerostat_ros.nodes.diagnostics import diagnostic_status
 from aerostat_ros.nodes.guard import ThrottledLog, guarded
 from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_parameters, model_params_of
@@ -62,6 +62,16 @@ def _block(c, rows, cols, n=6) -> list:
     return out
 
 
+def in_frame(frame_id: str, handler):
+    """``handler`` for readings in ``frame_id`` (the contract's, with the frame prefix) or in none given; one in
+    another frame (another vehicle's sensor, a sensor elsewhere) is refused with both names."""
+    def checked(msg):
+        if msg.header.frame_id not in ("", frame_id):
+            raise ValueError(f"frame_id {bounded(repr(msg.header.frame_id), 80)} is not {frame_id!r}")
+        handler(msg)
+    return checked
+
+
 class EstimatorNode(CheckedParameters, Node):
     """aerostat_estimator: sensor topics in; odom/estimate, /tf and /diagnostics out."""
 
@@ -90,7 +100,8 @@ class EstimatorNode(CheckedParameters, Node):
         for key, handler in (("imu", self._on_imu), ("gnss_fix", self._on_fix), ("gnss_velocity", self._on_velocity),
                              ("baro_pressure", self._on_pressure), ("mag_field", self._on_field)):
             topic = t[key]
-            self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key), qos_of(topic))
+            checked = in_frame(prefixed(p["frame_prefix"], topic.frame), handler)
+            self.create_subscription(topic.msg_class, topic.name, guarded(checked, self._refused, key), qos_of(topic))
         s = self.contract.services["reset"]
         self.create_service(s.srv_class, s.name, self._on_reset)
 
