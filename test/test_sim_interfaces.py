@@ -255,6 +255,19 @@ def test_the_simulate_steps_action_gives_feedback_and_can_be_canceled(sim):
     assert probe.wait_for(lambda: call(sim, "step_simulation", steps=1).result.result == R.RESULT_OK, 20)
 
 
+def test_get_spawnables_lists_a_folders_models_and_names_what_it_left_out(sim, tmp_path):
+    (tmp_path / "long_sling.yaml").write_text("sling_length_m: 2.0\n")
+    (tmp_path / "notes.yaml").write_text("title: " + "x" * 5000 + "\n")          # a YAML file that is no model
+    listed = ok(call(sim, "get_spawnables", sources=[str(tmp_path)]))
+    uris = [s.uri for s in listed.spawnables]
+    assert f"file://{(tmp_path / 'long_sling.yaml').resolve()}" in uris and "preset://demo_15m" in uris
+    assert not any("notes" in u for u in uris)
+    message = listed.result.error_message
+    assert "notes.yaml" in message and "xxxx" not in message and len(message) < 400
+    # the failing case: without the folder its model is not there
+    assert not any("long_sling" in s.uri for s in ok(call(sim, "get_spawnables")).spawnables)
+
+
 def test_every_refusal_has_its_code_and_leaves_the_sim_as_it_was(sim):
     play(sim)
     playing = call(sim, "step_simulation", steps=1)

@@ -16,6 +16,7 @@ from rclpy.parameter import Parameter
 from simulation_interfaces.msg import (Bounds, EntityCategory, EntityState, NamedPose, Result, SimulationState,
                                        SimulatorFeatures, Spawnable, SpawnResult)
 
+from aerostat_ros.model.params import bounded
 from aerostat_ros.nodes.guard import ThrottledLog
 from aerostat_ros.nodes.topics import stamp_of
 from aerostat_ros.sim import world
@@ -338,17 +339,26 @@ class SimulationInterfaces:
         unknown = []
         for source in request.sources:
             (sources if Path(source).is_dir() else unknown).append(Path(source))
-        seen = set()
+        seen, not_models = set(), []
         for src in sources:
             for uri, description in world.spawnables(src):
                 if uri in seen:
                     continue
                 seen.add(uri)
-                params, _ = world.spawn_model(uri, "")
+                try:
+                    params, _ = world.spawn_model(uri, "")
+                except Refusal:                   # a YAML file of that folder that is no model: left out, named
+                    not_models.append(Path(uri.removeprefix(world.FILE_SCHEME)).name)
+                    continue
                 response.spawnables.append(Spawnable(uri=uri, description=description,
                                                      spawn_bounds=box_bounds(params)))
+        notes = []
         if unknown:
-            response.result.error_message = f"not folders, not searched: {', '.join(map(str, unknown))}"
+            notes.append(f"not folders, not searched: {', '.join(map(str, unknown))}")
+        if not_models:
+            notes.append(f"{len(not_models)} YAML files that are no model, left out: {', '.join(not_models)}")
+        if notes:
+            response.result.error_message = bounded("; ".join(notes))
 
     def _spawn_one(self, name, allow_renaming, uri, resource_string, namespace, pose) -> str:
         node = self.node
