@@ -394,3 +394,28 @@ def test_a_refused_spawn_leaves_a_lone_vehicles_reset_as_it_was(ros, tmp_path):
     finally:
         probe.destroy()
         proc.stop()
+
+
+def test_with_allow_quitting_false_quitting_is_refused_and_the_setting_cannot_be_changed(ros, tmp_path):
+    from rcl_interfaces.srv import SetParameters
+
+    from ros_helpers import parameter_value
+
+    proc = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", "__ns:=/locked", "-p", "lockstep:=true",
+                                                       "-p", "allow_quitting:=false"], tmp_path / "sim.log")
+    probe = Probe("locked_probe")
+    try:
+        s = {"proc": proc, "probe": probe}
+        probe.client(class_of("get_simulation_state"), srv_name("get_simulation_state", "/locked"), timeout=60)
+        refused = call(s, "set_simulation_state", ns="/locked", state=S(state=S.STATE_QUITTING))
+        assert refused.result.result == R.RESULT_OPERATION_FAILED and "allow_quitting" in refused.result.error_message
+        from rcl_interfaces.msg import Parameter as P
+
+        unlock = probe.call(SetParameters, "/locked/aerostat_sim/set_parameters", SetParameters.Request(
+            parameters=[P(name="allow_quitting", value=parameter_value(True))])).results[0]
+        assert not unlock.successful                          # read-only: a stranger cannot turn it back on
+        ok(call(s, "step_simulation", ns="/locked", steps=10))
+        assert proc.alive()                                   # the failing case is the default: the test above
+    finally:
+        probe.destroy()
+        proc.stop()
