@@ -95,6 +95,22 @@ def test_the_engine_refuses_a_state_the_model_cannot_be_in_and_keeps_its_own():
     np.testing.assert_array_equal(e.x, x)
 
 
+
+def test_the_engine_refuses_a_state_it_cannot_fly_on_from():
+    from aerostat_ros.model.state import P, U
+
+    e = moving_engine()
+    kept = e.x.copy()
+    for axis, value in ((U, 100.0), (P, 10.0)):          # the twist's documented limits: the sling goes horizontal
+        x = kept.copy()
+        x[axis] = value
+        assert "sling near horizontal" in e.place(x), axis
+        np.testing.assert_array_equal(e.x, kept)
+    x = kept.copy()
+    x[U] = 5.0                                           # the failing case: a brisk 5 m/s it flies on from
+    assert e.place(x) == ""
+
+
 def test_frames_other_than_the_world_are_refused():
     world.check_frame("", ["aerostat/odom"])
     world.check_frame("world", ["aerostat/odom"])

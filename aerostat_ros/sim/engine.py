@@ -45,6 +45,7 @@ class Counters:
 # at any period (test_sim_engine); followed at 1 m/s^2, +-100 switched each second lays its sling flat in 9 s.
 # Sharper gusts are the wind field's (wind/trigger_gust, the Dryden turbulence).
 WIND_INPUT_MAX_RATE_MPS2 = 0.2
+PLACE_TRIAL_S = 2.0              # a teleported state is flown this long on a copy first: one it faults from, refused
 ZERO_PROFILE = np.array([[0.0, 0.0, 0.0, 0.0]])    # a mean of nothing: the series is the whole wind
 
 
@@ -147,13 +148,17 @@ class SimEngine:
 
     def place(self, x) -> str:
         """Put the vehicle in model state ``x`` now (a teleport); '' when done, else why not (nothing changes): a
-        faulted vehicle is reset first, and a state the model cannot be in (a slack sling, out of the atmosphere) is
-        refused."""
+        faulted vehicle is reset first, and a state the model cannot be in (a slack sling, out of the atmosphere), or
+        cannot fly on from for PLACE_TRIAL_S, is refused."""
         if self.fault is not None:
             return f"model fault, reset first: {self.fault}"
         x = np.asarray(x, float)
         try:
             self.model.outputs(x, self.wrench, self.t_s)
+            # and it can fly on from it, with the wrench held: a state it faults from within PLACE_TRIAL_S (at 100 m/s
+            # or 10 rad/s the sling goes horizontal within a second) is refused, not taken
+            self.model.step_in_place(x.copy(), np.asarray(self.wrench, float), self.dt,
+                                     max(1, int(round(PLACE_TRIAL_S / self.dt))))
         except ModelFault as fault:
             return f"the model cannot be in that state: {fault}"
         self.x[:] = x
