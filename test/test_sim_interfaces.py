@@ -5,6 +5,7 @@ unchanged after each), and the simulation states down to QUITTING."""
 
 import math
 import time
+from contextlib import contextmanager
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
@@ -334,13 +335,26 @@ def test_every_refusal_has_its_code_and_leaves_the_sim_as_it_was(sim):
     assert last.result.result == R.RESULT_OPERATION_FAILED and "only vehicle" in last.result.error_message
 
 
-def test_stopped_resets_and_holds_and_quitting_shuts_the_sim_down(ros, tmp_path):
-    proc = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", "__ns:=/quitting", "-p", "lockstep:=true"],
-                       tmp_path / "sim.log")
-    probe = Probe("quitting_probe")
+@contextmanager
+def own_sim(tmp_path, ns, *params):
+    """A lock-stepped sim of its own under namespace ``ns`` (the module's sim is shared), with ``-p`` params, and
+    a probe; both stopped after."""
+    args = ["-r", f"__ns:=/{ns}", "-p", "lockstep:=true"]
+    for param in params:
+        args += ["-p", param]
+    proc = NodeProcess("aerostat_ros.nodes.sim_node", args, tmp_path / "sim.log")
+    probe = Probe(f"{ns}_probe")
     try:
-        s = {"proc": proc, "probe": probe}
-        probe.client(class_of("get_simulation_state"), srv_name("get_simulation_state", "/quitting"), timeout=60)
+        probe.client(class_of("get_simulation_state"), srv_name("get_simulation_state", f"/{ns}"), timeout=60)
+        yield {"proc": proc, "probe": probe}
+    finally:
+        probe.destroy()
+        proc.stop()
+
+
+def test_stopped_resets_and_holds_and_quitting_shuts_the_sim_down(ros, tmp_path):
+    with own_sim(tmp_path, "quitting") as s:
+        proc, probe = s["proc"], s["probe"]
         state = lambda: ok(call(s, "get_simulation_state", ns="/quitting")).state.state  # noqa: E731
         assert state() == S.STATE_PAUSED                  # lockstep: time moves only when stepped
         ok(call(s, "set_simulation_state", ns="/quitting", state=S(state=S.STATE_PLAYING)))
@@ -361,21 +375,14 @@ def test_stopped_resets_and_holds_and_quitting_shuts_the_sim_down(ros, tmp_path)
         proc.proc.wait(timeout=15)
         assert proc.proc.returncode == 0, proc.output()
         assert "Traceback" not in proc.output()
-    finally:
-        probe.destroy()
-        proc.stop()
 
 
 def test_a_refused_spawn_leaves_a_lone_vehicles_reset_as_it_was(ros, tmp_path):
     from geometry_msgs.msg import PoseStamped
     from std_srvs.srv import Trigger
 
-    proc = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", "__ns:=/lone", "-p", "lockstep:=true"],
-                       tmp_path / "sim.log")
-    probe = Probe("lone_probe")
-    try:
-        s = {"proc": proc, "probe": probe}
-        probe.client(class_of("get_simulation_state"), srv_name("get_simulation_state", "/lone"), timeout=60)
+    with own_sim(tmp_path, "lone") as s:
+        probe = s["probe"]
 
         def clock_after_reset():
             ok(call(s, "step_simulation", ns="/lone", steps=200))
@@ -391,9 +398,6 @@ def test_a_refused_spawn_leaves_a_lone_vehicles_reset_as_it_was(ros, tmp_path):
         # the failing case: a spawn that is made makes the clock the fleet's, which a vehicle's reset keeps
         ok(call(s, "spawn_entity", ns="/lone", name="b1", uri="preset://demo_15m", initial_pose=pose(60.0)))
         assert clock_after_reset() > 0.9
-    finally:
-        probe.destroy()
-        proc.stop()
 
 
 def test_with_allow_quitting_false_quitting_is_refused_and_the_setting_cannot_be_changed(ros, tmp_path):
@@ -401,12 +405,8 @@ def test_with_allow_quitting_false_quitting_is_refused_and_the_setting_cannot_be
 
     from ros_helpers import parameter_value
 
-    proc = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", "__ns:=/locked", "-p", "lockstep:=true",
-                                                       "-p", "allow_quitting:=false"], tmp_path / "sim.log")
-    probe = Probe("locked_probe")
-    try:
-        s = {"proc": proc, "probe": probe}
-        probe.client(class_of("get_simulation_state"), srv_name("get_simulation_state", "/locked"), timeout=60)
+    with own_sim(tmp_path, "locked", "allow_quitting:=false") as s:
+        probe = s["probe"]
         refused = call(s, "set_simulation_state", ns="/locked", state=S(state=S.STATE_QUITTING))
         assert refused.result.result == R.RESULT_OPERATION_FAILED and "allow_quitting" in refused.result.error_message
         from rcl_interfaces.msg import Parameter as P
@@ -415,7 +415,4 @@ def test_with_allow_quitting_false_quitting_is_refused_and_the_setting_cannot_be
             parameters=[P(name="allow_quitting", value=parameter_value(True))])).results[0]
         assert not unlock.successful                          # read-only: a stranger cannot turn it back on
         ok(call(s, "step_simulation", ns="/locked", steps=10))
-        assert proc.alive()                                   # the failing case is the default: the test above
-    finally:
-        probe.destroy()
-        proc.stop()
+        assert s["proc"].alive()                              # the failing case is the default: the test above
