@@ -165,6 +165,38 @@ def test_the_fleet_port_rule_collides_nowhere():
     assert ports[9:11] == [14549, 14551]               # past the ground stations' port
 
 
+def test_bringup_follows_spawned_vehicles_up_to_its_limit_and_says_why_not_beyond(capsys):
+    import argparse
+
+    from aerostat_ros.nodes.bringup import Fleet, default_follow_limit
+
+    args = argparse.Namespace(vehicles=1, namespace="/aerostat", use_sim_time=True, view=False,
+                              allocator_in_sim=False)
+    procs = [("aerostat_sim", None), ("aerostat_allocator", None)]
+    started = []
+
+    def start(planned):
+        started.append(planned.label)
+        return planned.label, None
+
+    fleet = Fleet(args, procs, follow_limit=2)
+    own = {"aerostat": ("aerostat", "preset://demo_15m")}
+    spawned = {f"b{k}": (f"b{k}", "preset://demo_15m") for k in range(1, 4)}
+    fleet.follow({**own, **spawned}, start)
+    assert sorted(fleet.vehicles) == ["aerostat", "b1", "b2"] and all("[b3]" not in s for s in started)
+    out = capsys.readouterr().out
+    assert "b3 spawned: not followed" in out and "--follow-limit 2" in out
+    fleet.follow({**own, **spawned}, start)                        # said once
+    assert "not followed" not in capsys.readouterr().out
+    # the failing case: one followed vehicle deleted frees its place, and the one waiting longest takes it
+    del spawned["b1"]
+    spawned["b4"] = ("b4", "preset://demo_15m")
+    fleet.follow({**own, **spawned}, start)
+    assert sorted(fleet.vehicles) == ["aerostat", "b2", "b3"] and any("[b3]" in s for s in started)
+    assert "b4 spawned: not followed" in capsys.readouterr().out
+    assert default_follow_limit() >= 1
+
+
 def test_the_stack_plan_for_one_vehicle_and_for_a_fleet():
     from aerostat_ros.stack import plan, ros_arguments
 
@@ -265,6 +297,7 @@ def test_bringup_follows_a_spawn_and_a_delete(tmp_path):
     (["--duration", "nan"], "0 (until Ctrl-C) or more"),
     (["--vehicles", "0"], "1 to 64"),
     (["--vehicles", "3", "--spacing", "-10"], "0 or more"),
+    (["--follow-limit", "-1"], "0 to 63"),
 ])
 def test_a_mistaken_argument_is_one_line_with_its_fix_and_nothing_starts(args, fix):
     run = subprocess.run([sys.executable, "-m", "aerostat_ros.nodes.bringup", *args], capture_output=True,

@@ -19,6 +19,23 @@ from aerostat_ros.share import share_path
 from aerostat_ros.stack import FLEET_SPACING_M, plan, ready_banner, ros_arguments, vehicle_plan
 
 WATCH_PERIOD_S = 1.0        # how often bringup asks the sim which vehicles it has (--follow-spawns)
+# a followed vehicle starts four processes (allocator, estimator, bridge, controller): about 850 MB and half a core
+# at real time on the 2-core VM.  By default bringup follows as many as the machine's cores and memory hold.
+FOLLOWED_MB = 850
+FOLLOWED_CORES = 0.5
+
+
+def default_follow_limit() -> int:
+    """How many spawned vehicles this machine can hold the processes of: by its cores and its available memory,
+    less the stack's own (the sim and one vehicle: about two followed vehicles' worth), at least 1."""
+    import os
+
+    cores = os.cpu_count() or 1
+    try:
+        free_mb = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
+    except (ValueError, OSError, AttributeError):
+        free_mb = FOLLOWED_MB
+    return max(1, min(int(cores / FOLLOWED_CORES) - 2, int(free_mb // FOLLOWED_MB) - 2))
 
 
 def config_dir() -> Path:
@@ -66,8 +83,11 @@ class Fleet:
     """The vehicles bringup runs processes for, by the sim's entity name: their processes and MAVLink system ids;
     ``follow`` starts a spawned vehicle's and stops a deleted one's."""
 
-    def __init__(self, args, procs):
+    def __init__(self, args, procs, follow_limit: int):
         self.args, self.procs = args, procs
+        self.follow_limit = follow_limit
+        self.followed = 0
+        self.unfollowed = set()
         if args.vehicles == 1:
             self.sim_namespace = args.namespace
             self.sim_node = f"{args.namespace.rstrip('/')}/aerostat_sim"
@@ -79,35 +99,57 @@ class Fleet:
             names = [f"aerostat{k}" for k in range(1, args.vehicles + 1)]
             self.vehicles = {n: [label for label, _ in procs if label.endswith(f"[{n}]")] for n in names}
             self.system_ids = {n: k for k, n in enumerate(names, start=1)}
+        self.initial = set(self.vehicles)          # the stack's own: not counted against the limit
 
     def follow(self, entities, start):
-        """The sim's entities now ({name: (namespace, model)}, or None when it did not answer)."""
-        from aerostat_ros.nodes.bringup_watch import model_parameters
-
+        """The sim's entities now ({name: (namespace, model)}, or None when it did not answer): a deleted vehicle's
+        processes stopped, then a spawned one's started while fewer than ``follow_limit`` are (one beyond it is
+        told once, and followed when a place frees)."""
         if entities is None:
             return
+        for name in [n for n in self.vehicles if n not in entities]:
+            self._stop(name)
+        self.unfollowed &= set(entities)
         for name, (namespace, model) in entities.items():
             if name in self.vehicles:
                 continue
-            k = max(self.system_ids.values(), default=0) + 1
-            self.system_ids[name] = k
-            params = model_parameters(model)
-            if not params:
-                print(f"[bringup] {name}: its model ({model or 'unknown'}) is not a preset or a file: its nodes take "
-                      "the stack's", flush=True)
-            print(f"[bringup] {name} spawned: starting its processes (MAVLink system {k})", flush=True)
-            a = self.args
-            self.vehicles[name] = [start(p)[0] for p in vehicle_plan(name, namespace, k, a.use_sim_time, params,
-                                                                      a.view, a.allocator_in_sim, self.sim_node)]
-        for name in [n for n in self.vehicles if n not in entities]:
-            labels = set(self.vehicles.pop(name))
-            self.system_ids.pop(name, None)
-            mine = [(n, p) for n, p in self.procs if n in labels]
-            self.procs[:] = [(n, p) for n, p in self.procs if n not in labels]
-            print(f"[bringup] {name} deleted: stopping its processes", flush=True)
-            stop_all(mine)
-            for n, p in mine:
-                print(f"[bringup] {n} (pid {p.pid}) stopped ({p.returncode})", flush=True)
+            if self.followed >= self.follow_limit:
+                if name not in self.unfollowed:
+                    self.unfollowed.add(name)
+                    print(f"[bringup] {name} spawned: not followed, {self.followed} spawned vehicles have their "
+                          f"processes already (--follow-limit {self.follow_limit}: each takes about {FOLLOWED_MB} MB "
+                          f"and {FOLLOWED_CORES:g} core); it flies in the sim without an estimator, controller or "
+                          "bridge", flush=True)
+                continue
+            self.unfollowed.discard(name)
+            self._start(name, namespace, model, start)
+
+    def _start(self, name, namespace, model, start):
+        from aerostat_ros.nodes.bringup_watch import model_parameters
+
+        self.followed += 1
+        k = max(self.system_ids.values(), default=0) + 1
+        self.system_ids[name] = k
+        params = model_parameters(model)
+        if not params:
+            print(f"[bringup] {name}: its model ({model or 'unknown'}) is not a preset or a file: its nodes take "
+                  "the stack's", flush=True)
+        print(f"[bringup] {name} spawned: starting its processes (MAVLink system {k})", flush=True)
+        a = self.args
+        self.vehicles[name] = [start(p)[0] for p in vehicle_plan(name, namespace, k, a.use_sim_time, params,
+                                                                  a.view, a.allocator_in_sim, self.sim_node)]
+
+    def _stop(self, name):
+        if name not in self.initial:
+            self.followed -= 1
+        labels = set(self.vehicles.pop(name))
+        self.system_ids.pop(name, None)
+        mine = [(n, p) for n, p in self.procs if n in labels]
+        self.procs[:] = [(n, p) for n, p in self.procs if n not in labels]
+        print(f"[bringup] {name} deleted: stopping its processes", flush=True)
+        stop_all(mine)
+        for n, p in mine:
+            print(f"[bringup] {n} (pid {p.pid}) stopped ({p.returncode})", flush=True)
 
 
 def argument_mistake(args, cfg: Path) -> str:
@@ -130,6 +172,8 @@ def argument_mistake(args, cfg: Path) -> str:
         return f"--duration {args.duration:g}: seconds to run, 0 (until Ctrl-C) or more"
     if not 1 <= args.vehicles <= 64:
         return f"--vehicles {args.vehicles}: 1 to 64"
+    if args.follow_limit is not None and not 0 <= args.follow_limit <= 63:
+        return f"--follow-limit {args.follow_limit}: spawned vehicles to follow, 0 to 63"
     if not math.isfinite(args.spacing) or not 0.0 <= args.spacing * (args.vehicles - 1) <= 1e6:
         return f"--spacing {args.spacing:g}: metres between the vehicles, 0 or more (the row within 1000 km)"
     if not cfg.is_dir():
@@ -163,6 +207,10 @@ def main(argv=None):
                     help="start the processes of a vehicle spawned at run time (simulation_interfaces' "
                          "spawn_entity: allocator, estimator, MAVLink bridge as the next system id, controller, "
                          "viewer) and stop those of one deleted (default on)")
+    ap.add_argument("--follow-limit", type=int, default=None,
+                    help="follow at most this many spawned vehicles (default: what this machine's cores and free "
+                         f"memory hold, {FOLLOWED_MB} MB and {FOLLOWED_CORES:g} core each); one beyond it flies in the "
+                         "sim without processes of its own, and bringup says so")
     args = ap.parse_args(argv)
     cfg = args.config_dir or config_dir()
     mistake = argument_mistake(args, cfg)
@@ -193,7 +241,7 @@ def main(argv=None):
                          args.allocator_in_sim, args.spacing)
     for planned in planned_stack:
         start(planned)
-    fleet = Fleet(args, procs)
+    fleet = Fleet(args, procs, default_follow_limit() if args.follow_limit is None else args.follow_limit)
     from aerostat_ros.nodes.bringup_watch import EntityWatch
 
     watch = EntityWatch(fleet.sim_namespace)      # the sim's first answer says the stack is up; then it follows
