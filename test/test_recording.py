@@ -222,3 +222,37 @@ def test_help_prints_the_parameters_and_records_nothing_and_an_existing_file_is_
                           f"output:={existing}"], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert run.returncode == 2 and "exists" in run.stderr and "overwrite:=true" in run.stderr, run.stderr
     assert existing.read_bytes() == b"an earlier recording"
+
+
+def test_a_full_disk_is_reported_counted_and_the_recorder_ends_cleanly(ros, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from ros_helpers import diagnostic_values
+
+    recorder = NodeProcess("aerostat_ros.nodes.recorder_node", ["-p", "output:=/dev/full", "-p", "overwrite:=true"],
+                           tmp_path / "recorder.log")          # /dev/full: every write fails with ENOSPC
+    sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-p", "lockstep:=true", "-p", f"lockstep_steps:={STEPS}"],
+                      tmp_path / "sim.log")
+    probe = Probe("full_disk_probe")
+    try:
+        probe.listen(DiagnosticArray, "/diagnostics", 100)
+        odom = SIM.topic("odom").resolved
+        assert probe.wait_for(lambda: probe.node.count_subscribers(odom) >= 1, 30), recorder.output()
+        for _ in range(40):                     # a few MB of messages: the writer's chunks reach the disk
+            probe.call(Trigger, SIM.service("step").resolved, Trigger.Request())
+            probe.spin_for(0.05)
+
+        def refused():
+            values = diagnostic_values(probe, "aerostat_recorder")
+            return values and "No space left" in values.get("write_error", "") and int(values["not_written"]) > 0
+
+        assert probe.wait_for(refused, 30), recorder.output()
+        recorder.proc.send_signal(signal.SIGINT)
+        recorder.proc.wait(timeout=20)
+        out = recorder.output()
+        assert recorder.proc.returncode == 0 and "Traceback" not in out, out
+        assert "cannot write /dev/full" in out and "is not whole" in out
+    finally:
+        probe.destroy()
+        sim.stop()
+        recorder.stop()

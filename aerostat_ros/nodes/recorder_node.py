@@ -67,6 +67,8 @@ class RecorderNode(CheckedParameters, Node):
         if path.exists() and not p["overwrite"]:
             raise FileExistsError(f"{path} exists: give another output, or -p overwrite:=true to replace it")
         self.writer = Ros2McapWriter(path)
+        self.write_error = ""                # the first write that failed (a full disk): nothing more is written
+        self.unwritten = 0                   # messages taken and not written since
         self.topics = contract_topics(self.get_namespace())
         self.lost = {}
         self._last_seq = {}
@@ -112,7 +114,7 @@ class RecorderNode(CheckedParameters, Node):
                     continue
                 if t is None:
                     t = self.clock_ns if self.clock_ns is not None else self.get_clock().now().nanoseconds
-                self.writer.write(name, data, t, t)
+                self._write(name, data, t)
                 seq = info.get("publication_sequence_number") if isinstance(info, dict) else None
                 if seq and single:
                     last = self._last_seq.get(name)
@@ -133,8 +135,22 @@ class RecorderNode(CheckedParameters, Node):
             return
         t = self.clock_ns if self.clock_ns is not None else self.get_clock().now().nanoseconds
         for name, data in self._early:
-            self.writer.write(name, data, t, t)
+            self._write(name, data, t)
         self._early = []
+
+    def _write(self, name, data, t):
+        """One message into the file; once a write has failed (the disk full, the file gone), none is tried again:
+        each is counted as not written, the failure logged once and on /diagnostics as an error."""
+        if self.write_error:
+            self.unwritten += 1
+            return
+        try:
+            self.writer.write(name, data, t, t)
+        except OSError as exc:
+            self.write_error = str(exc)
+            self.unwritten += 1
+            self.get_logger().error(f"aerostat-record: cannot write {self.writer.path}: {exc}; recording stopped, "
+                                    "the messages from now on are counted as not written")
 
     def _own_status(self, data) -> bool:
         """A /diagnostics message that is this recorder's own status alone."""
@@ -159,9 +175,15 @@ class RecorderNode(CheckedParameters, Node):
 
     def _publish_diagnostics(self):
         lost = sum(self.lost.values())
-        st = diagnostic_status("aerostat_recorder", self._hardware_id, "warn" if lost else "ok",
-                               f"recording to {self.writer.path}" + (f"; {lost} messages lost" if lost else ""),
-                               {"messages": str(sum(self.writer.counts.values())), "lost": str(lost)})
+        if self.write_error:
+            level, text = "error", (f"cannot write {self.writer.path}: {self.write_error}; {self.unwritten} messages "
+                                    "not written")
+        else:
+            level = "warn" if lost else "ok"
+            text = f"recording to {self.writer.path}" + (f"; {lost} messages lost" if lost else "")
+        st = diagnostic_status("aerostat_recorder", self._hardware_id, level, text,
+                               {"messages": str(sum(self.writer.counts.values())), "lost": str(lost),
+                                "not_written": str(self.unwritten), "write_error": self.write_error})
         msg = contract.message_class("diagnostic_msgs/msg/DiagnosticArray")()
         # on the time it records by (the latest /clock, sim time in a stack): its own status is in the file too
         ns = self.clock_ns if self.clock_ns is not None else self.get_clock().now().nanoseconds
@@ -175,9 +197,15 @@ class RecorderNode(CheckedParameters, Node):
             self._write_early(force=True)
         except Exception as exc:  # noqa: BLE001 - a context already shut down: what was written stays
             print(f"aerostat-record: the last messages could not be taken: {exc}", flush=True)
-        self.writer.close()
+        try:
+            self.writer.close()
+        except OSError as exc:                # the end of the file could not be written: it is not whole
+            self.write_error = self.write_error or str(exc)
         self.taps.destroy()
         print(f"aerostat-record: {self.writer.path}: {self.summary()}", flush=True)
+        if self.write_error:
+            print(f"aerostat-record: {self.writer.path} is not whole: {self.write_error} ({self.unwritten} messages "
+                  "not written)", flush=True)
         return super().destroy_node()
 
 

@@ -76,7 +76,15 @@ class Ros2McapWriter:
         self.write(topic, encoder(message), log_time_ns, log_time_ns)
 
     def close(self):
-        if self._file is not None:
+        """The file's summary and footer written and the file closed; an OSError (a full disk) is raised after the
+        file is closed all the same."""
+        if self._file is None:
+            return
+        f, self._file = self._file, None
+        try:
             self._writer.finish()
-            self._file.close()
-            self._file = None
+        finally:
+            try:
+                f.close()
+            except OSError:
+                pass                              # the error that finish raised, or the same one again
