@@ -295,11 +295,12 @@ def test_imu_samples_stamped_ahead_of_the_clock_are_refused_and_reset_nothing(pr
     step_until(probe, 5.0)
     # four a second for 4 s, each 1.5 s ahead of the sim (inside the old 10 s bound: the next real sample then
     # looked like sim time going back, and the estimator reset itself each time)
-    for k in range(16):
-        now = t_of(probe.last(T["odom"]))
-        forged.publish(imu(now + 1.5))
-        probe.spin_for(0.02)
-        step_until(probe, now + 0.25)
+    for second in range(4):
+        for quarter in range(4):
+            now = t_of(probe.last(T["odom"]))
+            forged.publish(imu(now + 1.5))
+            probe.spin_for(0.02)
+            step_until(probe, now + 0.25)
     values = wait_settled(probe, t_of(probe.last(T["odom"])) - 0.05)
     assert int(values["refused: stamp ahead of the clock"]) >= 14, values
     assert values["time_jump_resets"] == "0" and values["resets"] == "0" and values["aligned"] == "true"
