@@ -342,7 +342,7 @@ services:
   get_spawnables:
     name: get_spawnables
     type: simulation_interfaces/srv/GetSpawnables
-    meaning: "what spawn_entity takes: preset://NAME for each preset, file://PATH for each model file of config/"
+    meaning: "what spawn_entity takes: preset://NAME for each preset, file://PATH for each model file of config/ and of the model_folders parameter's folders"
   spawn_entity:
     name: spawn_entity
     type: simulation_interfaces/srv/SpawnEntity

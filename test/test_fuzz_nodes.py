@@ -267,8 +267,9 @@ STANDARD = sorted(k for k, s in SIM.services.items() if s.type.startswith("simul
 STANDARD_NS = "/fuzz_standard"
 # strings that reach past the first checks (names that exist, models that load, frames that are known), and any text
 standard_strings = st.one_of(st.sampled_from(["", "fuzz_standard", "b1", "world", "map", "preset://demo_15m",
-                                              "preset://nope", "file:///nope.yaml", "sling_length_m: 2.0",
-                                              "sling_length_m: .nan", "^b", "([", "/fuzz_standard", "x" * 300]),
+                                              "preset://nope", "file:///nope.yaml", "file:///etc/hosts.yaml",
+                                              "sling_length_m: 2.0", "sling_length_m: .nan", "^b", "([",
+                                              "/fuzz_standard", "x" * 300]),
                              st.text(max_size=12))
 RESULT_CODES = set(range(0, 5)) | set(range(101, 110)) | {150}
 

@@ -41,15 +41,20 @@ def class_of(key):
 @pytest.fixture(scope="module")
 def sim(ros, tmp_path_factory, request):
     logs = tmp_path_factory.mktemp("sim_interfaces")
+    models, elsewhere = tmp_path_factory.mktemp("models"), tmp_path_factory.mktemp("elsewhere")
+    for folder in (models, elsewhere):                 # a model in the sim's model folder, and one outside it
+        (folder / "long_sling.yaml").write_text("sling_length_m: 2.0\n")
+    (models / "notes.yaml").write_text("title: " + "x" * 5000 + "\n")          # a YAML file that is no model
     proc = NodeProcess("aerostat_ros.nodes.sim_node",
                        ["-p", "allocator_in_process:=true",
                         "-p", f"allocator_params_file:={ROOT / 'config' / 'aerostat_allocator.yaml'}",
+                        "-p", f"model_folders:=['{models}']",
                         "-p", "command_timeout_s:=1000.0"], logs / "sim.log")
     request.addfinalizer(proc.stop)
     probe = Probe("sim_interfaces_probe")
     request.addfinalizer(probe.destroy)
     probe.client(class_of("get_simulator_features"), srv_name("get_simulator_features"), timeout=60)
-    return {"proc": proc, "probe": probe}
+    return {"proc": proc, "probe": probe, "models": models, "elsewhere": elsewhere}
 
 
 def call(sim, key, ns=NS, **fields):
@@ -256,17 +261,18 @@ def test_the_simulate_steps_action_gives_feedback_and_can_be_canceled(sim):
     assert probe.wait_for(lambda: call(sim, "step_simulation", steps=1).result.result == R.RESULT_OK, 20)
 
 
-def test_get_spawnables_lists_a_folders_models_and_names_what_it_left_out(sim, tmp_path):
-    (tmp_path / "long_sling.yaml").write_text("sling_length_m: 2.0\n")
-    (tmp_path / "notes.yaml").write_text("title: " + "x" * 5000 + "\n")          # a YAML file that is no model
-    listed = ok(call(sim, "get_spawnables", sources=[str(tmp_path)]))
+def test_get_spawnables_lists_the_model_folders_models_and_names_what_it_left_out(sim):
+    models, elsewhere = sim["models"], sim["elsewhere"]
+    listed = ok(call(sim, "get_spawnables", sources=[str(elsewhere), f"{models}/../{elsewhere.name}", "/etc"]))
     uris = [s.uri for s in listed.spawnables]
-    assert f"file://{(tmp_path / 'long_sling.yaml').resolve()}" in uris and "preset://demo_15m" in uris
+    assert f"file://{(models / 'long_sling.yaml').resolve()}" in uris and "preset://demo_15m" in uris
+    assert any(u.endswith("/config/stratospheric.yaml") for u in uris)
     assert not any("notes" in u for u in uris)
+    # the failing case: a folder outside the model folders (named directly, through .., or the host's) is not read
+    assert not any(str(elsewhere.resolve()) in u for u in uris)
     message = listed.result.error_message
-    assert "notes.yaml" in message and "xxxx" not in message and len(message) < 400
-    # the failing case: without the folder its model is not there
-    assert not any("long_sling" in s.uri for s in ok(call(sim, "get_spawnables")).spawnables)
+    assert "notes.yaml" in message and "xxxx" not in message and len(message) < 600
+    assert "outside the model folders" in message and "/etc" in message
 
 
 def test_every_refusal_has_its_code_and_leaves_the_sim_as_it_was(sim):
@@ -296,6 +302,11 @@ def test_every_refusal_has_its_code_and_leaves_the_sim_as_it_was(sim):
         ("spawn_entity", dict(name="c1", uri="preset://demo_15m"), Spawn.NAME_NOT_UNIQUE),
         ("spawn_entity", dict(name="not valid!", uri="preset://demo_15m"), Spawn.NAME_INVALID),
         ("spawn_entity", dict(name="d1", uri="robot.urdf"), Spawn.UNSUPPORTED_FORMAT),
+        # a model file outside the model folders, named directly or through .., is refused before it is read
+        ("spawn_entity", dict(name="d1", uri=f"file://{sim['elsewhere'] / 'long_sling.yaml'}"), R.RESULT_NOT_FOUND),
+        ("spawn_entity", dict(name="d1", uri=f"file://{sim['models']}/../{sim['elsewhere'].name}/long_sling.yaml"),
+         R.RESULT_NOT_FOUND),
+        ("spawn_entity", dict(name="d1", uri="file:///etc/passwd.yaml"), R.RESULT_NOT_FOUND),
         ("spawn_entity", dict(name="d1"), Spawn.NO_RESOURCE),
         ("spawn_entity", dict(name="d1", resource_string="sling_length_m: -1"), Spawn.RESOURCE_PARSE_ERROR),
         ("spawn_entity", dict(name="d1", uri="preset://demo_15m", entity_namespace="/aerostat"),
@@ -329,7 +340,7 @@ def test_every_refusal_has_its_code_and_leaves_the_sim_as_it_was(sim):
     probe.listen(DiagnosticArray, "/diagnostics")         # each refusal counted where an operator looks
     wait_diagnostic(probe, "aerostat_sim", "standard_requests_refused", lambda v: int(v) >= len(cases) + 1, 10)
     values = diagnostic_values(probe, "aerostat_sim")
-    assert values["simulation_state"] == "paused" and "spawn_entity 9" in values["standard_refusals"]
+    assert values["simulation_state"] == "paused" and "spawn_entity 12" in values["standard_refusals"]
     ok(call(sim, "delete_entity", entity="c1"))
     last = call(sim, "delete_entity", entity="aerostat")
     assert last.result.result == R.RESULT_OPERATION_FAILED and "only vehicle" in last.result.error_message
@@ -416,3 +427,13 @@ def test_with_allow_quitting_false_quitting_is_refused_and_the_setting_cannot_be
         assert not unlock.successful                          # read-only: a stranger cannot turn it back on
         ok(call(s, "step_simulation", ns="/locked", steps=10))
         assert s["proc"].alive()                              # the failing case is the default: the test above
+
+
+def test_a_model_folder_that_is_no_folder_stops_the_sim_with_its_name(tmp_path):
+    sim = NodeProcess("aerostat_ros.nodes.sim_node", ["-p", f"model_folders:=['{tmp_path}', '{tmp_path / 'none'}']"],
+                      tmp_path / "sim_bad.log")
+    try:
+        assert sim.proc.wait(timeout=30) == 2, sim.output()
+    finally:
+        sim.stop()
+    assert "cannot start: parameter 'model_folders': not folders: " + str(tmp_path / "none") in sim.output()

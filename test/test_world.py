@@ -3,6 +3,7 @@ the world frame against the engine's own motion, a state set and read back, filt
 their refusals."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -197,12 +198,22 @@ def test_spawn_models_from_a_preset_a_file_and_text(tmp_path):
     params, label = world.spawn_model("preset://stratospheric", "")
     assert label == "preset://stratospheric" and params.altitude_m == 20_000.0
     path = ROOT / "config" / "demo_15m.yaml"
-    params, label = world.spawn_model(f"file://{path}", "")
+    params, label = world.spawn_model(f"file://{path}", "", [ROOT / "config"])
     assert label == f"file://{path.resolve()}"
     params, label = world.spawn_model("", "sling_length_m: 5.0\n")
     assert params.sling_length_m == 5.0 and label == "resource_string"
     (tmp_path / "bad.yaml").write_text("sling_length_m: [1, 2\n")
     (tmp_path / "wrong.yaml").write_text("sling_length_m: -3\n")
+    (tmp_path / "models").mkdir()
+    (tmp_path / "outside.yaml").write_text("sling_length_m: 2.0\n")             # a good model, outside the folder
+    (tmp_path / "models" / "link.yaml").symlink_to(tmp_path / "outside.yaml")
+    folders = [tmp_path / "models", tmp_path]
+    assert world.spawn_model(str(tmp_path / "outside.yaml"), "", [tmp_path])[0].sling_length_m == 2.0
+    for uri in (str(tmp_path / "outside.yaml"), f"file://{tmp_path}/models/{os.pardir}/outside.yaml",
+                str(tmp_path / "models" / "link.yaml"), f"file://{path}"):
+        with pytest.raises(Refusal) as refusal:           # outside the one model folder: refused before it is read
+            world.spawn_model(uri, "", [tmp_path / "models"])
+        assert refusal.value.code == world.NOT_FOUND and "model folders" in refusal.value.message
     for uri, text, code in (("preset://demo_16m", "", world.NOT_FOUND), ("model.urdf", "", world.UNSUPPORTED_FORMAT),
                             ("http://x/y.yaml", "", world.UNSUPPORTED_FORMAT), (str(tmp_path / "none.yaml"), "",
                                                                                 world.NOT_FOUND),
@@ -213,7 +224,7 @@ def test_spawn_models_from_a_preset_a_file_and_text(tmp_path):
                             ("", "no_such_parameter: 1", world.RESOURCE_PARSE_ERROR),
                             ("", "x" * (world.MAX_MODEL_TEXT + 1), world.RESOURCE_PARSE_ERROR)):
         with pytest.raises(Refusal) as refusal:
-            world.spawn_model(uri, text)
+            world.spawn_model(uri, text, folders)
         assert refusal.value.code == code, (uri, text[:20], refusal.value.message)
 
 

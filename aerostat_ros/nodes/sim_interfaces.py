@@ -84,8 +84,8 @@ class SimHost(Protocol):
     def quit_soon(self):
         """Shut down after the answer to QUITTING has gone out."""
 
-    def config_dir(self) -> Path:
-        """Where the resources a spawn may name are looked up."""
+    def model_folders(self) -> list:
+        """The folders (Paths) whose model files a spawn may name, the package's config/ first."""
 
     # rclpy's, on the sim node
     def get_logger(self): ...
@@ -339,10 +339,13 @@ class SimulationInterfaces:
 
     # --- spawning ------------------------------------------------------------------------------------------------
     def _get_spawnables(self, request, response):
-        sources = [self.node.config_dir()]
-        unknown = []
+        folders = self.node.model_folders()
+        sources, unknown, outside = list(folders), [], []
         for source in request.sources:
-            (sources if Path(source).is_dir() else unknown).append(Path(source))
+            if not world.within_folders(Path(source), folders):
+                outside.append(source)
+            else:
+                (sources if Path(source).is_dir() else unknown).append(Path(source))
         seen, not_models = set(), []
         for src in sources:
             for uri, description in world.spawnables(src):
@@ -350,13 +353,15 @@ class SimulationInterfaces:
                     continue
                 seen.add(uri)
                 try:
-                    params, _ = world.spawn_model(uri, "")
+                    params, _ = world.spawn_model(uri, "", folders)
                 except Refusal:                   # a YAML file of that folder that is no model: left out, named
                     not_models.append(Path(uri.removeprefix(world.FILE_SCHEME)).name)
                     continue
                 response.spawnables.append(Spawnable(uri=uri, description=description,
                                                      spawn_bounds=box_bounds(params)))
         notes = []
+        if outside:
+            notes.append(f"outside the model folders (config/ and model_folders), not searched: {', '.join(outside)}")
         if unknown:
             notes.append(f"not folders, not searched: {', '.join(map(str, unknown))}")
         if not_models:
@@ -373,7 +378,7 @@ class SimulationInterfaces:
         world.check_frame(pose.header.frame_id, node.world_frames())
         p, o = pose.pose.position, pose.pose.orientation
         x0 = world.start_state([p.x, p.y, p.z], [o.x, o.y, o.z, o.w])
-        params, label = world.spawn_model(uri, resource_string)
+        params, label = world.spawn_model(uri, resource_string, node.model_folders())
         refusal = node.spawn_vehicle(name, namespace, params, label, x0)
         if refusal:
             raise Refusal(Result.RESULT_OPERATION_FAILED, refusal)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from pathlib import Path
 
 import rclpy
 from rcl_interfaces.msg import SetParametersResult
@@ -24,7 +25,7 @@ from aerostat_ros import contract
 from aerostat_ros.energy.config import energy_config_from, value_refusal as energy_refusal
 from aerostat_ros.energy.params import NAMES as ENERGY_NAMES
 from aerostat_ros.model.errors import ModelFault
-from aerostat_ros.model.params import ParameterError
+from aerostat_ros.model.params import ParameterError, bounded
 from aerostat_ros.model.wind import WindConfig
 from aerostat_ros.nodes import cdr
 from aerostat_ros.nodes.diagnostics import add_values, raise_level
@@ -42,6 +43,7 @@ from aerostat_ros.param import by_name, config_from
 from aerostat_ros.parameters import sensors as sensor_params
 from aerostat_ros.parameters.sim import PARAMS, WIND as WIND_PARAMS
 from aerostat_ros.sensors.config import offset_frd
+from aerostat_ros.share import share_path
 from aerostat_ros.sensors.faults import FaultRejected, SensorFault
 from aerostat_ros.sim.engine import WindRejected
 from aerostat_ros.sim.fleet import VehicleSpec, model_label, parse_vehicles
@@ -81,6 +83,10 @@ class AerostatSimNode(CheckedParameters, Node):
         self.allocator_in_process, self.allocator_params_file = p["allocator_in_process"], p["allocator_params_file"]
         if self.allocator_params_file and not os.access(self.allocator_params_file, os.R_OK):
             raise ParameterError("allocator_params_file", f"{self.allocator_params_file!r} cannot be read")
+        self._model_folders = [share_path("config")] + [Path(f) for f in p["model_folders"]]
+        not_folders = [f for f in p["model_folders"] if not Path(f).is_dir()]
+        if not_folders:
+            raise ParameterError("model_folders", f"not folders: {bounded(', '.join(not_folders))}")
         for name in ("publish_rate_hz", "real_time_factor"):
             reason = self._refusal(name, p[name])
             if reason:
@@ -131,11 +137,10 @@ class AerostatSimNode(CheckedParameters, Node):
         """Every vehicle's odom frame: each is the world (one origin, ENU)."""
         return [v.world_frame for v in self.vehicles]
 
-    @staticmethod
-    def config_dir():
-        from aerostat_ros.share import share_path
-
-        return share_path("config")
+    def model_folders(self) -> list:
+        """The package's config/ and the model_folders parameter's (checked at start): where spawned models come
+        from."""
+        return self._model_folders
 
     def spawn_vehicle(self, name, namespace, params, label, initial_state) -> str:
         """A vehicle added to the running sim on its clock, its topics, services, frames and hosted allocator with

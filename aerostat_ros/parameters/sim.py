@@ -29,6 +29,9 @@ PARAMS = (
     STEPPING["controller_timeout_s"],
     Param("allow_quitting", True, "set_simulation_state QUITTING shuts the sim down (false: refused, for a sim on a "
           "graph that others reach; docs/security.md); set at start only", read_only=True),
+    Param("model_folders", [], "folders whose model files (*.yaml) spawn_entity and get_spawnables may use, "
+          "beside the package's config/; a file elsewhere is refused (docs/security.md); set at start only",
+          read_only=True),
     Param("max_request_age_s", 2.0, "arm and reset requests older than this (sent, then not served in time: the "
           "sender has given up on them) are refused", unit="s", low=0.1, high=60.0),
     Param("start_armed", False, "armed at start and after reset (disarmed: zero thrust)",

@@ -223,18 +223,25 @@ def tags_match(tags, wanted, mode: int) -> bool:
 
 
 # --- spawning -------------------------------------------------------------------------------------------------------
-def spawnables(config_dir: Path) -> list:
+def spawnables(folder: Path) -> list:
     """(uri, description) of what SpawnEntity takes: each preset, and each model file of the config folder."""
     out = [(f"{PRESET_SCHEME}{name}", (make.__doc__ or name).strip().splitlines()[0]) for name, make in PRESETS.items()]
-    for path in sorted(Path(config_dir).glob("*.yaml")):
+    for path in sorted(Path(folder).glob("*.yaml")):
         if not path.stem.startswith("aerostat_"):             # the nodes' parameter files are no models
             out.append((f"{FILE_SCHEME}{path.resolve()}", f"model parameters from {path.name}"))
     return out
 
 
-def spawn_model(uri: str, resource_string: str):
+def within_folders(path: Path, folders) -> bool:
+    """Whether ``path``, resolved (links followed, ``..`` taken), lies in one of ``folders`` (resolved too)."""
+    resolved = Path(path).resolve()
+    return any(resolved.is_relative_to(Path(folder).resolve()) for folder in folders)
+
+
+def spawn_model(uri: str, resource_string: str, model_folders=()):
     """(model parameters, label) of a spawn's resource: ``preset://NAME``, a model file (``file://PATH`` or a path,
-    .yaml), or, with no uri, the model's parameters as YAML text; Refusal otherwise."""
+    .yaml) in one of ``model_folders``, or, with no uri, the model's parameters as YAML text; Refusal otherwise.
+    A file outside the folders is refused before it is looked at: the answer says nothing of the host's files."""
     import yaml
 
     if uri:
@@ -247,6 +254,9 @@ def spawn_model(uri: str, resource_string: str):
         if "://" in path or not path.endswith((".yaml", ".yml")):
             raise Refusal(UNSUPPORTED_FORMAT, f"{uri!r}: a spawn takes {PRESET_SCHEME}NAME or a model file (.yaml); "
                                               f"formats: {', '.join(SPAWN_FORMATS)}")
+        if not within_folders(Path(path), model_folders):
+            raise Refusal(NOT_FOUND, f"{bounded(uri)!r}: a model file is spawned from the sim's model folders only "
+                                     "(config/ and the model_folders parameter; GetSpawnables lists them)")
         if not Path(path).is_file():
             raise Refusal(NOT_FOUND, f"model file {path!r} does not exist")
         try:
