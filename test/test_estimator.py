@@ -264,3 +264,46 @@ def test_without_the_stuck_check_the_frozen_fix_holds_the_estimate_back():
     est, error_m = stuck_gnss(EstimatorConfig(stuck_after=0))
     assert est.refused["stuck: the same gnss reading again"] == 0
     assert error_m > 5.0                                                     # the check above fails: it lags
+
+
+def forged_imu_run(consistent_reset_fixes):
+    """One forged IMU sample within the part's range (150 m/s^2 forward, 10 ms after a real one, as issue 38 item 3
+    sent) at 10 s: the estimate's velocity jumps while the GNSS goes on as before.  The estimator, and the largest
+    position error from 12 s on."""
+    from aerostat_ros.sensors.imu import ImuReading
+
+    frames = readings(30.0)
+    est = Estimator(config=EstimatorConfig(gnss_consistent_reset_fixes=consistent_reset_fixes))
+    errors = []
+    for truth, frame in frames:
+        for sensor, r in frame:
+            est.add(sensor, r)
+            if sensor == "imu" and abs(r.t_s - 10.0) < 1e-9:
+                est.add("imu", ImuReading(r.t_s + 0.01, np.array([150.0, 0.0, 0.0]), r.gyro_frd_radps))
+        x = est.estimate()
+        if x is not None and frames and x.t_s >= 12.0:
+            errors.append(float(np.linalg.norm(x.position_ned_m - truth)))
+    return est, max(errors)
+
+
+def test_an_imu_the_gnss_disagrees_with_is_overruled_within_a_second():
+    est, worst_m = forged_imu_run(3)
+    assert est.imu_disagreements >= 1 and est.position_resets == est.imu_disagreements
+    assert worst_m < 3.0, worst_m
+    assert not est.status().gnss_glitching and est.status().position_ok
+
+
+def test_without_the_consistency_reset_the_forged_sample_runs_the_estimate_away():
+    est, worst_m = forged_imu_run(0)
+    assert est.imu_disagreements == 0 and worst_m > 8.0, worst_m       # until the glitch reset, 10 s on
+
+
+def test_fixes_agree_when_their_step_is_their_velocity_and_not_after_a_jump():
+    from aerostat_ros.estimation.estimator import fixes_consistent
+
+    c = FilterConfig()
+    a = (10.0, np.zeros(3), np.array([1.0, 0.0, 0.0]), 0.05)
+    moved = (10.2, np.array([0.2, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]), 0.05)
+    jumped = (10.2, np.array([5.2, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]), 0.05)
+    assert fixes_consistent(a, moved, c) and not fixes_consistent(a, jumped, c)
+    assert not fixes_consistent(moved, a, c)                       # time going back is no step

@@ -27,6 +27,21 @@ from .feed import RANK, beyond_range, check_reading, feed
 from .params import PARAMS
 
 
+def fixes_consistent(earlier, later, config: FilterConfig) -> bool:
+    """Whether two fixes, each (t_s, position NED m, velocity NED m/s, velocity sigma m/s), agree with each other:
+    the step between them less their mean velocity times the time between (the trapezoid rule) within the gate on
+    each axis of its spread.  Its variance: both fixes' white noise, the change of the receiver's slow error over the
+    time (a Gauss-Markov process: 2 sigma^2 (1 - e^(-dt/tau))) and the velocities' noise over the time."""
+    (t0, p0, v0, sv0), (t1, p1, v1, sv1) = earlier, later
+    dt = t1 - t0
+    if not dt > 0.0:
+        return False
+    step_error = (np.asarray(p1, float) - p0) - 0.5 * (np.asarray(v0, float) + v1) * dt
+    slow = np.square(np.asarray(config.gnss_error_sigma_m, float)) * (1.0 - math.exp(-dt / config.gnss_error_time_s))
+    variance = 2.0 * config.gnss_white_sigma_m ** 2 + 2.0 * slow + 0.25 * (sv0 ** 2 + sv1 ** 2) * dt ** 2
+    return bool(np.all(np.square(step_error) <= config.gate * variance))
+
+
 @dataclass(frozen=True)
 @defaults_from(PARAMS)
 class EstimatorConfig:
@@ -37,6 +52,7 @@ class EstimatorConfig:
                                              # /clock lags the readings by up to a poll of the node's clock)
     gnss_timeout_s: float                    # no fix fused for this long: coasting (dead reckoning)
     gnss_glitch_reset_s: float               # fixes refused for this long: position and velocity reset to the fix
+    gnss_consistent_reset_fixes: int         # this many refused in a row, each step consistent: the IMU is wrong
     horizontal_sigma_limit_m: float          # beyond it the position is not good enough for position modes
     vertical_sigma_limit_m: float
     velocity_sigma_limit_mps: float
@@ -48,9 +64,9 @@ class EstimatorConfig:
 
     def __post_init__(self):
         for name, value in vars(self).items():
-            if name == "stuck_after":
-                if not (isinstance(value, int) and value >= 0):
-                    raise ValueError(f"stuck_after must be a whole number, 0 or more, got {value!r}")
+            if name in ("stuck_after", "gnss_consistent_reset_fixes"):
+                if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
+                    raise ValueError(f"{name} must be a whole number, 0 or more, got {value!r}")
             elif not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be finite and positive, got {value!r}")
 
@@ -129,6 +145,7 @@ class Estimator:
         self.late = 0
         self.resets = 0
         self.position_resets = 0
+        self.imu_disagreements = 0         # of those, the resets for an IMU the GNSS disagreed with
         self.imu_gaps = 0
         self._clear()
 
@@ -142,6 +159,8 @@ class Estimator:
         self.last_gnss_fused_s = None
         self.gnss_glitching = False
         self.glitch_since_s = None         # the first of the fixes refused in a row
+        self.last_fix = None               # (t, position, velocity, its sigma) of the last fix the filter judged
+        self.consistent_refusals = 0       # fixes refused since the last fused, each step consistent; -1: one was not
         self._last_values = {}             # sensor -> (its last reading's values, how often repeated)
         self._output = None                # (p, v, q, t_s) at the newest IMU sample
         self._R = np.empty((3, 3))
@@ -229,17 +248,29 @@ class Estimator:
             self._output = (p, v, q, self.newest_imu_s)
 
     def _gnss_outcome(self, t, reading, accepted):
-        """A fix fused or refused; refused for gnss_glitch_reset_s on end, the filter is reset to the fix."""
+        """A fix fused or refused.  Refused for gnss_glitch_reset_s on end (a GNSS that jumped), or refused
+        gnss_consistent_reset_fixes times in a row with every step since the last fused fix consistent (the GNSS
+        moves as its velocities say: it is the IMU-driven estimate that went astray), the filter is reset to the
+        fix."""
+        previous = self.last_fix
+        self.last_fix = (t, reading.position_ned_m, reading.velocity_ned_mps, reading.velocity_sigma_mps)
         self.gnss_glitching = not accepted
         if accepted:
-            self.last_gnss_fused_s, self.glitch_since_s = t, None
+            self.last_gnss_fused_s, self.glitch_since_s, self.consistent_refusals = t, None, 0
             return
+        consistent = previous is not None and fixes_consistent(previous, self.last_fix, self.nav.config)
+        self.consistent_refusals = self.consistent_refusals + 1 if consistent and self.consistent_refusals >= 0 else -1
+        n = self.config.gnss_consistent_reset_fixes
         if self.glitch_since_s is None:
             self.glitch_since_s = t
-        elif t - self.glitch_since_s >= self.config.gnss_glitch_reset_s:
-            self.nav.reset_to_fix(reading.position_ned_m, reading.velocity_ned_mps)
-            self.position_resets += 1
-            self.last_gnss_fused_s, self.glitch_since_s, self.gnss_glitching = t, None, False
+        if n and self.consistent_refusals >= n:
+            self.imu_disagreements += 1
+        elif t - self.glitch_since_s < self.config.gnss_glitch_reset_s:
+            return
+        self.nav.reset_to_fix(reading.position_ned_m, reading.velocity_ned_mps)
+        self.position_resets += 1
+        self.last_gnss_fused_s, self.glitch_since_s, self.gnss_glitching = t, None, False
+        self.consistent_refusals = 0
 
     def _predict_output(self):
         """The horizon's state through every IMU sample since: (p, v, q, t_s)."""
@@ -292,6 +323,7 @@ class Estimator:
         n = self.nav.counters
         out = {"predictions": n.predictions, "refused_readings": sum(self.refused.values()),
                "late_readings": self.late, "resets": self.resets, "position_resets": self.position_resets,
+               "imu_disagreements": self.imu_disagreements,
                "imu_gaps": self.imu_gaps, "filter_refused_inputs": n.refused_inputs}
         for kind in ("gnss", "baro", "heading"):
             out[f"{kind}_accepted"] = n.accepted.get(kind, 0)

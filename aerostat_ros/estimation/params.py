@@ -56,6 +56,10 @@ PARAMS = (
     Param("gnss_glitch_reset_s", 10.0, "fixes refused at the gate for this long: the position "
           "and velocity are reset to the fix (a jump the filter would otherwise refuse for ever)", unit="s",
           low=0.1, high=3600.0),
+    Param("gnss_consistent_reset_fixes", 3, "fixes refused at the gate in a row, each consistent with the one "
+          "before it (their step matches their velocities) since the last fix fused: the IMU, not the GNSS, is "
+          "wrong, and the position and velocity are reset to the fix at once (0: only gnss_glitch_reset_s)",
+          low=0, high=1000),
     Param("horizontal_sigma_limit_m", 5.0, "beyond this horizontal sigma the position is "
           "not good enough for position modes (the navigator's EKF failsafe)", unit="m", low=0.01, high=1e6),
     Param("vertical_sigma_limit_m", 5.0, "the same, vertically", unit="m",
@@ -68,5 +72,5 @@ PARAMS = (
 SENSOR_FIGURES = tuple(S[name] for name in ("gnss_white_sigma_m", "baro_drift_sigma_pa",
                                             "baro_drift_correlation_time_s"))
 
-RUNTIME = ("innovation_gate", "max_future_s", "gnss_timeout_s", "gnss_glitch_reset_s", "horizontal_sigma_limit_m",
-           "vertical_sigma_limit_m", "velocity_sigma_limit_mps")
+RUNTIME = ("innovation_gate", "max_future_s", "gnss_timeout_s", "gnss_glitch_reset_s", "gnss_consistent_reset_fixes",
+           "horizontal_sigma_limit_m", "vertical_sigma_limit_m", "velocity_sigma_limit_mps")
