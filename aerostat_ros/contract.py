@@ -16,6 +16,7 @@ import yaml
 from aerostat_ros.share import share_path
 
 DEFAULT_NAMESPACE = "/aerostat"     # the nodes' namespace unless remapped (-r __ns:=/other)
+MAX_MESSAGE_BYTES = 65_536          # a subscribed message's serialized size, unless its topic says max_bytes
 
 
 def resolve(name: str, namespace: str = DEFAULT_NAMESPACE) -> str:
@@ -43,6 +44,7 @@ class Topic:
     qos: dict = field(default_factory=dict)
     joints: tuple = ()
     fields: dict = field(default_factory=dict)
+    max_bytes: int = MAX_MESSAGE_BYTES      # a subscriber refuses a larger message before it is built
 
     @property
     def msg_class(self):
@@ -122,10 +124,12 @@ def load(node: str) -> Contract:
             other, key = v["ref"].split("/")
             base = load(other).topic(key)
             v = {**{f: getattr(base, f) for f in ("name", "type", "frame", "child_frame", "rate", "when", "qos",
-                                                   "joints", "fields")}, **{f: x for f, x in v.items() if f != "ref"}}
+                                                   "joints", "fields", "max_bytes")},
+                 **{f: x for f, x in v.items() if f != "ref"}}
         topics[k] = Topic(key=k, name=v["name"], type=v["type"], direction=v["direction"], frame=v.get("frame"),
                           child_frame=v.get("child_frame"), rate=v.get("rate"), when=v.get("when"),
-                          qos=v.get("qos", {}), joints=tuple(v.get("joints", ())), fields=v.get("fields", {}))
+                          qos=v.get("qos", {}), joints=tuple(v.get("joints", ())), fields=v.get("fields", {}),
+                          max_bytes=int(v.get("max_bytes", MAX_MESSAGE_BYTES)))
     services, actions = ({k: Service(key=k, name=v["name"], type=v["type"], meaning=v.get("meaning", ""))
                           for k, v in data.get(section, {}).items()} for section in ("services", "actions"))
     return Contract(node=data["node"], frames=data.get("frames", {}), topics=topics, services=services,

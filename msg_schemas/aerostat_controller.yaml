@@ -44,6 +44,7 @@ topics:
     direction: subscribe
     frame: odom
     qos: {reliability: reliable, depth: 1}
+    max_bytes: 262144     # 1000 poses of about 100 bytes each, with room for long frame ids
     fields:
       poses: {unit: m, meaning: "at most 1000 waypoints in odom (ENU), flown in order, each reached within acceptance_radius_m; then it holds at the last; the mode becomes path. The speed: poses stamped later than the path say when the vehicle is to be there, so the path's speed is its length (from where the vehicle is, through every waypoint) over the last pose's stamp less the path's; poses stamped as the path (or zero) fly at path_speed_mps"}
   wrench_request:

@@ -51,6 +51,14 @@ topics:
     qos: {reliability: reliable, depth: 100}
     fields:
       transforms: {unit: "m, quaternion", meaning: "odom -> child_frame_id (base_link_estimate), the estimate's pose, stamped as odom/estimate: beside the truth's odom -> base_link, not its parent (REP-105 gives a frame one parent)"}
+  status:
+    name: estimator/status
+    type: diagnostic_msgs/msg/DiagnosticStatus
+    direction: publish
+    rate: diagnostics_rate_hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      values: {meaning: "the 'aerostat_estimator' status of /diagnostics (flags, sigmas, test ratios, counts) on the estimator's own topic, which the bridge reads (docs/security.md)"}
   diagnostics:
     name: /diagnostics
     type: diagnostic_msgs/msg/DiagnosticArray

@@ -27,6 +27,12 @@ topics:
   sim_fault:
     ref: aerostat_sim/fault
     direction: subscribe
+  sensor_status:
+    ref: aerostat_sim/sensor_status
+    direction: subscribe
+  estimator_status:
+    ref: aerostat_estimator/status
+    direction: subscribe
   wind:
     ref: aerostat_sim/wind
     direction: subscribe
@@ -56,8 +62,9 @@ topics:
     type: diagnostic_msgs/msg/DiagnosticArray
     direction: subscribe
     qos: {reliability: reliable, depth: 10}
+    max_bytes: 4194304    # a sim of 64 vehicles says about 64 times what one says, every second
     fields:
-      status: {meaning: "of this vehicle: the sim's 'aerostat_sim/sensors' status (faults injected, GNSS satellites and DOPs) and the estimator's 'aerostat_estimator' (flags, sigmas, test ratios: EKF_STATUS_REPORT, ESTIMATOR_STATUS, the EKF failsafe)"}
+      status: {meaning: "of this vehicle: the sim's 'aerostat_sim' and the controller's 'aerostat_controller' (is the loop keeping up); the sensors' and the estimator's statuses come on their own topics (sensor_status, estimator_status), not from here"}
   wrench_request:
     ref: aerostat_allocator/wrench_request
     direction: publish

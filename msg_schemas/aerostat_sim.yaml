@@ -237,6 +237,14 @@ topics:
     fields:
       layout.dim: {meaning: "one dimension, its label the names of data's elements in order, comma-separated"}
       data: {unit: "W, W/m^2, deg, s", meaning: "solar_w (out of the tracker), hotel_w, thrusters_w, battery_w (> 0 charging), curtailed_w, unserved_w, available_w (what the thrusters may draw), thrust_scale (0..1), thrust_cap_n (the largest thrust all four may make at once within available_w: the allocator's cap), sun_elevation_deg, direct_w_m2, utc_s (Unix time)"}
+  sensor_status:
+    name: sensors/status
+    type: diagnostic_msgs/msg/DiagnosticStatus
+    direction: publish
+    rate: 1 Hz
+    qos: {reliability: reliable, depth: 10}
+    fields:
+      values: {meaning: "this vehicle's sensors: the 'aerostat_sim/sensors' status of /diagnostics (faults injected, GNSS satellites and DOPs), on the vehicle's own topic, which the bridge reads (docs/security.md)"}
   diagnostics:
     name: /diagnostics
     type: diagnostic_msgs/msg/DiagnosticArray

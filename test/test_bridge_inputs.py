@@ -152,52 +152,92 @@ BAD_STATUS = [{**GOOD_STATUS, "position_ok": "maybe"}, {**GOOD_STATUS, "horizont
 def estimator_status(values, vehicle="aerostat"):
     from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
-    msg = DiagnosticArray()
-    msg.status = [DiagnosticStatus(name="aerostat_estimator", hardware_id=vehicle,
-                                   values=[KeyValue(key=k, value=v) for k, v in values.items()])]
-    return msg
+    return DiagnosticStatus(name="aerostat_estimator", hardware_id=vehicle,
+                            values=[KeyValue(key=k, value=v) for k, v in values.items()])
 
 
 def test_on_the_estimate_bad_estimates_and_statuses_are_refused_and_counted(tmp_path):
     """A bridge flying on the estimate: odometry with no state is counted and not taken, a non-finite one refused;
     an estimator status with a bad value is refused and counted, and the ground station keeps the last good
-    EKF flags; another vehicle's status is not this one's."""
+    EKF flags.  Only the estimator's own topic counts: a status on /diagnostics is not read, one on
+    estimator/status from a second publisher is refused, and one that says aligned while every estimate holds no
+    state is refused (issue 38 item 6)."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from rclpy.node import Node
+
     (port,) = free_udp_ports(1)
     bridge = NodeProcess("aerostat_ros.nodes.mavlink_bridge_node", ["-p", f"endpoints:=['udpout:127.0.0.1:{port}']"],
                          tmp_path / "bridge.log")
     probe = Probe("bridge_estimate_probe")
+    estimator = Node("aerostat_estimator")           # this test plays the estimator, under its name
+    intruder = Node("intruder")
     gcs = GroundStation(port)
+
+    def bridge_values():
+        return diagnostic_values(probe, "aerostat_mavlink_bridge")
     try:
         probe.listen(DiagnosticArray, "/diagnostics")
-        est = probe.node.create_publisher(Odometry, TOPIC["odom_estimate"], 10)
+        est = estimator.create_publisher(Odometry, TOPIC["odom_estimate"], 10)
+        status = estimator.create_publisher(DiagnosticStatus, TOPIC["estimator_status"], 10)
         diag = probe.node.create_publisher(DiagnosticArray, "/diagnostics", 10)
         assert gcs.wait_heartbeat(30) is not None, bridge.output()
-        assert probe.wait_for(lambda: est.get_subscription_count() > 0 and diag.get_subscription_count() > 1, 20)
+        assert probe.wait_for(lambda: est.get_subscription_count() > 0 and status.get_subscription_count() > 0
+                              and diag.get_subscription_count() > 1, 20)
         no_state = odometry()
         no_state.pose.covariance[0] = -1.0
         for _ in range(3):
             est.publish(no_state)
         est.publish(odometry(vx=math.nan))
         est.publish(odometry())
-        diag.publish(estimator_status(GOOD_STATUS))
+        status.publish(estimator_status(GOOD_STATUS))
         ekf = gcs.wait("EKF_STATUS_REPORT", 10, lambda m: m.flags & mav.EKF_POS_HORIZ_ABS)
         assert ekf is not None, bridge.output()
         assert gcs.wait("GLOBAL_POSITION_INT", 5, lambda m: m.relative_alt == int(GOOD_UP_M * 1000)) is not None
         for values in BAD_STATUS:
-            diag.publish(estimator_status(values))
-        diag.publish(estimator_status({**GOOD_STATUS, "position_ok": "false"}, vehicle="someone_else"))
+            status.publish(estimator_status(values))
+        # a forged status on /diagnostics, the aggregation topic anyone publishes to: not read at all
+        diag.publish(DiagnosticArray(status=[estimator_status({**GOOD_STATUS, "position_ok": "false"})]))
 
         def counted():
-            v = diagnostic_values(probe, "aerostat_mavlink_bridge")
+            v = bridge_values()
             return (v.get("odometry_without_state") == "3" and v.get("rejected_odom_estimate") == "1"
-                    and v.get("rejected_sim_diagnostics") == str(len(BAD_STATUS)))
+                    and v.get("rejected_estimator_status") == str(len(BAD_STATUS)))
 
-        assert probe.wait_for(counted, 15), diagnostic_values(probe, "aerostat_mavlink_bridge")
+        assert probe.wait_for(counted, 15), bridge_values()
         gcs.drain()
         kept = gcs.wait("EKF_STATUS_REPORT", 5)
         assert kept.flags & mav.EKF_POS_HORIZ_ABS and kept.pos_horiz_variance == pytest.approx(0.3)
+        # a second publisher on the estimator's own topic: nothing on it is taken while it is there
+        forged = intruder.create_publisher(DiagnosticStatus, TOPIC["estimator_status"], 10)
+        assert probe.wait_for(lambda: forged.get_subscription_count() > 0, 20)
+        probe.spin_for(1.1)                               # past the log's throttle: the refusal below is logged
+        forged.publish(estimator_status({**GOOD_STATUS, "position_ok": "false"}))
+        assert probe.wait_for(lambda: bridge_values().get("rejected_estimator_status") == str(len(BAD_STATUS) + 1),
+                              15), bridge_values()
+        assert "publishers other than aerostat_estimator: /intruder" in bridge.output()
+        intruder.destroy_publisher(forged)
+        assert probe.wait_for(lambda: status.get_subscription_count() > 0 and not any(
+            i.node_name == "intruder" for i in probe.node.get_publishers_info_by_topic(TOPIC["estimator_status"])), 20)
+        # estimates with no state for over a second, then a status that says aligned: not the estimator's
+        for _ in range(8):
+            est.publish(no_state)
+            probe.spin_for(0.2)
+        probe.spin_for(0.5)                               # past the log's throttle
+        status.publish(estimator_status(GOOD_STATUS))
+        assert probe.wait_for(lambda: bridge_values().get("rejected_estimator_status") == str(len(BAD_STATUS) + 2),
+                              15), bridge_values()
+        assert "says aligned, but every estimate of the last 1 s held no state" in bridge.output()
+        # the failing case: with a state-bearing estimate beside it, the same status is taken
+        est.publish(odometry())
+        probe.spin_for(0.3)
+        status.publish(estimator_status(GOOD_STATUS))
+        gcs.drain()
+        assert gcs.wait("EKF_STATUS_REPORT", 10, lambda m: m.flags & mav.EKF_POS_HORIZ_ABS) is not None
+        assert bridge_values().get("rejected_estimator_status") == str(len(BAD_STATUS) + 2)
         assert bridge.alive() and "Traceback" not in bridge.output()
     finally:
         gcs.close()
+        intruder.destroy_node()
+        estimator.destroy_node()
         probe.destroy()
         bridge.stop()

@@ -125,6 +125,25 @@ def test_bad_setpoints_and_odometry_are_rejected_counted_and_the_last_good_kept(
     assert diag(probe)["mode"] == "position_hold" and node.alive()
 
 
+def test_a_path_too_large_for_its_topic_is_refused_unread_and_one_too_long_by_its_count(lone):
+    node, probe, pubs = lone
+    pubs["odom"].publish(odometry(20.0))        # a path starts from where the vehicle is
+    before = int(status_now(probe).get("setpoints_rejected", 0))
+    for count in (1001, 100_000):               # 80 kB, within the topic's 256 kB; 8 MB, beyond it
+        path = Path()
+        path.header.frame_id = "odom"
+        path.poses = [pose(float(k), 0.0) for k in range(count)]
+        pubs["path"].publish(path)
+        assert probe.wait_for(lambda: int(diag(probe).get("setpoints_rejected", 0)) >= before + 1, 20), diag(probe)
+        before += 1
+        probe.spin_for(1.1)                     # past the log's throttle, so that each refusal is in the log
+    log = node.output()
+    assert "a path has at most 1000 poses, got 1001" in log
+    # the failing case: built first, 100 000 poses would be refused by their count after seconds of building
+    assert "bytes serialized, more than the 262144 the topic takes" in log and "got 100000" not in log
+    assert diag(probe)["mode"] != "path" and node.alive()
+
+
 def test_a_path_again_with_its_stamp_is_a_resend_and_with_a_new_one_a_new_leg(lone):
     """The bridge resends its go-to and mission legs every second with their first stamp: the controller flies on
     (path_resends counted); the same waypoints with another stamp are a new path, flown from the start."""

@@ -61,7 +61,8 @@ def stack(ros, tmp_path_factory, request):
             "fault": probe.node.create_publisher(String, SIM.topic("fault").resolved, qos_of(SIM.topic("fault"))),
             "wind_input": probe.node.create_publisher(Vector3Stamped, SIM.topic("wind_input").resolved, 10),
             "wind": probe.node.create_publisher(Vector3Stamped, SIM.topic("wind").resolved, 10),
-            "diagnostics": probe.node.create_publisher(DiagnosticArray, "/diagnostics", 10)}
+            "diagnostics": probe.node.create_publisher(DiagnosticArray, "/diagnostics", 10),
+            "sensor_status": probe.node.create_publisher(DiagnosticStatus, SIM.topic("sensor_status").resolved, 10)}
     for key, cls in SENSOR_TYPES.items():
         pubs[key] = probe.node.create_publisher(cls, SIM.topic(key).resolved, 10)
         probe.listen(cls, SIM.topic(key).resolved)
@@ -139,10 +140,10 @@ def sensor_msgs(values, t):
 
 
 def sensor_status_msg(texts):
-    """A /diagnostics 'aerostat_sim/sensors' status for the bridge's vehicle, its values any text."""
+    """An 'aerostat_sim/sensors' status for the bridge's vehicle, its values any text."""
     keys = ("gnss_satellites", "gnss_hdop", "gnss_vdop", "gnss_fault", "imu_fault")
-    return DiagnosticArray(status=[DiagnosticStatus(name="aerostat_sim/sensors", hardware_id="aerostat",
-                                                    values=[KeyValue(key=k, value=v) for k, v in zip(keys, texts)])])
+    return DiagnosticStatus(name="aerostat_sim/sensors", hardware_id="aerostat",
+                            values=[KeyValue(key=k, value=v) for k, v in zip(keys, texts)])
 
 
 def odom_msg(values, t):
@@ -186,10 +187,11 @@ def test_every_input_surface_under_fuzz_leaves_every_node_alive(stack, wrench, c
     pubs["wind"].publish(vector_msg(wind[0], FUZZ_FRAME, wind[2]))   # to the bridge, as if from the sim
     for key, msg in sensor_msgs(*sensors).items():                     # to the bridge, as if from the sim
         pubs[key].publish(msg)
-    pubs["diagnostics"].publish(sensor_status_msg(sensor_status))
+    pubs["diagnostics"].publish(DiagnosticArray(status=[sensor_status_msg(sensor_status)]))   # not read for it
+    pubs["sensor_status"].publish(sensor_status_msg(sensor_status))   # a second publisher there: refused
     for msg in frames:
         stack["udp"].sendto(msg.pack(GCS_SENDER), ("127.0.0.1", stack["port"]))
-    probe.spin_for(0.1)         # each example sends 17 messages: the nodes take them before the next burst
+    probe.spin_for(0.1)         # each example sends 18 messages: the nodes take them before the next burst
     assert not all_alive(stack)
 
 

@@ -140,3 +140,27 @@ def test_a_bad_status_is_refused_counted_and_the_last_good_one_kept(key, value):
     assert v.counters.telemetry_rejected == 1
     assert v.estimator.position_ok and built(v, "EKF_STATUS_REPORT").flags & mav.EKF_POS_HORIZ_ABS
     assert all(math.isfinite(x) for x in (built(v, "EKF_STATUS_REPORT").pos_horiz_variance,))
+
+
+def test_a_status_the_estimates_contradict_is_refused():
+    """A status that says aligned while every estimate of the last second held no state is not the estimator's
+    (a forged one), nor one that says aligned while every estimate held a state; beside both kinds it is taken."""
+    from aerostat_ros.mavlink.estimator import ESTIMATE_WINDOW_S, EstimatorTelemetry
+
+    clock = Clock()
+    est = EstimatorTelemetry(clock, in_use=True)
+    est.take_status(GOOD)                               # no estimates yet: nothing to check it against
+    est.take_estimate(False)
+    clock.t += ESTIMATE_WINDOW_S / 2
+    with pytest.raises(TelemetryRejected, match="says aligned, but every estimate of the last 1 s held no state"):
+        est.take_status(GOOD)
+    est.take_status({**GOOD, "aligned": "false", "position_ok": "false"})
+    assert not est.status["aligned"]
+    est.take_estimate(True)                             # aligning: both kinds within the window, both statuses taken
+    est.take_status(GOOD)
+    assert est.status["aligned"]
+    clock.t += 2 * ESTIMATE_WINDOW_S
+    est.take_estimate(True)
+    with pytest.raises(TelemetryRejected, match="says not aligned, but every estimate of the last 1 s held a state"):
+        est.take_status({**GOOD, "aligned": "false"})
+    assert est.status["aligned"]                        # the last good one kept

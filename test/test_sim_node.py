@@ -175,6 +175,7 @@ def test_bad_commands_are_rejected_and_the_state_is_intact(probe, start_sim):
         dict(position=[0.0] * 4, effort=[1.0, 1.0, 1e6, 1.0]),                           # thrust out of range
         dict(position=[0.0, 4.0, 0.0, 0.0], effort=[1.0] * 4),                           # tilt out of range
         dict(position=[0.0] * 4, effort=[-1.0, 0.0, 0.0, 0.0]),                          # negative thrust
+        dict(names=JOINTS * 250_000, position=[0.0] * 4, effort=[1.0] * 4),              # 1 M names: 16 MB
     ]
     for b in bad:
         command(probe, **b)
@@ -186,6 +187,7 @@ def test_bad_commands_are_rejected_and_the_state_is_intact(probe, start_sim):
     assert state.effort[0] == 0.0 and state.position[1] == pytest.approx(-0.5, abs=1e-9)
     assert sim.alive()
     assert "thruster command rejected" in sim.output()
+    assert "command input refused: 16000100 bytes serialized" in sim.output()         # refused unread, not built
 
 
 def test_services_reset_pause_arm_and_clock(probe, start_sim):

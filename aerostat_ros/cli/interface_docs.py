@@ -26,10 +26,11 @@ def _rate(t) -> str:
 
 
 def topics_table(c: contract.Contract) -> str:
-    rows = ["| direction | name | type | frame | rate | QoS |", "|---|---|---|---|---|---|"]
+    rows = ["| direction | name | type | frame | rate | QoS | at most |", "|---|---|---|---|---|---|---|"]
     for t in c.topics.values():
         qos = ", ".join(f"{k} {v}" for k, v in t.qos.items())
-        rows.append(f"| {t.direction} | `{t.name}` | `{t.type}` | {t.frame or ''} | {_rate(t)} | {qos} |")
+        size = f"{t.max_bytes} B" if t.direction == "subscribe" else ""
+        rows.append(f"| {t.direction} | `{t.name}` | `{t.type}` | {t.frame or ''} | {_rate(t)} | {qos} | {size} |")
     return "\n".join(rows) + "\n"
 
 
@@ -57,7 +58,9 @@ def page() -> str:
            "Every node runs in the namespace `/aerostat` unless remapped (`-r __ns:=/other`); relative names resolve "
            "under it, a fleet's vehicles each under their own. Frames take the node's `frame_prefix`. Units are SI; "
            "the frames are ROS's (ENU, FLU): see [simulator.md](simulator.md) for time and frames, "
-           "[ground_stations.md](ground_stations.md) for MAVLink.",
+           "[ground_stations.md](ground_stations.md) for MAVLink. A subscribed message larger than its topic's "
+           "\"at most\" (its serialized size) is refused unread, counted and logged: rclpy would build all of it "
+           "first.",
            "",
            "Parameters: a value given at start (`-p`, a parameter file) out of its range or of another type stops the "
            "node with one line naming it; a name no parameter has is warned about, with the closest one (`did you "

@@ -19,6 +19,7 @@ SIGMA_KEYS = ("horizontal_sigma_m", "vertical_sigma_m", "velocity_sigma_mps", "a
 RATIO_KEYS = ("velocity_test_ratio", "horizontal_position_test_ratio", "vertical_position_test_ratio",
               "heading_test_ratio")
 MAX_SIGMA = 1.0e7
+ESTIMATE_WINDOW_S = 1.0         # a status is checked against the estimates of this long before it came
 
 
 def _bool(key, text) -> bool:
@@ -58,10 +59,25 @@ class EstimatorTelemetry:
         self.clock, self.in_use = clock, in_use
         self.status = None
         self.arrived = -math.inf
+        self.estimate_at = {True: -math.inf, False: -math.inf}   # the last estimate with a state, and without
+
+    def take_estimate(self, has_state: bool):
+        """An estimate arrived: with a state, or flagged as holding none (the estimator aligning)."""
+        self.estimate_at[bool(has_state)] = self.clock()
 
     def take_status(self, values: dict):
-        self.status = check_status(values)
-        self.arrived = self.clock()
+        """A status, checked, and checked against the estimates: one that says aligned while, for
+        ESTIMATE_WINDOW_S, every estimate held no state (or not aligned while every one held a state) is not the
+        estimator's; TelemetryRejected."""
+        status = check_status(values)
+        now = self.clock()
+        recent = {has: now - t <= ESTIMATE_WINDOW_S for has, t in self.estimate_at.items()}
+        if recent[not status["aligned"]] and not recent[status["aligned"]]:
+            held = "held no state" if status["aligned"] else "held a state"
+            raise TelemetryRejected(f"estimator status says {'' if status['aligned'] else 'not '}aligned, but "
+                                    f"every estimate of the last {ESTIMATE_WINDOW_S:g} s {held}")
+        self.status = status
+        self.arrived = now
 
     @property
     def fresh(self) -> bool:

@@ -55,7 +55,8 @@ class Intake:
         self._take_pose_into(self.truth, *pose)
 
     def take_estimator_status(self, values: dict):
-        """The estimator's status (its /diagnostics values); TelemetryRejected, counted, if one is bad."""
+        """The estimator's status (its estimator/status values); TelemetryRejected, counted, if one is bad or the
+        estimates it came with say otherwise."""
         self._take(self.estimator.take_status, values)
 
     def take_loop_status(self, node: str, values: dict):

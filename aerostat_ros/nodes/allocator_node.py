@@ -21,10 +21,10 @@ from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import WRENCH_SIZE
 from aerostat_ros.model.thrusters import THRUSTER_COUNT, wrench_from_thrusters
 from aerostat_ros.nodes.diagnostics import diagnostic_status
-from aerostat_ros.nodes.guard import ThrottledLog, guarded
+from aerostat_ros.nodes.guard import ThrottledLog
 from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_parameters, model_params_of
 from aerostat_ros.nodes.runner import run_node
-from aerostat_ros.nodes.topics import prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
+from aerostat_ros.nodes.topics import checked_subscription, prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
 from aerostat_ros.parameters.allocator import PARAMS
 
 
@@ -57,13 +57,9 @@ class AllocatorNode(CheckedParameters, Node):
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
         req = t["wrench_request"]
-        self.create_subscription(req.msg_class, req.name,
-                                 guarded(self._on_request, lambda _key, exc: self._reject(repr(exc)), "request"),
-                                 qos_of(req))
-        flow = t["power_flow"]
-        self.create_subscription(flow.msg_class, flow.name,
-                                 guarded(self._on_power_flow, lambda _key, exc: self._reject_flow(repr(exc)), "flow"),
-                                 qos_of(flow))
+        checked_subscription(self, req, self._on_request, lambda _key, exc: self._reject(repr(exc)), "request")
+        checked_subscription(self, t["power_flow"], self._on_power_flow,
+                             lambda _key, exc: self._reject_flow(repr(exc)), "flow")
         self.thrust_cap_n = math.inf            # the power budget's cap on every thrust (the sim's power/flow)
         self.flow_rejected = 0
         self.power_limited = False

@@ -29,10 +29,10 @@ from aerostat_ros.model.params import ParameterError
 from aerostat_ros.model.state import (EULER, LX, LX_DOT, LY, LY_DOT, POSITION, PSI, RATES, STATE_SIZE, VELOCITY,
                                       WRENCH_FORCE, WRENCH_MOMENT, WRENCH_SIZE)
 from aerostat_ros.nodes.diagnostics import diagnostic_status
-from aerostat_ros.nodes.guard import ThrottledLog, guarded
+from aerostat_ros.nodes.guard import ThrottledLog
 from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_parameters, model_params_of
 from aerostat_ros.nodes.runner import run_node
-from aerostat_ros.nodes.topics import prefixed, qos_of, seconds_of, vehicle_name
+from aerostat_ros.nodes.topics import checked_subscription, prefixed, qos_of, seconds_of, vehicle_name
 from aerostat_ros.parameters.controller import PARAMS
 
 STATE_SOURCES = {"estimate": "odom_estimate", "truth": "odom"}     # state_source -> the odometry topic's key
@@ -77,8 +77,7 @@ class ControllerNode(CheckedParameters, Node):
                              ("position_setpoint", self._on_position),
                              ("velocity_setpoint", self._on_velocity), ("path", self._on_path)):
             topic = t[key]
-            self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key),
-                                     qos_of(topic))
+            checked_subscription(self, topic, handler, self._refused, key)
         s = self.contract.services
         self.create_service(s["hold"].srv_class, s["hold"].name, self._on_hold)
         self.create_service(s["idle"].srv_class, s["idle"].name, self._on_idle)

@@ -26,10 +26,10 @@ from aerostat_ros.estimation.estimator import Estimator, EstimatorConfig
 from aerostat_ros.estimation.feed import FieldSample, GnssFix, ImuSample, PressureSample
 from aerostat_ros.model.params import ParameterError, bounded
 from aerostat_ros.nodes.diagnostics import diagnostic_status
-from aerostat_ros.nodes.guard import ThrottledLog, guarded
+from aerostat_ros.nodes.guard import ThrottledLog
 from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_parameters, model_params_of
 from aerostat_ros.nodes.runner import run_node
-from aerostat_ros.nodes.topics import prefixed, qos_of, seconds_of, stamp_of, vehicle_name
+from aerostat_ros.nodes.topics import checked_subscription, prefixed, qos_of, seconds_of, stamp_of, vehicle_name
 from aerostat_ros.param import config_from, replaced
 from aerostat_ros.parameters.estimator import PARAMS, RUNTIME
 
@@ -97,11 +97,12 @@ class EstimatorNode(CheckedParameters, Node):
                        if p["publish_tf"] else None)
         self.pub_diag = self.create_publisher(t["diagnostics"].msg_class, t["diagnostics"].name,
                                               qos_of(t["diagnostics"]))
+        self.pub_status = self.create_publisher(t["status"].msg_class, t["status"].name, qos_of(t["status"]))
         for key, handler in (("imu", self._on_imu), ("gnss_fix", self._on_fix), ("gnss_velocity", self._on_velocity),
                              ("baro_pressure", self._on_pressure), ("mag_field", self._on_field)):
             topic = t[key]
             checked = in_frame(prefixed(p["frame_prefix"], topic.frame), handler)
-            self.create_subscription(topic.msg_class, topic.name, guarded(checked, self._refused, key), qos_of(topic))
+            checked_subscription(self, topic, checked, self._refused, key)
         s = self.contract.services["reset"]
         self.create_service(s.srv_class, s.name, self._on_reset)
 
@@ -310,6 +311,7 @@ class EstimatorNode(CheckedParameters, Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [st]
         self.pub_diag.publish(msg)
+        self.pub_status.publish(st)          # the same, on the estimator's own topic: what the bridge trusts
 
 
 def main(args=None):

@@ -1,5 +1,6 @@
 """A node never dies of what comes to it: ``guarded`` turns a callback's exception into a counted, logged
-refusal, and ``ThrottledLog`` keeps a flood of them to one warning a period."""
+refusal, ``sized`` refuses a message too large for its topic before it is built, and ``ThrottledLog`` keeps a flood
+of refusals to one warning a period."""
 
 from __future__ import annotations
 
@@ -46,3 +47,23 @@ def guarded(handler, refused, key):
             refused(key, exc)
     callback.__name__ = getattr(handler, "__name__", "callback")
     return callback
+
+
+class MessageTooLarge(ValueError):
+    """A serialized message larger than its topic takes (contract.Topic.max_bytes)."""
+
+
+def sized(handler, msg_class, max_bytes: int):
+    """``handler`` of ``msg_class`` messages as a handler of their serialized bytes (a raw subscription's): bytes
+    within ``max_bytes`` are deserialized and handed on; more raise MessageTooLarge before any of the message is
+    built.  rclpy builds a whole message, every element of its sequences, before a callback can look at it: a
+    100 000-pose Path takes seconds; its length here takes nothing."""
+    from rclpy.serialization import deserialize_message
+
+    def take(data):
+        if len(data) > max_bytes:
+            raise MessageTooLarge(f"{len(data)} bytes serialized, more than the {max_bytes} the topic takes; "
+                                  "refused unread")
+        handler(deserialize_message(data, msg_class))
+    take.__name__ = getattr(handler, "__name__", "take")
+    return take

@@ -28,14 +28,14 @@ from aerostat_ros.mavlink.streams import STREAMS
 from aerostat_ros.mavlink.telemetry import TelemetryRejected
 from aerostat_ros.mavlink.battery import BatteryConfig
 from aerostat_ros.mavlink.vehicle import Actions, Vehicle, VehicleConfig
-from aerostat_ros.model.params import ParameterError
+from aerostat_ros.model.params import ParameterError, bounded
 from aerostat_ros.param import apply_changes, config_from
 from aerostat_ros.nodes.diagnostics import diagnostic_status
-from aerostat_ros.nodes.guard import ThrottledLog, guarded
+from aerostat_ros.nodes.guard import ThrottledLog, guarded, sized
 from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_with_model
 from aerostat_ros.nodes.runner import run_node
 from aerostat_ros.nodes.timing import Taps
-from aerostat_ros.nodes.topics import prefixed, qos_of, seconds_of, vehicle_name
+from aerostat_ros.nodes.topics import checked_subscription, prefixed, qos_of, seconds_of, vehicle_name
 from aerostat_ros.nodes.bridge_guidance import GuidanceSender
 from aerostat_ros.nodes.bridge_parameters import BridgeParameters
 from aerostat_ros.parameters.bridge import PARAMS, mavlink_table
@@ -43,8 +43,8 @@ from aerostat_ros.parameters.bridge import PARAMS, mavlink_table
 SIM_PARAM_REFRESH_S = 2.0
 REQUEST_TIMEOUT_S = 3.0   # an arm or reset request the sim has not answered by then is FAILED
 TRANSFER_WAIT_S = 0.004   # while a mission upload runs, a poll waits this long for the next item
-SIM_SENSOR_STATUS = "aerostat_sim/sensors"   # the sim's status of a vehicle's sensors (nodes/sim_sensors.py)
-ESTIMATOR_STATUS = "aerostat_estimator"      # the estimator's status of a vehicle (nodes/estimator_node.py)
+# the node each status topic must come from, and only from (a status from anyone else is refused)
+STATUS_SOURCES = {"sensor_status": "aerostat_sim", "estimator_status": "aerostat_estimator"}
 LOOP_STATUSES = {"aerostat_sim": "sim", "aerostat_controller": "controller"}   # is the loop keeping up
 TELEMETRY_DEPTH = 200     # messages each telemetry tap keeps between polls (a 100 ms stall at 20x is 100 frames)
 
@@ -163,13 +163,14 @@ class MavlinkBridgeNode(CheckedParameters, Node):
             topic = t[key_]
             qos = qos_of(topic)
             qos.depth = max(qos.depth, TELEMETRY_DEPTH)
-            self.telemetry.append((Taps.of(self).add(topic.msg_class, topic.name, qos),
-                                   guarded(handler, self._refused, key_)))
+            self.telemetry.append((Taps.of(self).add(topic.msg_class, topic.name, qos, raw=True),
+                                   guarded(sized(handler, topic.msg_class, topic.max_bytes), self._refused, key_)))
         for key_, handler in (("sim_armed", self._on_sim_armed), ("sim_fault", self._on_sim_fault),
-                              ("sim_diagnostics", self._on_sim_diagnostics)):
+                              ("sim_diagnostics", self._on_sim_diagnostics),
+                              ("sensor_status", self._on_sensor_status),
+                              ("estimator_status", self._on_estimator_status)):
             topic = t[key_]
-            self.create_subscription(topic.msg_class, topic.name, guarded(handler, self._refused, key_),
-                                     qos_of(topic))
+            checked_subscription(self, topic, handler, self._refused, key_)
 
         self._logged = {}
         self.datagrams = 0
@@ -216,9 +217,11 @@ class MavlinkBridgeNode(CheckedParameters, Node):
     def _on_odom(self, msg):
         """The pose the vehicle flies on (the estimate, or the truth with state_source truth); one flagged as
         holding no state (covariance[0] = -1: the estimator aligning) is counted and not taken."""
-        if self.vehicle.estimator.in_use and msg.pose.covariance[0] < 0.0:
-            self.without_state += 1
-            return
+        if self.vehicle.estimator.in_use:
+            self.vehicle.estimator.take_estimate(msg.pose.covariance[0] >= 0.0)
+            if msg.pose.covariance[0] < 0.0:
+                self.without_state += 1
+                return
         pose = self._pose_of(msg)
         self.vehicle.intake.take_pose(*pose)
         if not self.vehicle.estimator.in_use:
@@ -280,14 +283,30 @@ class MavlinkBridgeNode(CheckedParameters, Node):
                 self._refused("sim_diagnostics", exc)
 
     def _take_status(self, st):
-        """One status of this vehicle: its sensors', its estimator's, or the sim's and controller's pace."""
-        values = {kv.key: kv.value for kv in st.values}
-        if st.name == SIM_SENSOR_STATUS:
-            self.vehicle.intake.take_sensor("take_status", values)
-        elif st.name == ESTIMATOR_STATUS and self.vehicle.estimator.in_use:
-            self.vehicle.intake.take_estimator_status(values)
-        elif st.name in LOOP_STATUSES:
-            self.vehicle.intake.take_loop_status(LOOP_STATUSES[st.name], values)
+        """One status of this vehicle on /diagnostics: the sim's and the controller's pace.  The sensors' and the
+        estimator's, which decide modes and failsafes, come on their own topics only."""
+        if st.name in LOOP_STATUSES:
+            self.vehicle.intake.take_loop_status(LOOP_STATUSES[st.name], {kv.key: kv.value for kv in st.values})
+
+    def _from_its_source(self, key: str):
+        """TelemetryRejected unless every publisher of the status topic ``key`` is the node that owns it
+        (STATUS_SOURCES): /diagnostics is anyone's, and so, on an open graph, is any topic; a second publisher on
+        an owned one is someone else's."""
+        name = self.resolve_topic_name(self.contract.topics[key].name)
+        others = [f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in self.get_publishers_info_by_topic(name)
+                  if i.node_name != STATUS_SOURCES[key]]
+        if others:
+            raise TelemetryRejected(f"{name} has publishers other than {STATUS_SOURCES[key]}: "
+                                    f"{bounded(', '.join(others))}; no status on it is taken while they are there")
+
+    def _on_sensor_status(self, st):
+        self._from_its_source("sensor_status")
+        self.vehicle.intake.take_sensor("take_status", {kv.key: kv.value for kv in st.values})
+
+    def _on_estimator_status(self, st):
+        if self.vehicle.estimator.in_use:
+            self._from_its_source("estimator_status")
+            self.vehicle.intake.take_estimator_status({kv.key: kv.value for kv in st.values})
 
     def _on_sim_armed(self, msg):
         self.vehicle.arming.take_sim(msg.data)

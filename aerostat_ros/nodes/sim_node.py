@@ -435,7 +435,10 @@ class AerostatSimNode(CheckedParameters, Node):
             add_values(st, standard)
             if short:
                 raise_level(st, "warn", f"falling behind: real-time factor {achieved:.2f} of {wanted:g}")
-        msg.status += [v.sensor_outputs.diagnostic_status(v.name, v.engine.t_s) for v in self.vehicles]
+        sensors = [v.sensor_outputs.diagnostic_status(v.name, v.engine.t_s) for v in self.vehicles]
+        for v, st in zip(self.vehicles, sensors):
+            v.pubs["sensor_status"].publish(st)      # each vehicle's on its own topic: what its bridge trusts
+        msg.status += sensors
         msg.status += [v.power_outputs.diagnostic_status(v.name) for v in self.vehicles]
         self.pub_diag.publish(msg)
 

@@ -19,7 +19,7 @@ from aerostat_ros.model.wind import WindConfig, wind_ned_from_meteorological
 from aerostat_ros.nodes import cdr
 from aerostat_ros.nodes.diagnostics import diagnostic_status
 from aerostat_ros.nodes.guard import ThrottledLog
-from aerostat_ros.nodes.topics import prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
+from aerostat_ros.nodes.topics import checked_subscription, prefixed, qos_of, quiet_publisher, seconds_of, vehicle_name
 from aerostat_ros.nodes.sim_power import PowerOutputs
 from aerostat_ros.nodes.sim_sensors import SensorOutputs
 from aerostat_ros.energy.config import EnergyConfig
@@ -71,7 +71,7 @@ class VehicleHost(Protocol):
     def get_namespace(self) -> str: ...
     def get_parameter(self, name: str): ...
     def create_service(self, srv_type, name: str, callback): ...
-    def create_subscription(self, msg_type, topic: str, callback, qos): ...
+    def create_subscription(self, msg_type, topic: str, callback, qos, raw: bool = False): ...
     def destroy_publisher(self, publisher): ...
     def destroy_service(self, service): ...
     def destroy_subscription(self, subscription): ...
@@ -115,12 +115,12 @@ class VehicleSim:
             self.allocator = node.make_allocator(spec, self._on_command)
         else:
             cmd = t["thruster_command"]
-            self._subs.append(node.create_subscription(cmd.msg_class, self._name(cmd.name), self._on_command,
-                                                       qos_of(cmd)))
+            self._subs.append(checked_subscription(node, cmd, self._on_command, self._input_refused, "command",
+                                                   name=self._name(cmd.name)))
         wind_in = t["wind_input"]
         self.wind_frame = prefixed(spec.frame_prefix, wind_in.frame)
-        self._subs.append(node.create_subscription(wind_in.msg_class, self._name(wind_in.name), self._on_wind_input,
-                                                   qos_of(wind_in)))
+        self._subs.append(checked_subscription(node, wind_in, self._on_wind_input, self._input_refused, "wind",
+                                               name=self._name(wind_in.name)))
         s = self.contract.services
         self.reset_service = self._serve(s["reset"], self._on_reset)
         self.arm_service = self._serve(s["arm"], self._on_arm)
@@ -177,6 +177,16 @@ class VehicleSim:
                                               f"good one: {exc}")
         except Exception as exc:  # noqa: BLE001 - the node never dies from input it receives
             self.throttled.warning("command", f"{self.name}: thruster command could not be read: {exc!r}")
+
+    def _input_refused(self, key: str, exc: Exception):
+        """A thruster command or a wind input refused before it was read (nodes/guard.py ``sized``): counted where
+        the others are and logged."""
+        counters = self.engine.counters
+        if key == "command":
+            counters.commands_rejected += 1
+        else:
+            counters.wind_inputs_rejected += 1
+        self.throttled.warning(f"{key}_unread", f"{self.name}: {key} input refused: {exc}")
 
     def set_wind(self, values: dict):
         """The wind of the node's parameters (values: name -> value) for this vehicle; ValueError if it can't be."""

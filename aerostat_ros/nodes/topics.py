@@ -1,5 +1,6 @@
 """The contract's topics as a node sees them: QoS from msg_schemas/, publishers without rclpy's QoS-event
-handlers, frame ids with the vehicle's prefix, the vehicle's name, and stamps to and from seconds."""
+handlers, subscriptions that refuse a message too large for the topic unread, frame ids with the vehicle's prefix,
+the vehicle's name, and stamps to and from seconds."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from aerostat_ros import contract
 from aerostat_ros.nodes.cdr import stamp_parts
+from aerostat_ros.nodes.guard import guarded, sized
 
 def prefixed(prefix: str, frame):
     """A contract frame id with the vehicle's prefix (None and '' stay as they are)."""
@@ -27,6 +29,16 @@ def qos_of(topic: contract.Topic) -> QoSProfile:
                      else ReliabilityPolicy.RELIABLE),
         durability=(DurabilityPolicy.TRANSIENT_LOCAL if q.get("durability") == "transient_local"
                     else DurabilityPolicy.VOLATILE))
+
+
+def checked_subscription(node, topic: contract.Topic, handler, refused, key: str, qos=None, name=None):
+    """A subscription to a contract topic (under ``name``, the topic's own by default) whose messages reach
+    ``handler`` only within the topic's max_bytes (checked on the serialized bytes: a message too large is refused
+    unread, nodes/guard.py ``sized``) and whose handler never ends the node: a refusal or an error goes to
+    ``refused(key, exc)`` (``guarded``)."""
+    return node.create_subscription(topic.msg_class, name or topic.name,
+                                    guarded(sized(handler, topic.msg_class, topic.max_bytes), refused, key),
+                                    qos if qos is not None else qos_of(topic), raw=True)
 
 
 def quiet_publisher(node, msg_class, name: str, qos):
