@@ -364,3 +364,44 @@ def test_the_estimator_takes_any_readings_and_never_estimates_anything_non_finit
     s = est.status()
     assert all(math.isfinite(v) or math.isnan(v) for v in (s.horizontal_sigma_m, s.velocity_test_ratio))
     assert sum(est.refused.values()) >= before
+
+
+def _still_estimator_run(forged):
+    """An estimator on a still vehicle (IMU at 50 Hz, a fix every tenth sample, each reading a little noisy so none
+    is stuck): 10 s to settle, then each forged IMU sample (its slot: clean samples before it; its acceleration,
+    FRD) 10 ms after a real one, then 4 s clean.  The final estimate's position and velocity."""
+    from aerostat_ros.estimation.estimator import Estimator
+    from aerostat_ros.estimation.feed import GnssFix, ImuSample
+
+    est, k = Estimator(), 0
+
+    def clean(n):
+        nonlocal k
+        for _ in range(n):
+            t = 0.02 * k
+            est.add("imu", ImuSample(t, (1e-4 * math.sin(k), 0.0, -9.80665), (0.0, 0.0, 0.0)))
+            if k % 10 == 0:
+                wobble = 0.01 * np.array([math.sin(k), math.cos(k), math.sin(2 * k)])
+                est.add("gnss", GnssFix(t, tuple(np.array([0.0, 0.0, -3.0]) + wobble), (0.0, 0.0, 0.0), 1.6, 3.0,
+                                        0.05))
+            k += 1
+    clean(500)
+    for slot, accel in forged:
+        clean(slot)
+        est.add("imu", ImuSample(0.02 * (k - 1) + 0.01, accel, (0.0, 0.0, 0.0)))
+    clean(200)
+    x = est.estimate()
+    return x.position_ned_m.copy(), x.velocity_ned_mps.copy()
+
+
+IN_RANGE_ACCEL = st.tuples(*[st.floats(-157.0, 157.0)] * 3)          # the sim's IMU's 16 g, each axis
+
+
+@fuzz_settings(40)
+@given(st.lists(st.tuples(st.integers(0, 30), IN_RANGE_ACCEL), min_size=1, max_size=3))
+def test_forged_imu_samples_within_the_range_are_overruled_by_the_fixes(forged):
+    """Up to three forged samples, each within the part's range: 4 s later the estimate is where it would be
+    without them (the fixes overrule the IMU: docs/estimation.md §5)."""
+    clean_p, _ = _still_estimator_run([])
+    p, v = _still_estimator_run(forged)
+    assert np.linalg.norm(p - clean_p) < 0.5 and np.linalg.norm(v) < 0.1, (p, v)

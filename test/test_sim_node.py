@@ -442,13 +442,15 @@ def test_armed_and_fault_are_typed_latched_topics_a_late_subscriber_gets(probe, 
 
 
 def test_the_bridge_reads_the_sims_state_from_typed_topics_not_diagnostics():
-    """Armed, fault and every reading come on typed topics; /diagnostics only for the sensors' status (satellites,
-    dilutions, injected faults), which no typed message of the sim carries."""
+    """Armed, fault, every reading and the sensors' status (satellites, dilutions, injected faults) come on the
+    vehicle's own topics; /diagnostics only for the loop's pace, which decides no mode."""
     bridge = contract.load("aerostat_mavlink_bridge")
     subscribed = {key: t.resolved for key, t in bridge.topics.items() if t.direction == "subscribe"}
-    assert C.topic("armed").resolved in subscribed.values() and C.topic("fault").resolved in subscribed.values()
+    for key in ("armed", "fault", "sensor_status"):
+        assert C.topic(key).resolved in subscribed.values()
     assert [key for key, name in subscribed.items() if name == "/diagnostics"] == ["sim_diagnostics"]
-    assert "aerostat_sim/sensors" in bridge.topics["sim_diagnostics"].fields["status"]["meaning"]
+    meaning = bridge.topics["sim_diagnostics"].fields["status"]["meaning"]
+    assert "'aerostat_sim/sensors'" not in meaning and "keeping up" in meaning
 
 
 def compose(a, b):
