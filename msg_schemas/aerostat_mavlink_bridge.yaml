@@ -62,7 +62,7 @@ topics:
     type: diagnostic_msgs/msg/DiagnosticArray
     direction: subscribe
     qos: {reliability: reliable, depth: 10}
-    max_bytes: 4194304    # a sim of 64 vehicles says about 64 times what one says, every second
+    max_bytes: 1048576    # the sim's: 2.5 kB a vehicle (measured), so 160 kB for the 64 a sim takes
     fields:
       status: {meaning: "of this vehicle: the sim's 'aerostat_sim' and the controller's 'aerostat_controller' (is the loop keeping up); the sensors' and the estimator's statuses come on their own topics (sensor_status, estimator_status), not from here"}
   wrench_request:

@@ -251,6 +251,7 @@ topics:
     direction: publish
     rate: 1.0
     qos: {reliability: reliable, depth: 10}
+    max_bytes: 1048576    # what a reader takes: 2.5 kB a vehicle (measured), so 160 kB for the 64 a sim takes
     fields:
       status: {meaning: "per vehicle 'aerostat_sim': physics_rate_hz, step_overruns, command_stale, tension_margin_n, fault; 'aerostat_sim/sensors'; 'aerostat_sim/power': state of charge, the power flows, the thrust limit and the energy counters"}
   tf:

@@ -46,3 +46,21 @@ def test_names_resolve_in_the_default_namespace_and_move_with_it():
     assert odom.resolved == "/aerostat/odom"
     assert contract.resolve(odom.name, "/aerostat2") == "/aerostat2/odom"
     assert contract.resolve("/clock", "/aerostat2") == "/clock"
+
+
+def test_a_path_of_the_most_poses_the_controller_takes_fits_its_topics_size():
+    """max_bytes (the size a subscriber refuses unread) leaves room for what the topic's check allows: 1000 poses,
+    each with a 64-character frame id; 4000 do not fit (the failing case)."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    from rclpy.serialization import serialize_message
+
+    from aerostat_ros.control.controller import MAX_PATH_WAYPOINTS
+
+    topic = contract.load("aerostat_controller").topic("path")
+
+    def size(n):
+        pose = PoseStamped()
+        pose.header.frame_id = "x" * 64
+        return len(serialize_message(Path(poses=[pose] * n)))
+    assert size(MAX_PATH_WAYPOINTS) <= topic.max_bytes < size(4 * MAX_PATH_WAYPOINTS)

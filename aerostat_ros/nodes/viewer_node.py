@@ -25,7 +25,7 @@ from rclpy.node import Node
 from rclpy.serialization import serialize_message
 
 from aerostat_ros import contract, frames
-from aerostat_ros.nodes.guard import guarded
+from aerostat_ros.nodes.guard import ThrottledLog, guarded, sized
 from aerostat_ros.nodes.node_parameters import CheckedParameters, declare_with_model
 from aerostat_ros.nodes.runner import run_node
 from aerostat_ros.nodes.timing import Taps
@@ -87,8 +87,10 @@ class ViewerNode(CheckedParameters, Node):
             qos = qos_of(topic)
             qos.depth = max(qos.depth, TAP_DEPTH)
             take = self._take_tf if key in ("tf", "tf_static") else self._taker(key)
-            self.inputs[key] = (self.taps.add(topic.msg_class, topic.name, qos), guarded(take, self._refused, key))
+            self.inputs[key] = (self.taps.add(topic.msg_class, topic.name, qos, raw=True),
+                                guarded(sized(take, topic.msg_class, topic.max_bytes), self._refused, key))
         self.refused = 0
+        self.throttled = ThrottledLog(self.get_logger())
         self.server = None
         self.channels = {}
         if p["foxglove"]:
@@ -128,7 +130,7 @@ class ViewerNode(CheckedParameters, Node):
 
     def _refused(self, key, exc):
         self.refused += 1
-        self.get_logger().warning(f"{key} refused ({self.refused} so far): {exc}")
+        self.throttled.warning(key, f"{key} refused ({self.refused} so far): {exc}")
 
     def _log_time(self) -> int:
         body = self.state.get("tf_body")
