@@ -64,3 +64,13 @@ def direct_normal_w_m2(extraterrestrial, sin_elevation, pressure_pa, dip_rad):
     if not sun_visible(sin_elevation, dip_rad):
         return 0.0
     return transmittance(air_mass(sin_elevation, pressure_pa)) * extraterrestrial
+
+
+@njit(cache=True)
+def sky_light(solar_constant_w_m2, distance_au, sin_elevation, pressure_pa, dip_rad, ground_albedo):
+    """(direct normal, diffuse, albedo) W/m^2 at a point in the air: the functions above in their order, with the
+    transmittance of the direct beam's own air mass for the diffuse sky and the albedo."""
+    i0 = extraterrestrial_w_m2(solar_constant_w_m2, distance_au)
+    direct = direct_normal_w_m2(i0, sin_elevation, pressure_pa, dip_rad)
+    tau = direct / i0 if i0 > 0.0 else 0.0
+    return direct, diffuse_w_m2(i0, sin_elevation, tau), albedo_w_m2(i0, sin_elevation, tau, ground_albedo)

@@ -31,7 +31,7 @@ from aerostat_ros.model.kernel import rotation
 from .array import array_incident_w, array_power_w, cell_temperature_c, hull_array
 from .battery import BC_CAPACITY_AH, BS_CHARGE_AH, Battery, battery_step, max_discharge_w
 from .config import EnergyConfig
-from .irradiance import albedo_w_m2, diffuse_w_m2, direct_normal_w_m2, extraterrestrial_w_m2, sun_visible
+from .irradiance import sky_light, sun_visible
 from .propulsion import axial_inflow_into, thrust_scale_for_power, thrusters_power_w
 from .sun import horizon_dip_rad, sun_at, sun_table
 
@@ -227,11 +227,8 @@ def power_step(figures, direct_response, array_area_m2, normal_sum_frd, constant
     up_frd[0], up_frd[1], up_frd[2] = -r20, -r21, -r22                                         # R^T (0, 0, -1)
     sin_el = sun_enu[2]
     visible = sun_visible(sin_el, dip_rad)
-    i0 = extraterrestrial_w_m2(figures[F_SOLAR_CONSTANT_W_M2], distance_au)
-    direct = direct_normal_w_m2(i0, sin_el, pressure_pa, dip_rad)
-    tau = direct / i0 if i0 > 0.0 else 0.0
-    diffuse = diffuse_w_m2(i0, sin_el, tau)
-    albedo = albedo_w_m2(i0, sin_el, tau, figures[F_GROUND_ALBEDO])
+    direct, diffuse, albedo = sky_light(figures[F_SOLAR_CONSTANT_W_M2], distance_au, sin_el, pressure_pa, dip_rad,
+                                        figures[F_GROUND_ALBEDO])
     incident = array_incident_w(direct_response, array_area_m2, normal_sum_frd, sun_frd, up_frd, direct, diffuse,
                                 albedo)
     cell_c = cell_temperature_c(temperature_k - KELVIN_AT_0_C, incident / array_area_m2 if array_area_m2 > 0 else 0.0,
