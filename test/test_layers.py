@@ -13,7 +13,7 @@ ROS = ("rclpy", "rcl_interfaces", "builtin_interfaces", "std_msgs", "std_srvs", 
        "sensor_msgs", "diagnostic_msgs", "rosgraph_msgs", "visualization_msgs", "ament_index_python", "rosidl",
        "tf2_msgs", "simulation_interfaces")
 MAVLINK = ("pymavlink",)
-CORE = ("model", "control", "sim", "sensors", "energy", "estimation", "gym")    # ROS-free and MAVLink-free
+CORE = ("model", "control", "sim", "sensors", "energy", "gas", "estimation", "gym")    # ROS-free and MAVLink-free
 # rclpy below its public API: only in this module
 RCLPY_INTERNALS = ("_take_service", "_time_source", "take_message")     # and any import of rclpy.impl
 INTERNALS_MODULE = "aerostat_ros/nodes/rclpy_internals.py"
@@ -87,6 +87,9 @@ def _violations(root: Path) -> list:
             if here == "energy" and there in ("control", "sim", "mavlink", "nodes", "contract", "parameters"):
                 out.append(f"{where} (energy/ reads the model alone: no control/, sim/, mavlink/, nodes/, contract "
                            "or parameters)")
+            if here == "gas" and there in ("control", "sim", "mavlink", "nodes", "contract", "parameters"):
+                out.append(f"{where} (gas/ reads the model and the sun alone: no control/, sim/, mavlink/, "
+                           "nodes/, contract or parameters)")
             if here == "estimation" and there in ("control", "sim", "mavlink", "nodes", "contract", "parameters"):
                 out.append(f"{where} (estimation/ is a library: no control/, sim/, mavlink/, nodes/, contract or "
                            "parameters)")
@@ -150,6 +153,8 @@ def write(root, files: dict):
     ({"sensors/a.py": "from aerostat_ros.parameters.sensors import PARAMS\n"}, "sensors/ reads the model alone"),
     ({"energy/a.py": "from aerostat_ros.sim.engine import SimEngine\n"}, "energy/ reads the model alone"),
     ({"energy/b.py": "import rclpy\n"}, "energy/ knows nothing of ROS"),
+    ({"gas/a.py": "from aerostat_ros.sim.engine import SimEngine\n"}, "gas/ reads the model"),
+    ({"gas/b.py": "from rclpy.node import Node\n"}, "gas/ knows nothing of ROS"),
     ({"parameters/common.py": "from aerostat_ros.model.params import preset\n"}, "stand on nothing"),
     ({"nodes/a_node.py": "from aerostat_ros.nodes.b_node import B\n"}, "a node module does not import another"),
     ({"nodes/a_node.py": "from .b_node import B\n"}, "a node module does not import another"),
