@@ -157,3 +157,22 @@ def test_the_readmes_parameter_count_is_the_mavlink_tables():
 
     said = re.findall(r"Received (\d+) parameters", README)
     assert said and all(int(n) == len(mavlink_table()) for n in said), (said, len(mavlink_table()))
+
+
+def test_what_the_readmes_steps_write_in_the_clone_is_ignored():
+    """MAVProxy (the README's ground station) writes mav.tlog, mav.tlog.raw and mav.parm where it runs; git ignores
+    them.  The failing case: a file of the package is not ignored."""
+    import subprocess
+
+    def ignored(name):
+        return subprocess.run(["git", "check-ignore", "-q", name], cwd=ROOT).returncode == 0
+    assert all(ignored(name) for name in ("mav.tlog", "mav.tlog.raw", "mav.parm"))
+    assert not ignored("README.md")
+
+
+def test_the_readme_says_how_long_the_first_call_takes():
+    """A first `make run` spends minutes setting up before its banner (issue 39): the README says so, and what
+    the time goes to, beside the two commands."""
+    section = (ROOT / "README.md").read_text().split("## Two commands", 1)[1].split("\n## ", 1)[0]
+    assert re.search(r"first call takes about\s+\w+\s+minutes", section)
+    assert "interface packages" in section and "numba kernels" in section
