@@ -368,7 +368,8 @@ def test_garbage_leaves_the_bridge_streaming(stack):
     assert delta("wrong_target") >= n // 4 + 1 - dropped      # every valid frame for vehicle 9 counted
     assert delta("malformed") >= n // 4 - dropped             # and at least one bad part per noise datagram
     log = stack["procs"][2].output()
-    assert "malformed MAVLink data" in log and "messages for another system" in log     # logged, throttled
+    assert "malformed MAVLink data" in log                                               # logged, throttled
+    assert "another system" not in log           # traffic for another vehicle is counted, not warned of (issue 39)
     assert log.count("malformed MAVLink data") < 20
     assert ("dropped by the kernel" in log) == (dropped > 0)
     assert gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION).result == 0

@@ -437,3 +437,27 @@ def test_a_model_folder_that_is_no_folder_stops_the_sim_with_its_name(tmp_path):
     finally:
         sim.stop()
     assert "cannot start: parameter 'model_folders': not folders: " + str(tmp_path / "none") in sim.output()
+
+
+def test_the_docs_scenario_runs_and_leaves_the_sim_playing_as_it_found_it(tmp_path):
+    """docs/simulation_interfaces.md's snippet, run as a user runs it (its own process), against a playing sim of
+    its own namespace: it spawns, steps and reads b2, and the sim plays again after (issue 39: it was left paused,
+    every vehicle held)."""
+    import subprocess
+    import sys
+
+    text = (ROOT / "docs" / "simulation_interfaces.md").read_text()
+    code = text.split("```python\n", 1)[1].split("```", 1)[0].replace("/aerostat/", "/docs_scenario/")
+    proc = NodeProcess("aerostat_ros.nodes.sim_node", ["-r", "__ns:=/docs_scenario"], tmp_path / "sim.log")
+    probe = Probe("docs_scenario_probe")
+    try:
+        probe.client(class_of("get_simulation_state"), srv_name("get_simulation_state", "/docs_scenario"), timeout=60)
+        run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, run.stderr[-2000:]
+        assert "position=geometry_msgs.msg.Point(x=100.0" in run.stdout
+        s = {"probe": probe}
+        state = call(s, "get_simulation_state", ns="/docs_scenario").state.state
+        assert state == S.STATE_PLAYING, state
+    finally:
+        probe.destroy()
+        proc.stop()

@@ -352,9 +352,10 @@ class MavlinkBridgeNode(CheckedParameters, Node):
 
     def _log_refusals(self):
         """A throttled warning for each kind of input the vehicle refused since the last one (counts in
-        /diagnostics)."""
+        /diagnostics).  Messages for another system are counted, not warned of: on a link that several vehicles
+        share, a ground station's commands to the others are normal traffic."""
         c = dict(vars(self.vehicle.counters), datagrams_dropped_by_kernel=self.links.kernel_drops)
-        for key, what in (("malformed", "malformed MAVLink data"), ("wrong_target", "messages for another system"),
+        for key, what in (("malformed", "malformed MAVLink data"),
                           ("unsigned_refused", "unsigned messages refused (signing is on)"),
                           ("param_sets_rejected", "parameter sets refused"),
                           ("mode_changes_denied", "mode changes denied"),
