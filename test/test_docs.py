@@ -176,3 +176,30 @@ def test_the_readme_says_how_long_the_first_call_takes():
     section = (ROOT / "README.md").read_text().split("## Two commands", 1)[1].split("\n## ", 1)[0]
     assert re.search(r"first call takes about\s+\w+\s+minutes", section)
     assert "interface packages" in section and "numba kernels" in section
+
+
+VENV_COMMANDS = ("pip", "pip3", "python", "python3", "mavproxy.py")
+
+
+def bare_commands(text: str) -> list:
+    """The lines of a document's shell blocks that run this package's commands, pip or python as if a venv were
+    activated (the README's convention is .venv/bin/...); a leading VAR=value is skipped."""
+    out = []
+    for m in re.finditer(r"```(\w*)\n(.*?)```", text, re.S):
+        if m.group(1) not in ("", "sh", "bash", "shell", "console"):
+            continue
+        for line in m.group(2).splitlines():
+            words = [w for w in line.split() if not re.fullmatch(r"[A-Z_]+=\S*", w)] or [""]
+            first = words[0].rstrip("\\")
+            if first in VENV_COMMANDS or (first.startswith("aerostat") and not first.endswith("/")):
+                out.append(line.strip())
+    return out
+
+
+def test_every_command_in_the_docs_runs_from_the_venv_without_activating_it():
+    """One convention throughout (issue 39): .venv/bin/<command>, as the README writes it; the machine's own pip
+    and python are others.  The failing case: a bare command is caught."""
+    found = {doc.name: bare_commands(doc.read_text()) for doc in documents()}
+    assert not any(found.values()), {k: v for k, v in found.items() if v}
+    assert bare_commands("```sh\npip install .[rl]\nPYTHONPATH=x aerostat-study rl-eval\n.venv/bin/python x\n```\n") \
+        == ["pip install .[rl]", "PYTHONPATH=x aerostat-study rl-eval"]
