@@ -13,7 +13,7 @@ from aerostat_ros.control.design import (N_AUG, closed_loop_matrix, design, max_
 from aerostat_ros.control.params import TABLE, ControllerParams
 from aerostat_ros.model.dynamics import Model
 from aerostat_ros.model.params import preset
-from aerostat_ros.model.state import STATE_SIZE, WRENCH_SIZE, X_N, Y_E
+from aerostat_ros.model.state import STATE_SIZE, VELOCITY, WRENCH_SIZE, X_N, Y_E
 from aerostat_ros.model.wind import WindConfig
 from aerostat_ros.studies.closed_loop import closed_loop_point
 
@@ -73,7 +73,7 @@ def test_a_square_path_reaches_every_waypoint_then_holds(schedule):
     square = ((200.0, 0.0, 0.0), (200.0, 200.0, 0.0), (0.0, 200.0, 0.0), (0.0, 0.0, 0.0))
     c = StationKeepingController(schedule)
     c.set_path(PathSetpoint(square, 1.5), np.zeros(STATE_SIZE))
-    f = fly(PARAMS, c, 700.0)
+    f = fly(PARAMS, c, 900.0)                      # 800 m at 1.5 m/s, slowing for each corner
     reached = {o.path_index for o in f.outputs}
     assert {0, 1, 2, 3} <= reached and c.mode == Mode.POSITION_HOLD
     corners = [(0.0, 0.0)] + [s[:2] for s in square]
@@ -87,7 +87,7 @@ def test_a_square_path_reaches_every_waypoint_then_holds(schedule):
         return best
 
     xt = np.array([cross_track(p) for p in f.states[:, [X_N, Y_E]]])
-    assert np.percentile(xt, 95) < 2.0 and xt.max() < 3.0          # measured 0.96 and 1.7 m
+    assert np.percentile(xt, 95) < 2.0 and xt.max() < 3.0          # measured 0.59 and 2.6 m
 
 
 @pytest.mark.slow
@@ -207,3 +207,18 @@ def test_a_path_is_bounded_in_length_and_its_waypoints_converted_once(schedule):
     for k in range(5):
         c.update(0.1 * k, x)
     assert c.path_waypoints is converted and c.mode == Mode.PATH
+
+
+@pytest.mark.parametrize("speed_mps", [1.0, 1.5])
+def test_a_go_to_flies_at_its_speed_not_at_the_controllers_maximum(schedule, speed_mps):
+    """A single waypoint 200 m away, diagonal, at a speed below max_speed_mps (2 m/s): once up to speed, the ground
+    speed stays within 10 % of the one asked, not at the maximum as the carrot's catch-up flew it (issue 39: 1.96
+    m/s for 1.5)."""
+    c = StationKeepingController(schedule)
+    c.set_path(PathSetpoint(((140.0, 140.0, 0.0),), speed_mps), np.zeros(STATE_SIZE))
+    f = fly(PARAMS, c, 150.0)
+    ground = np.hypot(f.states[:, VELOCITY][:, 0], f.states[:, VELOCITY][:, 1])
+    up_to_speed = f.t[np.argmax(ground > 0.9 * speed_mps)]
+    cruise = ground[(f.t >= up_to_speed) & (np.hypot(f.states[:, X_N], f.states[:, Y_E]) < 150.0)]
+    assert len(cruise) > 500
+    assert 0.9 * speed_mps < cruise.min() and cruise.max() < 1.1 * speed_mps, (cruise.min(), cruise.max())

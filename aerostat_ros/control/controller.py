@@ -172,6 +172,7 @@ class StationKeepingController:
         self.last_unclipped = np.zeros(WRENCH_SIZE)    # as computed
         self.path_index = -1
         self.carrot = None
+        self.path_speed_mps = self.params.max_speed_mps    # the carrot's speed on the current leg
         self.hold_heading = None
 
     # --- setpoints -------------------------------------------------------------------------------------------
@@ -272,8 +273,10 @@ class StationKeepingController:
             v = np.asarray(self.setpoint.velocity_ned_mps, dtype=float)
             return self._limit(v), float(np.clip(self.setpoint.yaw_rate_radps, -p.max_yaw_rate_radps,
                                                  p.max_yaw_rate_radps)), 0.0
+        cap = p.max_speed_mps
         if self.mode == Mode.PATH:
             target, feed, heading = self._path_target(pos, dt)
+            cap = min(cap, self.path_speed_mps)     # a path flies at its speed: catching up on the carrot too
         else:
             target, feed, heading = np.asarray(self.setpoint.position_ned_m, dtype=float), np.zeros(3), \
                 self.hold_heading
@@ -281,17 +284,19 @@ class StationKeepingController:
         horiz = math.hypot(err[0], err[1])
         if horiz > p.leash_m:                      # the target on a leash
             err[:2] *= p.leash_m / horiz
-        v = self._limit(feed + p.position_gain_per_s * err)
+        v = self._limit(feed + p.position_gain_per_s * err, cap)
         yaw_rate = float(np.clip(p.heading_gain_per_s * wrap_pi(heading - x[PSI]), -p.max_yaw_rate_radps,
                                  p.max_yaw_rate_radps))
         return v, yaw_rate, horiz
 
-    def _limit(self, v):
+    def _limit(self, v, horizontal_mps=None):
+        """v within the horizontal speed (max_speed_mps unless less is given) and the climb rate."""
         p = self.params
+        cap = p.max_speed_mps if horizontal_mps is None else horizontal_mps
         out = np.asarray(v, dtype=float).copy()
         h = math.hypot(out[0], out[1])
-        if h > p.max_speed_mps:
-            out[:2] *= p.max_speed_mps / h
+        if h > cap:
+            out[:2] *= cap / h
         out[2] = min(max(out[2], -p.max_climb_mps), p.max_climb_mps)
         return out
 
@@ -308,6 +313,7 @@ class StationKeepingController:
         if self.path_index >= len(wps):            # the last one reached: hold there
             last = wps[-1]
             self.set_position(PositionSetpoint(tuple(last), self.hold_heading), None)
+            self.path_speed_mps = p.max_speed_mps
             return last, np.zeros(3), self.hold_heading
         start = self.path_start if self.path_index == 0 else wps[self.path_index - 1]
         end = wps[self.path_index]
@@ -320,6 +326,7 @@ class StationKeepingController:
         vehicle_along = float(np.dot(pos - start, direction))
         # slower towards the waypoint, so the turn there (or the stop at the last) is flown: v <= sqrt(2 a d)
         speed = min(speed, math.sqrt(2.0 * p.path_accel_mps2 * max(length - along, 0.0)) + FLOW_FRAME_MIN_SPEED_MPS)
+        self.path_speed_mps = speed
         along = min(along + speed * dt, vehicle_along + p.leash_m, length)
         self.carrot = start + along * direction
         heading = math.atan2(direction[1], direction[0]) if length > 1e-9 else (self.hold_heading or 0.0)
