@@ -101,7 +101,7 @@ def test_every_sim_topic_is_recorded_with_its_count_in_order_and_equal_to_what_w
     assert profile == "ros2"
     frames = CALLS                                           # a lock-step call publishes its last frame
     for key, t in SIM.topics.items():
-        if t.direction != "publish" or key in ("armed", "fault", "diagnostics"):
+        if t.direction != "publish" or key in ("armed", "fault", "diagnostics", "sensor_status"):   # wall clock
             continue
         name = t.resolved
         assert name in messages, (name, sorted(messages))
@@ -238,14 +238,17 @@ def test_a_full_disk_is_reported_counted_and_the_recorder_ends_cleanly(ros, tmp_
         probe.listen(DiagnosticArray, "/diagnostics", 100)
         odom = SIM.topic("odom").resolved
         assert probe.wait_for(lambda: probe.node.count_subscribers(odom) >= 1, 30), recorder.output()
-        for _ in range(40):                     # a few MB of messages: the writer's chunks reach the disk
-            probe.call(Trigger, SIM.service("step").resolved, Trigger.Request())
-            probe.spin_for(0.05)
-
         def refused():
             values = diagnostic_values(probe, "aerostat_recorder")
             return values and "No space left" in values.get("write_error", "") and int(values["not_written"]) > 0
 
+        # step until the writer's first chunk has met the full disk: a few MB, once the recorder has matched the
+        # sim's topics (on a loaded machine discovery takes longer, so the count of steps is not fixed)
+        for _ in range(400):
+            probe.call(Trigger, SIM.service("step").resolved, Trigger.Request())
+            probe.spin_for(0.05)
+            if refused():
+                break
         assert probe.wait_for(refused, 30), recorder.output()
         recorder.proc.send_signal(signal.SIGINT)
         recorder.proc.wait(timeout=20)
