@@ -164,3 +164,40 @@ def test_a_status_the_estimates_contradict_is_refused():
     with pytest.raises(TelemetryRejected, match="says not aligned, but every estimate of the last 1 s held a state"):
         est.take_status({**GOOD, "aligned": "false"})
     assert est.status["aligned"]                        # the last good one kept
+
+
+def statustexts(messages):
+    return [(m.severity, m.text) for m in messages if m.get_type() == "STATUSTEXT"]
+
+
+def test_the_ground_station_is_told_when_the_gnss_is_lost_and_when_it_is_back():
+    """As ArduPilot's EKF3 tells it ("stopped aiding", "is using GPS"): once each way, a warning and a notice;
+    a status that does not change says nothing (the failing case)."""
+    from aerostat_ros.mavlink.monitors import GNSS_BACK, GNSS_LOST
+
+    v, clock = flying(fs_ekf_action=0)
+    assert not any(GNSS_LOST in t for _, t in statustexts(v.due()))
+    v.intake.take_estimator_status({**GOOD, "gnss_fresh": "false"})
+    out = v.due()
+    assert GNSS_LOST in texts(out)                             # in two chunks: it is longer than 50 characters
+    assert {s for s, t in statustexts(out) if t.startswith("EKF IMU0")} == {mav.MAV_SEVERITY_WARNING}
+    v.intake.take_estimator_status({**GOOD, "gnss_fresh": "false"})
+    assert not any(t.startswith("EKF IMU0") for _, t in statustexts(v.due()))      # no news: nothing said
+    v.intake.take_estimator_status(GOOD)
+    assert (mav.MAV_SEVERITY_INFO, GNSS_BACK) in statustexts(v.due())
+
+
+def test_a_failsafe_ended_by_disarming_says_the_estimate_is_still_bad():
+    """The EKF failsafe's LAND disarms the vehicle: the failsafe ends, but the message says the vehicle is
+    disarmed and the estimate still not good enough, as a warning; "cleared" is for an estimate good again."""
+    v, clock = flying()
+    command(v, mav.MAV_CMD_DO_SET_MODE, 1, NUMBER_OF_NAV[NavMode.LOITER])
+    v.intake.take_estimator_status(COASTING)
+    v.due()
+    v.telemetry.armed = False                                 # LAND stopped the thrust and disarmed
+    out = v.due()
+    over = [t for t in texts(out) if t.startswith("EKF failsafe")]
+    assert len(over) == 1 and over[0].startswith("EKF failsafe over: disarmed in LAND; the position estimate is "
+                                                  "still not good enough"), over
+    assert {s for s, t in statustexts(out) if t.startswith("EKF failsafe")} == {mav.MAV_SEVERITY_WARNING}
+    assert not v.nav.ekf_failsafe and "cleared" not in over[0]

@@ -61,9 +61,14 @@ class Failsafes:
         if acting:
             self._force_mode(action, "")
 
-    def ekf_back(self, why: str = "position estimate good again"):
+    def ekf_back(self, why: str = "position estimate good again", cleared: bool = True):
+        """The EKF failsafe ends: cleared (the estimate good again, a notice), or only over (disarmed with the
+        estimate still bad: a warning that says so)."""
         self.ekf_failsafe = False
-        self._text(f"EKF failsafe cleared: {why}", "notice")
+        if cleared:
+            self._text(f"EKF failsafe cleared: {why}", "notice")
+        else:
+            self._text(f"EKF failsafe over: {why}", "warning")
 
     # --- the battery (its levels: the battery monitor, mavlink/battery.py) --------------------------------------
     def battery_failsafe_rose(self, level: str, why: str, action_number: int, armed: bool):

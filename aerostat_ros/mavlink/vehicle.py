@@ -144,7 +144,9 @@ class Vehicle:
         config.nav.origin_alt_m = config.home_alt_m       # home is the NED origin (one config: parameter sets reach it)
         self.nav = Navigator(config.nav)
         self.link = LinkWatch(self.nav)           # the ground-station link's time-outs, on this clock
-        self.monitors = Monitors(self.estimator, self.battery, self.nav, self.telemetry)
+        self.monitors = Monitors(self.estimator, self.battery, self.nav, self.telemetry,
+                                 lambda text, warning: self.status_text(
+                                     text, mav.MAV_SEVERITY_WARNING if warning else mav.MAV_SEVERITY_INFO))
         self.counters = Counters()
         self.missions = MissionProtocol(self._load_mission, self.geo, self.clock, self.status_text, self._home_item)
         self.params = ParamProtocol(params or ParameterStore(), self.clock, self._param_refused)
