@@ -216,7 +216,9 @@ def test_a_go_to_flies_at_its_speed_not_at_the_controllers_maximum(schedule, spe
     m/s for 1.5)."""
     c = StationKeepingController(schedule)
     c.set_path(PathSetpoint(((140.0, 140.0, 0.0),), speed_mps), np.zeros(STATE_SIZE))
-    f = fly(PARAMS, c, 150.0)
+    f = fly(PARAMS, c, 198.0 / speed_mps + 20.0)     # the leg at its speed, and 20 s to speed up and slow down
+    left_m = np.hypot(f.states[-1, X_N] - 140.0, f.states[-1, Y_E] - 140.0)
+    assert left_m < 3.0, left_m                    # and it arrives: the cap is the leg's speed, not the carrot's
     ground = np.hypot(f.states[:, VELOCITY][:, 0], f.states[:, VELOCITY][:, 1])
     up_to_speed = f.t[np.argmax(ground > 0.9 * speed_mps)]
     cruise = ground[(f.t >= up_to_speed) & (np.hypot(f.states[:, X_N], f.states[:, Y_E]) < 150.0)]

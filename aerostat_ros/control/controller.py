@@ -306,6 +306,7 @@ class StationKeepingController:
         within the acceptance radius is reached."""
         sp, p = self.setpoint, self.params
         speed = min(sp.speed_mps or p.path_speed_mps, p.max_speed_mps)
+        self.path_speed_mps = speed                # the cap on the vehicle: the leg's speed, not the carrot's slowing
         radius = sp.acceptance_radius_m or p.acceptance_radius_m
         wps = self.path_waypoints
         while self.path_index < len(wps) and np.linalg.norm((wps[self.path_index] - pos)[:2]) < radius:
@@ -326,7 +327,6 @@ class StationKeepingController:
         vehicle_along = float(np.dot(pos - start, direction))
         # slower towards the waypoint, so the turn there (or the stop at the last) is flown: v <= sqrt(2 a d)
         speed = min(speed, math.sqrt(2.0 * p.path_accel_mps2 * max(length - along, 0.0)) + FLOW_FRAME_MIN_SPEED_MPS)
-        self.path_speed_mps = speed
         along = min(along + speed * dt, vehicle_along + p.leash_m, length)
         self.carrot = start + along * direction
         heading = math.atan2(direction[1], direction[0]) if length > 1e-9 else (self.hold_heading or 0.0)
