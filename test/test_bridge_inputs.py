@@ -174,7 +174,14 @@ def test_on_the_estimate_bad_estimates_and_statuses_are_refused_and_counted(tmp_
     gcs = GroundStation(port)
 
     def bridge_values():
-        return diagnostic_values(probe, "aerostat_mavlink_bridge")
+        """This bridge's latest status (the module's lone bridge publishes one by the same name: told by links)."""
+        mine = f"udpout:127.0.0.1:{port}"
+        for _, msg in reversed(probe.messages.get("/diagnostics", [])):
+            for st in msg.status:
+                values = {kv.key: kv.value for kv in st.values}
+                if st.name == "aerostat_mavlink_bridge" and values.get("links") == mine:
+                    return values
+        return {}
     try:
         probe.listen(DiagnosticArray, "/diagnostics")
         est = estimator.create_publisher(Odometry, TOPIC["odom_estimate"], 10)
