@@ -9,6 +9,8 @@ them or are checked against them (test_parameters).  No ROS here."""
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import MISSING, Field, dataclass, field, fields, is_dataclass, replace
 
 KINDS = {bool: "bool", int: "integer", float: "double", str: "string"}
@@ -59,6 +61,28 @@ class Param:
         elif type(d) in KINDS:
             return KINDS[type(d)]
         raise ValueError(f"{self.name}: no parameter type for a default of {d!r}")
+
+    def value_refusal(self, value) -> str:
+        """Why a value is not of this parameter's type, not finite or outside its range, or is refused by
+        ``refusal`` ('' when it is fine), with the name: what ROS checks of a node's parameters, checked here for
+        values given outside ROS (a study's, the Gymnasium task's)."""
+        name, kind = self.name, self.kind
+        if kind == "bool":
+            return "" if isinstance(value, bool) else f"{name} must be true or false, got {value!r}"
+        if kind == "string":
+            return "" if isinstance(value, str) else f"{name} must be a string, got {value!r}"
+        if kind in ("double", "integer"):
+            number = (int,) if kind == "integer" else (int, float)
+            if isinstance(value, bool) or not isinstance(value, number):
+                return f"{name} must be {'an integer' if kind == 'integer' else 'a number'}, got {value!r}"
+            if not math.isfinite(value):
+                return f"{name} must be finite, got {value!r}"
+            if self.low is not None and not self.low <= value <= self.high:
+                within = f"{self.low:g}..{self.high:g} {self.unit}".rstrip()
+                return f"{name} must be within {within}, got {value!r}"
+            return ""
+        reason = self.refusal(value)
+        return f"{name}: {reason}" if reason else ""
 
     def refusal(self, value) -> str:
         """Why a value is refused beyond what ROS checks itself (its type and a number's range), without the name

@@ -195,11 +195,11 @@ def test_a_cold_night_without_a_pump_leaves_the_hull_slack():
 
 # --- bad figures -----------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("name, value, words", [
-    ("film_areal_mass_kg_m2", 0.0, "outside"), ("film_specific_heat_j_kgk", -1.0, "outside"),
+    ("film_areal_mass_kg_m2", 0.0, "within"), ("film_specific_heat_j_kgk", -1.0, "within"),
     ("superpressure_burst_pa", math.nan, "finite"), ("ballonet_pump_efficiency", math.inf, "finite"),
     ("film_solar_absorptivity", 0.99, "less than nothing"), ("superpressure_min_pa", 3000.0, "below"),
     ("ballonet_vent_above_pa", 300.0, "below"), ("superpressure_initial_pa", 5000.0, "between"),
-    ("ballonet_valve_diameter_m", True, "finite"), ("gas_rate_hz", "1", "finite"),
+    ("ballonet_valve_diameter_m", True, "a number"), ("gas_rate_hz", "1", "a number"),
 ])
 def test_a_figure_that_cannot_describe_an_envelope_is_refused_with_its_name(name, value, words):
     values = {**vars(GasConfig()), name: value}

@@ -56,24 +56,8 @@ class EnergyConfig:
 
 def kind_refusal(name: str, value) -> str:
     """Why a value is not of its parameter's type or within its range ('' when it is): what ROS checks for the sim
-    node's parameters, checked here for a study's and the Gymnasium task's values."""
-    p = by_name(PARAMS)[name]
-    kind = p.kind
-    if kind == "bool":
-        return "" if isinstance(value, bool) else f"{name} must be true or false, got {value!r}"
-    if kind == "string":
-        return "" if isinstance(value, str) else f"{name} must be a string, got {value!r}"
-    if kind in ("double", "integer"):
-        number = (int,) if kind == "integer" else (int, float)
-        if isinstance(value, bool) or not isinstance(value, number):
-            return f"{name} must be {'an integer' if kind == 'integer' else 'a number'}, got {value!r}"
-        if not math.isfinite(value):
-            return f"{name} must be finite, got {value!r}"
-        if not p.low <= value <= p.high:
-            return f"{name} must be within {p.low:g}..{p.high:g} {p.unit}, got {value!r}".replace(" ,", ",")
-        return ""
-    reason = p.refusal(value)
-    return f"{name}: {reason}" if reason else ""
+    node's parameters, checked here for a study's and the Gymnasium task's values (Param.value_refusal)."""
+    return by_name(PARAMS)[name].value_refusal(value)
 
 
 def value_refusal(name: str, value, values: dict | None = None) -> str:

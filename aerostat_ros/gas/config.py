@@ -1,15 +1,14 @@
-"""A GasConfig from the gas parameters (gas/params.py), and the checks a set passes beyond each
-value's range: the figures that must be above zero, an absorptivity and a reflectivity that leave a
-transmissivity of at least zero, and limits in order (the slack limit below the band, the band below the burst)."""
+"""A GasConfig from the gas parameters (gas/params.py), and the checks a set passes beyond each value's type and
+range: an absorptivity and a reflectivity that leave a transmissivity of at least zero, and limits in order (the
+slack limit below the band, the band below the burst)."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 from aerostat_ros.param import by_name, defaults_from
 
-from .params import PARAMS, POSITIVE
+from .params import PARAMS
 
 TABLE = by_name(PARAMS)
 
@@ -48,16 +47,12 @@ class GasConfig:
 
 def config_refusal(values: dict) -> str:
     """Why a set of envelope figures cannot describe an envelope, naming the parameter ('' when it can): a value
-    not a finite number or outside its range, one of POSITIVE at zero, light the film would have to make (alpha +
+    not a finite number or outside its range (Param.value_refusal), light the film would have to make (alpha +
     rho > 1), or limits out of order (minimum < pump band < vent band < burst, the start between the limits)."""
     for name, value in values.items():
-        p = TABLE[name]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            return f"{name}: a finite number, got {value!r}"
-        if not p.low <= value <= p.high:
-            return f"{name}: {value!r} outside {p.low:g}..{p.high:g} {p.unit}".rstrip()
-        if name in POSITIVE and value <= 0.0:
-            return f"{name}: above zero, got {value!r}"
+        reason = TABLE[name].value_refusal(value)      # its type, finite, within its range
+        if reason:
+            return reason
     v = values
     if v["film_solar_absorptivity"] + v["film_reflectivity"] > 1.0:
         return (f"film_solar_absorptivity: {v['film_solar_absorptivity']!r} with film_reflectivity "

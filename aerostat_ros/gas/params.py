@@ -53,7 +53,3 @@ PARAMS = (
     Param("ballonet_hysteresis_pa", 100.0, "each acts until the superpressure is this far inside the band",
           unit="Pa", low=0.0, high=1.0e5),
 )
-
-# a figure that must be above zero (its range lets 0 through for the others' sake)
-POSITIVE = ("film_areal_mass_kg_m2", "film_specific_heat_j_kgk", "superpressure_burst_pa",
-            "ballonet_valve_diameter_m", "ballonet_pump_efficiency")
