@@ -33,7 +33,7 @@ def test_equal_thrusts_both_show(figures, tmp_path):
     t = np.linspace(0.0, 10.0, 50)
     f = np.column_stack([np.full(50, 10.0), np.full(50, 20.0), np.full(50, 10.0), np.full(50, 20.0)])
     plot({"thrust_n": (t, f), "east": (t, t), "north": (t, 0 * t)}, tmp_path, "run")
-    ax = figures[1].axes[0]
+    ax = figures[2].axes[0]
     for under, over in (("f1", "f3"), ("f2", "f4")):        # equal pairs: the one on top is thinner and dashed
         a, b = line(ax, under), line(ax, over)
         assert np.array_equal(a.get_ydata(), b.get_ydata())
@@ -73,3 +73,29 @@ def test_the_suites_figure_has_a_line_per_policy_and_radius(figures, tmp_path):
     assert list(line(ax, "lqr TWR10").get_ydata()) == [0.9, 0.8]
     assert list(line(ax, "zero TWR50").get_ydata()) == [0.5, 0.5]     # equal values: still a line of its own
     assert [t.get_text().split("\n")[0] for t in ax.get_xticklabels()] == ["calm", "light"]
+
+
+def test_a_runs_plots_show_the_thrust_limit_the_tilts_the_lateral_channels_the_estimate_and_the_setpoints(
+        figures, tmp_path):
+    """What a user looks for (issue 39): the thrust limit the thrusters sit on, the tilts, v, p and r, the estimate
+    beside the truth and the position setpoints.  The failing case: a run without them, and no limit given, has
+    none of those lines."""
+    from aerostat_ros.cli.plot import plot
+
+    t = np.linspace(0.0, 10.0, 50)
+    run = {"thrust_n": (t, np.full((50, 4), 100.0)), "tilt_deg": (t, np.column_stack([t, -t, t, -t])),
+           "east": (t, t), "north": (t, 0 * t), "v": (t, 0.1 * t), "p": (t, 0 * t), "r": (t, 0.01 * t),
+           "estimate_east": (t, t + 0.5), "estimate_north": (t, 0 * t), "setpoint_en": np.array([[10.0, 0.0]])}
+    plot(run, tmp_path, "run", thrust_max_n=100.0)
+    longitudinal, lateral, thrusters, track = figures
+    assert [ax.get_ylabel() for ax in lateral.axes][:3] == ["v (m/s)", "p (rad/s)", "r (rad/s)"]
+    assert np.array_equal(lateral.axes[0].get_lines()[0].get_ydata(), 0.1 * t)
+    limit = line(thrusters.axes[0], "limit")
+    assert set(limit.get_ydata()) == {100.0}                       # the thrusts sit on it
+    assert np.array_equal(line(thrusters.axes[1], "delta2").get_ydata(), -t)
+    assert np.array_equal(line(track.axes[0], "estimate").get_xdata(), t + 0.5)
+    assert np.array_equal(line(track.axes[0], "setpoint").get_xdata(), [10.0])
+    bare = {"east": (t, t), "north": (t, 0 * t)}
+    plot(bare, tmp_path, "bare")
+    labels = {ln.get_label() for fig in figures[4:] for ax in fig.axes for ln in ax.get_lines()}
+    assert not labels & {"limit", "estimate", "setpoint", "delta1"}

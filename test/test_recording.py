@@ -149,7 +149,7 @@ def test_every_sim_topic_is_recorded_with_its_count_in_order_and_equal_to_what_w
 def test_aerostat_plot_draws_the_run_and_refuses_bad_files(recorded, tmp_path, capsys):
     path, _, _ = recorded
     assert plot.main([str(path), "--out", str(tmp_path / "plots")]) == 0
-    for name in ("longitudinal.png", "thrust_tension.png", "track.png"):
+    for name in ("longitudinal.png", "lateral.png", "thrust_tension.png", "track.png"):
         assert (tmp_path / "plots" / name).stat().st_size > 10_000
     assert "odometry samples" in capsys.readouterr().out
     text = tmp_path / "notes.mcap"
@@ -162,6 +162,9 @@ def test_aerostat_plot_draws_the_run_and_refuses_bad_files(recorded, tmp_path, c
         assert "aerostat-plot: error:" in err and "Traceback" not in err
     assert plot.main([str(path), "--namespace", "/other", "--out", str(tmp_path / "y")]) == 2
     assert "no odometry" in capsys.readouterr().err
+    for bad in ("nan", "-5", "0"):
+        assert plot.main([str(path), "--thrust-max-n", bad, "--out", str(tmp_path / "z")]) == 2
+        assert "--thrust-max-n must be a positive number" in capsys.readouterr().err
 
 
 def test_a_study_writes_its_runs_as_mcap_that_reads_back_as_it_ran(tmp_path, capsys):
