@@ -206,6 +206,11 @@ def test_the_simulate_steps_action_gives_feedback_and_can_be_canceled(sim):
     pause(sim)
     action = SIM.actions["simulate_steps"]
     client = ActionClient(probe.node, action.srv_class, contract.resolve(action.name, NS))
+    # the feedback as the sim publishes it: the client drops a goal's feedback that comes after its result (another
+    # topic, no order between them), so the last one is read on the topic itself
+    topic = f"{contract.resolve(action.name, NS)}/_action/feedback"
+    heard = []
+    tap = probe.node.create_subscription(action.srv_class.Impl.FeedbackMessage, topic, heard.append, 1000)
     try:
         assert client.wait_for_server(timeout_sec=10)
         t0 = seconds(entity_state(sim, "aerostat").header.stamp)
@@ -213,11 +218,15 @@ def test_the_simulate_steps_action_gives_feedback_and_can_be_canceled(sim):
         goal = action.srv_class.Goal(steps=400)
         sent = client.send_goal_async(goal, feedback_callback=lambda f: feedback.append(f.feedback))
         assert probe.wait_for(sent.done, 10) and sent.result().accepted
+        goal_id = bytes(sent.result().goal_id.uuid)
         assert goal_result(probe, sent.result()).result.result.result == R.RESULT_OK
-        # the last feedback may come after the result (another topic): wait for it
-        assert probe.wait_for(lambda: feedback and feedback[-1].completed_steps == 400, 10), feedback[-1:]
-        assert len(feedback) > 1 and feedback[-1].remaining_steps == 0
-        assert all(f.completed_steps + f.remaining_steps == 400 for f in feedback)
+        published = lambda: [m.feedback for m in heard if bytes(m.goal_id.uuid) == goal_id]  # noqa: E731
+        assert probe.wait_for(lambda: published() and published()[-1].completed_steps == 400, 10), published()[-1:]
+        assert len(published()) > 1 and published()[-1].remaining_steps == 0
+        assert all(f.completed_steps + f.remaining_steps == 400 for f in published())
+        assert feedback and all(f.completed_steps + f.remaining_steps == 400 for f in feedback)   # the client's
+        probe.node.destroy_subscription(tap)      # a listener there is a client, to the sim: the orphan case below
+        tap = None
         assert seconds(entity_state(sim, "aerostat").header.stamp) == pytest.approx(t0 + 400 * DT, abs=1e-9)
 
         # a long goal, canceled after its first feedback
@@ -251,6 +260,8 @@ def test_the_simulate_steps_action_gives_feedback_and_can_be_canceled(sim):
         assert aborted.result == R.RESULT_OPERATION_FAILED and "1..100000000" in aborted.error_message
     finally:
         client.destroy()
+        if tap is not None:
+            probe.node.destroy_subscription(tap)
     # a goal whose client goes away stops: the step service has the sim again
     orphan = ActionClient(probe.node, action.srv_class, contract.resolve(action.name, NS))
     assert orphan.wait_for_server(timeout_sec=10)
